@@ -1,0 +1,17 @@
+// Per cell: empty the counting-sort arrays before a rebuild.
+#import types
+
+@group(0) @binding(0) var<uniform> params: SimParams;
+@group(0) @binding(1) var<storage, read_write> cell_start: array<u32>;
+@group(0) @binding(2) var<storage, read_write> cell_fill: array<u32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let c = linear_index(wid, nwg, lid);
+    if (c >= params.n_cells) {
+        return;
+    }
+    cell_start[c] = 0u;
+    cell_fill[c] = 0u;
+}

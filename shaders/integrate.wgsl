@@ -1,0 +1,71 @@
+// Per particle: semi-implicit Euler for translation and rotation of spheres,
+// then the health checks (NaN, escape, runaway speed) and the displacement
+// since the last list build.
+#import types
+
+@group(0) @binding(0) var<uniform> params: SimParams;
+@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(2) var<storage, read_write> pos: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read_write> vel: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read_write> omega: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> ident: array<vec4<u32>>;
+@group(0) @binding(6) var<storage, read> load: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read> ref_pos: array<vec4<f32>>;
+
+fn not_finite(v: vec3<f32>) -> bool {
+    // By bit pattern: comparisons with NaN may be folded away by compilers.
+    let e = vec3<u32>(0x7f800000u);
+    return any((bitcast<vec3<u32>>(v) & e) == e);
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let i = linear_index(wid, nwg, lid);
+    if (i >= params.n_particles) {
+        return;
+    }
+    // After a failure the state is frozen where it failed, for the diagnosis.
+    if (atomicLoad(&control.error_code) != 0u) {
+        return;
+    }
+    let dt = params.gravity_dt.w;
+    let p = pos[i];
+    let v = vel[i];
+    let w = omega[i];
+    let f = load[2u * i];
+    let t = load[2u * i + 1u];
+    let v_new = v.xyz + (f.xyz * v.w + params.gravity_dt.xyz) * dt;
+    let x_new = p.xyz + v_new * dt;
+    var w_new = w.xyz + t.xyz * (w.w * dt);
+    // Constant-torque rolling friction brakes the spin the contacts saw, and
+    // at most stops it: a braking torque never reverses the spin (EDEM's
+    // model otherwise chatters about zero).
+    let spin = length(w.xyz);
+    if (f.w > 0.0 && spin > 0.0) {
+        let axis = w.xyz / spin;
+        let along = dot(w_new, axis);
+        if (along > 0.0) {
+            w_new += (max(along - f.w * w.w * dt, 0.0) - along) * axis;
+        }
+    }
+    pos[i] = vec4<f32>(x_new, p.w);
+    vel[i] = vec4<f32>(v_new, v.w);
+    omega[i] = vec4<f32>(w_new, w.w);
+
+    var code = 0u;
+    if (not_finite(x_new) || not_finite(v_new) || not_finite(w_new)) {
+        code = ERR_NAN;
+    } else if (dot(v_new, v_new) > params.domain_max.w * params.domain_max.w) {
+        code = ERR_RUNAWAY;
+    } else if (any(x_new < params.domain_min.xyz) || any(x_new > params.domain_max.xyz)) {
+        code = ERR_ESCAPED;
+    }
+    if (code != 0u) {
+        atomicMax(&control.error_code, code);
+        atomicMin(&control.error_particle, ident[i].x);
+        atomicMin(&control.error_step, control.step_total);
+    }
+    let moved = length(x_new - ref_pos[i].xyz);
+    atomicMax(&control.max_disp_bits, bitcast<u32>(moved));
+}

@@ -1,0 +1,115 @@
+// Types shared by the kernels. Each has a Pod mirror in src/gpu/types.rs with the
+// same name and field order; tests/layout.rs checks the two layouts agree.
+
+const WG: u32 = 64u;
+const MAX_MESHES: u32 = 8u;
+// Triangles kept per particle as wall-contact candidates at a list build.
+const MAX_WALL_CANDIDATES: u32 = 16u;
+// Wall contacts (planes and triangles) a particle can hold at once, with history.
+const WALL_SLOTS: u32 = 8u;
+const ROLLING_CONSTANT_TORQUE: u32 = 0u;
+const ROLLING_EPSD: u32 = 1u;
+const ERR_NAN: u32 = 1u;
+const ERR_ESCAPED: u32 = 2u;
+const ERR_RUNAWAY: u32 = 3u;
+// High bit of a neighbour-list entry: "this pair was in contact on the last step".
+const IN_CONTACT: u32 = 0x80000000u;
+const INDEX_MASK: u32 = 0x7fffffffu;
+
+struct SimParams {
+    n_particles: u32,
+    n_cells: u32,
+    n_planes: u32,
+    n_meshes: u32,
+    n_triangles: u32,
+    n_materials: u32,
+    max_neighbours: u32,
+    // vec4s of history per contact: 1 (tangential), 2 (tangential + rolling moment)
+    history_width: u32,
+    // nx, ny, nz, rolling model
+    grid_dims: vec4<u32>,
+    // grid origin xyz, cell size
+    grid_origin: vec4<f32>,
+    // gravity xyz, time step
+    gravity_dt: vec4<f32>,
+    // domain min xyz, neighbour skin
+    domain_min: vec4<f32>,
+    // domain max xyz, speed above which a particle is a runaway
+    domain_max: vec4<f32>,
+}
+
+// Derived contact parameters of one material pair (see src/physics/material.rs).
+struct PairParams {
+    e_star: f32,
+    g_star: f32,
+    // 2 sqrt(5/6) (-beta): multiplies sqrt(S m*) to give the damping coefficient
+    damping: f32,
+    static_friction: f32,
+    rolling_friction: f32,
+    pad0: f32,
+    pad1: f32,
+    pad2: f32,
+}
+
+struct Plane {
+    // a point on the plane (xyz); w unused
+    point: vec4<f32>,
+    // unit normal pointing to the particle side (xyz); w unused
+    normal: vec4<f32>,
+    material: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+
+struct MeshInfo {
+    material: u32,
+    first_triangle: u32,
+    n_triangles: u32,
+    pad0: u32,
+    // torque reference point in the mesh frame (xyz); w unused
+    torque_reference: vec4<f32>,
+}
+
+// Pose and velocities of a mesh at one step; uploaded for a whole batch of steps.
+struct MeshPose {
+    position: vec4<f32>,
+    // unit quaternion (x, y, z, w)
+    orientation: vec4<f32>,
+    velocity: vec4<f32>,
+    angular_velocity: vec4<f32>,
+}
+
+// Control block written by the GPU and read back once per batch.
+struct Control {
+    step_in_batch: u32,
+    step_total: u32,
+    rebuild: u32,
+    rebuild_count: u32,
+    force_rebuild: u32,
+    max_disp_bits: atomic<u32>,
+    max_mesh_disp_bits: atomic<u32>,
+    max_neighbours_seen: atomic<u32>,
+    max_wall_candidates_seen: atomic<u32>,
+    error_code: atomic<u32>,
+    error_particle: atomic<u32>,
+    error_step: atomic<u32>,
+}
+
+// Parameters of one level of the multi-level prefix scan.
+struct ScanParams {
+    count: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+
+fn quat_rotate(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
+    let t = 2.0 * cross(q.xyz, v);
+    return v + q.w * t + cross(q.xyz, t);
+}
+
+// Linear invocation index for 2-D dispatches (more than 65,535 workgroups).
+fn linear_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
+    return (wid.y * nwg.x + wid.x) * WG + lid;
+}

@@ -1,0 +1,796 @@
+//! The particle world on the GPU: buffers, cached bind groups, and the step
+//! encoder. Many steps go into one submission; the host reads back once per
+//! batch (the control block and every step's mesh wrenches).
+
+use super::diagnosis::{Diagnosis, Failure};
+use super::motion::{MeshMotion, RigidPose};
+use crate::error::ScoopError;
+use crate::gpu::GpuContext;
+use crate::gpu::buffers::{map_read, read_back, storage_init, storage_zeroed, uniform_init};
+use crate::gpu::kernel::Kernels;
+use crate::gpu::scan::PrefixScan;
+use crate::gpu::types::*;
+use crate::physics::ContactParams;
+use glam::{DVec3, Vec3};
+use std::collections::HashMap;
+
+/// Most steps encoded in one submission.
+pub const MAX_BATCH: u32 = 256;
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RollingModel {
+    /// EDEM's standard rolling friction (type A)
+    #[default]
+    ConstantTorque,
+    /// elastic-plastic spring-dashpot (type C)
+    Epsd,
+}
+
+/// One sphere at the start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Particle {
+    pub position: DVec3,
+    pub velocity: DVec3,
+    pub angular_velocity: DVec3,
+    pub radius: f64,
+    pub material: u32,
+}
+
+/// An infinite plane wall; particles live on the side the normal points to.
+#[derive(Clone, Copy, Debug)]
+pub struct PlaneWall {
+    pub point: DVec3,
+    pub normal: DVec3,
+    pub material: u32,
+}
+
+/// A triangle-mesh wall with prescribed motion.
+pub struct MeshWall {
+    pub name: String,
+    pub material: u32,
+    /// vertices in the mesh's own frame
+    pub vertices: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
+    /// torque reference point, in the mesh's frame
+    pub torque_reference: DVec3,
+    pub motion: Box<dyn MeshMotion>,
+}
+
+/// Everything the engine needs; built from a scene by `crate::setup`.
+pub struct WorldSetup {
+    pub materials: Vec<crate::physics::Material>,
+    /// n x n, row-major
+    pub pairs: Vec<ContactParams>,
+    pub particles: Vec<Particle>,
+    pub planes: Vec<PlaneWall>,
+    pub meshes: Vec<MeshWall>,
+    pub gravity: DVec3,
+    pub dt: f64,
+    pub domain_min: DVec3,
+    pub domain_max: DVec3,
+    /// absolute skin distance, m
+    pub skin: f64,
+    pub max_neighbours: u32,
+    pub rolling: RollingModel,
+    /// speed above which a particle is a runaway, m/s
+    pub runaway_speed: f64,
+}
+
+/// Force and torque (about the mesh's reference point) exerted by the particles on a mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Wrench {
+    pub force: DVec3,
+    pub torque: DVec3,
+}
+
+/// What one call to `advance` did: every step's wrench on every mesh.
+#[derive(Clone, Debug, Default)]
+pub struct Advance {
+    pub steps: u64,
+    pub t_start: f64,
+    pub dt: f64,
+    /// wrenches[mesh][step]
+    pub wrenches: Vec<Vec<Wrench>>,
+}
+
+impl Advance {
+    /// The wrench at the last step (the value at the output time).
+    pub fn last(&self, mesh: usize) -> Wrench {
+        self.wrenches[mesh].last().copied().unwrap_or_default()
+    }
+
+    /// The mean over all steps (the interval average: keeps the work).
+    pub fn mean(&self, mesh: usize) -> Wrench {
+        let w = &self.wrenches[mesh];
+        if w.is_empty() {
+            return Wrench::default();
+        }
+        let n = w.len() as f64;
+        Wrench {
+            force: w.iter().map(|x| x.force).sum::<DVec3>() / n,
+            torque: w.iter().map(|x| x.torque).sum::<DVec3>() / n,
+        }
+    }
+
+    /// The largest force magnitude over the steps (keeps the peak).
+    pub fn peak_force(&self, mesh: usize) -> f64 {
+        self.wrenches[mesh]
+            .iter()
+            .map(|w| w.force.length())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// One particle's state as read back, in original order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleState {
+    pub id: u32,
+    pub position: DVec3,
+    pub velocity: DVec3,
+    pub angular_velocity: DVec3,
+    pub radius: f64,
+    pub mass: f64,
+    pub material: u32,
+}
+
+/// Counters of the engine, read back at each batch.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Stats {
+    pub steps: u64,
+    pub rebuilds: u32,
+    pub max_neighbours_seen: u32,
+    pub max_wall_candidates_seen: u32,
+}
+
+// Slots of the rebuild dispatch arguments.
+const SLOT_PARTICLES: usize = 0;
+const SLOT_CELLS: usize = 1;
+const SLOT_TRIANGLES: usize = 2;
+const SLOT_SCAN: usize = 3;
+
+pub struct World {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    adapter: String,
+    kernels: Kernels,
+    params: SimParams,
+    buffers: HashMap<&'static str, wgpu::Buffer>,
+    bind_groups: HashMap<&'static str, wgpu::BindGroup>,
+    scan: PrefixScan,
+    staging: wgpu::Buffer,
+    meshes: Vec<MeshWall>,
+    n_particles: u32,
+    dt: f64,
+    step: u64,
+    stats: Stats,
+    runaway_speed: f64,
+    gpu_bytes: u64,
+}
+
+fn f4(v: DVec3, w: f32) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, w]
+}
+
+impl World {
+    pub fn new(ctx: &GpuContext, setup: WorldSetup) -> Result<Self, ScoopError> {
+        let device = ctx.device.clone();
+        let n = setup.particles.len();
+        if n == 0 {
+            return Err(ScoopError::Invalid("the scene has no particles".into()));
+        }
+        if n >= (1usize << 31) {
+            return Err(ScoopError::Invalid(format!(
+                "{n} particles: at most 2^31 - 1 are supported"
+            )));
+        }
+        if setup.meshes.len() > MAX_MESHES as usize {
+            return Err(ScoopError::Invalid(format!(
+                "{} meshes: at most {MAX_MESHES} are supported; merge some meshes",
+                setup.meshes.len()
+            )));
+        }
+        let n_mat = setup.materials.len();
+        if setup.pairs.len() != n_mat * n_mat {
+            return Err(ScoopError::Invalid(
+                "pair table size does not match the materials".into(),
+            ));
+        }
+        for (i, p) in setup.particles.iter().enumerate() {
+            if p.material as usize >= n_mat || !(p.radius > 0.0) {
+                return Err(ScoopError::Invalid(format!(
+                    "particle {i}: bad material or radius"
+                )));
+            }
+        }
+        let n = n as u32;
+
+        // Grid: cells at least one interaction range wide; coarsened if the
+        // domain would need far more cells than particles.
+        let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+        let extent = setup.domain_max - setup.domain_min;
+        let mut cell = 2.0 * r_max + setup.skin;
+        let cap = (8.0 * n as f64).max(65_536.0);
+        while (extent / cell).ceil().max(DVec3::ONE).element_product() > cap {
+            cell *= 1.25;
+        }
+        let dims = (extent / cell).ceil().max(DVec3::ONE);
+        let n_cells = dims.element_product() as u32;
+
+        let n_tri: usize = setup.meshes.iter().map(|m| m.triangles.len()).sum();
+        let history_width = match setup.rolling {
+            RollingModel::ConstantTorque => 1u32,
+            RollingModel::Epsd => 2,
+        };
+        let k = setup.max_neighbours;
+        let params = SimParams {
+            n_particles: n,
+            n_cells,
+            n_planes: setup.planes.len() as u32,
+            n_meshes: setup.meshes.len() as u32,
+            n_triangles: n_tri as u32,
+            n_materials: n_mat as u32,
+            max_neighbours: k,
+            history_width,
+            grid_dims: [
+                dims.x as u32,
+                dims.y as u32,
+                dims.z as u32,
+                history_width - 1,
+            ],
+            grid_origin: f4(setup.domain_min, cell as f32),
+            gravity_dt: f4(setup.gravity, setup.dt as f32),
+            domain_min: f4(setup.domain_min, setup.skin as f32),
+            domain_max: f4(setup.domain_max, setup.runaway_speed as f32),
+        };
+
+        // Particle state, in the given order (the first step sorts it).
+        let mut pos = Vec::with_capacity(n as usize);
+        let mut vel = Vec::with_capacity(n as usize);
+        let mut omega = Vec::with_capacity(n as usize);
+        let mut ident = Vec::with_capacity(n as usize);
+        for (i, p) in setup.particles.iter().enumerate() {
+            let density = setup.materials[p.material as usize].density;
+            let mass = crate::physics::material::sphere_mass(p.radius, density);
+            let inertia = 0.4 * mass * p.radius * p.radius;
+            pos.push(f4(p.position, p.radius as f32));
+            vel.push(f4(p.velocity, (1.0 / mass) as f32));
+            omega.push(f4(p.angular_velocity, (1.0 / inertia) as f32));
+            ident.push([i as u32, p.material, i as u32, 0]);
+        }
+        let pairs: Vec<PairParams> = setup.pairs.iter().map(|p| p.to_gpu()).collect();
+        let planes: Vec<Plane> = setup
+            .planes
+            .iter()
+            .map(|p| Plane {
+                point: f4(p.point, 0.0),
+                normal: f4(p.normal.normalize(), 0.0),
+                material: p.material,
+                ..Default::default()
+            })
+            .collect();
+        let mut mesh_info = Vec::new();
+        let mut tri_local = Vec::with_capacity(3 * n_tri);
+        let mut tri_mesh = Vec::with_capacity(n_tri);
+        let mut first = 0u32;
+        for (m, mesh) in setup.meshes.iter().enumerate() {
+            mesh_info.push(MeshInfo {
+                material: mesh.material,
+                first_triangle: first,
+                n_triangles: mesh.triangles.len() as u32,
+                pad0: 0,
+                torque_reference: f4(mesh.torque_reference, 0.0),
+            });
+            for t in &mesh.triangles {
+                for &v in t {
+                    let vertex = mesh.vertices.get(v as usize).ok_or_else(|| {
+                        ScoopError::Invalid(format!(
+                            "mesh '{}': vertex index {v} out of range",
+                            mesh.name
+                        ))
+                    })?;
+                    tri_local.push(f4(*vertex, 0.0));
+                }
+                tri_mesh.push(m as u32);
+            }
+            first += mesh.triangles.len() as u32;
+        }
+        // World triangles carry their mesh index in w of the first vertex.
+        let tri_world_init: Vec<[f32; 4]> = tri_local
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let w = if i % 3 == 0 {
+                    f32::from_bits(tri_mesh[i / 3])
+                } else {
+                    0.0
+                };
+                [v[0], v[1], v[2], w]
+            })
+            .collect();
+
+        let p_groups = n.div_ceil(WG);
+        let nu = n as u64;
+        let ku = u64::from(k);
+        let hw = u64::from(history_width);
+        let batch_poses = u64::from(MAX_BATCH) * setup.meshes.len().max(1) as u64;
+        let sizes: Vec<(&'static str, u64)> = vec![
+            ("ref_pos", 16 * nu),
+            ("load", 32 * nu),
+            ("pos_scratch", 16 * nu),
+            ("vel_scratch", 16 * nu),
+            ("omega_scratch", 16 * nu),
+            ("ident_scratch", 16 * nu),
+            ("particle_cell", 4 * nu),
+            ("sorted_old", 4 * nu),
+            ("new_of_old", 4 * nu),
+            ("cell_start", 4 * u64::from(n_cells)),
+            ("cell_fill", 4 * u64::from(n_cells)),
+            ("nbr_list", 4 * nu * (ku + 1)),
+            ("nbr_list_scratch", 4 * nu * (ku + 1)),
+            ("nbr_hist", 16 * nu * ku * hw),
+            ("nbr_hist_scratch", 16 * nu * ku * hw),
+            ("wall_cand", 4 * nu * u64::from(MAX_WALL_CANDIDATES + 1)),
+            ("wall_hist", 16 * nu * u64::from(WALL_SLOTS) * hw),
+            ("wall_hist_scratch", 16 * nu * u64::from(WALL_SLOTS) * hw),
+            ("tri_ref", 16 * 3 * n_tri as u64),
+            ("mesh_pose", 64 * batch_poses),
+            (
+                "wrench_partial",
+                32 * u64::from(p_groups) * setup.meshes.len().max(1) as u64,
+            ),
+            ("wrench_series", 32 * batch_poses),
+        ];
+        let limit = ctx.limits.max_storage_buffer_binding_size;
+        for (name, bytes) in sizes
+            .iter()
+            .chain([("pos", 16 * nu), ("vel", 16 * nu)].iter())
+        {
+            if *bytes > limit {
+                return Err(ScoopError::SceneTooLarge {
+                    adapter: ctx.info.name.clone(),
+                    buffer: (*name).into(),
+                    bytes: *bytes,
+                    limit,
+                });
+            }
+        }
+
+        let mut buffers: HashMap<&'static str, wgpu::Buffer> = HashMap::new();
+        let none = wgpu::BufferUsages::empty();
+        buffers.insert("params", uniform_init(&device, "scoop.params", &params));
+        let control = Control {
+            force_rebuild: 1,
+            error_particle: u32::MAX,
+            error_step: u32::MAX,
+            ..Default::default()
+        };
+        buffers.insert(
+            "control",
+            storage_init(&device, "scoop.control", &[control], none),
+        );
+        buffers.insert("pairs", storage_init(&device, "scoop.pairs", &pairs, none));
+        buffers.insert(
+            "planes",
+            storage_init(&device, "scoop.planes", &planes, none),
+        );
+        buffers.insert(
+            "meshes",
+            storage_init(&device, "scoop.meshes", &mesh_info, none),
+        );
+        buffers.insert(
+            "tri_local",
+            storage_init(&device, "scoop.tri_local", &tri_local, none),
+        );
+        buffers.insert(
+            "tri_mesh",
+            storage_init(&device, "scoop.tri_mesh", &tri_mesh, none),
+        );
+        buffers.insert(
+            "tri_world",
+            storage_init(&device, "scoop.tri_world", &tri_world_init, none),
+        );
+        buffers.insert("pos", storage_init(&device, "scoop.pos", &pos, none));
+        buffers.insert("vel", storage_init(&device, "scoop.vel", &vel, none));
+        buffers.insert("omega", storage_init(&device, "scoop.omega", &omega, none));
+        buffers.insert("ident", storage_init(&device, "scoop.ident", &ident, none));
+        for (name, bytes) in &sizes {
+            buffers.insert(name, storage_zeroed(&device, name, *bytes));
+        }
+        let kernels = Kernels::new(&device)?;
+        let scan = PrefixScan::new(&device, &kernels, &buffers["cell_start"], n_cells)?;
+        // Full sizes of every rebuild dispatch, by slot; rebuild_check copies
+        // them (or zeros) into the indirect arguments each step.
+        let mut args_full: Vec<u32> = Vec::new();
+        for groups in [p_groups, n_cells.div_ceil(WG), (n_tri as u32).div_ceil(WG)] {
+            args_full.extend(dispatch_dims(groups));
+        }
+        for groups in scan.level_groups() {
+            args_full.extend(dispatch_dims(groups));
+        }
+        buffers.insert(
+            "rebuild_args_full",
+            storage_init(&device, "scoop.rebuild_args_full", &args_full, none),
+        );
+        buffers.insert(
+            "rebuild_args",
+            storage_init(
+                &device,
+                "scoop.rebuild_args",
+                &vec![0u32; args_full.len()],
+                wgpu::BufferUsages::INDIRECT,
+            ),
+        );
+        let gpu_bytes = buffers.values().map(|b| b.size()).sum::<u64>();
+        let mut bind_groups = HashMap::new();
+        for (name, _) in crate::gpu::shaders::KERNELS {
+            if name.starts_with("scan_") {
+                continue;
+            }
+            let bg = kernels.get(name).bind(&device, |b| buffers.get(b))?;
+            bind_groups.insert(*name, bg);
+        }
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("scoop.staging"),
+            size: (std::mem::size_of::<Control>() as u64 + 32 * batch_poses).next_multiple_of(16),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        log::info!(
+            "world: {n} particles, {} planes, {} meshes ({n_tri} triangles), grid {}x{}x{} cells of {:.2} mm, \
+             dt {:.3e} s, {:.1} MiB on {}",
+            setup.planes.len(),
+            setup.meshes.len(),
+            params.grid_dims[0],
+            params.grid_dims[1],
+            params.grid_dims[2],
+            cell * 1e3,
+            setup.dt,
+            gpu_bytes as f64 / (1u64 << 20) as f64,
+            ctx.info.name
+        );
+        Ok(Self {
+            device,
+            queue: ctx.queue.clone(),
+            adapter: ctx.info.name.clone(),
+            kernels,
+            params,
+            buffers,
+            bind_groups,
+            scan,
+            staging,
+            meshes: setup.meshes,
+            n_particles: n,
+            dt: setup.dt,
+            step: 0,
+            stats: Stats::default(),
+            runaway_speed: setup.runaway_speed,
+            gpu_bytes,
+        })
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+    pub fn steps_done(&self) -> u64 {
+        self.step
+    }
+    pub fn n_particles(&self) -> u32 {
+        self.n_particles
+    }
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+    /// Bytes of GPU memory held by the world's buffers.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.gpu_bytes
+    }
+    pub fn adapter(&self) -> &str {
+        &self.adapter
+    }
+    pub fn mesh_names(&self) -> Vec<String> {
+        self.meshes.iter().map(|m| m.name.clone()).collect()
+    }
+    /// Replace a mesh's prescribed motion from now on.
+    pub fn set_motion(&mut self, mesh: usize, motion: Box<dyn MeshMotion>) {
+        self.meshes[mesh].motion = motion;
+    }
+
+    /// Advance `steps` time steps, in batches of at most MAX_BATCH steps per
+    /// submission. Stops with a diagnosis if the run diverges.
+    pub fn advance(&mut self, steps: u64) -> Result<Advance, ScoopError> {
+        let mut out = Advance {
+            steps: 0,
+            t_start: self.time(),
+            dt: self.dt,
+            wrenches: vec![Vec::with_capacity(steps as usize); self.meshes.len()],
+        };
+        let mut left = steps;
+        while left > 0 {
+            let batch = left.min(u64::from(MAX_BATCH)) as u32;
+            self.run_batch(batch, &mut out)?;
+            left -= u64::from(batch);
+        }
+        Ok(out)
+    }
+
+    fn run_batch(&mut self, batch: u32, out: &mut Advance) -> Result<(), ScoopError> {
+        let n_meshes = self.meshes.len();
+        if n_meshes > 0 {
+            let mut poses = Vec::with_capacity(batch as usize * n_meshes);
+            for s in 0..batch {
+                let t = (self.step + u64::from(s)) as f64 * self.dt;
+                for m in &self.meshes {
+                    let p: RigidPose = m.motion.pose_at(t);
+                    let q = p.orientation.normalize();
+                    poses.push(MeshPose {
+                        position: f4(p.position, 0.0),
+                        orientation: [q.x as f32, q.y as f32, q.z as f32, q.w as f32],
+                        velocity: f4(p.velocity, 0.0),
+                        angular_velocity: f4(p.angular_velocity, 0.0),
+                    });
+                }
+            }
+            self.queue
+                .write_buffer(&self.buffers["mesh_pose"], 0, bytemuck::cast_slice(&poses));
+        }
+        // step_in_batch is the first field of the control block
+        self.queue
+            .write_buffer(&self.buffers["control"], 0, bytemuck::bytes_of(&0u32));
+
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("scoop.batch"),
+            });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("scoop.steps"),
+                timestamp_writes: None,
+            });
+            for _ in 0..batch {
+                self.encode_step(&mut pass);
+            }
+        }
+        let control_bytes = std::mem::size_of::<Control>() as u64;
+        let series_bytes = 32 * u64::from(batch) * n_meshes as u64;
+        encoder.copy_buffer_to_buffer(&self.buffers["control"], 0, &self.staging, 0, control_bytes);
+        if series_bytes > 0 {
+            encoder.copy_buffer_to_buffer(
+                &self.buffers["wrench_series"],
+                0,
+                &self.staging,
+                control_bytes,
+                series_bytes,
+            );
+        }
+        self.queue.submit([encoder.finish()]);
+        let raw: Vec<u32> = map_read(&self.device, &self.staging, control_bytes + series_bytes)?;
+        let control: Control = bytemuck::pod_read_unaligned(bytemuck::cast_slice(&raw[..12]));
+        let series: &[f32] = bytemuck::cast_slice(&raw[12..]);
+        for s in 0..batch as usize {
+            for (m, trace) in out.wrenches.iter_mut().enumerate() {
+                let o = 8 * (s * n_meshes + m);
+                let v = |k: usize| {
+                    DVec3::new(
+                        series[o + k] as f64,
+                        series[o + k + 1] as f64,
+                        series[o + k + 2] as f64,
+                    )
+                };
+                trace.push(Wrench {
+                    force: v(0),
+                    torque: v(4),
+                });
+            }
+        }
+        let first_step = self.step;
+        self.step += u64::from(batch);
+        out.steps += u64::from(batch);
+        self.stats = Stats {
+            steps: self.step,
+            rebuilds: control.rebuild_count,
+            max_neighbours_seen: self
+                .stats
+                .max_neighbours_seen
+                .max(control.max_neighbours_seen),
+            max_wall_candidates_seen: self
+                .stats
+                .max_wall_candidates_seen
+                .max(control.max_wall_candidates_seen),
+        };
+        if control.error_code != 0 {
+            return Err(self.diagnose(&control, first_step));
+        }
+        if control.max_neighbours_seen > self.params.max_neighbours {
+            return Err(ScoopError::NeighbourOverflow {
+                seen: control.max_neighbours_seen,
+                capacity: self.params.max_neighbours,
+            });
+        }
+        if control.max_wall_candidates_seen > MAX_WALL_CANDIDATES {
+            return Err(ScoopError::WallCandidateOverflow {
+                seen: control.max_wall_candidates_seen,
+                capacity: MAX_WALL_CANDIDATES,
+            });
+        }
+        Ok(())
+    }
+
+    fn diagnose(&self, control: &Control, _first_step: u64) -> ScoopError {
+        let failure = match control.error_code {
+            ERR_NAN => Failure::NotFinite,
+            ERR_ESCAPED => Failure::Escaped,
+            _ => Failure::Runaway,
+        };
+        let state = self.read_particles().ok();
+        let p = state
+            .as_ref()
+            .and_then(|s| s.get(control.error_particle as usize).copied());
+        let step = u64::from(control.error_step);
+        ScoopError::Diverged(Box::new(Diagnosis {
+            failure,
+            particle: control.error_particle,
+            step,
+            time_s: step as f64 * self.dt,
+            position: p.map(|p| p.position).unwrap_or(DVec3::NAN),
+            velocity: p.map(|p| p.velocity).unwrap_or(DVec3::NAN),
+            radius: p.map(|p| p.radius).unwrap_or(f64::NAN),
+            dt_s: self.dt,
+            runaway_speed: self.runaway_speed,
+        }))
+    }
+
+    fn dispatch(&self, pass: &mut wgpu::ComputePass, kernel: &str, groups: u32) {
+        pass.set_pipeline(&self.kernels.get(kernel).pipeline);
+        pass.set_bind_group(0, &self.bind_groups[kernel], &[]);
+        let [x, y, z] = dispatch_dims(groups);
+        pass.dispatch_workgroups(x, y, z);
+    }
+
+    fn dispatch_rebuild(&self, pass: &mut wgpu::ComputePass, kernel: &str, slot: usize) {
+        pass.set_pipeline(&self.kernels.get(kernel).pipeline);
+        pass.set_bind_group(0, &self.bind_groups[kernel], &[]);
+        pass.dispatch_workgroups_indirect(&self.buffers["rebuild_args"], 12 * slot as u64);
+    }
+
+    fn encode_step(&self, pass: &mut wgpu::ComputePass) {
+        let p_groups = self.n_particles.div_ceil(WG);
+        let t_groups = self.params.n_triangles.div_ceil(WG);
+        let has_tri = self.params.n_triangles > 0;
+        if has_tri {
+            self.dispatch(pass, "mesh_transform", t_groups);
+        }
+        self.dispatch(pass, "rebuild_check", 1);
+        // The rebuild: every dispatch sized by rebuild_check (zero when not needed).
+        self.dispatch_rebuild(pass, "grid_clear", SLOT_CELLS);
+        self.dispatch_rebuild(pass, "grid_count", SLOT_PARTICLES);
+        let args = &self.buffers["rebuild_args"];
+        self.scan.encode(pass, &self.kernels, |pass, level| {
+            pass.dispatch_workgroups_indirect(args, 12 * (SLOT_SCAN + level) as u64);
+        });
+        self.dispatch_rebuild(pass, "grid_scatter", SLOT_PARTICLES);
+        self.dispatch_rebuild(pass, "grid_cell_sort", SLOT_CELLS);
+        self.dispatch_rebuild(pass, "reorder_gather", SLOT_PARTICLES);
+        self.dispatch_rebuild(pass, "reorder_commit", SLOT_PARTICLES);
+        self.dispatch_rebuild(pass, "neighbour_build", SLOT_PARTICLES);
+        self.dispatch_rebuild(pass, "wall_candidates", SLOT_PARTICLES);
+        self.dispatch_rebuild(pass, "neighbour_commit", SLOT_PARTICLES);
+        if has_tri {
+            self.dispatch_rebuild(pass, "mesh_ref", SLOT_TRIANGLES);
+        }
+        self.dispatch(pass, "contact_forces", p_groups);
+        self.dispatch(pass, "integrate", p_groups);
+        self.dispatch(pass, "step_end", 1);
+    }
+
+    /// The particles' state, in their original order.
+    pub fn read_particles(&self) -> Result<Vec<ParticleState>, ScoopError> {
+        let n = self.n_particles as usize;
+        let pos: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["pos"], n)?;
+        let vel: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["vel"], n)?;
+        let omega: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["omega"], n)?;
+        let ident: Vec<[u32; 4]> = read_back(&self.device, &self.queue, &self.buffers["ident"], n)?;
+        let v3 = |a: [f32; 4]| Vec3::new(a[0], a[1], a[2]).as_dvec3();
+        let mut out = vec![None; n];
+        for k in 0..n {
+            let id = ident[k][0] as usize;
+            out[id] = Some(ParticleState {
+                id: id as u32,
+                position: v3(pos[k]),
+                velocity: v3(vel[k]),
+                angular_velocity: v3(omega[k]),
+                radius: f64::from(pos[k][3]),
+                mass: 1.0 / f64::from(vel[k][3]),
+                material: ident[k][1],
+            });
+        }
+        out.into_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                p.ok_or_else(|| ScoopError::Gpu(format!("particle {i} missing from readback")))
+            })
+            .collect()
+    }
+
+    /// Original ids in memory order (cell order after the last rebuild).
+    pub fn memory_order(&self) -> Result<Vec<u32>, ScoopError> {
+        let ident: Vec<[u32; 4]> = read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers["ident"],
+            self.n_particles as usize,
+        )?;
+        Ok(ident.iter().map(|m| m[0]).collect())
+    }
+
+    /// Particle-particle contacts (pairs, counted once) and particle-wall
+    /// contacts touching at the last step.
+    pub fn contact_counts(&self) -> Result<(u64, u64), ScoopError> {
+        let n = self.n_particles as usize;
+        let k = self.params.max_neighbours as usize;
+        let list: Vec<u32> = read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers["nbr_list"],
+            n * (k + 1),
+        )?;
+        let mut pp = 0u64;
+        for i in 0..n {
+            let row = &list[i * (k + 1)..(i + 1) * (k + 1)];
+            let count = row[0] as usize;
+            pp += row[1..=count]
+                .iter()
+                .filter(|&&e| e & 0x8000_0000 != 0)
+                .count() as u64;
+        }
+        let hw = self.params.history_width as usize;
+        let slots = WALL_SLOTS as usize;
+        let hist: Vec<[f32; 4]> = read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers["wall_hist"],
+            n * slots * hw,
+        )?;
+        let walls = (0..n * slots)
+            .filter(|&s| hist[s * hw][3].to_bits() != 0)
+            .count() as u64;
+        Ok((pp / 2, walls))
+    }
+
+    /// Every neighbour pair of the current lists as (id, id) with id < id,
+    /// sorted (for the all-pairs comparison test).
+    pub fn neighbour_pairs(&self) -> Result<Vec<(u32, u32)>, ScoopError> {
+        let n = self.n_particles as usize;
+        let k = self.params.max_neighbours as usize;
+        let list: Vec<u32> = read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers["nbr_list"],
+            n * (k + 1),
+        )?;
+        let order = self.memory_order()?;
+        let mut pairs = Vec::new();
+        for i in 0..n {
+            let row = &list[i * (k + 1)..(i + 1) * (k + 1)];
+            for &e in &row[1..=row[0] as usize] {
+                let (a, b) = (order[i], order[(e & 0x7fff_ffff) as usize]);
+                pairs.push((a.min(b), a.max(b)));
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        Ok(pairs)
+    }
+
+    /// The GPU buffers by name (for tests and tools that inspect the state).
+    pub fn buffer(&self, name: &str) -> Option<&wgpu::Buffer> {
+        self.buffers.get(name)
+    }
+
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+}

@@ -1,0 +1,71 @@
+//! The library's errors. Each says what went wrong, with the numbers, and
+//! what to do about it.
+
+use crate::scene::SceneError;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ScoopError {
+    #[error(
+        "no {wanted} GPU adapter found (adapters seen: {seen}). For the software adapter install Mesa's \
+         Vulkan driver: `apt-get install -y mesa-vulkan-drivers libvulkan1` (GL fallback: libegl1 libegl-mesa0 \
+         libgl1-mesa-dri), or choose another with --adapter auto|hardware|software"
+    )]
+    NoAdapter { wanted: String, seen: String },
+    #[error(
+        "adapter '{adapter}' cannot run Scoop: {what} (needed {needed}, adapter allows {available})"
+    )]
+    MissingLimits {
+        adapter: String,
+        what: String,
+        needed: u64,
+        available: u64,
+    },
+    #[error(
+        "adapter '{adapter}' is too small for this scene: buffer '{buffer}' needs {bytes} bytes but one binding may hold at most {limit}; use fewer particles or a smaller neighbour.max_neighbours, or a larger GPU"
+    )]
+    SceneTooLarge {
+        adapter: String,
+        buffer: String,
+        bytes: u64,
+        limit: u64,
+    },
+    #[error("could not open a device on '{adapter}': {message}")]
+    Device { adapter: String, message: String },
+    #[error("shader {name}: {message}")]
+    Shader { name: String, message: String },
+    #[error("kernel {kernel}: no buffer bound to its global '{name}' (an engine bug)")]
+    Binding { kernel: String, name: String },
+    #[error("GPU error: {0}")]
+    Gpu(String),
+    #[error("{0}")]
+    Scene(#[from] SceneError),
+    #[error("invalid setup: {0}")]
+    Invalid(String),
+    #[error(
+        "time step {dt_s:.3e} s cannot resolve the contacts: {reason}. Use time.dt_s <= {suggested_s:.3e} s \
+         (or time.rayleigh_fraction <= {suggested_fraction:.3})"
+    )]
+    TimeStep {
+        dt_s: f64,
+        reason: String,
+        suggested_s: f64,
+        suggested_fraction: f64,
+    },
+    #[error("{0}")]
+    Diverged(Box<crate::engine::Diagnosis>),
+    #[error(
+        "neighbour list overflow: a particle had {seen} neighbours within the skin but neighbour.max_neighbours is \
+         {capacity}; raise neighbour.max_neighbours (or lower neighbour.skin_fraction)"
+    )]
+    NeighbourOverflow { seen: u32, capacity: u32 },
+    #[error(
+        "wall candidate overflow: a particle was near {seen} triangles but at most {capacity} are kept; use a \
+         coarser mesh (triangles larger than the particles) or a smaller neighbour.skin_fraction"
+    )]
+    WallCandidateOverflow { seen: u32, capacity: u32 },
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}

@@ -1,0 +1,96 @@
+//! Buffer creation and blocking readback.
+
+use crate::error::ScoopError;
+use bytemuck::Pod;
+use wgpu::util::DeviceExt;
+
+/// Usage of every engine buffer: bindable, writable from the host, copyable out.
+pub const STORAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
+    .union(wgpu::BufferUsages::COPY_DST)
+    .union(wgpu::BufferUsages::COPY_SRC);
+
+/// A storage buffer holding `data` (at least one element: empty bindings are invalid).
+pub fn storage_init<T: Pod + Default>(
+    device: &wgpu::Device,
+    label: &str,
+    data: &[T],
+    extra: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    let fallback = [T::default()];
+    let contents: &[T] = if data.is_empty() { &fallback } else { data };
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::cast_slice(contents),
+        usage: STORAGE | extra,
+    })
+}
+
+/// A zeroed storage buffer of `bytes` (at least 16).
+pub fn storage_zeroed(device: &wgpu::Device, label: &str, bytes: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16).next_multiple_of(16),
+        usage: STORAGE,
+        mapped_at_creation: false,
+    })
+}
+
+pub fn uniform_init<T: Pod>(device: &wgpu::Device, label: &str, value: &T) -> wgpu::Buffer {
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::bytes_of(value),
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+    })
+}
+
+/// Copy `count` elements of `src` (from element 0) to the host. Blocks.
+pub fn read_back<T: Pod>(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    src: &wgpu::Buffer,
+    count: usize,
+) -> Result<Vec<T>, ScoopError> {
+    let bytes = (count * std::mem::size_of::<T>()) as u64;
+    if bytes == 0 {
+        return Ok(Vec::new());
+    }
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("scoop.readback"),
+        size: bytes.next_multiple_of(4),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("scoop.readback"),
+    });
+    encoder.copy_buffer_to_buffer(src, 0, &staging, 0, bytes.next_multiple_of(4));
+    queue.submit([encoder.finish()]);
+    map_read(device, &staging, bytes)
+}
+
+/// Map an already-filled MAP_READ buffer and copy out its first `bytes`.
+pub fn map_read<T: Pod>(
+    device: &wgpu::Device,
+    staging: &wgpu::Buffer,
+    bytes: u64,
+) -> Result<Vec<T>, ScoopError> {
+    let slice = staging.slice(..bytes.next_multiple_of(4));
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| ScoopError::Gpu(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| ScoopError::Gpu(e.to_string()))?
+        .map_err(|e| ScoopError::Gpu(format!("buffer map failed: {e}")))?;
+    let out = {
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| ScoopError::Gpu(format!("{e:?}")))?;
+        bytemuck::pod_collect_to_vec::<u8, T>(&view[..bytes as usize])
+    };
+    staging.unmap();
+    Ok(out)
+}

@@ -1,0 +1,157 @@
+//! The WGSL sources and the one include mechanism: a line `#import name`
+//! pastes `shaders/shared/name.wgsl` once (imports are followed recursively,
+//! each file at most once). Nothing else is substituted.
+
+use crate::error::ScoopError;
+
+macro_rules! wgsl {
+    ($($name:literal => $path:literal),* $(,)?) => {
+        &[$(($name, include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/", $path)))),*]
+    };
+}
+
+/// Shared WGSL, by import name.
+pub const SHARED: &[(&str, &str)] = wgsl! {
+    "types" => "shared/types.wgsl",
+    "grid" => "shared/grid.wgsl",
+    "contact_law" => "shared/contact_law.wgsl",
+};
+
+/// One kernel per file, entry point `main`.
+pub const KERNELS: &[(&str, &str)] = wgsl! {
+    "mesh_transform" => "mesh_transform.wgsl",
+    "mesh_ref" => "mesh_ref.wgsl",
+    "rebuild_check" => "rebuild_check.wgsl",
+    "grid_clear" => "grid_clear.wgsl",
+    "grid_count" => "grid_count.wgsl",
+    "scan_blocks" => "scan_blocks.wgsl",
+    "scan_add" => "scan_add.wgsl",
+    "grid_scatter" => "grid_scatter.wgsl",
+    "grid_cell_sort" => "grid_cell_sort.wgsl",
+    "reorder_gather" => "reorder_gather.wgsl",
+    "reorder_commit" => "reorder_commit.wgsl",
+    "neighbour_build" => "neighbour_build.wgsl",
+    "wall_candidates" => "wall_candidates.wgsl",
+    "neighbour_commit" => "neighbour_commit.wgsl",
+    "contact_forces" => "contact_forces.wgsl",
+    "integrate" => "integrate.wgsl",
+    "step_end" => "step_end.wgsl",
+};
+
+/// The source of kernel `name` with its imports resolved.
+pub fn compose(name: &str) -> Result<String, ScoopError> {
+    let (_, src) = KERNELS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| ScoopError::Shader {
+            name: name.into(),
+            message: "no such kernel".into(),
+        })?;
+    let mut out = String::new();
+    let mut seen = Vec::new();
+    expand(name, src, &mut seen, &mut out)?;
+    Ok(out)
+}
+
+fn expand(
+    from: &str,
+    src: &str,
+    seen: &mut Vec<String>,
+    out: &mut String,
+) -> Result<(), ScoopError> {
+    for line in src.lines() {
+        if let Some(rest) = line.trim_start().strip_prefix("#import") {
+            let import = rest.trim();
+            if seen.iter().any(|s| s == import) {
+                continue;
+            }
+            let (_, shared) =
+                SHARED
+                    .iter()
+                    .find(|(n, _)| *n == import)
+                    .ok_or_else(|| ScoopError::Shader {
+                        name: from.into(),
+                        message: format!("#import {import}: no shaders/shared/{import}.wgsl"),
+                    })?;
+            seen.push(import.to_string());
+            expand(import, shared, seen, out)?;
+        } else {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    Ok(())
+}
+
+/// Parse and validate a kernel with naga (no adapter needed).
+pub fn validate(name: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), ScoopError> {
+    let source = compose(name)?;
+    let module = naga::front::wgsl::parse_str(&source).map_err(|e| ScoopError::Shader {
+        name: name.into(),
+        message: e.emit_to_string_with_path(&source, &format!("shaders/{name}.wgsl")),
+    })?;
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .map_err(|e| ScoopError::Shader {
+        name: name.into(),
+        message: e.emit_to_string_with_path(&source, &format!("shaders/{name}.wgsl")),
+    })?;
+    Ok((module, info))
+}
+
+/// How a kernel's global is bound.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    Uniform,
+    StorageRead,
+    StorageReadWrite,
+}
+
+/// A global of group 0 as declared in the WGSL: the host binds buffers to
+/// kernels by these names, so the binding numbers live in one place only.
+#[derive(Clone, Debug)]
+pub struct Binding {
+    pub binding: u32,
+    pub name: String,
+    pub kind: BindingKind,
+}
+
+/// The bindings a kernel declares, in binding order.
+pub fn reflect_bindings(name: &str, module: &naga::Module) -> Result<Vec<Binding>, ScoopError> {
+    let mut out = Vec::new();
+    for (_, var) in module.global_variables.iter() {
+        let Some(rb) = &var.binding else { continue };
+        let kind = match var.space {
+            naga::AddressSpace::Uniform => BindingKind::Uniform,
+            naga::AddressSpace::Storage { access } => {
+                if access.contains(naga::StorageAccess::STORE) {
+                    BindingKind::StorageReadWrite
+                } else {
+                    BindingKind::StorageRead
+                }
+            }
+            other => {
+                return Err(ScoopError::Shader {
+                    name: name.into(),
+                    message: format!("unsupported binding space {other:?}"),
+                });
+            }
+        };
+        if rb.group != 0 {
+            return Err(ScoopError::Shader {
+                name: name.into(),
+                message: "only @group(0) is used".into(),
+            });
+        }
+        out.push(Binding {
+            binding: rb.binding,
+            name: var.name.clone().unwrap_or_default(),
+            kind,
+        });
+    }
+    out.sort_by_key(|b| b.binding);
+    Ok(out)
+}

@@ -1,0 +1,205 @@
+//! Host mirrors of the structs in `shaders/shared/types.wgsl`, one each, with
+//! the same names and field order and explicit padding. `tests/layout.rs`
+//! reflects the WGSL with naga and checks every offset and size against these.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Workgroup size of the per-particle, per-cell and per-triangle kernels.
+pub const WG: u32 = 64;
+/// Workgroup size (and block length) of the prefix scan.
+pub const SCAN_WG: u32 = 256;
+/// Most meshes one scene may hold (private arrays in `contact_forces`).
+pub const MAX_MESHES: u32 = 8;
+/// Triangle candidates kept per particle at a list build.
+pub const MAX_WALL_CANDIDATES: u32 = 16;
+/// Wall contacts with history a particle can hold at once.
+pub const WALL_SLOTS: u32 = 8;
+/// `Control::error_code` values.
+pub const ERR_NAN: u32 = 1;
+pub const ERR_ESCAPED: u32 = 2;
+pub const ERR_RUNAWAY: u32 = 3;
+
+/// Layout description used by the layout test: (WGSL struct name, size, fields).
+pub trait GpuLayout {
+    const WGSL_NAME: &'static str;
+    fn field_offsets() -> Vec<(&'static str, usize)>;
+}
+
+macro_rules! gpu_layout {
+    ($ty:ident { $($field:ident),* $(,)? }) => {
+        impl GpuLayout for $ty {
+            const WGSL_NAME: &'static str = stringify!($ty);
+            fn field_offsets() -> Vec<(&'static str, usize)> {
+                vec![$((stringify!($field), core::mem::offset_of!($ty, $field))),*]
+            }
+        }
+    };
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct SimParams {
+    pub n_particles: u32,
+    pub n_cells: u32,
+    pub n_planes: u32,
+    pub n_meshes: u32,
+    pub n_triangles: u32,
+    pub n_materials: u32,
+    pub max_neighbours: u32,
+    pub history_width: u32,
+    /// nx, ny, nz, rolling model (0 constant torque, 1 EPSD)
+    pub grid_dims: [u32; 4],
+    /// grid origin, cell size
+    pub grid_origin: [f32; 4],
+    /// gravity, time step
+    pub gravity_dt: [f32; 4],
+    /// domain min, neighbour skin
+    pub domain_min: [f32; 4],
+    /// domain max, runaway speed
+    pub domain_max: [f32; 4],
+}
+gpu_layout!(SimParams {
+    n_particles,
+    n_cells,
+    n_planes,
+    n_meshes,
+    n_triangles,
+    n_materials,
+    max_neighbours,
+    history_width,
+    grid_dims,
+    grid_origin,
+    gravity_dt,
+    domain_min,
+    domain_max
+});
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct PairParams {
+    pub e_star: f32,
+    pub g_star: f32,
+    pub damping: f32,
+    pub static_friction: f32,
+    pub rolling_friction: f32,
+    pub pad0: f32,
+    pub pad1: f32,
+    pub pad2: f32,
+}
+gpu_layout!(PairParams {
+    e_star,
+    g_star,
+    damping,
+    static_friction,
+    rolling_friction,
+    pad0,
+    pad1,
+    pad2
+});
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct Plane {
+    pub point: [f32; 4],
+    pub normal: [f32; 4],
+    pub material: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
+}
+gpu_layout!(Plane {
+    point,
+    normal,
+    material,
+    pad0,
+    pad1,
+    pad2
+});
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct MeshInfo {
+    pub material: u32,
+    pub first_triangle: u32,
+    pub n_triangles: u32,
+    pub pad0: u32,
+    pub torque_reference: [f32; 4],
+}
+gpu_layout!(MeshInfo {
+    material,
+    first_triangle,
+    n_triangles,
+    pad0,
+    torque_reference
+});
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct MeshPose {
+    pub position: [f32; 4],
+    pub orientation: [f32; 4],
+    pub velocity: [f32; 4],
+    pub angular_velocity: [f32; 4],
+}
+gpu_layout!(MeshPose {
+    position,
+    orientation,
+    velocity,
+    angular_velocity
+});
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct Control {
+    pub step_in_batch: u32,
+    pub step_total: u32,
+    pub rebuild: u32,
+    pub rebuild_count: u32,
+    pub force_rebuild: u32,
+    pub max_disp_bits: u32,
+    pub max_mesh_disp_bits: u32,
+    pub max_neighbours_seen: u32,
+    pub max_wall_candidates_seen: u32,
+    pub error_code: u32,
+    pub error_particle: u32,
+    pub error_step: u32,
+}
+gpu_layout!(Control {
+    step_in_batch,
+    step_total,
+    rebuild,
+    rebuild_count,
+    force_rebuild,
+    max_disp_bits,
+    max_mesh_disp_bits,
+    max_neighbours_seen,
+    max_wall_candidates_seen,
+    error_code,
+    error_particle,
+    error_step
+});
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct ScanParams {
+    pub count: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
+}
+gpu_layout!(ScanParams {
+    count,
+    pad0,
+    pad1,
+    pad2
+});
+
+/// Workgroup counts for `groups` workgroups as a 2-D dispatch (at most
+/// 65,535 per dimension); the kernels index with `linear_index`.
+pub fn dispatch_dims(groups: u32) -> [u32; 3] {
+    if groups == 0 {
+        return [0, 0, 0];
+    }
+    let x = groups.min(65_535);
+    [x, groups.div_ceil(x), 1]
+}

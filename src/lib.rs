@@ -1,0 +1,15 @@
+//! Scoop: a GPU discrete-element simulator for planning the bucket
+//! trajectory of an underground LHD loader.
+//!
+//! Layers, in the direction data flows: `scene` (JSON in) -> `setup`
+//! (scene to engine input) -> `engine` (the World on the GPU, through
+//! `gpu`) with `physics` (contact law, time step) beside it.
+
+pub mod engine;
+pub mod error;
+pub mod gpu;
+pub mod physics;
+pub mod scene;
+pub mod setup;
+
+pub use error::ScoopError;

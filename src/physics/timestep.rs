@@ -1,0 +1,77 @@
+//! Choosing and checking the time step (section 3 of the physics reference).
+
+use super::material::{ContactParams, Material, hertz_impact, rayleigh_time, sphere_mass};
+use crate::error::ScoopError;
+
+/// Fewest time steps a Hertz contact must span.
+pub const MIN_STEPS_PER_CONTACT: f64 = 20.0;
+
+/// What the time step must resolve.
+pub struct StepCheck<'a> {
+    pub materials: &'a [Material],
+    /// (material, smallest radius) of each particle material present
+    pub particle_materials: &'a [(usize, f64)],
+    /// n x n pair table (row-major)
+    pub pairs: &'a [ContactParams],
+    /// the fastest impact to expect, m/s
+    pub impact_speed: f64,
+}
+
+/// The smallest Rayleigh time over the particle materials present.
+pub fn min_rayleigh_time(check: &StepCheck) -> f64 {
+    check
+        .particle_materials
+        .iter()
+        .map(|&(m, r)| rayleigh_time(r, &check.materials[m]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Refuse a step that is above the Rayleigh time or too coarse for the
+/// shortest contact at the expected impact speed.
+pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
+    let t_r = min_rayleigh_time(check);
+    let n = check.materials.len();
+    let mut shortest = f64::INFINITY;
+    for &(a, r) in check.particle_materials {
+        let mass = sphere_mass(r, check.materials[a].density);
+        for b in 0..n {
+            let pp = &check.pairs[a * n + b];
+            if pp.e_star <= 0.0 {
+                continue;
+            }
+            // the smallest particle on a wall is the shortest contact
+            let t_c = hertz_impact(mass, r, pp.e_star, check.impact_speed.max(1e-3)).duration;
+            shortest = shortest.min(t_c);
+        }
+    }
+    let suggested = (0.25 * t_r).min(shortest / MIN_STEPS_PER_CONTACT);
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(ScoopError::TimeStep {
+            dt_s: dt,
+            reason: "the step must be positive".into(),
+            suggested_s: suggested,
+            suggested_fraction: suggested / t_r,
+        });
+    }
+    if dt > t_r {
+        return Err(ScoopError::TimeStep {
+            dt_s: dt,
+            reason: format!("it exceeds the Rayleigh time {t_r:.3e} s of the smallest particle"),
+            suggested_s: suggested,
+            suggested_fraction: suggested / t_r,
+        });
+    }
+    if shortest.is_finite() && shortest / dt < MIN_STEPS_PER_CONTACT {
+        return Err(ScoopError::TimeStep {
+            dt_s: dt,
+            reason: format!(
+                "a contact at {:.2} m/s lasts {shortest:.3e} s, only {:.1} steps (at least {MIN_STEPS_PER_CONTACT} needed)",
+                check.impact_speed,
+                shortest / dt
+            ),
+            suggested_s: suggested,
+            suggested_fraction: suggested / t_r,
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,342 @@
+//! Scene files: the JSON description of one simulation.
+//!
+//! * [`load_scene`] / [`parse_scene`] read, parse and validate a scene and give
+//!   a [`LoadedScene`].
+//! * [`generate_particles`] turns the particle groups into [`ParticleInit`]s.
+//! * [`build_mesh`] turns a mesh geometry into a [`TriMesh`].
+//!
+//! Every error is a [`SceneError`] that names the file (`origin`), the JSON
+//! path of the offending value (like `$.materials[1].poisson_ratio`) and says
+//! what is expected. `docs/scenes.md` documents the format.
+//!
+//! This module depends only on std, serde, serde_json, serde_path_to_error,
+//! thiserror and log.
+
+mod mesh;
+mod particles;
+mod rng;
+mod spec;
+mod stl;
+mod validate;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+pub use mesh::{TriMesh, build_mesh};
+pub use particles::{MAX_PARTICLES, ParticleInit, generate_particles};
+pub use rng::SplitMix64;
+pub use spec::*;
+pub use stl::{write_stl_ascii, write_stl_binary};
+
+/// What went wrong, broadly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SceneErrorKind {
+    /// A file (the scene or an STL file) could not be read.
+    Io,
+    /// The JSON is malformed or does not match the format (unknown field,
+    /// wrong type, missing field).
+    Parse,
+    /// The JSON is well formed but a value is out of range or inconsistent.
+    Invalid,
+}
+
+/// An error in a scene, with the file and the JSON path it concerns.
+///
+/// Displays as `"{origin}: {path}: {message}"` (or `"{path}: {message}"`
+/// when the origin is not known, e.g. from [`build_mesh`] called directly;
+/// use [`SceneError::with_origin`] to fill it in).
+#[derive(Debug, thiserror::Error)]
+#[error("{}", render(.origin, .path, .message))]
+pub struct SceneError {
+    /// Broad category.
+    pub kind: SceneErrorKind,
+    /// The scene file (or the `origin` given to [`parse_scene`]); may be empty.
+    pub origin: String,
+    /// JSON path of the offending value, e.g. `$.meshes[0].geometry.stl.path`;
+    /// `$` for the whole document.
+    pub path: String,
+    /// What is wrong, what is expected and how to fix it.
+    pub message: String,
+    /// The underlying I/O error, for [`SceneErrorKind::Io`].
+    #[source]
+    pub source: Option<std::io::Error>,
+}
+
+fn render(origin: &str, path: &str, message: &str) -> String {
+    if origin.is_empty() {
+        format!("{path}: {message}")
+    } else {
+        format!("{origin}: {path}: {message}")
+    }
+}
+
+impl SceneError {
+    /// A validation error (no origin yet).
+    pub fn invalid(path: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            kind: SceneErrorKind::Invalid,
+            origin: String::new(),
+            path: path.into(),
+            message: message.into(),
+            source: None,
+        }
+    }
+
+    /// A parse error (no origin yet).
+    pub fn parse(path: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            kind: SceneErrorKind::Parse,
+            ..Self::invalid(path, message)
+        }
+    }
+
+    /// An I/O error (no origin yet).
+    pub fn io(path: impl Into<String>, message: impl Into<String>, source: std::io::Error) -> Self {
+        Self {
+            kind: SceneErrorKind::Io,
+            source: Some(source),
+            ..Self::invalid(path, message)
+        }
+    }
+
+    /// Sets the origin (the scene file) if it is not set yet.
+    pub fn with_origin(mut self, origin: &str) -> Self {
+        if self.origin.is_empty() {
+            self.origin = origin.to_string();
+        }
+        self
+    }
+}
+
+/// A parsed and validated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// Folder that relative paths in the scene (STL files) are resolved against.
+    pub base_dir: PathBuf,
+    /// FNV-1a 64-bit hash of the JSON text, 16 lowercase hex digits.
+    pub source_hash: String,
+    /// Where the scene came from (file path or the `origin` given to
+    /// [`parse_scene`]); used to label errors.
+    pub origin: String,
+}
+
+impl LoadedScene {
+    /// [`generate_particles`], with errors labelled with the scene's origin.
+    pub fn generate_particles(&self) -> Result<Vec<ParticleInit>, SceneError> {
+        generate_particles(&self.scene).map_err(|e| e.with_origin(&self.origin))
+    }
+
+    /// [`build_mesh`] for every mesh, in order, with errors labelled with the
+    /// scene's origin and the mesh's JSON path.
+    pub fn build_meshes(&self) -> Result<Vec<TriMesh>, SceneError> {
+        self.scene
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                build_mesh(
+                    &m.geometry,
+                    &self.base_dir,
+                    &format!("$.meshes[{i}].geometry"),
+                )
+                .map_err(|e| e.with_origin(&self.origin))
+            })
+            .collect()
+    }
+}
+
+/// FNV-1a, 64 bit, as 16 lowercase hex digits.
+pub fn fnv1a64_hex(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// Reads, parses and validates a scene file. Relative paths inside it are
+/// resolved against the file's folder.
+pub fn load_scene(path: &Path) -> Result<LoadedScene, SceneError> {
+    let origin = path.display().to_string();
+    let json = std::fs::read_to_string(path).map_err(|e| {
+        SceneError::io(
+            "$",
+            format!(
+                "cannot read scene file '{}': {e}; check the path and that the file is \
+                 readable UTF-8 JSON",
+                path.display()
+            ),
+            e,
+        )
+        .with_origin(&origin)
+    })?;
+    let base_dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    parse_scene(&json, &origin, &base_dir)
+}
+
+/// Parses and validates scene JSON. `origin` labels errors (usually the file
+/// name); `base_dir` is the folder relative paths are resolved against.
+pub fn parse_scene(json: &str, origin: &str, base_dir: &Path) -> Result<LoadedScene, SceneError> {
+    let source_hash = fnv1a64_hex(json.as_bytes());
+    let mut de = serde_json::Deserializer::from_str(json);
+    let scene: Scene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = json_path(e.path());
+        let inner = e.into_inner();
+        SceneError::parse(path, parse_message(&inner)).with_origin(origin)
+    })?;
+    de.end()
+        .map_err(|e| SceneError::parse("$", parse_message(&e)).with_origin(origin))?;
+    validate::validate(&scene, base_dir).map_err(|e| e.with_origin(origin))?;
+    Ok(LoadedScene {
+        scene,
+        base_dir: base_dir.to_path_buf(),
+        source_hash,
+        origin: origin.to_string(),
+    })
+}
+
+fn parse_message(e: &serde_json::Error) -> String {
+    use serde_json::error::Category;
+    let hint = match e.classify() {
+        Category::Syntax => "the file is not valid JSON",
+        Category::Eof => "the JSON ends too early (unclosed bracket or brace?)",
+        Category::Data => "fix the value or field name (see docs/scenes.md)",
+        Category::Io => "the input could not be read",
+    };
+    format!("{e}; {hint}")
+}
+
+/// Formats a serde_path_to_error path as `$.a.b[3].c`.
+fn json_path(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut s = String::from("$");
+    for seg in path.iter() {
+        match seg {
+            Segment::Seq { index } => {
+                let _ = write!(s, "[{index}]");
+            }
+            Segment::Map { key } => {
+                let _ = write!(s, ".{key}");
+            }
+            Segment::Enum { variant } => {
+                let _ = write!(s, ".{variant}");
+            }
+            Segment::Unknown => s.push_str(".?"),
+        }
+    }
+    s
+}
+
+impl Scene {
+    /// Index of the material called `name`.
+    pub fn material_index(&self, name: &str) -> Option<usize> {
+        self.materials.iter().position(|m| m.name == name)
+    }
+
+    /// The interaction between materials `a` and `b` (indices into
+    /// `materials`, either order).
+    pub fn interaction(&self, a: usize, b: usize) -> Option<&InteractionSpec> {
+        let na = &self.materials.get(a)?.name;
+        let nb = &self.materials.get(b)?.name;
+        self.interactions.iter().find(|i| {
+            let [x, y] = &i.materials;
+            (x == na && y == nb) || (x == nb && y == na)
+        })
+    }
+
+    /// Largest particle radius any group can produce, in m (`r(1+s)` for a
+    /// lattice). 0 when there are no particles.
+    pub fn max_radius(&self) -> f64 {
+        self.particles
+            .iter()
+            .filter_map(|g| group_radius_range(g).map(|(_, hi)| hi))
+            .fold(0.0, f64::max)
+    }
+
+    /// Smallest particle radius any group can produce, in m (`r(1-s)` for a
+    /// lattice). 0 when there are no particles.
+    pub fn min_radius(&self) -> f64 {
+        let m = self
+            .particles
+            .iter()
+            .filter_map(|g| group_radius_range(g).map(|(lo, _)| lo))
+            .fold(f64::INFINITY, f64::min);
+        if m.is_finite() { m } else { 0.0 }
+    }
+
+    /// Rayleigh time in s: the minimum over particle groups of
+    /// `π r_min sqrt(ρ/G) / (0.1631 ν + 0.8766)`. `None` when no group has a
+    /// known material and a particle.
+    pub fn rayleigh_time_s(&self) -> Option<f64> {
+        let mut best: Option<f64> = None;
+        for g in &self.particles {
+            let (ParticleGroupSpec::List { material, .. }
+            | ParticleGroupSpec::Lattice { material, .. }) = g;
+            let (Some(mi), Some((r_min, _))) =
+                (self.material_index(material), group_radius_range(g))
+            else {
+                continue;
+            };
+            let m = &self.materials[mi];
+            let t = rayleigh_time(r_min, m);
+            best = Some(best.map_or(t, |b: f64| b.min(t)));
+        }
+        best
+    }
+
+    /// The time step in s: `time.dt_s` if given, else
+    /// `time.rayleigh_fraction * rayleigh_time_s()`.
+    pub fn time_step_s(&self) -> Option<f64> {
+        match self.time.dt_s {
+            Some(dt) => Some(dt),
+            None => self
+                .rayleigh_time_s()
+                .map(|t| t * self.time.rayleigh_fraction),
+        }
+    }
+
+    /// Verlet skin in m: `neighbour.skin_fraction * 2 * max_radius()`.
+    pub fn skin_m(&self) -> f64 {
+        self.neighbour.skin_fraction * 2.0 * self.max_radius()
+    }
+}
+
+/// Rayleigh time of a sphere of radius `r` of material `m`.
+pub(crate) fn rayleigh_time(r: f64, m: &MaterialSpec) -> f64 {
+    std::f64::consts::PI * r * (m.density_kg_m3 / m.shear_modulus_pa).sqrt()
+        / (0.1631 * m.poisson_ratio + 0.8766)
+}
+
+/// (min, max) radius of a group; `None` for an empty list.
+pub(crate) fn group_radius_range(g: &ParticleGroupSpec) -> Option<(f64, f64)> {
+    match g {
+        ParticleGroupSpec::List { particles, .. } => {
+            if particles.is_empty() {
+                return None;
+            }
+            let lo = particles
+                .iter()
+                .map(|p| p.radius_m)
+                .fold(f64::INFINITY, f64::min);
+            let hi = particles.iter().map(|p| p.radius_m).fold(0.0, f64::max);
+            Some((lo, hi))
+        }
+        ParticleGroupSpec::Lattice {
+            radius_m,
+            radius_spread,
+            ..
+        } => Some((
+            radius_m * (1.0 - radius_spread),
+            radius_m * (1.0 + radius_spread),
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,313 @@
+//! The scene file format: plain data types that mirror the JSON one to one.
+//!
+//! Every struct rejects unknown fields; enums are externally tagged with
+//! snake_case names (`{"box": {...}}`, `"constant_torque"`). All quantities
+//! are SI; the unit is part of the field name (`_m`, `_s`, `_kg_m3`, ...).
+//! `docs/scenes.md` documents every field, its default and its valid range.
+
+use serde::{Deserialize, Serialize};
+
+/// Default gravity: 9.81 m/s² downwards (z is up).
+pub(crate) fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+/// Default fraction of the Rayleigh time used as time step.
+pub(crate) fn default_rayleigh_fraction() -> f64 {
+    0.25
+}
+
+/// Default STL scale factor.
+pub(crate) fn one() -> f64 {
+    1.0
+}
+
+/// Default lattice seed.
+pub(crate) fn default_seed() -> u64 {
+    1
+}
+
+/// Default lattice jitter (fraction of the largest radius).
+pub(crate) fn default_jitter() -> f64 {
+    0.1
+}
+
+/// Default Verlet skin as a fraction of the largest particle diameter.
+pub(crate) fn default_skin_fraction() -> f64 {
+    0.2
+}
+
+/// Default maximum number of neighbours stored per particle.
+pub(crate) fn default_max_neighbours() -> u32 {
+    32
+}
+
+/// A complete scene: materials, walls, particles and run control.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Name of the scene (required, non-empty).
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Gravitational acceleration in m/s²; z is up.
+    #[serde(default = "default_gravity")]
+    pub gravity_m_s2: [f64; 3],
+    /// Materials, referenced by name.
+    pub materials: Vec<MaterialSpec>,
+    /// Contact parameters per unordered pair of materials.
+    #[serde(default)]
+    pub interactions: Vec<InteractionSpec>,
+    /// Rolling resistance model.
+    #[serde(default)]
+    pub rolling_model: RollingModel,
+    /// Simulation box; particles must start inside it.
+    pub domain: BoxRegion,
+    /// Duration, output interval and time step.
+    pub time: TimeSpec,
+    /// Infinite planes (walls).
+    #[serde(default)]
+    pub planes: Vec<PlaneSpec>,
+    /// Triangle meshes (walls), optionally moving.
+    #[serde(default)]
+    pub meshes: Vec<MeshSpec>,
+    /// Particle groups, generated in order.
+    pub particles: Vec<ParticleGroupSpec>,
+    /// Neighbour list settings.
+    #[serde(default)]
+    pub neighbour: NeighbourSpec,
+}
+
+/// An elastic material.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    /// Unique, non-empty name.
+    pub name: String,
+    /// Density in kg/m³, > 0.
+    pub density_kg_m3: f64,
+    /// Shear modulus in Pa, > 0.
+    pub shear_modulus_pa: f64,
+    /// Poisson's ratio, in (-1, 0.5).
+    pub poisson_ratio: f64,
+}
+
+/// Contact parameters between two materials (unordered pair).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InteractionSpec {
+    /// The two material names (may be equal).
+    pub materials: [String; 2],
+    /// Coefficient of restitution, in (0, 1].
+    pub restitution: f64,
+    /// Coulomb (sliding) friction coefficient, >= 0.
+    pub static_friction: f64,
+    /// Rolling friction coefficient, >= 0 (dimensionless).
+    #[serde(default)]
+    pub rolling_friction: f64,
+}
+
+/// Rolling resistance model.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RollingModel {
+    /// Constant directional torque (model A of Ai et al. 2011).
+    #[default]
+    ConstantTorque,
+    /// Elastic-plastic spring-dashpot (model C of Ai et al. 2011).
+    Epsd,
+}
+
+/// Axis-aligned box given by two corners, in m.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BoxRegion {
+    /// Lower corner in m.
+    pub min_m: [f64; 3],
+    /// Upper corner in m; > `min_m` on every axis.
+    pub max_m: [f64; 3],
+}
+
+/// Run control.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// Simulated time in s, > 0.
+    pub duration_s: f64,
+    /// Time between outputs in s, in (0, duration_s].
+    pub output_interval_s: f64,
+    /// Fixed time step in s; `None` means `rayleigh_fraction` × Rayleigh time.
+    #[serde(default)]
+    pub dt_s: Option<f64>,
+    /// Fraction of the Rayleigh time used when `dt_s` is absent, in (0, 1].
+    #[serde(default = "default_rayleigh_fraction")]
+    pub rayleigh_fraction: f64,
+}
+
+/// An infinite plane wall. Particles interact with it on both sides.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneSpec {
+    /// Unique wall name (shared namespace with meshes).
+    pub name: String,
+    /// A point of the plane, in m.
+    pub point_m: [f64; 3],
+    /// Normal direction (any non-zero length; the engine normalises it).
+    pub normal: [f64; 3],
+    /// Material name.
+    pub material: String,
+}
+
+/// A triangle-mesh wall.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSpec {
+    /// Unique wall name (shared namespace with planes).
+    pub name: String,
+    /// Material name.
+    pub material: String,
+    /// Shape, in the mesh frame (which coincides with the world frame at t = 0).
+    pub geometry: GeometrySpec,
+    /// Prescribed motion of the mesh frame.
+    #[serde(default)]
+    pub motion: MotionSpec,
+    /// Point in the mesh frame (it moves with the mesh) about which the
+    /// contact torque is reported; `None` means the frame origin.
+    #[serde(default)]
+    pub torque_reference_m: Option<[f64; 3]>,
+}
+
+/// Mesh shape.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum GeometrySpec {
+    /// Axis-aligned box surface: 6 faces (5 with `open_top`), 2 triangles each.
+    Box {
+        /// Centre in m.
+        center_m: [f64; 3],
+        /// Edge lengths in m, > 0.
+        size_m: [f64; 3],
+        /// Leave out the +z face.
+        #[serde(default)]
+        open_top: bool,
+    },
+    /// One rectangle (2 triangles).
+    Plate {
+        /// Centre in m.
+        center_m: [f64; 3],
+        /// Side lengths in m, > 0 (see docs for the in-plane axes).
+        size_m: [f64; 2],
+        /// Normal direction, non-zero.
+        normal: [f64; 3],
+    },
+    /// ASCII or binary STL file.
+    Stl {
+        /// Path, relative to the scene file's folder (or absolute).
+        path: String,
+        /// Factor applied to the coordinates to get metres, > 0.
+        #[serde(default = "one")]
+        scale: f64,
+    },
+    /// Explicit triangles.
+    Triangles {
+        /// Vertex positions in m.
+        vertices_m: Vec<[f64; 3]>,
+        /// Vertex indices, three per triangle.
+        indices: Vec<[u32; 3]>,
+    },
+}
+
+/// Prescribed mesh motion.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum MotionSpec {
+    /// The mesh does not move.
+    #[default]
+    Fixed,
+    /// Constant velocity between `start_s` and `end_s`, at rest otherwise.
+    Linear {
+        /// Velocity in m/s.
+        velocity_m_s: [f64; 3],
+        /// Time the motion starts, in s, >= 0.
+        #[serde(default)]
+        start_s: f64,
+        /// Time the motion stops, in s, > `start_s`; `None`: never stops.
+        #[serde(default)]
+        end_s: Option<f64>,
+    },
+}
+
+/// A group of particles.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ParticleGroupSpec {
+    /// Explicitly listed particles.
+    List {
+        /// Material name.
+        material: String,
+        /// The particles.
+        particles: Vec<ParticleSpec>,
+    },
+    /// Spheres on a jittered cubic lattice inside a region.
+    Lattice {
+        /// Material name.
+        material: String,
+        /// Region the spheres lie fully inside.
+        region: BoxRegion,
+        /// Mean radius in m, > 0.
+        radius_m: f64,
+        /// Relative half-width of the uniform radius distribution, in [0, 1).
+        #[serde(default)]
+        radius_spread: f64,
+        /// Maximum number of spheres; `None` fills the region.
+        #[serde(default)]
+        count: Option<u64>,
+        /// Random seed.
+        #[serde(default = "default_seed")]
+        seed: u64,
+        /// Lattice jitter as a fraction of the largest radius, in [0, 0.5].
+        #[serde(default = "default_jitter")]
+        jitter: f64,
+        /// Initial velocity of every sphere, m/s.
+        #[serde(default)]
+        velocity_m_s: [f64; 3],
+    },
+}
+
+/// One explicitly placed particle.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpec {
+    /// Centre in m; inside the domain.
+    pub position_m: [f64; 3],
+    /// Radius in m, > 0.
+    pub radius_m: f64,
+    /// Velocity in m/s.
+    #[serde(default)]
+    pub velocity_m_s: [f64; 3],
+    /// Angular velocity in rad/s.
+    #[serde(default)]
+    pub angular_velocity_rad_s: [f64; 3],
+}
+
+/// Neighbour-list settings.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct NeighbourSpec {
+    /// Verlet skin = `skin_fraction` × largest particle diameter; in (0, 2].
+    #[serde(default = "default_skin_fraction")]
+    pub skin_fraction: f64,
+    /// Neighbours stored per particle, in [4, 128].
+    #[serde(default = "default_max_neighbours")]
+    pub max_neighbours: u32,
+}
+
+impl Default for NeighbourSpec {
+    fn default() -> Self {
+        Self {
+            skin_fraction: default_skin_fraction(),
+            max_neighbours: default_max_neighbours(),
+        }
+    }
+}

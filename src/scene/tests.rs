@@ -1,0 +1,659 @@
+use super::*;
+use serde_json::{Value, json};
+
+fn base() -> Value {
+    json!({
+        "name": "mini",
+        "materials": [
+            {"name": "ore", "density_kg_m3": 3000, "shear_modulus_pa": 1e7, "poisson_ratio": 0.25},
+            {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}
+        ],
+        "interactions": [
+            {"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.5},
+            {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}
+        ],
+        "domain": {"min_m": [0, 0, 0], "max_m": [1, 1, 1]},
+        "time": {"duration_s": 1, "output_interval_s": 0.1},
+        "planes": [{"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"}],
+        "particles": [
+            {"list": {"material": "ore", "particles": [{"position_m": [0.5, 0.5, 0.5], "radius_m": 0.01}]}}
+        ]
+    })
+}
+
+fn parse(v: &Value) -> Result<LoadedScene, SceneError> {
+    parse_scene(
+        &v.to_string(),
+        "test.json",
+        Path::new("/nonexistent_scene_dir"),
+    )
+}
+
+/// Sets (Some) or removes (None) the value at a JSON pointer; `-` appends.
+fn edit(v: &mut Value, pointer: &str, value: Option<Value>) {
+    let (parent, last) = pointer.rsplit_once('/').unwrap();
+    let p = v
+        .pointer_mut(parent)
+        .unwrap_or_else(|| panic!("no {parent}"));
+    match (p, value) {
+        (Value::Object(m), Some(x)) => {
+            m.insert(last.to_string(), x);
+        }
+        (Value::Object(m), None) => {
+            m.remove(last).unwrap();
+        }
+        (Value::Array(a), Some(x)) if last == "-" => a.push(x),
+        (Value::Array(a), Some(x)) => a[last.parse::<usize>().unwrap()] = x,
+        (Value::Array(a), None) => {
+            a.remove(last.parse::<usize>().unwrap());
+        }
+        _ => panic!("bad edit {pointer}"),
+    }
+}
+
+fn lattice() -> Value {
+    json!({"lattice": {"material": "ore", "region": {"min_m": [0, 0, 0], "max_m": [1, 1, 0.5]}, "radius_m": 0.05}})
+}
+
+fn mesh(geometry: Value) -> Value {
+    json!({"name": "m", "material": "steel", "geometry": geometry})
+}
+
+#[test]
+fn good_minimal_scene_and_defaults() {
+    let l = parse(&base()).unwrap();
+    let s = &l.scene;
+    assert_eq!(l.origin, "test.json");
+    assert_eq!(l.source_hash.len(), 16);
+    assert_eq!(l.source_hash, fnv1a64_hex(base().to_string().as_bytes()));
+    assert_eq!(s.description, "");
+    assert_eq!(s.gravity_m_s2, [0.0, 0.0, -9.81]);
+    assert_eq!(s.rolling_model, RollingModel::ConstantTorque);
+    assert_eq!(s.time.dt_s, None);
+    assert_eq!(s.time.rayleigh_fraction, 0.25);
+    assert_eq!(
+        s.neighbour,
+        NeighbourSpec {
+            skin_fraction: 0.2,
+            max_neighbours: 32
+        }
+    );
+    assert_eq!(s.interactions[0].rolling_friction, 0.0);
+    let ParticleGroupSpec::List { particles, .. } = &s.particles[0] else {
+        panic!()
+    };
+    assert_eq!(particles[0].velocity_m_s, [0.0; 3]);
+    assert_eq!(particles[0].angular_velocity_rad_s, [0.0; 3]);
+    assert!(s.meshes.is_empty());
+    // Helpers.
+    assert_eq!(s.material_index("steel"), Some(1));
+    assert_eq!(s.material_index("rock"), None);
+    assert_eq!(s.interaction(1, 0).unwrap().static_friction, 0.4);
+    assert_eq!(s.interaction(0, 1).unwrap().static_friction, 0.4);
+    assert!(s.interaction(1, 1).is_none());
+    assert!(s.interaction(0, 7).is_none());
+    assert_eq!((s.min_radius(), s.max_radius()), (0.01, 0.01));
+    let tr = std::f64::consts::PI * 0.01 * (3000.0f64 / 1e7).sqrt() / (0.1631 * 0.25 + 0.8766);
+    assert!((s.rayleigh_time_s().unwrap() - tr).abs() < 1e-15);
+    assert!((s.time_step_s().unwrap() - 0.25 * tr).abs() < 1e-15);
+    assert!((s.skin_m() - 0.2 * 0.02).abs() < 1e-15);
+    // Serialising and parsing again gives the same scene.
+    let again = parse_scene(&serde_json::to_string(s).unwrap(), "again", Path::new(".")).unwrap();
+    assert_eq!(&again.scene, s);
+}
+
+#[test]
+fn mesh_and_lattice_defaults() {
+    let mut v = base();
+    edit(&mut v, "/particles/-", Some(lattice()));
+    edit(
+        &mut v,
+        "/meshes",
+        Some(json!([mesh(
+            json!({"box": {"center_m": [0.5, 0.5, 0.5], "size_m": [1, 1, 1]}})
+        )])),
+    );
+    let s = parse(&v).unwrap().scene;
+    let ParticleGroupSpec::Lattice {
+        radius_spread,
+        count,
+        seed,
+        jitter,
+        velocity_m_s,
+        ..
+    } = &s.particles[1]
+    else {
+        panic!()
+    };
+    assert_eq!(
+        (*radius_spread, *count, *seed, *jitter, *velocity_m_s),
+        (0.0, None, 1, 0.1, [0.0; 3])
+    );
+    assert_eq!(s.meshes[0].motion, MotionSpec::Fixed);
+    assert_eq!(s.meshes[0].torque_reference_m, None);
+    assert!(matches!(
+        s.meshes[0].geometry,
+        GeometrySpec::Box {
+            open_top: false,
+            ..
+        }
+    ));
+    let stl: GeometrySpec = serde_json::from_value(json!({"stl": {"path": "a.stl"}})).unwrap();
+    assert_eq!(
+        stl,
+        GeometrySpec::Stl {
+            path: "a.stl".into(),
+            scale: 1.0
+        }
+    );
+    let lin: MotionSpec =
+        serde_json::from_value(json!({"linear": {"velocity_m_s": [1, 0, 0]}})).unwrap();
+    assert_eq!(
+        lin,
+        MotionSpec::Linear {
+            velocity_m_s: [1.0, 0.0, 0.0],
+            start_s: 0.0,
+            end_s: None
+        }
+    );
+    let epsd: RollingModel = serde_json::from_value(json!("epsd")).unwrap();
+    assert_eq!(epsd, RollingModel::Epsd);
+}
+
+#[test]
+fn bad_scenes() {
+    type Edit = (&'static str, Option<Value>);
+    let cases: Vec<(Vec<Edit>, &str, &str)> = vec![
+        // Parse errors: path from serde_path_to_error, message from serde.
+        (
+            vec![("/materials/0/colour", Some(json!("red")))],
+            "$.materials[0].colour",
+            "unknown field `colour`",
+        ),
+        (
+            vec![("/time/duration_s", Some(json!("long")))],
+            "$.time.duration_s",
+            "invalid type: string",
+        ),
+        (
+            vec![("/time/output_interval_s", None)],
+            "$.time",
+            "missing field `output_interval_s`",
+        ),
+        (vec![("/name", None)], "$", "missing field `name`"),
+        (
+            vec![("/rolling_model", Some(json!("viscous")))],
+            "$.rolling_model",
+            "unknown variant `viscous`",
+        ),
+        (
+            vec![("/meshes", Some(json!([mesh(json!({"sphere": {"r": 1}}))])))],
+            "$.meshes[0].geometry",
+            "unknown variant `sphere`",
+        ),
+        (
+            vec![("/particles/0/list/particles/0/radius", Some(json!(1)))],
+            "$.particles[0].list.particles[0].radius",
+            "unknown field `radius`",
+        ),
+        (
+            vec![(
+                "/meshes",
+                Some(json!([mesh(
+                    json!({"box": {"center_m": [0, 0, 0], "size_m": [1, 1, 1], "open": true}})
+                )])),
+            )],
+            "$.meshes[0].geometry.box.open",
+            "unknown field `open`",
+        ),
+        (
+            vec![("/neighbour", Some(json!({"max_neighbours": -3})))],
+            "$.neighbour.max_neighbours",
+            "invalid value",
+        ),
+        // Names.
+        (
+            vec![("/name", Some(json!("  ")))],
+            "$.name",
+            "must not be empty",
+        ),
+        (
+            vec![("/materials/1/name", Some(json!("ore")))],
+            "$.materials[1].name",
+            "already used by $.materials[0]",
+        ),
+        (
+            vec![("/materials/0/name", Some(json!("")))],
+            "$.materials[0].name",
+            "must not be empty",
+        ),
+        (
+            vec![("/materials", Some(json!([])))],
+            "$.materials",
+            "at least one material",
+        ),
+        // Materials.
+        (
+            vec![("/materials/1/poisson_ratio", Some(json!(0.5)))],
+            "$.materials[1].poisson_ratio",
+            "below 0.5 (0.5 is incompressible",
+        ),
+        (
+            vec![("/materials/1/poisson_ratio", Some(json!(-1.0)))],
+            "$.materials[1].poisson_ratio",
+            "above -1",
+        ),
+        (
+            vec![("/materials/0/density_kg_m3", Some(json!(0)))],
+            "$.materials[0].density_kg_m3",
+            "> 0",
+        ),
+        (
+            vec![("/materials/0/shear_modulus_pa", Some(json!(-5)))],
+            "$.materials[0].shear_modulus_pa",
+            "> 0",
+        ),
+        // Interactions.
+        (
+            vec![("/interactions/0/restitution", Some(json!(0)))],
+            "$.interactions[0].restitution",
+            "(0, 1]",
+        ),
+        (
+            vec![("/interactions/0/restitution", Some(json!(1.01)))],
+            "$.interactions[0].restitution",
+            "(0, 1]",
+        ),
+        (
+            vec![("/interactions/1/static_friction", Some(json!(-0.1)))],
+            "$.interactions[1].static_friction",
+            ">= 0",
+        ),
+        (
+            vec![("/interactions/1/rolling_friction", Some(json!(-0.1)))],
+            "$.interactions[1].rolling_friction",
+            ">= 0",
+        ),
+        (
+            vec![("/interactions/0/materials/1", Some(json!("rock")))],
+            "$.interactions[0].materials[1]",
+            "unknown material 'rock'",
+        ),
+        (
+            vec![(
+                "/interactions/-",
+                Some(
+                    json!({"materials": ["steel", "ore"], "restitution": 0.5, "static_friction": 0.1}),
+                ),
+            )],
+            "$.interactions[2].materials",
+            "duplicate interaction",
+        ),
+        (
+            vec![("/interactions/1", None)],
+            "$.interactions",
+            "no interaction for the materials 'ore' and 'steel'",
+        ),
+        (
+            vec![("/interactions/0", None)],
+            "$.interactions",
+            "add an entry {\"materials\": [\"ore\", \"ore\"]",
+        ),
+        // Domain and time.
+        (
+            vec![("/domain/max_m/2", Some(json!(-1)))],
+            "$.domain.max_m[2]",
+            "greater than min_m",
+        ),
+        (
+            vec![("/time/duration_s", Some(json!(0)))],
+            "$.time.duration_s",
+            "> 0",
+        ),
+        (
+            vec![("/time/output_interval_s", Some(json!(2)))],
+            "$.time.output_interval_s",
+            "must not exceed duration_s",
+        ),
+        (vec![("/time/dt_s", Some(json!(0)))], "$.time.dt_s", "> 0"),
+        (
+            vec![("/time/rayleigh_fraction", Some(json!(1.5)))],
+            "$.time.rayleigh_fraction",
+            "(0, 1]",
+        ),
+        // Walls.
+        (
+            vec![("/planes/0/normal", Some(json!([0, 0, 0])))],
+            "$.planes[0].normal",
+            "must not be zero",
+        ),
+        (
+            vec![("/planes/0/material", Some(json!("glass")))],
+            "$.planes[0].material",
+            "unknown material 'glass'",
+        ),
+        (
+            vec![(
+                "/meshes",
+                Some(
+                    json!([{"name": "floor", "material": "steel", "geometry": {"plate": {"center_m": [0, 0, 0], "size_m": [1, 1], "normal": [0, 0, 1]}}}]),
+                ),
+            )],
+            "$.meshes[0].name",
+            "share one namespace",
+        ),
+        (
+            vec![(
+                "/meshes",
+                Some(json!([mesh(json!({"stl": {"path": "bucket.stl"}}))])),
+            )],
+            "$.meshes[0].geometry.stl.path",
+            "cannot read STL file '/nonexistent_scene_dir/bucket.stl'",
+        ),
+        (
+            vec![(
+                "/meshes",
+                Some(json!([mesh(
+                    json!({"stl": {"path": "bucket.stl", "scale": 0}})
+                )])),
+            )],
+            "$.meshes[0].geometry.stl.scale",
+            "> 0",
+        ),
+        (
+            vec![(
+                "/meshes",
+                Some(json!([mesh(
+                    json!({"box": {"center_m": [0, 0, 0], "size_m": [1, 0, 1]}})
+                )])),
+            )],
+            "$.meshes[0].geometry.box.size_m[1]",
+            "> 0",
+        ),
+        (
+            vec![(
+                "/meshes",
+                Some(json!([mesh(
+                    json!({"plate": {"center_m": [0, 0, 0], "size_m": [1, 1], "normal": [0, 0, 0]}})
+                )])),
+            )],
+            "$.meshes[0].geometry.plate.normal",
+            "must not be zero",
+        ),
+        (
+            vec![(
+                "/meshes",
+                Some(json!([mesh(
+                    json!({"triangles": {"vertices_m": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "indices": [[0, 1, 3]]}})
+                )])),
+            )],
+            "$.meshes[0].geometry.triangles.indices[0][2]",
+            "out of range",
+        ),
+        (
+            vec![(
+                "/meshes",
+                Some(json!([{"name": "m", "material": "steel",
+                    "geometry": {"box": {"center_m": [0, 0, 0], "size_m": [1, 1, 1]}},
+                    "motion": {"linear": {"velocity_m_s": [1, 0, 0], "start_s": 0.5, "end_s": 0.5}}}])),
+            )],
+            "$.meshes[0].motion.linear.end_s",
+            "greater than start_s",
+        ),
+        // Particles.
+        (
+            vec![("/particles", Some(json!([])))],
+            "$.particles",
+            "at least one particle group",
+        ),
+        (
+            vec![("/particles/0/list/particles", Some(json!([])))],
+            "$.particles",
+            "no particles",
+        ),
+        (
+            vec![("/particles/0/list/material", Some(json!("rock")))],
+            "$.particles[0].list.material",
+            "unknown material",
+        ),
+        (
+            vec![("/particles/0/list/particles/0/radius_m", Some(json!(0)))],
+            "$.particles[0].list.particles[0].radius_m",
+            "> 0",
+        ),
+        (
+            vec![(
+                "/particles/0/list/particles/0/position_m/0",
+                Some(json!(1.5)),
+            )],
+            "$.particles[0].list.particles[0].position_m[0]",
+            "inside the domain",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                ("/particles/1/lattice/region/max_m/2", Some(json!(2))),
+            ],
+            "$.particles[1].lattice.region",
+            "inside the domain",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                ("/particles/1/lattice/radius_m", Some(json!(0.3))),
+            ],
+            "$.particles[1].lattice.region",
+            "too small for the radius",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                ("/particles/1/lattice/region/min_m/0", Some(json!(1))),
+            ],
+            "$.particles[1].lattice.region.max_m[0]",
+            "greater than min_m",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                ("/particles/1/lattice/radius_spread", Some(json!(1))),
+            ],
+            "$.particles[1].lattice.radius_spread",
+            "[0, 1)",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                ("/particles/1/lattice/jitter", Some(json!(0.6))),
+            ],
+            "$.particles[1].lattice.jitter",
+            "[0, 0.5]",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                ("/particles/1/lattice/count", Some(json!(0))),
+            ],
+            "$.particles[1].lattice.count",
+            "at least 1",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                ("/particles/1/lattice/material", Some(json!("steel"))),
+            ],
+            "$.interactions",
+            "'steel' and 'steel'",
+        ),
+        // Neighbour list.
+        (
+            vec![("/neighbour", Some(json!({"skin_fraction": 0})))],
+            "$.neighbour.skin_fraction",
+            "(0, 2]",
+        ),
+        (
+            vec![("/neighbour", Some(json!({"skin_fraction": 2.5})))],
+            "$.neighbour.skin_fraction",
+            "(0, 2]",
+        ),
+        (
+            vec![("/neighbour", Some(json!({"max_neighbours": 3})))],
+            "$.neighbour.max_neighbours",
+            "[4, 128]",
+        ),
+        (
+            vec![("/neighbour", Some(json!({"max_neighbours": 129})))],
+            "$.neighbour.max_neighbours",
+            "[4, 128]",
+        ),
+    ];
+    assert!(cases.len() >= 15);
+    let mut failures = Vec::new();
+    for (edits, path, fragment) in cases {
+        let mut v = base();
+        for (pointer, value) in edits.iter().cloned() {
+            edit(&mut v, pointer, value);
+        }
+        match parse(&v) {
+            Ok(_) => failures.push(format!("accepted a bad scene ({edits:?})")),
+            Err(e) => {
+                let shown = e.to_string();
+                if e.path != path
+                    || !e.message.contains(fragment)
+                    || e.origin != "test.json"
+                    || !shown.starts_with(&format!("test.json: {path}: "))
+                {
+                    failures.push(format!(
+                        "{edits:?}: expected {path} / '{fragment}', got: {shown}"
+                    ));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn syntax_errors() {
+    let e = parse_scene("{\"name\": \"x\",", "s.json", Path::new(".")).unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::Parse);
+    assert!(e.message.contains("EOF"), "{e}");
+    let text = format!("{} 3", base());
+    let e = parse_scene(&text, "s.json", Path::new(".")).unwrap_err();
+    assert_eq!(e.path, "$");
+    assert!(e.message.contains("trailing characters"), "{e}");
+    let e = parse_scene("{\"name\": 1e999}", "s.json", Path::new(".")).unwrap_err();
+    assert!(e.message.contains("line 1"), "{e}");
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("scoop_scene_{tag}_{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn load_scene_files() {
+    let dir = temp_dir("load");
+    // Missing file: error names it.
+    let missing = dir.join("nope.json");
+    let e = load_scene(&missing).unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::Io);
+    assert!(
+        e.to_string().contains(&missing.display().to_string()),
+        "{e}"
+    );
+    assert!(std::error::Error::source(&e).is_some());
+    // STL paths resolve against the scene file's folder.
+    let cube = build_mesh(
+        &GeometrySpec::Box {
+            center_m: [0.5; 3],
+            size_m: [1.0; 3],
+            open_top: true,
+        },
+        Path::new("."),
+        "$",
+    )
+    .unwrap();
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::write(
+        dir.join("meshes/tub.stl"),
+        write_stl_ascii("tub", &cube.vertices, &cube.triangles),
+    )
+    .unwrap();
+    let mut v = base();
+    edit(
+        &mut v,
+        "/meshes",
+        Some(json!([mesh(
+            json!({"stl": {"path": "meshes/tub.stl", "scale": 0.5}})
+        )])),
+    );
+    std::fs::write(dir.join("scene.json"), v.to_string()).unwrap();
+    let l = load_scene(&dir.join("scene.json")).unwrap();
+    assert_eq!(l.base_dir, dir);
+    let meshes = l.build_meshes().unwrap();
+    assert_eq!(meshes[0].triangles.len(), 10);
+    assert_eq!(meshes[0].vertices.len(), 8);
+    assert_eq!(meshes[0].bounds().unwrap(), ([0.0; 3], [0.5; 3]));
+    assert_eq!(l.generate_particles().unwrap().len(), 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bed_scene() {
+    let path = Path::new(file!())
+        .parent()
+        .unwrap()
+        .join("../../scenes/bed.json");
+    let l = load_scene(&path).unwrap();
+    let s = &l.scene;
+    assert_eq!(s.material_index("ore"), Some(0));
+    assert_eq!(s.rolling_model, RollingModel::ConstantTorque);
+    assert_eq!(s.time.dt_s, None);
+    let meshes = l.build_meshes().unwrap();
+    assert_eq!(meshes[0].triangles.len(), 10);
+    assert_eq!(
+        meshes[0].bounds().unwrap(),
+        (s.domain.min_m, s.domain.max_m)
+    );
+    let ps = l.generate_particles().unwrap();
+    // count = 8000 is a cap; the region holds 16 x 16 x 21 sites (as bed.json's description says).
+    assert_eq!(ps.len(), 5376);
+    for p in &ps {
+        assert!(p.radius >= 0.003 * 0.95 && p.radius <= 0.003 * 1.05);
+        for a in 0..3 {
+            assert!(p.position[a] - p.radius > s.domain.min_m[a]);
+            assert!(p.position[a] + p.radius < s.domain.max_m[a]);
+        }
+    }
+    let dt = s.time_step_s().unwrap();
+    assert!(dt > 1e-6 && dt < 1e-4, "{dt}");
+}
+
+#[test]
+fn docs_examples_parse() {
+    let root = Path::new(file!()).parent().unwrap().join("../..");
+    let md = std::fs::read_to_string(root.join("docs/scenes.md")).unwrap();
+    let blocks: Vec<&str> = md
+        .split("```json\n")
+        .skip(1)
+        .map(|b| b.split("```").next().unwrap())
+        .collect();
+    assert_eq!(blocks.len(), 2);
+    let dir = root.join("scenes");
+    let scenes: Vec<Scene> = blocks
+        .iter()
+        .map(|b| parse_scene(b, "docs/scenes.md", &dir).unwrap().scene)
+        .collect();
+    // The first example is scenes/bed.json.
+    assert_eq!(scenes[0], load_scene(&dir.join("bed.json")).unwrap().scene);
+    let ps = generate_particles(&scenes[1]).unwrap();
+    assert_eq!(ps.len(), 13 * 8 * 5 + 1);
+    let meshes: Vec<TriMesh> = scenes[1]
+        .meshes
+        .iter()
+        .map(|m| build_mesh(&m.geometry, &dir, "$").unwrap())
+        .collect();
+    assert_eq!(meshes.iter().map(|m| m.triangles.len()).sum::<usize>(), 4);
+}

@@ -1,0 +1,171 @@
+//! From a validated scene to the engine's input: material tables, particles,
+//! walls with their motion, the time step (checked) and the run's length.
+
+use crate::engine::{
+    Fixed, Linear, MeshWall, Particle, PlaneWall, RigidPose, RollingModel, WorldSetup,
+};
+use crate::error::ScoopError;
+use crate::physics::material::pair_table;
+use crate::physics::timestep::{StepCheck, check_time_step};
+use crate::physics::{Interaction, Material};
+use crate::scene::{LoadedScene, MotionSpec, ParticleGroupSpec};
+use glam::DVec3;
+
+/// A scene made ready to run.
+pub struct Prepared {
+    pub setup: WorldSetup,
+    pub dt: f64,
+    /// total steps of the scene's duration
+    pub steps: u64,
+    /// steps per output interval
+    pub output_steps: u64,
+}
+
+fn v(a: [f64; 3]) -> DVec3 {
+    DVec3::from_array(a)
+}
+
+/// The fastest impact to expect: particles' initial speeds, a fall through
+/// the domain's height under gravity, and the meshes' speeds.
+fn impact_speed(loaded: &LoadedScene, particles: &[Particle]) -> f64 {
+    let s = &loaded.scene;
+    let height = v(s.domain.max_m) - v(s.domain.min_m);
+    let g = v(s.gravity_m_s2).length();
+    let fall = (2.0 * g * height.length()).sqrt();
+    let p = particles
+        .iter()
+        .map(|p| p.velocity.length())
+        .fold(0.0, f64::max);
+    let m = s
+        .meshes
+        .iter()
+        .map(|m| match &m.motion {
+            MotionSpec::Fixed => 0.0,
+            MotionSpec::Linear { velocity_m_s, .. } => v(*velocity_m_s).length(),
+        })
+        .fold(0.0, f64::max);
+    fall + p + m
+}
+
+pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
+    let s = &loaded.scene;
+    let materials: Vec<Material> = s
+        .materials
+        .iter()
+        .map(|m| Material {
+            density: m.density_kg_m3,
+            shear_modulus: m.shear_modulus_pa,
+            poisson_ratio: m.poisson_ratio,
+        })
+        .collect();
+    let pairs = pair_table(&materials, |a, b| {
+        s.interaction(a, b).map(|i| Interaction {
+            restitution: i.restitution,
+            static_friction: i.static_friction,
+            rolling_friction: i.rolling_friction,
+        })
+    });
+    let particles: Vec<Particle> = loaded
+        .generate_particles()?
+        .iter()
+        .map(|p| Particle {
+            position: v(p.position),
+            velocity: v(p.velocity),
+            angular_velocity: v(p.angular_velocity),
+            radius: p.radius,
+            material: p.material,
+        })
+        .collect();
+    let material = |name: &str| s.material_index(name).map(|i| i as u32).unwrap_or(0);
+    let planes = s
+        .planes
+        .iter()
+        .map(|p| PlaneWall {
+            point: v(p.point_m),
+            normal: v(p.normal).normalize(),
+            material: material(&p.material),
+        })
+        .collect();
+    let built = loaded.build_meshes()?;
+    let meshes = s
+        .meshes
+        .iter()
+        .zip(built)
+        .map(|(spec, mesh)| MeshWall {
+            name: spec.name.clone(),
+            material: material(&spec.material),
+            vertices: mesh.vertices.iter().map(|&p| v(p)).collect(),
+            triangles: mesh.triangles,
+            torque_reference: spec.torque_reference_m.map(v).unwrap_or(DVec3::ZERO),
+            motion: match &spec.motion {
+                MotionSpec::Fixed => Box::new(Fixed(RigidPose::IDENTITY)),
+                MotionSpec::Linear {
+                    velocity_m_s,
+                    start_s,
+                    end_s,
+                } => Box::new(Linear {
+                    origin: DVec3::ZERO,
+                    velocity: v(*velocity_m_s),
+                    start: *start_s,
+                    end: end_s.unwrap_or(f64::INFINITY),
+                }),
+            },
+        })
+        .collect();
+
+    let dt = s
+        .time_step_s()
+        .ok_or_else(|| ScoopError::Invalid("the scene has no particles".into()))?;
+    let mut smallest: Vec<(usize, f64)> = Vec::new();
+    for g in &s.particles {
+        let (ParticleGroupSpec::List { material: m, .. }
+        | ParticleGroupSpec::Lattice { material: m, .. }) = g;
+        if let Some(mi) = s.material_index(m) {
+            let r = particles
+                .iter()
+                .filter(|p| p.material as usize == mi)
+                .map(|p| p.radius)
+                .fold(f64::INFINITY, f64::min);
+            if r.is_finite() {
+                smallest.push((mi, r));
+            }
+        }
+    }
+    let speed = impact_speed(loaded, &particles);
+    check_time_step(
+        dt,
+        &StepCheck {
+            materials: &materials,
+            particle_materials: &smallest,
+            pairs: &pairs,
+            impact_speed: speed,
+        },
+    )?;
+
+    let steps = (s.time.duration_s / dt).ceil() as u64;
+    let output_steps = ((s.time.output_interval_s / dt).round() as u64).max(1);
+    let setup = WorldSetup {
+        materials,
+        pairs,
+        particles,
+        planes,
+        meshes,
+        gravity: v(s.gravity_m_s2),
+        dt,
+        domain_min: v(s.domain.min_m),
+        domain_max: v(s.domain.max_m),
+        skin: s.skin_m(),
+        max_neighbours: s.neighbour.max_neighbours,
+        rolling: match s.rolling_model {
+            crate::scene::RollingModel::ConstantTorque => RollingModel::ConstantTorque,
+            crate::scene::RollingModel::Epsd => RollingModel::Epsd,
+        },
+        runaway_speed: (20.0 * speed).max(10.0),
+    };
+    Ok(Prepared {
+        setup,
+        dt,
+        steps,
+        output_steps,
+    })
+}

@@ -1,0 +1,126 @@
+//! Shader checks that need no adapter: every kernel parses and validates
+//! with naga, every WGSL file is registered, and the host mirrors of the GPU
+//! structs have the WGSL layout.
+
+use scoop::gpu::shaders::{KERNELS, SHARED, compose, validate};
+use scoop::gpu::types::*;
+
+#[test]
+fn every_kernel_validates_with_naga() {
+    let mut failures = Vec::new();
+    for (name, _) in KERNELS {
+        if let Err(e) = validate(name) {
+            failures.push(e.to_string());
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn every_wgsl_file_is_registered() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders");
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "wgsl") {
+            let stem = path.file_stem().unwrap().to_str().unwrap().to_string();
+            assert!(
+                KERNELS.iter().any(|(n, _)| *n == stem),
+                "{stem}.wgsl is not in gpu::shaders::KERNELS"
+            );
+        }
+    }
+    for entry in std::fs::read_dir(format!("{dir}/shared")).unwrap() {
+        let stem = entry
+            .unwrap()
+            .path()
+            .file_stem()
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .to_string();
+        assert!(
+            SHARED.iter().any(|(n, _)| *n == stem),
+            "shared/{stem}.wgsl is not in gpu::shaders::SHARED"
+        );
+    }
+}
+
+#[test]
+fn imports_are_pasted_once() {
+    let src = compose("contact_forces").unwrap();
+    assert_eq!(src.matches("struct SimParams").count(), 1);
+    assert!(!src.contains("#import"));
+}
+
+fn check_layout<T: GpuLayout>() {
+    // The shared types are the same in every kernel; one that imports them will do.
+    let types = compose("mesh_transform").unwrap();
+    let module = naga::front::wgsl::parse_str(&types).unwrap();
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    let (handle, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(T::WGSL_NAME))
+        .unwrap_or_else(|| panic!("struct {} not found in the WGSL", T::WGSL_NAME));
+    let naga::TypeInner::Struct { members, span } = &ty.inner else {
+        panic!("{} is not a struct", T::WGSL_NAME)
+    };
+    assert_eq!(
+        *span as usize,
+        std::mem::size_of::<T>(),
+        "size of {}",
+        T::WGSL_NAME
+    );
+    assert_eq!(layouter[handle].size as usize, std::mem::size_of::<T>());
+    let rust = T::field_offsets();
+    assert_eq!(members.len(), rust.len(), "field count of {}", T::WGSL_NAME);
+    for (m, (name, offset)) in members.iter().zip(rust) {
+        assert_eq!(
+            m.name.as_deref(),
+            Some(name),
+            "field order of {}",
+            T::WGSL_NAME
+        );
+        assert_eq!(
+            m.offset as usize,
+            offset,
+            "offset of {}.{name}",
+            T::WGSL_NAME
+        );
+    }
+}
+
+#[test]
+fn host_structs_match_the_wgsl_layout() {
+    check_layout::<SimParams>();
+    check_layout::<PairParams>();
+    check_layout::<Plane>();
+    check_layout::<MeshInfo>();
+    check_layout::<MeshPose>();
+    check_layout::<Control>();
+    check_layout::<ScanParams>();
+}
+
+#[test]
+fn host_constants_match_the_wgsl() {
+    let module = naga::front::wgsl::parse_str(&compose("contact_forces").unwrap()).unwrap();
+    let value = |name: &str| -> u32 {
+        let (_, c) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("const {name}"));
+        match module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::U32(v)) => v,
+            ref e => panic!("const {name} is {e:?}"),
+        }
+    };
+    assert_eq!(value("WG"), WG);
+    assert_eq!(value("MAX_MESHES"), MAX_MESHES);
+    assert_eq!(value("MAX_WALL_CANDIDATES"), MAX_WALL_CANDIDATES);
+    assert_eq!(value("WALL_SLOTS"), WALL_SLOTS);
+    assert_eq!(value("ERR_NAN"), ERR_NAN);
+    assert_eq!(value("ERR_ESCAPED"), ERR_ESCAPED);
+    assert_eq!(value("ERR_RUNAWAY"), ERR_RUNAWAY);
+}
