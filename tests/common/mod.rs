@@ -30,13 +30,19 @@ pub const STEEL: Material = Material {
 };
 
 /// Materials 0 = ore, 1 = steel, with one interaction for every pair.
+/// Materials 0 = ore, 1 = steel, 2 = steel for side walls, with one interaction for every pair.
 pub fn materials(
     ore_ore: Interaction,
     ore_steel: Interaction,
+    ore_side: Interaction,
 ) -> (Vec<Material>, Vec<scoop::physics::ContactParams>) {
-    let m = vec![ORE, STEEL];
+    let m = vec![ORE, STEEL, STEEL];
     let pairs = pair_table(&m, |a, b| {
-        Some(if a == 0 && b == 0 { ore_ore } else { ore_steel })
+        Some(match (a, b) {
+            (0, 0) => ore_ore,
+            (0, 2) => ore_side,
+            _ => ore_steel,
+        })
     });
     (m, pairs)
 }
@@ -68,7 +74,10 @@ pub struct Bed {
     pub domain: (DVec3, DVec3),
     pub ore_ore: Interaction,
     pub ore_steel: Interaction,
+    /// between ore and material 2 (side walls)
+    pub ore_side: Interaction,
     pub rolling: RollingModel,
+    pub skin_fraction: f64,
 }
 
 impl Bed {
@@ -82,12 +91,18 @@ impl Bed {
             domain: (DVec3::splat(-0.2), DVec3::splat(0.2)),
             ore_ore: interaction(0.5, 0.5, 0.0),
             ore_steel: interaction(0.5, 0.5, 0.0),
+            ore_side: interaction(0.5, 0.0, 0.0),
             rolling: RollingModel::ConstantTorque,
+            skin_fraction: 0.2,
         }
     }
 
     pub fn world(self, ctx: &GpuContext) -> World {
-        let (materials, pairs) = materials(self.ore_ore, self.ore_steel);
+        self.try_world(ctx).expect("world")
+    }
+
+    pub fn try_world(self, ctx: &GpuContext) -> Result<World, scoop::ScoopError> {
+        let (materials, pairs) = materials(self.ore_ore, self.ore_steel, self.ore_side);
         let r_max = self.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
         World::new(
             ctx,
@@ -101,13 +116,12 @@ impl Bed {
                 dt: self.dt,
                 domain_min: self.domain.0,
                 domain_max: self.domain.1,
-                skin: 0.4 * r_max,
+                skin: self.skin_fraction * 2.0 * r_max,
                 max_neighbours: 32,
                 rolling: self.rolling,
                 runaway_speed: 50.0,
             },
         )
-        .expect("world")
     }
 }
 
@@ -134,4 +148,54 @@ pub fn plane(point: DVec3, normal: DVec3, material: u32) -> PlaneWall {
         normal,
         material,
     }
+}
+
+/// Total momentum and kinetic energy (translation + rotation) of a state.
+pub fn momentum_energy(state: &[scoop::engine::ParticleState]) -> (DVec3, f64) {
+    let mut p = DVec3::ZERO;
+    let mut e = 0.0;
+    for s in state {
+        p += s.mass * s.velocity;
+        e += 0.5 * s.mass * s.velocity.length_squared()
+            + 0.5 * 0.4 * s.mass * s.radius * s.radius * s.angular_velocity.length_squared();
+    }
+    (p, e)
+}
+
+/// A small deterministic generator for test layouts.
+pub struct Lcg(pub u64);
+impl Lcg {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// uniform in [-1, 1)
+    pub fn signed(&mut self) -> f64 {
+        2.0 * self.next() - 1.0
+    }
+}
+
+/// Spheres of radius r on an nx x ny x nz lattice of spacing `spacing`,
+/// starting at `origin` (the first centre), jittered by up to `jitter` per axis.
+pub fn lattice(origin: DVec3, n: [u32; 3], spacing: f64, r: f64, jitter: f64, seed: u64) -> Vec<Particle> {
+    let mut rng = Lcg(seed);
+    let mut out = Vec::new();
+    for k in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                let c = origin + spacing * DVec3::new(i as f64, j as f64, k as f64);
+                let d = DVec3::new(rng.signed(), rng.signed(), rng.signed()) * jitter;
+                out.push(sphere(c + d, DVec3::ZERO, r));
+            }
+        }
+    }
+    out
+}
+
+/// The static overlap of a sphere of radius r resting on a wall of `other`
+/// under gravity g: m g = 4/3 E* sqrt(r) delta^1.5.
+pub fn static_overlap(r: f64, other: &Material, g: f64) -> f64 {
+    let m = scoop::physics::material::sphere_mass(r, ORE.density);
+    let e = scoop::physics::material::effective_youngs(&ORE, other);
+    (3.0 * m * g / (4.0 * e * r.sqrt())).powf(2.0 / 3.0)
 }
