@@ -19,7 +19,11 @@ fn elastic_impact_on_a_mesh_matches_hertz() {
     let e_star = effective_youngs(&ORE, &STEEL);
     let h = hertz_impact(m, R, e_star, v0);
     let dt = h.duration / 400.0;
-    let mut bed = Bed::new(vec![sphere(DVec3::new(0.0, 0.0, R + 0.2 * v0 * h.duration), DVec3::new(0.0, 0.0, -v0), R)]);
+    let mut bed = Bed::new(vec![sphere(
+        DVec3::new(0.0, 0.0, R + 0.2 * v0 * h.duration),
+        DVec3::new(0.0, 0.0, -v0),
+        R,
+    )]);
     bed.meshes.push(floor_plate(0.05, 0.0));
     bed.gravity = DVec3::ZERO;
     bed.dt = dt;
@@ -37,11 +41,29 @@ fn elastic_impact_on_a_mesh_matches_hertz() {
     let touching = forces.iter().filter(|f| **f < 0.0).count() as f64;
     let overlap = R - min_z;
     let rebound = world.read_particles().unwrap()[0].velocity.z / v0;
-    eprintln!("hertz: peak force {peak:.5} N (theory {:.5}), overlap {overlap:.4e} m (theory {:.4e}), duration {:.4e} s (theory {:.4e}), rebound {rebound:.5}", h.max_force, h.max_overlap, touching * dt, h.duration);
-    assert!((peak - h.max_force).abs() / h.max_force < 0.02, "peak force {peak} vs Hertz {}", h.max_force);
-    assert!((overlap - h.max_overlap).abs() / h.max_overlap < 0.02, "peak overlap {overlap} vs Hertz {}", h.max_overlap);
+    eprintln!(
+        "hertz: peak force {peak:.5} N (theory {:.5}), overlap {overlap:.4e} m (theory {:.4e}), duration {:.4e} s (theory {:.4e}), rebound {rebound:.5}",
+        h.max_force,
+        h.max_overlap,
+        touching * dt,
+        h.duration
+    );
+    assert!(
+        (peak - h.max_force).abs() / h.max_force < 0.02,
+        "peak force {peak} vs Hertz {}",
+        h.max_force
+    );
+    assert!(
+        (overlap - h.max_overlap).abs() / h.max_overlap < 0.02,
+        "peak overlap {overlap} vs Hertz {}",
+        h.max_overlap
+    );
     let duration = touching * dt;
-    assert!((duration - h.duration).abs() / h.duration < 0.02, "duration {duration} vs Hertz {}", h.duration);
+    assert!(
+        (duration - h.duration).abs() / h.duration < 0.02,
+        "duration {duration} vs Hertz {}",
+        h.duration
+    );
     // e = 1: the sphere leaves at the speed it came (within 0.5%).
     assert!((rebound - 1.0).abs() < 5e-3, "rebound ratio {rebound}");
 }
@@ -53,8 +75,16 @@ fn rebound_two_spheres(v: f64, e: f64) -> f64 {
     let h = hertz_impact(m / 2.0, R / 2.0, e_star, v);
     let gap = 0.05 * v * h.duration;
     let mut bed = Bed::new(vec![
-        sphere(DVec3::new(-R - gap, 0.0, 0.0), DVec3::new(v / 2.0, 0.0, 0.0), R),
-        sphere(DVec3::new(R + gap, 0.0, 0.0), DVec3::new(-v / 2.0, 0.0, 0.0), R),
+        sphere(
+            DVec3::new(-R - gap, 0.0, 0.0),
+            DVec3::new(v / 2.0, 0.0, 0.0),
+            R,
+        ),
+        sphere(
+            DVec3::new(R + gap, 0.0, 0.0),
+            DVec3::new(-v / 2.0, 0.0, 0.0),
+            R,
+        ),
     ]);
     bed.gravity = DVec3::ZERO;
     bed.dt = h.duration / 200.0;
@@ -69,7 +99,11 @@ fn rebound_on_plane(v: f64, e: f64) -> f64 {
     let ctx = context();
     let m = sphere_mass(R, ORE.density);
     let h = hertz_impact(m, R, effective_youngs(&ORE, &STEEL), v);
-    let mut bed = Bed::new(vec![sphere(DVec3::new(0.0, 0.0, R + 0.05 * v * h.duration), DVec3::new(0.0, 0.0, -v), R)]);
+    let mut bed = Bed::new(vec![sphere(
+        DVec3::new(0.0, 0.0, R + 0.05 * v * h.duration),
+        DVec3::new(0.0, 0.0, -v),
+        R,
+    )]);
     bed.planes.push(plane(DVec3::ZERO, DVec3::Z, 1));
     bed.gravity = DVec3::ZERO;
     bed.dt = h.duration / 200.0;
@@ -86,7 +120,10 @@ fn restitution_sphere_sphere_at_two_speeds() {
     for v in [0.2, 2.0] {
         let ratio = rebound_two_spheres(v, 0.5);
         eprintln!("sphere-sphere v = {v}: rebound ratio {ratio:.5}");
-        assert!((ratio - 0.5).abs() < 0.005, "v = {v}: rebound ratio {ratio}, expected 0.5");
+        assert!(
+            (ratio - 0.5).abs() < 0.005,
+            "v = {v}: rebound ratio {ratio}, expected 0.5"
+        );
     }
 }
 
@@ -95,13 +132,22 @@ fn restitution_sphere_plane_at_two_speeds() {
     for v in [0.2, 2.0] {
         let ratio = rebound_on_plane(v, 0.5);
         eprintln!("sphere-plane v = {v}: rebound ratio {ratio:.5}");
-        assert!((ratio - 0.5).abs() < 0.005, "v = {v}: rebound ratio {ratio}, expected 0.5");
+        assert!(
+            (ratio - 0.5).abs() < 0.005,
+            "v = {v}: rebound ratio {ratio}, expected 0.5"
+        );
     }
 }
 
 /// A sphere resting on a steel plane at its static overlap, with a start
 /// velocity and spin.
-fn rolling_world(v0: f64, spin: f64, mu: f64, mu_r: f64, rolling: RollingModel) -> scoop::engine::World {
+fn rolling_world(
+    v0: f64,
+    spin: f64,
+    mu: f64,
+    mu_r: f64,
+    rolling: RollingModel,
+) -> scoop::engine::World {
     let ctx = context();
     let z = R - static_overlap(R, &STEEL, 9.81);
     let mut p = sphere(DVec3::new(-0.15, 0.0, z), DVec3::new(v0, 0.0, 0.0), R);
@@ -139,12 +185,29 @@ fn sliding_turns_to_rolling_at_five_sevenths() {
     }
     let s = world.read_particles().unwrap()[0];
     let expected = 5.0 / 7.0 * v0;
-    eprintln!("slide-roll: v {:.5} (theory {expected:.5}), decel {:.4} (theory {:.4}), t {:?} (theory {t_roll:.5})", s.velocity.x, decel.unwrap(), mu * g, t_reached);
-    assert!((s.velocity.x - expected).abs() / expected < 0.01, "rolling speed {} vs {expected}", s.velocity.x);
+    eprintln!(
+        "slide-roll: v {:.5} (theory {expected:.5}), decel {:.4} (theory {:.4}), t {:?} (theory {t_roll:.5})",
+        s.velocity.x,
+        decel.unwrap(),
+        mu * g,
+        t_reached
+    );
+    assert!(
+        (s.velocity.x - expected).abs() / expected < 0.01,
+        "rolling speed {} vs {expected}",
+        s.velocity.x
+    );
     let decel = decel.unwrap();
-    assert!((decel - mu * g).abs() / (mu * g) < 0.02, "sliding deceleration {decel} vs mu g {}", mu * g);
+    assert!(
+        (decel - mu * g).abs() / (mu * g) < 0.02,
+        "sliding deceleration {decel} vs mu g {}",
+        mu * g
+    );
     let t = t_reached.expect("never rolled");
-    assert!((t - t_roll).abs() / t_roll < 0.05, "rolling from t = {t}, expected {t_roll}");
+    assert!(
+        (t - t_roll).abs() / t_roll < 0.05,
+        "rolling from t = {t}, expected {t_roll}"
+    );
 }
 
 fn rolling_deceleration(rolling: RollingModel) -> f64 {
@@ -166,7 +229,10 @@ fn rolling_resistance_constant_torque() {
     let a = rolling_deceleration(RollingModel::ConstantTorque);
     let expected = 5.0 / 7.0 * 0.05 * 9.81;
     eprintln!("rolling CT: decel {a:.5} (theory {expected:.5})");
-    assert!((a - expected).abs() / expected < 0.03, "deceleration {a} vs {expected}");
+    assert!(
+        (a - expected).abs() / expected < 0.03,
+        "deceleration {a} vs {expected}"
+    );
 }
 
 #[test]
@@ -174,7 +240,10 @@ fn rolling_resistance_epsd() {
     let a = rolling_deceleration(RollingModel::Epsd);
     let expected = 5.0 / 7.0 * 0.05 * 9.81;
     eprintln!("rolling EPSD: decel {a:.5} (theory {expected:.5})");
-    assert!((a - expected).abs() / expected < 0.03, "deceleration {a} vs {expected}");
+    assert!(
+        (a - expected).abs() / expected < 0.03,
+        "deceleration {a} vs {expected}"
+    );
 }
 
 /// Case 5: an isolated cluster of colliding spheres (gravity off) keeps its
@@ -201,11 +270,24 @@ fn momentum_is_conserved_and_energy_never_grows() {
     for _ in 0..10 {
         world.advance(100).unwrap();
         let (_, e) = momentum_energy(&world.read_particles().unwrap());
-        assert!(e <= e_prev * (1.0 + 1e-6), "kinetic energy grew from {e_prev} to {e}");
+        assert!(
+            e <= e_prev * (1.0 + 1e-6),
+            "kinetic energy grew from {e_prev} to {e}"
+        );
         e_prev = e;
     }
     let (p1, e1) = momentum_energy(&world.read_particles().unwrap());
-    eprintln!("momentum drift {:.3e} of scale {scale:.3e}; energy {e0:.4e} -> {e1:.4e}", (p1 - p0).length());
-    assert!((p1 - p0).length() < 1e-5 * scale, "momentum drift {:?} (scale {scale})", p1 - p0);
-    assert!(e1 < 0.9 * e0, "the cluster should have lost energy in collisions: {e0} -> {e1}");
+    eprintln!(
+        "momentum drift {:.3e} of scale {scale:.3e}; energy {e0:.4e} -> {e1:.4e}",
+        (p1 - p0).length()
+    );
+    assert!(
+        (p1 - p0).length() < 1e-5 * scale,
+        "momentum drift {:?} (scale {scale})",
+        p1 - p0
+    );
+    assert!(
+        e1 < 0.9 * e0,
+        "the cluster should have lost energy in collisions: {e0} -> {e1}"
+    );
 }

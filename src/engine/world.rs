@@ -760,9 +760,10 @@ impl World {
         Ok((pp / 2, walls))
     }
 
-    /// Every neighbour pair of the current lists as (id, id) with id < id,
-    /// sorted (for the all-pairs comparison test).
-    pub fn neighbour_pairs(&self) -> Result<Vec<(u32, u32)>, ScoopError> {
+    /// Every pair of the current neighbour lists (or only those touching at
+    /// the last step) as (id, id) with id < id, sorted; for the all-pairs
+    /// comparison tests.
+    pub fn neighbour_pairs(&self, touching_only: bool) -> Result<Vec<(u32, u32)>, ScoopError> {
         let n = self.n_particles as usize;
         let k = self.params.max_neighbours as usize;
         let list: Vec<u32> = read_back(
@@ -776,6 +777,9 @@ impl World {
         for i in 0..n {
             let row = &list[i * (k + 1)..(i + 1) * (k + 1)];
             for &e in &row[1..=row[0] as usize] {
+                if touching_only && e & 0x8000_0000 == 0 {
+                    continue;
+                }
                 let (a, b) = (order[i], order[(e & 0x7fff_ffff) as usize]);
                 pairs.push((a.min(b), a.max(b)));
             }

@@ -166,7 +166,10 @@ pub fn momentum_energy(state: &[scoop::engine::ParticleState]) -> (DVec3, f64) {
 pub struct Lcg(pub u64);
 impl Lcg {
     pub fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
     /// uniform in [-1, 1)
@@ -177,7 +180,14 @@ impl Lcg {
 
 /// Spheres of radius r on an nx x ny x nz lattice of spacing `spacing`,
 /// starting at `origin` (the first centre), jittered by up to `jitter` per axis.
-pub fn lattice(origin: DVec3, n: [u32; 3], spacing: f64, r: f64, jitter: f64, seed: u64) -> Vec<Particle> {
+pub fn lattice(
+    origin: DVec3,
+    n: [u32; 3],
+    spacing: f64,
+    r: f64,
+    jitter: f64,
+    seed: u64,
+) -> Vec<Particle> {
     let mut rng = Lcg(seed);
     let mut out = Vec::new();
     for k in 0..n[2] {

@@ -1,0 +1,122 @@
+//! Repeatability and invariance: the same run twice is bit-identical on one
+//! adapter; permuting the initial particle order changes nothing but
+//! round-off; a diverging run stops with a diagnosis.
+
+mod common;
+use common::*;
+use glam::DVec3;
+use scoop::engine::ParticleState;
+
+const R: f64 = 0.003;
+
+/// A small collision cluster falling onto a floor plate and a plane.
+fn cluster() -> Vec<scoop::engine::Particle> {
+    let mut rng = Lcg(21);
+    let mut p = lattice(
+        DVec3::new(-0.008, -0.008, 0.004),
+        [4, 4, 4],
+        2.25 * R,
+        R,
+        0.1 * R,
+        4,
+    );
+    for s in &mut p {
+        s.velocity = DVec3::new(rng.signed(), rng.signed(), rng.signed()) * 0.3;
+        s.radius *= 1.0 + 0.05 * rng.signed();
+    }
+    p
+}
+
+fn run(
+    particles: Vec<scoop::engine::Particle>,
+    steps: u64,
+) -> (Vec<ParticleState>, Vec<scoop::engine::Wrench>) {
+    let ctx = context();
+    let mut bed = Bed::new(particles);
+    bed.meshes.push(floor_plate(0.05, 0.0));
+    bed.planes
+        .push(plane(DVec3::new(-0.02, 0.0, 0.0), DVec3::X, 1));
+    bed.ore_ore = interaction(0.5, 0.9, 0.15);
+    bed.ore_steel = interaction(0.5, 0.4, 0.05);
+    let mut world = bed.world(&ctx);
+    let a = world.advance(steps).unwrap();
+    (world.read_particles().unwrap(), a.wrenches[0].clone())
+}
+
+#[test]
+fn the_same_run_twice_is_bit_identical() {
+    let (a, wa) = run(cluster(), 600);
+    let (b, wb) = run(cluster(), 600);
+    assert_eq!(a, b, "particle states differ between two identical runs");
+    assert_eq!(
+        wa, wb,
+        "mesh wrench series differ between two identical runs"
+    );
+}
+
+/// Tolerance: 1e-6 m in position and 1e-4 m/s in velocity after 300 steps
+/// (summation order changes with the ids; the cluster's chaos amplifies
+/// round-off only slowly over so few steps).
+#[test]
+fn permuting_the_initial_order_changes_only_round_off() {
+    let base = cluster();
+    let n = base.len();
+    let perm: Vec<usize> = (0..n).map(|i| (i * 37 + 11) % n).collect(); // 37 is coprime with 64
+    let permuted: Vec<_> = perm.iter().map(|&i| base[i]).collect();
+    let (a, _) = run(base, 300);
+    let (b, _) = run(permuted, 300);
+    let mut max_dx = 0.0f64;
+    let mut max_dv = 0.0f64;
+    for (k, &i) in perm.iter().enumerate() {
+        max_dx = max_dx.max(a[i].position.distance(b[k].position));
+        max_dv = max_dv.max(a[i].velocity.distance(b[k].velocity));
+    }
+    eprintln!("permutation: max position difference {max_dx:.3e} m, velocity {max_dv:.3e} m/s");
+    assert!(max_dx < 1e-6, "positions differ by {max_dx} m");
+    assert!(max_dv < 1e-4, "velocities differ by {max_dv} m/s");
+    // and the run did something: particles collided and moved
+    let moved = a.iter().map(|s| s.velocity.length()).fold(0.0, f64::max);
+    assert!(moved > 0.05);
+}
+
+#[test]
+fn a_particle_leaving_the_domain_stops_the_run_with_a_diagnosis() {
+    let ctx = context();
+    let mut bed = Bed::new(vec![sphere(
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(2.0, 0.0, 0.0),
+        R,
+    )]);
+    bed.gravity = DVec3::ZERO;
+    bed.domain = (DVec3::splat(-0.01), DVec3::splat(0.01));
+    let mut world = bed.world(&ctx);
+    let err = world.advance(1_000).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("particle 0") && text.contains("left the domain"),
+        "{text}"
+    );
+    let scoop::ScoopError::Diverged(d) = err else {
+        panic!("expected a divergence, got {text}")
+    };
+    // 0.01 m at 2 m/s with dt 2e-5: step 250
+    assert!((249..=251).contains(&d.step), "step {}", d.step);
+}
+
+#[test]
+fn deeply_overlapping_particles_are_diagnosed_as_runaways() {
+    let ctx = context();
+    let mut bed = Bed::new(vec![
+        sphere(DVec3::new(-0.0005, 0.0, 0.0), DVec3::ZERO, R),
+        sphere(DVec3::new(0.0005, 0.0, 0.0), DVec3::ZERO, R),
+    ]);
+    bed.gravity = DVec3::ZERO;
+    bed.dt = 1e-4;
+    let mut world = bed.world(&ctx);
+    let err = world.advance(100).unwrap_err().to_string();
+    assert!(err.contains("runaway") || err.contains("NaN"), "{err}");
+    assert!(
+        err.contains("time step") || err.contains("overlap"),
+        "the diagnosis names a likely cause: {err}"
+    );
+}

@@ -1,0 +1,135 @@
+//! Integer kernels against CPU references, exactly: the prefix scan, the
+//! counting sort by cell, and the neighbour search against all pairs.
+
+mod common;
+use common::*;
+use glam::DVec3;
+use scoop::gpu::kernel::Kernels;
+use scoop::gpu::scan::scan_exclusive;
+
+#[test]
+fn prefix_scan_matches_the_cpu_at_awkward_sizes() {
+    let ctx = context();
+    let kernels = Kernels::new(&ctx.device).unwrap();
+    let mut rng = Lcg(11);
+    for n in [1usize, 255, 256, 257, 65_537, 100_003] {
+        let values: Vec<u32> = (0..n).map(|_| (rng.next() * 1000.0) as u32).collect();
+        let gpu = scan_exclusive(&ctx, &kernels, &values).unwrap();
+        let mut acc = 0u32;
+        let cpu: Vec<u32> = values
+            .iter()
+            .map(|v| {
+                let out = acc;
+                acc += v;
+                out
+            })
+            .collect();
+        assert_eq!(gpu, cpu, "scan of {n} values");
+    }
+}
+
+/// Particles on a jittered lattice, listed in a shuffled order, not touching.
+fn shuffled_cloud(n_side: u32, spacing: f64, seed: u64) -> Vec<scoop::engine::Particle> {
+    let mut p = lattice(
+        DVec3::splat(-0.03),
+        [n_side, n_side, n_side],
+        spacing,
+        0.003,
+        0.15 * 0.003,
+        seed,
+    );
+    let mut rng = Lcg(seed + 1);
+    for i in (1..p.len()).rev() {
+        let j = (rng.next() * (i + 1) as f64) as usize;
+        p.swap(i, j);
+    }
+    p
+}
+
+#[test]
+fn sort_by_cell_matches_the_cpu_exactly() {
+    let ctx = context();
+    let particles = shuffled_cloud(17, 0.0072, 5); // 4913 particles
+    let positions: Vec<[f32; 3]> = particles
+        .iter()
+        .map(|p| {
+            [
+                p.position.x as f32,
+                p.position.y as f32,
+                p.position.z as f32,
+            ]
+        })
+        .collect();
+    let mut bed = Bed::new(particles);
+    bed.gravity = DVec3::ZERO;
+    let mut world = bed.world(&ctx);
+    world.advance(1).unwrap();
+    let params = *world.params();
+    let gpu = world.memory_order().unwrap();
+    // CPU: key = linear cell index of clamp(floor((p - origin) / cell)), order by (key, id).
+    let o = params.grid_origin;
+    let d = params.grid_dims;
+    let key = |p: [f32; 3]| -> u32 {
+        let c: Vec<u32> = (0..3)
+            .map(|a| ((p[a] - o[a]) / o[3]).floor().clamp(0.0, (d[a] - 1) as f32) as u32)
+            .collect();
+        c[0] + d[0] * (c[1] + d[1] * c[2])
+    };
+    let mut cpu: Vec<u32> = (0..positions.len() as u32).collect();
+    cpu.sort_by_key(|&i| (key(positions[i as usize]), i));
+    assert!(
+        params.n_cells > 100,
+        "the grid should have many cells ({})",
+        params.n_cells
+    );
+    assert_eq!(gpu, cpu);
+}
+
+#[test]
+fn the_grid_finds_exactly_the_pairs_all_pairs_finds() {
+    let ctx = context();
+    // spacing 2.05 r with jitter: many pairs within the skin, some touching
+    let particles = shuffled_cloud(14, 2.05 * 0.003, 9);
+    let r = 0.003;
+    let skin = 0.2 * 2.0 * r * (1.0 + 0.0);
+    let pos: Vec<DVec3> = particles
+        .iter()
+        .map(|p| p.position.as_vec3().as_dvec3())
+        .collect();
+    let mut bed = Bed::new(particles);
+    bed.gravity = DVec3::ZERO;
+    bed.dt = 1e-6;
+    let mut world = bed.world(&ctx);
+    world.advance(1).unwrap();
+    let near = world.neighbour_pairs(false).unwrap();
+    let touching = world.neighbour_pairs(true).unwrap();
+    let mut cpu_near = Vec::new();
+    let mut cpu_touch = Vec::new();
+    let mut borderline = Vec::new();
+    for i in 0..pos.len() {
+        for j in i + 1..pos.len() {
+            let d = pos[i].distance(pos[j]);
+            for (limit, out) in [(2.0 * r + skin, &mut cpu_near), (2.0 * r, &mut cpu_touch)] {
+                if (d - limit).abs() < 1e-9 {
+                    borderline.push((i as u32, j as u32));
+                } else if d < limit {
+                    out.push((i as u32, j as u32));
+                }
+            }
+        }
+    }
+    let strip = |v: &[(u32, u32)]| -> Vec<(u32, u32)> {
+        v.iter()
+            .copied()
+            .filter(|p| !borderline.contains(p))
+            .collect()
+    };
+    assert!(
+        cpu_touch.len() > 50,
+        "the cloud should have touching pairs ({})",
+        cpu_touch.len()
+    );
+    assert!(cpu_near.len() > cpu_touch.len());
+    assert_eq!(strip(&near), strip(&cpu_near), "pairs within the skin");
+    assert_eq!(strip(&touching), strip(&cpu_touch), "touching pairs");
+}

@@ -1,0 +1,234 @@
+//! Mesh walls: the wrench the particles exert on a mesh, read back from the
+//! GPU reduction, against the weights and motions that must produce it; and
+//! contacts across the triangles of one flat patch counted once.
+
+mod common;
+use common::*;
+use glam::DVec3;
+use scoop::engine::{Linear, MeshWall};
+use scoop::physics::material::sphere_mass;
+
+const R: f64 = 0.003;
+const G: f64 = 9.81;
+
+fn weight(world: &scoop::engine::World) -> f64 {
+    world
+        .read_particles()
+        .unwrap()
+        .iter()
+        .map(|p| p.mass * G)
+        .sum()
+}
+
+/// Four frictionless side planes around [-h, h]^2.
+fn side_planes(h: f64) -> Vec<scoop::engine::PlaneWall> {
+    vec![
+        plane(DVec3::new(-h, 0.0, 0.0), DVec3::X, 2),
+        plane(DVec3::new(h, 0.0, 0.0), -DVec3::X, 2),
+        plane(DVec3::new(0.0, -h, 0.0), DVec3::Y, 2),
+        plane(DVec3::new(0.0, h, 0.0), -DVec3::Y, 2),
+    ]
+}
+
+/// A settled bed on a mesh floor puts its weight on the floor within 1%
+/// (interval mean over the last 0.02 s; the side walls are frictionless so
+/// they carry none of it).
+#[test]
+fn a_settled_bed_puts_its_weight_on_the_mesh_floor() {
+    let ctx = context();
+    let h = 0.02;
+    let particles = lattice(
+        DVec3::new(-h + 1.1 * R, -h + 1.1 * R, 1.1 * R),
+        [6, 6, 4],
+        2.2 * R,
+        R,
+        0.05 * R,
+        1,
+    );
+    let mut bed = Bed::new(particles);
+    bed.meshes.push(floor_plate(0.03, 0.0));
+    bed.planes = side_planes(h);
+    bed.ore_ore = interaction(0.3, 0.5, 0.1);
+    bed.ore_steel = interaction(0.3, 0.5, 0.1);
+    bed.domain = (DVec3::new(-0.05, -0.05, -0.01), DVec3::new(0.05, 0.05, 0.1));
+    let mut world = bed.world(&ctx);
+    world.advance(10_000).unwrap();
+    let a = world.advance(1_000).unwrap();
+    let w = weight(&world);
+    let fz = -a.mean(0).force.z;
+    eprintln!(
+        "bed of {} on the floor: mean floor force {fz:.5} N, weight {w:.5} N",
+        world.n_particles()
+    );
+    assert!((fz - w).abs() / w < 0.01, "floor carries {fz} N of {w} N");
+    // the floor is horizontal: no net horizontal force beyond noise
+    let fxy = a.mean(0).force.truncate().length();
+    assert!(fxy < 0.01 * w, "horizontal force {fxy}");
+}
+
+/// An open box lifted slowly with particles inside carries their weight
+/// within 3% (force of the particles on the box is -W along z).
+#[test]
+fn a_box_lifted_slowly_carries_its_load() {
+    let ctx = context();
+    let h = 0.015;
+    let particles = lattice(
+        DVec3::new(-h + 1.2 * R, -h + 1.2 * R, 1.2 * R),
+        [4, 4, 4],
+        2.3 * R,
+        R,
+        0.05 * R,
+        2,
+    );
+    let mut bed = Bed::new(particles);
+    let spec = scoop::scene::GeometrySpec::Box {
+        center_m: [0.0, 0.0, 0.02],
+        size_m: [2.0 * h, 2.0 * h, 0.04],
+        open_top: true,
+    };
+    let mesh = scoop::scene::build_mesh(&spec, std::path::Path::new("."), "$").unwrap();
+    bed.meshes.push(MeshWall {
+        name: "box".into(),
+        material: 1,
+        vertices: mesh
+            .vertices
+            .iter()
+            .map(|&v| DVec3::from_array(v))
+            .collect(),
+        triangles: mesh.triangles,
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(Linear {
+            origin: DVec3::ZERO,
+            velocity: DVec3::new(0.0, 0.0, 0.02),
+            start: 0.15,
+            end: f64::INFINITY,
+        }),
+    });
+    bed.ore_ore = interaction(0.3, 0.5, 0.1);
+    bed.ore_steel = interaction(0.3, 0.5, 0.1);
+    bed.domain = (DVec3::new(-0.05, -0.05, -0.01), DVec3::new(0.05, 0.05, 0.1));
+    let mut world = bed.world(&ctx);
+    world.advance(10_000).unwrap(); // 0.2 s: settled, and lifting for 0.05 s
+    let a = world.advance(1_500).unwrap();
+    let z_box = 0.02 * (world.time() - 0.15);
+    let lowest = world
+        .read_particles()
+        .unwrap()
+        .iter()
+        .map(|p| p.position.z)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest > z_box,
+        "the load must ride in the box (lowest particle {lowest}, floor {z_box})"
+    );
+    let w = weight(&world);
+    let fz = -a.mean(0).force.z;
+    eprintln!("lifted box: mean load force {fz:.5} N, weight {w:.5} N");
+    assert!((fz - w).abs() / w < 0.03, "box carries {fz} N of {w} N");
+}
+
+/// A plate pushed through a bed reads back a force opposing its motion.
+#[test]
+fn a_plate_pushed_through_a_bed_meets_resistance() {
+    let ctx = context();
+    let h = 0.02;
+    let particles = lattice(
+        DVec3::new(-h + 1.1 * R, -h + 1.1 * R, 1.1 * R),
+        [6, 6, 3],
+        2.2 * R,
+        R,
+        0.05 * R,
+        3,
+    );
+    let mut bed = Bed::new(particles);
+    bed.planes = side_planes(h);
+    bed.planes.push(plane(DVec3::ZERO, DVec3::Z, 1));
+    // a vertical plate across y, starting outside the bed at x = -h + 0.5 R (inside the walls), moving +x
+    let plate = MeshWall {
+        name: "plate".into(),
+        material: 1,
+        vertices: vec![
+            DVec3::new(0.0, -h, 0.0),
+            DVec3::new(0.0, h, 0.0),
+            DVec3::new(0.0, h, 0.03),
+            DVec3::new(0.0, -h, 0.03),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(Linear {
+            origin: DVec3::new(-h + 0.2 * R, 0.0, 0.0),
+            velocity: DVec3::new(0.1, 0.0, 0.0),
+            start: 0.1,
+            end: f64::INFINITY,
+        }),
+    };
+    bed.meshes.push(plate);
+    bed.domain = (DVec3::new(-0.05, -0.05, -0.01), DVec3::new(0.05, 0.05, 0.1));
+    let mut world = bed.world(&ctx);
+    world.advance(5_000).unwrap(); // settle 0.1 s
+    let a = world.advance(5_000).unwrap(); // push 1 cm
+    let f = a.mean(0).force;
+    eprintln!("plate: mean force {f:?}, peak {:.4} N", a.peak_force(0));
+    assert!(
+        f.x < -0.01,
+        "the bed must push back against +x motion: {f:?}"
+    );
+    assert!(f.x.abs() > f.y.abs() * 3.0);
+}
+
+/// A sphere resting where six triangles of a flat floor meet (a shared
+/// vertex) or on an edge shared by two is one contact: the floor carries
+/// m g, not a multiple of it, within 1%.
+#[test]
+fn contacts_across_one_flat_patch_are_counted_once() {
+    let ctx = context();
+    // a 2 x 2 grid of squares, each split in two: the centre vertex has 6 triangles around it
+    let mut vertices = Vec::new();
+    for j in 0..3 {
+        for i in 0..3 {
+            vertices.push(DVec3::new(
+                -0.01 + 0.01 * i as f64,
+                -0.01 + 0.01 * j as f64,
+                0.0,
+            ));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..2u32 {
+        for i in 0..2u32 {
+            let a = j * 3 + i;
+            triangles.push([a, a + 1, a + 4]);
+            triangles.push([a, a + 4, a + 3]);
+        }
+    }
+    let z = R - static_overlap(R, &STEEL, G);
+    for (x, y, what) in [
+        (0.0, 0.0, "vertex"),
+        (0.005, 0.0, "edge"),
+        (0.003, -0.002, "face"),
+    ] {
+        let mut bed = Bed::new(vec![sphere(DVec3::new(x, y, z), DVec3::ZERO, R)]);
+        bed.meshes.push(MeshWall {
+            name: "floor".into(),
+            material: 1,
+            vertices: vertices.clone(),
+            triangles: triangles.clone(),
+            torque_reference: DVec3::ZERO,
+            motion: Box::new(scoop::engine::Fixed(scoop::engine::RigidPose::IDENTITY)),
+        });
+        let mut world = bed.world(&ctx);
+        world.advance(2_000).unwrap();
+        let a = world.advance(500).unwrap();
+        let mg = sphere_mass(R, ORE.density) * G;
+        let fz = -a.mean(0).force.z;
+        let (_, walls) = world.contact_counts().unwrap();
+        eprintln!(
+            "sphere on a {what}: floor force {fz:.6} N (m g {mg:.6} N), {walls} wall contact(s)"
+        );
+        assert!(
+            (fz - mg).abs() / mg < 0.01,
+            "on a {what}: floor carries {fz} N, m g = {mg} N"
+        );
+        assert_eq!(walls, 1, "on a {what}");
+    }
+}
