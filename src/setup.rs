@@ -26,12 +26,13 @@ fn v(a: [f64; 3]) -> DVec3 {
 }
 
 /// The fastest impact to expect: particles' initial speeds, a fall through
-/// the domain's height under gravity, and the meshes' speeds.
+/// the domain's extent along gravity, and the meshes' speeds.
 fn impact_speed(loaded: &LoadedScene, particles: &[Particle]) -> f64 {
     let s = &loaded.scene;
-    let height = v(s.domain.max_m) - v(s.domain.min_m);
-    let g = v(s.gravity_m_s2).length();
-    let fall = (2.0 * g * height.length()).sqrt();
+    let extent = v(s.domain.max_m) - v(s.domain.min_m);
+    let gravity = v(s.gravity_m_s2);
+    let height = if gravity.length() > 0.0 { (extent * gravity.normalize()).abs().element_sum() } else { 0.0 };
+    let fall = (2.0 * gravity.length() * height).sqrt();
     let p = particles
         .iter()
         .map(|p| p.velocity.length())

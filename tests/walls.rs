@@ -46,7 +46,10 @@ fn a_settled_bed_puts_its_weight_on_the_mesh_floor() {
         1,
     );
     let mut bed = Bed::new(particles);
-    bed.meshes.push(floor_plate(0.03, 0.0));
+    let mut floor = floor_plate(0.03, 0.0);
+    // torque about a point off the bed: the weight's moment arm
+    floor.torque_reference = DVec3::new(0.1, 0.0, 0.0);
+    bed.meshes.push(floor);
     bed.planes = side_planes(h);
     bed.ore_ore = interaction(0.3, 0.5, 0.1);
     bed.ore_steel = interaction(0.3, 0.5, 0.1);
@@ -64,6 +67,11 @@ fn a_settled_bed_puts_its_weight_on_the_mesh_floor() {
     // the floor is horizontal: no net horizontal force beyond noise
     let fxy = a.mean(0).force.truncate().length();
     assert!(fxy < 0.01 * w, "horizontal force {fxy}");
+    // torque about (0.1, 0, 0) of the support under the bed: -sum m g (x - 0.1) about y
+    let expected: f64 = world.read_particles().unwrap().iter().map(|p| -p.mass * G * (0.1 - p.position.x)).sum();
+    let ty = a.mean(0).torque.y;
+    eprintln!("floor torque about y {ty:.6} N m, expected {expected:.6} N m");
+    assert!((ty - expected).abs() / expected.abs() < 0.02, "torque {ty} vs {expected}");
 }
 
 /// An open box lifted slowly with particles inside carries their weight

@@ -3,8 +3,10 @@
 use super::material::{ContactParams, Material, hertz_impact, rayleigh_time, sphere_mass};
 use crate::error::ScoopError;
 
-/// Fewest time steps a Hertz contact must span.
-pub const MIN_STEPS_PER_CONTACT: f64 = 20.0;
+/// Fewest time steps a Hertz contact must span; below this the step is refused.
+pub const MIN_STEPS_PER_CONTACT: f64 = 10.0;
+/// Below this many steps per contact a warning is logged (the reference's ~20).
+pub const GOOD_STEPS_PER_CONTACT: f64 = 20.0;
 
 /// What the time step must resolve.
 pub struct StepCheck<'a> {
@@ -32,6 +34,7 @@ pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
     let t_r = min_rayleigh_time(check);
     let n = check.materials.len();
     let mut shortest = f64::INFINITY;
+    let is_particle = |b: usize| check.particle_materials.iter().any(|&(m, _)| m == b);
     for &(a, r) in check.particle_materials {
         let mass = sphere_mass(r, check.materials[a].density);
         for b in 0..n {
@@ -39,12 +42,19 @@ pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
             if pp.e_star <= 0.0 {
                 continue;
             }
-            // the smallest particle on a wall is the shortest contact
-            let t_c = hertz_impact(mass, r, pp.e_star, check.impact_speed.max(1e-3)).duration;
+            // the smallest particles: two of them meeting, or one on a wall
+            let (m_eff, r_eff) = if is_particle(b) {
+                let other = check.particle_materials.iter().find(|&&(m, _)| m == b).map_or(r, |&(_, r)| r);
+                let m_other = sphere_mass(other, check.materials[b].density);
+                (mass * m_other / (mass + m_other), r * other / (r + other))
+            } else {
+                (mass, r)
+            };
+            let t_c = hertz_impact(m_eff, r_eff, pp.e_star, check.impact_speed.max(1e-3)).duration;
             shortest = shortest.min(t_c);
         }
     }
-    let suggested = (0.25 * t_r).min(shortest / MIN_STEPS_PER_CONTACT);
+    let suggested = (0.15 * t_r).min(shortest / GOOD_STEPS_PER_CONTACT);
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(ScoopError::TimeStep {
             dt_s: dt,
@@ -72,6 +82,15 @@ pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
             suggested_s: suggested,
             suggested_fraction: suggested / t_r,
         });
+    }
+    if shortest.is_finite() && shortest / dt < GOOD_STEPS_PER_CONTACT {
+        log::warn!(
+            "time step {dt:.3e} s resolves the shortest contact ({shortest:.3e} s at {:.2} m/s) in {:.1} steps; \
+             {GOOD_STEPS_PER_CONTACT} or more is safer (time.dt_s <= {:.3e} s)",
+            check.impact_speed,
+            shortest / dt,
+            shortest / GOOD_STEPS_PER_CONTACT
+        );
     }
     Ok(())
 }

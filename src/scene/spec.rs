@@ -14,7 +14,9 @@ pub(crate) fn default_gravity() -> [f64; 3] {
 
 /// Default fraction of the Rayleigh time used as time step.
 pub(crate) fn default_rayleigh_fraction() -> f64 {
-    0.25
+    // The paper's soft ore (G = 5e7 Pa) makes Hertz contacts short: at 0.15 T_R
+    // an impact at ~2 m/s still spans about 15 steps.
+    0.15
 }
 
 /// Default STL scale factor.

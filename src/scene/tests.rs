@@ -70,7 +70,7 @@ fn good_minimal_scene_and_defaults() {
     assert_eq!(s.gravity_m_s2, [0.0, 0.0, -9.81]);
     assert_eq!(s.rolling_model, RollingModel::ConstantTorque);
     assert_eq!(s.time.dt_s, None);
-    assert_eq!(s.time.rayleigh_fraction, 0.25);
+    assert_eq!(s.time.rayleigh_fraction, 0.15);
     assert_eq!(
         s.neighbour,
         NeighbourSpec {
@@ -95,7 +95,7 @@ fn good_minimal_scene_and_defaults() {
     assert_eq!((s.min_radius(), s.max_radius()), (0.01, 0.01));
     let tr = std::f64::consts::PI * 0.01 * (3000.0f64 / 1e7).sqrt() / (0.1631 * 0.25 + 0.8766);
     assert!((s.rayleigh_time_s().unwrap() - tr).abs() < 1e-15);
-    assert!((s.time_step_s().unwrap() - 0.25 * tr).abs() < 1e-15);
+    assert!((s.time_step_s().unwrap() - 0.15 * tr).abs() < 1e-15);
     assert!((s.skin_m() - 0.2 * 0.02).abs() < 1e-15);
     // Serialising and parsing again gives the same scene.
     let again = parse_scene(&serde_json::to_string(s).unwrap(), "again", Path::new(".")).unwrap();

@@ -1,0 +1,96 @@
+//! From scene files to a world: the shipped scenes prepare, and bad set-ups
+//! are refused with errors that give the numbers and the fix.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+fn scene(json: &str) -> scoop::scene::LoadedScene {
+    scoop::scene::parse_scene(json, "test.json", Path::new(".")).expect("scene parses")
+}
+
+const BASE: &str = r#"{
+  "name": "two",
+  "materials": [{"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25}],
+  "interactions": [{"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.5}],
+  "domain": {"min_m": [-0.1, -0.1, -0.1], "max_m": [0.1, 0.1, 0.1]},
+  "time": {"duration_s": 0.01, "output_interval_s": 0.005 DT},
+  "particles": [{"list": {"material": "ore", "particles": [
+      {"position_m": [0, 0, 0], "radius_m": 0.003},
+      {"position_m": [0.0065, 0, 0], "radius_m": 0.003, "velocity_m_s": [-1, 0, 0]}]}}]
+}"#;
+
+#[test]
+fn the_shipped_scenes_prepare() {
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let loaded = scoop::scene::load_scene(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let p = scoop::setup::prepare(&loaded).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(p.steps > 0 && p.dt > 0.0);
+        }
+    }
+}
+
+#[test]
+fn a_default_time_step_is_a_fraction_of_the_rayleigh_time() {
+    let p = scoop::setup::prepare(&scene(&BASE.replace(" DT", ""))).unwrap();
+    let t_r = scoop::physics::material::rayleigh_time(0.003, &ORE);
+    assert!((p.dt - 0.15 * t_r).abs() < 1e-12, "dt {} vs 0.15 T_R {}", p.dt, 0.15 * t_r);
+}
+
+#[test]
+fn a_time_step_too_coarse_for_the_contacts_is_refused_with_the_numbers() {
+    let err = scoop::setup::prepare(&scene(&BASE.replace(" DT", r#", "dt_s": 4e-5"#))).err().expect("refused").to_string();
+    assert!(err.contains("4.000e-5"), "names the step: {err}");
+    assert!(err.contains("steps") && err.contains("time.dt_s <="), "says what to do: {err}");
+    let err = scoop::setup::prepare(&scene(&BASE.replace(" DT", r#", "dt_s": 2e-4"#))).err().expect("refused").to_string();
+    assert!(err.contains("Rayleigh time"), "{err}");
+}
+
+#[test]
+fn a_scene_runs_from_json_to_a_collision() {
+    let ctx = context();
+    let p = scoop::setup::prepare(&scene(&BASE.replace(" DT", ""))).unwrap();
+    let mut world = scoop::engine::World::new(&ctx, p.setup).unwrap();
+    world.advance(p.steps).unwrap();
+    let s = world.read_particles().unwrap();
+    // head-on at 1 m/s with e = 0.5 and gravity: the pair separates at 0.5 m/s
+    let dv = s[1].velocity.x - s[0].velocity.x;
+    assert!((dv - 0.5).abs() < 0.01, "separation speed {dv}");
+}
+
+#[test]
+fn a_scene_too_large_for_the_adapter_is_refused() {
+    let ctx = context();
+    // neighbour lists of 200,000 particles x 129 entries x 4 bytes = 103 MB; x 128 history vec4s = 410 MB
+    let n = 200_000usize;
+    let limit = ctx.limits.max_storage_buffer_binding_size;
+    let needed = 16 * n as u64 * 128;
+    let mut bed = Bed::new(lattice(glam::DVec3::splat(-0.19), [100, 100, 20], 0.0065, 0.003, 0.0, 1));
+    bed.gravity = glam::DVec3::ZERO;
+    let (materials, pairs) = materials(bed.ore_ore, bed.ore_steel, bed.ore_side);
+    let setup = scoop::engine::WorldSetup {
+        materials,
+        pairs,
+        particles: bed.particles,
+        planes: vec![],
+        meshes: vec![],
+        gravity: bed.gravity,
+        dt: 1e-5,
+        domain_min: bed.domain.0,
+        domain_max: bed.domain.1,
+        skin: 0.001,
+        max_neighbours: 128,
+        rolling: scoop::engine::RollingModel::ConstantTorque,
+        runaway_speed: 10.0,
+    };
+    match scoop::engine::World::new(&ctx, setup) {
+        Err(e) => {
+            let text = e.to_string();
+            assert!(needed > limit, "refused although it fits: {text}");
+            assert!(text.contains("too small") && text.contains("max_neighbours"), "{text}");
+        }
+        Ok(_) => assert!(needed <= limit, "a {needed}-byte binding was accepted over the {limit}-byte limit"),
+    }
+}
