@@ -196,7 +196,7 @@ impl World {
             ));
         }
         for (i, p) in setup.particles.iter().enumerate() {
-            if p.material as usize >= n_mat || !(p.radius > 0.0) {
+            if p.material as usize >= n_mat || p.radius.is_nan() || p.radius <= 0.0 {
                 return Err(ScoopError::Invalid(format!(
                     "particle {i}: bad material or radius"
                 )));

@@ -55,7 +55,7 @@ pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
         }
     }
     let suggested = (0.15 * t_r).min(shortest / GOOD_STEPS_PER_CONTACT);
-    if !(dt > 0.0 && dt.is_finite()) {
+    if dt.is_nan() || dt <= 0.0 || dt.is_infinite() {
         return Err(ScoopError::TimeStep {
             dt_s: dt,
             reason: "the step must be positive".into(),
