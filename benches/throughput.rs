@@ -1,1 +1,56 @@
-fn main() {}
+//! `cargo bench`: the cases of `scoop bench` on the benchmark bed, one
+//! key=value line each (see docs/performance.md).
+//!
+//! Environment: SCOOP_BENCH_PARTICLES (comma-separated counts, default
+//! 10000,50000,200000), SCOOP_BENCH_STEPS (timed steps, default 500),
+//! SCOOP_BENCH_SETTLE (settling steps, default 3000), SCOOP_ADAPTER
+//! (auto|hardware|software).
+
+use scoop::bench::{DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
+use scoop::gpu::{AdapterChoice, GpuContext};
+
+fn env_list(name: &str, default: &str) -> Result<Vec<u32>, String> {
+    let text = std::env::var(name).unwrap_or_else(|_| default.to_string());
+    text.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| match s.parse::<u32>() {
+            Ok(n) if n > 0 => Ok(n),
+            _ => Err(format!(
+                "{name}: '{s}' is not a particle count (expected e.g. 10000,50000)"
+            )),
+        })
+        .collect()
+}
+
+fn env_u64(name: &str, default: u64) -> Result<u64, String> {
+    match std::env::var(name) {
+        Ok(s) => s
+            .trim()
+            .parse()
+            .map_err(|_| format!("{name}: '{s}' is not a whole number")),
+        Err(_) => Ok(default),
+    }
+}
+
+fn main() {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
+    if let Err(e) = bench() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn bench() -> Result<(), String> {
+    // `cargo bench` passes `--bench`; a filter argument is not supported.
+    let particles = env_list("SCOOP_BENCH_PARTICLES", "10000,50000,200000")?;
+    let steps = env_u64("SCOOP_BENCH_STEPS", DEFAULT_STEPS)?;
+    let settle = env_u64("SCOOP_BENCH_SETTLE", DEFAULT_SETTLE_STEPS)?;
+    let choice = AdapterChoice::from_env().map_err(|e| e.to_string())?;
+    let ctx = GpuContext::new(choice).map_err(|e| e.to_string())?;
+    for n in particles {
+        let r = run_bench(&ctx, n, settle, steps).map_err(|e| format!("{n} particles: {e}"))?;
+        println!("{r}");
+    }
+    Ok(())
+}

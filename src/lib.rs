@@ -5,9 +5,11 @@
 //! (scene to engine input) -> `engine` (the World on the GPU, through
 //! `gpu`) with `physics` (contact law, time step) beside it.
 
+pub mod bench;
 pub mod engine;
 pub mod error;
 pub mod gpu;
+pub mod output;
 pub mod physics;
 pub mod scene;
 pub mod setup;

@@ -31,7 +31,11 @@ fn impact_speed(loaded: &LoadedScene, particles: &[Particle]) -> f64 {
     let s = &loaded.scene;
     let extent = v(s.domain.max_m) - v(s.domain.min_m);
     let gravity = v(s.gravity_m_s2);
-    let height = if gravity.length() > 0.0 { (extent * gravity.normalize()).abs().element_sum() } else { 0.0 };
+    let height = if gravity.length() > 0.0 {
+        (extent * gravity.normalize()).abs().element_sum()
+    } else {
+        0.0
+    };
     let fall = (2.0 * gravity.length() * height).sqrt();
     let p = particles
         .iter()

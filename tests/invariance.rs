@@ -120,3 +120,51 @@ fn deeply_overlapping_particles_are_diagnosed_as_runaways() {
         "the diagnosis names a likely cause: {err}"
     );
 }
+
+/// A run saved mid-way and restored into a fresh world continues bit for bit
+/// like the uninterrupted run; a state from another set-up is refused.
+#[test]
+fn a_restored_state_continues_bit_identically() {
+    let ctx = context();
+    let make = || {
+        let mut bed = Bed::new(cluster());
+        bed.meshes.push(floor_plate(0.05, 0.0));
+        bed.planes
+            .push(plane(DVec3::new(-0.02, 0.0, 0.0), DVec3::X, 1));
+        bed.ore_ore = interaction(0.5, 0.9, 0.15);
+        bed.ore_steel = interaction(0.5, 0.4, 0.05);
+        bed.world(&ctx)
+    };
+    let mut straight = make();
+    straight.advance(300).unwrap();
+    let bytes = straight
+        .save_state()
+        .unwrap()
+        .to_bytes(&serde_json::json!({"note": "test"}));
+    let tail_a = straight.advance(300).unwrap();
+
+    let (state, extra) = scoop::engine::EngineState::from_bytes(&bytes, "memory").unwrap();
+    assert_eq!(extra["note"], "test");
+    let mut resumed = make();
+    resumed.restore_state(&state).unwrap();
+    assert_eq!(resumed.steps_done(), 300);
+    let tail_b = resumed.advance(300).unwrap();
+    assert_eq!(
+        straight.read_particles().unwrap(),
+        resumed.read_particles().unwrap()
+    );
+    assert_eq!(tail_a.wrenches, tail_b.wrenches);
+
+    let mut other = Bed::new(cluster()[..10].to_vec()).world(&ctx);
+    let err = other.restore_state(&state).unwrap_err().to_string();
+    assert!(err.contains("does not fit"), "{err}");
+    let mut newer = bytes.clone();
+    newer[8] = 99;
+    let err = scoop::engine::EngineState::from_bytes(&newer, "pile.ckpt")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("format 99") && err.contains("newer Scoop"),
+        "{err}"
+    );
+}

@@ -25,8 +25,10 @@ fn the_shipped_scenes_prepare() {
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes")).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "json") {
-            let loaded = scoop::scene::load_scene(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            let p = scoop::setup::prepare(&loaded).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let loaded = scoop::scene::load_scene(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let p = scoop::setup::prepare(&loaded)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert!(p.steps > 0 && p.dt > 0.0);
         }
     }
@@ -36,15 +38,29 @@ fn the_shipped_scenes_prepare() {
 fn a_default_time_step_is_a_fraction_of_the_rayleigh_time() {
     let p = scoop::setup::prepare(&scene(&BASE.replace(" DT", ""))).unwrap();
     let t_r = scoop::physics::material::rayleigh_time(0.003, &ORE);
-    assert!((p.dt - 0.15 * t_r).abs() < 1e-12, "dt {} vs 0.15 T_R {}", p.dt, 0.15 * t_r);
+    assert!(
+        (p.dt - 0.15 * t_r).abs() < 1e-12,
+        "dt {} vs 0.15 T_R {}",
+        p.dt,
+        0.15 * t_r
+    );
 }
 
 #[test]
 fn a_time_step_too_coarse_for_the_contacts_is_refused_with_the_numbers() {
-    let err = scoop::setup::prepare(&scene(&BASE.replace(" DT", r#", "dt_s": 4e-5"#))).err().expect("refused").to_string();
+    let err = scoop::setup::prepare(&scene(&BASE.replace(" DT", r#", "dt_s": 4e-5"#)))
+        .err()
+        .expect("refused")
+        .to_string();
     assert!(err.contains("4.000e-5"), "names the step: {err}");
-    assert!(err.contains("steps") && err.contains("time.dt_s <="), "says what to do: {err}");
-    let err = scoop::setup::prepare(&scene(&BASE.replace(" DT", r#", "dt_s": 2e-4"#))).err().expect("refused").to_string();
+    assert!(
+        err.contains("steps") && err.contains("time.dt_s <="),
+        "says what to do: {err}"
+    );
+    let err = scoop::setup::prepare(&scene(&BASE.replace(" DT", r#", "dt_s": 2e-4"#)))
+        .err()
+        .expect("refused")
+        .to_string();
     assert!(err.contains("Rayleigh time"), "{err}");
 }
 
@@ -67,7 +83,14 @@ fn a_scene_too_large_for_the_adapter_is_refused() {
     let n = 200_000usize;
     let limit = ctx.limits.max_storage_buffer_binding_size;
     let needed = 16 * n as u64 * 128;
-    let mut bed = Bed::new(lattice(glam::DVec3::splat(-0.19), [100, 100, 20], 0.0065, 0.003, 0.0, 1));
+    let mut bed = Bed::new(lattice(
+        glam::DVec3::splat(-0.19),
+        [100, 100, 20],
+        0.0065,
+        0.003,
+        0.0,
+        1,
+    ));
     bed.gravity = glam::DVec3::ZERO;
     let (materials, pairs) = materials(bed.ore_ore, bed.ore_steel, bed.ore_side);
     let setup = scoop::engine::WorldSetup {
@@ -89,8 +112,14 @@ fn a_scene_too_large_for_the_adapter_is_refused() {
         Err(e) => {
             let text = e.to_string();
             assert!(needed > limit, "refused although it fits: {text}");
-            assert!(text.contains("too small") && text.contains("max_neighbours"), "{text}");
+            assert!(
+                text.contains("too small") && text.contains("max_neighbours"),
+                "{text}"
+            );
         }
-        Ok(_) => assert!(needed <= limit, "a {needed}-byte binding was accepted over the {limit}-byte limit"),
+        Ok(_) => assert!(
+            needed <= limit,
+            "a {needed}-byte binding was accepted over the {limit}-byte limit"
+        ),
     }
 }

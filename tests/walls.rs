@@ -68,10 +68,18 @@ fn a_settled_bed_puts_its_weight_on_the_mesh_floor() {
     let fxy = a.mean(0).force.truncate().length();
     assert!(fxy < 0.01 * w, "horizontal force {fxy}");
     // torque about (0.1, 0, 0) of the support under the bed: -sum m g (x - 0.1) about y
-    let expected: f64 = world.read_particles().unwrap().iter().map(|p| -p.mass * G * (0.1 - p.position.x)).sum();
+    let expected: f64 = world
+        .read_particles()
+        .unwrap()
+        .iter()
+        .map(|p| -p.mass * G * (0.1 - p.position.x))
+        .sum();
     let ty = a.mean(0).torque.y;
     eprintln!("floor torque about y {ty:.6} N m, expected {expected:.6} N m");
-    assert!((ty - expected).abs() / expected.abs() < 0.02, "torque {ty} vs {expected}");
+    assert!(
+        (ty - expected).abs() / expected.abs() < 0.02,
+        "torque {ty} vs {expected}"
+    );
 }
 
 /// An open box lifted slowly with particles inside carries their weight

@@ -1,1 +1,571 @@
-fn main() {}
+//! The `scoop` command: run a scene, check a scene, benchmark the engine,
+//! list the GPU adapters.
+
+use anyhow::{Context as _, Result, bail};
+use clap::{Parser, Subcommand};
+use scoop::ScoopError;
+use scoop::bench::{DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
+use scoop::engine::{Advance, World, Wrench};
+use scoop::gpu::{AdapterChoice, GpuContext};
+use scoop::output::{CsvTable, json_number, json_vec3, write_atomic, write_json_atomic};
+use serde_json::json;
+use std::io::IsTerminal as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "scoop",
+    version,
+    about = "GPU discrete-element simulator for planning LHD bucket trajectories",
+    long_about = "GPU discrete-element simulator for planning LHD bucket trajectories.\n\n\
+                  Logging: RUST_LOG (default info). Adapter: --adapter, else SCOOP_ADAPTER \
+                  (auto|hardware|software); WGPU_BACKEND (vulkan, gl) and WGPU_ADAPTER_NAME \
+                  (a substring of the name) narrow the choice."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene and write DIR/timeseries.csv and DIR/summary.json
+    Run {
+        /// scene file (JSON, see docs/scenes.md)
+        scene: PathBuf,
+        /// folder for the results (created if missing)
+        #[arg(long)]
+        out: PathBuf,
+        /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
+        #[arg(long, value_parser = parse_adapter)]
+        adapter: Option<AdapterChoice>,
+    },
+    /// Load and check a scene without running it
+    Check {
+        /// scene file (JSON, see docs/scenes.md)
+        scene: PathBuf,
+    },
+    /// Time the engine on the benchmark bed (one key=value line per case)
+    Bench {
+        /// particle counts, comma-separated
+        #[arg(long, value_delimiter = ',', default_value = "10000,50000,200000",
+              value_parser = clap::value_parser!(u32).range(1..))]
+        particles: Vec<u32>,
+        /// timed steps per case
+        #[arg(long, default_value_t = DEFAULT_STEPS, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: u64,
+        /// steps to settle the bed before timing
+        #[arg(long, default_value_t = DEFAULT_SETTLE_STEPS)]
+        settle: u64,
+        /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
+        #[arg(long, value_parser = parse_adapter)]
+        adapter: Option<AdapterChoice>,
+        /// also write the results to this JSON file
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Write the benchmark bed as LIGGGHTS input (DIR/bed.data, DIR/params.in) for benches/liggghts/in.bed
+    BenchExport {
+        /// particle count
+        #[arg(long, default_value_t = 30000, value_parser = clap::value_parser!(u32).range(1..))]
+        particles: u32,
+        /// folder for the files (created if missing)
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// List the GPU adapters wgpu sees, and the one Scoop would choose
+    Adapters,
+}
+
+fn parse_adapter(s: &str) -> Result<AdapterChoice, String> {
+    s.parse().map_err(|e: ScoopError| e.to_string())
+}
+
+fn main() {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run {
+            scene,
+            out,
+            adapter,
+        } => run(&scene, &out, adapter),
+        Command::Check { scene } => check(&scene),
+        Command::Bench {
+            particles,
+            steps,
+            settle,
+            adapter,
+            out,
+        } => bench(&particles, steps, settle, adapter, out.as_deref()),
+        Command::BenchExport { particles, out } => bench_export(particles, &out),
+        Command::Adapters => adapters(),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {}", render_error(&e));
+        std::process::exit(1);
+    }
+}
+
+/// The error and its causes, like `{e:#}`, but a cause whose text the
+/// message already holds (the library's errors quote their sources) is left out.
+fn render_error(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+fn choose_adapter(flag: Option<AdapterChoice>) -> Result<AdapterChoice> {
+    match flag {
+        Some(a) => Ok(a),
+        None => AdapterChoice::from_env().context("SCOOP_ADAPTER"),
+    }
+}
+
+fn load(path: &Path) -> Result<(scoop::scene::LoadedScene, scoop::setup::Prepared)> {
+    let loaded = scoop::scene::load_scene(path)?;
+    let prepared = scoop::setup::prepare(&loaded)?;
+    Ok((loaded, prepared))
+}
+
+// ---------------------------------------------------------------- check
+
+fn check(path: &Path) -> Result<()> {
+    let (loaded, prepared) = load(path)?;
+    let s = &loaded.scene;
+    let setup = &prepared.setup;
+    let intervals = prepared.steps.div_ceil(prepared.output_steps);
+    println!(
+        "scene {} ({}), hash {}",
+        s.name,
+        path.display(),
+        loaded.source_hash
+    );
+    println!(
+        "particles {} (radius {:.3e} to {:.3e} m)",
+        setup.particles.len(),
+        setup
+            .particles
+            .iter()
+            .map(|p| p.radius)
+            .fold(f64::INFINITY, f64::min),
+        setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max)
+    );
+    let rayleigh = s.rayleigh_time_s().unwrap_or(f64::NAN);
+    println!(
+        "dt {:.3e} s ({:.3} of the Rayleigh time {:.3e} s), {} steps = {} s, output every {} steps ({} intervals)",
+        prepared.dt,
+        prepared.dt / rayleigh,
+        rayleigh,
+        prepared.steps,
+        s.time.duration_s,
+        prepared.output_steps,
+        intervals
+    );
+    println!(
+        "materials: {}",
+        s.materials
+            .iter()
+            .map(|m| format!(
+                "{} (rho {} kg/m3, G {:.3e} Pa, nu {})",
+                m.name, m.density_kg_m3, m.shear_modulus_pa, m.poisson_ratio
+            ))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let mut walls: Vec<String> = s
+        .planes
+        .iter()
+        .map(|p| format!("plane {} ({})", p.name, p.material))
+        .collect();
+    walls.extend(
+        setup
+            .meshes
+            .iter()
+            .map(|m| format!("mesh {} ({} triangles)", m.name, m.triangles.len())),
+    );
+    println!(
+        "walls: {}",
+        if walls.is_empty() {
+            "none".to_string()
+        } else {
+            walls.join(", ")
+        }
+    );
+    println!(
+        "domain {:?} to {:?} m, skin {:.3e} m, max_neighbours {}, rolling {:?}",
+        s.domain.min_m, s.domain.max_m, setup.skin, setup.max_neighbours, setup.rolling
+    );
+    println!("ok");
+    Ok(())
+}
+
+// ---------------------------------------------------------------- run
+
+/// Mean kinetic energy per particle (translation + rotation, J) and the
+/// largest speed (m/s).
+fn kinetic(world: &World) -> Result<(f64, f64)> {
+    let particles = world.read_particles()?;
+    let mut energy = 0.0;
+    let mut max_speed: f64 = 0.0;
+    for p in &particles {
+        let inertia = 0.4 * p.mass * p.radius * p.radius;
+        energy += 0.5 * p.mass * p.velocity.length_squared()
+            + 0.5 * inertia * p.angular_velocity.length_squared();
+        max_speed = max_speed.max(p.velocity.length());
+    }
+    Ok((energy / particles.len().max(1) as f64, max_speed))
+}
+
+fn wrench_columns(name: &str) -> Vec<String> {
+    let mut c = Vec::new();
+    for prefix in ["", "mean_"] {
+        for (q, unit) in [("f", "N"), ("t", "Nm")] {
+            for axis in ["x", "y", "z"] {
+                c.push(format!("{name}_{prefix}{q}{axis}_{unit}"));
+            }
+        }
+    }
+    c.push(format!("{name}_peak_force_N"));
+    c
+}
+
+fn wrench_json(w: &Wrench) -> serde_json::Value {
+    json!({"force_N": json_vec3(w.force), "torque_Nm": json_vec3(w.torque)})
+}
+
+/// What one run has done so far, for the summary.
+struct Progress {
+    steps: u64,
+    intervals: u64,
+    final_wrench: Vec<Wrench>,
+    sum_wrench: Vec<Wrench>,
+    peak_force: Vec<f64>,
+    kinetic_energy: f64,
+    max_speed: f64,
+}
+
+impl Progress {
+    fn add(&mut self, adv: &Advance) {
+        self.steps += adv.steps;
+        self.intervals += 1;
+        for m in 0..self.final_wrench.len() {
+            self.final_wrench[m] = adv.last(m);
+            let mean = adv.mean(m);
+            let n = adv.steps as f64;
+            self.sum_wrench[m].force += mean.force * n;
+            self.sum_wrench[m].torque += mean.torque * n;
+            self.peak_force[m] = self.peak_force[m].max(adv.peak_force(m));
+        }
+    }
+
+    fn run_mean(&self, m: usize) -> Wrench {
+        let n = self.steps.max(1) as f64;
+        Wrench {
+            force: self.sum_wrench[m].force / n,
+            torque: self.sum_wrench[m].torque / n,
+        }
+    }
+}
+
+/// An interval reporter: a progress bar on a terminal, log lines otherwise.
+enum Reporter {
+    Bar(indicatif::ProgressBar),
+    Log { total: u64, next_tenth: u64 },
+}
+
+impl Reporter {
+    fn new(total: u64) -> Self {
+        if std::io::stderr().is_terminal() {
+            let bar = indicatif::ProgressBar::new(total);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:24}] {pos}/{len} steps, eta {eta}, {msg}",
+            ) {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            Reporter::Bar(bar)
+        } else {
+            Reporter::Log {
+                total,
+                next_tenth: 1,
+            }
+        }
+    }
+
+    fn update(&mut self, done: u64, t: f64, energy: f64) {
+        match self {
+            Reporter::Bar(bar) => {
+                bar.set_message(format!("t = {t:.4} s"));
+                bar.set_position(done);
+            }
+            Reporter::Log { total, next_tenth } => {
+                if done * 10 >= *next_tenth * *total {
+                    log::info!(
+                        "{:3.0} %: step {done}/{total}, t = {t:.4} s, mean kinetic energy {energy:.3e} J",
+                        100.0 * done as f64 / *total as f64
+                    );
+                    *next_tenth = (done * 10 / *total) + 1;
+                }
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Reporter::Bar(bar) = self {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+fn run(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {
+    let (loaded, prepared) = load(scene)?;
+    let choice = choose_adapter(adapter)?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create the output folder '{}'", out.display()))?;
+    let ctx = GpuContext::new(choice)?;
+    let n_particles = prepared.setup.particles.len();
+    let t_build = Instant::now();
+    let mut world = World::new(&ctx, prepared.setup)?;
+    let build_s = t_build.elapsed().as_secs_f64();
+    let names = world.mesh_names();
+    let n_meshes = names.len();
+
+    let mut header = vec![
+        "t_s".to_string(),
+        "mean_kinetic_energy_J".to_string(),
+        "max_speed_m_s".to_string(),
+    ];
+    for name in &names {
+        header.extend(wrench_columns(name));
+    }
+    let mut table = CsvTable::new(header);
+    let csv_path = out.join("timeseries.csv");
+    let summary_path = out.join("summary.json");
+    // No result of an earlier run in DIR may pass for this one's.
+    table.write(&csv_path)?;
+    match std::fs::remove_file(&summary_path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(anyhow::Error::new(e)
+                .context(format!("cannot remove the old {}", summary_path.display())));
+        }
+        _ => {}
+    }
+
+    let mut progress = Progress {
+        steps: 0,
+        intervals: 0,
+        final_wrench: vec![Wrench::default(); n_meshes],
+        sum_wrench: vec![Wrench::default(); n_meshes],
+        peak_force: vec![0.0; n_meshes],
+        kinetic_energy: f64::NAN,
+        max_speed: f64::NAN,
+    };
+    log::info!(
+        "running {} ({} particles, {} steps of {:.3e} s, output every {} steps) into {}",
+        loaded.scene.name,
+        n_particles,
+        prepared.steps,
+        prepared.dt,
+        prepared.output_steps,
+        out.display()
+    );
+    let mut reporter = Reporter::new(prepared.steps);
+    let t0 = Instant::now();
+    let mut failure: Option<anyhow::Error> = None;
+    while progress.steps < prepared.steps {
+        let n = prepared.output_steps.min(prepared.steps - progress.steps);
+        let adv = match world.advance(n) {
+            Ok(a) => a,
+            Err(e) => {
+                failure = Some(e.into());
+                break;
+            }
+        };
+        progress.add(&adv);
+        let (energy, max_speed) = match kinetic(&world) {
+            Ok(k) => k,
+            Err(e) => {
+                failure = Some(e);
+                break;
+            }
+        };
+        progress.kinetic_energy = energy;
+        progress.max_speed = max_speed;
+        let mut row = vec![world.time(), energy, max_speed];
+        for m in 0..n_meshes {
+            let last = adv.last(m);
+            let mean = adv.mean(m);
+            for v in [last.force, last.torque, mean.force, mean.torque] {
+                row.extend(v.to_array());
+            }
+            row.push(adv.peak_force(m));
+        }
+        table.push(row)?;
+        table.write(&csv_path)?;
+        reporter.update(progress.steps, world.time(), energy);
+    }
+    reporter.finish();
+    let wall_s = t0.elapsed().as_secs_f64();
+    let stats = world.stats();
+    // time at the end of the last interval that finished
+    let done_s = progress.steps as f64 * prepared.dt;
+
+    let meshes: Vec<serde_json::Value> = names
+        .iter()
+        .enumerate()
+        .map(|(m, name)| {
+            json!({
+                "name": name,
+                "final": wrench_json(&progress.final_wrench[m]),
+                "run_mean": wrench_json(&progress.run_mean(m)),
+                "peak_force_N": json_number(progress.peak_force[m]),
+            })
+        })
+        .collect();
+    let status = match &failure {
+        None => "completed",
+        Some(e) => match e.downcast_ref::<ScoopError>() {
+            Some(ScoopError::Diverged(_)) => "diverged",
+            _ => "failed",
+        },
+    };
+    let summary = json!({
+        "scene": loaded.scene.name,
+        "scene_file": scene.display().to_string(),
+        "scene_hash": loaded.source_hash,
+        "scoop_version": env!("CARGO_PKG_VERSION"),
+        "status": status,
+        "error": failure.as_ref().map(render_error),
+        "adapter": ctx.describe(),
+        "backend": format!("{:?}", ctx.info.backend),
+        "device_type": format!("{:?}", ctx.info.device_type),
+        "particles": n_particles,
+        "dt_s": json_number(prepared.dt),
+        "steps": progress.steps,
+        "steps_planned": prepared.steps,
+        "output_steps": prepared.output_steps,
+        "intervals": progress.intervals,
+        "simulated_s": json_number(done_s),
+        "setup_s": json_number(build_s),
+        "wall_s": json_number(wall_s),
+        "particle_steps_per_s": json_number(n_particles as f64 * progress.steps as f64 / wall_s.max(1e-12)),
+        "rebuilds": stats.rebuilds,
+        "max_neighbours_seen": stats.max_neighbours_seen,
+        "final_mean_kinetic_energy_J": json_number(progress.kinetic_energy),
+        "final_max_speed_m_s": json_number(progress.max_speed),
+        "meshes": meshes,
+        "files": {"timeseries": "timeseries.csv"},
+    });
+    write_json_atomic(&summary_path, &summary)?;
+    if let Some(e) = failure {
+        return Err(e.context(format!(
+            "the run stopped in the output interval after t = {:.6} s ({} of {} steps done); the intervals \
+             that finished are in {} and {}",
+            done_s,
+            progress.steps,
+            prepared.steps,
+            csv_path.display(),
+            summary_path.display()
+        )));
+    }
+    log::info!(
+        "done: {} steps in {wall_s:.1} s ({:.3e} particle-steps/s), {} rebuilds, final mean kinetic energy {:.3e} J; wrote {} and {}",
+        progress.steps,
+        n_particles as f64 * progress.steps as f64 / wall_s.max(1e-12),
+        stats.rebuilds,
+        progress.kinetic_energy,
+        csv_path.display(),
+        summary_path.display()
+    );
+    Ok(())
+}
+
+// ---------------------------------------------------------------- bench
+
+fn bench(
+    particles: &[u32],
+    steps: u64,
+    settle: u64,
+    adapter: Option<AdapterChoice>,
+    out: Option<&Path>,
+) -> Result<()> {
+    if particles.is_empty() {
+        bail!("--particles needs at least one count, e.g. --particles 10000,50000");
+    }
+    if let Some(parent) = out.and_then(Path::parent)
+        && !parent.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("cannot create the folder '{}'", parent.display()))?;
+    }
+    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+    let mut results = Vec::new();
+    for &n in particles {
+        let r = run_bench(&ctx, n, settle, steps)
+            .with_context(|| format!("benchmark of {n} particles"))?;
+        println!("{r}");
+        results.push(r);
+        if let Some(path) = out {
+            let doc = json!({
+                "scoop_version": env!("CARGO_PKG_VERSION"),
+                "adapter": ctx.describe(),
+                "results": serde_json::to_value(&results)?,
+            });
+            write_json_atomic(path, &doc)?;
+        }
+    }
+    Ok(())
+}
+
+fn bench_export(particles: u32, out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create the folder '{}'", out.display()))?;
+    let setup = scoop::bench::bed_setup(particles, 1);
+    let (data, params) = scoop::bench::liggghts_files(&setup);
+    write_atomic(&out.join("bed.data"), data.as_bytes())?;
+    write_atomic(&out.join("params.in"), params.as_bytes())?;
+    log::info!(
+        "wrote the {particles}-sphere bed (dt {:.4e} s, skin {:.3e} m) to {}/bed.data and params.in",
+        setup.dt,
+        setup.skin,
+        out.display()
+    );
+    Ok(())
+}
+
+// ---------------------------------------------------------------- adapters
+
+fn adapters() -> Result<()> {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
+    let instance = wgpu::Instance::new(desc.with_env());
+    let found = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+    if found.is_empty() {
+        return Err(ScoopError::NoAdapter {
+            wanted: "usable".into(),
+            seen: "none".into(),
+        }
+        .into());
+    }
+    for a in &found {
+        let i = a.get_info();
+        println!(
+            "{} ({:?}, {:?}), driver {} {}",
+            i.name, i.backend, i.device_type, i.driver, i.driver_info
+        );
+    }
+    let choice = choose_adapter(None)?;
+    let ctx = GpuContext::new(choice)?;
+    println!("chosen ({choice:?}): {}", ctx.describe());
+    Ok(())
+}

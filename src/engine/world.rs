@@ -798,3 +798,179 @@ impl World {
         &self.params
     }
 }
+
+/// The GPU buffers that carry a run from one step to the next; everything
+/// else is rebuilt or rewritten before it is read.
+pub const STATE_BUFFERS: &[&str] = &[
+    "control",
+    "pos",
+    "vel",
+    "omega",
+    "ident",
+    "ref_pos",
+    "nbr_list",
+    "nbr_hist",
+    "wall_cand",
+    "wall_hist",
+    "tri_world",
+    "tri_ref",
+];
+
+/// A world's complete state, raw and in memory order: restoring it into a
+/// world built from the same setup continues the run bit for bit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineState {
+    pub step: u64,
+    pub dt: f64,
+    pub params: SimParams,
+    pub buffers: Vec<(String, Vec<u8>)>,
+}
+
+impl World {
+    /// Read the state back (blocks).
+    pub fn save_state(&self) -> Result<EngineState, ScoopError> {
+        let mut buffers = Vec::new();
+        for name in STATE_BUFFERS {
+            let buf = &self.buffers[name];
+            let bytes: Vec<u8> = read_back(&self.device, &self.queue, buf, buf.size() as usize)?;
+            buffers.push((name.to_string(), bytes));
+        }
+        Ok(EngineState {
+            step: self.step,
+            dt: self.dt,
+            params: self.params,
+            buffers,
+        })
+    }
+
+    /// Continue from `state`. The world must have been built from the same
+    /// setup (same particles, walls, grid and time step), else the state is
+    /// refused with what differs.
+    pub fn restore_state(&mut self, state: &EngineState) -> Result<(), ScoopError> {
+        if state.params != self.params || state.dt.to_bits() != self.dt.to_bits() {
+            return Err(ScoopError::Invalid(format!(
+                "the saved state does not fit this world (saved: {} particles, {} meshes, {} triangles, grid {:?}, \
+                 dt {:.4e} s; this world: {} particles, {} meshes, {} triangles, grid {:?}, dt {:.4e} s)",
+                state.params.n_particles,
+                state.params.n_meshes,
+                state.params.n_triangles,
+                &state.params.grid_dims[..3],
+                state.dt,
+                self.params.n_particles,
+                self.params.n_meshes,
+                self.params.n_triangles,
+                &self.params.grid_dims[..3],
+                self.dt
+            )));
+        }
+        for name in STATE_BUFFERS {
+            let (_, bytes) = state
+                .buffers
+                .iter()
+                .find(|(n, _)| n == name)
+                .ok_or_else(|| {
+                    ScoopError::Invalid(format!("the saved state lacks buffer '{name}'"))
+                })?;
+            let buf = &self.buffers[name];
+            if bytes.len() as u64 != buf.size() {
+                return Err(ScoopError::Invalid(format!(
+                    "saved buffer '{name}' has {} bytes, this world's has {}",
+                    bytes.len(),
+                    buf.size()
+                )));
+            }
+            self.queue.write_buffer(buf, 0, bytes);
+        }
+        self.queue.submit([]);
+        self.step = state.step;
+        Ok(())
+    }
+}
+
+/// Magic and version of the state file format.
+const STATE_MAGIC: &[u8; 8] = b"SCOOPST\0";
+pub const STATE_FORMAT: u32 = 1;
+
+impl EngineState {
+    /// Serialise with a JSON header (`extra` carries the caller's metadata,
+    /// e.g. the scene) followed by the raw buffers.
+    pub fn to_bytes(&self, extra: &serde_json::Value) -> Vec<u8> {
+        let header = serde_json::json!({
+            "format": STATE_FORMAT,
+            "step": self.step,
+            "dt_bits": self.dt.to_bits(),
+            "params": bytemuck::cast_slice::<SimParams, u32>(std::slice::from_ref(&self.params)),
+            "buffers": self.buffers.iter().map(|(n, b)| serde_json::json!({"name": n, "bytes": b.len()})).collect::<Vec<_>>(),
+            "extra": extra,
+        });
+        let header = header.to_string().into_bytes();
+        let mut out = Vec::with_capacity(
+            16 + header.len() + self.buffers.iter().map(|(_, b)| b.len()).sum::<usize>(),
+        );
+        out.extend_from_slice(STATE_MAGIC);
+        out.extend_from_slice(&STATE_FORMAT.to_le_bytes());
+        out.extend_from_slice(&(header.len() as u32).to_le_bytes());
+        out.extend_from_slice(&header);
+        for (_, b) in &self.buffers {
+            out.extend_from_slice(b);
+        }
+        out
+    }
+
+    /// Parse what `to_bytes` wrote; returns the state and the caller's metadata.
+    pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<(Self, serde_json::Value), ScoopError> {
+        let bad =
+            |what: &str| ScoopError::Invalid(format!("{origin}: not a Scoop state file ({what})"));
+        if bytes.len() < 16 || &bytes[..8] != STATE_MAGIC {
+            return Err(bad("wrong magic"));
+        }
+        let format = u32::from_le_bytes(bytes[8..12].try_into().map_err(|_| bad("short"))?);
+        if format != STATE_FORMAT {
+            return Err(ScoopError::Invalid(format!(
+                "{origin}: state format {format}, this Scoop reads format {STATE_FORMAT}; {}",
+                if format > STATE_FORMAT {
+                    "use a newer Scoop"
+                } else {
+                    "re-create the file with this Scoop"
+                }
+            )));
+        }
+        let len = u32::from_le_bytes(bytes[12..16].try_into().map_err(|_| bad("short"))?) as usize;
+        let header: serde_json::Value = serde_json::from_slice(
+            bytes
+                .get(16..16 + len)
+                .ok_or_else(|| bad("truncated header"))?,
+        )
+        .map_err(|e| bad(&e.to_string()))?;
+        let words: Vec<u32> =
+            serde_json::from_value(header["params"].clone()).map_err(|e| bad(&e.to_string()))?;
+        if words.len() * 4 != std::mem::size_of::<SimParams>() {
+            return Err(bad("parameter block size"));
+        }
+        let params: SimParams = bytemuck::pod_read_unaligned(bytemuck::cast_slice(&words));
+        let mut offset = 16 + len;
+        let mut buffers = Vec::new();
+        for b in header["buffers"]
+            .as_array()
+            .ok_or_else(|| bad("no buffer list"))?
+        {
+            let name = b["name"]
+                .as_str()
+                .ok_or_else(|| bad("buffer name"))?
+                .to_string();
+            let n = b["bytes"].as_u64().ok_or_else(|| bad("buffer size"))? as usize;
+            let data = bytes
+                .get(offset..offset + n)
+                .ok_or_else(|| bad("truncated buffers"))?;
+            buffers.push((name, data.to_vec()));
+            offset += n;
+        }
+        let state = Self {
+            step: header["step"].as_u64().ok_or_else(|| bad("step"))?,
+            dt: f64::from_bits(header["dt_bits"].as_u64().ok_or_else(|| bad("dt"))?),
+            params,
+            buffers,
+        };
+        Ok((state, header["extra"].clone()))
+    }
+}

@@ -44,7 +44,11 @@ pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
             }
             // the smallest particles: two of them meeting, or one on a wall
             let (m_eff, r_eff) = if is_particle(b) {
-                let other = check.particle_materials.iter().find(|&&(m, _)| m == b).map_or(r, |&(_, r)| r);
+                let other = check
+                    .particle_materials
+                    .iter()
+                    .find(|&&(m, _)| m == b)
+                    .map_or(r, |&(_, r)| r);
                 let m_other = sphere_mass(other, check.materials[b].density);
                 (mass * m_other / (mass + m_other), r * other / (r + other))
             } else {

@@ -1,0 +1,443 @@
+//! The benchmark bed of the Engine and Performance issues: N spheres of the
+//! paper's iron ore settled in an open-topped steel box, then timed.
+//!
+//! The bed: ore (density 3940 kg/m3, G 5e7 Pa, nu 0.25), radius 3 mm with a
+//! 5 % uniform spread; steel walls (7850 kg/m3, 1e10 Pa, 0.30) as a mesh
+//! box of 10 triangles; ore-ore e 0.5, mu 0.9, mu_r 0.15; ore-steel e 0.5,
+//! mu 0.4, mu_r 0.05; constant-torque rolling; dt 0.2 of the Rayleigh time
+//! of the smallest sphere; skin 0.2 diameters; 32 neighbours. The spheres
+//! start on a dense jittered lattice (spacing 2.06 r_max, jitter 0.02 r_max)
+//! filling a square base to a height of about half its width, so they start
+//! nearly touching and compact under gravity.
+
+use crate::engine::{Fixed, MeshWall, Particle, RigidPose, RollingModel, World, WorldSetup};
+use crate::error::ScoopError;
+use crate::gpu::GpuContext;
+use crate::physics::material::{pair_table, rayleigh_time};
+use crate::physics::timestep::{StepCheck, check_time_step};
+use crate::physics::{Interaction, Material};
+use crate::scene::{GeometrySpec, SplitMix64, build_mesh};
+use glam::DVec3;
+use std::time::Instant;
+
+/// Mean sphere radius, m.
+pub const RADIUS_M: f64 = 0.003;
+/// Relative half-width of the uniform radius distribution.
+pub const RADIUS_SPREAD: f64 = 0.05;
+/// Lattice spacing in units of the largest radius.
+pub const SPACING: f64 = 2.06;
+/// Lattice jitter in units of the largest radius.
+pub const JITTER: f64 = 0.02;
+/// Time step as a fraction of the Rayleigh time.
+pub const RAYLEIGH_FRACTION: f64 = 0.2;
+/// Default steps to let the bed fall and settle before timing.
+pub const DEFAULT_SETTLE_STEPS: u64 = 3000;
+/// Default timed steps.
+pub const DEFAULT_STEPS: u64 = 500;
+
+/// Ore: the paper's iron ore.
+pub const ORE: Material = Material {
+    density: 3940.0,
+    shear_modulus: 5e7,
+    poisson_ratio: 0.25,
+};
+/// Steel: the box walls.
+pub const STEEL: Material = Material {
+    density: 7850.0,
+    shear_modulus: 1e10,
+    poisson_ratio: 0.30,
+};
+
+/// Sites of the lattice per side of the square base, and layers, for `n` spheres.
+fn lattice_shape(n: u32) -> (u32, u32) {
+    let n = u64::from(n.max(1));
+    // side^2 * side / 2 = n: the height is about half the width.
+    let mut side = (2.0 * n as f64).cbrt().ceil().max(1.0) as u64;
+    while side > 1 && (side - 1).pow(3) >= 2 * n {
+        side -= 1;
+    }
+    let layers = n.div_ceil(side * side);
+    (side as u32, layers as u32)
+}
+
+/// Speed of a fall through the whole domain height (sets the runaway speed).
+fn fall_speed(setup: &WorldSetup) -> f64 {
+    (2.0 * setup.gravity.length() * (setup.domain_max.z - setup.domain_min.z)).sqrt()
+}
+
+/// The fastest impact the bed sees. The spheres start at rest and fall
+/// together; the bottom layer stops on the floor first, then each layer
+/// lands on the one below, so the top layer lands after a free fall through
+/// every gap below it: layers x (spacing - mean diameter).
+fn impact_speed(setup: &WorldSetup) -> f64 {
+    let n = setup.particles.len().max(1) as f64;
+    let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+    let r_mean = setup.particles.iter().map(|p| p.radius).sum::<f64>() / n;
+    let z_top = setup
+        .particles
+        .iter()
+        .map(|p| p.position.z)
+        .fold(0.0, f64::max);
+    let d = SPACING * r_max;
+    let layers = (z_top / d + 0.5).round().max(1.0);
+    let fall = layers * (d - 2.0 * r_mean).max(0.0);
+    (2.0 * setup.gravity.length() * fall).sqrt()
+}
+
+/// The benchmark bed with `particles` spheres; `seed` draws radii and jitter.
+pub fn bed_setup(particles: u32, seed: u64) -> WorldSetup {
+    let r_max = RADIUS_M * (1.0 + RADIUS_SPREAD);
+    let r_min = RADIUS_M * (1.0 - RADIUS_SPREAD);
+    let d = SPACING * r_max;
+    let (side, layers) = lattice_shape(particles);
+    let width = f64::from(side) * d;
+    let bed_height = f64::from(layers) * d;
+    // The box: the lattice's footprint, twice the bed's height.
+    let box_size = DVec3::new(width, width, 2.0 * bed_height);
+    let box_min = DVec3::ZERO;
+
+    let mut rng = SplitMix64::new(seed);
+    let mut list = Vec::with_capacity(particles as usize);
+    'fill: for k in 0..layers {
+        for j in 0..side {
+            for i in 0..side {
+                if list.len() == particles as usize {
+                    break 'fill;
+                }
+                let radius = RADIUS_M * (1.0 + RADIUS_SPREAD * rng.next_signed());
+                let site = box_min
+                    + DVec3::new(
+                        (f64::from(i) + 0.5) * d,
+                        (f64::from(j) + 0.5) * d,
+                        (f64::from(k) + 0.5) * d,
+                    );
+                let mut jitter = || JITTER * r_max * rng.next_signed();
+                let offset = DVec3::new(jitter(), jitter(), jitter());
+                list.push(Particle {
+                    position: site + offset,
+                    velocity: DVec3::ZERO,
+                    angular_velocity: DVec3::ZERO,
+                    radius,
+                    material: 0,
+                });
+            }
+        }
+    }
+
+    let materials = vec![ORE, STEEL];
+    let pairs = pair_table(&materials, |a, b| match (a, b) {
+        (0, 0) => Some(Interaction {
+            restitution: 0.5,
+            static_friction: 0.9,
+            rolling_friction: 0.15,
+        }),
+        (0, 1) | (1, 0) => Some(Interaction {
+            restitution: 0.5,
+            static_friction: 0.4,
+            rolling_friction: 0.05,
+        }),
+        _ => None,
+    });
+
+    let geometry = GeometrySpec::Box {
+        center_m: (box_min + 0.5 * box_size).to_array(),
+        size_m: box_size.to_array(),
+        open_top: true,
+    };
+    let mesh = build_mesh(&geometry, std::path::Path::new("."), "$.bench.box").unwrap_or_default();
+    let walls = MeshWall {
+        name: "box".into(),
+        material: 1,
+        vertices: mesh
+            .vertices
+            .iter()
+            .map(|&v| DVec3::from_array(v))
+            .collect(),
+        triangles: mesh.triangles,
+        torque_reference: DVec3::new(0.5 * width, 0.5 * width, 0.0),
+        motion: Box::new(Fixed(RigidPose::IDENTITY)),
+    };
+
+    // Room around the box, and above it for the headroom of the open top.
+    let margin = DVec3::splat(4.0 * r_max);
+    let domain_min = box_min - margin;
+    let domain_max = box_min + box_size + margin + DVec3::new(0.0, 0.0, bed_height);
+    let mut setup = WorldSetup {
+        dt: RAYLEIGH_FRACTION * rayleigh_time(r_min, &ORE),
+        materials,
+        pairs,
+        particles: list,
+        planes: Vec::new(),
+        meshes: vec![walls],
+        gravity: DVec3::new(0.0, 0.0, -9.81),
+        domain_min,
+        domain_max,
+        skin: 0.4 * r_max,
+        max_neighbours: 32,
+        rolling: RollingModel::ConstantTorque,
+        runaway_speed: 0.0,
+    };
+    setup.runaway_speed = (20.0 * fall_speed(&setup)).max(10.0);
+    setup
+}
+
+/// The bed as LIGGGHTS input (benches/liggghts/in.bed): a data file for
+/// `atom_style granular` (`id type diameter density x y z`; type 1 ore) and
+/// `params.in`, the `variable` lines for the time step, skin and box width.
+pub fn liggghts_files(setup: &WorldSetup) -> (String, String) {
+    use std::fmt::Write as _;
+    let (lo, hi) = (setup.domain_min, setup.domain_max);
+    let mut data = format!(
+        "LIGGGHTS data file: Scoop benchmark bed, {} spheres\n\n{} atoms\n{} atom types\n\n\
+         {:.9} {:.9} xlo xhi\n{:.9} {:.9} ylo yhi\n{:.9} {:.9} zlo zhi\n\nAtoms\n\n",
+        setup.particles.len(),
+        setup.particles.len(),
+        setup.materials.len(),
+        lo.x,
+        hi.x,
+        lo.y,
+        hi.y,
+        lo.z,
+        hi.z
+    );
+    for (i, p) in setup.particles.iter().enumerate() {
+        let density = setup.materials[p.material as usize].density;
+        let _ = writeln!(
+            data,
+            "{} {} {:.9e} {} {:.9e} {:.9e} {:.9e}",
+            i + 1,
+            p.material + 1,
+            2.0 * p.radius,
+            density,
+            p.position.x,
+            p.position.y,
+            p.position.z
+        );
+    }
+    let width = setup
+        .meshes
+        .iter()
+        .flat_map(|m| m.vertices.iter().map(|v| v.x))
+        .fold(0.0, f64::max);
+    let params = format!(
+        "# Scoop benchmark bed: {} spheres\nvariable dt equal {:e}\nvariable skin equal {:e}\n\
+         variable width equal {:e}\n",
+        setup.particles.len(),
+        setup.dt,
+        setup.skin,
+        width
+    );
+    (data, params)
+}
+
+/// One benchmark case.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchResult {
+    pub particles: u32,
+    /// timed steps
+    pub steps: u64,
+    /// steps run before the timing (settling)
+    pub settle_steps: u64,
+    pub dt_s: f64,
+    /// wall time of the timed steps
+    pub wall_s: f64,
+    /// wall time of the settling steps
+    pub settle_wall_s: f64,
+    /// largest sphere speed at the end of the settling, m/s
+    pub settle_max_speed_m_s: f64,
+    /// largest sphere speed at the end of the timed steps, m/s
+    pub max_speed_m_s: f64,
+    pub particle_steps_per_s: f64,
+    /// (2 particle-particle + particle-wall contacts) / particles, at the end
+    pub contacts_per_particle: f64,
+    pub bytes_per_particle: f64,
+    pub gpu_bytes: u64,
+    pub adapter: String,
+    pub backend: String,
+    pub device_type: String,
+    /// neighbour-list rebuilds during the timed steps
+    pub rebuilds: u32,
+    /// most neighbours any particle had within the skin (of max_neighbours)
+    pub max_neighbours_seen: u32,
+}
+
+impl std::fmt::Display for BenchResult {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "particles={} steps={} wall_s={:.3} particle_steps_per_s={:.0} contacts_per_particle={:.2} \
+             bytes_per_particle={:.0} adapter={} backend={} rebuilds={}",
+            self.particles,
+            self.steps,
+            self.wall_s,
+            self.particle_steps_per_s,
+            self.contacts_per_particle,
+            self.bytes_per_particle,
+            self.adapter.replace(char::is_whitespace, "_"),
+            self.backend.replace(char::is_whitespace, "_"),
+            self.rebuilds
+        )
+    }
+}
+
+fn max_speed(world: &World) -> Result<f64, ScoopError> {
+    Ok(world
+        .read_particles()?
+        .iter()
+        .map(|p| p.velocity.length())
+        .fold(0.0, f64::max))
+}
+
+/// Builds the bed of `particles` spheres, lets it settle for `settle_steps`,
+/// then times `steps` steps.
+pub fn run_bench(
+    ctx: &GpuContext,
+    particles: u32,
+    settle_steps: u64,
+    steps: u64,
+) -> Result<BenchResult, ScoopError> {
+    if particles == 0 {
+        return Err(ScoopError::Invalid(
+            "the benchmark needs at least one particle".into(),
+        ));
+    }
+    if steps == 0 {
+        return Err(ScoopError::Invalid(
+            "the benchmark needs at least one timed step".into(),
+        ));
+    }
+    let setup = bed_setup(particles, 1);
+    if setup.meshes[0].triangles.is_empty() {
+        return Err(ScoopError::Invalid(format!(
+            "{particles} particles: the box of the bed could not be built"
+        )));
+    }
+    let r_min = setup
+        .particles
+        .iter()
+        .map(|p| p.radius)
+        .fold(f64::INFINITY, f64::min);
+    let impact = impact_speed(&setup);
+    check_time_step(
+        setup.dt,
+        &StepCheck {
+            materials: &setup.materials,
+            particle_materials: &[(0, r_min)],
+            pairs: &setup.pairs,
+            impact_speed: impact,
+        },
+    )?;
+    let dt = setup.dt;
+    let mut world = World::new(ctx, setup)?;
+
+    log::info!(
+        "bench: {particles} particles, settling {settle_steps} steps ({:.4} s simulated)",
+        settle_steps as f64 * dt
+    );
+    let t0 = Instant::now();
+    world.advance(settle_steps)?;
+    let settle_wall_s = t0.elapsed().as_secs_f64();
+    let rebuilds_before = world.stats().rebuilds;
+    let settle_max_speed_m_s = max_speed(&world)?;
+
+    log::info!("bench: {particles} particles, timing {steps} steps");
+    let t0 = Instant::now();
+    world.advance(steps)?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    let stats = world.stats();
+
+    let (pp, walls) = world.contact_counts()?;
+    let max_speed_m_s = max_speed(&world)?;
+    log::info!(
+        "bench: {particles} particles, largest speed {settle_max_speed_m_s:.3e} m/s after settling, \
+         {max_speed_m_s:.3e} m/s at the end"
+    );
+    let n = f64::from(particles);
+    Ok(BenchResult {
+        particles,
+        steps,
+        settle_steps,
+        dt_s: dt,
+        wall_s,
+        settle_wall_s,
+        settle_max_speed_m_s,
+        max_speed_m_s,
+        particle_steps_per_s: n * steps as f64 / wall_s.max(1e-12),
+        contacts_per_particle: (2 * pp + walls) as f64 / n,
+        bytes_per_particle: world.gpu_bytes() as f64 / n,
+        gpu_bytes: world.gpu_bytes(),
+        adapter: ctx.info.name.clone(),
+        backend: format!("{:?}", ctx.info.backend),
+        device_type: format!("{:?}", ctx.info.device_type),
+        rebuilds: stats.rebuilds.saturating_sub(rebuilds_before),
+        max_neighbours_seen: stats.max_neighbours_seen,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bed_has_the_asked_count_and_no_overlap_on_a_small_case() {
+        for n in [1u32, 7, 1000, 1234] {
+            let s = bed_setup(n, 3);
+            assert_eq!(s.particles.len(), n as usize);
+            assert_eq!(s.meshes[0].triangles.len(), 10);
+            let p = &s.particles;
+            for a in 0..p.len().min(300) {
+                for b in a + 1..p.len().min(300) {
+                    let gap = (p[a].position - p[b].position).length() - p[a].radius - p[b].radius;
+                    assert!(gap > 0.0, "{a} and {b} overlap by {}", -gap);
+                }
+            }
+            for q in p {
+                assert!(
+                    q.position.cmpgt(s.domain_min).all() && q.position.cmplt(s.domain_max).all()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_bed_is_about_twice_as_wide_as_it_is_high() {
+        let (side, layers) = lattice_shape(200_000);
+        assert!(side * side * layers >= 200_000);
+        let ratio = f64::from(side) / f64::from(layers);
+        assert!((1.8..2.2).contains(&ratio), "{side} x {layers}");
+    }
+
+    #[test]
+    fn the_time_step_is_a_fifth_of_the_rayleigh_time() {
+        let s = bed_setup(10, 1);
+        assert!((1.6e-5..1.9e-5).contains(&s.dt), "{}", s.dt);
+    }
+
+    #[test]
+    fn the_line_has_the_fields_scripts_read() {
+        let r = BenchResult {
+            particles: 10,
+            steps: 5,
+            settle_steps: 1,
+            dt_s: 1e-5,
+            wall_s: 0.5,
+            settle_wall_s: 0.1,
+            settle_max_speed_m_s: 0.01,
+            max_speed_m_s: 0.001,
+            particle_steps_per_s: 100.0,
+            contacts_per_particle: 4.0,
+            bytes_per_particle: 1000.0,
+            gpu_bytes: 10_000,
+            adapter: "llvmpipe (LLVM 15.0.6, 256 bits)".into(),
+            backend: "Vulkan".into(),
+            device_type: "Cpu".into(),
+            rebuilds: 2,
+            max_neighbours_seen: 12,
+        };
+        assert_eq!(
+            r.to_string(),
+            "particles=10 steps=5 wall_s=0.500 particle_steps_per_s=100 contacts_per_particle=4.00 \
+             bytes_per_particle=1000 adapter=llvmpipe_(LLVM_15.0.6,_256_bits) backend=Vulkan rebuilds=2"
+        );
+    }
+}

@@ -1,0 +1,115 @@
+//! Result files. Every file is written atomically: the bytes go to a
+//! temporary file in the same folder, which is flushed to disk and then
+//! renamed over the target, so a reader (or a run that is killed) sees
+//! either the old file or the new one, never half of one.
+
+mod csv;
+
+pub use csv::CsvTable;
+
+use crate::error::ScoopError;
+use std::io::Write as _;
+use std::path::Path;
+
+fn io_error(path: &Path, source: std::io::Error) -> ScoopError {
+    ScoopError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Writes `bytes` to `path` atomically (temporary file in the same folder,
+/// fsync, rename). The folder must exist.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ScoopError> {
+    let name = path.file_name().ok_or_else(|| {
+        ScoopError::Invalid(format!(
+            "'{}' is not a file path (it has no file name)",
+            path.display()
+        ))
+    })?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".tmp.{}", std::process::id()));
+    let tmp = dir.join(tmp_name);
+    let result = (|| {
+        let mut file = std::fs::File::create(&tmp).map_err(|e| io_error(&tmp, e))?;
+        file.write_all(bytes).map_err(|e| io_error(&tmp, e))?;
+        file.sync_all().map_err(|e| io_error(&tmp, e))?;
+        drop(file);
+        std::fs::rename(&tmp, path).map_err(|e| io_error(path, e))
+    })();
+    if result.is_err() {
+        // best effort: do not leave the temporary file behind
+        let _ = std::fs::remove_file(&tmp);
+        return result;
+    }
+    // Make the rename itself durable where the platform allows opening a folder.
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+/// Writes `value` as pretty-printed JSON (with a final newline) to `path`
+/// atomically.
+pub fn write_json_atomic(path: &Path, value: &serde_json::Value) -> Result<(), ScoopError> {
+    let mut text = serde_json::to_string_pretty(value)
+        .map_err(|e| ScoopError::Invalid(format!("cannot encode {}: {e}", path.display())))?;
+    text.push('\n');
+    write_atomic(path, text.as_bytes())
+}
+
+/// A finite f64 as JSON; NaN and infinities (which JSON cannot hold) as null.
+pub fn json_number(x: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(x)
+        .map(serde_json::Value::Number)
+        .unwrap_or(serde_json::Value::Null)
+}
+
+/// A 3-vector as a JSON array of numbers (non-finite components as null).
+pub fn json_vec3(v: glam::DVec3) -> serde_json::Value {
+    serde_json::Value::Array(v.to_array().into_iter().map(json_number).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("scoop-output-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn atomic_write_replaces_the_file_and_leaves_no_temporary() {
+        let dir = scratch("atomic");
+        let path = dir.join("a.txt");
+        write_atomic(&path, b"first").unwrap();
+        write_atomic(&path, b"second").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"second");
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("a.txt")]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn atomic_write_into_a_missing_folder_names_the_path() {
+        let path = std::env::temp_dir().join("scoop-no-such-folder-9f3a/b.json");
+        let e = write_json_atomic(&path, &serde_json::json!({"a": 1})).unwrap_err();
+        assert!(e.to_string().contains("scoop-no-such-folder-9f3a"), "{e}");
+    }
+
+    #[test]
+    fn non_finite_numbers_become_null() {
+        assert_eq!(json_number(f64::NAN), serde_json::Value::Null);
+        assert_eq!(json_number(1.5), serde_json::json!(1.5));
+    }
+}
