@@ -68,7 +68,9 @@ fn fall_speed(setup: &WorldSetup) -> f64 {
 /// The fastest impact the bed sees. The spheres start at rest and fall
 /// together; the bottom layer stops on the floor first, then each layer
 /// lands on the one below, so the top layer lands after a free fall through
-/// every gap below it: layers x (spacing - mean diameter).
+/// every gap below it. Layers stack d / sqrt(2) apart, each sphere in the
+/// pocket of four at distance d below it, so closing a gap of d - 2 r_mean
+/// along that distance drops it sqrt(2) times as far.
 fn impact_speed(setup: &WorldSetup) -> f64 {
     let n = setup.particles.len().max(1) as f64;
     let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
@@ -79,8 +81,9 @@ fn impact_speed(setup: &WorldSetup) -> f64 {
         .map(|p| p.position.z)
         .fold(0.0, f64::max);
     let d = SPACING * r_max;
-    let layers = (z_top / d + 0.5).round().max(1.0);
-    let fall = layers * (d - 2.0 * r_mean).max(0.0);
+    let dz = d / std::f64::consts::SQRT_2;
+    let layers = (z_top / dz + 0.5).round().max(1.0);
+    let fall = layers * std::f64::consts::SQRT_2 * (d - 2.0 * r_mean).max(0.0);
     (2.0 * setup.gravity.length() * fall).sqrt()
 }
 
@@ -89,27 +92,33 @@ pub fn bed_setup(particles: u32, seed: u64) -> WorldSetup {
     let r_max = RADIUS_M * (1.0 + RADIUS_SPREAD);
     let r_min = RADIUS_M * (1.0 - RADIUS_SPREAD);
     let d = SPACING * r_max;
-    let (side, layers) = lattice_shape(particles);
+    let (side, _) = lattice_shape(particles);
     let width = f64::from(side) * d;
-    let bed_height = f64::from(layers) * d;
-    // The box: the lattice's footprint, twice the bed's height.
-    let box_size = DVec3::new(width, width, 2.0 * bed_height);
+    // Square layers, each offset by half a spacing from the one below and
+    // d / sqrt(2) above it: every sphere sits in the pocket of four below (a
+    // face-centred cubic stacking), so the bed packs densely without the
+    // free-standing columns a simple cubic lattice leaves.
+    let dz = d / std::f64::consts::SQRT_2;
     let box_min = DVec3::ZERO;
 
     let mut rng = SplitMix64::new(seed);
     let mut list = Vec::with_capacity(particles as usize);
-    'fill: for k in 0..layers {
-        for j in 0..side {
-            for i in 0..side {
+    let mut k = 0u32;
+    'fill: loop {
+        let shifted = k % 2 == 1;
+        let per_row = if shifted && side > 1 { side - 1 } else { side };
+        let base = if shifted { 1.0 } else { 0.5 };
+        for j in 0..per_row {
+            for i in 0..per_row {
                 if list.len() == particles as usize {
                     break 'fill;
                 }
                 let radius = RADIUS_M * (1.0 + RADIUS_SPREAD * rng.next_signed());
                 let site = box_min
                     + DVec3::new(
-                        (f64::from(i) + 0.5) * d,
-                        (f64::from(j) + 0.5) * d,
-                        (f64::from(k) + 0.5) * d,
+                        (f64::from(i) + base) * d,
+                        (f64::from(j) + base) * d,
+                        0.5 * d + f64::from(k) * dz,
                     );
                 let mut jitter = || JITTER * r_max * rng.next_signed();
                 let offset = DVec3::new(jitter(), jitter(), jitter());
@@ -122,7 +131,11 @@ pub fn bed_setup(particles: u32, seed: u64) -> WorldSetup {
                 });
             }
         }
+        k += 1;
     }
+    let bed_height = 0.5 * d + f64::from(k) * dz;
+    // The box: the lattice's footprint, twice the bed's height.
+    let box_size = DVec3::new(width, width, 2.0 * bed_height);
 
     let materials = vec![ORE, STEEL];
     let pairs = pair_table(&materials, |a, b| match (a, b) {
