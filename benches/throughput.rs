@@ -51,6 +51,9 @@ fn bench() -> Result<(), String> {
     for n in particles {
         let r = run_bench(&ctx, n, settle, steps).map_err(|e| format!("{n} particles: {e}"))?;
         println!("{r}");
+        if let Some(line) = r.profile_line() {
+            println!("{line}");
+        }
     }
     Ok(())
 }

@@ -18,11 +18,12 @@
 @group(0) @binding(7) var<storage, read_write> nbr_list: array<u32>;
 @group(0) @binding(8) var<storage, read_write> nbr_hist: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read> planes: array<Plane>;
-@group(0) @binding(10) var<storage, read> meshes: array<MeshInfo>;
-@group(0) @binding(11) var<storage, read> mesh_pose: array<MeshPose>;
-@group(0) @binding(12) var<storage, read> tri_world: array<vec4<f32>>;
-@group(0) @binding(13) var<storage, read> wall_cand: array<u32>;
-@group(0) @binding(14) var<storage, read_write> wall_hist: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read> mesh_pose: array<MeshPose>;
+@group(0) @binding(11) var<storage, read> tri_world: array<vec4<f32>>;
+@group(0) @binding(12) var<storage, read> wall_cand: array<u32>;
+@group(0) @binding(13) var<storage, read_write> wall_hist: array<vec4<f32>>;
+// bit s set: wall history slot s holds a contact
+@group(0) @binding(14) var<storage, read_write> wall_mask: array<u32>;
 @group(0) @binding(15) var<storage, read_write> load: array<vec4<f32>>;
 @group(0) @binding(16) var<storage, read_write> wrench_partial: array<vec4<f32>>;
 
@@ -42,18 +43,70 @@ struct WallTouch {
 }
 
 const NO_MESH: u32 = 0xffffffffu;
-const MAX_TOUCH: u32 = 16u;
+
+// Wall contact c of particle i: planes first (c < n_planes), then the
+// particle's candidate triangles. distance < 0 when not touching.
+fn wall_touch(p: vec4<f32>, c: u32, crow: u32) -> WallTouch {
+    if (c < params.n_planes) {
+        let pl = planes[c];
+        let s = dot(p.xyz - pl.point.xyz, pl.normal.xyz);
+        if (s < p.w) {
+            return WallTouch(p.xyz - s * pl.normal.xyz, pl.normal.xyz, s, c + 1u, NO_MESH);
+        }
+        return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH);
+    }
+    let t = wall_cand[crow + 1u + c - params.n_planes];
+    let a = tri_world[3u * t];
+    let q = closest_point_triangle(p.xyz, a.xyz, tri_world[3u * t + 1u].xyz, tri_world[3u * t + 2u].xyz);
+    let d = p.xyz - q;
+    let dist2 = dot(d, d);
+    if (dist2 < p.w * p.w && dist2 > 0.0) {
+        let dist = sqrt(dist2);
+        return WallTouch(q, d / dist, dist, params.n_planes + t + 1u, bitcast<u32>(a.w));
+    }
+    return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH);
+}
+
+// One contact seen through a neighbouring triangle of a flat or convex
+// patch: another triangle contact of the same mesh is nearer (ties: lower
+// index) and this contact's point lies on that contact's tangent plane.
+fn is_duplicate(p: vec4<f32>, w: WallTouch, c: u32, n_contacts: u32, crow: u32) -> bool {
+    let tol = 1e-3 * p.w;
+    for (var o = params.n_planes; o < n_contacts; o++) {
+        if (o == c) {
+            continue;
+        }
+        let v = wall_touch(p, o, crow);
+        if (v.distance < 0.0 || v.mesh != w.mesh) {
+            continue;
+        }
+        let nearer = v.distance < w.distance || (v.distance == w.distance && o < c);
+        if (nearer && abs(dot(v.normal, p.xyz - w.point) - v.distance) < tol) {
+            return true;
+        }
+    }
+    return false;
+}
+
+fn mesh_of_key(key: u32) -> u32 {
+    if (key <= params.n_planes) {
+        return NO_MESH;
+    }
+    return bitcast<u32>(tri_world[3u * (key - params.n_planes - 1u)].w);
+}
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let i = linear_index(wid, nwg, lid);
-    var mesh_force: array<vec3<f32>, MAX_MESHES>;
-    var mesh_torque: array<vec3<f32>, MAX_MESHES>;
-    for (var m = 0u; m < MAX_MESHES; m++) {
-        mesh_force[m] = vec3<f32>(0.0);
-        mesh_torque[m] = vec3<f32>(0.0);
-    }
+    // The reaction on at most two meshes per particle and step (a particle
+    // touching a third mesh at once leaves that share out of the readback).
+    var mesh_a = NO_MESH;
+    var force_a = vec3<f32>(0.0);
+    var torque_a = vec3<f32>(0.0);
+    var mesh_b = NO_MESH;
+    var force_b = vec3<f32>(0.0);
+    var torque_b = vec3<f32>(0.0);
     if (i < params.n_particles) {
         let dt = params.gravity_dt.w;
         let hw = params.history_width;
@@ -128,168 +181,129 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             }
         }
 
-        // ---- walls: gather touching planes and candidate triangles ----
-        var touch: array<WallTouch, MAX_TOUCH>;
-        var n_touch = 0u;
-        for (var p = 0u; p < params.n_planes; p++) {
-            let pl = planes[p];
-            let s = dot(pi.xyz - pl.point.xyz, pl.normal.xyz);
-            if (s < pi.w && n_touch < MAX_TOUCH) {
-                touch[n_touch] = WallTouch(pi.xyz - s * pl.normal.xyz, pl.normal.xyz, s, p + 1u, NO_MESH);
-                n_touch++;
-            }
-        }
-        let first_tri_touch = n_touch;
+        // ---- walls: planes and candidate triangles, streamed (no per-thread
+        // arrays: they are slow on CPU adapters). Round 0 handles contacts
+        // whose history slot matches by key; round 1 gives the others a slot,
+        // inheriting an unmatched one of the same mesh (a particle rolling
+        // from one triangle onto the next keeps its spring) or a free one. ----
         let crow = i * (MAX_WALL_CANDIDATES + 1u);
-        let n_cand = wall_cand[crow];
-        for (var c = 0u; c < n_cand; c++) {
-            let t = wall_cand[crow + 1u + c];
-            let a = tri_world[3u * t];
-            let q = closest_point_triangle(pi.xyz, a.xyz, tri_world[3u * t + 1u].xyz, tri_world[3u * t + 2u].xyz);
-            let d = pi.xyz - q;
-            let dist2 = dot(d, d);
-            if (dist2 < pi.w * pi.w && dist2 > 0.0 && n_touch < MAX_TOUCH) {
-                let dist = sqrt(dist2);
-                touch[n_touch] = WallTouch(q, d / dist, dist, params.n_planes + t + 1u, bitcast<u32>(a.w));
-                n_touch++;
-            }
-        }
-        // Triangle contacts, nearest first; one whose contact point lies on the
-        // tangent plane of a nearer contact of the same mesh is the same contact
-        // seen through a neighbouring triangle of a flat or convex patch.
-        for (var a = first_tri_touch; a < n_touch; a++) {
-            var best = a;
-            for (var b = a + 1u; b < n_touch; b++) {
-                if (touch[b].distance < touch[best].distance ||
-                    (touch[b].distance == touch[best].distance && touch[b].key < touch[best].key)) {
-                    best = b;
-                }
-            }
-            let tmp = touch[a];
-            touch[a] = touch[best];
-            touch[best] = tmp;
-        }
-        var keep: array<bool, MAX_TOUCH>;
-        let tol = 1e-3 * pi.w;
-        for (var a = 0u; a < n_touch; a++) {
-            keep[a] = true;
-            if (a >= first_tri_touch) {
-                for (var b = first_tri_touch; b < a; b++) {
-                    if (keep[b] && touch[b].mesh == touch[a].mesh &&
-                        abs(dot(touch[b].normal, pi.xyz - touch[a].point) - touch[b].distance) < tol) {
-                        keep[a] = false;
-                        break;
+        let n_contacts = params.n_planes + wall_cand[crow];
+        let occupied = wall_mask[i];
+        if (n_contacts > 0u || occupied != 0u) {
+            let wbase = i * WALL_SLOTS * hw;
+            var matched = 0u;
+            var handled = 0u;
+            for (var round = 0u; round < 2u; round++) {
+                for (var c = 0u; c < n_contacts; c++) {
+                    if ((handled & (1u << c)) != 0u) {
+                        continue;
+                    }
+                    let w = wall_touch(pi, c, crow);
+                    if (w.distance < 0.0) {
+                        continue;
+                    }
+                    if (c >= params.n_planes && is_duplicate(pi, w, c, n_contacts, crow)) {
+                        continue;
+                    }
+                    var slot = WALL_SLOTS;
+                    var inherit = false;
+                    for (var s = 0u; s < WALL_SLOTS; s++) {
+                        let bit = 1u << s;
+                        if ((occupied & bit) == 0u || (matched & bit) != 0u) {
+                            continue;
+                        }
+                        let key = bitcast<u32>(wall_hist[wbase + s * hw].w);
+                        if (key == w.key || (round == 1u && w.mesh != NO_MESH && mesh_of_key(key) == w.mesh)) {
+                            slot = s;
+                            inherit = true;
+                            break;
+                        }
+                    }
+                    if (slot == WALL_SLOTS) {
+                        if (round == 0u) {
+                            continue;
+                        }
+                        for (var s = 0u; s < WALL_SLOTS; s++) {
+                            if (((occupied | matched) & (1u << s)) == 0u) {
+                                slot = s;
+                                break;
+                            }
+                        }
+                    }
+                    handled |= 1u << c;
+                    if (slot == WALL_SLOTS) {
+                        // more simultaneous wall contacts than slots: ignored
+                        continue;
+                    }
+                    matched |= 1u << slot;
+                    var wall_material = 0u;
+                    var wall_velocity = vec3<f32>(0.0);
+                    var wall_spin = vec3<f32>(0.0);
+                    var reference = vec3<f32>(0.0);
+                    if (w.mesh == NO_MESH) {
+                        wall_material = planes[c].material;
+                    } else {
+                        let pose = mesh_pose[control.step_in_batch * params.n_meshes + w.mesh];
+                        wall_material = bitcast<u32>(tri_world[3u * (w.key - params.n_planes - 1u) + 1u].w);
+                        wall_velocity = pose.velocity.xyz + cross(pose.angular_velocity.xyz, w.point - pose.position.xyz);
+                        wall_spin = pose.angular_velocity.xyz;
+                        reference = pose.torque_reference.xyz;
+                    }
+                    var history = vec3<f32>(0.0);
+                    var moment = vec3<f32>(0.0);
+                    if (inherit) {
+                        history = wall_hist[wbase + slot * hw].xyz;
+                        if (epsd) {
+                            moment = wall_hist[wbase + slot * hw + 1u].xyz;
+                        }
+                    }
+                    let pp = pairs[mat_i * params.n_materials + wall_material];
+                    let lever = w.point - pi.xyz;
+                    let v_rel = vi.xyz + cross(wi.xyz, lever) - wall_velocity;
+                    let cf = hertz_mindlin(pp, w.normal, pi.w - w.distance, pi.w, m_i, v_rel, history, dt);
+                    force += cf.force;
+                    torque += cross(lever, cf.force);
+                    var rolling = vec3<f32>(0.0);
+                    if (epsd) {
+                        rolling = rolling_epsd(pp.rolling_friction, cf.normal_force, cf.normal_stiffness, pi.w, w.normal,
+                                               wi.xyz - wall_spin, moment, dt);
+                        torque += rolling;
+                        wall_hist[wbase + slot * hw + 1u] = vec4<f32>(rolling, 0.0);
+                    } else {
+                        let b = rolling_constant_torque(pp.rolling_friction, cf.normal_force, w.distance);
+                        braking += b;
+                        if (spin > 0.0) {
+                            rolling = -b * (wi.xyz / spin);
+                        }
+                    }
+                    wall_hist[wbase + slot * hw] = vec4<f32>(cf.tangential, bitcast<f32>(w.key));
+                    if (w.mesh != NO_MESH) {
+                        // Reaction on the mesh: the opposite force at the contact
+                        // point, and the opposite rolling couple.
+                        let mf = -cf.force;
+                        let mt = cross(w.point - reference, -cf.force) - rolling;
+                        if (mesh_a == NO_MESH || mesh_a == w.mesh) {
+                            mesh_a = w.mesh;
+                            force_a += mf;
+                            torque_a += mt;
+                        } else if (mesh_b == NO_MESH || mesh_b == w.mesh) {
+                            mesh_b = w.mesh;
+                            force_b += mf;
+                            torque_b += mt;
+                        }
                     }
                 }
             }
-        }
-
-        // ---- wall contact histories: match by key; a new triangle contact
-        // inherits an unmatched slot of the same mesh (a particle rolling from
-        // one triangle onto its neighbour keeps its spring) ----
-        let wbase = i * WALL_SLOTS * hw;
-        var slot_key: array<u32, WALL_SLOTS>;
-        var slot_used: array<bool, WALL_SLOTS>;
-        for (var s = 0u; s < WALL_SLOTS; s++) {
-            slot_key[s] = bitcast<u32>(wall_hist[wbase + s * hw].w);
-            slot_used[s] = false;
-        }
-        var touch_slot: array<u32, MAX_TOUCH>;
-        for (var a = 0u; a < n_touch; a++) {
-            touch_slot[a] = WALL_SLOTS;
-            if (!keep[a]) {
-                continue;
-            }
+            // Contacts that ended: their history is forgotten.
+            let ended = occupied & ~matched;
             for (var s = 0u; s < WALL_SLOTS; s++) {
-                if (!slot_used[s] && slot_key[s] == touch[a].key) {
-                    touch_slot[a] = s;
-                    slot_used[s] = true;
-                    break;
+                if ((ended & (1u << s)) != 0u) {
+                    for (var h = 0u; h < hw; h++) {
+                        wall_hist[wbase + s * hw + h] = vec4<f32>(0.0);
+                    }
                 }
             }
-        }
-        for (var a = 0u; a < n_touch; a++) {
-            if (!keep[a] || touch_slot[a] != WALL_SLOTS || touch[a].mesh == NO_MESH) {
-                continue;
-            }
-            for (var s = 0u; s < WALL_SLOTS; s++) {
-                let sk = slot_key[s];
-                if (!slot_used[s] && sk > params.n_planes &&
-                    bitcast<u32>(tri_world[3u * (sk - params.n_planes - 1u)].w) == touch[a].mesh) {
-                    touch_slot[a] = s;
-                    slot_used[s] = true;
-                    break;
-                }
-            }
-        }
-        var new_tangential: array<vec4<f32>, WALL_SLOTS>;
-        var new_moment: array<vec4<f32>, WALL_SLOTS>;
-        for (var s = 0u; s < WALL_SLOTS; s++) {
-            new_tangential[s] = vec4<f32>(0.0);
-            new_moment[s] = vec4<f32>(0.0);
-        }
-        var n_slots = 0u;
-        for (var a = 0u; a < n_touch; a++) {
-            if (!keep[a] || n_slots >= WALL_SLOTS) {
-                continue;
-            }
-            let w = touch[a];
-            var wall_material = 0u;
-            var wall_velocity = vec3<f32>(0.0);
-            var wall_spin = vec3<f32>(0.0);
-            var reference = vec3<f32>(0.0);
-            if (w.mesh == NO_MESH) {
-                wall_material = planes[w.key - 1u].material;
-            } else {
-                let info = meshes[w.mesh];
-                let pose = mesh_pose[control.step_in_batch * params.n_meshes + w.mesh];
-                wall_material = info.material;
-                wall_velocity = pose.velocity.xyz + cross(pose.angular_velocity.xyz, w.point - pose.position.xyz);
-                wall_spin = pose.angular_velocity.xyz;
-                reference = pose.position.xyz + quat_rotate(pose.orientation, info.torque_reference.xyz);
-            }
-            var history = vec3<f32>(0.0);
-            var moment = vec3<f32>(0.0);
-            if (touch_slot[a] < WALL_SLOTS) {
-                history = wall_hist[wbase + touch_slot[a] * hw].xyz;
-                if (epsd) {
-                    moment = wall_hist[wbase + touch_slot[a] * hw + 1u].xyz;
-                }
-            }
-            let pp = pairs[mat_i * params.n_materials + wall_material];
-            let lever = w.point - pi.xyz;
-            let v_rel = vi.xyz + cross(wi.xyz, lever) - wall_velocity;
-            let c = hertz_mindlin(pp, w.normal, pi.w - w.distance, pi.w, m_i, v_rel, history, dt);
-            force += c.force;
-            let contact_torque = cross(lever, c.force);
-            torque += contact_torque;
-            var rolling = vec3<f32>(0.0);
-            if (epsd) {
-                rolling = rolling_epsd(pp.rolling_friction, c.normal_force, c.normal_stiffness, pi.w, w.normal,
-                                       wi.xyz - wall_spin, moment, dt);
-                torque += rolling;
-                new_moment[n_slots] = vec4<f32>(rolling, 0.0);
-            } else {
-                let b = rolling_constant_torque(pp.rolling_friction, c.normal_force, w.distance);
-                braking += b;
-                if (spin > 0.0) {
-                    rolling = -b * (wi.xyz / spin);
-                }
-            }
-            new_tangential[n_slots] = vec4<f32>(c.tangential, bitcast<f32>(w.key));
-            n_slots++;
-            if (w.mesh != NO_MESH) {
-                // Reaction on the mesh: the opposite force at the contact point,
-                // and the opposite rolling couple.
-                mesh_force[w.mesh] -= c.force;
-                mesh_torque[w.mesh] += cross(w.point - reference, -c.force) - rolling;
-            }
-        }
-        for (var s = 0u; s < WALL_SLOTS; s++) {
-            wall_hist[wbase + s * hw] = new_tangential[s];
-            if (epsd) {
-                wall_hist[wbase + s * hw + 1u] = new_moment[s];
-            }
+            wall_mask[i] = matched;
         }
         load[2u * i] = vec4<f32>(force, braking);
         load[2u * i + 1u] = vec4<f32>(torque, 0.0);
@@ -298,8 +312,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     // ---- this workgroup's share of each mesh's wrench (uniform control flow) ----
     let group = wid.y * nwg.x + wid.x;
     for (var m = 0u; m < params.n_meshes; m++) {
-        share_force[lid] = mesh_force[m];
-        share_torque[lid] = mesh_torque[m];
+        share_force[lid] = select(vec3<f32>(0.0), force_a, mesh_a == m) + select(vec3<f32>(0.0), force_b, mesh_b == m);
+        share_torque[lid] = select(vec3<f32>(0.0), torque_a, mesh_a == m) + select(vec3<f32>(0.0), torque_b, mesh_b == m);
         workgroupBarrier();
         for (var stride = 32u; stride > 0u; stride = stride >> 1u) {
             if (lid < stride) {

@@ -18,17 +18,34 @@ fn not_finite(v: vec3<f32>) -> bool {
     return any((bitcast<vec3<u32>>(v) & e) == e);
 }
 
+var<workgroup> group_max: array<f32, 64>;
+
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let i = linear_index(wid, nwg, lid);
-    if (i >= params.n_particles) {
-        return;
-    }
     // After a failure the state is frozen where it failed, for the diagnosis.
-    if (atomicLoad(&control.error_code) != 0u) {
-        return;
+    var moved = 0.0;
+    if (i < params.n_particles && atomicLoad(&control.error_code) == 0u) {
+        moved = advance_particle(i);
     }
+    // The largest displacement: reduced in the workgroup first, so that one
+    // atomic per workgroup (not per particle) reaches the control block.
+    group_max[lid] = moved;
+    workgroupBarrier();
+    for (var stride = 32u; stride > 0u; stride = stride >> 1u) {
+        if (lid < stride) {
+            group_max[lid] = max(group_max[lid], group_max[lid + stride]);
+        }
+        workgroupBarrier();
+    }
+    if (lid == 0u) {
+        atomicMax(&control.max_disp_bits, bitcast<u32>(group_max[0]));
+    }
+}
+
+// Integrate particle i; returns its displacement since the last list build.
+fn advance_particle(i: u32) -> f32 {
     let dt = params.gravity_dt.w;
     let p = pos[i];
     let v = vel[i];
@@ -66,6 +83,5 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         atomicMin(&control.error_particle, ident[i].x);
         atomicMin(&control.error_step, control.step_total);
     }
-    let moved = length(x_new - ref_pos[i].xyz);
-    atomicMax(&control.max_disp_bits, bitcast<u32>(moved));
+    return length(x_new - ref_pos[i].xyz);
 }

@@ -1,5 +1,7 @@
 // Per triangle: place the triangle at this step's mesh pose, and track how far
 // any vertex has moved since the last neighbour-list build (the rebuild test).
+// World triangles carry their mesh's index in w of the first vertex and its
+// material in w of the second.
 #import types
 
 @group(0) @binding(0) var<uniform> params: SimParams;
@@ -9,6 +11,7 @@
 @group(0) @binding(4) var<storage, read> tri_mesh: array<u32>;
 @group(0) @binding(5) var<storage, read_write> tri_world: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> tri_ref: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read> meshes: array<MeshInfo>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -17,11 +20,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (t >= params.n_triangles) {
         return;
     }
-    let pose = mesh_pose[control.step_in_batch * params.n_meshes + tri_mesh[t]];
+    let mesh = tri_mesh[t];
+    let pose = mesh_pose[control.step_in_batch * params.n_meshes + mesh];
+    let tags = vec3<u32>(mesh, meshes[mesh].material, 0u);
     var moved = 0.0;
     for (var k = 0u; k < 3u; k++) {
         let w = pose.position.xyz + quat_rotate(pose.orientation, tri_local[3u * t + k].xyz);
-        tri_world[3u * t + k] = vec4<f32>(w, 0.0);
+        tri_world[3u * t + k] = vec4<f32>(w, bitcast<f32>(tags[k]));
         moved = max(moved, length(w - tri_ref[3u * t + k].xyz));
     }
     // Non-negative floats order like their bit patterns, so an integer max works.

@@ -8,6 +8,8 @@
 @group(0) @binding(4) var<storage, read_write> nbr_list: array<u32>;
 @group(0) @binding(5) var<storage, read_write> nbr_hist: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read_write> wall_hist: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read> wall_mask_scratch: array<u32>;
+@group(0) @binding(8) var<storage, read_write> wall_mask: array<u32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -28,6 +30,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             nbr_hist[e] = nbr_hist_scratch[e];
         }
     }
+    wall_mask[i] = wall_mask_scratch[i];
     let ws = WALL_SLOTS * hw;
     for (var s = 0u; s < ws; s++) {
         wall_hist[i * ws + s] = wall_hist_scratch[i * ws + s];

@@ -12,6 +12,8 @@
 @group(0) @binding(5) var<storage, read_write> wall_cand: array<u32>;
 @group(0) @binding(6) var<storage, read> wall_hist: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> wall_hist_scratch: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> wall_mask: array<u32>;
+@group(0) @binding(9) var<storage, read_write> wall_mask_scratch: array<u32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -22,6 +24,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     }
     let old_i = sorted_old[i];
     let hw = params.history_width;
+    wall_mask_scratch[i] = wall_mask[old_i];
     for (var s = 0u; s < WALL_SLOTS * hw; s++) {
         wall_hist_scratch[i * WALL_SLOTS * hw + s] = wall_hist[old_i * WALL_SLOTS * hw + s];
     }

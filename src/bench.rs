@@ -272,6 +272,23 @@ pub struct BenchResult {
     pub rebuilds: u32,
     /// most neighbours any particle had within the skin (of max_neighbours)
     pub max_neighbours_seen: u32,
+    /// mean ms per step of each kernel, from timestamp queries after the
+    /// timed steps (empty where the adapter has none)
+    pub kernel_ms: Vec<(String, f64)>,
+}
+
+impl BenchResult {
+    /// The per-kernel breakdown as one `key=value` line (`profile particles=N <kernel>_ms=...`).
+    pub fn profile_line(&self) -> Option<String> {
+        if self.kernel_ms.is_empty() {
+            return None;
+        }
+        let mut line = format!("profile particles={}", self.particles);
+        for (k, ms) in &self.kernel_ms {
+            line.push_str(&format!(" {k}_ms={ms:.4}"));
+        }
+        Some(line)
+    }
 }
 
 impl std::fmt::Display for BenchResult {
@@ -361,6 +378,14 @@ pub fn run_bench(
 
     let (pp, walls) = world.contact_counts()?;
     let max_speed_m_s = max_speed(&world)?;
+    // Per-kernel times, measured after the timed steps so they do not disturb them.
+    let kernel_ms = match world.profile(16) {
+        Ok(k) => k,
+        Err(e) => {
+            log::info!("bench: no per-kernel breakdown: {e}");
+            Vec::new()
+        }
+    };
     log::info!(
         "bench: {particles} particles, largest speed {settle_max_speed_m_s:.3e} m/s after settling, \
          {max_speed_m_s:.3e} m/s at the end"
@@ -384,6 +409,7 @@ pub fn run_bench(
         device_type: format!("{:?}", ctx.info.device_type),
         rebuilds: stats.rebuilds.saturating_sub(rebuilds_before),
         max_neighbours_seen: stats.max_neighbours_seen,
+        kernel_ms,
     })
 }
 
@@ -446,6 +472,7 @@ mod tests {
             device_type: "Cpu".into(),
             rebuilds: 2,
             max_neighbours_seen: 12,
+            kernel_ms: vec![("contact_forces".into(), 1.5)],
         };
         assert_eq!(
             r.to_string(),

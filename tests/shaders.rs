@@ -2,7 +2,9 @@
 //! with naga, every WGSL file is registered, and the host mirrors of the GPU
 //! structs have the WGSL layout.
 
-use scoop::gpu::shaders::{KERNELS, SHARED, compose, validate};
+use scoop::gpu::shaders::{
+    KERNELS, RENDER, SHARED, compose, compose_render, validate, validate_render,
+};
 use scoop::gpu::types::*;
 
 #[test]
@@ -123,4 +125,57 @@ fn host_constants_match_the_wgsl() {
     assert_eq!(value("ERR_NAN"), ERR_NAN);
     assert_eq!(value("ERR_ESCAPED"), ERR_ESCAPED);
     assert_eq!(value("ERR_RUNAWAY"), ERR_RUNAWAY);
+}
+
+#[test]
+fn every_render_shader_validates_with_naga() {
+    let mut failures = Vec::new();
+    for (name, _) in RENDER {
+        match validate_render(name) {
+            Err(e) => failures.push(e.to_string()),
+            Ok((module, _)) => {
+                for (entry, stage) in [
+                    ("vs_main", naga::ShaderStage::Vertex),
+                    ("fs_main", naga::ShaderStage::Fragment),
+                ] {
+                    if !module
+                        .entry_points
+                        .iter()
+                        .any(|e| e.name == entry && e.stage == stage)
+                    {
+                        failures.push(format!(
+                            "render/{name}.wgsl has no {stage:?} entry point {entry}"
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn every_render_wgsl_file_is_registered() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/render");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let stem = path.file_stem().unwrap().to_str().unwrap().to_string();
+        assert!(
+            path.extension().is_some_and(|e| e == "wgsl"),
+            "shaders/render/{} is not a .wgsl file",
+            path.display()
+        );
+        assert!(
+            RENDER.iter().any(|(n, _)| *n == stem),
+            "render/{stem}.wgsl is not in gpu::shaders::RENDER"
+        );
+        seen += 1;
+    }
+    assert_eq!(
+        seen,
+        RENDER.len(),
+        "RENDER lists a file that is not in shaders/render"
+    );
+    assert!(compose_render("no_such_shader").is_err());
 }

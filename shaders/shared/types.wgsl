@@ -78,6 +78,8 @@ struct MeshPose {
     orientation: vec4<f32>,
     velocity: vec4<f32>,
     angular_velocity: vec4<f32>,
+    // the torque reference point at this pose, world frame (xyz)
+    torque_reference: vec4<f32>,
 }
 
 // Control block written by the GPU and read back once per batch.

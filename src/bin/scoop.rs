@@ -514,6 +514,9 @@ fn bench(
         let r = run_bench(&ctx, n, settle, steps)
             .with_context(|| format!("benchmark of {n} particles"))?;
         println!("{r}");
+        if let Some(line) = r.profile_line() {
+            println!("{line}");
+        }
         results.push(r);
         if let Some(path) = out {
             let doc = json!({

@@ -183,6 +183,12 @@ impl World {
                 "{n} particles: at most 2^31 - 1 are supported"
             )));
         }
+        if setup.planes.len() > MAX_PLANES as usize {
+            return Err(ScoopError::Invalid(format!(
+                "{} planes: at most {MAX_PLANES} are supported; use a mesh for the others",
+                setup.planes.len()
+            )));
+        }
         if setup.meshes.len() > MAX_MESHES as usize {
             return Err(ScoopError::Invalid(format!(
                 "{} meshes: at most {MAX_MESHES} are supported; merge some meshes",
@@ -332,8 +338,10 @@ impl World {
             ("wall_cand", 4 * nu * u64::from(MAX_WALL_CANDIDATES + 1)),
             ("wall_hist", 16 * nu * u64::from(WALL_SLOTS) * hw),
             ("wall_hist_scratch", 16 * nu * u64::from(WALL_SLOTS) * hw),
+            ("wall_mask", 4 * nu),
+            ("wall_mask_scratch", 4 * nu),
             ("tri_ref", 16 * 3 * n_tri as u64),
-            ("mesh_pose", 64 * batch_poses),
+            ("mesh_pose", 80 * batch_poses),
             (
                 "wrench_partial",
                 32 * u64::from(p_groups) * setup.meshes.len().max(1) as u64,
@@ -518,28 +526,7 @@ impl World {
 
     fn run_batch(&mut self, batch: u32, out: &mut Advance) -> Result<(), ScoopError> {
         let n_meshes = self.meshes.len();
-        if n_meshes > 0 {
-            let mut poses = Vec::with_capacity(batch as usize * n_meshes);
-            for s in 0..batch {
-                let t = (self.step + u64::from(s)) as f64 * self.dt;
-                for m in &self.meshes {
-                    let p: RigidPose = m.motion.pose_at(t);
-                    let q = p.orientation.normalize();
-                    poses.push(MeshPose {
-                        position: f4(p.position, 0.0),
-                        orientation: [q.x as f32, q.y as f32, q.z as f32, q.w as f32],
-                        velocity: f4(p.velocity, 0.0),
-                        angular_velocity: f4(p.angular_velocity, 0.0),
-                    });
-                }
-            }
-            self.queue
-                .write_buffer(&self.buffers["mesh_pose"], 0, bytemuck::cast_slice(&poses));
-        }
-        // step_in_batch is the first field of the control block
-        self.queue
-            .write_buffer(&self.buffers["control"], 0, bytemuck::bytes_of(&0u32));
-
+        self.upload_batch(batch);
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -550,8 +537,9 @@ impl World {
                 label: Some("scoop.steps"),
                 timestamp_writes: None,
             });
+            let mut passes = Passes::One(&mut pass);
             for _ in 0..batch {
-                self.encode_step(&mut pass);
+                self.encode_step(&mut passes);
             }
         }
         let control_bytes = std::mem::size_of::<Control>() as u64;
@@ -643,20 +631,52 @@ impl World {
         }))
     }
 
-    fn dispatch(&self, pass: &mut wgpu::ComputePass, kernel: &str, groups: u32) {
-        pass.set_pipeline(&self.kernels.get(kernel).pipeline);
-        pass.set_bind_group(0, &self.bind_groups[kernel], &[]);
-        let [x, y, z] = dispatch_dims(groups);
-        pass.dispatch_workgroups(x, y, z);
+    /// Upload every step's mesh poses for the next `batch` steps, and restart
+    /// the batch's step counter.
+    fn upload_batch(&self, batch: u32) {
+        let n_meshes = self.meshes.len();
+        if n_meshes > 0 {
+            let mut poses = Vec::with_capacity(batch as usize * n_meshes);
+            for s in 0..batch {
+                let t = (self.step + u64::from(s)) as f64 * self.dt;
+                for m in &self.meshes {
+                    let p: RigidPose = m.motion.pose_at(t);
+                    let q = p.orientation.normalize();
+                    poses.push(MeshPose {
+                        position: f4(p.position, 0.0),
+                        orientation: [q.x as f32, q.y as f32, q.z as f32, q.w as f32],
+                        velocity: f4(p.velocity, 0.0),
+                        angular_velocity: f4(p.angular_velocity, 0.0),
+                        torque_reference: f4(p.to_world(m.torque_reference), 0.0),
+                    });
+                }
+            }
+            self.queue
+                .write_buffer(&self.buffers["mesh_pose"], 0, bytemuck::cast_slice(&poses));
+        }
+        // step_in_batch is the first field of the control block
+        self.queue
+            .write_buffer(&self.buffers["control"], 0, bytemuck::bytes_of(&0u32));
     }
 
-    fn dispatch_rebuild(&self, pass: &mut wgpu::ComputePass, kernel: &str, slot: usize) {
-        pass.set_pipeline(&self.kernels.get(kernel).pipeline);
-        pass.set_bind_group(0, &self.bind_groups[kernel], &[]);
-        pass.dispatch_workgroups_indirect(&self.buffers["rebuild_args"], 12 * slot as u64);
+    fn dispatch(&self, passes: &mut Passes, kernel: &'static str, groups: u32) {
+        passes.run(kernel, |pass| {
+            pass.set_pipeline(&self.kernels.get(kernel).pipeline);
+            pass.set_bind_group(0, &self.bind_groups[kernel], &[]);
+            let [x, y, z] = dispatch_dims(groups);
+            pass.dispatch_workgroups(x, y, z);
+        });
     }
 
-    fn encode_step(&self, pass: &mut wgpu::ComputePass) {
+    fn dispatch_rebuild(&self, passes: &mut Passes, kernel: &'static str, slot: usize) {
+        passes.run(kernel, |pass| {
+            pass.set_pipeline(&self.kernels.get(kernel).pipeline);
+            pass.set_bind_group(0, &self.bind_groups[kernel], &[]);
+            pass.dispatch_workgroups_indirect(&self.buffers["rebuild_args"], 12 * slot as u64);
+        });
+    }
+
+    fn encode_step(&self, pass: &mut Passes) {
         let p_groups = self.n_particles.div_ceil(WG);
         let t_groups = self.params.n_triangles.div_ceil(WG);
         let has_tri = self.params.n_triangles > 0;
@@ -668,8 +688,10 @@ impl World {
         self.dispatch_rebuild(pass, "grid_clear", SLOT_CELLS);
         self.dispatch_rebuild(pass, "grid_count", SLOT_PARTICLES);
         let args = &self.buffers["rebuild_args"];
-        self.scan.encode(pass, &self.kernels, |pass, level| {
-            pass.dispatch_workgroups_indirect(args, 12 * (SLOT_SCAN + level) as u64);
+        pass.run("scan", |pass| {
+            self.scan.encode(pass, &self.kernels, |pass, level| {
+                pass.dispatch_workgroups_indirect(args, 12 * (SLOT_SCAN + level) as u64);
+            })
         });
         self.dispatch_rebuild(pass, "grid_scatter", SLOT_PARTICLES);
         self.dispatch_rebuild(pass, "grid_cell_sort", SLOT_CELLS);
@@ -684,6 +706,77 @@ impl World {
         self.dispatch(pass, "contact_forces", p_groups);
         self.dispatch(pass, "integrate", p_groups);
         self.dispatch(pass, "step_end", 1);
+    }
+
+    /// Time each kernel over `steps` steps (at most 32) with timestamp queries,
+    /// one timed pass per kernel; returns (kernel, mean ms per step), in step
+    /// order. The steps are real: the world advances. Needs an adapter with
+    /// timestamp queries (lavapipe has them).
+    pub fn profile(&mut self, steps: u32) -> Result<Vec<(String, f64)>, ScoopError> {
+        if !self
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+        {
+            return Err(ScoopError::Invalid(format!(
+                "adapter '{}' has no timestamp queries",
+                self.adapter
+            )));
+        }
+        let steps = steps.clamp(1, 32);
+        let per_step = 24u32;
+        let count = 2 * per_step * steps;
+        let queries = self.device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("scoop.profile"),
+            ty: wgpu::QueryType::Timestamp,
+            count,
+        });
+        let resolve = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("scoop.profile.resolve"),
+            size: 8 * u64::from(count),
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("scoop.profile.staging"),
+            size: 8 * u64::from(count),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.upload_batch(steps);
+        let mut labels = Vec::new();
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("scoop.profile"),
+            });
+        {
+            let mut passes = Passes::Timed {
+                encoder: &mut encoder,
+                queries: &queries,
+                labels: &mut labels,
+            };
+            for _ in 0..steps {
+                self.encode_step(&mut passes);
+            }
+        }
+        let used = 2 * labels.len() as u32;
+        encoder.resolve_query_set(&queries, 0..used, &resolve, 0);
+        encoder.copy_buffer_to_buffer(&resolve, 0, &staging, 0, 8 * u64::from(used));
+        self.queue.submit([encoder.finish()]);
+        let ticks: Vec<u64> = map_read(&self.device, &staging, 8 * u64::from(used))?;
+        self.step += u64::from(steps);
+        let period_ms = f64::from(self.queue.get_timestamp_period()) * 1e-6;
+        let mut out: Vec<(String, f64)> = Vec::new();
+        for (k, label) in labels.iter().enumerate() {
+            let ms =
+                ticks[2 * k + 1].saturating_sub(ticks[2 * k]) as f64 * period_ms / f64::from(steps);
+            match out.iter_mut().find(|(l, _)| l == label) {
+                Some((_, total)) => *total += ms,
+                None => out.push((label.to_string(), ms)),
+            }
+        }
+        Ok(out)
     }
 
     /// The particles' state, in their original order.
@@ -972,5 +1065,41 @@ impl EngineState {
             buffers,
         };
         Ok((state, header["extra"].clone()))
+    }
+}
+
+/// Where a step's dispatches go: into one long pass, or (profiling) each
+/// kernel into its own pass with timestamps at its start and end.
+enum Passes<'p, 'e> {
+    One(&'p mut wgpu::ComputePass<'e>),
+    Timed {
+        encoder: &'p mut wgpu::CommandEncoder,
+        queries: &'p wgpu::QuerySet,
+        labels: &'p mut Vec<&'static str>,
+    },
+}
+
+impl Passes<'_, '_> {
+    fn run(&mut self, label: &'static str, f: impl FnOnce(&mut wgpu::ComputePass<'_>)) {
+        match self {
+            Passes::One(pass) => f(pass),
+            Passes::Timed {
+                encoder,
+                queries,
+                labels,
+            } => {
+                let i = 2 * labels.len() as u32;
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(label),
+                    timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                        query_set: queries,
+                        beginning_of_pass_write_index: Some(i),
+                        end_of_pass_write_index: Some(i + 1),
+                    }),
+                });
+                f(&mut pass);
+                labels.push(label);
+            }
+        }
     }
 }

@@ -38,14 +38,30 @@ pub const KERNELS: &[(&str, &str)] = wgsl! {
     "step_end" => "step_end.wgsl",
 };
 
+/// Render shaders (one per file under `shaders/render/`, entry points
+/// `vs_main` and `fs_main`), used by the off-screen snapshots.
+pub const RENDER: &[(&str, &str)] = wgsl! {
+    "discs" => "render/discs.wgsl",
+    "outlines" => "render/outlines.wgsl",
+};
+
 /// The source of kernel `name` with its imports resolved.
 pub fn compose(name: &str) -> Result<String, ScoopError> {
-    let (_, src) = KERNELS
+    compose_from(KERNELS, "kernel", name)
+}
+
+/// The source of render shader `name` with its imports resolved.
+pub fn compose_render(name: &str) -> Result<String, ScoopError> {
+    compose_from(RENDER, "render shader", name)
+}
+
+fn compose_from(table: &[(&str, &str)], what: &str, name: &str) -> Result<String, ScoopError> {
+    let (_, src) = table
         .iter()
         .find(|(n, _)| *n == name)
         .ok_or_else(|| ScoopError::Shader {
             name: name.into(),
-            message: "no such kernel".into(),
+            message: format!("no such {what}"),
         })?;
     let mut out = String::new();
     let mut seen = Vec::new();
@@ -85,10 +101,26 @@ fn expand(
 
 /// Parse and validate a kernel with naga (no adapter needed).
 pub fn validate(name: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), ScoopError> {
-    let source = compose(name)?;
-    let module = naga::front::wgsl::parse_str(&source).map_err(|e| ScoopError::Shader {
+    validate_source(name, &compose(name)?, &format!("shaders/{name}.wgsl"))
+}
+
+/// Parse and validate a render shader with naga (no adapter needed).
+pub fn validate_render(name: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), ScoopError> {
+    validate_source(
+        name,
+        &compose_render(name)?,
+        &format!("shaders/render/{name}.wgsl"),
+    )
+}
+
+fn validate_source(
+    name: &str,
+    source: &str,
+    path: &str,
+) -> Result<(naga::Module, naga::valid::ModuleInfo), ScoopError> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| ScoopError::Shader {
         name: name.into(),
-        message: e.emit_to_string_with_path(&source, &format!("shaders/{name}.wgsl")),
+        message: e.emit_to_string_with_path(source, path),
     })?;
     let info = naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
@@ -97,7 +129,7 @@ pub fn validate(name: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), S
     .validate(&module)
     .map_err(|e| ScoopError::Shader {
         name: name.into(),
-        message: e.emit_to_string_with_path(&source, &format!("shaders/{name}.wgsl")),
+        message: e.emit_to_string_with_path(source, path),
     })?;
     Ok((module, info))
 }

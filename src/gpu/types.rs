@@ -10,6 +10,9 @@ pub const WG: u32 = 64;
 pub const SCAN_WG: u32 = 256;
 /// Most meshes one scene may hold (private arrays in `contact_forces`).
 pub const MAX_MESHES: u32 = 8;
+/// Most planes one scene may hold (with the triangle candidates, a particle's
+/// wall contacts are indexed by the bits of a u32 in `contact_forces`).
+pub const MAX_PLANES: u32 = 16;
 /// Triangle candidates kept per particle at a list build.
 pub const MAX_WALL_CANDIDATES: u32 = 16;
 /// Wall contacts with history a particle can hold at once.
@@ -140,12 +143,15 @@ pub struct MeshPose {
     pub orientation: [f32; 4],
     pub velocity: [f32; 4],
     pub angular_velocity: [f32; 4],
+    /// the torque reference point at this pose, world frame
+    pub torque_reference: [f32; 4],
 }
 gpu_layout!(MeshPose {
     position,
     orientation,
     velocity,
-    angular_velocity
+    angular_velocity,
+    torque_reference
 });
 
 #[repr(C)]

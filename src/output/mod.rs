@@ -4,6 +4,8 @@
 //! either the old file or the new one, never half of one.
 
 mod csv;
+mod font;
+pub mod snapshot;
 
 pub use csv::CsvTable;
 

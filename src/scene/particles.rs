@@ -331,6 +331,7 @@ mod tests {
             meshes: vec![],
             particles: groups,
             neighbour: NeighbourSpec::default(),
+            pile: PileSpec::default(),
         }
     }
 

@@ -79,6 +79,60 @@ pub struct Scene {
     /// Neighbour list settings.
     #[serde(default)]
     pub neighbour: NeighbourSpec,
+    /// Pile formation: when the pile counts as settled, the section it is
+    /// looked at through, and where its checkpoint goes (`scoop pile`).
+    #[serde(default)]
+    pub pile: PileSpec,
+}
+
+pub(crate) fn default_settle_ke() -> f64 {
+    1e-8
+}
+pub(crate) fn default_check_interval() -> f64 {
+    0.01
+}
+pub(crate) fn default_checkpoint() -> String {
+    "pile.ckpt".into()
+}
+
+/// How a pile is formed and judged settled. The formation itself is the
+/// scene: particles from their groups, walls, and a gate mesh with `linear`
+/// motion for the gate method (see docs/scenes.md).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PileSpec {
+    /// The pile is settled when the mean kinetic energy per particle
+    /// (translation + rotation) falls below this, J.
+    #[serde(default = "default_settle_ke")]
+    pub settle_kinetic_energy_j: f64,
+    /// Never settled before this time, s (e.g. after the gate has opened).
+    #[serde(default)]
+    pub settle_after_s: f64,
+    /// How often the kinetic energy is checked, s.
+    #[serde(default = "default_check_interval")]
+    pub check_interval_s: f64,
+    /// The cross-section plane y = section_y_m (default: the domain's mid-width).
+    #[serde(default)]
+    pub section_y_m: Option<f64>,
+    /// Half-thickness of the section slab, m (default: the largest particle diameter).
+    #[serde(default)]
+    pub section_half_thickness_m: Option<f64>,
+    /// Checkpoint file name, relative to the output folder.
+    #[serde(default = "default_checkpoint")]
+    pub checkpoint: String,
+}
+
+impl Default for PileSpec {
+    fn default() -> Self {
+        Self {
+            settle_kinetic_energy_j: default_settle_ke(),
+            settle_after_s: 0.0,
+            check_interval_s: default_check_interval(),
+            section_y_m: None,
+            section_half_thickness_m: None,
+            checkpoint: default_checkpoint(),
+        }
+    }
 }
 
 /// An elastic material.

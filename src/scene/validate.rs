@@ -105,6 +105,7 @@ pub(crate) fn validate(scene: &Scene, base_dir: &Path) -> R {
     walls(scene, base_dir)?;
     particles(scene)?;
     neighbour(scene)?;
+    pile(scene)?;
     coverage(scene)?;
     warnings(scene);
     Ok(())
@@ -477,6 +478,53 @@ fn warn_list_overlaps(listed: &[Listed]) -> usize {
         log::warn!("{count} pairs of listed particles overlap in all (first 5 shown)");
     }
     count
+}
+
+fn pile(scene: &Scene) -> R {
+    let p = &scene.pile;
+    check_positive(
+        "$.pile.settle_kinetic_energy_j",
+        p.settle_kinetic_energy_j,
+        "the settling threshold",
+    )?;
+    check_finite("$.pile.settle_after_s", p.settle_after_s)?;
+    if p.settle_after_s < 0.0 || p.settle_after_s >= scene.time.duration_s {
+        return Err(bad(
+            "$.pile.settle_after_s",
+            format!(
+                "settle_after_s must be in [0, time.duration_s = {}) s, got {}",
+                scene.time.duration_s, p.settle_after_s
+            ),
+        ));
+    }
+    check_positive(
+        "$.pile.check_interval_s",
+        p.check_interval_s,
+        "the check interval",
+    )?;
+    if let Some(y) = p.section_y_m {
+        check_finite("$.pile.section_y_m", y)?;
+        if y < scene.domain.min_m[1] || y > scene.domain.max_m[1] {
+            return Err(bad(
+                "$.pile.section_y_m",
+                format!("the section plane y = {y} m lies outside the domain"),
+            ));
+        }
+    }
+    if let Some(h) = p.section_half_thickness_m {
+        check_positive(
+            "$.pile.section_half_thickness_m",
+            h,
+            "the section half-thickness",
+        )?;
+    }
+    if p.checkpoint.trim().is_empty() || p.checkpoint.contains('/') || p.checkpoint.contains('\\') {
+        return Err(bad(
+            "$.pile.checkpoint",
+            "give a plain file name (it is written into the output folder)",
+        ));
+    }
+    Ok(())
 }
 
 fn neighbour(scene: &Scene) -> R {
