@@ -11,6 +11,7 @@ pub mod error;
 pub mod gpu;
 pub mod output;
 pub mod physics;
+pub mod pile;
 pub mod scene;
 pub mod setup;
 

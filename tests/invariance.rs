@@ -136,7 +136,10 @@ fn a_restored_state_continues_bit_identically() {
         bed.world(&ctx)
     };
     let mut straight = make();
-    straight.advance(300).unwrap();
+    // long enough for the cluster to be resting on the floor mesh and plane
+    straight.advance(1500).unwrap();
+    let (_, walls) = straight.contact_counts().unwrap();
+    assert!(walls > 0, "the saved state should hold wall contacts");
     let bytes = straight
         .save_state()
         .unwrap()
@@ -147,7 +150,7 @@ fn a_restored_state_continues_bit_identically() {
     assert_eq!(extra["note"], "test");
     let mut resumed = make();
     resumed.restore_state(&state).unwrap();
-    assert_eq!(resumed.steps_done(), 300);
+    assert_eq!(resumed.steps_done(), 1500);
     let tail_b = resumed.advance(300).unwrap();
     assert_eq!(
         straight.read_particles().unwrap(),

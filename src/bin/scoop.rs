@@ -41,6 +41,17 @@ enum Command {
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
     },
+    /// Form the scene's pile until it settles; write DIR/pile.ckpt (the checkpoint scoops start from) and DIR/pile.json
+    Pile {
+        /// scene file (JSON, see docs/scenes.md)
+        scene: PathBuf,
+        /// folder for the results (created if missing)
+        #[arg(long)]
+        out: PathBuf,
+        /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
+        #[arg(long, value_parser = parse_adapter)]
+        adapter: Option<AdapterChoice>,
+    },
     /// Load and check a scene without running it
     Check {
         /// scene file (JSON, see docs/scenes.md)
@@ -91,6 +102,11 @@ fn main() {
             out,
             adapter,
         } => run(&scene, &out, adapter),
+        Command::Pile {
+            scene,
+            out,
+            adapter,
+        } => pile(&scene, &out, adapter),
         Command::Check { scene } => check(&scene),
         Command::Bench {
             particles,
@@ -325,6 +341,53 @@ impl Reporter {
             bar.finish_and_clear();
         }
     }
+}
+
+fn pile(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {
+    let (loaded, prepared) = load(scene)?;
+    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+    let total = prepared.steps;
+    let dt = prepared.dt;
+    drop(prepared);
+    log::info!(
+        "forming pile '{}' on {} (at most {:.2} s, {total} steps), into {}",
+        loaded.scene.name,
+        ctx.describe(),
+        loaded.scene.time.duration_s,
+        out.display()
+    );
+    let mut reporter = Reporter::new(total);
+    let report = scoop::pile::build::form_pile(&ctx, &loaded, out, |t, ke| {
+        reporter.update(((t / dt).round() as u64).min(total), t, ke)
+    });
+    reporter.finish();
+    let report = report?;
+    let f = &report.formation;
+    log::info!(
+        "{} at t = {:.3} s: {} particles, mean kinetic energy {:.3e} J, angle of repose (profile) {}, bulk density {}; wrote {} and {}",
+        if f.settled { "settled" } else { "NOT settled" },
+        f.time_s,
+        f.particles.len(),
+        f.mean_kinetic_energy_j,
+        report
+            .angle_profile_deg
+            .map_or("n/a".into(), |a| format!("{a:.1} deg")),
+        report
+            .bulk_density_kg_m3
+            .map_or("n/a".into(), |d| format!("{d:.0} kg/m3")),
+        report.checkpoint.display(),
+        out.join("pile.json").display()
+    );
+    if !f.settled {
+        anyhow::bail!(
+            "the pile did not settle within time.duration_s = {} s (mean kinetic energy {:.3e} J per particle, threshold {:.3e} J); \
+             the checkpoint holds the state reached: lengthen time.duration_s or raise pile.settle_kinetic_energy_j",
+            loaded.scene.time.duration_s,
+            f.mean_kinetic_energy_j,
+            loaded.scene.pile.settle_kinetic_energy_j
+        );
+    }
+    Ok(())
 }
 
 fn run(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {

@@ -159,6 +159,7 @@ pub struct World {
     scan: PrefixScan,
     staging: wgpu::Buffer,
     meshes: Vec<MeshWall>,
+    planes: Vec<PlaneWall>,
     n_particles: u32,
     dt: f64,
     step: u64,
@@ -467,6 +468,7 @@ impl World {
             scan,
             staging,
             meshes: setup.meshes,
+            planes: setup.planes,
             n_particles: n,
             dt: setup.dt,
             step: 0,
@@ -501,6 +503,24 @@ impl World {
     pub fn mesh_names(&self) -> Vec<String> {
         self.meshes.iter().map(|m| m.name.clone()).collect()
     }
+    /// The plane walls.
+    pub fn planes(&self) -> &[PlaneWall] {
+        &self.planes
+    }
+
+    /// Mesh `m`'s triangles in world coordinates at the current time (from
+    /// its prescribed motion, on the host).
+    pub fn mesh_triangles(&self, m: usize) -> Vec<[DVec3; 3]> {
+        let mesh = &self.meshes[m];
+        let pose = mesh.motion.pose_at(self.time());
+        mesh.triangles
+            .iter()
+            .map(|t| {
+                t.map(|v| pose.to_world(mesh.vertices.get(v as usize).copied().unwrap_or_default()))
+            })
+            .collect()
+    }
+
     /// Replace a mesh's prescribed motion from now on.
     pub fn set_motion(&mut self, mesh: usize, motion: Box<dyn MeshMotion>) {
         self.meshes[mesh].motion = motion;
@@ -905,6 +925,7 @@ pub const STATE_BUFFERS: &[&str] = &[
     "nbr_hist",
     "wall_cand",
     "wall_hist",
+    "wall_mask",
     "tri_world",
     "tri_ref",
 ];

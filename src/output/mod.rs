@@ -5,6 +5,7 @@
 
 mod csv;
 mod font;
+pub mod section;
 pub mod snapshot;
 
 pub use csv::CsvTable;

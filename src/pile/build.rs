@@ -1,0 +1,166 @@
+//! `scoop pile`: form the pile of a scene, measure it, and save it.
+
+use super::checkpoint;
+use super::formation::{Formation, SettleCriterion, bulk_density, settle};
+use super::repose;
+use crate::engine::World;
+use crate::error::ScoopError;
+use crate::gpu::GpuContext;
+use crate::output::section::wall_outlines;
+use crate::output::snapshot::{Overlays, SectionView, Snapshot, SnapshotRenderer, save_png};
+use crate::scene::LoadedScene;
+
+/// Width of the pile snapshots, px.
+pub const SNAPSHOT_WIDTH_PX: u32 = 1200;
+/// Top of the speed colour scale of pile snapshots, m/s (a settled pile is all blue).
+pub const SNAPSHOT_SPEED_MAX: f64 = 0.1;
+use std::path::{Path, PathBuf};
+
+/// What `scoop pile` measured and wrote.
+pub struct PileReport {
+    /// the world as it was saved (to continue it, or to compare with a restart)
+    pub world: World,
+    pub formation: Formation,
+    pub angle_profile_deg: Option<f64>,
+    /// the paper's image method (mean of the opening and closing fits)
+    pub angle_image_deg: Option<f64>,
+    pub bulk_density_kg_m3: Option<f64>,
+    pub checkpoint: PathBuf,
+    pub summary: serde_json::Value,
+}
+
+/// The section through the pile: plane y and slab half-thickness.
+pub fn section(loaded: &LoadedScene) -> (f64, f64) {
+    let s = &loaded.scene;
+    let y = s
+        .pile
+        .section_y_m
+        .unwrap_or(0.5 * (s.domain.min_m[1] + s.domain.max_m[1]));
+    let h = s
+        .pile
+        .section_half_thickness_m
+        .unwrap_or(2.0 * s.max_radius());
+    (y, h)
+}
+
+/// Form the pile, write DIR/<checkpoint> and DIR/pile.json. `on_check(t, ke)`
+/// reports progress at each settling check.
+pub fn form_pile(
+    ctx: &GpuContext,
+    loaded: &LoadedScene,
+    out: &Path,
+    on_check: impl FnMut(f64, f64),
+) -> Result<PileReport, ScoopError> {
+    let started = std::time::Instant::now();
+    std::fs::create_dir_all(out).map_err(|source| ScoopError::Io {
+        path: out.display().to_string(),
+        source,
+    })?;
+    let prepared = crate::setup::prepare(loaded)?;
+    let dt = prepared.dt;
+    let mut world = World::new(ctx, prepared.setup)?;
+    let s = &loaded.scene;
+    let criterion = SettleCriterion {
+        kinetic_energy_j: s.pile.settle_kinetic_energy_j,
+        after_s: s.pile.settle_after_s,
+        max_time_s: s.time.duration_s,
+        check_steps: ((s.pile.check_interval_s / dt).round() as u64).max(1),
+    };
+    let formation = settle(&mut world, &criterion, on_check)?;
+    let checkpoint = out.join(&s.pile.checkpoint);
+    checkpoint::save(&checkpoint, &world, loaded)?;
+
+    let (y0, half) = section(loaded);
+    let spheres: Vec<(f64, f64, f64, f64)> = formation
+        .particles
+        .iter()
+        .map(|p| (p.position.x, p.position.y, p.position.z, p.radius))
+        .collect();
+    // bins of one radius: fine enough for a slope a few particles high
+    let profile = repose::surface_profile(&spheres, y0, half, s.max_radius());
+    let angle_profile = match repose::repose_from_profile(&profile, (0.2, 0.8)) {
+        Ok(fit) => Some(fit.angle_deg),
+        Err(e) => {
+            log::warn!("angle of repose from the surface profile: {e}");
+            None
+        }
+    };
+    let density = bulk_density(&formation.particles);
+
+    // The cross-section: pile.png (speed colours, walls, time and scale),
+    // and the paper's image method on the bare section (no overlays, no walls).
+    let top = formation
+        .particles
+        .iter()
+        .map(|p| p.position.z + p.radius)
+        .fold(s.domain.min_m[2], f64::max);
+    let window = [
+        s.domain.min_m[0],
+        s.domain.max_m[0],
+        s.domain.min_m[2],
+        (top + 0.1 * (top - s.domain.min_m[2])).min(s.domain.max_m[2]),
+    ];
+    let view = SectionView::new(y0, half, window, SNAPSHOT_WIDTH_PX, SNAPSHOT_SPEED_MAX);
+    let mut renderer = SnapshotRenderer::new(ctx)?;
+    let outlines = wall_outlines(&world, y0, window);
+    let snapshot = renderer.render(
+        ctx,
+        &formation.particles,
+        &view,
+        &outlines,
+        formation.time_s,
+    )?;
+    save_png(&snapshot, &out.join("pile.png"))?;
+    renderer.overlays = Overlays {
+        colour_bar: false,
+        time_stamp: false,
+        scale_bar: false,
+    };
+    let bare = renderer.render(ctx, &formation.particles, &view, &[], formation.time_s)?;
+    let angle_image = match repose::repose_from_image(&bare.image, &repose::ReposeParams::default())
+    {
+        Ok(fit) => {
+            let drawn = Snapshot {
+                image: repose::draw_fits(&bare.image, &fit),
+                metres_per_px: bare.metres_per_px,
+            };
+            save_png(&drawn, &out.join("repose.png"))?;
+            Some(fit.angle_deg)
+        }
+        Err(e) => {
+            log::warn!("angle of repose from the pile image: {e}");
+            None
+        }
+    };
+    let summary = serde_json::json!({
+        "scene": s.name,
+        "scene_hash": loaded.source_hash,
+        "particles": formation.particles.len(),
+        "settled": formation.settled,
+        "settle_time_s": formation.time_s,
+        "mean_kinetic_energy_J": formation.mean_kinetic_energy_j,
+        "settle_threshold_J": s.pile.settle_kinetic_energy_j,
+        "angle_of_repose_profile_deg": angle_profile,
+        "angle_of_repose_image_deg": angle_image,
+        "bulk_density_kg_m3": density.map(|d| d.0),
+        "bulk_density_region_m": density.map(|d| [d.1.to_array(), d.2.to_array()]),
+        "section_y_m": y0,
+        "section_half_thickness_m": half,
+        "dt_s": dt,
+        "steps": world.steps_done(),
+        "rebuilds": world.stats().rebuilds,
+        "checkpoint": checkpoint.display().to_string(),
+        "adapter": ctx.describe(),
+        "wall_s": started.elapsed().as_secs_f64(),
+    });
+    crate::output::write_json_atomic(&out.join("pile.json"), &summary)?;
+    Ok(PileReport {
+        world,
+        formation,
+        angle_profile_deg: angle_profile,
+        angle_image_deg: angle_image,
+        bulk_density_kg_m3: density.map(|d| d.0),
+        checkpoint,
+        summary,
+    })
+}

@@ -1,0 +1,61 @@
+//! Pile checkpoints: the settled pile's complete engine state (positions,
+//! velocities, spins, contact histories, materials through the scene) and
+//! the scene it came from, in one file. Any number of scoops start from it.
+
+use crate::engine::{EngineState, World};
+use crate::error::ScoopError;
+use crate::scene::LoadedScene;
+use std::path::Path;
+
+/// What a checkpoint file holds.
+pub struct PileCheckpoint {
+    pub state: EngineState,
+    /// the scene the pile was formed from, as JSON
+    pub scene: serde_json::Value,
+    /// hash of the scene file's text
+    pub scene_hash: String,
+    pub time_s: f64,
+}
+
+/// Save the world's state with its scene, atomically.
+pub fn save(path: &Path, world: &World, loaded: &LoadedScene) -> Result<(), ScoopError> {
+    let state = world.save_state()?;
+    let extra = serde_json::json!({
+        "kind": "pile",
+        "scene_hash": loaded.source_hash,
+        "scene": serde_json::to_value(&loaded.scene).map_err(|e| ScoopError::Invalid(e.to_string()))?,
+        "time_s": world.time(),
+        "adapter": world.adapter(),
+    });
+    crate::output::write_atomic(path, &state.to_bytes(&extra))
+}
+
+/// Load a checkpoint; with `expected_hash`, refuse one formed from another scene.
+pub fn load(path: &Path, expected_hash: Option<&str>) -> Result<PileCheckpoint, ScoopError> {
+    let origin = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| ScoopError::Io {
+        path: origin.clone(),
+        source,
+    })?;
+    let (state, extra) = EngineState::from_bytes(&bytes, &origin)?;
+    if extra["kind"] != "pile" {
+        return Err(ScoopError::Invalid(format!(
+            "{origin}: not a pile checkpoint"
+        )));
+    }
+    let scene_hash = extra["scene_hash"].as_str().unwrap_or_default().to_string();
+    if let Some(expected) = expected_hash
+        && expected != scene_hash
+    {
+        return Err(ScoopError::Invalid(format!(
+            "{origin}: this checkpoint was formed from another scene (scene hash {scene_hash}, expected {expected}); \
+             form the pile again with `scoop pile` or name the right checkpoint"
+        )));
+    }
+    Ok(PileCheckpoint {
+        state,
+        scene: extra["scene"].clone(),
+        scene_hash,
+        time_s: extra["time_s"].as_f64().unwrap_or(0.0),
+    })
+}

@@ -1,0 +1,105 @@
+//! Pile formation by the gate method on a small pile: it settles below the
+//! threshold, is measured, and its checkpoint restarts bit-identically.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+const PILE: &str = r#"{
+  "name": "small_pile",
+  "materials": [
+    {"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25},
+    {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}
+  ],
+  "interactions": [
+    {"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.9, "rolling_friction": 0.15},
+    {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}
+  ],
+  "domain": {"min_m": [0, 0, 0], "max_m": [0.16, 0.05, 0.12]},
+  "time": {"duration_s": 1.5, "output_interval_s": 0.05},
+  "planes": [
+    {"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"},
+    {"name": "front", "point_m": [0, 0, 0], "normal": [1, 0, 0], "material": "steel"},
+    {"name": "back", "point_m": [0.16, 0, 0], "normal": [-1, 0, 0], "material": "steel"},
+    {"name": "left", "point_m": [0, 0, 0], "normal": [0, 1, 0], "material": "steel"},
+    {"name": "right", "point_m": [0, 0.05, 0], "normal": [0, -1, 0], "material": "steel"}
+  ],
+  "meshes": [{"name": "gate", "material": "steel",
+    "geometry": {"plate": {"center_m": [0.11, 0.025, 0.06], "size_m": [0.05, 0.12], "normal": [1, 0, 0]}},
+    "motion": {"linear": {"velocity_m_s": [0, 0, 1.0], "start_s": 0.05, "end_s": 0.25}}}],
+  "particles": [{"lattice": {"material": "ore", "region": {"min_m": [0.111, 0.0005, 0.0005], "max_m": [0.1595, 0.0495, 0.11]},
+    "radius_m": 0.003, "radius_spread": 0.05, "jitter": 0.4, "seed": 3}}],
+  "pile": {"settle_kinetic_energy_j": 1e-8, "settle_after_s": 0.3, "check_interval_s": 0.02}
+}"#;
+
+#[test]
+fn a_gate_pile_settles_is_measured_and_restarts_bit_identically() {
+    let ctx = context();
+    let dir = std::env::temp_dir().join(format!("scoop_pile_test_{}", std::process::id()));
+    let loaded = scoop::scene::parse_scene(PILE, "small_pile.json", Path::new(".")).unwrap();
+    let mut report = scoop::pile::build::form_pile(&ctx, &loaded, &dir, |_, _| {}).unwrap();
+    let f = &report.formation;
+    eprintln!(
+        "small pile: {} particles, settled {} at {:.3} s, ke {:.3e} J, angle (profile) {:?}, bulk density {:?}",
+        f.particles.len(),
+        f.settled,
+        f.time_s,
+        f.mean_kinetic_energy_j,
+        report.angle_profile_deg,
+        report.bulk_density_kg_m3
+    );
+    assert!(f.settled, "the pile should settle within the time limit");
+    assert!(f.mean_kinetic_energy_j < 1e-8);
+    assert!(f.time_s >= 0.3);
+    // the ore ran out from behind the gate: some of it lies in front of x = 0.11
+    let ran_out = f.particles.iter().filter(|p| p.position.x < 0.1).count();
+    eprintln!("{ran_out} particles ran out in front of the gate");
+    assert!(ran_out > 20);
+    let angle = report.angle_profile_deg.expect("a profile angle");
+    assert!((10.0..45.0).contains(&angle), "angle of repose {angle}");
+    let image_angle = report.angle_image_deg.expect("an image angle");
+    eprintln!(
+        "small pile: angle of repose from the image {image_angle:.2} deg, from the profile {angle:.2} deg"
+    );
+    for png in ["pile.png", "repose.png"] {
+        let img = image::open(dir.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
+        assert_eq!(img.width(), scoop::pile::build::SNAPSHOT_WIDTH_PX, "{png}");
+    }
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("pile.json")).unwrap()).unwrap();
+    for key in [
+        "particles",
+        "settle_time_s",
+        "mean_kinetic_energy_J",
+        "angle_of_repose_image_deg",
+        "angle_of_repose_profile_deg",
+        "bulk_density_kg_m3",
+        "adapter",
+        "wall_s",
+    ] {
+        assert!(summary.get(key).is_some(), "pile.json lacks {key}");
+    }
+
+    // restart from the file and continue: bit-identical to continuing in memory
+    let ckpt =
+        scoop::pile::checkpoint::load(&dir.join("pile.ckpt"), Some(&loaded.source_hash)).unwrap();
+    let mut restarted =
+        scoop::engine::World::new(&ctx, scoop::setup::prepare(&loaded).unwrap().setup).unwrap();
+    restarted.restore_state(&ckpt.state).unwrap();
+    let a = report.world.advance(500).unwrap();
+    let b = restarted.advance(500).unwrap();
+    assert_eq!(
+        report.world.read_particles().unwrap(),
+        restarted.read_particles().unwrap()
+    );
+    assert_eq!(a.steps, b.steps);
+
+    // a checkpoint from another scene is refused
+    let err = scoop::pile::checkpoint::load(&dir.join("pile.ckpt"), Some("0123456789abcdef"))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("another scene"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
