@@ -46,43 +46,47 @@ fn shuffled_cloud(n_side: u32, spacing: f64, seed: u64) -> Vec<scoop::engine::Pa
     p
 }
 
+/// Particles at random non-overlapping places: a jittered lattice of
+/// `n` sites (filled row by row), listed in a shuffled order.
+fn shuffled_sites(n: usize, seed: u64) -> Vec<scoop::engine::Particle> {
+    let side = (n as f64).cbrt().ceil() as u32;
+    let mut p = lattice(DVec3::splat(-0.15), [side, side, side], 0.0072, 0.003, 0.15 * 0.003, seed);
+    p.truncate(n);
+    let mut rng = Lcg(seed + 1);
+    for i in (1..p.len()).rev() {
+        let j = (rng.next() * (i + 1) as f64) as usize;
+        p.swap(i, j);
+    }
+    p
+}
+
 #[test]
-fn sort_by_cell_matches_the_cpu_exactly() {
+fn sort_by_cell_matches_the_cpu_exactly_at_awkward_sizes() {
     let ctx = context();
-    let particles = shuffled_cloud(17, 0.0072, 5); // 4913 particles
-    let positions: Vec<[f32; 3]> = particles
-        .iter()
-        .map(|p| {
-            [
-                p.position.x as f32,
-                p.position.y as f32,
-                p.position.z as f32,
-            ]
-        })
-        .collect();
-    let mut bed = Bed::new(particles);
-    bed.gravity = DVec3::ZERO;
-    let mut world = bed.world(&ctx);
-    world.advance(1).unwrap();
-    let params = *world.params();
-    let gpu = world.memory_order().unwrap();
-    // CPU: key = linear cell index of clamp(floor((p - origin) / cell)), order by (key, id).
-    let o = params.grid_origin;
-    let d = params.grid_dims;
-    let key = |p: [f32; 3]| -> u32 {
-        let c: Vec<u32> = (0..3)
-            .map(|a| ((p[a] - o[a]) / o[3]).floor().clamp(0.0, (d[a] - 1) as f32) as u32)
-            .collect();
-        c[0] + d[0] * (c[1] + d[1] * c[2])
-    };
-    let mut cpu: Vec<u32> = (0..positions.len() as u32).collect();
-    cpu.sort_by_key(|&i| (key(positions[i as usize]), i));
-    assert!(
-        params.n_cells > 100,
-        "the grid should have many cells ({})",
-        params.n_cells
-    );
-    assert_eq!(gpu, cpu);
+    for n in [1usize, 255, 257, 4913, 100_003] {
+        let particles = shuffled_sites(n, 5 + n as u64);
+        let positions: Vec<[f32; 3]> =
+            particles.iter().map(|p| [p.position.x as f32, p.position.y as f32, p.position.z as f32]).collect();
+        let mut bed = Bed::new(particles);
+        bed.gravity = DVec3::ZERO;
+        bed.domain = (DVec3::splat(-0.2), DVec3::splat(0.5));
+        let mut world = bed.world(&ctx);
+        world.advance(1).unwrap();
+        let params = *world.params();
+        let gpu = world.memory_order().unwrap();
+        // CPU: key = linear cell index of clamp(floor((p - origin) / cell)), order by (key, id).
+        let o = params.grid_origin;
+        let d = params.grid_dims;
+        let key = |p: [f32; 3]| -> u32 {
+            let c: Vec<u32> = (0..3)
+                .map(|a| ((p[a] - o[a]) / o[3]).floor().clamp(0.0, (d[a] - 1) as f32) as u32)
+                .collect();
+            c[0] + d[0] * (c[1] + d[1] * c[2])
+        };
+        let mut cpu: Vec<u32> = (0..positions.len() as u32).collect();
+        cpu.sort_by_key(|&i| (key(positions[i as usize]), i));
+        assert_eq!(gpu, cpu, "sorted order of {n} particles");
+    }
 }
 
 #[test]
