@@ -50,7 +50,14 @@ fn shuffled_cloud(n_side: u32, spacing: f64, seed: u64) -> Vec<scoop::engine::Pa
 /// `n` sites (filled row by row), listed in a shuffled order.
 fn shuffled_sites(n: usize, seed: u64) -> Vec<scoop::engine::Particle> {
     let side = (n as f64).cbrt().ceil() as u32;
-    let mut p = lattice(DVec3::splat(-0.15), [side, side, side], 0.0072, 0.003, 0.15 * 0.003, seed);
+    let mut p = lattice(
+        DVec3::splat(-0.15),
+        [side, side, side],
+        0.0072,
+        0.003,
+        0.15 * 0.003,
+        seed,
+    );
     p.truncate(n);
     let mut rng = Lcg(seed + 1);
     for i in (1..p.len()).rev() {
@@ -65,8 +72,16 @@ fn sort_by_cell_matches_the_cpu_exactly_at_awkward_sizes() {
     let ctx = context();
     for n in [1usize, 255, 257, 4913, 100_003] {
         let particles = shuffled_sites(n, 5 + n as u64);
-        let positions: Vec<[f32; 3]> =
-            particles.iter().map(|p| [p.position.x as f32, p.position.y as f32, p.position.z as f32]).collect();
+        let positions: Vec<[f32; 3]> = particles
+            .iter()
+            .map(|p| {
+                [
+                    p.position.x as f32,
+                    p.position.y as f32,
+                    p.position.z as f32,
+                ]
+            })
+            .collect();
         let mut bed = Bed::new(particles);
         bed.gravity = DVec3::ZERO;
         bed.domain = (DVec3::splat(-0.2), DVec3::splat(0.5));

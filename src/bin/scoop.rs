@@ -40,6 +40,12 @@ enum Command {
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
+        /// also write DIR/vtk/step_NNNNNNNN_{particles,walls}.vtk (ParaView) at every output interval
+        #[arg(long)]
+        vtk: bool,
+        /// also write a cross-section DIR/snapshots/t_NNNNNNNN.png at every output interval
+        #[arg(long)]
+        snapshots: bool,
     },
     /// Form the scene's pile until it settles; write DIR/pile.ckpt (the checkpoint scoops start from) and DIR/pile.json
     Pile {
@@ -101,7 +107,9 @@ fn main() {
             scene,
             out,
             adapter,
-        } => run(&scene, &out, adapter),
+            vtk,
+            snapshots,
+        } => run(&scene, &out, adapter, vtk, snapshots),
         Command::Pile {
             scene,
             out,
@@ -230,17 +238,80 @@ fn check(path: &Path) -> Result<()> {
 
 /// Mean kinetic energy per particle (translation + rotation, J) and the
 /// largest speed (m/s).
-fn kinetic(world: &World) -> Result<(f64, f64)> {
-    let particles = world.read_particles()?;
+fn kinetic(particles: &[scoop::engine::ParticleState]) -> (f64, f64) {
     let mut energy = 0.0;
     let mut max_speed: f64 = 0.0;
-    for p in &particles {
+    for p in particles {
         let inertia = 0.4 * p.mass * p.radius * p.radius;
         energy += 0.5 * p.mass * p.velocity.length_squared()
             + 0.5 * inertia * p.angular_velocity.length_squared();
         max_speed = max_speed.max(p.velocity.length());
     }
-    Ok((energy / particles.len().max(1) as f64, max_speed))
+    (energy / particles.len().max(1) as f64, max_speed)
+}
+
+/// The per-interval extras of `scoop run`: VTK files and cross-section PNGs.
+struct IntervalFiles {
+    vtk: Option<PathBuf>,
+    snapshots: Option<(
+        PathBuf,
+        scoop::output::snapshot::SnapshotRenderer,
+        scoop::output::snapshot::SectionView,
+    )>,
+}
+
+impl IntervalFiles {
+    fn new(
+        ctx: &GpuContext,
+        loaded: &scoop::scene::LoadedScene,
+        out: &Path,
+        vtk: bool,
+        snapshots: bool,
+    ) -> Result<Self> {
+        let snapshots = if snapshots {
+            let s = &loaded.scene;
+            let (y0, half) = scoop::pile::build::section(loaded);
+            let window = [
+                s.domain.min_m[0],
+                s.domain.max_m[0],
+                s.domain.min_m[2],
+                s.domain.max_m[2],
+            ];
+            let view = scoop::output::snapshot::SectionView::new(y0, half, window, 1000, 1.0);
+            let dir = out.join("snapshots");
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+            Some((
+                dir,
+                scoop::output::snapshot::SnapshotRenderer::new(ctx)?,
+                view,
+            ))
+        } else {
+            None
+        };
+        Ok(Self {
+            vtk: vtk.then(|| out.join("vtk")),
+            snapshots,
+        })
+    }
+
+    fn write(
+        &mut self,
+        ctx: &GpuContext,
+        world: &World,
+        particles: &[scoop::engine::ParticleState],
+    ) -> Result<()> {
+        let step = world.steps_done();
+        if let Some(dir) = &self.vtk {
+            scoop::output::vtk::write_world_vtk(dir, &format!("step_{step:08}"), particles, world)?;
+        }
+        if let Some((dir, renderer, view)) = &mut self.snapshots {
+            let outlines = scoop::output::section::wall_outlines(world, view.y0, view.window);
+            let shot = renderer.render(ctx, particles, view, &outlines, world.time())?;
+            scoop::output::snapshot::save_png(&shot, &dir.join(format!("t_{step:08}.png")))?;
+        }
+        Ok(())
+    }
 }
 
 fn wrench_columns(name: &str) -> Vec<String> {
@@ -390,7 +461,13 @@ fn pile(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> 
     Ok(())
 }
 
-fn run(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {
+fn run(
+    scene: &Path,
+    out: &Path,
+    adapter: Option<AdapterChoice>,
+    vtk: bool,
+    snapshots: bool,
+) -> Result<()> {
     let (loaded, prepared) = load(scene)?;
     let choice = choose_adapter(adapter)?;
     std::fs::create_dir_all(out)
@@ -442,6 +519,7 @@ fn run(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {
         prepared.output_steps,
         out.display()
     );
+    let mut files = IntervalFiles::new(&ctx, &loaded, out, vtk, snapshots)?;
     let mut reporter = Reporter::new(prepared.steps);
     let t0 = Instant::now();
     let mut failure: Option<anyhow::Error> = None;
@@ -455,13 +533,18 @@ fn run(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {
             }
         };
         progress.add(&adv);
-        let (energy, max_speed) = match kinetic(&world) {
-            Ok(k) => k,
+        let particles = match world.read_particles() {
+            Ok(p) => p,
             Err(e) => {
-                failure = Some(e);
+                failure = Some(e.into());
                 break;
             }
         };
+        let (energy, max_speed) = kinetic(&particles);
+        if let Err(e) = files.write(&ctx, &world, &particles) {
+            failure = Some(e);
+            break;
+        }
         progress.kinetic_energy = energy;
         progress.max_speed = max_speed;
         let mut row = vec![world.time(), energy, max_speed];

@@ -98,7 +98,7 @@ pub fn form_pile(
         s.domain.min_m[0],
         s.domain.max_m[0],
         s.domain.min_m[2],
-        (top + 0.1 * (top - s.domain.min_m[2])).min(s.domain.max_m[2]),
+        (top + 0.35 * (top - s.domain.min_m[2])).min(s.domain.max_m[2]),
     ];
     let view = SectionView::new(y0, half, window, SNAPSHOT_WIDTH_PX, SNAPSHOT_SPEED_MAX);
     let mut renderer = SnapshotRenderer::new(ctx)?;
@@ -111,6 +111,7 @@ pub fn form_pile(
         formation.time_s,
     )?;
     save_png(&snapshot, &out.join("pile.png"))?;
+    crate::output::vtk::write_world_vtk(out, "pile", &formation.particles, &world)?;
     renderer.overlays = Overlays {
         colour_bar: false,
         time_stamp: false,

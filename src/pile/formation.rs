@@ -80,11 +80,14 @@ pub fn settle(
 }
 
 /// Bulk density of the settled material: the mass of the spheres whose
-/// centres lie in a sampling box, over the box's volume. The box is the
-/// middle half of the particles' x and y extent, from two diameters above the
-/// lowest particle up to half the lowest surface height over that x range
-/// (so it lies inside the pile, away from walls, floor and slope). Returns
-/// the density and the box.
+/// centres lie in a sampling box, over the box's volume. The box lies under
+/// the highest part of the pile, where the surface (the top of the highest
+/// sphere per x bin of one diameter) is at least 70% of its maximum, one
+/// diameter in from the particles' x extent, over the middle half of their y
+/// extent, and from one diameter above the lowest centre up to half the lowest
+/// surface height over that x range: inside the pile, away from walls, floor
+/// and slope. Returns the density and the box; None for a pile too thin to
+/// hold such a box.
 pub fn bulk_density(particles: &[ParticleState]) -> Option<(f64, DVec3, DVec3)> {
     if particles.is_empty() {
         return None;
@@ -97,20 +100,23 @@ pub fn bulk_density(particles: &[ParticleState]) -> Option<(f64, DVec3, DVec3)> 
         .fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(p.position));
     let d = 2.0 * particles.iter().map(|p| p.radius).fold(0.0, f64::max);
     let span = hi - lo;
-    let x0 = lo.x + 0.25 * span.x;
-    let x1 = hi.x - 0.25 * span.x;
     let y0 = lo.y + 0.25 * span.y;
     let y1 = hi.y - 0.25 * span.y;
-    // the lowest surface over [x0, x1]: per bin of one diameter, the highest top
-    let bins = (((x1 - x0) / d).ceil() as usize).max(1);
+    let bins = ((span.x / d).ceil() as usize).max(1);
     let mut top = vec![f64::NEG_INFINITY; bins];
     for p in particles {
-        if p.position.x >= x0 && p.position.x < x1 && p.position.y >= y0 && p.position.y < y1 {
-            let b = (((p.position.x - x0) / d) as usize).min(bins - 1);
+        if p.position.y >= y0 && p.position.y < y1 {
+            let b = (((p.position.x - lo.x) / d) as usize).min(bins - 1);
             top[b] = top[b].max(p.position.z + p.radius);
         }
     }
-    let surface = top.iter().copied().fold(f64::INFINITY, f64::min);
+    let peak = top.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let high = |b: &usize| top[*b] >= lo.z + 0.7 * (peak - lo.z);
+    let first = (0..bins).find(high)?;
+    let last = (0..bins).rev().find(high)?;
+    let x0 = (lo.x + first as f64 * d).max(lo.x + d);
+    let x1 = (lo.x + (last + 1) as f64 * d).min(hi.x - d);
+    let surface = (first..=last).map(|b| top[b]).fold(f64::INFINITY, f64::min);
     let z0 = lo.z + d;
     let z1 = lo.z + 0.5 * (surface - lo.z);
     if !(surface.is_finite() && z1 > z0 + d && x1 > x0 + d && y1 > y0 + d) {
