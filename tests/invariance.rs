@@ -101,6 +101,8 @@ fn a_particle_leaving_the_domain_stops_the_run_with_a_diagnosis() {
     };
     // 0.01 m at 2 m/s with dt 2e-5: step 250
     assert!((249..=251).contains(&d.step), "step {}", d.step);
+    // the world's clock stops at the failure, not at the end of the batch
+    assert_eq!(world.steps_done(), d.step + 1);
 }
 
 #[test]

@@ -610,7 +610,9 @@ impl World {
                 .max(control.max_wall_candidates_seen),
         };
         if control.error_code != 0 {
-            return Err(self.diagnose(&control, first_step));
+            // The state froze at the failing step: the world's clock stops there too.
+            self.step = (u64::from(control.error_step) + 1).clamp(first_step, self.step);
+            return Err(self.diagnose(&control));
         }
         if control.max_neighbours_seen > self.params.max_neighbours {
             return Err(ScoopError::NeighbourOverflow {
@@ -627,7 +629,7 @@ impl World {
         Ok(())
     }
 
-    fn diagnose(&self, control: &Control, _first_step: u64) -> ScoopError {
+    fn diagnose(&self, control: &Control) -> ScoopError {
         let failure = match control.error_code {
             ERR_NAN => Failure::NotFinite,
             ERR_ESCAPED => Failure::Escaped,
