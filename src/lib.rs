@@ -6,6 +6,7 @@
 //! `gpu`) with `physics` (contact law, time step) beside it.
 
 pub mod bench;
+pub mod bucket;
 pub mod engine;
 pub mod error;
 pub mod gpu;
@@ -14,5 +15,7 @@ pub mod physics;
 pub mod pile;
 pub mod scene;
 pub mod setup;
+pub mod theory;
+pub mod trajectory;
 
 pub use error::ScoopError;

@@ -1,0 +1,560 @@
+use super::*;
+
+const B: f64 = PAPER_BOTTOM_LENGTH_M;
+
+fn pile() -> PileGeometry {
+    PileGeometry::default()
+}
+
+fn speeds() -> Speeds {
+    Speeds::default()
+}
+
+fn start() -> DVec2 {
+    DVec2::new(-0.05, 0.0)
+}
+
+fn build(spec: &TrajectorySpec) -> Trajectory {
+    Trajectory::build(spec, &pile(), &speeds(), start(), B).expect("builds")
+}
+
+fn close(a: DVec2, b: DVec2, tol: f64) -> bool {
+    (a - b).length() <= tol
+}
+
+/// Expected segment durations: cruise + ramp.
+fn dur(cruise: f64) -> f64 {
+    cruise + speeds().ramp_s
+}
+
+/// Check lip and angle at every keyframe time against `expected`
+/// (lip, angle) and at mid-segment times against `mid` (lip, angle).
+fn check(tr: &Trajectory, expected: &[(DVec2, f64)], mid: &[(DVec2, f64)], durs: &[f64]) {
+    let k = tr.keyframes();
+    assert_eq!(k.len(), expected.len(), "keyframe count");
+    assert_eq!(durs.len() + 1, expected.len());
+    let mut t = 0.0;
+    for (i, (lip, angle)) in expected.iter().enumerate() {
+        if i > 0 {
+            t += durs[i - 1];
+        }
+        assert!(
+            (k[i].t_s - t).abs() < 1e-12,
+            "keyframe {i} time {} vs {t}",
+            k[i].t_s
+        );
+        assert!(
+            close(tr.lip(t), *lip, 1e-12),
+            "keyframe {i} lip {:?} vs {lip:?}",
+            tr.lip(t)
+        );
+        assert!(close(k[i].lip, *lip, 1e-12));
+        assert!((tr.angle(t) - angle).abs() < 1e-12, "keyframe {i} angle");
+        if i > 0 {
+            let tm = t - durs[i - 1] / 2.0;
+            let (ml, ma) = mid[i - 1];
+            assert!(
+                close(tr.lip(tm), ml, 1e-12),
+                "mid {i} lip {:?} vs {ml:?}",
+                tr.lip(tm)
+            );
+            assert!((tr.angle(tm) - ma).abs() < 1e-12, "mid {i} angle");
+        }
+    }
+    assert!((tr.duration_s() - t).abs() < 1e-12);
+}
+
+/// Lip position when tilted by `a` about the heel fixed at `heel_w`.
+fn about_heel(heel_w: DVec2, a: f64) -> DVec2 {
+    heel_w + B * DVec2::new(a.cos(), a.sin())
+}
+
+#[test]
+fn one_step_keyframes() {
+    let tr = build(&TrajectorySpec::OneStep {
+        insert_m: None,
+        tilt_deg: 45.0,
+        lift_m: 0.15,
+    });
+    let s = speeds();
+    let t45 = 45f64.to_radians();
+    let p0 = start();
+    let pa = DVec2::ZERO;
+    let pb = DVec2::new(B, 0.0);
+    let heel = DVec2::ZERO; // heel at the toe after inserting B
+    let pc = about_heel(heel, t45);
+    let pd = pc + DVec2::new(0.0, 0.15);
+    check(
+        &tr,
+        &[(p0, 0.0), (pa, 0.0), (pb, 0.0), (pc, t45), (pd, t45)],
+        &[
+            ((p0 + pa) / 2.0, 0.0),
+            ((pa + pb) / 2.0, 0.0),
+            (about_heel(heel, t45 / 2.0), t45 / 2.0),
+            ((pc + pd) / 2.0, t45),
+        ],
+        &[
+            dur(0.05 / s.forward_m_s),
+            dur(B / s.forward_m_s),
+            dur(t45 / s.tilt_rad_s),
+            dur(0.15 / s.lift_m_s),
+        ],
+    );
+    let names: Vec<_> = tr.phase_times().into_iter().map(|p| p.0).collect();
+    assert_eq!(names, ["approach", "insert", "tilt", "lift", "end"]);
+}
+
+#[test]
+fn step_by_step_keyframes() {
+    let tr = build(&TrajectorySpec::StepByStep {
+        step_insert_m: Some(0.03),
+        step_tilt_deg: 15.0,
+        steps: 2,
+        final_tilt_deg: 40.0,
+        lift_m: 0.1,
+    });
+    let s = speeds();
+    let a = 15f64.to_radians();
+    let f = 40f64.to_radians();
+    let p = |x: f64| DVec2::new(x, 0.0);
+    let h1 = p(0.03 - B);
+    let h2 = p(0.06 - B);
+    let top = about_heel(h2, f);
+    let lifted = top + DVec2::new(0.0, 0.1);
+    let ti = dur(0.03 / s.forward_m_s);
+    let tt = dur(a / s.tilt_rad_s);
+    check(
+        &tr,
+        &[
+            (start(), 0.0),
+            (p(0.0), 0.0),
+            (p(0.03), 0.0),
+            (about_heel(h1, a), a),
+            (p(0.03), 0.0),
+            (p(0.06), 0.0),
+            (about_heel(h2, a), a),
+            (p(0.06), 0.0),
+            (top, f),
+            (lifted, f),
+        ],
+        &[
+            (p(-0.025), 0.0),
+            (p(0.015), 0.0),
+            (about_heel(h1, a / 2.0), a / 2.0),
+            (about_heel(h1, a / 2.0), a / 2.0),
+            (p(0.045), 0.0),
+            (about_heel(h2, a / 2.0), a / 2.0),
+            (about_heel(h2, a / 2.0), a / 2.0),
+            (about_heel(h2, f / 2.0), f / 2.0),
+            ((top + lifted) / 2.0, f),
+        ],
+        &[
+            dur(0.05 / s.forward_m_s),
+            ti,
+            tt,
+            tt,
+            ti,
+            tt,
+            tt,
+            dur(f / s.tilt_rad_s),
+            dur(0.1 / s.lift_m_s),
+        ],
+    );
+}
+
+#[test]
+fn excavation_keyframes() {
+    let tr = build(&TrajectorySpec::Excavation {
+        insert_m: None,
+        tilt_deg: 45.0,
+        lift_m: 0.15,
+    });
+    let s = speeds();
+    let t45 = 45f64.to_radians();
+    let pb = DVec2::new(B / 3.0, 0.0);
+    let pc = pb + DVec2::new(0.0, 0.15);
+    check(
+        &tr,
+        &[(start(), 0.0), (DVec2::ZERO, 0.0), (pb, 0.0), (pc, t45)],
+        &[
+            (DVec2::new(-0.025, 0.0), 0.0),
+            (pb / 2.0, 0.0),
+            ((pb + pc) / 2.0, t45 / 2.0),
+        ],
+        &[
+            dur(0.05 / s.forward_m_s),
+            dur(B / 3.0 / s.forward_m_s),
+            dur((0.15 / s.lift_m_s).max(t45 / s.tilt_rad_s)),
+        ],
+    );
+}
+
+#[test]
+fn coordinated_keyframes() {
+    let tr = build(&TrajectorySpec::Coordinated {
+        insert_m: Some(0.02),
+        advance_m: 0.12,
+        tilt_deg: 40.0,
+        lift_m: 0.08,
+    });
+    let s = speeds();
+    let t50 = 40f64.to_radians();
+    let beta = pile().beta_rad();
+    let pb = DVec2::new(0.02, 0.0);
+    let pc = pb + 0.12 * DVec2::new(beta.cos(), beta.sin());
+    let pd = pc + DVec2::new(0.0, 0.08);
+    check(
+        &tr,
+        &[
+            (start(), 0.0),
+            (DVec2::ZERO, 0.0),
+            (pb, 0.0),
+            (pc, t50),
+            (pd, t50),
+        ],
+        &[
+            (DVec2::new(-0.025, 0.0), 0.0),
+            (pb / 2.0, 0.0),
+            ((pb + pc) / 2.0, t50 / 2.0),
+            ((pc + pd) / 2.0, t50),
+        ],
+        &[
+            dur(0.05 / s.forward_m_s),
+            dur(0.02 / s.forward_m_s),
+            dur((0.12 / s.forward_m_s).max(t50 / s.tilt_rad_s)),
+            dur(0.08 / s.lift_m_s),
+        ],
+    );
+    // The advance runs parallel to the slope: constant horizontal offset
+    // 0.02 m from the surface.
+    let k = &tr.keyframes()[3];
+    assert!((pile().surface_x(k.lip.y) + 0.02 - k.lip.x).abs() < 1e-12);
+}
+
+fn optimised_spec(l: f64) -> TrajectorySpec {
+    TrajectorySpec::Optimised {
+        l_m: l,
+        capacity_m3: PAPER_CAPACITY_M3,
+        width_m: PAPER_WIDTH_M,
+        h_max_m: PAPER_H_MAX_M,
+        tilt_deg: 45.0,
+    }
+}
+
+/// Shoelace area of a polygon.
+fn polygon_area(p: &[DVec2]) -> f64 {
+    let n = p.len();
+    0.5 * (0..n)
+        .map(|i| p[i].perp_dot(p[(i + 1) % n]))
+        .sum::<f64>()
+        .abs()
+}
+
+#[test]
+fn optimised_keyframes_and_constraints() {
+    let beta = PAPER_REPOSE_DEG.to_radians();
+    let s = speeds();
+    for l in [0.03, 0.06, 0.09] {
+        let tr = build(&optimised_spec(l));
+        let g = *tr.optimised_geometry().unwrap();
+        // Eq. 25: l sin(beta) = h cos(beta).
+        assert!((l * beta.sin() - g.h_m * beta.cos()).abs() < 1e-15);
+        assert!(g.top_height_m <= PAPER_H_MAX_M);
+        assert!((g.h_m + g.big_l_m * beta.sin() - g.top_height_m).abs() < 1e-15);
+        // Keyframes.
+        let a = DVec2::ZERO;
+        let b = DVec2::new(l, 0.0);
+        let c = b + g.big_l_m * DVec2::new(beta.cos(), beta.sin());
+        let e = c + DVec2::new(0.0, g.h_m);
+        let t45 = 45f64.to_radians();
+        check(
+            &tr,
+            &[(start(), 0.0), (a, 0.0), (b, 0.0), (c, 0.0), (e, t45)],
+            &[
+                (DVec2::new(-0.025, 0.0), 0.0),
+                ((a + b) / 2.0, 0.0),
+                ((b + c) / 2.0, 0.0),
+                ((c + e) / 2.0, t45 / 2.0),
+            ],
+            &[
+                dur(0.05 / s.forward_m_s),
+                dur(l / s.forward_m_s),
+                dur(g.big_l_m / s.forward_m_s),
+                dur((g.h_m / s.lift_m_s).max(t45 / s.tilt_rad_s)),
+            ],
+        );
+        // E lies on the pile surface.
+        assert!((pile().surface_x(e.y) - e.x).abs() < 1e-12);
+        // Independent swept-area check: the region between the lip path
+        // A-B-C-E and the surface E-A, from the trajectory's own keyframes.
+        let k = tr.keyframes();
+        let poly: Vec<DVec2> = k[1..].iter().map(|k| k.lip).collect();
+        let v = polygon_area(&poly) * PAPER_WIDTH_M;
+        assert!(
+            (v - PAPER_CAPACITY_M3).abs() < 1e-12 * PAPER_CAPACITY_M3.max(1.0),
+            "V = {v}"
+        );
+        // And numerically: integrate the horizontal width between the path
+        // and the surface over height, sampling the trajectory itself.
+        let (t_a, t_e) = (k[1].t_s, k[4].t_s);
+        let n = 20000;
+        let mut area = 0.0;
+        let mut prev = tr.lip(t_a);
+        for i in 1..=n {
+            let p = tr.lip(t_a + (t_e - t_a) * i as f64 / n as f64);
+            // Area between path and surface: integral of (x_path - x_surface) dz.
+            let w0 = prev.x - pile().surface_x(prev.y);
+            let w1 = p.x - pile().surface_x(p.y);
+            area += 0.5 * (w0 + w1) * (p.y - prev.y);
+            prev = p;
+        }
+        assert!((area * PAPER_WIDTH_M / PAPER_CAPACITY_M3 - 1.0).abs() < 1e-9);
+        let r = tr.report();
+        assert_eq!(r["optimised"]["constraint_h_max_ok"], true);
+        println!(
+            "l = {:.0} mm: L = {:.2} mm, h = {:.2} mm, h + L sin(beta) = {:.2} mm",
+            l * 1e3,
+            g.big_l_m * 1e3,
+            g.h_m * 1e3,
+            g.top_height_m * 1e3
+        );
+    }
+}
+
+#[test]
+fn optimised_exceeding_h_max_refused() {
+    let err = Trajectory::build(&optimised_spec(0.02), &pile(), &speeds(), start(), B).unwrap_err();
+    match &err {
+        TrajectoryError::ExceedsHmax {
+            top_m,
+            h_max_m,
+            l_min_m,
+            ..
+        } => {
+            assert!(top_m > h_max_m);
+            let l_min = l_min_m.unwrap();
+            assert!(l_min > 0.02 && l_min < 0.03, "{l_min}");
+            // At l_min the constraint is exactly active.
+            let g = optimised_geometry(
+                l_min,
+                PAPER_REPOSE_DEG.to_radians(),
+                PAPER_CAPACITY_M3,
+                PAPER_WIDTH_M,
+                PAPER_H_MAX_M,
+            )
+            .unwrap();
+            assert!((g.top_height_m - PAPER_H_MAX_M).abs() < 1e-12);
+        }
+        e => panic!("wrong error {e}"),
+    }
+    let msg = err.to_string();
+    assert!(
+        msg.contains("H_max") && msg.contains("admissible l"),
+        "{msg}"
+    );
+    // Too deep an insertion: L would be negative.
+    let err = Trajectory::build(&optimised_spec(0.13), &pile(), &speeds(), start(), B).unwrap_err();
+    assert!(
+        matches!(err, TrajectoryError::InsertionTooDeep { .. }),
+        "{err}"
+    );
+    // A pile too low for the path.
+    let low = PileGeometry {
+        crest_height_m: 0.1,
+        ..pile()
+    };
+    let err = Trajectory::build(&optimised_spec(0.03), &low, &speeds(), start(), B).unwrap_err();
+    assert!(matches!(err, TrajectoryError::BeyondCrest { .. }), "{err}");
+}
+
+#[test]
+fn start_inside_pile_refused() {
+    let spec = optimised_spec(0.06);
+    // 1 cm up the slope, 1 mm inside the surface.
+    let z = 0.01;
+    let x = pile().surface_x(z) + 0.001;
+    let err = Trajectory::build(&spec, &pile(), &speeds(), DVec2::new(x, z), B).unwrap_err();
+    assert!(
+        matches!(err, TrajectoryError::StartInsidePile { .. }),
+        "{err}"
+    );
+    assert!(err.to_string().contains("inside the pile"));
+    // Just outside is accepted, and the approach is then tiny.
+    let ok = Trajectory::build(&spec, &pile(), &speeds(), DVec2::new(-0.01, z), B);
+    assert!(ok.is_ok());
+    let err = Trajectory::build(&spec, &pile(), &speeds(), DVec2::new(-0.1, -0.01), B).unwrap_err();
+    assert!(matches!(err, TrajectoryError::StartBelowFloor { .. }));
+    let err = Trajectory::build(&spec, &pile(), &speeds(), DVec2::new(-0.1, 0.5), B).unwrap_err();
+    assert!(matches!(err, TrajectoryError::StartAboveCrest { .. }));
+}
+
+#[test]
+fn bad_parameters_refused() {
+    let spec = optimised_spec(0.06);
+    let bad = Speeds {
+        forward_m_s: 0.0,
+        ..speeds()
+    };
+    let err = Trajectory::build(&spec, &pile(), &bad, start(), B).unwrap_err();
+    assert_eq!(
+        err,
+        TrajectoryError::NonPositive {
+            name: "speeds.forward_m_s",
+            value: 0.0
+        }
+    );
+    let err = Trajectory::build(
+        &TrajectorySpec::OneStep {
+            insert_m: Some(-0.01),
+            tilt_deg: 45.0,
+            lift_m: 0.1,
+        },
+        &pile(),
+        &speeds(),
+        start(),
+        B,
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("insert_m"), "{err}");
+    let err = Trajectory::build(&spec, &pile(), &speeds(), start(), 0.0).unwrap_err();
+    assert!(err.to_string().contains("bottom_length_m"));
+    let slow = Speeds {
+        ramp_s: 0.6,
+        ..speeds()
+    };
+    let err = Trajectory::build(&spec, &pile(), &slow, start(), B).unwrap_err();
+    assert!(matches!(err, TrajectoryError::RampTooLong { .. }), "{err}");
+    // Tilting about the lip on the floor would push the heel into it:
+    // excavation with too little lift for its tilt.
+    let err = Trajectory::build(
+        &TrajectorySpec::Excavation {
+            insert_m: None,
+            tilt_deg: 60.0,
+            lift_m: 0.01,
+        },
+        &pile(),
+        &speeds(),
+        start(),
+        B,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, TrajectoryError::BelowFloor { point: "heel", .. }),
+        "{err}"
+    );
+}
+
+fn all_specs() -> Vec<TrajectorySpec> {
+    vec![
+        serde_json::from_str(r#"{"method": "one_step"}"#).unwrap(),
+        serde_json::from_str(r#"{"method": "step_by_step"}"#).unwrap(),
+        serde_json::from_str(r#"{"method": "excavation"}"#).unwrap(),
+        serde_json::from_str(r#"{"method": "coordinated"}"#).unwrap(),
+        serde_json::from_str(r#"{"method": "optimised"}"#).unwrap(),
+    ]
+}
+
+#[test]
+fn velocities_match_finite_differences_and_are_continuous() {
+    let s = speeds();
+    for spec in all_specs() {
+        let tr = build(&spec);
+        let t_end = tr.duration_s();
+        // Largest possible acceleration: the cosine ramp's peak slope
+        // (pi / 2) v_max / r, with v_max the largest lip speed (the tilt's
+        // lip speed about the heel is tilt_rad_s * B).
+        let v_max = s.forward_m_s.max(s.lift_m_s).max(s.tilt_rad_s * B) * 1.5;
+        let a_max = std::f64::consts::FRAC_PI_2 * v_max / s.ramp_s;
+        let w_max = std::f64::consts::FRAC_PI_2 * s.tilt_rad_s / s.ramp_s;
+        let n = 20000;
+        let dt = t_end / n as f64;
+        let h = 1e-6;
+        let mut prev_v = tr.lip_velocity(0.0);
+        let mut prev_w = tr.angular_velocity(0.0);
+        for i in 0..=n {
+            let t = i as f64 * dt;
+            let v = tr.lip_velocity(t);
+            let w = tr.angular_velocity(t);
+            // Continuity: no jump larger than the ramp's acceleration allows.
+            assert!(
+                (v - prev_v).length() <= a_max * dt + 1e-12,
+                "{}: jump at {t}",
+                tr.method()
+            );
+            assert!((w - prev_w).abs() <= w_max * dt + 1e-12);
+            prev_v = v;
+            prev_w = w;
+            // Finite difference (central, clamped to the trajectory).
+            let (t0, t1) = ((t - h).max(0.0), (t + h).min(t_end));
+            let fd = (tr.lip(t1) - tr.lip(t0)) / (t1 - t0);
+            let fdw = (tr.angle(t1) - tr.angle(t0)) / (t1 - t0);
+            assert!(
+                (fd - v).length() < 1e-6,
+                "{}: v {v:?} vs fd {fd:?} at {t}",
+                tr.method()
+            );
+            assert!((fdw - w).abs() < 1e-5);
+            // A point of the bucket (the heel) moves consistently too.
+            let heel = DVec2::new(-B, 0.0);
+            let fdh = (tr.pose_about(heel, t1).0 - tr.pose_about(heel, t0).0) / (t1 - t0);
+            assert!((fdh - tr.point_velocity(heel, t)).length() < 1e-6);
+        }
+        // At every phase change the velocity is zero on both sides.
+        for (_, t) in tr.phase_times() {
+            for tt in [t - 1e-9, t, t + 1e-9] {
+                assert!(tr.lip_velocity(tt).length() < 1e-6);
+                assert!(tr.angular_velocity(tt).abs() < 1e-6);
+            }
+        }
+    }
+}
+
+#[test]
+fn pose_conventions() {
+    let tr = build(&all_specs()[0]);
+    let t = tr.duration_s();
+    let a = tr.angle(t);
+    assert!(a > 0.0);
+    // Tilted back: the lip is above the heel.
+    let (heel, _) = tr.pose_about(DVec2::new(-B, 0.0), t);
+    assert!(tr.lip(t).y > heel.y);
+    // The 3-D rotation agrees with the 2-D one on the bucket-frame x axis.
+    let q = tr.rotation(t);
+    let x = q * DVec3::X;
+    assert!((x - DVec3::new(a.cos(), 0.0, a.sin())).length() < 1e-12);
+    assert!((tr.angular_velocity3(t).y + tr.angular_velocity(t)).abs() < 1e-15);
+    assert_eq!(tr.lip3(t, 0.5).y, 0.5);
+    // Outside the time range the pose is held.
+    assert_eq!(tr.lip(-1.0), start());
+    assert_eq!(tr.lip(t + 5.0), tr.lip(t));
+}
+
+#[test]
+fn spec_serde_and_report() {
+    let s: TrajectorySpec =
+        serde_json::from_str(r#"{"method": "optimised", "l_m": 0.045}"#).unwrap();
+    assert_eq!(s, optimised_spec(0.045));
+    let back: TrajectorySpec = serde_json::from_value(serde_json::to_value(&s).unwrap()).unwrap();
+    assert_eq!(back, s);
+    assert!(serde_json::from_str::<TrajectorySpec>(r#"{"method": "optimised", "x": 1}"#).is_err());
+    for spec in all_specs() {
+        let tr = build(&spec);
+        let r = tr.report();
+        assert_eq!(r["method"], spec.method());
+        assert_eq!(
+            r["keyframes"].as_array().unwrap().len(),
+            tr.keyframes().len()
+        );
+    }
+    let r = build(&optimised_spec(0.06)).report();
+    for key in [
+        "l_m",
+        "L_m",
+        "h_m",
+        "top_height_m",
+        "h_max_m",
+        "swept_volume_m3",
+    ] {
+        assert!(r["optimised"][key].is_number(), "{key}");
+    }
+}
