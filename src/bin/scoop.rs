@@ -58,6 +58,14 @@ enum Command {
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
     },
+    /// The paper's Coulomb energy model: omega, E_s(l), its stationary points; writes DIR/theory.json and DIR/theory.png
+    Theory {
+        /// scene whose `theory` section gives the parameters (default: the paper's Appendix A)
+        scene: Option<PathBuf>,
+        /// folder for the results (created if missing)
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Load and check a scene without running it
     Check {
         /// scene file (JSON, see docs/scenes.md)
@@ -115,6 +123,7 @@ fn main() {
             out,
             adapter,
         } => pile(&scene, &out, adapter),
+        Command::Theory { scene, out } => theory(scene.as_deref(), &out),
         Command::Check { scene } => check(&scene),
         Command::Bench {
             particles,
@@ -412,6 +421,38 @@ impl Reporter {
             bar.finish_and_clear();
         }
     }
+}
+
+fn theory(scene: Option<&Path>, out: &Path) -> Result<()> {
+    let params = match scene {
+        Some(path) => {
+            let loaded = scoop::scene::load_scene(path)?;
+            scoop::output::theory::params_from_scene(loaded.scene.theory.as_ref(), &loaded.origin)?
+        }
+        None => scoop::theory::TheoryParams::default(),
+    };
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create the output folder '{}'", out.display()))?;
+    let json = scoop::output::theory::write_theory(&params, out)?;
+    println!(
+        "omega = {:.4} deg; stationary points (mm): {}; l_opt = {:.1} mm (paper: 28.1 and 115.0 mm); wrote {}",
+        json["omega_deg"].as_f64().unwrap_or(f64::NAN),
+        json["stationary_points_mm"]
+            .as_array()
+            .map(|a| a
+                .iter()
+                .map(|s| format!(
+                    "{:.1} ({})",
+                    s["l_mm"].as_f64().unwrap_or(f64::NAN),
+                    s["kind"].as_str().unwrap_or("?")
+                ))
+                .collect::<Vec<_>>()
+                .join(", "))
+            .unwrap_or_default(),
+        json["l_opt_mm"].as_f64().unwrap_or(f64::NAN),
+        out.join("theory.json").display()
+    );
+    Ok(())
 }
 
 fn pile(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {

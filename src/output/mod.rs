@@ -7,6 +7,7 @@ mod csv;
 mod font;
 pub mod section;
 pub mod snapshot;
+pub mod theory;
 pub mod vtk;
 
 pub use csv::CsvTable;

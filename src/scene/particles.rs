@@ -332,6 +332,7 @@ mod tests {
             particles: groups,
             neighbour: NeighbourSpec::default(),
             pile: PileSpec::default(),
+            theory: None,
         }
     }
 

@@ -83,6 +83,11 @@ pub struct Scene {
     /// looked at through, and where its checkpoint goes (`scoop pile`).
     #[serde(default)]
     pub pile: PileSpec,
+    /// Parameters of the Coulomb energy model for `scoop theory` (the fields
+    /// of `scoop::theory::TheoryParams`; absent: the paper's Appendix A).
+    /// Checked by `scoop theory`, which names the offending field.
+    #[serde(default)]
+    pub theory: Option<serde_json::Value>,
 }
 
 pub(crate) fn default_settle_ke() -> f64 {
