@@ -14,6 +14,7 @@ pub mod output;
 pub mod physics;
 pub mod pile;
 pub mod scene;
+pub mod scooping;
 pub mod setup;
 pub mod theory;
 pub mod trajectory;

@@ -103,3 +103,54 @@ fn a_gate_pile_settles_is_measured_and_restarts_bit_identically() {
     assert!(err.contains("another scene"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The settled pile carried into a world with one more mesh (a plate far
+/// from the pile, standing in for the bucket): it stays at rest, and the
+/// clock continues from the pile's.
+#[test]
+fn a_pile_restarts_in_a_world_with_a_bucket_added() {
+    let ctx = context();
+    let dir = std::env::temp_dir().join(format!("scoop_pile_bucket_{}", std::process::id()));
+    let loaded = scoop::scene::parse_scene(PILE, "small_pile.json", Path::new(".")).unwrap();
+    let mut report = scoop::pile::build::form_pile(&ctx, &loaded, &dir, |_, _| {}).unwrap();
+    let state = report.world.save_state().unwrap();
+    let mut setup = scoop::setup::prepare(&loaded).unwrap().setup;
+    let mut plate = floor_plate(0.01, 0.09);
+    plate.name = "bucket".into();
+    setup.meshes.push(plate);
+    let mut world = scoop::engine::World::new(&ctx, setup).unwrap();
+    world.restore_particles(&state).unwrap();
+    assert_eq!(world.steps_done(), report.world.steps_done());
+    let before = world.read_particles().unwrap();
+    world.advance(2000).unwrap();
+    let after = world.read_particles().unwrap();
+    let ke = scoop::pile::formation::mean_kinetic_energy(&after);
+    let moved = before
+        .iter()
+        .zip(&after)
+        .map(|(a, b)| a.position.distance(b.position))
+        .fold(0.0, f64::max);
+    // the same 2000 steps in the pile's own world, as the baseline
+    let start = report.world.read_particles().unwrap();
+    report.world.advance(2000).unwrap();
+    let baseline = start
+        .iter()
+        .zip(&report.world.read_particles().unwrap())
+        .map(|(a, b)| a.position.distance(b.position))
+        .fold(0.0, f64::max);
+    eprintln!(
+        "restored pile: mean kinetic energy {ke:.3e} J after 2000 steps, largest displacement {moved:.2e} m \
+         (the pile's own world: {baseline:.2e} m)"
+    );
+    assert!(ke < 1e-8, "the restored pile should stay at rest: {ke}");
+    // contact histories carried: it creeps no more than the uninterrupted pile
+    assert!(
+        moved < 2.0 * baseline + 1e-4,
+        "the restored pile slumps: {moved} m against {baseline} m"
+    );
+    let other = Bed::new(vec![sphere(glam::DVec3::ZERO, glam::DVec3::ZERO, 0.003)]).world(&ctx);
+    let mut other = other;
+    let err = other.restore_particles(&state).unwrap_err().to_string();
+    assert!(err.contains("particles"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -19,6 +19,8 @@ fn theory_json_has_the_promised_keys_and_the_papers_shape() {
     assert_eq!(points[1]["kind"], "max");
     assert!((points[1]["l_mm"].as_f64().unwrap() - 115.0).abs() < 2.0);
     assert!(json["table"].as_array().unwrap().len() >= 20);
+    let png = image::open(dir.join("theory.png")).expect("theory.png");
+    assert!(png.width() >= 200 && png.height() >= 150);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

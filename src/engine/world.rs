@@ -1003,6 +1003,98 @@ impl World {
     }
 }
 
+/// The buffers that follow the particles into a world with other walls:
+/// their state, pair histories, and wall histories (whose keys stay valid
+/// when the new world's planes are the same and its meshes extend the old
+/// ones: triangle indices of the old meshes do not change).
+const PARTICLE_BUFFERS: &[&str] = &[
+    "pos",
+    "vel",
+    "omega",
+    "ident",
+    "ref_pos",
+    "nbr_list",
+    "nbr_hist",
+    "wall_hist",
+    "wall_mask",
+];
+
+impl World {
+    /// Start from the particles of `state` (a settled pile, say) in a world
+    /// with the same particles, time step and planes and with more meshes
+    /// (a bucket): particle state and contact histories are carried, the
+    /// neighbour lists are rebuilt on the next step, and the clock continues
+    /// from the state's step (so prescribed motions stay in step).
+    pub fn restore_particles(&mut self, state: &EngineState) -> Result<(), ScoopError> {
+        let (a, b) = (&state.params, &self.params);
+        let differs = |what: &str, saved: u64, here: u64| {
+            ScoopError::Invalid(format!(
+                "the saved particles do not fit this world: {what} {saved} saved, {here} here"
+            ))
+        };
+        if a.n_particles != b.n_particles {
+            return Err(differs(
+                "particles",
+                a.n_particles.into(),
+                b.n_particles.into(),
+            ));
+        }
+        if a.n_planes != b.n_planes {
+            return Err(differs("planes", a.n_planes.into(), b.n_planes.into()));
+        }
+        if a.n_triangles > b.n_triangles {
+            return Err(differs(
+                "triangles (at most)",
+                a.n_triangles.into(),
+                b.n_triangles.into(),
+            ));
+        }
+        if a.max_neighbours != b.max_neighbours || a.history_width != b.history_width {
+            return Err(differs(
+                "neighbour slots",
+                a.max_neighbours.into(),
+                b.max_neighbours.into(),
+            ));
+        }
+        if state.dt.to_bits() != self.dt.to_bits() {
+            return Err(ScoopError::Invalid(format!(
+                "the saved particles were stepped with dt = {:.6e} s, this world uses {:.6e} s",
+                state.dt, self.dt
+            )));
+        }
+        for name in PARTICLE_BUFFERS {
+            let (_, bytes) = state
+                .buffers
+                .iter()
+                .find(|(n, _)| n == name)
+                .ok_or_else(|| {
+                    ScoopError::Invalid(format!("the saved state lacks buffer '{name}'"))
+                })?;
+            let buf = &self.buffers[name];
+            if bytes.len() as u64 != buf.size() {
+                return Err(ScoopError::Invalid(format!(
+                    "saved buffer '{name}' has {} bytes, this world's has {}",
+                    bytes.len(),
+                    buf.size()
+                )));
+            }
+            self.queue.write_buffer(buf, 0, bytes);
+        }
+        let control = Control {
+            force_rebuild: 1,
+            step_total: state.step as u32,
+            error_particle: u32::MAX,
+            error_step: u32::MAX,
+            ..Default::default()
+        };
+        self.queue
+            .write_buffer(&self.buffers["control"], 0, bytemuck::bytes_of(&control));
+        self.queue.submit([]);
+        self.step = state.step;
+        Ok(())
+    }
+}
+
 /// Magic and version of the state file format.
 const STATE_MAGIC: &[u8; 8] = b"SCOOPST\0";
 pub const STATE_FORMAT: u32 = 1;

@@ -5,6 +5,7 @@
 
 mod csv;
 mod font;
+pub mod plot;
 pub mod section;
 pub mod snapshot;
 pub mod theory;

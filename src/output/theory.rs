@@ -49,5 +49,35 @@ pub fn write_theory(p: &TheoryParams, out: &Path) -> Result<serde_json::Value, S
         "params": p,
     });
     crate::output::write_json_atomic(&out.join("theory.json"), &json)?;
+
+    // theory.png: E_s and its phases against l, over the rows the formulas cover (L > 0)
+    let ok: Vec<_> = rows.iter().filter(|r| r.big_l_m > 0.0).collect();
+    let pts = |f: &dyn Fn(&crate::theory::TableRow) -> f64| -> Vec<(f64, f64)> {
+        ok.iter().map(|r| (r.l_m * 1e3, f(r))).collect()
+    };
+    use crate::output::plot::{PALETTE, Plot, Series};
+    let mut plot = Plot::new(
+        "Theory: energy against insertion depth",
+        "insertion depth l (mm)",
+        "energy (J)",
+    );
+    let mut total = Series::new("Es = E1 + E2 + E3", pts(&|r| r.total_j), PALETTE[0]);
+    total.markers = true;
+    plot.add(total);
+    plot.add(Series::new(
+        "E1 horizontal insertion",
+        pts(&|r| r.e1_j),
+        PALETTE[1],
+    ));
+    plot.add(Series::new(
+        "E2 along the slope",
+        pts(&|r| r.e2_j),
+        PALETTE[2],
+    ));
+    plot.add(Series::new("E3 lift", pts(&|r| r.e3_j), PALETTE[3]));
+    let png = plot
+        .render_png()
+        .map_err(|e| ScoopError::Invalid(format!("theory.png: {e}")))?;
+    crate::output::write_atomic(&out.join("theory.png"), &png)?;
     Ok(json)
 }
