@@ -979,7 +979,18 @@ impl World {
                 self.dt
             )));
         }
-        for name in STATE_BUFFERS {
+        self.upload_saved(state, STATE_BUFFERS)?;
+        self.queue.submit([]);
+        self.step = state.step;
+        Ok(())
+    }
+}
+
+impl World {
+    /// Write the saved buffers `names` of `state` into this world's buffers
+    /// of the same names (sizes checked).
+    fn upload_saved(&self, state: &EngineState, names: &[&str]) -> Result<(), ScoopError> {
+        for name in names {
             let (_, bytes) = state
                 .buffers
                 .iter()
@@ -997,8 +1008,6 @@ impl World {
             }
             self.queue.write_buffer(buf, 0, bytes);
         }
-        self.queue.submit([]);
-        self.step = state.step;
         Ok(())
     }
 }
@@ -1062,24 +1071,7 @@ impl World {
                 state.dt, self.dt
             )));
         }
-        for name in PARTICLE_BUFFERS {
-            let (_, bytes) = state
-                .buffers
-                .iter()
-                .find(|(n, _)| n == name)
-                .ok_or_else(|| {
-                    ScoopError::Invalid(format!("the saved state lacks buffer '{name}'"))
-                })?;
-            let buf = &self.buffers[name];
-            if bytes.len() as u64 != buf.size() {
-                return Err(ScoopError::Invalid(format!(
-                    "saved buffer '{name}' has {} bytes, this world's has {}",
-                    bytes.len(),
-                    buf.size()
-                )));
-            }
-            self.queue.write_buffer(buf, 0, bytes);
-        }
+        self.upload_saved(state, PARTICLE_BUFFERS)?;
         let control = Control {
             force_rebuild: 1,
             step_total: state.step as u32,
