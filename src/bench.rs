@@ -10,7 +10,7 @@
 //! filling a square base to a height of about half its width, so they start
 //! nearly touching and compact under gravity.
 
-use crate::engine::{Fixed, MeshWall, Particle, RigidPose, RollingModel, World, WorldSetup};
+use crate::engine::{Fixed, Particle, RigidPose, RollingModel, World, WorldSetup};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::physics::material::{pair_table, rayleigh_time};
@@ -158,18 +158,13 @@ pub fn bed_setup(particles: u32, seed: u64) -> WorldSetup {
         open_top: true,
     };
     let mesh = build_mesh(&geometry, std::path::Path::new("."), "$.bench.box").unwrap_or_default();
-    let walls = MeshWall {
-        name: "box".into(),
-        material: 1,
-        vertices: mesh
-            .vertices
-            .iter()
-            .map(|&v| DVec3::from_array(v))
-            .collect(),
-        triangles: mesh.triangles,
-        torque_reference: DVec3::new(0.5 * width, 0.5 * width, 0.0),
-        motion: Box::new(Fixed(RigidPose::IDENTITY)),
-    };
+    let walls = crate::setup::mesh_wall(
+        "box",
+        1,
+        mesh,
+        DVec3::new(0.5 * width, 0.5 * width, 0.0),
+        Box::new(Fixed(RigidPose::IDENTITY)),
+    );
 
     // Room around the box, and above it for the headroom of the open top.
     let margin = DVec3::splat(4.0 * r_max);

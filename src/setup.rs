@@ -52,6 +52,24 @@ fn impact_speed(loaded: &LoadedScene, particles: &[Particle]) -> f64 {
     fall + p + m
 }
 
+/// A mesh wall from a scene triangle mesh (vertices in the mesh frame).
+pub fn mesh_wall(
+    name: &str,
+    material: u32,
+    mesh: crate::scene::TriMesh,
+    torque_reference: DVec3,
+    motion: Box<dyn crate::engine::MeshMotion>,
+) -> MeshWall {
+    MeshWall {
+        name: name.into(),
+        material,
+        vertices: mesh.vertices.iter().map(|&p| v(p)).collect(),
+        triangles: mesh.triangles,
+        torque_reference,
+        motion,
+    }
+}
+
 pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
     let s = &loaded.scene;
     let materials: Vec<Material> = s
@@ -96,13 +114,8 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         .meshes
         .iter()
         .zip(built)
-        .map(|(spec, mesh)| MeshWall {
-            name: spec.name.clone(),
-            material: material(&spec.material),
-            vertices: mesh.vertices.iter().map(|&p| v(p)).collect(),
-            triangles: mesh.triangles,
-            torque_reference: spec.torque_reference_m.map(v).unwrap_or(DVec3::ZERO),
-            motion: match &spec.motion {
+        .map(|(spec, mesh)| {
+            let motion: Box<dyn crate::engine::MeshMotion> = match &spec.motion {
                 MotionSpec::Fixed => Box::new(Fixed(RigidPose::IDENTITY)),
                 MotionSpec::Linear {
                     velocity_m_s,
@@ -114,7 +127,14 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
                     start: *start_s,
                     end: end_s.unwrap_or(f64::INFINITY),
                 }),
-            },
+            };
+            mesh_wall(
+                &spec.name,
+                material(&spec.material),
+                mesh,
+                spec.torque_reference_m.map(v).unwrap_or(DVec3::ZERO),
+                motion,
+            )
         })
         .collect();
 

@@ -103,23 +103,18 @@ fn a_box_lifted_slowly_carries_its_load() {
         open_top: true,
     };
     let mesh = scoop::scene::build_mesh(&spec, std::path::Path::new("."), "$").unwrap();
-    bed.meshes.push(MeshWall {
-        name: "box".into(),
-        material: 1,
-        vertices: mesh
-            .vertices
-            .iter()
-            .map(|&v| DVec3::from_array(v))
-            .collect(),
-        triangles: mesh.triangles,
-        torque_reference: DVec3::ZERO,
-        motion: Box::new(Linear {
+    bed.meshes.push(scoop::setup::mesh_wall(
+        "box",
+        1,
+        mesh,
+        DVec3::ZERO,
+        Box::new(Linear {
             origin: DVec3::ZERO,
             velocity: DVec3::new(0.0, 0.0, 0.02),
             start: 0.15,
             end: f64::INFINITY,
         }),
-    });
+    ));
     bed.ore_ore = interaction(0.3, 0.5, 0.1);
     bed.ore_steel = interaction(0.3, 0.5, 0.1);
     bed.domain = (DVec3::new(-0.05, -0.05, -0.01), DVec3::new(0.05, 0.05, 0.1));

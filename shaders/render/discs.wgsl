@@ -2,26 +2,13 @@
 // as an antialiased disc of its cut radius with a thin darker rim.
 // Positions and radii are in pixels of the target (origin top left, y down).
 
-struct View {
-    // target size in pixels
-    size_px: vec2<f32>,
-    // width of the darker rim in pixels (capped at 0.3 of a disc's radius)
-    rim_px: f32,
-    // the rim's colour is the fill's times this
-    rim_shade: f32,
-}
-
-@group(0) @binding(0) var<uniform> view: View;
+#import view
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) @interpolate(flat) centre: vec2<f32>,
     @location(1) @interpolate(flat) radius: f32,
     @location(2) @interpolate(flat) colour: vec4<f32>,
-}
-
-fn to_clip(p: vec2<f32>) -> vec4<f32> {
-    return vec4<f32>(p.x / view.size_px.x * 2.0 - 1.0, 1.0 - p.y / view.size_px.y * 2.0, 0.0, 1.0);
 }
 
 @vertex

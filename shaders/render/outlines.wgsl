@@ -3,13 +3,7 @@
 // close). Positions and widths are in pixels of the target (origin top left,
 // y down).
 
-struct View {
-    size_px: vec2<f32>,
-    rim_px: f32,
-    rim_shade: f32,
-}
-
-@group(0) @binding(0) var<uniform> view: View;
+#import view
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -17,10 +11,6 @@ struct VsOut {
     @location(1) @interpolate(flat) p1: vec2<f32>,
     @location(2) @interpolate(flat) half_width: f32,
     @location(3) @interpolate(flat) colour: vec4<f32>,
-}
-
-fn to_clip(p: vec2<f32>) -> vec4<f32> {
-    return vec4<f32>(p.x / view.size_px.x * 2.0 - 1.0, 1.0 - p.y / view.size_px.y * 2.0, 0.0, 1.0);
 }
 
 @vertex
