@@ -7,6 +7,7 @@
 
 pub mod bench;
 pub mod bucket;
+pub mod clump;
 pub mod engine;
 pub mod error;
 pub mod gpu;

@@ -117,14 +117,31 @@ fn main() {
             adapter,
             vtk,
             snapshots,
-        } => run(&scene, &out, adapter, vtk, snapshots),
+        } => {
+            if is_scoop_file(&scene) {
+                if vtk || snapshots {
+                    log::warn!(
+                        "--vtk and --snapshots apply to plain scenes; a scoop writes its snapshots at every phase change (and every snapshot_every_s)"
+                    );
+                }
+                run_scoop(&scene, &out, adapter)
+            } else {
+                run(&scene, &out, adapter, vtk, snapshots)
+            }
+        }
         Command::Pile {
             scene,
             out,
             adapter,
         } => pile(&scene, &out, adapter),
         Command::Theory { scene, out } => theory(scene.as_deref(), &out),
-        Command::Check { scene } => check(&scene),
+        Command::Check { scene } => {
+            if is_scoop_file(&scene) {
+                check_scoop(&scene)
+            } else {
+                check(&scene)
+            }
+        }
         Command::Bench {
             particles,
             steps,
@@ -169,6 +186,113 @@ fn load(path: &Path) -> Result<(scoop::scene::LoadedScene, scoop::setup::Prepare
     let loaded = scoop::scene::load_scene(path)?;
     let prepared = scoop::setup::prepare(&loaded)?;
     Ok((loaded, prepared))
+}
+
+/// Whether the file is a scoop scene (a JSON object with a `trajectory`);
+/// anything unreadable goes to the plain-scene loader, which explains it.
+fn is_scoop_file(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| scoop::scooping::is_scoop_scene(&v))
+}
+
+// ---------------------------------------------------------------- scoop
+
+fn check_scoop(path: &Path) -> Result<()> {
+    let loaded = scoop::scooping::load_scoop_scene(path)?;
+    let s = &loaded.scoop;
+    println!(
+        "scoop scene {} ({}): method {}, bucket capacity {:.4e} m3, mass {} kg, material {}",
+        s.name,
+        loaded.origin,
+        s.trajectory.method(),
+        loaded.bucket.struck_capacity_m3(),
+        loaded.bucket.spec.mass_kg,
+        s.bucket_material
+    );
+    println!(
+        "pile scene {} (hash {}); checkpoint {} ({})",
+        loaded.pile.origin,
+        loaded.pile.source_hash,
+        loaded.checkpoint.display(),
+        if loaded.checkpoint.exists() {
+            "present"
+        } else {
+            "missing: `scoop run` forms the pile first"
+        }
+    );
+    let speeds = loaded.speeds();
+    println!(
+        "speeds: forward {} m/s, tilt {:.4} rad/s, lift {} m/s, ramps {} s; hold {} s after the trajectory",
+        speeds.forward_m_s, speeds.tilt_rad_s, speeds.lift_m_s, speeds.ramp_s, s.hold_s
+    );
+    println!("ok");
+    Ok(())
+}
+
+fn run_scoop(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {
+    let loaded = scoop::scooping::load_scoop_scene(scene)?;
+    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+    log::info!(
+        "scoop '{}' ({}) on {}, into {}",
+        loaded.scoop.name,
+        loaded.scoop.trajectory.method(),
+        ctx.describe(),
+        out.display()
+    );
+    let pile_bar: std::cell::RefCell<Option<Reporter>> = std::cell::RefCell::new(None);
+    let mut bar: Option<Reporter> = None;
+    let pile_total = (loaded.pile.scene.time.duration_s
+        + loaded
+            .pile
+            .scene
+            .pile
+            .cut
+            .as_ref()
+            .map_or(0.0, |c| c.relax_max_s))
+        / loaded.pile.scene.time_step_s().unwrap_or(1.0);
+    let pile_dt = loaded.pile.scene.time_step_s().unwrap_or(1.0);
+    let summary = scoop::scooping::run_scoop(
+        &ctx,
+        &loaded,
+        out,
+        |t, ke| {
+            pile_bar
+                .borrow_mut()
+                .get_or_insert_with(|| Reporter::new(pile_total.ceil() as u64))
+                .update((t / pile_dt).round() as u64, t, ke);
+        },
+        |p| {
+            if let Some(b) = pile_bar.borrow_mut().take() {
+                b.finish();
+            }
+            bar.get_or_insert_with(|| Reporter::new(p.total_steps))
+                .update_phase(p.done_steps, p.t_s, p.phase);
+        },
+    );
+    if let Some(b) = bar {
+        b.finish();
+    }
+    let summary = summary?;
+    let num = |k: &str| summary[k].as_f64().unwrap_or(f64::NAN);
+    println!(
+        "{}: V_w = {:.3e} m3, zeta = {:.1} %, t_w = {:.2} s, f_max = {:.2} N, zeta_bar = {:.2} %/s, energy = {:.3} J; \
+         {} particles, {} steps in {:.0} s on {}; wrote {}",
+        summary["method"].as_str().unwrap_or("?"),
+        num("V_w_m3"),
+        100.0 * num("full_bucket_rate"),
+        num("t_w_s"),
+        num("f_max_N"),
+        100.0 * num("full_bucket_rate_per_s"),
+        num("energy_J"),
+        summary["particles"],
+        summary["steps"],
+        num("wall_s"),
+        ctx.describe(),
+        out.join("summary.json").display()
+    );
+    Ok(())
 }
 
 // ---------------------------------------------------------------- check
@@ -408,6 +532,25 @@ impl Reporter {
                 if done * 10 >= *next_tenth * *total {
                     log::info!(
                         "{:3.0} %: step {done}/{total}, t = {t:.4} s, mean kinetic energy {energy:.3e} J",
+                        100.0 * done as f64 / *total as f64
+                    );
+                    *next_tenth = (done * 10 / *total) + 1;
+                }
+            }
+        }
+    }
+
+    /// Like `update`, with the scoop's phase in place of the kinetic energy.
+    fn update_phase(&mut self, done: u64, t: f64, phase: &str) {
+        match self {
+            Reporter::Bar(bar) => {
+                bar.set_message(format!("t = {t:.3} s, {phase}"));
+                bar.set_position(done);
+            }
+            Reporter::Log { total, next_tenth } => {
+                if done * 10 >= *next_tenth * *total {
+                    log::info!(
+                        "{:3.0} %: step {done}/{total}, t = {t:.3} s, {phase}",
                         100.0 * done as f64 / *total as f64
                     );
                     *next_tenth = (done * 10 / *total) + 1;

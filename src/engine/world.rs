@@ -808,26 +808,7 @@ impl World {
         let vel: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["vel"], n)?;
         let omega: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["omega"], n)?;
         let ident: Vec<[u32; 4]> = read_back(&self.device, &self.queue, &self.buffers["ident"], n)?;
-        let v3 = |a: [f32; 4]| Vec3::new(a[0], a[1], a[2]).as_dvec3();
-        let mut out = vec![None; n];
-        for k in 0..n {
-            let id = ident[k][0] as usize;
-            out[id] = Some(ParticleState {
-                id: id as u32,
-                position: v3(pos[k]),
-                velocity: v3(vel[k]),
-                angular_velocity: v3(omega[k]),
-                radius: f64::from(pos[k][3]),
-                mass: 1.0 / f64::from(vel[k][3]),
-                material: ident[k][1],
-            });
-        }
-        out.into_iter()
-            .enumerate()
-            .map(|(i, p)| {
-                p.ok_or_else(|| ScoopError::Gpu(format!("particle {i} missing from readback")))
-            })
-            .collect()
+        decode_particles(&pos, &vel, &omega, &ident)
     }
 
     /// Original ids in memory order (cell order after the last rebuild).
@@ -1087,11 +1068,83 @@ impl World {
     }
 }
 
+/// Particles from the raw `pos`, `vel`, `omega` and `ident` buffers (memory
+/// order) into their original order.
+fn decode_particles(
+    pos: &[[f32; 4]],
+    vel: &[[f32; 4]],
+    omega: &[[f32; 4]],
+    ident: &[[u32; 4]],
+) -> Result<Vec<ParticleState>, ScoopError> {
+    let n = pos.len();
+    if vel.len() < n || omega.len() < n || ident.len() < n {
+        return Err(ScoopError::Invalid(
+            "particle buffers of different lengths".into(),
+        ));
+    }
+    let v3 = |a: [f32; 4]| Vec3::new(a[0], a[1], a[2]).as_dvec3();
+    let mut out = vec![None; n];
+    for k in 0..n {
+        let id = ident[k][0] as usize;
+        if id >= n {
+            return Err(ScoopError::Invalid(format!(
+                "particle id {id} out of range ({n} particles)"
+            )));
+        }
+        out[id] = Some(ParticleState {
+            id: id as u32,
+            position: v3(pos[k]),
+            velocity: v3(vel[k]),
+            angular_velocity: v3(omega[k]),
+            radius: f64::from(pos[k][3]),
+            mass: 1.0 / f64::from(vel[k][3]),
+            material: ident[k][1],
+        });
+    }
+    out.into_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            p.ok_or_else(|| ScoopError::Gpu(format!("particle {i} missing from readback")))
+        })
+        .collect()
+}
+
 /// Magic and version of the state file format.
 const STATE_MAGIC: &[u8; 8] = b"SCOOPST\0";
 pub const STATE_FORMAT: u32 = 1;
 
 impl EngineState {
+    /// The saved particles, in their original order.
+    pub fn particles(&self) -> Result<Vec<ParticleState>, ScoopError> {
+        let n = self.params.n_particles as usize;
+        let buffer = |name: &str| -> Result<&[u8], ScoopError> {
+            self.buffers
+                .iter()
+                .find(|(b, _)| b == name)
+                .map(|(_, bytes)| bytes.as_slice())
+                .ok_or_else(|| {
+                    ScoopError::Invalid(format!("the saved state has no `{name}` buffer"))
+                })
+        };
+        let vec4 = |name: &str| -> Result<Vec<[f32; 4]>, ScoopError> {
+            let bytes = buffer(name)?;
+            if bytes.len() < n * 16 {
+                return Err(ScoopError::Invalid(format!(
+                    "the saved `{name}` buffer is too short"
+                )));
+            }
+            Ok(bytemuck::pod_collect_to_vec(&bytes[..n * 16]))
+        };
+        let ident_bytes = buffer("ident")?;
+        if ident_bytes.len() < n * 16 {
+            return Err(ScoopError::Invalid(
+                "the saved `ident` buffer is too short".into(),
+            ));
+        }
+        let ident: Vec<[u32; 4]> = bytemuck::pod_collect_to_vec(&ident_bytes[..n * 16]);
+        decode_particles(&vec4("pos")?, &vec4("vel")?, &vec4("omega")?, &ident)
+    }
+
     /// Serialise with a JSON header (`extra` carries the caller's metadata,
     /// e.g. the scene) followed by the raw buffers.
     pub fn to_bytes(&self, extra: &serde_json::Value) -> Vec<u8> {

@@ -16,6 +16,10 @@ pub const SNAPSHOT_WIDTH_PX: u32 = 1200;
 pub const SNAPSHOT_SPEED_MAX: f64 = 0.1;
 use std::path::{Path, PathBuf};
 
+/// The cut pile settles for at least this long before it may count as
+/// settled (it starts from rest, without contact history).
+pub const RELAX_MIN_S: f64 = 0.1;
+
 /// What `scoop pile` measured and wrote.
 pub struct PileReport {
     /// the world as it was saved (to continue it, or to compare with a restart)
@@ -49,7 +53,7 @@ pub fn form_pile(
     ctx: &GpuContext,
     loaded: &LoadedScene,
     out: &Path,
-    on_check: impl FnMut(f64, f64),
+    mut on_check: impl FnMut(f64, f64),
 ) -> Result<PileReport, ScoopError> {
     let started = std::time::Instant::now();
     std::fs::create_dir_all(out).map_err(|source| ScoopError::Io {
@@ -66,7 +70,72 @@ pub fn form_pile(
         max_time_s: s.time.duration_s,
         check_steps: ((s.pile.check_interval_s / dt).round() as u64).max(1),
     };
-    let formation = settle(&mut world, &criterion, on_check)?;
+    let mut formation = settle(&mut world, &criterion, &mut on_check)?;
+    let mut cut_summary = serde_json::Value::Null;
+    if let Some(cut) = &s.pile.cut {
+        // Fill then cut: keep the particles under the cut slope and the
+        // flat top, and let them settle again in a fresh world (the removed
+        // particles' contacts go with them; the kept ones start from rest).
+        let floor = s.domain.min_m[2];
+        let tan = cut.angle_deg.to_radians().tan();
+        let crest = cut.crest_height_m.unwrap_or(f64::INFINITY);
+        let kept: Vec<crate::engine::Particle> = formation
+            .particles
+            .iter()
+            .filter(|p| {
+                let z = p.position.z - floor;
+                z <= (p.position.x - cut.toe_x_m) * tan && z <= crest
+            })
+            .map(|p| crate::engine::Particle {
+                position: p.position,
+                velocity: glam::DVec3::ZERO,
+                angular_velocity: glam::DVec3::ZERO,
+                radius: p.radius,
+                material: p.material,
+            })
+            .collect();
+        if kept.is_empty() {
+            return Err(ScoopError::Invalid(format!(
+                "pile.cut removes every particle (toe at x = {} m, {} deg): move the toe or fill more",
+                cut.toe_x_m, cut.angle_deg
+            )));
+        }
+        let fill_time = formation.time_s;
+        let fill_steps = world.steps_done();
+        log::info!(
+            "cut at {} deg from x = {} m: {} of {} particles kept after filling for {fill_time:.3} s",
+            cut.angle_deg,
+            cut.toe_x_m,
+            kept.len(),
+            formation.particles.len()
+        );
+        cut_summary = serde_json::json!({
+            "filled_particles": formation.particles.len(),
+            "kept_particles": kept.len(),
+            "fill_settled": formation.settled,
+            "fill_time_s": fill_time,
+            "fill_steps": fill_steps,
+            "toe_x_m": cut.toe_x_m,
+            "angle_deg": cut.angle_deg,
+            "crest_height_m": cut.crest_height_m,
+        });
+        let mut again = crate::setup::prepare(loaded)?;
+        again.setup.particles = kept;
+        world = World::new(ctx, again.setup)?;
+        let relax = SettleCriterion {
+            after_s: RELAX_MIN_S.min(cut.relax_max_s),
+            max_time_s: cut.relax_max_s,
+            ..criterion
+        };
+        let relaxed = settle(&mut world, &relax, |t, ke| on_check(fill_time + t, ke))?;
+        formation = Formation {
+            // the fill only has to come to rest enough to be cut (its own
+            // state is reported as cut.fill_settled); the pile is what relaxes
+            settled: relaxed.settled,
+            time_s: fill_time + relaxed.time_s,
+            ..relaxed
+        };
+    }
     let checkpoint = out.join(&s.pile.checkpoint);
     checkpoint::save(&checkpoint, &world, loaded)?;
 
@@ -150,6 +219,7 @@ pub fn form_pile(
         "dt_s": dt,
         "steps": world.steps_done(),
         "rebuilds": world.stats().rebuilds,
+        "cut": cut_summary,
         "checkpoint": checkpoint.display().to_string(),
         "adapter": ctx.describe(),
         "wall_s": started.elapsed().as_secs_f64(),

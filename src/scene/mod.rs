@@ -201,7 +201,7 @@ pub fn parse_scene(json: &str, origin: &str, base_dir: &Path) -> Result<LoadedSc
     })
 }
 
-fn parse_message(e: &serde_json::Error) -> String {
+pub(crate) fn parse_message(e: &serde_json::Error) -> String {
     use serde_json::error::Category;
     let hint = match e.classify() {
         Category::Syntax => "the file is not valid JSON",
@@ -213,7 +213,7 @@ fn parse_message(e: &serde_json::Error) -> String {
 }
 
 /// Formats a serde_path_to_error path as `$.a.b[3].c`.
-fn json_path(path: &serde_path_to_error::Path) -> String {
+pub(crate) fn json_path(path: &serde_path_to_error::Path) -> String {
     use serde_path_to_error::Segment;
     let mut s = String::from("$");
     for seg in path.iter() {

@@ -125,6 +125,32 @@ pub struct PileSpec {
     /// Checkpoint file name, relative to the output folder.
     #[serde(default = "default_checkpoint")]
     pub checkpoint: String,
+    /// Fill-then-cut formation: once the filled material has settled, the
+    /// particles above a cut plane are removed and the rest settles again.
+    #[serde(default)]
+    pub cut: Option<CutSpec>,
+}
+
+/// The cut of the fill-then-cut method: a slope rising towards +x from the
+/// toe at `angle_deg`, and a flat top at `crest_height_m`; every particle
+/// whose centre lies above either (or in front of the toe) is removed.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CutSpec {
+    /// x where the cut slope meets the floor (the domain's lowest z), m.
+    pub toe_x_m: f64,
+    /// Slope of the cut, degrees, in (0, 90).
+    pub angle_deg: f64,
+    /// Height of the flat top above the floor, m (default: no flat cut).
+    #[serde(default)]
+    pub crest_height_m: Option<f64>,
+    /// Longest time the cut pile may take to settle again, s.
+    #[serde(default = "default_relax")]
+    pub relax_max_s: f64,
+}
+
+pub(crate) fn default_relax() -> f64 {
+    1.0
 }
 
 impl Default for PileSpec {
@@ -136,6 +162,7 @@ impl Default for PileSpec {
             section_y_m: None,
             section_half_thickness_m: None,
             checkpoint: default_checkpoint(),
+            cut: None,
         }
     }
 }

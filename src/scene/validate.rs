@@ -524,6 +524,22 @@ fn pile(scene: &Scene) -> R {
             "give a plain file name (it is written into the output folder)",
         ));
     }
+    if let Some(c) = &p.cut {
+        check_finite("$.pile.cut.toe_x_m", c.toe_x_m)?;
+        if !(c.angle_deg.is_finite() && c.angle_deg > 0.0 && c.angle_deg < 90.0) {
+            return Err(bad(
+                "$.pile.cut.angle_deg",
+                format!(
+                    "the cut slope must lie in (0, 90) degrees, got {}",
+                    c.angle_deg
+                ),
+            ));
+        }
+        if let Some(h) = c.crest_height_m {
+            check_positive("$.pile.cut.crest_height_m", h, "the crest height")?;
+        }
+        check_positive("$.pile.cut.relax_max_s", c.relax_max_s, "the relaxing time")?;
+    }
     Ok(())
 }
 

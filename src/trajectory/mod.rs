@@ -115,6 +115,7 @@ fn admissible(l_min: Option<f64>, l_max: f64) -> String {
 
 /// The pile's front: a straight slope at the angle of repose from the toe.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PileGeometry {
     /// x where the pile's slope meets the floor (m).
     pub toe_x_m: f64,
@@ -170,7 +171,7 @@ impl PileGeometry {
 /// and lift speeds equal): `tilt_rad_s = forward_m_s / bottom_length` so
 /// that, tilting about the heel, the lip moves at the forward speed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct Speeds {
     /// Forward (insertion / advance) speed of the lip (m/s).
     pub forward_m_s: f64,
@@ -526,6 +527,29 @@ impl Trajectory {
         start_lip: DVec2,
         bottom_length_m: f64,
     ) -> Result<Self, TrajectoryError> {
+        Self::build_with_pivot(
+            spec,
+            pile,
+            speeds,
+            start_lip,
+            bottom_length_m,
+            DVec2::new(-bottom_length_m, 0.0),
+        )
+    }
+
+    /// As [`Trajectory::build`], with the pure tilts about the bucket-frame
+    /// point `tilt_pivot` instead of the heel's tangent point: for a bucket
+    /// with a heel arc, its centre `(-bottom_length, heel_radius)` keeps
+    /// the arc at the lip's height while tilting (about the tangent point
+    /// the arc would dip up to `heel_radius (1 - cos tilt)` below it).
+    pub fn build_with_pivot(
+        spec: &TrajectorySpec,
+        pile: &PileGeometry,
+        speeds: &Speeds,
+        start_lip: DVec2,
+        bottom_length_m: f64,
+        tilt_pivot: DVec2,
+    ) -> Result<Self, TrajectoryError> {
         pile.validate()?;
         speeds.validate()?;
         positive("bottom_length_m", bottom_length_m)?;
@@ -552,7 +576,9 @@ impl Trajectory {
             });
         }
         let beta = pile.beta_rad();
-        let heel = DVec2::new(-bottom_length_m, 0.0);
+        finite("tilt_pivot.x", tilt_pivot.x)?;
+        finite("tilt_pivot.z", tilt_pivot.y)?;
+        let heel = tilt_pivot;
         let mut b = Builder::new(speeds, start_lip);
         // Approach: horizontally up to the surface (point A), if not there.
         b.forward("approach", DVec2::new(surface_x - start_lip.x, 0.0), 0.0)?;

@@ -1,6 +1,14 @@
-//! Glue between the bucket, its trajectory and the engine: the bucket as a
-//! kinematic mesh wall whose prescribed motion is the trajectory. (The
-//! metrics and the `scoop run` of a scoop come with the Scoop issue.)
+//! The scoop: the bucket as a kinematic mesh wall whose prescribed motion
+//! is its trajectory ([`TrajectoryMotion`], [`bucket_wall`]), scoop scenes
+//! ([`spec`]), the measures of a scoop ([`metrics`]) and the run that
+//! writes them ([`run`]).
+
+pub mod metrics;
+pub mod run;
+pub mod spec;
+
+pub use run::{ScoopProgress, run_scoop};
+pub use spec::{LoadedScoop, ScoopScene, is_scoop_scene, load_scoop_scene, parse_scoop_scene};
 
 use crate::bucket::Bucket;
 use crate::engine::{MeshMotion, MeshWall, RigidPose};

@@ -1,0 +1,792 @@
+//! `scoop run` of a scoop scene: the pile from its checkpoint (formed first
+//! if there is none), the bucket driven along its trajectory, the wrench on
+//! it read back every step, and the metrics, time series, plots and
+//! snapshots written as the run goes.
+
+use super::metrics::{self, BucketPose, BucketRates, Load};
+use super::spec::LoadedScoop;
+use super::{TrajectoryMotion, bucket_wall};
+use crate::engine::{Particle, ParticleState, World};
+use crate::error::ScoopError;
+use crate::gpu::GpuContext;
+use crate::output::CsvTable;
+use crate::output::plot::{PALETTE, Plot, Series};
+use crate::output::section::wall_outlines;
+use crate::output::snapshot::{Outline, SectionView, SnapshotRenderer, save_png};
+use crate::pile::{checkpoint, formation, repose};
+use crate::trajectory::{PileGeometry, Trajectory};
+use glam::{DVec2, DVec3};
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+/// Width of the scoop snapshots, px.
+pub const SNAPSHOT_WIDTH_PX: u32 = 1200;
+
+/// Rows between rewrites of `timeseries.csv` during the run.
+const CSV_EVERY_ROWS: usize = 10;
+
+/// The paper's Table 3 (EDEM): V_w (m3), zeta, t_w (s), f_max (N), zeta_bar (1/s).
+pub fn paper_table3(method: &str) -> Option<[f64; 5]> {
+    match method {
+        "one_step" => Some([1.93e-4, 0.3593, 2.5, 18.82, 0.1437]),
+        "step_by_step" => Some([2.88e-4, 0.5353, 5.6, 795.9, 0.0956]),
+        "excavation" => Some([9.40e-5, 0.1747, 2.5, 12.72, 0.0699]),
+        "coordinated" => Some([2.82e-4, 0.5242, 3.1, 31.5, 0.1723]),
+        _ => None,
+    }
+}
+
+/// The columns of `timeseries.csv`, in order (`docs/scoop.md`).
+pub const COLUMNS: &[&str] = &[
+    "t_s",
+    "lip_x_m",
+    "lip_z_m",
+    "bucket_angle_deg",
+    "fx_N",
+    "fy_N",
+    "fz_N",
+    "torque_y_hinge_Nm",
+    "resistance_N",
+    "resistance_peak_N",
+    "power_W",
+    "energy_J",
+    "energy_particles_J",
+    "energy_weight_J",
+    "in_bucket_m3",
+    "in_bucket_solid_m3",
+    "in_bucket_particles",
+];
+
+/// Progress of a scoop, for a progress bar.
+pub struct ScoopProgress<'a> {
+    pub done_steps: u64,
+    pub total_steps: u64,
+    /// time since the scoop started, s
+    pub t_s: f64,
+    pub phase: &'a str,
+}
+
+/// The pile's front measured from its particles: the surface profile in the
+/// section slab, its straight slope fitted between 20% and 80% of the
+/// height; the toe where that line meets the floor.
+pub fn measure_pile(
+    particles: &[ParticleState],
+    y0: f64,
+    half: f64,
+    floor_z: f64,
+    bin: f64,
+) -> Result<PileGeometry, ScoopError> {
+    let spheres: Vec<(f64, f64, f64, f64)> = particles
+        .iter()
+        .map(|p| (p.position.x, p.position.y, p.position.z, p.radius))
+        .collect();
+    let profile = repose::surface_profile(&spheres, y0, half, bin);
+    let fit = repose::repose_from_profile(&profile, (0.2, 0.8)).map_err(|e| {
+        ScoopError::Invalid(format!(
+            "cannot measure the pile's slope from the checkpoint ({e}); give `pile_geometry` in the scoop scene"
+        ))
+    })?;
+    if fit.slope <= 0.0 {
+        return Err(ScoopError::Invalid(format!(
+            "the pile's slope falls towards +x ({:.1} deg): the bucket drives in +x into a slope that rises; \
+             give `pile_geometry` or form the pile the other way round",
+            fit.angle_deg
+        )));
+    }
+    let crest = profile.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+    Ok(PileGeometry {
+        toe_x_m: (floor_z - fit.intercept) / fit.slope,
+        floor_z_m: floor_z,
+        repose_deg: fit.angle_deg,
+        crest_height_m: crest - floor_z,
+    })
+}
+
+/// The point the bucket tilts about: the centre of its heel arc (the
+/// bucket rocks on its heel without the arc dipping under the lip's height).
+pub fn tilt_pivot(bucket: &crate::bucket::Bucket) -> DVec2 {
+    DVec2::new(-bucket.spec.bottom_length_m, bucket.spec.heel_radius_m)
+}
+
+/// Per-step accumulation of the wrench, power and energy.
+#[derive(Default)]
+struct Accumulator {
+    energy_particles: f64,
+    energy_weight: f64,
+    /// over the current output interval
+    steps: u64,
+    force: DVec3,
+    torque: DVec3,
+    resistance: f64,
+    resistance_peak: f64,
+    power: f64,
+    /// over the working time
+    f_max: f64,
+    f_max_at: f64,
+    force_max: f64,
+    /// direction of the lip's last motion
+    direction: DVec3,
+}
+
+impl Accumulator {
+    fn take_interval(&mut self) -> (DVec3, DVec3, f64, f64, f64) {
+        let n = self.steps.max(1) as f64;
+        let out = (
+            self.force / n,
+            self.torque / n,
+            self.resistance / n,
+            if self.steps == 0 {
+                0.0
+            } else {
+                self.resistance_peak
+            },
+            self.power / n,
+        );
+        self.steps = 0;
+        self.force = DVec3::ZERO;
+        self.torque = DVec3::ZERO;
+        self.resistance = 0.0;
+        self.resistance_peak = f64::MIN;
+        self.power = 0.0;
+        out
+    }
+}
+
+/// What happens at one step offset of the schedule.
+#[derive(Default, Clone)]
+struct Event {
+    output: bool,
+    /// snapshot file stem, e.g. "02_insert"
+    snapshot: Option<String>,
+}
+
+fn rates(traj: &Trajectory, tau: f64, hinge: DVec2, com: DVec2) -> BucketRates {
+    if !(tau >= 0.0 && tau < traj.duration_s()) {
+        return BucketRates::default();
+    }
+    let v3 = |v: DVec2| DVec3::new(v.x, 0.0, v.y);
+    BucketRates {
+        hinge_velocity: v3(traj.point_velocity(hinge, tau)),
+        com_velocity: v3(traj.point_velocity(com, tau)),
+        lip_velocity: v3(traj.lip_velocity(tau)),
+        angular_velocity: traj.angular_velocity3(tau),
+    }
+}
+
+fn phase_at(phases: &[(String, f64)], tau: f64) -> &str {
+    let mut name = "start";
+    for (p, t0) in phases {
+        if p != "end" && tau >= *t0 {
+            name = p;
+        }
+    }
+    if let Some((_, end)) = phases.last()
+        && tau >= *end
+    {
+        name = "hold";
+    }
+    name
+}
+
+/// Form the pile into the checkpoint's folder if the checkpoint is missing.
+fn ensure_checkpoint(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    on_pile_check: impl FnMut(f64, f64),
+) -> Result<serde_json::Value, ScoopError> {
+    if loaded.checkpoint.exists() {
+        return Ok(json!({"formed_now": false}));
+    }
+    let dir = loaded
+        .checkpoint
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    log::info!(
+        "no pile checkpoint at {}: forming the pile of {} first (into {})",
+        loaded.checkpoint.display(),
+        loaded.pile.origin,
+        dir.display()
+    );
+    let report = crate::pile::build::form_pile(ctx, &loaded.pile, dir, on_pile_check)?;
+    if !report.formation.settled {
+        log::warn!(
+            "the pile did not settle (mean kinetic energy {:.3e} J per particle); the scoop starts from the state reached",
+            report.formation.mean_kinetic_energy_j
+        );
+    }
+    if report.checkpoint != loaded.checkpoint {
+        std::fs::rename(&report.checkpoint, &loaded.checkpoint).map_err(|source| {
+            ScoopError::Io {
+                path: loaded.checkpoint.display().to_string(),
+                source,
+            }
+        })?;
+    }
+    Ok(json!({"formed_now": true, "pile": report.summary}))
+}
+
+fn write_force_png(table: &CsvTable, path: &Path, title: &str) -> Result<(), ScoopError> {
+    let col = |name: &str| COLUMNS.iter().position(|c| *c == name).unwrap_or(0);
+    let series = |name: &str, scale: f64| -> Vec<(f64, f64)> {
+        table
+            .rows()
+            .iter()
+            .map(|r| (r[0], r[col(name)] * scale))
+            .collect()
+    };
+    let plot_err =
+        |e: crate::output::plot::PlotError| ScoopError::Invalid(format!("force.png: {e}"));
+    let mut top = Plot::new(
+        format!("{}: resistance", title.replace('_', " ")),
+        "t (s)",
+        "resistance (N)",
+    );
+    top.height_px = 420;
+    top.add(Series::new(
+        "interval mean",
+        series("resistance_N", 1.0),
+        PALETTE[0],
+    ));
+    top.add(Series::new(
+        "peak per interval",
+        series("resistance_peak_N", 1.0),
+        PALETTE[3],
+    ));
+    let mut bottom = Plot::new("material in the bucket", "t (s)", "volume (cm3)");
+    bottom.height_px = 360;
+    bottom.add(Series::new(
+        "in bucket (bulk)",
+        series("in_bucket_m3", 1e6),
+        PALETTE[2],
+    ));
+    bottom.add(Series::new(
+        "in bucket (solid)",
+        series("in_bucket_solid_m3", 1e6),
+        PALETTE[4],
+    ));
+    let a = top.render().map_err(plot_err)?;
+    let b = bottom.render().map_err(plot_err)?;
+    let mut img = image::RgbaImage::from_pixel(
+        a.width().max(b.width()),
+        a.height() + b.height(),
+        image::Rgba([255, 255, 255, 255]),
+    );
+    image::imageops::overlay(&mut img, &a, 0, 0);
+    image::imageops::overlay(&mut img, &b, 0, i64::from(a.height()));
+    let mut bytes = Vec::new();
+    image::DynamicImage::ImageRgba8(img)
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| ScoopError::Invalid(format!("force.png: {e}")))?;
+    crate::output::write_atomic(path, &bytes)
+}
+
+/// The outline of what counts as held (struck profile, strike line and heap)
+/// at a pose, drawn over the snapshots.
+fn held_outline(bucket: &crate::bucket::Bucket, pose: &BucketPose) -> Outline {
+    let pts = &bucket.profile.points;
+    let a = pts[0];
+    let b = pts[pts.len() - 1];
+    let u = (b - a).normalize();
+    let centroid = pts.iter().copied().sum::<DVec2>() / pts.len() as f64;
+    let mut n = DVec2::new(-u.y, u.x);
+    if (centroid - a).dot(n) > 0.0 {
+        n = -n;
+    }
+    let apex = 0.5 * (a + b) + n * metrics::HEAP_SLOPE * 0.5 * (b - a).length();
+    let mut ring: Vec<DVec2> = pts.clone();
+    ring.push(apex);
+    let points = ring
+        .iter()
+        .map(|q| {
+            let w = crate::bucket::Bucket::to_world(
+                DVec3::new(q.x, 0.0, q.y),
+                pose.lip,
+                pose.angle_rad,
+            );
+            [w.x, w.z]
+        })
+        .collect();
+    Outline {
+        points,
+        closed: true,
+        rgba: [120, 120, 120, 255],
+        width_px: 1.0,
+    }
+}
+
+/// Run the scoop of `loaded`, writing into `out`. Returns the summary.
+pub fn run_scoop(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    out: &Path,
+    on_pile_check: impl FnMut(f64, f64),
+    mut on_progress: impl FnMut(&ScoopProgress),
+) -> Result<serde_json::Value, ScoopError> {
+    let started = Instant::now();
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| ScoopError::Io { path, source }
+    };
+    std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
+    let s = &loaded.scoop;
+    let pile_scene = &loaded.pile.scene;
+    let bucket = &loaded.bucket;
+
+    let formed = ensure_checkpoint(ctx, loaded, on_pile_check)?;
+    let ckpt = checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash))?;
+    let pile_particles = ckpt.state.particles()?;
+
+    // the section plane and the bucket's mid-plane
+    let (pile_y, pile_half) = crate::pile::build::section(&loaded.pile);
+    let y0 = s.section.y_m.unwrap_or(pile_y);
+    let half = s.section.half_thickness_m.unwrap_or(pile_half);
+    let floor_z = pile_scene.domain.min_m[2];
+    let (pile_geometry, measured) = match s.pile_geometry {
+        Some(g) => (g, false),
+        None => (
+            // across the bucket's width: more particles than the section
+            // slab, and the front the bucket meets
+            measure_pile(
+                &pile_particles,
+                y0,
+                half.max(0.5 * bucket.spec.inner_width_m),
+                floor_z,
+                0.5 * pile_scene.max_radius(),
+            )?,
+            true,
+        ),
+    };
+    let start = DVec2::new(
+        pile_geometry.toe_x_m - s.start.gap_m,
+        pile_geometry.floor_z_m + s.start.height_m,
+    );
+    let speeds = loaded.speeds();
+    let trajectory = Trajectory::build_with_pivot(
+        &s.trajectory,
+        &pile_geometry,
+        &speeds,
+        start,
+        bucket.spec.bottom_length_m,
+        tilt_pivot(bucket),
+    )
+    .map_err(|e| ScoopError::Invalid(format!("{}: $.trajectory: {e}", loaded.origin)))?;
+    let duration = trajectory.duration_s();
+    let phases = trajectory.phase_times();
+    log::info!(
+        "{} trajectory on a pile with toe at x = {:.4} m, slope {:.1} deg, crest {:.3} m ({}): {:.3} s, then {:.2} s hold",
+        trajectory.method(),
+        pile_geometry.toe_x_m,
+        pile_geometry.repose_deg,
+        pile_geometry.crest_height_m,
+        if measured { "measured" } else { "given" },
+        duration,
+        s.hold_s
+    );
+    check_in_domain(bucket, &trajectory, y0, pile_scene)?;
+
+    // the world: the pile scene's walls, the checkpoint's particles, the bucket
+    let mut prepared = crate::setup::prepare(&loaded.pile)?;
+    prepared.setup.particles = pile_particles
+        .iter()
+        .map(|p| Particle {
+            position: p.position,
+            velocity: p.velocity,
+            angular_velocity: p.angular_velocity,
+            radius: p.radius,
+            material: p.material,
+        })
+        .collect();
+    let dt = prepared.dt;
+    let material = pile_scene
+        .material_index(&s.bucket_material)
+        .map(|i| i as u32)
+        .ok_or_else(|| ScoopError::Invalid(format!("no material '{}'", s.bucket_material)))?;
+    let t0 = ckpt.state.step as f64 * dt;
+    prepared.setup.meshes.push(bucket_wall(
+        bucket,
+        material,
+        TrajectoryMotion {
+            trajectory: trajectory.clone(),
+            t0,
+            y_mid: y0,
+        },
+    ));
+    let bucket_mesh = prepared.setup.meshes.len() - 1;
+    let gravity = prepared.setup.gravity;
+    let mut world = World::new(ctx, prepared.setup)?;
+    world.restore_particles(&ckpt.state)?;
+
+    let pose_at = |tau: f64| BucketPose {
+        lip: trajectory.lip3(tau.clamp(0.0, duration), y0),
+        angle_rad: trajectory.angle(tau.clamp(0.0, duration)),
+    };
+    let start_pose = pose_at(0.0);
+    let in_the_way = metrics::particles_in_the_way(
+        bucket,
+        &start_pose,
+        &bucket.vertices_world(start_pose.lip, start_pose.angle_rad),
+        &pile_particles,
+    );
+    if in_the_way.len() * 100 > pile_particles.len() {
+        return Err(ScoopError::Invalid(format!(
+            "the bucket starts inside the pile: {} of {} particles touch it or lie in it at the start pose (lip at x = {:.4} m, z = {:.4} m); \
+             raise start.gap_m or give pile_geometry",
+            in_the_way.len(),
+            pile_particles.len(),
+            start_pose.lip.x,
+            start_pose.lip.z
+        )));
+    } else if !in_the_way.is_empty() {
+        log::warn!(
+            "{} stray particles touch the bucket at its start pose (ids {:?}); they are pushed aside",
+            in_the_way.len(),
+            &in_the_way[..in_the_way.len().min(8)]
+        );
+    }
+
+    let (bulk_density, bulk_density_measured) = match s.bulk_density_kg_m3 {
+        Some(d) => (d, false),
+        None => (
+            formation::bulk_density(&pile_particles)
+                .ok_or_else(|| {
+                    ScoopError::Invalid(
+                        "the pile is too thin to measure its bulk density (needed for V_w): form a larger pile \
+                         or give bulk_density_kg_m3 in the scoop scene"
+                            .into(),
+                    )
+                })?
+                .0,
+            true,
+        ),
+    };
+
+    // the schedule: output intervals, phase changes (snapshots), extra snapshots
+    let total_s = duration + s.hold_s;
+    let total_steps = (total_s / dt).ceil() as u64;
+    let to_step = |tau: f64| ((tau / dt).round() as u64).min(total_steps);
+    let mut events: BTreeMap<u64, Event> = BTreeMap::new();
+    let every = ((s.output_interval_s / dt).round() as u64).max(1);
+    let mut k = every;
+    while k < total_steps {
+        events.entry(k).or_default().output = true;
+        k += every;
+    }
+    events.entry(0).or_default().output = true;
+    events.entry(total_steps).or_default().output = true;
+    let mut stems: Vec<(u64, String)> = vec![(0, "00_start".into())];
+    for (i, kf) in trajectory.keyframes().iter().enumerate().skip(1) {
+        stems.push((to_step(kf.t_s), format!("{i:02}_{}", kf.phase)));
+    }
+    stems.push((total_steps, format!("{:02}_settled", stems.len())));
+    if let Some(e) = s.snapshot_every_s {
+        let mut tau = e;
+        while tau < total_s {
+            stems.push((to_step(tau), format!("t{:07.3}", tau)));
+            tau += e;
+        }
+    }
+    for (step, stem) in stems {
+        let ev = events.entry(step).or_default();
+        if ev.snapshot.is_none() {
+            ev.snapshot = Some(stem);
+        }
+    }
+
+    // snapshots
+    let dom = &pile_scene.domain;
+    let mut top = pile_particles
+        .iter()
+        .map(|p| p.position.z + p.radius)
+        .fold(floor_z, f64::max);
+    for i in 0..=64 {
+        let pose = pose_at(duration * i as f64 / 64.0);
+        for v in bucket.vertices_world(pose.lip, pose.angle_rad) {
+            top = top.max(v.z);
+        }
+    }
+    let window = [
+        dom.min_m[0],
+        dom.max_m[0],
+        floor_z,
+        (top + 0.05 * (top - floor_z)).min(dom.max_m[2]),
+    ];
+    let view = SectionView::new(
+        y0,
+        half,
+        window,
+        SNAPSHOT_WIDTH_PX,
+        s.snapshot_speed_max_m_s,
+    );
+    let mut renderer = SnapshotRenderer::new(ctx)?;
+    let mut snapshots: Vec<String> = Vec::new();
+    let mut render = |world: &World,
+                      particles: &[ParticleState],
+                      tau: f64,
+                      stem: &str,
+                      snapshots: &mut Vec<String>|
+     -> Result<(), ScoopError> {
+        let mut outlines = wall_outlines(world, y0, window);
+        outlines.push(held_outline(bucket, &pose_at(tau)));
+        let snap = renderer.render(ctx, particles, &view, &outlines, tau)?;
+        let name = format!("snapshots/{stem}.png");
+        save_png(&snap, &out.join(&name))?;
+        snapshots.push(name);
+        Ok(())
+    };
+
+    let hinge = DVec2::new(bucket.hinge.x, bucket.hinge.z);
+    let com3 = metrics::mesh_centroid(&bucket.vertices, &bucket.triangles);
+    let com = DVec2::new(com3.x, com3.z);
+    let mass = bucket.spec.mass_kg;
+    let work_start = phases
+        .iter()
+        .find(|(p, _)| p != "approach")
+        .map(|(_, t)| *t)
+        .unwrap_or(0.0);
+    let t_w = duration - work_start;
+
+    let mut table = CsvTable::new(COLUMNS.iter().map(|c| c.to_string()).collect());
+    let mut acc = Accumulator {
+        resistance_peak: f64::MIN,
+        ..Default::default()
+    };
+    let mut load_now = Load::default();
+    let csv_path = out.join("timeseries.csv");
+    let mut done = 0u64;
+    let capacity = bucket.struck_capacity_m3();
+    for (&step, ev) in &events {
+        if step > done {
+            let adv = match world.advance(step - done) {
+                Ok(a) => a,
+                Err(e) => {
+                    table.write(&csv_path)?;
+                    return Err(e);
+                }
+            };
+            for (k, w) in adv.wrenches[bucket_mesh].iter().enumerate() {
+                let t = adv.t_start + k as f64 * dt;
+                let tau = t - t0;
+                let r = rates(&trajectory, tau, hinge, com);
+                if r.lip_velocity.length() > 1e-9 {
+                    acc.direction = r.lip_velocity.normalize();
+                }
+                let (p_particles, p_weight) = metrics::drive_power(w, &r, mass, gravity);
+                let res = metrics::resistance(w.force, acc.direction);
+                acc.energy_particles += p_particles * dt;
+                acc.energy_weight += p_weight * dt;
+                acc.steps += 1;
+                acc.force += w.force;
+                acc.torque += w.torque;
+                acc.resistance += res;
+                acc.resistance_peak = acc.resistance_peak.max(res);
+                acc.power += p_particles + p_weight;
+                if tau >= work_start && tau <= duration {
+                    if res > acc.f_max {
+                        acc.f_max = res;
+                        acc.f_max_at = tau;
+                    }
+                    acc.force_max = acc.force_max.max(w.force.length());
+                }
+            }
+            done = step;
+        }
+        let tau = done as f64 * dt;
+        let particles = world.read_particles()?;
+        load_now = metrics::load(bucket, &pose_at(tau), &particles);
+        if ev.output {
+            let (force, torque, res, res_peak, power) = acc.take_interval();
+            let pose = pose_at(tau);
+            table.push(vec![
+                tau,
+                pose.lip.x,
+                pose.lip.z,
+                pose.angle_rad.to_degrees(),
+                force.x,
+                force.y,
+                force.z,
+                torque.y,
+                res,
+                res_peak,
+                power,
+                acc.energy_particles + acc.energy_weight,
+                acc.energy_particles,
+                acc.energy_weight,
+                load_now.bulk_m3(bulk_density),
+                load_now.solid_m3,
+                load_now.particles as f64,
+            ])?;
+            if table.rows().len().is_multiple_of(CSV_EVERY_ROWS) {
+                table.write(&csv_path)?;
+            }
+        }
+        if let Some(stem) = &ev.snapshot {
+            render(&world, &particles, tau, stem, &mut snapshots)?;
+        }
+        on_progress(&ScoopProgress {
+            done_steps: done,
+            total_steps,
+            t_s: tau,
+            phase: phase_at(&phases, tau),
+        });
+    }
+    table.write(&csv_path)?;
+    write_force_png(&table, &out.join("force.png"), trajectory.method())?;
+
+    let v_w = load_now.bulk_m3(bulk_density);
+    let zeta = v_w / capacity;
+    let energy = acc.energy_particles + acc.energy_weight;
+    let paper = paper_table3(trajectory.method()).map(|p| {
+        json!({"V_w_m3": p[0], "full_bucket_rate": p[1], "t_w_s": p[2], "f_max_N": p[3], "full_bucket_rate_per_s": p[4]})
+    });
+    let summary = json!({
+        "scene": s.name,
+        "scene_file": loaded.origin,
+        "scene_hash": loaded.source_hash,
+        "method": trajectory.method(),
+        "adapter": ctx.describe(),
+        "particles": world.n_particles(),
+        "dt_s": dt,
+        "steps": done,
+        "wall_s": started.elapsed().as_secs_f64(),
+        "V_w_m3": v_w,
+        "V_w_solid_m3": load_now.solid_m3,
+        "M_w_kg": load_now.mass_kg,
+        "held_particles": load_now.particles,
+        "held_in_heap_particles": load_now.heap_particles,
+        "capacity_m3": capacity,
+        "bulk_density_kg_m3": bulk_density,
+        "bulk_density_measured": bulk_density_measured,
+        "full_bucket_rate": zeta,
+        "t_w_s": t_w,
+        "full_bucket_rate_per_s": zeta / t_w,
+        "f_max_N": acc.f_max,
+        "f_max_at_s": acc.f_max_at,
+        "force_max_N": acc.force_max,
+        "energy_J": energy,
+        "energy_particles_J": acc.energy_particles,
+        "energy_weight_J": acc.energy_weight,
+        "trajectory_s": duration,
+        "hold_s": s.hold_s,
+        "pile": {
+            "checkpoint": loaded.checkpoint.display().to_string(),
+            "scene": loaded.pile.origin,
+            "geometry": pile_geometry,
+            "geometry_measured": measured,
+            "formation": formed,
+        },
+        "speeds": speeds,
+        "start_lip_m": [start.x, start.y],
+        "bucket": {"mass_kg": mass, "hinge_m": bucket.hinge.to_array(), "centre_of_mass_m": com3.to_array(), "material": s.bucket_material},
+        "trajectory": trajectory.report(),
+        "snapshots": snapshots,
+        "paper_table3": paper,
+    });
+    crate::output::write_json_atomic(&out.join("summary.json"), &summary)?;
+    log::info!(
+        "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
+        trajectory.method(),
+        v_w,
+        100.0 * zeta,
+        t_w,
+        acc.f_max,
+        energy,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(summary)
+}
+
+/// How far a bucket vertex may poke out of the domain (the heel arc dips a
+/// hair below the lip's height as the bucket tilts about the heel).
+const DOMAIN_TOLERANCE_M: f64 = 1e-3;
+
+/// Refuse a trajectory that takes the bucket out of the domain.
+fn check_in_domain(
+    bucket: &crate::bucket::Bucket,
+    trajectory: &Trajectory,
+    y0: f64,
+    scene: &crate::scene::Scene,
+) -> Result<(), ScoopError> {
+    let (lo, hi) = (
+        DVec3::from_array(scene.domain.min_m),
+        DVec3::from_array(scene.domain.max_m),
+    );
+    let duration = trajectory.duration_s();
+    for i in 0..=128 {
+        let tau = duration * i as f64 / 128.0;
+        let lip = trajectory.lip3(tau, y0);
+        for v in bucket.vertices_world(lip, trajectory.angle(tau)) {
+            if v.cmplt(lo - DOMAIN_TOLERANCE_M).any() || v.cmpgt(hi + DOMAIN_TOLERANCE_M).any() {
+                return Err(ScoopError::Invalid(format!(
+                    "the bucket leaves the pile's domain at t = {tau:.3} s (phase {}): a bucket corner reaches \
+                     ({:.3}, {:.3}, {:.3}) m, the domain is {:?} to {:?} m; enlarge the pile scene's domain, \
+                     shorten the trajectory or start closer to the pile",
+                    phase_at(&trajectory.phase_times(), tau),
+                    v.x,
+                    v.y,
+                    v.z,
+                    scene.domain.min_m,
+                    scene.domain.max_m
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Spheres packed under a 35 deg slope from a toe at x = 0.1 m, up to a
+    /// flat top at 0.1 m: the measured toe and angle are the surface line's.
+    #[test]
+    fn the_pile_front_is_measured_from_the_particles() {
+        let r = 0.002;
+        let beta = 35f64.to_radians();
+        let mut particles = Vec::new();
+        let mut id = 0;
+        let mut rng = crate::scene::SplitMix64::new(7);
+        for i in 0..200 {
+            for k in 0..60 {
+                for j in 0..5 {
+                    let x = 0.05 + (i as f64 + 0.3 * rng.next_f64()) * 2.0 * r;
+                    let z = r + k as f64 * 2.0 * r;
+                    let surface = ((x - 0.1) * beta.tan()).min(0.1);
+                    if z + r > surface {
+                        continue;
+                    }
+                    particles.push(ParticleState {
+                        id,
+                        position: DVec3::new(x, 0.04 + j as f64 * 2.0 * r, z),
+                        velocity: DVec3::ZERO,
+                        angular_velocity: DVec3::ZERO,
+                        radius: r,
+                        mass: 1e-4,
+                        material: 0,
+                    });
+                    id += 1;
+                }
+            }
+        }
+        let g = measure_pile(&particles, 0.044, 0.006, 0.0, r).unwrap();
+        eprintln!("{g:?}");
+        assert!((g.repose_deg - 35.0).abs() < 1.5, "{g:?}");
+        assert!((g.toe_x_m - 0.1).abs() < 0.01, "{g:?}");
+        assert!((g.crest_height_m - 0.1).abs() < 2.0 * r, "{g:?}");
+        // a slope that falls towards +x is refused
+        let mirrored: Vec<ParticleState> = particles
+            .iter()
+            .map(|p| ParticleState {
+                position: DVec3::new(1.0 - p.position.x, p.position.y, p.position.z),
+                ..*p
+            })
+            .collect();
+        assert!(measure_pile(&mirrored, 0.044, 0.006, 0.0, r).is_err());
+    }
+}

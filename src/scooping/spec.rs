@@ -1,0 +1,312 @@
+//! Scoop scenes: a bucket, a trajectory and the pile they scoop.
+//!
+//! A scoop scene names a pile scene (the material, walls and how the pile is
+//! formed) and the pile checkpoint to start from; it adds the bucket, its
+//! trajectory and drive speeds, where the bucket starts, how long the load
+//! settles after the lift, and the outputs. `docs/scoop.md` documents every
+//! field. Errors name the file and the JSON path, like scene errors.
+
+use crate::bucket::{Bucket, BucketSpec};
+use crate::scene::{LoadedScene, SceneError, load_scene};
+use crate::trajectory::{PileGeometry, Speeds, TrajectorySpec};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The pile a scoop starts from.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PileRef {
+    /// The pile scene (relative to this scene's folder).
+    pub scene: String,
+    /// The pile checkpoint (relative to this scene's folder). Formed from
+    /// `scene` and saved here first when the file does not exist.
+    pub checkpoint: String,
+}
+
+/// A bucket from an STL file instead of the parametric mesh.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BucketStl {
+    /// STL file, ASCII or binary (relative to this scene's folder).
+    pub path: String,
+    /// Scale from STL units to metres (1e-3 for millimetres).
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// The lip (cutting-edge centre) in STL coordinates after scaling, m.
+    pub lip_m: [f64; 3],
+    /// The hinge in STL coordinates after scaling, m.
+    pub hinge_m: [f64; 3],
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Where the bucket starts: bottom parallel to the floor, the lip `gap_m`
+/// in front of the pile's toe and `height_m` above the floor.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct StartSpec {
+    pub gap_m: f64,
+    pub height_m: f64,
+}
+
+impl Default for StartSpec {
+    fn default() -> Self {
+        Self {
+            gap_m: 0.02,
+            height_m: 0.002,
+        }
+    }
+}
+
+/// The cross-section the snapshots show.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct SectionSpec {
+    /// Plane y, m (default: the bucket's mid-width, the pile's section plane).
+    pub y_m: Option<f64>,
+    /// Slab half-thickness, m (default: the pile scene's).
+    pub half_thickness_m: Option<f64>,
+}
+
+fn d_material() -> String {
+    "steel".into()
+}
+fn d_hold() -> f64 {
+    0.4
+}
+fn d_interval() -> f64 {
+    0.01
+}
+fn d_speed_max() -> f64 {
+    0.3
+}
+
+/// A scoop scene.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ScoopScene {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub pile: PileRef,
+    /// The parametric bucket (`{}` is the paper's); with `bucket_stl` its
+    /// profile still gives the struck capacity and the in-bucket test.
+    #[serde(default)]
+    pub bucket: BucketSpec,
+    #[serde(default)]
+    pub bucket_stl: Option<BucketStl>,
+    /// Material of the bucket (a material of the pile scene).
+    #[serde(default = "d_material")]
+    pub bucket_material: String,
+    /// The method and its parameters (`docs/trajectories.md`).
+    pub trajectory: TrajectorySpec,
+    /// Drive speeds (default: 0.1 m/s forward, lift, and tilt at 0.1 m/s of
+    /// the lip about the heel; 0.05 s ramps).
+    #[serde(default)]
+    pub speeds: Option<Speeds>,
+    #[serde(default)]
+    pub start: StartSpec,
+    /// The pile's front as the trajectory sees it (default: measured from
+    /// the checkpoint's surface profile).
+    #[serde(default)]
+    pub pile_geometry: Option<PileGeometry>,
+    /// Bulk density of the pile for V_w = held mass / bulk density, kg/m3
+    /// (default: measured inside the checkpoint's pile).
+    #[serde(default)]
+    pub bulk_density_kg_m3: Option<f64>,
+    /// Time the bucket stays still after the trajectory, for the load to
+    /// settle before V_w is counted, s.
+    #[serde(default = "d_hold")]
+    pub hold_s: f64,
+    /// Time-series interval, s.
+    #[serde(default = "d_interval")]
+    pub output_interval_s: f64,
+    /// Extra snapshots every this many seconds (phase changes always get one).
+    #[serde(default)]
+    pub snapshot_every_s: Option<f64>,
+    /// Top of the snapshots' speed colour scale, m/s.
+    #[serde(default = "d_speed_max")]
+    pub snapshot_speed_max_m_s: f64,
+    #[serde(default)]
+    pub section: SectionSpec,
+}
+
+/// A parsed and checked scoop scene with its pile scene.
+#[derive(Debug, Clone)]
+pub struct LoadedScoop {
+    pub scoop: ScoopScene,
+    pub pile: LoadedScene,
+    pub checkpoint: PathBuf,
+    pub bucket: Bucket,
+    pub origin: String,
+    pub source_hash: String,
+}
+
+/// Whether a JSON document is a scoop scene (it has a `trajectory`).
+pub fn is_scoop_scene(json: &serde_json::Value) -> bool {
+    json.get("trajectory").is_some()
+}
+
+fn invalid(origin: &str, path: &str, message: impl Into<String>) -> SceneError {
+    SceneError::invalid(path, message).with_origin(origin)
+}
+
+fn positive(origin: &str, path: &str, x: f64) -> Result<(), SceneError> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(
+            origin,
+            path,
+            format!("must be a positive number, got {x}"),
+        ))
+    }
+}
+
+/// Read, parse and check a scoop scene and the pile scene it names.
+pub fn load_scoop_scene(path: &Path) -> Result<LoadedScoop, SceneError> {
+    let origin = path.display().to_string();
+    let json = std::fs::read_to_string(path).map_err(|e| {
+        SceneError::io(
+            "$",
+            format!(
+                "cannot read scene file '{}': {e}; check the path",
+                path.display()
+            ),
+            e,
+        )
+        .with_origin(&origin)
+    })?;
+    let base = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    parse_scoop_scene(&json, &origin, &base)
+}
+
+/// Parse and check scoop-scene JSON; relative paths resolve against `base`.
+pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<LoadedScoop, SceneError> {
+    let mut de = serde_json::Deserializer::from_str(json);
+    let scoop: ScoopScene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = crate::scene::json_path(e.path());
+        let inner = e.into_inner();
+        SceneError::parse(path, crate::scene::parse_message(&inner)).with_origin(origin)
+    })?;
+    de.end()
+        .map_err(|e| SceneError::parse("$", crate::scene::parse_message(&e)).with_origin(origin))?;
+    if scoop.name.trim().is_empty() {
+        return Err(invalid(origin, "$.name", "give the scene a name"));
+    }
+    positive(origin, "$.hold_s", scoop.hold_s)?;
+    positive(origin, "$.output_interval_s", scoop.output_interval_s)?;
+    positive(
+        origin,
+        "$.snapshot_speed_max_m_s",
+        scoop.snapshot_speed_max_m_s,
+    )?;
+    if let Some(d) = scoop.bulk_density_kg_m3 {
+        positive(origin, "$.bulk_density_kg_m3", d)?;
+    }
+    if let Some(e) = scoop.snapshot_every_s {
+        positive(origin, "$.snapshot_every_s", e)?;
+    }
+    if !(scoop.start.gap_m.is_finite() && scoop.start.gap_m >= 0.0) {
+        return Err(invalid(
+            origin,
+            "$.start.gap_m",
+            "must be >= 0 (the lip starts in front of the toe)",
+        ));
+    }
+    if !(scoop.start.height_m.is_finite() && scoop.start.height_m >= 0.0) {
+        return Err(invalid(
+            origin,
+            "$.start.height_m",
+            "must be >= 0 (above the floor)",
+        ));
+    }
+    let pile_path = base.join(&scoop.pile.scene);
+    let pile = load_scene(&pile_path).map_err(|e| {
+        invalid(
+            origin,
+            "$.pile.scene",
+            format!(
+                "the pile scene '{}' cannot be used: {e}",
+                pile_path.display()
+            ),
+        )
+    })?;
+    if pile.scene.material_index(&scoop.bucket_material).is_none() {
+        return Err(invalid(
+            origin,
+            "$.bucket_material",
+            format!(
+                "no material '{}' in the pile scene (it has: {})",
+                scoop.bucket_material,
+                pile.scene
+                    .materials
+                    .iter()
+                    .map(|m| m.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    if let Some(y) = scoop.section.y_m
+        && !(y.is_finite() && y > pile.scene.domain.min_m[1] && y < pile.scene.domain.max_m[1])
+    {
+        return Err(invalid(
+            origin,
+            "$.section.y_m",
+            format!("y = {y} m lies outside the pile's domain"),
+        ));
+    }
+    if let Some(h) = scoop.section.half_thickness_m {
+        positive(origin, "$.section.half_thickness_m", h)?;
+    }
+    let parametric = Bucket::new(scoop.bucket.clone())
+        .map_err(|e| invalid(origin, "$.bucket", e.to_string()))?;
+    let bucket = match &scoop.bucket_stl {
+        None => parametric,
+        Some(stl) => {
+            positive(origin, "$.bucket_stl.scale", stl.scale)?;
+            let file = base.join(&stl.path);
+            let bytes = std::fs::read(&file).map_err(|e| {
+                SceneError::io(
+                    "$.bucket_stl.path",
+                    format!("cannot read the bucket STL '{}': {e}", file.display()),
+                    e,
+                )
+                .with_origin(origin)
+            })?;
+            Bucket::from_stl(
+                &bytes,
+                stl.scale,
+                glam::DVec3::from_array(stl.lip_m),
+                glam::DVec3::from_array(stl.hinge_m),
+                scoop.bucket.clone(),
+            )
+            .map_err(|e| invalid(origin, "$.bucket_stl", e.to_string()))?
+        }
+    };
+    let checkpoint = base.join(&scoop.pile.checkpoint);
+    Ok(LoadedScoop {
+        scoop,
+        pile,
+        checkpoint,
+        bucket,
+        origin: origin.to_string(),
+        source_hash: crate::scene::fnv1a64_hex(json.as_bytes()),
+    })
+}
+
+impl LoadedScoop {
+    /// The drive speeds: the scene's, else the paper's equal speeds at
+    /// 0.1 m/s for this bucket's bottom length.
+    pub fn speeds(&self) -> Speeds {
+        self.scoop
+            .speeds
+            .unwrap_or_else(|| Speeds::equal(0.1, self.bucket.spec.bottom_length_m, 0.05))
+    }
+}

@@ -1,0 +1,330 @@
+//! The scoop end to end on small piles: a bucket moved through empty space
+//! costs only the work against its own weight; a bucket that scoops and
+//! lifts a load reads the load's weight once it is at rest; the output
+//! files have the promised keys and columns; bad scoops are refused.
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+
+/// A pile scene: big spheres (8 mm, so few of them and a long time step) in
+/// a channel; `particles` is the JSON of the particle groups.
+fn pile_scene(particles: &str, duration_s: f64) -> String {
+    pile_scene_cut(particles, duration_s, "")
+}
+
+/// The same with a `pile` section addition (e.g. a cut).
+fn pile_scene_cut(particles: &str, duration_s: f64, pile_extra: &str) -> String {
+    format!(
+        r#"{{
+  "name": "test_pile",
+  "materials": [
+    {{"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25}},
+    {{"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}}
+  ],
+  "interactions": [
+    {{"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.9, "rolling_friction": 0.15}},
+    {{"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}}
+  ],
+  "domain": {{"min_m": [-0.2, 0, 0], "max_m": [0.4, 0.2, 0.4]}},
+  "time": {{"duration_s": {duration_s}, "output_interval_s": 0.05}},
+  "planes": [
+    {{"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"}},
+    {{"name": "back", "point_m": [0.4, 0, 0], "normal": [-1, 0, 0], "material": "steel"}},
+    {{"name": "left", "point_m": [0, 0, 0], "normal": [0, 1, 0], "material": "steel"}},
+    {{"name": "right", "point_m": [0, 0.2, 0], "normal": [0, -1, 0], "material": "steel"}}
+  ],
+  "particles": [{particles}],
+  "pile": {{"settle_kinetic_energy_j": 1e-7, "settle_after_s": 0.2, "check_interval_s": 0.02{pile_extra}}}
+}}"#
+    )
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("scoop_test_{tag}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn num(v: &serde_json::Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("summary lacks number {key}"))
+}
+
+/// A few spheres in the far corner and a bucket driven through empty
+/// space: the drive's energy is the work against the bucket's weight only,
+/// M g (z_com,end - z_com,start), computed from the trajectory.
+#[test]
+fn a_bucket_in_empty_space_costs_only_its_weight() {
+    let ctx = context();
+    let dir = temp_dir("empty");
+    let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}"#;
+    write(&dir, "pile.json", &pile_scene(particles, 0.6));
+    let scoop = write(
+        &dir,
+        "scoop.json",
+        r#"{
+  "name": "empty_space",
+  "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
+  "trajectory": {"method": "one_step", "insert_m": 0.05, "tilt_deg": 30, "lift_m": 0.05},
+  "speeds": {"forward_m_s": 0.2, "tilt_rad_s": 2.0, "lift_m_s": 0.2, "ramp_s": 0.03},
+  "pile_geometry": {"toe_x_m": 0.1, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.05,
+  "output_interval_s": 0.02
+}"#,
+    );
+    let loaded = scoop::scooping::load_scoop_scene(&scoop).unwrap();
+    let out = dir.join("run");
+    // the checkpoint is missing: the run forms the pile first
+    let summary = scoop::scooping::run_scoop(&ctx, &loaded, &out, |_, _| {}, |_| {}).unwrap();
+    assert!(dir.join("pile/pile.ckpt").exists());
+    assert_eq!(summary["pile"]["formation"]["formed_now"], true);
+
+    // the analytic work against the weight
+    let b = &loaded.bucket;
+    let com = scoop::scooping::metrics::mesh_centroid(&b.vertices, &b.triangles);
+    let traj = scoop::trajectory::Trajectory::build_with_pivot(
+        &loaded.scoop.trajectory,
+        loaded.scoop.pile_geometry.as_ref().unwrap(),
+        &loaded.speeds(),
+        glam::DVec2::new(0.08, 0.002),
+        b.spec.bottom_length_m,
+        scoop::scooping::run::tilt_pivot(b),
+    )
+    .unwrap();
+    let z_com = |t: f64| {
+        let (p, _) = traj.pose_about(glam::DVec2::new(com.x, com.z), t);
+        p.y
+    };
+    let work = b.spec.mass_kg * 9.81 * (z_com(traj.duration_s()) - z_com(0.0));
+    let e_weight = num(&summary, "energy_weight_J");
+    let e_particles = num(&summary, "energy_particles_J");
+    let energy = num(&summary, "energy_J");
+    eprintln!(
+        "empty space: energy {energy:.6} J = weight {e_weight:.6} J + particles {e_particles:.3e} J; analytic M g dz = {work:.6} J"
+    );
+    assert!(work > 0.5, "the trajectory lifts the bucket ({work} J)");
+    assert!(
+        (e_weight - work).abs() < 2e-3 * work,
+        "weight work {e_weight} vs {work}"
+    );
+    assert_eq!(e_particles, 0.0, "no particle touches the bucket");
+    assert_eq!(energy, e_weight);
+    assert_eq!(num(&summary, "f_max_N"), 0.0);
+    assert_eq!(summary["held_particles"], 0);
+}
+
+/// A small pile scooped and lifted: once the load has come to rest in the
+/// raised bucket, the vertical force on it is the load's weight (within 5%),
+/// and the files have their keys and columns.
+#[test]
+fn a_lifted_load_weighs_on_the_bucket_and_the_outputs_are_complete() {
+    let ctx = context();
+    let dir = temp_dir("lift");
+    // fill, cut at 35 deg from x = 0.15 m up to a 0.07 m top, relax
+    let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.1, 0.001, 0.001], "max_m": [0.399, 0.199, 0.12]}, "radius_m": 0.008, "radius_spread": 0.05, "jitter": 0.1, "seed": 5}}"#;
+    let cut = r#", "cut": {"toe_x_m": 0.15, "angle_deg": 35, "crest_height_m": 0.07, "relax_max_s": 0.6}"#;
+    write(&dir, "pile.json", &pile_scene_cut(particles, 0.5, cut));
+    let scoop = write(
+        &dir,
+        "scoop.json",
+        r#"{
+  "name": "lift",
+  "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
+  "trajectory": {"method": "one_step", "insert_m": 0.09, "tilt_deg": 40, "lift_m": 0.12},
+  "pile_geometry": {"toe_x_m": 0.15, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.07},
+  "bulk_density_kg_m3": 2100,
+  "speeds": {"forward_m_s": 0.2, "tilt_rad_s": 2.2, "lift_m_s": 0.2, "ramp_s": 0.03},
+  "hold_s": 0.6,
+  "output_interval_s": 0.02
+}"#,
+    );
+    let loaded = scoop::scooping::load_scoop_scene(&scoop).unwrap();
+    let out = dir.join("run");
+    let mut last_phase = String::new();
+    let summary = scoop::scooping::run_scoop(
+        &ctx,
+        &loaded,
+        &out,
+        |_, _| {},
+        |p| last_phase = p.phase.to_string(),
+    )
+    .unwrap();
+    assert_eq!(last_phase, "hold");
+    // the pile was formed now, by filling and cutting
+    let formation = &summary["pile"]["formation"]["pile"];
+    let cut = &formation["cut"];
+    eprintln!("cut pile: {cut}");
+    assert!(cut["kept_particles"].as_u64().unwrap() < cut["filled_particles"].as_u64().unwrap());
+    assert_eq!(summary["pile"]["geometry_measured"], false);
+
+    // summary keys
+    for key in [
+        "method",
+        "adapter",
+        "particles",
+        "dt_s",
+        "steps",
+        "wall_s",
+        "V_w_m3",
+        "full_bucket_rate",
+        "t_w_s",
+        "f_max_N",
+        "full_bucket_rate_per_s",
+        "energy_J",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}");
+    }
+    let on_disk: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    // the file holds the same record (numbers to printing precision)
+    for (key, value) in summary.as_object().unwrap() {
+        match value.as_f64() {
+            Some(x) => assert!(
+                (on_disk[key].as_f64().unwrap() - x).abs() <= 1e-12 * x.abs(),
+                "{key}"
+            ),
+            None => assert!(on_disk.get(key).is_some(), "summary.json lacks {key}"),
+        }
+    }
+    assert_eq!(summary["method"], "one_step");
+
+    // time-series columns
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in [
+        "t_s",
+        "lip_x_m",
+        "lip_z_m",
+        "bucket_angle_deg",
+        "fx_N",
+        "fy_N",
+        "fz_N",
+        "resistance_N",
+        "power_W",
+        "energy_J",
+        "in_bucket_m3",
+    ] {
+        assert!(header.contains(&col), "timeseries.csv lacks column {col}");
+    }
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 50);
+    assert!(out.join("force.png").exists());
+    let snaps = summary["snapshots"].as_array().unwrap();
+    // start, every phase change (approach, insert, tilt, lift) and the settled load
+    assert_eq!(snaps.len(), 6, "{snaps:?}");
+    for s in snaps {
+        assert!(out.join(s.as_str().unwrap()).exists());
+    }
+
+    // the load's weight on the bucket, at rest after the lift
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let last = rows.last().unwrap();
+    let held_mass = num(&summary, "M_w_kg");
+    let weight = held_mass * 9.81;
+    let fz = last[col("fz_N")];
+    eprintln!(
+        "lifted load: {} particles, {held_mass:.4} kg, weight {weight:.4} N; vertical force on the bucket {fz:.4} N \
+         (V_w {:.3e} m3, zeta {:.3}, f_max {:.2} N, energy {:.3} J)",
+        summary["held_particles"],
+        num(&summary, "V_w_m3"),
+        num(&summary, "full_bucket_rate"),
+        num(&summary, "f_max_N"),
+        num(&summary, "energy_J")
+    );
+    assert!(
+        held_mass > 0.05,
+        "the bucket should hold a load ({held_mass} kg)"
+    );
+    assert!(
+        (-fz - weight).abs() < 0.05 * weight,
+        "vertical force {fz} N vs the held load's weight {weight} N"
+    );
+    // energy: the drive does work against the particles and the weight
+    assert!(num(&summary, "energy_particles_J") > 0.0);
+    assert!(num(&summary, "f_max_N") > 0.0);
+    let v_w = num(&summary, "V_w_m3");
+    assert!(
+        (num(&summary, "full_bucket_rate") - v_w / loaded.bucket.struck_capacity_m3()).abs()
+            < 1e-12
+    );
+}
+
+#[test]
+fn bad_scoop_scenes_are_refused_with_the_field() {
+    let dir = temp_dir("bad");
+    let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "seed": 2}}"#;
+    write(&dir, "pile.json", &pile_scene(particles, 0.5));
+    let base = |extra: &str| {
+        format!(
+            r#"{{"name": "bad", "pile": {{"scene": "pile.json", "checkpoint": "pile.ckpt"}}, "trajectory": {{"method": "one_step"}}{extra}}}"#
+        )
+    };
+    let err = |json: &str| {
+        scoop::scooping::parse_scoop_scene(json, "bad.json", &dir)
+            .expect_err("refused")
+            .to_string()
+    };
+    assert!(err(&base(r#", "hold_s": -1"#)).contains("$.hold_s"));
+    assert!(err(&base(r#", "bucket_material": "wood""#)).contains("$.bucket_material"));
+    assert!(err(&base(r#", "colour": 1"#)).contains("colour"));
+    assert!(err(&base(r#", "bucket": {"inner_width_m": -0.1}"#)).contains("inner_width_m"));
+    assert!(err(&base(r#", "speeds": {"forward": 1}"#)).contains("$.speeds"));
+    let missing = r#"{"name": "bad", "pile": {"scene": "nowhere.json", "checkpoint": "p.ckpt"}, "trajectory": {"method": "one_step"}}"#;
+    assert!(err(missing).contains("$.pile.scene"));
+    let unknown_method = r#"{"name": "bad", "pile": {"scene": "pile.json", "checkpoint": "p.ckpt"}, "trajectory": {"method": "shovel"}}"#;
+    assert!(err(unknown_method).contains("$.trajectory"));
+}
+
+/// A trajectory that leaves the domain, and a start inside the pile, stop
+/// before any step is run, with the reason.
+#[test]
+fn impossible_scoops_are_refused_before_running() {
+    let ctx = context();
+    let dir = temp_dir("refuse");
+    let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.1, 0.001, 0.001], "max_m": [0.399, 0.199, 0.03]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}"#;
+    write(&dir, "pile.json", &pile_scene(particles, 0.4));
+    let scene = |extra: &str| {
+        let s = format!(
+            r#"{{"name": "refuse", "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}}, {extra}}}"#
+        );
+        scoop::scooping::parse_scoop_scene(&s, "refuse.json", &dir).unwrap()
+    };
+    // lifts 0.5 m in a 0.4 m high domain
+    let high = scene(
+        r#""trajectory": {"method": "one_step", "lift_m": 0.5}, "pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.2}"#,
+    );
+    let e = scoop::scooping::run_scoop(&ctx, &high, &dir.join("a"), |_, _| {}, |_| {})
+        .expect_err("refused")
+        .to_string();
+    assert!(e.contains("leaves the pile's domain"), "{e}");
+    // the pile geometry says the toe is at 0.25 m but the particles start at 0.1 m
+    let inside = scene(
+        r#""trajectory": {"method": "one_step"}, "pile_geometry": {"toe_x_m": 0.25, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.2}"#,
+    );
+    let e = scoop::scooping::run_scoop(&ctx, &inside, &dir.join("b"), |_, _| {}, |_| {})
+        .expect_err("refused")
+        .to_string();
+    assert!(e.contains("starts inside the pile"), "{e}");
+    // the trajectory itself: insertion into the pile from a start behind the surface
+    let behind = scene(
+        r#""trajectory": {"method": "one_step"}, "start": {"gap_m": 0.02, "height_m": 0.05}, "pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.01}"#,
+    );
+    let e = scoop::scooping::run_scoop(&ctx, &behind, &dir.join("c"), |_, _| {}, |_| {})
+        .expect_err("refused")
+        .to_string();
+    eprintln!("{e}");
+    assert!(e.contains("$.trajectory"), "{e}");
+}
