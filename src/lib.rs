@@ -11,12 +11,15 @@ pub mod clump;
 pub mod engine;
 pub mod error;
 pub mod gpu;
+pub mod optimise;
 pub mod output;
 pub mod physics;
 pub mod pile;
+pub mod report;
 pub mod scene;
 pub mod scooping;
 pub mod setup;
+pub mod sweep;
 pub mod theory;
 pub mod trajectory;
 

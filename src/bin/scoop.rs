@@ -101,6 +101,72 @@ enum Command {
     },
     /// List the GPU adapters wgpu sees, and the one Scoop would choose
     Adapters,
+    /// Run a sweep file's scoops into DIR/runs/<name>/ (resumable), then merge them into DIR/sweep.json and DIR/sweep.csv
+    Sweep {
+        /// sweep file (JSON, see docs/sweeps.md)
+        sweep: PathBuf,
+        /// folder for the results (created if missing)
+        #[arg(long)]
+        out: PathBuf,
+        /// run only shard i of n (1-based): the runs whose index k has k % n == i - 1; merge the shards with `scoop merge`
+        #[arg(long, value_parser = parse_shard)]
+        shard: Option<scoop::sweep::Shard>,
+        /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
+        #[arg(long, value_parser = parse_adapter)]
+        adapter: Option<AdapterChoice>,
+    },
+    /// The paper's results from Scoop's runs: DIR/report.md, report.json, Table 3, Fig. 21-23, the methods' cross-sections
+    Report {
+        /// results folder of the methods (a `scoop sweep` of scenes/sweeps/methods.json, or runs/<name>/ folders of `scoop run`)
+        #[arg(long)]
+        methods: PathBuf,
+        /// results folder of the optimised trajectory over insertion depths (scenes/sweeps/depths.json)
+        #[arg(long)]
+        depths: Option<PathBuf>,
+        /// scene whose `theory` section gives the model's parameters (default: the paper's Appendix A)
+        #[arg(long)]
+        theory: Option<PathBuf>,
+        /// folder for the report (created if missing)
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Find the insertion depth (and optionally the forward speed) that minimises the simulated energy per kg loaded
+    Optimise {
+        /// an optimised-trajectory scoop scene (e.g. scenes/optimised.json)
+        scene: PathBuf,
+        /// folder for the evaluations and DIR/optimise.json (finished evaluations are reused)
+        #[arg(long)]
+        out: PathBuf,
+        /// insertion depth range in mm, e.g. 45,90 (default: the sweep range 50,90)
+        #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [50.0, 90.0])]
+        l_mm: Vec<f64>,
+        /// stop when the bracket is this narrow, mm
+        #[arg(long, default_value_t = 4.0)]
+        l_tol_mm: f64,
+        /// minimise energy subject to a minimum full bucket rate (e.g. 0.5) instead of energy per kg
+        #[arg(long)]
+        min_fill: Option<f64>,
+        /// also search the forward speed over this range, m/s (e.g. 0.05,0.2), by coordinate descent
+        #[arg(long, value_delimiter = ',', num_args = 2)]
+        speed: Option<Vec<f64>>,
+        /// most evaluations per line search
+        #[arg(long, default_value_t = 8)]
+        max_evals: usize,
+        /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
+        #[arg(long, value_parser = parse_adapter)]
+        adapter: Option<AdapterChoice>,
+    },
+    /// Merge a sweep's runs (from DIR and the --from folders of other shards) into DIR/sweep.json and DIR/sweep.csv
+    Merge {
+        /// sweep file (JSON, see docs/sweeps.md)
+        sweep: PathBuf,
+        /// the results folder to merge into (runs found only in --from folders are copied here)
+        #[arg(long)]
+        out: PathBuf,
+        /// other results folders (other shards'), searched after DIR
+        #[arg(long)]
+        from: Vec<PathBuf>,
+    },
 }
 
 fn parse_adapter(s: &str) -> Result<AdapterChoice, String> {
@@ -151,6 +217,38 @@ fn main() {
         } => bench(&particles, steps, settle, adapter, out.as_deref()),
         Command::BenchExport { particles, out } => bench_export(particles, &out),
         Command::Adapters => adapters(),
+        Command::Sweep {
+            sweep,
+            out,
+            shard,
+            adapter,
+        } => sweep_command(&sweep, &out, shard, adapter),
+        Command::Merge { sweep, out, from } => merge_command(&sweep, &out, &from),
+        Command::Report {
+            methods,
+            depths,
+            theory,
+            out,
+        } => report_command(&methods, depths.as_deref(), theory.as_deref(), &out),
+        Command::Optimise {
+            scene,
+            out,
+            l_mm,
+            l_tol_mm,
+            min_fill,
+            speed,
+            max_evals,
+            adapter,
+        } => optimise_command(
+            &scene,
+            &out,
+            &l_mm,
+            l_tol_mm,
+            min_fill,
+            speed.as_deref(),
+            max_evals,
+            adapter,
+        ),
     };
     if let Err(e) = result {
         eprintln!("error: {}", render_error(&e));
@@ -900,5 +998,355 @@ fn adapters() -> Result<()> {
     let choice = choose_adapter(None)?;
     let ctx = GpuContext::new(choice)?;
     println!("chosen ({choice:?}): {}", ctx.describe());
+    Ok(())
+}
+
+// ---------------------------------------------------------------- sweep
+
+fn parse_shard(s: &str) -> Result<scoop::sweep::Shard, String> {
+    scoop::sweep::Shard::parse(s).map_err(|e| e.to_string())
+}
+
+/// A step bar for one run under the sweep's bar (terminal only).
+fn sweep_step_bar(multi: &indicatif::MultiProgress, total: u64) -> Reporter {
+    let bar = multi.add(indicatif::ProgressBar::new(total));
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:24}] {pos}/{len} steps, eta {eta}, {msg}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    Reporter::Bar(bar)
+}
+
+/// The one-line account of a merged record.
+fn sweep_record_line(r: &serde_json::Value) -> String {
+    let num = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+    let value = if r["value"].is_null() {
+        String::new()
+    } else {
+        format!(
+            " ({} = {})",
+            r["varied_path"].as_str().unwrap_or("?"),
+            r["value"]
+        )
+    };
+    match r["status"].as_str() {
+        Some("done") => format!(
+            "{}{value}: {}, V_w = {:.3e} m3, zeta = {:.1} %, t_w = {:.2} s, f_max = {:.2} N, zeta_bar = {:.2} %/s, energy = {:.3} J, {:.0} s",
+            r["name"].as_str().unwrap_or("?"),
+            r["method"].as_str().unwrap_or("?"),
+            num("V_w_m3"),
+            100.0 * num("full_bucket_rate"),
+            num("t_w_s"),
+            num("f_max_N"),
+            100.0 * num("full_bucket_rate_per_s"),
+            num("energy_J"),
+            num("wall_s")
+        ),
+        Some("failed") => format!(
+            "{}{value}: FAILED: {}",
+            r["name"].as_str().unwrap_or("?"),
+            r["error"].as_str().unwrap_or("?")
+        ),
+        _ => format!(
+            "{}{value}: missing (not run yet)",
+            r["name"].as_str().unwrap_or("?")
+        ),
+    }
+}
+
+fn sweep_command(
+    path: &Path,
+    out: &Path,
+    shard: Option<scoop::sweep::Shard>,
+    adapter: Option<AdapterChoice>,
+) -> Result<()> {
+    use scoop::sweep::{RunAction, RunOutcome, RunProgress};
+    let sweep = scoop::sweep::load_sweep(path)?;
+    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+    let n_runs = sweep.shard_runs(shard).len();
+    log::info!(
+        "sweep '{}' on {}: {n_runs} runs{}, into {}",
+        sweep.name,
+        ctx.describe(),
+        shard.map_or(String::new(), |s| format!(
+            " (shard {s} of {} runs)",
+            sweep.runs.len()
+        )),
+        out.display()
+    );
+    let multi = std::io::stderr()
+        .is_terminal()
+        .then(indicatif::MultiProgress::new);
+    let runs_bar = multi.as_ref().map(|m| {
+        let bar = m.add(indicatif::ProgressBar::new(n_runs as u64));
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:24}] {pos}/{len} runs, {msg}",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar
+    });
+    // (the run's step reporter, the pile's) for the run in progress
+    let bars: std::cell::RefCell<(Option<Reporter>, Option<Reporter>)> =
+        std::cell::RefCell::new((None, None));
+    let close = |slot: &mut Option<Reporter>| {
+        if let Some(b) = slot.take() {
+            b.finish();
+        }
+    };
+    let current: std::cell::Cell<Option<(f64, f64)>> = std::cell::Cell::new(None);
+    let result = scoop::sweep::run_sweep(
+        &ctx,
+        &sweep,
+        out,
+        shard,
+        |start| {
+            let mut b = bars.borrow_mut();
+            close(&mut b.0);
+            close(&mut b.1);
+            let pile = &start.run.loaded.pile.scene;
+            let dt = pile.time_step_s().unwrap_or(1.0);
+            let total =
+                pile.time.duration_s + pile.pile.cut.as_ref().map_or(0.0, |c| c.relax_max_s);
+            current.set(Some((dt, total / dt)));
+            let what = match start.action {
+                RunAction::Skip => "done before, skipped",
+                RunAction::Run => "running",
+                RunAction::Rerun => "scene changed, running again",
+            };
+            match &runs_bar {
+                Some(bar) => {
+                    bar.set_position(start.position as u64 - 1);
+                    bar.set_message(format!("{}: {what}", start.run.name));
+                }
+                None => log::info!(
+                    "run {}/{}: {} ({what})",
+                    start.position,
+                    start.of,
+                    start.run.name
+                ),
+            }
+        },
+        |p| {
+            let mut b = bars.borrow_mut();
+            let new = |total: u64| match &multi {
+                Some(m) => sweep_step_bar(m, total),
+                None => Reporter::new(total),
+            };
+            match p {
+                RunProgress::Pile {
+                    t_s,
+                    mean_kinetic_energy_j,
+                } => {
+                    let (dt, total) = current.get().unwrap_or((1.0, 1.0));
+                    b.1.get_or_insert_with(|| new(total.ceil() as u64)).update(
+                        (t_s / dt).round() as u64,
+                        *t_s,
+                        *mean_kinetic_energy_j,
+                    );
+                }
+                RunProgress::Scoop(s) => {
+                    close(&mut b.1);
+                    b.0.get_or_insert_with(|| new(s.total_steps)).update_phase(
+                        s.done_steps,
+                        s.t_s,
+                        s.phase,
+                    );
+                }
+            }
+        },
+    );
+    {
+        let mut b = bars.borrow_mut();
+        close(&mut b.0);
+        close(&mut b.1);
+    }
+    if let Some(bar) = &runs_bar {
+        bar.finish_and_clear();
+    }
+    let result = result?;
+    match &result.merged {
+        Some(doc) => {
+            for r in doc["records"].as_array().into_iter().flatten() {
+                let skipped = result.outcomes.iter().any(|(name, o)| {
+                    r["name"].as_str() == Some(name) && matches!(o, RunOutcome::Skipped(_))
+                });
+                let mark = if skipped { " [done before]" } else { "" };
+                println!("{}{mark}", sweep_record_line(r));
+            }
+            println!(
+                "wrote {} and {}",
+                out.join("sweep.json").display(),
+                out.join("sweep.csv").display()
+            );
+        }
+        None => {
+            for (name, outcome) in &result.outcomes {
+                match outcome {
+                    RunOutcome::Done(s) | RunOutcome::Skipped(s) => {
+                        let run = sweep.runs.iter().find(|r| &r.name == name);
+                        let record = match run {
+                            Some(run) => scoop::sweep::record_of(
+                                run,
+                                scoop::sweep::RunStatus::Done,
+                                Some(s),
+                                None,
+                            ),
+                            None => continue,
+                        };
+                        let skipped = if matches!(outcome, RunOutcome::Skipped(_)) {
+                            " [done before]"
+                        } else {
+                            ""
+                        };
+                        println!("{}{skipped}", sweep_record_line(&record));
+                    }
+                    RunOutcome::Failed(m) => println!("{name}: FAILED: {m}"),
+                }
+            }
+            println!(
+                "shard {} done: merge the shards with `scoop merge {} --out DIR --from OTHER_DIR ...`",
+                result.shard.map_or("?".into(), |s| s.to_string()),
+                path.display()
+            );
+        }
+    }
+    println!(
+        "{} ran, {} skipped (done before), {} failed",
+        result.ran(),
+        result.skipped(),
+        result.failed()
+    );
+    if let Some(e) = result.error() {
+        return Err(e.into());
+    }
+    Ok(())
+}
+
+fn merge_command(path: &Path, out: &Path, from: &[PathBuf]) -> Result<()> {
+    let sweep = scoop::sweep::load_sweep(path)?;
+    let report = scoop::sweep::merge(&sweep, out, from)?;
+    for r in &report.records {
+        println!("{}", sweep_record_line(r));
+    }
+    println!(
+        "{} runs: {} done, {} failed, {} missing ({} copied in); wrote {} and {}",
+        report.records.len(),
+        report.done,
+        report.failed,
+        report.missing,
+        report.copied,
+        out.join("sweep.json").display(),
+        out.join("sweep.csv").display()
+    );
+    Ok(())
+}
+
+// ---------------------------------------------------------------- report
+
+fn report_command(
+    methods: &Path,
+    depths: Option<&Path>,
+    theory: Option<&Path>,
+    out: &Path,
+) -> Result<()> {
+    let params = match theory {
+        Some(path) => {
+            let loaded = scoop::scene::load_scene(path)?;
+            scoop::output::theory::params_from_scene(loaded.scene.theory.as_ref(), &loaded.origin)?
+        }
+        None => scoop::theory::TheoryParams::default(),
+    };
+    let m = scoop::report::read_runs(methods)
+        .with_context(|| format!("reading the method runs under '{}'", methods.display()))?;
+    let d = match depths {
+        Some(p) => scoop::report::read_runs(p)
+            .with_context(|| format!("reading the insertion-depth runs under '{}'", p.display()))?,
+        None => Vec::new(),
+    };
+    let report = scoop::report::write_report(&m, &d, &params, out)?;
+    for c in report["conclusions"].as_array().into_iter().flatten() {
+        println!(
+            "{}: {} ({})",
+            c["claim"].as_str().unwrap_or(""),
+            match c["reproduced"].as_bool() {
+                Some(true) => "reproduced",
+                Some(false) => "NOT reproduced",
+                None => "not tested",
+            },
+            c["evidence"].as_str().unwrap_or("")
+        );
+    }
+    println!("wrote {}", out.join("report.md").display());
+    Ok(())
+}
+
+// ---------------------------------------------------------------- optimise
+
+#[allow(clippy::too_many_arguments)]
+fn optimise_command(
+    scene: &Path,
+    out: &Path,
+    l_mm: &[f64],
+    l_tol_mm: f64,
+    min_fill: Option<f64>,
+    speed: Option<&[f64]>,
+    max_evals: usize,
+    adapter: Option<AdapterChoice>,
+) -> Result<()> {
+    let loaded = scoop::scooping::load_scoop_scene(scene)?;
+    let (lo, hi) = (l_mm[0] / 1000.0, l_mm[1] / 1000.0);
+    if !(lo > 0.0 && hi > lo) {
+        anyhow::bail!(
+            "--l-mm {},{}: give the range as LOW,HIGH with 0 < LOW < HIGH",
+            l_mm[0],
+            l_mm[1]
+        );
+    }
+    if let Some(z) = min_fill
+        && !(z > 0.0 && z <= 1.5)
+    {
+        anyhow::bail!("--min-fill {z}: give a full bucket rate in (0, 1.5]");
+    }
+    let speed_range = match speed {
+        Some(v) if v[0] > 0.0 && v[1] > v[0] => Some((v[0], v[1])),
+        Some(v) => anyhow::bail!(
+            "--speed {},{}: give LOW,HIGH in m/s with 0 < LOW < HIGH",
+            v[0],
+            v[1]
+        ),
+        None => None,
+    };
+    let options = scoop::optimise::OptimiseOptions {
+        objective: match min_fill {
+            Some(min_fill) => scoop::optimise::Objective::EnergyWithMinFill { min_fill },
+            None => scoop::optimise::Objective::EnergyPerMass,
+        },
+        l_range: (lo, hi),
+        l_tol: l_tol_mm / 1000.0,
+        speed_range,
+        speed_tol: 0.01,
+        max_evals,
+    };
+    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+    let result = scoop::optimise::optimise_scoop(&ctx, &loaded, &options, out, |k, l, v| {
+        log::info!(
+            "evaluation {k}: l = {:.2} mm{}",
+            1000.0 * l,
+            v.map_or(String::new(), |v| format!(", forward speed {v:.3} m/s"))
+        );
+    })?;
+    println!(
+        "optimum: l = {:.1} mm{} (objective {:.4}) after {} evaluations; the theory's optimum (paper's parameters) is {:.1} mm; wrote {}",
+        1000.0 * result["l_opt_m"].as_f64().unwrap_or(f64::NAN),
+        result["forward_m_s_opt"]
+            .as_f64()
+            .map_or(String::new(), |v| format!(", forward speed {v:.3} m/s")),
+        result["objective_opt"].as_f64().unwrap_or(f64::NAN),
+        result["evaluations"].as_array().map_or(0, |a| a.len()),
+        1000.0 * result["theory_l_opt_m"].as_f64().unwrap_or(f64::NAN),
+        out.join("optimise.json").display()
+    );
     Ok(())
 }

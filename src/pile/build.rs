@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 /// The cut pile settles for at least this long before it may count as
 /// settled (it starts from rest, without contact history).
-pub const RELAX_MIN_S: f64 = 0.1;
+pub const RELAX_MIN_S: f64 = 0.2;
 
 /// What `scoop pile` measured and wrote.
 pub struct PileReport {

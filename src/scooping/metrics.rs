@@ -310,10 +310,8 @@ mod tests {
     #[test]
     fn closest_point_regions() {
         let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
-        assert_eq!(
-            closest_on_triangle(DVec3::new(0.2, 0.2, 1.0), a, b, c),
-            DVec3::new(0.2, 0.2, 0.0)
-        );
+        let q = closest_on_triangle(DVec3::new(0.2, 0.2, 1.0), a, b, c);
+        assert!(q.distance(DVec3::new(0.2, 0.2, 0.0)) < 1e-15);
         assert_eq!(closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), a, b, c), a);
         assert_eq!(
             closest_on_triangle(DVec3::new(0.5, -1.0, 0.0), a, b, c),

@@ -1,0 +1,408 @@
+//! `scoop optimise`: the insertion depth (and, optionally, the forward
+//! speed) that minimises the simulated energy per unit of material loaded,
+//! found by golden-section search over scoops from the same pile.
+//!
+//! The searches are generic ([`golden_section`], [`coordinate_descent`]) and
+//! tested on synthetic objectives; [`optimise_scoop`] plugs in the scoop:
+//! every evaluation is a `run_scoop` into its own folder, and an evaluation
+//! whose folder already holds a finished run of the same scene is read back
+//! instead of run again, so a killed optimisation resumes.
+
+use crate::error::ScoopError;
+use crate::gpu::GpuContext;
+use crate::scooping::LoadedScoop;
+use crate::trajectory::TrajectorySpec;
+use serde::Serialize;
+use serde_json::{Value, json};
+use std::path::Path;
+
+/// 1 / golden ratio.
+const INV_PHI: f64 = 0.618_033_988_749_894_9;
+
+/// One evaluation of the objective.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Evaluation {
+    pub x: f64,
+    pub f: f64,
+}
+
+/// The result of a one-dimensional search.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Search {
+    pub x_best: f64,
+    pub f_best: f64,
+    /// the bracket [a, b] at the end
+    pub bracket: (f64, f64),
+    pub evaluations: Vec<Evaluation>,
+    /// whether the bracket shrank below the tolerance
+    pub converged: bool,
+}
+
+/// Golden-section search for the minimum of `f` on `[lo, hi]`, until the
+/// bracket is narrower than `tol` or `max_evals` evaluations are spent.
+/// Exact for a unimodal `f`; otherwise it finds a local minimum. The ends
+/// are evaluated too, so a minimum at an end is reported as such.
+pub fn golden_section(
+    mut f: impl FnMut(f64) -> Result<f64, ScoopError>,
+    lo: f64,
+    hi: f64,
+    tol: f64,
+    max_evals: usize,
+) -> Result<Search, ScoopError> {
+    if !(lo.is_finite() && hi.is_finite() && lo < hi && tol > 0.0) {
+        return Err(ScoopError::Invalid(format!(
+            "golden-section search needs lo < hi and tol > 0 (got [{lo}, {hi}], tol {tol})"
+        )));
+    }
+    let mut evals = Vec::new();
+    let mut eval = |x: f64, evals: &mut Vec<Evaluation>| -> Result<f64, ScoopError> {
+        let v = f(x)?;
+        evals.push(Evaluation { x, f: v });
+        Ok(v)
+    };
+    let (mut a, mut b) = (lo, hi);
+    let mut c = b - INV_PHI * (b - a);
+    let mut d = a + INV_PHI * (b - a);
+    let mut fc = eval(c, &mut evals)?;
+    let mut fd = eval(d, &mut evals)?;
+    while b - a > tol && evals.len() < max_evals.max(2) {
+        if fc <= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - INV_PHI * (b - a);
+            fc = eval(c, &mut evals)?;
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + INV_PHI * (b - a);
+            fd = eval(d, &mut evals)?;
+        }
+    }
+    let converged = b - a <= tol;
+    // the ends, when the bracket has run into one of them
+    for end in [lo, hi] {
+        if (end - a).abs() <= tol || (end - b).abs() <= tol {
+            eval(end, &mut evals)?;
+        }
+    }
+    let best = evals
+        .iter()
+        .copied()
+        .filter(|e| e.f.is_finite())
+        .min_by(|p, q| p.f.total_cmp(&q.f))
+        .ok_or_else(|| ScoopError::Invalid("the objective was never finite".into()))?;
+    Ok(Search {
+        x_best: best.x,
+        f_best: best.f,
+        bracket: (a, b),
+        evaluations: evals,
+        converged,
+    })
+}
+
+/// The result of [`coordinate_descent`]: the best (x, y), its value, and
+/// every evaluation (x, y, f).
+pub type Descent = ((f64, f64), f64, Vec<(f64, f64, f64)>);
+
+/// A two-parameter search by coordinate descent: golden-section in x with y
+/// fixed, then in y with x fixed, for `rounds` rounds or until neither moves
+/// by more than its tolerance. Returns ((x, y), f, every evaluation).
+#[allow(clippy::too_many_arguments)]
+pub fn coordinate_descent(
+    mut f: impl FnMut(f64, f64) -> Result<f64, ScoopError>,
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+    start: (f64, f64),
+    tol: (f64, f64),
+    evals_per_line: usize,
+    rounds: usize,
+) -> Result<Descent, ScoopError> {
+    let (mut x, mut y) = start;
+    let mut all = Vec::new();
+    let mut best = f64::INFINITY;
+    for _ in 0..rounds.max(1) {
+        let sx = golden_section(
+            |xx| {
+                let v = f(xx, y)?;
+                all.push((xx, y, v));
+                Ok(v)
+            },
+            x_range.0,
+            x_range.1,
+            tol.0,
+            evals_per_line,
+        )?;
+        let moved_x = (sx.x_best - x).abs() > tol.0;
+        x = sx.x_best;
+        let sy = golden_section(
+            |yy| {
+                let v = f(x, yy)?;
+                all.push((x, yy, v));
+                Ok(v)
+            },
+            y_range.0,
+            y_range.1,
+            tol.1,
+            evals_per_line,
+        )?;
+        let moved_y = (sy.x_best - y).abs() > tol.1;
+        y = sy.x_best;
+        best = sy.f_best.min(sx.f_best);
+        if !moved_x && !moved_y {
+            break;
+        }
+    }
+    Ok(((x, y), best, all))
+}
+
+/// What the optimiser minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Objective {
+    /// Energy per kilogram of material held at the end (J/kg).
+    EnergyPerMass,
+    /// Energy (J), with runs that fill less than `min_fill` (zeta) penalised
+    /// by `energy * (1 + 10 (min_fill - zeta) / min_fill)`, which keeps the
+    /// objective continuous for the bracketing search.
+    EnergyWithMinFill { min_fill: f64 },
+}
+
+impl Objective {
+    /// The objective's value for a run summary.
+    pub fn value(&self, summary: &Value) -> f64 {
+        let e = summary["energy_J"].as_f64().unwrap_or(f64::NAN);
+        match *self {
+            Objective::EnergyPerMass => {
+                let m = summary["M_w_kg"].as_f64().unwrap_or(0.0);
+                if m > 0.0 { e / m } else { f64::INFINITY }
+            }
+            Objective::EnergyWithMinFill { min_fill } => {
+                let z = summary["full_bucket_rate"].as_f64().unwrap_or(0.0);
+                if z >= min_fill {
+                    e
+                } else {
+                    e * (1.0 + 10.0 * (min_fill - z) / min_fill)
+                }
+            }
+        }
+    }
+}
+
+/// The options of [`optimise_scoop`].
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct OptimiseOptions {
+    pub objective: Objective,
+    /// insertion depth range, m
+    pub l_range: (f64, f64),
+    pub l_tol: f64,
+    /// forward speed range, m/s (None: speed fixed at the scene's)
+    pub speed_range: Option<(f64, f64)>,
+    pub speed_tol: f64,
+    pub max_evals: usize,
+}
+
+/// The scene with insertion depth `l` (and forward speed `speed`): the
+/// optimised trajectory's `l_m`, and all three drive speeds scaled with the
+/// forward speed (the paper's assumption 4, equal speeds).
+pub fn variant(base: &LoadedScoop, l: f64, speed: Option<f64>) -> Result<LoadedScoop, ScoopError> {
+    let mut v = base.clone();
+    match &mut v.scoop.trajectory {
+        TrajectorySpec::Optimised { l_m, .. } => *l_m = l,
+        other => {
+            return Err(ScoopError::Invalid(format!(
+                "{}: $.trajectory.method: `scoop optimise` varies the optimised trajectory's l_m; this scene's method is {}",
+                base.origin,
+                other.method()
+            )));
+        }
+    }
+    if let Some(s) = speed {
+        let mut sp = base.speeds();
+        let k = s / sp.forward_m_s;
+        sp.forward_m_s = s;
+        sp.lift_m_s *= k;
+        sp.tilt_rad_s *= k;
+        v.scoop.speeds = Some(sp);
+    }
+    let spec = serde_json::to_string(&v.scoop).map_err(|e| ScoopError::Invalid(e.to_string()))?;
+    v.source_hash = crate::scene::fnv1a64_hex(format!("{}|{spec}", base.source_hash).as_bytes());
+    Ok(v)
+}
+
+fn run_name(l: f64, speed: Option<f64>) -> String {
+    match speed {
+        Some(s) => format!("l{:06.2}mm_v{:.4}", 1000.0 * l, s),
+        None => format!("l{:06.2}mm", 1000.0 * l),
+    }
+}
+
+/// Minimise the objective over the insertion depth (and the forward speed)
+/// by simulation. Every evaluation goes to `out/runs/<name>/`; finished
+/// evaluations of the same scene are read back. Writes `out/optimise.json`.
+pub fn optimise_scoop(
+    ctx: &GpuContext,
+    base: &LoadedScoop,
+    options: &OptimiseOptions,
+    out: &Path,
+    mut on_evaluation: impl FnMut(usize, f64, Option<f64>),
+) -> Result<Value, ScoopError> {
+    let mut history: Vec<Value> = Vec::new();
+    let mut evaluate = |l: f64, speed: Option<f64>| -> Result<f64, ScoopError> {
+        on_evaluation(history.len() + 1, l, speed);
+        let v = variant(base, l, speed)?;
+        let dir = out.join("runs").join(run_name(l, speed));
+        let summary_path = dir.join("summary.json");
+        let cached = std::fs::read_to_string(&summary_path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+            .filter(|s| s["scene_hash"].as_str() == Some(v.source_hash.as_str()));
+        let (summary, reused) = match cached {
+            Some(s) => (s, true),
+            None => (
+                crate::scooping::run_scoop(ctx, &v, &dir, |_, _| {}, |_| {})?,
+                false,
+            ),
+        };
+        let value = options.objective.value(&summary);
+        log::info!(
+            "evaluation {}: l = {:.2} mm{} -> {value:.4} ({})",
+            history.len() + 1,
+            1000.0 * l,
+            speed.map_or(String::new(), |s| format!(", speed {s:.3} m/s")),
+            if reused { "read back" } else { "simulated" }
+        );
+        history.push(json!({
+            "l_m": l, "forward_m_s": speed, "objective": value, "reused": reused,
+            "energy_J": summary["energy_J"], "M_w_kg": summary["M_w_kg"],
+            "full_bucket_rate": summary["full_bucket_rate"], "run": dir.display().to_string(),
+        }));
+        Ok(value)
+    };
+    let (l_best, speed_best, f_best, converged) = match options.speed_range {
+        None => {
+            let s = golden_section(
+                |l| evaluate(l, None),
+                options.l_range.0,
+                options.l_range.1,
+                options.l_tol,
+                options.max_evals,
+            )?;
+            (s.x_best, None, s.f_best, s.converged)
+        }
+        Some(range) => {
+            let start_speed = base.speeds().forward_m_s.clamp(range.0, range.1);
+            let ((l, v), f, _) = coordinate_descent(
+                |l, v| evaluate(l, Some(v)),
+                options.l_range,
+                range,
+                (0.5 * (options.l_range.0 + options.l_range.1), start_speed),
+                (options.l_tol, options.speed_tol),
+                options.max_evals,
+                3,
+            )?;
+            (l, Some(v), f, true)
+        }
+    };
+    let theory = crate::theory::l_opt(&crate::theory::TheoryParams::default()).ok();
+    let result = json!({
+        "scene": base.origin,
+        "objective": options.objective,
+        "options": options,
+        "l_opt_m": l_best,
+        "forward_m_s_opt": speed_best,
+        "objective_opt": f_best,
+        "converged": converged,
+        "evaluations": history,
+        "theory_l_opt_m": theory,
+        "adapter": ctx.describe(),
+    });
+    crate::output::write_json_atomic(&out.join("optimise.json"), &result)?;
+    Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn golden_section_finds_a_known_minimum() {
+        // (x - 0.0617)^2 + 3 on [0.03, 0.09]
+        let mut calls = 0;
+        let s = golden_section(
+            |x| {
+                calls += 1;
+                Ok((x - 0.0617).powi(2) + 3.0)
+            },
+            0.03,
+            0.09,
+            1e-4,
+            50,
+        )
+        .unwrap();
+        assert!(s.converged);
+        assert!((s.x_best - 0.0617).abs() < 1e-4, "{s:?}");
+        assert!((s.f_best - 3.0).abs() < 1e-8);
+        // golden section: log(0.06 / 1e-4) / log(phi) + 2 ~ 15 evaluations
+        assert!(calls <= 17, "{calls} evaluations");
+        assert_eq!(calls, s.evaluations.len());
+    }
+
+    #[test]
+    fn golden_section_reports_a_minimum_at_the_end() {
+        let s = golden_section(Ok, 1.0, 2.0, 1e-3, 40).unwrap();
+        assert_eq!(s.x_best, 1.0);
+        let s = golden_section(|x| Ok(-x), 1.0, 2.0, 1e-3, 40).unwrap();
+        assert_eq!(s.x_best, 2.0);
+    }
+
+    #[test]
+    fn golden_section_refuses_a_bad_bracket_and_passes_errors_on() {
+        assert!(golden_section(Ok, 2.0, 1.0, 1e-3, 10).is_err());
+        let e = golden_section(
+            |_| Err(ScoopError::Invalid("boom".into())),
+            0.0,
+            1.0,
+            1e-3,
+            10,
+        );
+        assert!(e.unwrap_err().to_string().contains("boom"));
+    }
+
+    #[test]
+    fn coordinate_descent_finds_a_2d_minimum() {
+        // a tilted bowl with its minimum at (0.07, 0.15)
+        let f = |x: f64, y: f64| {
+            let (dx, dy) = (x - 0.07, (y - 0.15) * 0.2);
+            Ok(dx * dx + dy * dy + 0.5 * dx * dy + 1.0)
+        };
+        let ((x, y), v, evals) = coordinate_descent(
+            f,
+            (0.03, 0.09),
+            (0.05, 0.3),
+            (0.06, 0.1),
+            (1e-5, 1e-4),
+            40,
+            8,
+        )
+        .unwrap();
+        assert!((x - 0.07).abs() < 2e-4, "x {x}");
+        assert!((y - 0.15).abs() < 2e-3, "y {y}");
+        assert!((v - 1.0).abs() < 1e-6);
+        assert!(!evals.is_empty());
+    }
+
+    #[test]
+    fn objectives() {
+        let s = json!({"energy_J": 4.0, "M_w_kg": 2.0, "full_bucket_rate": 0.4});
+        assert_eq!(Objective::EnergyPerMass.value(&s), 2.0);
+        assert_eq!(
+            Objective::EnergyWithMinFill { min_fill: 0.3 }.value(&s),
+            4.0
+        );
+        let v = Objective::EnergyWithMinFill { min_fill: 0.5 }.value(&s);
+        assert!((v - 4.0 * (1.0 + 10.0 * 0.1 / 0.5)).abs() < 1e-12);
+        let empty = json!({"energy_J": 4.0, "M_w_kg": 0.0});
+        assert!(Objective::EnergyPerMass.value(&empty).is_infinite());
+    }
+}

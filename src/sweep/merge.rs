@@ -1,0 +1,297 @@
+//! Merging a sweep's runs (from one results folder or several shards' ones)
+//! into `sweep.json` and `sweep.csv`.
+
+use super::run::run_dir;
+use super::spec::{Sweep, SweepRun};
+use crate::error::ScoopError;
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+
+/// The summary numbers (and strings) a merged record carries, in order.
+pub const RECORD_NUMBERS: [&str; 14] = [
+    "method",
+    "V_w_m3",
+    "full_bucket_rate",
+    "t_w_s",
+    "f_max_N",
+    "full_bucket_rate_per_s",
+    "energy_J",
+    "energy_particles_J",
+    "energy_weight_J",
+    "wall_s",
+    "adapter",
+    "particles",
+    "steps",
+    "l_m",
+];
+
+/// A run's state in the merge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunStatus {
+    /// Its `summary.json` has the run's scene hash.
+    Done,
+    /// Its `error.json` has the run's scene hash (and no summary does).
+    Failed,
+    /// Neither: not run yet (or run for another version of the sweep).
+    Missing,
+}
+
+impl RunStatus {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            RunStatus::Done => "done",
+            RunStatus::Failed => "failed",
+            RunStatus::Missing => "missing",
+        }
+    }
+}
+
+/// What [`merge`] wrote.
+pub struct MergeReport {
+    /// `sweep.json`'s content.
+    pub document: Value,
+    /// One record per run, in sweep order (also `document["records"]`).
+    pub records: Vec<Value>,
+    /// Runs copied into the results folder from the other folders.
+    pub copied: usize,
+    pub done: usize,
+    pub failed: usize,
+    pub missing: usize,
+}
+
+pub(crate) fn read_json(path: &Path) -> Result<Value, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The file's JSON if it exists, parses and carries `hash` as `scene_hash`.
+fn matching(path: &Path, hash: &str) -> Option<Value> {
+    if !path.exists() {
+        return None;
+    }
+    match read_json(path) {
+        Ok(v) if v["scene_hash"].as_str() == Some(hash) => Some(v),
+        Ok(_) => {
+            log::debug!("{} is for another scene hash: ignored", path.display());
+            None
+        }
+        Err(e) => {
+            log::warn!("cannot read {e}: ignored");
+            None
+        }
+    }
+}
+
+/// The merged record of `run` with `status`, from its summary (done) or
+/// its error message (failed).
+pub fn record_of(
+    run: &SweepRun,
+    status: RunStatus,
+    summary: Option<&Value>,
+    error: Option<&str>,
+) -> Value {
+    let mut record = serde_json::Map::new();
+    record.insert("name".into(), json!(run.name));
+    record.insert("index".into(), json!(run.index));
+    record.insert("scene".into(), json!(run.scene_file.display().to_string()));
+    record.insert(
+        "varied_path".into(),
+        run.varied.as_ref().map_or(Value::Null, |v| json!(v.path)),
+    );
+    record.insert(
+        "value".into(),
+        run.varied.as_ref().map_or(Value::Null, |v| v.value.clone()),
+    );
+    record.insert("status".into(), json!(status.as_str()));
+    record.insert("scene_hash".into(), json!(run.hash()));
+    for key in RECORD_NUMBERS {
+        let value = match (key, summary) {
+            ("l_m", Some(s)) => s
+                .pointer("/trajectory/optimised/l_m")
+                .cloned()
+                .unwrap_or(Value::Null),
+            (_, Some(s)) => s.get(key).cloned().unwrap_or(Value::Null),
+            (_, None) => Value::Null,
+        };
+        record.insert(key.into(), value);
+    }
+    record.insert("error".into(), error.map_or(Value::Null, |e| json!(e)));
+    Value::Object(record)
+}
+
+/// Copies the files of `from` into `to` (made if missing), sub-folders
+/// too; `summary.json` and `error.json` last and atomically, so a copy cut
+/// off midway does not pass for a finished run.
+fn copy_run(from: &Path, to: &Path) -> Result<(), ScoopError> {
+    fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ScoopError + '_ {
+        move |source| ScoopError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+    fn copy_tree(from: &Path, to: &Path, top: bool) -> Result<(), ScoopError> {
+        std::fs::create_dir_all(to).map_err(io(to))?;
+        for entry in std::fs::read_dir(from).map_err(io(from))? {
+            let entry = entry.map_err(io(from))?;
+            let src = entry.path();
+            let name = entry.file_name();
+            let dst = to.join(&name);
+            let kind = entry.file_type().map_err(io(&src))?;
+            if kind.is_dir() {
+                copy_tree(&src, &dst, false)?;
+            } else if kind.is_file() && !(top && (name == "summary.json" || name == "error.json")) {
+                std::fs::copy(&src, &dst).map_err(io(&dst))?;
+            }
+        }
+        Ok(())
+    }
+    copy_tree(from, to, true)?;
+    if from.join("summary.json").exists() {
+        // a finished run: an error of an earlier try here no longer applies
+        match std::fs::remove_file(to.join("error.json")) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(io(&to.join("error.json"))(e));
+            }
+            _ => {}
+        }
+    }
+    for name in ["error.json", "summary.json"] {
+        let src = from.join(name);
+        if src.exists() {
+            let bytes = std::fs::read(&src).map_err(io(&src))?;
+            crate::output::write_atomic(&to.join(name), &bytes)?;
+        }
+    }
+    Ok(())
+}
+
+/// A CSV field: numbers as JSON writes them, strings quoted when needed,
+/// null as empty.
+fn csv_field(v: &Value) -> String {
+    let text = match v {
+        Value::Null => return String::new(),
+        Value::String(s) => s.clone(),
+        v => v.to_string(),
+    };
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text
+    }
+}
+
+const CSV_COLUMNS: [&str; 3] = ["name", "status", "value"];
+
+fn to_csv(records: &[Value]) -> String {
+    let columns: Vec<&str> = CSV_COLUMNS
+        .iter()
+        .copied()
+        .chain(RECORD_NUMBERS)
+        .chain(["error"])
+        .collect();
+    let mut out = columns.join(",");
+    out.push('\n');
+    for r in records {
+        let row: Vec<String> = columns.iter().map(|c| csv_field(&r[*c])).collect();
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// Merges the runs of `sweep` into `out/sweep.json` and `out/sweep.csv`
+/// (both atomic): one record per run in sweep order. A run is looked for in
+/// `out/runs/<name>/` and then in each of `from` (other shards' results
+/// folders); one found only elsewhere is copied into `out/runs/<name>/`, so
+/// that `out` ends up as if the whole sweep had run there.
+pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport, ScoopError> {
+    std::fs::create_dir_all(out.join("runs")).map_err(|source| ScoopError::Io {
+        path: out.join("runs").display().to_string(),
+        source,
+    })?;
+    let dirs: Vec<&Path> = std::iter::once(out)
+        .chain(from.iter().map(PathBuf::as_path))
+        .collect();
+    let mut records = Vec::with_capacity(sweep.runs.len());
+    let (mut copied, mut done, mut failed, mut missing) = (0, 0, 0, 0);
+    for run in &sweep.runs {
+        let hash = run.hash();
+        let found_done = dirs.iter().enumerate().find_map(|(k, d)| {
+            matching(&run_dir(d, &run.name).join("summary.json"), hash).map(|s| (k, s))
+        });
+        let found = found_done
+            .map(|(k, s)| (k, RunStatus::Done, s))
+            .or_else(|| {
+                dirs.iter().enumerate().find_map(|(k, d)| {
+                    matching(&run_dir(d, &run.name).join("error.json"), hash)
+                        .map(|e| (k, RunStatus::Failed, e))
+                })
+            });
+        let record = match found {
+            None => {
+                missing += 1;
+                record_of(run, RunStatus::Missing, None, None)
+            }
+            Some((k, status, value)) => {
+                if k > 0 {
+                    copy_run(&run_dir(dirs[k], &run.name), &run_dir(out, &run.name))?;
+                    copied += 1;
+                }
+                match status {
+                    RunStatus::Done => {
+                        done += 1;
+                        record_of(run, status, Some(&value), None)
+                    }
+                    _ => {
+                        failed += 1;
+                        record_of(run, status, None, value["error"].as_str())
+                    }
+                }
+            }
+        };
+        records.push(record);
+    }
+    let document = json!({
+        "sweep": sweep.name,
+        "description": sweep.description,
+        "sweep_file": sweep.origin,
+        "runs": sweep.runs.len(),
+        "done": done,
+        "failed": failed,
+        "missing": missing,
+        "records": records,
+    });
+    crate::output::write_json_atomic(&out.join("sweep.json"), &document)?;
+    crate::output::write_atomic(&out.join("sweep.csv"), to_csv(&records).as_bytes())?;
+    log::info!(
+        "merged sweep '{}' into {}: {done} done, {failed} failed, {missing} missing{}",
+        sweep.name,
+        out.join("sweep.json").display(),
+        if copied > 0 {
+            format!(", {copied} copied from the other folders")
+        } else {
+            String::new()
+        }
+    );
+    Ok(MergeReport {
+        document,
+        records,
+        copied,
+        done,
+        failed,
+        missing,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_fields_are_quoted_when_needed() {
+        assert_eq!(csv_field(&json!(null)), "");
+        assert_eq!(csv_field(&json!(0.03)), "0.03");
+        assert_eq!(csv_field(&json!("a,b")), "\"a,b\"");
+        assert_eq!(csv_field(&json!("say \"x\"")), "\"say \"\"x\"\"\"");
+    }
+}

@@ -1,0 +1,18 @@
+//! Batch sweeps: many scoops from one sweep file, run one after another into
+//! one results folder, resumable, splittable into shards, and merged into
+//! one table (docs/sweeps.md).
+//!
+//! A sweep file names its runs explicitly (`runs`: a name and a scoop
+//! scene) and generates more (`vary`: one scene, a dot path into its JSON
+//! and a list of values substituted there). [`load_sweep`] reads it and
+//! parses every run's scene; [`run_sweep`] runs them into
+//! `OUT/runs/<name>/`, skipping those already done; [`merge`] collects the
+//! runs' summaries into `OUT/sweep.json` and `OUT/sweep.csv`.
+
+mod merge;
+mod run;
+mod spec;
+
+pub use merge::{MergeReport, RECORD_NUMBERS, RunStatus, merge, record_of};
+pub use run::{RunAction, RunOutcome, RunProgress, RunStart, SweepResult, run_sweep};
+pub use spec::{Shard, Sweep, SweepRun, Varied, load_sweep, parse_sweep};

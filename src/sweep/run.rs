@@ -1,0 +1,270 @@
+//! Running a sweep: its runs one after another, resumable.
+
+use super::merge::{merge, read_json};
+use super::spec::{Shard, Sweep, SweepRun};
+use crate::error::ScoopError;
+use crate::gpu::GpuContext;
+use crate::scooping::{ScoopProgress, run_scoop};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What the sweep does with a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunAction {
+    /// Its summary is there with its scene's hash: nothing to do.
+    Skip,
+    /// Not run before (or it failed, or was cut off): run it.
+    Run,
+    /// Its summary is there for another scene (the sweep changed): run again.
+    Rerun,
+}
+
+/// Handed to `on_run_start` before each run of the shard.
+pub struct RunStart<'a> {
+    /// 1-based position among the runs of this shard.
+    pub position: usize,
+    /// How many runs the shard has.
+    pub of: usize,
+    pub run: &'a SweepRun,
+    pub action: RunAction,
+}
+
+/// Handed to `on_run_progress` while a run runs.
+pub enum RunProgress<'a> {
+    /// Forming the pile (the checkpoint was missing): simulated time and
+    /// mean kinetic energy per particle.
+    Pile {
+        t_s: f64,
+        mean_kinetic_energy_j: f64,
+    },
+    /// The scoop.
+    Scoop(&'a ScoopProgress<'a>),
+}
+
+/// How one run of the shard ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunOutcome {
+    /// Ran now; its summary.
+    Done(serde_json::Value),
+    /// Done before (same scene hash); its summary from disk.
+    Skipped(serde_json::Value),
+    /// Failed with this message (also in `runs/<name>/error.json`).
+    Failed(String),
+}
+
+/// The end of a sweep (or shard).
+pub struct SweepResult {
+    /// The shard that ran (None: all runs).
+    pub shard: Option<Shard>,
+    /// (run name, outcome) for the runs of the shard, in sweep order.
+    pub outcomes: Vec<(String, RunOutcome)>,
+    /// `sweep.json` as written, for an unsharded sweep (a shard merges
+    /// nothing: `scoop merge` does, once all shards are done).
+    pub merged: Option<serde_json::Value>,
+}
+
+impl SweepResult {
+    /// How many runs ran now (not skipped, not failed).
+    pub fn ran(&self) -> usize {
+        self.count(|o| matches!(o, RunOutcome::Done(_)))
+    }
+    pub fn skipped(&self) -> usize {
+        self.count(|o| matches!(o, RunOutcome::Skipped(_)))
+    }
+    pub fn failed(&self) -> usize {
+        self.count(|o| matches!(o, RunOutcome::Failed(_)))
+    }
+    fn count(&self, f: impl Fn(&RunOutcome) -> bool) -> usize {
+        self.outcomes.iter().filter(|(_, o)| f(o)).count()
+    }
+
+    /// `Err` naming the failed runs and their messages if any run failed.
+    pub fn error(&self) -> Option<ScoopError> {
+        let failed: Vec<String> = self
+            .outcomes
+            .iter()
+            .filter_map(|(name, o)| match o {
+                RunOutcome::Failed(m) => Some(format!("{name}: {m}")),
+                _ => None,
+            })
+            .collect();
+        if failed.is_empty() {
+            return None;
+        }
+        Some(ScoopError::Invalid(format!(
+            "{} of {} runs failed (see runs/<name>/error.json; rerunning the sweep retries them): {}",
+            failed.len(),
+            self.outcomes.len(),
+            failed.join("; ")
+        )))
+    }
+
+    /// `Ok(self)` when every run succeeded, else [`SweepResult::error`].
+    pub fn into_result(self) -> Result<Self, ScoopError> {
+        match self.error() {
+            Some(e) => Err(e),
+            None => Ok(self),
+        }
+    }
+}
+
+/// The folder of run `name` in the results folder `out`.
+pub(crate) fn run_dir(out: &Path, name: &str) -> PathBuf {
+    out.join("runs").join(name)
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ScoopError + '_ {
+    move |source| ScoopError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// What to do with `run` given its folder.
+fn plan(run: &SweepRun, dir: &Path) -> (RunAction, Option<serde_json::Value>) {
+    let path = dir.join("summary.json");
+    if !path.exists() {
+        return (RunAction::Run, None);
+    }
+    match read_json(&path) {
+        Ok(summary) => {
+            let hash = summary["scene_hash"].as_str().unwrap_or("");
+            if hash == run.hash() {
+                (RunAction::Skip, Some(summary))
+            } else {
+                log::warn!(
+                    "run {}: {} is for another scene (hash {hash}, the sweep's is {}): running it again",
+                    run.name,
+                    path.display(),
+                    run.hash()
+                );
+                (RunAction::Rerun, None)
+            }
+        }
+        Err(e) => {
+            log::warn!("run {}: cannot read {e}: running it again", run.name);
+            (RunAction::Rerun, None)
+        }
+    }
+}
+
+/// Runs the runs of `shard` (all for `None`) of `sweep` into
+/// `out/runs/<name>/`, in sweep order, one after another on `ctx`.
+///
+/// A run whose `summary.json` has its scene hash is skipped; one with
+/// another hash is run again. A run that fails leaves `error.json` (its
+/// message) and the sweep goes on. An unsharded sweep ends with [`merge`]
+/// (`out/sweep.json`, `out/sweep.csv`). The result is `Ok` even when runs
+/// failed: see [`SweepResult::error`] / [`SweepResult::into_result`].
+/// `Err` means the sweep itself could not go on (bad shard, folder not
+/// writable).
+pub fn run_sweep(
+    ctx: &GpuContext,
+    sweep: &Sweep,
+    out: &Path,
+    shard: Option<Shard>,
+    mut on_run_start: impl FnMut(&RunStart),
+    on_run_progress: impl FnMut(&RunProgress),
+) -> Result<SweepResult, ScoopError> {
+    // the pile's and the scoop's callbacks both report through it
+    let on_run_progress = std::cell::RefCell::new(on_run_progress);
+    if let Some(s) = shard {
+        s.check()?;
+    }
+    let runs = sweep.shard_runs(shard);
+    std::fs::create_dir_all(out.join("runs")).map_err(io(&out.join("runs")))?;
+    let started = Instant::now();
+    log::info!(
+        "sweep '{}' ({}): {} of {} runs{} into {}",
+        sweep.name,
+        sweep.origin,
+        runs.len(),
+        sweep.runs.len(),
+        shard.map_or(String::new(), |s| format!(" (shard {s})")),
+        out.display()
+    );
+    let mut outcomes = Vec::with_capacity(runs.len());
+    for (k, run) in runs.iter().enumerate() {
+        let dir = run_dir(out, &run.name);
+        let (action, done) = plan(run, &dir);
+        on_run_start(&RunStart {
+            position: k + 1,
+            of: runs.len(),
+            run,
+            action,
+        });
+        if let (RunAction::Skip, Some(summary)) = (action, done) {
+            log::info!(
+                "run {} ({}/{}): done before, skipped",
+                run.name,
+                k + 1,
+                runs.len()
+            );
+            outcomes.push((run.name.clone(), RunOutcome::Skipped(summary)));
+            continue;
+        }
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let error_path = dir.join("error.json");
+        match std::fs::remove_file(&error_path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(io(&error_path)(e));
+            }
+            _ => {}
+        }
+        log::info!(
+            "run {} ({}/{}) into {}",
+            run.name,
+            k + 1,
+            runs.len(),
+            dir.display()
+        );
+        let t0 = Instant::now();
+        let result = run_scoop(
+            ctx,
+            &run.loaded,
+            &dir,
+            |t, ke| {
+                (on_run_progress.borrow_mut())(&RunProgress::Pile {
+                    t_s: t,
+                    mean_kinetic_energy_j: ke,
+                })
+            },
+            |p| (on_run_progress.borrow_mut())(&RunProgress::Scoop(p)),
+        );
+        match result {
+            Ok(summary) => outcomes.push((run.name.clone(), RunOutcome::Done(summary))),
+            Err(e) => {
+                let message = e.to_string();
+                log::error!("run {} failed: {message}", run.name);
+                let record = json!({
+                    "run": run.name,
+                    "scene_file": run.loaded.origin,
+                    "scene_hash": run.hash(),
+                    "error": message,
+                    "wall_s": t0.elapsed().as_secs_f64(),
+                });
+                crate::output::write_json_atomic(&error_path, &record)?;
+                outcomes.push((run.name.clone(), RunOutcome::Failed(message)));
+            }
+        }
+    }
+    let merged = match shard {
+        None => Some(merge(sweep, out, &[])?.document),
+        Some(_) => None,
+    };
+    let result = SweepResult {
+        shard,
+        outcomes,
+        merged,
+    };
+    log::info!(
+        "sweep '{}': {} ran, {} skipped, {} failed in {:.0} s",
+        sweep.name,
+        result.ran(),
+        result.skipped(),
+        result.failed(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(result)
+}

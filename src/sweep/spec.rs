@@ -1,0 +1,449 @@
+//! The sweep file: its format, the runs it names and generates, shards.
+
+use crate::error::ScoopError;
+use crate::scene::SceneError;
+use crate::scooping::{LoadedScoop, parse_scoop_scene};
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// The sweep file as written (see docs/sweeps.md).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    runs: Vec<RunEntry>,
+    #[serde(default)]
+    vary: Vec<VaryEntry>,
+}
+
+/// An explicit run: a name and a scoop scene (relative to the sweep file).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunEntry {
+    name: String,
+    scene: String,
+}
+
+/// Generated runs: `values` substituted at the dot `path` of `scene`'s JSON,
+/// named by the template `name` (`{value}`, `{value_mm}`, `{index}`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VaryEntry {
+    scene: String,
+    path: String,
+    values: Vec<serde_json::Value>,
+    name: String,
+}
+
+/// The value a generated run substitutes, and where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Varied {
+    /// The dot path into the scene's JSON, e.g. `trajectory.l_m`.
+    pub path: String,
+    /// The value put there.
+    pub value: serde_json::Value,
+}
+
+/// One run of a sweep, its scene parsed.
+pub struct SweepRun {
+    /// Position in the sweep's run order (0-based): explicit runs first,
+    /// then the generated ones, in file order.
+    pub index: usize,
+    /// Unique, file-system-safe name: the run's folder is `OUT/runs/<name>`.
+    pub name: String,
+    /// The scene file the run comes from.
+    pub scene_file: PathBuf,
+    /// The substituted value, for a generated run.
+    pub varied: Option<Varied>,
+    /// The run's scene (origin `<sweep file>#<name>`; relative paths resolve
+    /// from the scene file's folder).
+    pub loaded: LoadedScoop,
+}
+
+impl SweepRun {
+    /// The hash of the run's scene JSON: a finished run whose summary
+    /// carries this `scene_hash` is not run again.
+    pub fn hash(&self) -> &str {
+        &self.loaded.source_hash
+    }
+}
+
+/// A loaded sweep.
+pub struct Sweep {
+    pub name: String,
+    pub description: String,
+    /// The sweep file, as given.
+    pub origin: String,
+    pub runs: Vec<SweepRun>,
+}
+
+impl Sweep {
+    /// The runs of `shard` (all runs for `None`), in sweep order.
+    pub fn shard_runs(&self, shard: Option<Shard>) -> Vec<&SweepRun> {
+        self.runs
+            .iter()
+            .filter(|r| shard.is_none_or(|s| s.contains(r.index)))
+            .collect()
+    }
+}
+
+/// Shard `index` of `count` (1-based): the runs whose sweep index `k` has
+/// `k % count == index - 1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// Shard `index`/`count`, refused unless 1 <= index <= count.
+    pub fn new(index: usize, count: usize) -> Result<Self, ScoopError> {
+        if count == 0 || index == 0 || index > count {
+            return Err(ScoopError::Invalid(format!(
+                "shard {index}/{count}: a shard is i/n with 1 <= i <= n (e.g. --shard 1/4)"
+            )));
+        }
+        Ok(Self { index, count })
+    }
+
+    /// Parses `i/n`.
+    pub fn parse(text: &str) -> Result<Self, ScoopError> {
+        let bad = || {
+            ScoopError::Invalid(format!(
+                "shard '{text}': write i/n with 1 <= i <= n (e.g. --shard 1/4)"
+            ))
+        };
+        let (i, n) = text.trim().split_once('/').ok_or_else(bad)?;
+        let i: usize = i.trim().parse().map_err(|_| bad())?;
+        let n: usize = n.trim().parse().map_err(|_| bad())?;
+        Self::new(i, n)
+    }
+
+    /// Whether the run at sweep index `k` belongs to this shard.
+    pub fn contains(&self, k: usize) -> bool {
+        k % self.count == self.index - 1
+    }
+
+    /// Refuses a shard built by hand with out-of-range numbers.
+    pub fn check(&self) -> Result<(), ScoopError> {
+        Self::new(self.index, self.count).map(|_| ())
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = ScoopError;
+    fn from_str(s: &str) -> Result<Self, ScoopError> {
+        Self::parse(s)
+    }
+}
+
+fn invalid(origin: &str, path: &str, message: impl Into<String>) -> ScoopError {
+    ScoopError::Scene(SceneError::invalid(path, message).with_origin(origin))
+}
+
+fn folder_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Reads and parses a sweep file and every run's scene.
+pub fn load_sweep(path: &Path) -> Result<Sweep, ScoopError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        ScoopError::Scene(
+            SceneError::io(
+                "$",
+                format!("cannot read sweep file '{origin}': {e}; check the path"),
+                e,
+            )
+            .with_origin(&origin),
+        )
+    })?;
+    parse_sweep(&text, &origin, &folder_of(path))
+}
+
+/// Whether `name` can be a folder name everywhere: letters, digits, `_`,
+/// `-`, `.`, not starting with `.`, at most 100 characters.
+fn name_problem(name: &str) -> Option<String> {
+    if name.is_empty() {
+        return Some("a run name may not be empty".into());
+    }
+    if name.len() > 100 {
+        return Some(format!("run name '{name}' is longer than 100 characters"));
+    }
+    if name.starts_with('.') {
+        return Some(format!("run name '{name}' may not start with '.'"));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))
+    {
+        return Some(format!(
+            "run name '{name}' holds '{c}'; a run name is a folder name: use letters, digits, '_', '-' and '.'"
+        ));
+    }
+    None
+}
+
+/// The text of `{value}`: a string as itself, anything else as JSON.
+fn value_text(value: &serde_json::Value) -> String {
+    match value {
+        serde_json::Value::String(s) => s.clone(),
+        v => v.to_string(),
+    }
+}
+
+/// Expands a run-name template.
+fn expand_name(template: &str, value: &serde_json::Value, index: usize) -> Result<String, String> {
+    let mut name = template.replace("{index}", &index.to_string());
+    if name.contains("{value_mm}") {
+        let x = value
+            .as_f64()
+            .ok_or_else(|| format!("{{value_mm}} needs a number, but the value is {value}"))?;
+        let mm = (x * 1000.0).round();
+        name = name.replace("{value_mm}", &format!("{mm:.0}"));
+    }
+    name = name.replace("{value}", &value_text(value));
+    if let Some(open) = name.find('{') {
+        return Err(format!(
+            "the name template '{template}' has an unknown placeholder at '{}'; use {{value}}, {{value_mm}} or {{index}}",
+            &name[open..]
+        ));
+    }
+    Ok(name)
+}
+
+/// Puts `value` at the dot `path` of `doc`: every key but the last must
+/// exist and be an object; the last is replaced or created.
+fn substitute(
+    doc: &mut serde_json::Value,
+    path: &str,
+    value: serde_json::Value,
+) -> Result<(), String> {
+    let keys: Vec<&str> = path.split('.').collect();
+    if keys.iter().any(|k| k.is_empty()) {
+        return Err(format!(
+            "'{path}' is not a dot path like trajectory.l_m (empty key)"
+        ));
+    }
+    let mut here = doc;
+    let mut walked = String::from("$");
+    for (i, key) in keys.iter().enumerate() {
+        let kind = json_kind(here);
+        let obj = here.as_object_mut().ok_or_else(|| {
+            format!("'{path}' goes through {walked}, which is {kind}, not an object")
+        })?;
+        if i + 1 == keys.len() {
+            obj.insert(key.to_string(), value);
+            return Ok(());
+        }
+        walked.push('.');
+        walked.push_str(key);
+        here = obj.get_mut(*key).ok_or_else(|| {
+            format!("'{path}': the scene has no {walked} (only the last key may be new)")
+        })?;
+    }
+    unreachable!("a split yields at least one key")
+}
+
+fn json_kind(v: &serde_json::Value) -> &'static str {
+    match v {
+        serde_json::Value::Null => "null",
+        serde_json::Value::Bool(_) => "a boolean",
+        serde_json::Value::Number(_) => "a number",
+        serde_json::Value::String(_) => "a string",
+        serde_json::Value::Array(_) => "an array",
+        serde_json::Value::Object(_) => "an object",
+    }
+}
+
+/// Parses sweep JSON; scene paths resolve against `base` (the sweep file's
+/// folder). Every run's scene is parsed (the pile scenes too), nothing runs.
+pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, ScoopError> {
+    let mut de = serde_json::Deserializer::from_str(json);
+    let file: SweepFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = crate::scene::json_path(e.path());
+        let inner = e.into_inner();
+        ScoopError::Scene(
+            SceneError::parse(path, crate::scene::parse_message(&inner)).with_origin(origin),
+        )
+    })?;
+    de.end().map_err(|e| {
+        ScoopError::Scene(
+            SceneError::parse("$", crate::scene::parse_message(&e)).with_origin(origin),
+        )
+    })?;
+    if file.name.trim().is_empty() {
+        return Err(invalid(origin, "$.name", "give the sweep a name"));
+    }
+    if file.runs.is_empty() && file.vary.is_empty() {
+        return Err(invalid(
+            origin,
+            "$",
+            "the sweep has no runs: give `runs` or `vary` (see docs/sweeps.md)",
+        ));
+    }
+    let read_scene = |rel: &str, at: &str| -> Result<(PathBuf, String), ScoopError> {
+        let file = base.join(rel);
+        let text = std::fs::read_to_string(&file).map_err(|e| {
+            ScoopError::Scene(
+                SceneError::io(
+                    at,
+                    format!("cannot read the scene '{}': {e}", file.display()),
+                    e,
+                )
+                .with_origin(origin),
+            )
+        })?;
+        Ok((file, text))
+    };
+    // (name, where the name comes from) for the uniqueness check
+    let mut seen: HashMap<String, String> = HashMap::new();
+    let mut check_name = |name: &str, at: &str| -> Result<(), ScoopError> {
+        if let Some(problem) = name_problem(name) {
+            return Err(invalid(origin, at, problem));
+        }
+        if let Some(first) = seen.get(name) {
+            return Err(invalid(
+                origin,
+                at,
+                format!("duplicate run name '{name}' (first at {first}); run names must be unique"),
+            ));
+        }
+        seen.insert(name.to_string(), at.to_string());
+        Ok(())
+    };
+    let mut runs = Vec::new();
+    for (i, entry) in file.runs.iter().enumerate() {
+        check_name(&entry.name, &format!("$.runs[{i}].name"))?;
+        let (scene_file, text) = read_scene(&entry.scene, &format!("$.runs[{i}].scene"))?;
+        let loaded = parse_scoop_scene(
+            &text,
+            &format!("{origin}#{}", entry.name),
+            &folder_of(&scene_file),
+        )?;
+        runs.push(SweepRun {
+            index: runs.len(),
+            name: entry.name.clone(),
+            scene_file,
+            varied: None,
+            loaded,
+        });
+    }
+    for (i, entry) in file.vary.iter().enumerate() {
+        let at = format!("$.vary[{i}]");
+        if entry.values.is_empty() {
+            return Err(invalid(
+                origin,
+                &format!("{at}.values"),
+                "give at least one value",
+            ));
+        }
+        let (scene_file, text) = read_scene(&entry.scene, &format!("{at}.scene"))?;
+        let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+            invalid(
+                origin,
+                &format!("{at}.scene"),
+                format!(
+                    "the scene '{}' is not valid JSON: {e}",
+                    scene_file.display()
+                ),
+            )
+        })?;
+        for (j, value) in entry.values.iter().enumerate() {
+            let name = expand_name(&entry.name, value, j)
+                .map_err(|m| invalid(origin, &format!("{at}.name"), m))?;
+            check_name(&name, &format!("{at}.values[{j}]"))?;
+            let mut scene = doc.clone();
+            substitute(&mut scene, &entry.path, value.clone())
+                .map_err(|m| invalid(origin, &format!("{at}.path"), m))?;
+            let scene_text = serde_json::to_string_pretty(&scene)
+                .map_err(|e| invalid(origin, &at, format!("cannot encode the scene: {e}")))?;
+            let loaded = parse_scoop_scene(
+                &scene_text,
+                &format!("{origin}#{name}"),
+                &folder_of(&scene_file),
+            )?;
+            runs.push(SweepRun {
+                index: runs.len(),
+                name,
+                scene_file: scene_file.clone(),
+                varied: Some(Varied {
+                    path: entry.path.clone(),
+                    value: value.clone(),
+                }),
+                loaded,
+            });
+        }
+    }
+    Ok(Sweep {
+        name: file.name,
+        description: file.description,
+        origin: origin.to_string(),
+        runs,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn names_expand_and_bad_templates_are_refused() {
+        assert_eq!(
+            expand_name("l_{value_mm}mm", &json!(0.03), 0).unwrap(),
+            "l_30mm"
+        );
+        assert_eq!(
+            expand_name("v{index}_{value}", &json!(2.5), 3).unwrap(),
+            "v3_2.5"
+        );
+        assert_eq!(
+            expand_name("m_{value}", &json!("fast"), 0).unwrap(),
+            "m_fast"
+        );
+        assert!(expand_name("x_{value_mm}", &json!("a"), 0).is_err());
+        assert!(expand_name("x_{nope}", &json!(1), 0).is_err());
+        assert!(name_problem("a/b").is_some());
+        assert!(name_problem("..").is_some());
+        assert!(name_problem("").is_some());
+        assert!(name_problem("l_30mm-v1.2").is_none());
+    }
+
+    #[test]
+    fn substitution_creates_the_last_key_only_through_objects() {
+        let mut doc = json!({"trajectory": {"l_m": 0.07}, "hold_s": 0.4});
+        substitute(&mut doc, "trajectory.l_m", json!(0.03)).unwrap();
+        substitute(&mut doc, "trajectory.tilt_deg", json!(40)).unwrap();
+        assert_eq!(doc["trajectory"], json!({"l_m": 0.03, "tilt_deg": 40}));
+        let e = substitute(&mut doc, "hold_s.x", json!(1)).unwrap_err();
+        assert!(e.contains("$.hold_s") && e.contains("a number"), "{e}");
+        let e = substitute(&mut doc, "speeds.forward_m_s", json!(1)).unwrap_err();
+        assert!(e.contains("$.speeds"), "{e}");
+        assert!(substitute(&mut doc, "a..b", json!(1)).is_err());
+    }
+
+    #[test]
+    fn shards_parse_and_partition() {
+        assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
+        for bad in ["3/2", "0/2", "1/0", "x", "1/2/3", "-1/2"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+        let s = Shard::parse("2/3").unwrap();
+        let taken: Vec<usize> = (0..7).filter(|&k| s.contains(k)).collect();
+        assert_eq!(taken, vec![1, 4]);
+    }
+}

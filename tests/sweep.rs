@@ -1,0 +1,436 @@
+//! Sweeps end to end on a tiny pile (a few 8 mm spheres in the far corner,
+//! the bucket moved fast through the space in front of them, so each run
+//! takes seconds): a sweep runs, resumes without running anything again,
+//! reruns only a changed run; shards merged equal the unsharded sweep; a
+//! failing run is recorded and the others go on; bad sweep files are
+//! refused with the JSON path; the shipped sweeps parse.
+
+mod common;
+use common::*;
+use scoop::sweep::{RunOutcome, Shard, load_sweep, merge, run_sweep};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const PILE: &str = r#"{
+  "name": "sweep_test_pile",
+  "materials": [
+    {"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25},
+    {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}
+  ],
+  "interactions": [
+    {"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.9, "rolling_friction": 0.15},
+    {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}
+  ],
+  "domain": {"min_m": [-0.2, 0, 0], "max_m": [0.4, 0.2, 0.4]},
+  "time": {"duration_s": 0.4, "output_interval_s": 0.05},
+  "planes": [
+    {"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"},
+    {"name": "back", "point_m": [0.4, 0, 0], "normal": [-1, 0, 0], "material": "steel"},
+    {"name": "left", "point_m": [0, 0, 0], "normal": [0, 1, 0], "material": "steel"},
+    {"name": "right", "point_m": [0, 0.2, 0], "normal": [0, -1, 0], "material": "steel"}
+  ],
+  "particles": [{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}],
+  "pile": {"settle_kinetic_energy_j": 1e-7, "settle_after_s": 0.1, "check_interval_s": 0.02}
+}"#;
+
+/// A short, fast one-step scoop through the empty space before the spheres;
+/// `lift_m` lifts it (0.5 m leaves the 0.4 m high domain).
+fn scoop_scene(lift_m: f64) -> String {
+    format!(
+        r#"{{
+  "name": "sweep_test_scoop",
+  "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}},
+  "trajectory": {{"method": "one_step", "insert_m": 0.03, "tilt_deg": 20, "lift_m": {lift_m}}},
+  "speeds": {{"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02}},
+  "pile_geometry": {{"toe_x_m": 0.1, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2}},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.02,
+  "output_interval_s": 0.02
+}}"#
+    )
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("scoop_sweep_{tag}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    if let Some(parent) = p.parent() {
+        std::fs::create_dir_all(parent).unwrap();
+    }
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A sweep file in `dir/sweeps/` varying the scene's lift over `lifts`,
+/// runs named by their index (so a changed value keeps its run's name).
+fn lift_sweep(dir: &Path, lifts: &[f64]) -> PathBuf {
+    let values: Vec<String> = lifts.iter().map(|x| x.to_string()).collect();
+    write(
+        dir,
+        "sweeps/lifts.json",
+        &format!(
+            r#"{{"name": "lifts", "description": "test",
+  "vary": [{{"scene": "../scoop.json", "path": "trajectory.lift_m", "values": [{}], "name": "lift{{index}}"}}]}}"#,
+            values.join(", ")
+        ),
+    )
+}
+
+/// The records without the fields that differ between two runs of the
+/// same scene.
+fn comparable(records: &[serde_json::Value]) -> Vec<serde_json::Value> {
+    records
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            r.as_object_mut().unwrap().remove("wall_s");
+            r
+        })
+        .collect()
+}
+
+fn records(doc: &serde_json::Value) -> Vec<serde_json::Value> {
+    doc["records"].as_array().unwrap().clone()
+}
+
+/// Runs a sweep counting the runs that reported any progress.
+fn run_counting(
+    ctx: &scoop::gpu::GpuContext,
+    sweep: &scoop::sweep::Sweep,
+    out: &Path,
+    shard: Option<Shard>,
+) -> (scoop::sweep::SweepResult, usize, f64) {
+    let t0 = Instant::now();
+    let mut started = 0;
+    let mut last = String::new();
+    let current = std::cell::RefCell::new(String::new());
+    let result = run_sweep(
+        ctx,
+        sweep,
+        out,
+        shard,
+        |s| *current.borrow_mut() = s.run.name.clone(),
+        |_| {
+            let now = current.borrow();
+            if last != *now {
+                started += 1;
+                last = now.clone();
+            }
+        },
+    )
+    .unwrap();
+    (result, started, t0.elapsed().as_secs_f64())
+}
+
+#[test]
+fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records() {
+    let ctx = context();
+    let dir = temp_dir("main");
+    write(&dir, "pile.json", PILE);
+    write(&dir, "scoop.json", &scoop_scene(0.05));
+    let out = dir.join("out");
+
+    // three runs
+    let sweep = load_sweep(&lift_sweep(&dir, &[0.03, 0.04, 0.05])).unwrap();
+    let (first, started, wall) = run_counting(&ctx, &sweep, &out, None);
+    eprintln!("3 runs in {wall:.1} s");
+    assert_eq!((first.ran(), first.skipped(), first.failed()), (3, 0, 0));
+    assert_eq!(started, 3);
+    let doc = first.merged.clone().unwrap();
+    let recs = records(&doc);
+    assert_eq!(recs.len(), 3);
+    for (r, (name, lift)) in recs
+        .iter()
+        .zip([("lift0", 0.03), ("lift1", 0.04), ("lift2", 0.05)])
+    {
+        assert_eq!(r["name"], name);
+        assert_eq!(r["status"], "done");
+        assert_eq!(r["value"], serde_json::json!(lift));
+        assert_eq!(r["varied_path"], "trajectory.lift_m");
+        assert_eq!(r["method"], "one_step");
+        assert!(r["energy_weight_J"].as_f64().unwrap() > 0.0);
+        assert!(r["steps"].as_u64().unwrap() > 0);
+        assert!(out.join(format!("runs/{name}/summary.json")).exists());
+        assert!(out.join(format!("runs/{name}/timeseries.csv")).exists());
+    }
+    // a higher lift costs more work against the bucket's weight
+    let e: Vec<f64> = recs
+        .iter()
+        .map(|r| r["energy_weight_J"].as_f64().unwrap())
+        .collect();
+    assert!(e[0] < e[1] && e[1] < e[2], "{e:?}");
+    let on_disk: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(on_disk, doc);
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 4, "{csv}");
+    assert!(
+        lines[0].starts_with("name,status,value,method,V_w_m3,"),
+        "{}",
+        lines[0]
+    );
+    assert!(
+        lines[1].starts_with("lift0,done,0.03,one_step,"),
+        "{}",
+        lines[1]
+    );
+
+    // again: all three are skipped, nothing runs
+    let (again, started, wall) = run_counting(&ctx, &sweep, &out, None);
+    eprintln!("resume in {wall:.2} s");
+    assert_eq!((again.ran(), again.skipped(), again.failed()), (0, 3, 0));
+    assert_eq!(started, 0);
+    assert!(wall < 5.0, "a resume that skips everything took {wall} s");
+    assert!(matches!(again.outcomes[0].1, RunOutcome::Skipped(_)));
+    assert_eq!(again.merged.as_ref().unwrap(), &doc);
+
+    // one value changed: only its run runs again
+    let sweep = load_sweep(&lift_sweep(&dir, &[0.03, 0.04, 0.06])).unwrap();
+    let (changed, started, _) = run_counting(&ctx, &sweep, &out, None);
+    assert_eq!((changed.ran(), changed.skipped()), (1, 2));
+    assert_eq!(started, 1);
+    assert!(matches!(changed.outcomes[2].1, RunOutcome::Done(_)));
+    let unsharded = records(changed.merged.as_ref().unwrap());
+    assert_eq!(unsharded[2]["value"], serde_json::json!(0.06));
+    assert_ne!(unsharded[2]["scene_hash"], recs[2]["scene_hash"]);
+    assert_eq!(
+        unsharded[0], recs[0],
+        "the unchanged runs keep their records"
+    );
+    assert!(unsharded[2]["energy_weight_J"].as_f64() > recs[2]["energy_weight_J"].as_f64());
+
+    // the same sweep in two shards on two "machines", then merged
+    let (a, b) = (dir.join("shard_a"), dir.join("shard_b"));
+    let (r1, _, _) = run_counting(&ctx, &sweep, &a, Some(Shard::parse("1/2").unwrap()));
+    let (r2, _, _) = run_counting(&ctx, &sweep, &b, Some(Shard::parse("2/2").unwrap()));
+    assert!(r1.merged.is_none() && r2.merged.is_none());
+    let names = |r: &scoop::sweep::SweepResult| -> Vec<String> {
+        r.outcomes.iter().map(|(n, _)| n.clone()).collect()
+    };
+    assert_eq!(names(&r1), ["lift0", "lift2"]);
+    assert_eq!(names(&r2), ["lift1"]);
+    // before the merge, shard a alone lacks lift1
+    assert!(!a.join("runs/lift1/summary.json").exists());
+    let merged = merge(&sweep, &a, std::slice::from_ref(&b)).unwrap();
+    assert_eq!((merged.done, merged.failed, merged.missing), (3, 0, 0));
+    assert_eq!(merged.copied, 1);
+    assert!(a.join("runs/lift1/summary.json").exists());
+    assert!(a.join("runs/lift1/timeseries.csv").exists());
+    assert_eq!(comparable(&merged.records), comparable(&unsharded));
+    // and each record is the one read from its run's summary
+    for (r, run) in merged.records.iter().zip(&sweep.runs) {
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(a.join("runs").join(&run.name).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            r,
+            &scoop::sweep::record_of(run, scoop::sweep::RunStatus::Done, Some(&s), None)
+        );
+    }
+    let on_disk: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(on_disk, merged.document);
+    // a shard merged alone reports the other shard's run missing
+    let alone = merge(&sweep, &b, &[]).unwrap();
+    assert_eq!((alone.done, alone.missing), (1, 2));
+    assert_eq!(alone.records[0]["status"], "missing");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_failing_run_is_recorded_and_the_others_go_on() {
+    let ctx = context();
+    let dir = temp_dir("fail");
+    write(&dir, "pile.json", PILE);
+    write(&dir, "good.json", &scoop_scene(0.04));
+    // lifts 0.5 m in a 0.4 m high domain
+    write(&dir, "bad.json", &scoop_scene(0.5));
+    let path = write(
+        &dir,
+        "sweep.json",
+        r#"{"name": "failing", "runs": [{"name": "bad", "scene": "bad.json"}, {"name": "good", "scene": "good.json"}]}"#,
+    );
+    let sweep = load_sweep(&path).unwrap();
+    let out = dir.join("out");
+    let (result, _, _) = run_counting(&ctx, &sweep, &out, None);
+    assert_eq!((result.ran(), result.failed()), (1, 1));
+    let e = result.error().expect("the sweep reports the failure");
+    assert!(e.to_string().contains("bad: "), "{e}");
+    assert!(e.to_string().contains("leaves the pile's domain"), "{e}");
+    let error: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("runs/bad/error.json")).unwrap())
+            .unwrap();
+    assert!(
+        error["error"]
+            .as_str()
+            .unwrap()
+            .contains("leaves the pile's domain"),
+        "{error}"
+    );
+    assert_eq!(error["scene_hash"], sweep.runs[0].hash());
+    assert!(!out.join("runs/bad/summary.json").exists());
+    assert!(out.join("runs/good/summary.json").exists());
+    let recs = records(result.merged.as_ref().unwrap());
+    assert_eq!(recs[0]["status"], "failed");
+    assert!(recs[0]["error"].as_str().unwrap().contains("leaves"));
+    assert_eq!(recs[1]["status"], "done");
+    assert!(result.into_result().is_err());
+    // a rerun retries the failed run only (and it fails again)
+    let (again, started, _) = run_counting(&ctx, &sweep, &out, None);
+    assert_eq!((again.ran(), again.skipped(), again.failed()), (0, 1, 1));
+    assert!(started <= 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn sweep_error(dir: &Path, text: &str) -> String {
+    let path = write(dir, "bad_sweep.json", text);
+    match load_sweep(&path) {
+        Ok(_) => panic!("accepted: {text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_sweep_files_are_refused_with_the_json_path() {
+    let dir = temp_dir("bad");
+    write(&dir, "pile.json", PILE);
+    write(&dir, "scoop.json", &scoop_scene(0.05));
+    let cases = [
+        (
+            r#"{"name": "s", "runs": [{"name": "a", "scene": "scoop.json", "scen": "x"}]}"#,
+            vec!["$.runs[0]", "scen"],
+        ),
+        (r#"{"name": "s", "runz": []}"#, vec!["runz"]),
+        (
+            r#"{"name": "s", "runs": [{"name": "a", "scene": "scoop.json"}, {"name": "a", "scene": "scoop.json"}]}"#,
+            vec!["$.runs[1].name", "duplicate run name 'a'"],
+        ),
+        (
+            r#"{"name": "s", "runs": [{"name": "a", "scene": "scoop.json"}],
+                "vary": [{"scene": "scoop.json", "path": "hold_s", "values": [0.1, 0.2], "name": "a"}]}"#,
+            vec!["$.vary[0].values[0]", "duplicate run name 'a'"],
+        ),
+        (
+            r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "hold_s", "values": [0.1, 0.1], "name": "h{value}"}]}"#,
+            vec!["$.vary[0].values[1]", "duplicate"],
+        ),
+        (
+            r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "hold_s.x", "values": [1], "name": "v{index}"}]}"#,
+            vec!["$.vary[0].path", "$.hold_s", "not an object"],
+        ),
+        (
+            r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "nothing.here", "values": [1], "name": "v{index}"}]}"#,
+            vec!["$.vary[0].path", "$.nothing"],
+        ),
+        (
+            r#"{"name": "s", "runs": [{"name": "a/b", "scene": "scoop.json"}]}"#,
+            vec!["$.runs[0].name", "folder name"],
+        ),
+        (
+            r#"{"name": "s", "runs": [{"name": "a", "scene": "no_such.json"}]}"#,
+            vec!["$.runs[0].scene", "no_such.json"],
+        ),
+        (
+            // the substituted value is checked by the scene's own parser
+            r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "hold_s", "values": [-1], "name": "v{index}"}]}"#,
+            vec!["#v0", "$.hold_s"],
+        ),
+        (r#"{"name": "s"}"#, vec!["no runs"]),
+    ];
+    for (text, wanted) in cases {
+        let e = sweep_error(&dir, text);
+        for w in wanted {
+            assert!(e.contains(w), "'{w}' not in: {e}");
+        }
+    }
+    for bad in ["3/2", "0/2", "2/0", "1", "a/b"] {
+        let e = Shard::parse(bad).unwrap_err().to_string();
+        assert!(e.contains("1 <= i <= n"), "{bad}: {e}");
+    }
+    assert!(Shard { index: 3, count: 2 }.check().is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_shipped_sweeps_parse() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sweeps");
+    let depths = load_sweep(&root.join("depths.json")).unwrap();
+    let names: Vec<&str> = depths.runs.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["l_50mm", "l_60mm", "l_70mm", "l_80mm", "l_90mm"]);
+    let mut hashes = std::collections::HashSet::new();
+    for (k, run) in depths.runs.iter().enumerate() {
+        let l = 0.05 + 0.01 * k as f64;
+        let traj = serde_json::to_value(&run.loaded.scoop.trajectory).unwrap();
+        assert_eq!(traj["method"], "optimised");
+        assert!((traj["l_m"].as_f64().unwrap() - l).abs() < 1e-12, "{traj}");
+        assert!((run.varied.as_ref().unwrap().value.as_f64().unwrap() - l).abs() < 1e-12);
+        // the rest of the scene is the optimised one's, paths from scenes/
+        assert_eq!(run.loaded.scoop.name, "optimised");
+        assert!(run.loaded.checkpoint.ends_with("out/pile/pile.ckpt"));
+        assert!(run.loaded.pile.origin.ends_with("pile.json"));
+        assert!(hashes.insert(run.hash().to_string()));
+    }
+    // the merged record takes the optimised trajectory's l_m from the summary
+    let fake = serde_json::json!({"method": "optimised", "V_w_m3": 1e-4, "wall_s": 3.0,
+        "trajectory": {"optimised": {"l_m": 0.05}}});
+    let r = scoop::sweep::record_of(
+        &depths.runs[0],
+        scoop::sweep::RunStatus::Done,
+        Some(&fake),
+        None,
+    );
+    assert_eq!(r["l_m"], serde_json::json!(0.05));
+    assert_eq!(r["V_w_m3"], serde_json::json!(1e-4));
+    assert_eq!(r["value"], serde_json::json!(0.05));
+    assert_eq!(r["status"], "done");
+    assert!(r["energy_J"].is_null() && r["error"].is_null());
+    let methods = load_sweep(&root.join("methods.json")).unwrap();
+    let expected = [
+        "one_step",
+        "step_by_step",
+        "excavation",
+        "coordinated",
+        "optimised",
+    ];
+    let names: Vec<&str> = methods.runs.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, expected);
+    for run in &methods.runs {
+        assert_eq!(run.loaded.scoop.trajectory.method(), run.name);
+        assert!(run.varied.is_none());
+        // an explicit run's hash is its scene file's (as `scoop run` records it)
+        let text = std::fs::read_to_string(&run.scene_file).unwrap();
+        assert_eq!(run.hash(), scoop::scene::fnv1a64_hex(text.as_bytes()));
+    }
+    // the paper-scale sweeps: 30..90 mm on the paper's pile
+    let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper/sweeps");
+    let depths = load_sweep(&paper.join("depths.json")).unwrap();
+    assert_eq!(depths.runs.len(), 7);
+    assert!(
+        depths.runs[0]
+            .loaded
+            .checkpoint
+            .ends_with("out/paper/pile/pile.ckpt")
+    );
+    assert_eq!(
+        load_sweep(&paper.join("methods.json")).unwrap().runs.len(),
+        5
+    );
+    // shards of the depths sweep partition it
+    let shard = |i| -> Vec<usize> {
+        depths
+            .shard_runs(Some(Shard::new(i, 3).unwrap()))
+            .iter()
+            .map(|r| r.index)
+            .collect()
+    };
+    assert_eq!(shard(1), [0, 3, 6]);
+    assert_eq!(shard(2), [1, 4]);
+    assert_eq!(shard(3), [2, 5]);
+}
