@@ -154,3 +154,47 @@ fn a_pile_restarts_in_a_world_with_a_bucket_added() {
     assert!(err.contains("particles"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The default pile (`scoop pile scenes/pile.json --out out/pile` first):
+/// the image method and the surface profile agree within 2 degrees.
+/// Ignored by default: forming the default pile takes minutes.
+#[test]
+#[ignore = "needs out/pile/pile.ckpt from `scoop pile scenes/pile.json --out out/pile`"]
+fn the_default_pile_image_and_profile_angles_agree() {
+    let ctx = context();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let loaded = scoop::scene::load_scene(&root.join("scenes/pile.json")).unwrap();
+    let ckpt =
+        scoop::pile::checkpoint::load(&root.join("out/pile/pile.ckpt"), Some(&loaded.source_hash))
+            .unwrap();
+    let particles = ckpt.state.particles().unwrap();
+    let s = &loaded.scene;
+    let top = particles
+        .iter()
+        .map(|p| p.position.z + p.radius)
+        .fold(0.0, f64::max);
+    let window = [
+        s.domain.min_m[0],
+        s.domain.max_m[0],
+        s.domain.min_m[2],
+        top * 1.35,
+    ];
+    let (fit, drawn) =
+        scoop::pile::build::repose_image(&ctx, &loaded, &particles, window, ckpt.time_s)
+            .unwrap()
+            .expect("an image fit");
+    let (y0, half) = scoop::pile::build::section(&loaded);
+    let spheres: Vec<(f64, f64, f64, f64)> = particles
+        .iter()
+        .map(|p| (p.position.x, p.position.y, p.position.z, p.radius))
+        .collect();
+    let profile = scoop::pile::repose::surface_profile(&spheres, y0, half, s.max_radius());
+    let prof = scoop::pile::repose::repose_from_profile(&profile, (0.2, 0.8)).unwrap();
+    eprintln!(
+        "default pile: image {:.2} deg (opening {:.2}, closing {:.2}), profile {:.2} deg",
+        fit.angle_deg, fit.opening.angle_deg, fit.closing.angle_deg, prof.angle_deg
+    );
+    scoop::output::snapshot::save_png(&drawn, &std::env::temp_dir().join("default_repose.png"))
+        .unwrap();
+    assert!((fit.angle_deg - prof.angle_deg).abs() < 2.0);
+}

@@ -49,6 +49,11 @@ pub struct SectionView {
     pub height_px: u32,
     /// Speed colour scale, m/s: 0 .. speed_max (values above saturate).
     pub speed_max: f64,
+    /// Draw every particle of the slab at its full radius (a projection of
+    /// the slab, like a side view of the pile) instead of the disc the plane
+    /// cuts from it. For the angle-of-repose image: cut discs of a loose
+    /// section do not touch, a projection shows the pile's silhouette.
+    pub full_discs: bool,
 }
 
 impl SectionView {
@@ -67,6 +72,7 @@ impl SectionView {
             width_px,
             height_px: 0,
             speed_max,
+            full_discs: false,
         }
     }
 
@@ -638,7 +644,11 @@ impl SnapshotRenderer {
             if dy.is_nan() || dy.abs() > view.half_thickness {
                 continue;
             }
-            let cut2 = p.radius * p.radius - dy * dy;
+            let cut2 = if view.full_discs {
+                p.radius * p.radius
+            } else {
+                p.radius * p.radius - dy * dy
+            };
             if cut2.is_nan() || cut2 <= 0.0 {
                 continue;
             }

@@ -47,6 +47,46 @@ pub fn section(loaded: &LoadedScene) -> (f64, f64) {
     (y, h)
 }
 
+/// The paper's image method on a side view of the pile: the middle half of
+/// the channel's width (away from the side walls) projected at full radius,
+/// with no overlays or walls, in `window`. Returns the fit and the image with
+/// the fitted lines drawn, or None (logged) when no slope can be fitted.
+pub fn repose_image(
+    ctx: &GpuContext,
+    loaded: &LoadedScene,
+    particles: &[crate::engine::ParticleState],
+    window: [f64; 4],
+    time_s: f64,
+) -> Result<Option<(repose::ReposeImage, Snapshot)>, ScoopError> {
+    let s = &loaded.scene;
+    let (y0, half) = section(loaded);
+    let mut side = SectionView::new(y0, half, window, SNAPSHOT_WIDTH_PX, SNAPSHOT_SPEED_MAX);
+    side.full_discs = true;
+    side.half_thickness = half.max(0.25 * (s.domain.max_m[1] - s.domain.min_m[1]));
+    let mut renderer = SnapshotRenderer::new(ctx)?;
+    renderer.overlays = Overlays {
+        colour_bar: false,
+        time_stamp: false,
+        scale_bar: false,
+    };
+    let bare = renderer.render(ctx, particles, &side, &[], time_s)?;
+    Ok(
+        match repose::repose_from_image(&bare.image, &repose::ReposeParams::default()) {
+            Ok(fit) => {
+                let drawn = Snapshot {
+                    image: repose::draw_fits(&bare.image, &fit),
+                    metres_per_px: bare.metres_per_px,
+                };
+                Some((fit, drawn))
+            }
+            Err(e) => {
+                log::warn!("angle of repose from the pile image: {e}");
+                None
+            }
+        },
+    )
+}
+
 /// Form the pile, write DIR/<checkpoint> and DIR/pile.json. `on_check(t, ke)`
 /// reports progress at each settling check.
 pub fn form_pile(
@@ -181,27 +221,11 @@ pub fn form_pile(
     )?;
     save_png(&snapshot, &out.join("pile.png"))?;
     crate::output::vtk::write_world_vtk(out, "pile", &formation.particles, &world)?;
-    renderer.overlays = Overlays {
-        colour_bar: false,
-        time_stamp: false,
-        scale_bar: false,
-    };
-    let bare = renderer.render(ctx, &formation.particles, &view, &[], formation.time_s)?;
-    let angle_image = match repose::repose_from_image(&bare.image, &repose::ReposeParams::default())
-    {
-        Ok(fit) => {
-            let drawn = Snapshot {
-                image: repose::draw_fits(&bare.image, &fit),
-                metres_per_px: bare.metres_per_px,
-            };
-            save_png(&drawn, &out.join("repose.png"))?;
-            Some(fit.angle_deg)
-        }
-        Err(e) => {
-            log::warn!("angle of repose from the pile image: {e}");
-            None
-        }
-    };
+    let image = repose_image(ctx, loaded, &formation.particles, window, formation.time_s)?;
+    if let Some((_, drawn)) = &image {
+        save_png(drawn, &out.join("repose.png"))?;
+    }
+    let angle_image = image.map(|(fit, _)| fit.angle_deg);
     let summary = serde_json::json!({
         "scene": s.name,
         "scene_hash": loaded.source_hash,
