@@ -434,3 +434,97 @@ fn the_shipped_sweeps_parse() {
     assert_eq!(shard(2), [1, 4]);
     assert_eq!(shard(3), [2, 5]);
 }
+
+/// A sweep killed (SIGKILL) right after its first run finished, then
+/// started again, ends with the same records as an uninterrupted sweep: the
+/// finished run is kept, the killed one is redone from the start, and the
+/// engine is deterministic. The bucket touches the corner spheres here, so
+/// the records hold real forces and energies.
+#[test]
+fn a_sweep_killed_mid_way_and_restarted_equals_an_uninterrupted_one() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let touching = |lift: f64| {
+        format!(
+            r#"{{
+  "name": "sweep_kill_scoop",
+  "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}},
+  "trajectory": {{"method": "one_step", "insert_m": 0.06, "tilt_deg": 20, "lift_m": {lift}}},
+  "speeds": {{"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02}},
+  "pile_geometry": {{"toe_x_m": 0.32, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2}},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.3,
+  "output_interval_s": 0.02
+}}"#
+        )
+    };
+    let setup = |tag: &str| {
+        let dir = temp_dir(tag);
+        write(&dir, "pile.json", PILE);
+        write(&dir, "scoop.json", &touching(0.05));
+        let sweep = lift_sweep(&dir, &[0.04, 0.05, 0.06]);
+        (dir, sweep)
+    };
+    let sweep_cmd = |sweep: &Path, out: &Path| {
+        let mut c = std::process::Command::new(exe);
+        c.args([
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+        c
+    };
+    // uninterrupted
+    let (a, sweep_a) = setup("kill_a");
+    let status = sweep_cmd(&sweep_a, &a.join("out")).status().unwrap();
+    assert!(status.success());
+    // killed after the first run, then resumed
+    let (b, sweep_b) = setup("kill_b");
+    let out_b = b.join("out");
+    let mut child = sweep_cmd(&sweep_b, &out_b).spawn().unwrap();
+    let first = out_b.join("runs/lift0/summary.json");
+    let t0 = Instant::now();
+    while !first.exists() {
+        assert!(t0.elapsed().as_secs() < 600, "the first run never finished");
+        if let Some(s) = child.try_wait().unwrap() {
+            panic!("the sweep ended before it could be killed: {s}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let killed_mid_way = !out_b.join("runs/lift2/summary.json").exists();
+    assert!(
+        killed_mid_way,
+        "the sweep finished before the kill; lengthen the runs"
+    );
+    assert!(!out_b.join("sweep.json").exists());
+    let status = sweep_cmd(&sweep_b, &out_b).status().unwrap();
+    assert!(status.success());
+    let read = |p: PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    // the two sweeps live in different folders: all else must be equal
+    let without_path = |rs: Vec<serde_json::Value>| -> Vec<serde_json::Value> {
+        rs.into_iter()
+            .map(|mut r| {
+                r.as_object_mut().unwrap().remove("scene");
+                r
+            })
+            .collect()
+    };
+    let ra = without_path(comparable(&records(&read(a.join("out/sweep.json")))));
+    let rb = without_path(comparable(&records(&read(out_b.join("sweep.json")))));
+    assert_eq!(ra.len(), 3);
+    for r in &ra {
+        assert_eq!(r["status"], "done", "{r}");
+        assert!(
+            r["energy_particles_J"].as_f64().unwrap() > 0.0,
+            "the bucket should touch the spheres: {r}"
+        );
+    }
+    assert_eq!(ra, rb);
+}
