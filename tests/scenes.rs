@@ -20,18 +20,41 @@ const BASE: &str = r#"{
       {"position_m": [0.0065, 0, 0], "radius_m": 0.003, "velocity_m_s": [-1, 0, 0]}]}}]
 }"#;
 
+/// Every shipped scene (scenes/ and scenes/paper/) loads: plain scenes
+/// prepare a world, scoop scenes parse with their pile scene and bucket.
 #[test]
 fn the_shipped_scenes_prepare() {
-    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes")).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "json") {
-            let loaded = scoop::scene::load_scene(&path)
-                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            let p = scoop::setup::prepare(&loaded)
-                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            assert!(p.steps > 0 && p.dt > 0.0);
+    let mut plain = 0;
+    let mut scoops = 0;
+    for dir in ["scenes", "scenes/paper"] {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_none_or(|e| e != "json") {
+                continue;
+            }
+            let json: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            if scoop::scooping::is_scoop_scene(&json) {
+                let loaded = scoop::scooping::load_scoop_scene(&path)
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                assert!((loaded.bucket.struck_capacity_m3() - 5.38e-4).abs() < 0.02 * 5.38e-4);
+                scoops += 1;
+            } else {
+                let loaded = scoop::scene::load_scene(&path)
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                let p = scoop::setup::prepare(&loaded)
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                assert!(p.steps > 0 && p.dt > 0.0);
+                plain += 1;
+            }
         }
     }
+    assert_eq!(
+        (plain, scoops),
+        (3, 10),
+        "bed, pile, paper pile; five scoops twice"
+    );
 }
 
 #[test]

@@ -110,6 +110,68 @@ pub fn tilt_pivot(bucket: &crate::bucket::Bucket) -> DVec2 {
     DVec2::new(-bucket.spec.bottom_length_m, bucket.spec.heel_radius_m)
 }
 
+/// Step by which the start moves back from stray particles, m.
+const START_BACKOFF_M: f64 = 0.002;
+
+/// The bucket's start (lip x, z): `start.gap_m` in front of the toe, moved
+/// back (in 2 mm steps) past stray particles that touch or lie in the bucket
+/// there, such as runout on the floor in front of the toe: a bucket cannot
+/// start inside a particle (the overlap would fire it off). Refused when
+/// more than 1% of the particles touch it at the given gap (the bucket
+/// would start inside the pile) or when no start clear of the particles
+/// keeps the bucket in the domain.
+fn clear_start(
+    loaded: &LoadedScoop,
+    pile: &PileGeometry,
+    particles: &[ParticleState],
+    y0: f64,
+    domain_min_x: f64,
+) -> Result<DVec2, ScoopError> {
+    let s = &loaded.scoop;
+    let bucket = &loaded.bucket;
+    let back = bucket.vertices.iter().map(|v| v.x).fold(0.0, f64::min);
+    let z = pile.floor_z_m + s.start.height_m;
+    let mut gap = s.start.gap_m;
+    let mut first = true;
+    loop {
+        let x = pile.toe_x_m - gap;
+        let pose = BucketPose {
+            lip: DVec3::new(x, y0, z),
+            angle_rad: 0.0,
+        };
+        let verts = bucket.vertices_world(pose.lip, 0.0);
+        let in_the_way = metrics::particles_in_the_way(bucket, &pose, &verts, particles);
+        if in_the_way.is_empty() {
+            if !first {
+                log::warn!(
+                    "stray particles touched the bucket at start.gap_m = {} m: it starts {:.3} m in front of the toe instead",
+                    s.start.gap_m,
+                    gap
+                );
+            }
+            return Ok(DVec2::new(x, z));
+        }
+        if first && in_the_way.len() * 100 > particles.len() {
+            return Err(ScoopError::Invalid(format!(
+                "the bucket starts inside the pile: {} of {} particles touch it or lie in it at the start pose (lip at x = {x:.4} m, z = {z:.4} m); \
+                 raise start.gap_m or give pile_geometry",
+                in_the_way.len(),
+                particles.len(),
+            )));
+        }
+        first = false;
+        gap += START_BACKOFF_M;
+        if x - START_BACKOFF_M + back < domain_min_x {
+            return Err(ScoopError::Invalid(format!(
+                "no start clear of the particles: {} particles (ids {:?}) touch the bucket even {gap:.3} m in front of the toe, \
+                 where its back reaches the domain's end; give start.gap_m, pile_geometry or a longer domain",
+                in_the_way.len(),
+                &in_the_way[..in_the_way.len().min(8)]
+            )));
+        }
+    }
+}
+
 /// Per-step accumulation of the wrench, power and energy.
 #[derive(Default)]
 struct Accumulator {
@@ -362,10 +424,13 @@ pub fn run_scoop(
             true,
         ),
     };
-    let start = DVec2::new(
-        pile_geometry.toe_x_m - s.start.gap_m,
-        pile_geometry.floor_z_m + s.start.height_m,
-    );
+    let start = clear_start(
+        loaded,
+        &pile_geometry,
+        &pile_particles,
+        y0,
+        pile_scene.domain.min_m[0],
+    )?;
     let speeds = loaded.speeds();
     let trajectory = Trajectory::build_with_pivot(
         &s.trajectory,
@@ -426,30 +491,6 @@ pub fn run_scoop(
         lip: trajectory.lip3(tau.clamp(0.0, duration), y0),
         angle_rad: trajectory.angle(tau.clamp(0.0, duration)),
     };
-    let start_pose = pose_at(0.0);
-    let in_the_way = metrics::particles_in_the_way(
-        bucket,
-        &start_pose,
-        &bucket.vertices_world(start_pose.lip, start_pose.angle_rad),
-        &pile_particles,
-    );
-    if in_the_way.len() * 100 > pile_particles.len() {
-        return Err(ScoopError::Invalid(format!(
-            "the bucket starts inside the pile: {} of {} particles touch it or lie in it at the start pose (lip at x = {:.4} m, z = {:.4} m); \
-             raise start.gap_m or give pile_geometry",
-            in_the_way.len(),
-            pile_particles.len(),
-            start_pose.lip.x,
-            start_pose.lip.z
-        )));
-    } else if !in_the_way.is_empty() {
-        log::warn!(
-            "{} stray particles touch the bucket at its start pose (ids {:?}); they are pushed aside",
-            in_the_way.len(),
-            &in_the_way[..in_the_way.len().min(8)]
-        );
-    }
-
     let (bulk_density, bulk_density_measured) = match s.bulk_density_kg_m3 {
         Some(d) => (d, false),
         None => (
@@ -682,6 +723,7 @@ pub fn run_scoop(
         },
         "speeds": speeds,
         "start_lip_m": [start.x, start.y],
+        "start_gap_m": pile_geometry.toe_x_m - start.x,
         "bucket": {"mass_kg": mass, "hinge_m": bucket.hinge.to_array(), "centre_of_mass_m": com3.to_array(), "material": s.bucket_material},
         "trajectory": trajectory.report(),
         "snapshots": snapshots,
