@@ -260,7 +260,9 @@ pub enum TrajectorySpec {
         #[serde(default = "d_lift")]
         lift_m: f64,
     },
-    /// `steps` times: insert, tilt up, tilt back to 0; then tilt and lift.
+    /// `steps` times: insert, tilt up about the heel, tilt back to 0 about
+    /// the lip (the bucket climbs by the lip's rise each step); then tilt and
+    /// lift.
     StepByStep {
         /// Insertion per step (default: bottom length / 3).
         #[serde(default)]
@@ -611,10 +613,16 @@ impl Trajectory {
                 positive("steps", steps as f64)?;
                 let tilt = tilt_angle("final_tilt_deg", final_tilt_deg)?;
                 let lift = positive("lift_m", lift_m)?;
+                // "step-by-step inserting and lifting": tilt up about the
+                // heel, back to horizontal about the lip, so every step
+                // leaves the bucket higher by the lip's rise. (Tilting back
+                // about the heel would bring the bottom back down onto the
+                // ore that ran under the raised lip and crush it against the
+                // floor: a rigid prescribed bucket then reads tens of kN.)
                 for i in 1..=steps {
                     b.forward(&format!("step{i}_insert"), DVec2::new(insert, 0.0), 0.0)?;
                     b.tilt(&format!("step{i}_tilt_up"), heel, step_tilt)?;
-                    b.tilt(&format!("step{i}_tilt_back"), heel, -step_tilt)?;
+                    b.tilt(&format!("step{i}_tilt_back"), DVec2::ZERO, -step_tilt)?;
                 }
                 b.tilt("tilt", heel, tilt)?;
                 b.lift("lift", lift, 0.0)?;

@@ -117,9 +117,14 @@ fn step_by_step_keyframes() {
     let a = 15f64.to_radians();
     let f = 40f64.to_radians();
     let p = |x: f64| DVec2::new(x, 0.0);
+    // step 1: insert, tilt up about the heel, back about the lip (which stays)
     let h1 = p(0.03 - B);
-    let h2 = p(0.06 - B);
-    let top = about_heel(h2, f);
+    let l1 = about_heel(h1, a);
+    // step 2 from there: the bucket has climbed by B sin(a)
+    let i2 = l1 + p(0.03);
+    let h2 = i2 - p(B);
+    let l2 = about_heel(h2, a);
+    let top = about_heel(l2 - p(B), f);
     let lifted = top + DVec2::new(0.0, 0.1);
     let ti = dur(0.03 / s.forward_m_s);
     let tt = dur(a / s.tilt_rad_s);
@@ -129,11 +134,11 @@ fn step_by_step_keyframes() {
             (start(), 0.0),
             (p(0.0), 0.0),
             (p(0.03), 0.0),
-            (about_heel(h1, a), a),
-            (p(0.03), 0.0),
-            (p(0.06), 0.0),
-            (about_heel(h2, a), a),
-            (p(0.06), 0.0),
+            (l1, a),
+            (l1, 0.0),
+            (i2, 0.0),
+            (l2, a),
+            (l2, 0.0),
             (top, f),
             (lifted, f),
         ],
@@ -141,11 +146,11 @@ fn step_by_step_keyframes() {
             (p(-0.025), 0.0),
             (p(0.015), 0.0),
             (about_heel(h1, a / 2.0), a / 2.0),
-            (about_heel(h1, a / 2.0), a / 2.0),
-            (p(0.045), 0.0),
+            (l1, a / 2.0),
+            ((l1 + i2) / 2.0, 0.0),
             (about_heel(h2, a / 2.0), a / 2.0),
-            (about_heel(h2, a / 2.0), a / 2.0),
-            (about_heel(h2, f / 2.0), f / 2.0),
+            (l2, a / 2.0),
+            (about_heel(l2 - p(B), f / 2.0), f / 2.0),
             ((top + lifted) / 2.0, f),
         ],
         &[
@@ -160,6 +165,8 @@ fn step_by_step_keyframes() {
             dur(0.1 / s.lift_m_s),
         ],
     );
+    // the climb: each step leaves the bottom B sin(a) higher
+    assert!((l2.y - 2.0 * B * a.sin()).abs() < 1e-12);
 }
 
 #[test]
