@@ -150,6 +150,16 @@ pub fn write_report(
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     );
     let mut table = Vec::new();
+    // the paper's order, then any other runs
+    let order = |r: &RunRecord| {
+        METHODS
+            .iter()
+            .position(|m| *m == r.method())
+            .unwrap_or(METHODS.len())
+    };
+    let mut methods: Vec<&RunRecord> = methods.iter().collect();
+    methods.sort_by_key(|r| order(r));
+    let methods = &methods[..];
     for run in methods {
         let m = run.method();
         let paper = crate::scooping::run::paper_table3(m);
@@ -158,7 +168,7 @@ pub fn write_report(
         };
         let _ = writeln!(
             md,
-            "| {m} | {:.3e} | {}% | {} | {} | {} | {} | {} | {}% | {} | {} | {} | {} |",
+            "| {m} | {:.3e} | {}% | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             run.num("V_w_m3"),
             fmt(100.0 * run.num("full_bucket_rate"), 1),
             fmt(run.num("t_w_s"), 2),
@@ -166,7 +176,7 @@ pub fn write_report(
             fmt(100.0 * run.num("full_bucket_rate_per_s"), 2),
             fmt(run.num("energy_J"), 3),
             paper.map_or("-".to_string(), |p| format!("{:.3e}", p[0])),
-            p(1, 100.0, 2),
+            paper.map_or("-".to_string(), |p| format!("{:.2}%", 100.0 * p[1])),
             p(2, 1.0, 1),
             p(3, 1.0, 2),
             p(4, 100.0, 2),
@@ -194,7 +204,7 @@ pub fn write_report(
         "\n## Cross-sections (the paper's Fig. 8, 11, 12, 13, 20)\n"
     );
     let mut snapshot_files = Vec::new();
-    for run in methods.iter().chain(depths.iter().take(0)) {
+    for run in methods.iter().copied() {
         let names: Vec<String> = run.summary["snapshots"]
             .as_array()
             .map(|a| {
@@ -367,7 +377,7 @@ pub fn write_report(
     }
 
     // ---- conclusions
-    let by = |m: &str| methods.iter().find(|r| r.method() == m);
+    let by = |m: &str| methods.iter().copied().find(|r| r.method() == m);
     let four: Vec<&RunRecord> = METHODS.iter().filter_map(|m| by(m)).collect();
     let mut conclusions = Vec::new();
     if four.len() == 4 {
@@ -476,11 +486,11 @@ pub fn write_report(
     }
     let _ = writeln!(
         md,
-        "\nThe runs are Scoop's default scenes: spheres of 5 mm (the paper's ore is finer, and multi-sphere), a pile \
-         whose slope is the spheres' own angle{}, the paper's bucket, speeds and materials. Differences from the paper's \
-         numbers come first from the particle model and the pile's size; see docs/scoop.md.",
-        sim_beta.map_or(String::new(), |b| format!(
-            " ({b:.1} deg against the paper's 36.9)"
+        "\nThe runs are Scoop's scenes as given (particle size, pile and kinematics in docs/scoop.md): spheres, not the \
+         paper's multi-sphere ore, a pile whose slope is{}, the paper's bucket, speeds and materials. Differences from the \
+         paper's numbers come first from the particle model, the pile's size and the trajectories' pivots.",
+        sim_beta.map_or(" measured from the particles".to_string(), |b| format!(
+            " {b:.1} deg (the paper's: 36.9)"
         ))
     );
 
