@@ -300,13 +300,13 @@ pub fn write_report(
         s.markers = true;
         fig22.add(s);
         fig22.add(Series::new(
-            "theory, paper's beta 36.9 deg",
+            "theory, beta 36.9 deg (paper)",
             theory_curve(theory),
             PALETTE[1],
         ));
         if sim_beta.is_some() {
             let mut t = Series::new(
-                format!("theory, the pile's beta {:.1} deg", at_sim_beta.beta_deg),
+                format!("theory, beta {:.1} deg (this pile)", at_sim_beta.beta_deg),
                 theory_curve(&at_sim_beta),
                 PALETTE[2],
             );
