@@ -138,7 +138,7 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// insertion depth range in mm, e.g. 45,90 (default: the sweep range 50,90)
-        #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = [50.0, 90.0])]
+        #[arg(long, value_delimiter = ',', default_values_t = [50.0, 90.0])]
         l_mm: Vec<f64>,
         /// stop when the bracket is this narrow, mm
         #[arg(long, default_value_t = 4.0)]
@@ -147,7 +147,7 @@ enum Command {
         #[arg(long)]
         min_fill: Option<f64>,
         /// also search the forward speed over this range, m/s (e.g. 0.05,0.2), by coordinate descent
-        #[arg(long, value_delimiter = ',', num_args = 2)]
+        #[arg(long, value_delimiter = ',')]
         speed: Option<Vec<f64>>,
         /// most evaluations per line search
         #[arg(long, default_value_t = 8)]
@@ -1296,6 +1296,12 @@ fn optimise_command(
     adapter: Option<AdapterChoice>,
 ) -> Result<()> {
     let loaded = scoop::scooping::load_scoop_scene(scene)?;
+    if l_mm.len() != 2 {
+        anyhow::bail!("--l-mm takes two values, LOW,HIGH (got {l_mm:?})");
+    }
+    if speed.is_some_and(|v| v.len() != 2) {
+        anyhow::bail!("--speed takes two values, LOW,HIGH in m/s (got {speed:?})");
+    }
     let (lo, hi) = (l_mm[0] / 1000.0, l_mm[1] / 1000.0);
     if !(lo > 0.0 && hi > lo) {
         anyhow::bail!(
