@@ -1335,6 +1335,8 @@ fn optimise_command(
         speed_tol: 0.01,
         max_evals,
     };
+    // refuse a scene of another method before opening the GPU
+    scoop::optimise::variant(&loaded, lo, None)?;
     let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     let result = scoop::optimise::optimise_scoop(&ctx, &loaded, &options, out, |k, l, v| {
         log::info!(
