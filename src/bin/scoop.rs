@@ -621,34 +621,31 @@ impl Reporter {
     }
 
     fn update(&mut self, done: u64, t: f64, energy: f64) {
-        match self {
-            Reporter::Bar(bar) => {
-                bar.set_message(format!("t = {t:.4} s"));
-                bar.set_position(done);
-            }
-            Reporter::Log { total, next_tenth } => {
-                if done * 10 >= *next_tenth * *total {
-                    log::info!(
-                        "{:3.0} %: step {done}/{total}, t = {t:.4} s, mean kinetic energy {energy:.3e} J",
-                        100.0 * done as f64 / *total as f64
-                    );
-                    *next_tenth = (done * 10 / *total) + 1;
-                }
-            }
-        }
+        self.report(
+            done,
+            &format!("t = {t:.4} s"),
+            &format!("mean kinetic energy {energy:.3e} J"),
+        );
     }
 
     /// Like `update`, with the scoop's phase in place of the kinetic energy.
     fn update_phase(&mut self, done: u64, t: f64, phase: &str) {
+        self.report(done, &format!("t = {t:.3} s, {phase}"), "");
+    }
+
+    /// The bar's position and message; on a log, a line every tenth of the
+    /// run with the message and `extra`.
+    fn report(&mut self, done: u64, message: &str, extra: &str) {
         match self {
             Reporter::Bar(bar) => {
-                bar.set_message(format!("t = {t:.3} s, {phase}"));
+                bar.set_message(message.to_string());
                 bar.set_position(done);
             }
             Reporter::Log { total, next_tenth } => {
                 if done * 10 >= *next_tenth * *total {
+                    let sep = if extra.is_empty() { "" } else { ", " };
                     log::info!(
-                        "{:3.0} %: step {done}/{total}, t = {t:.3} s, {phase}",
+                        "{:3.0} %: step {done}/{total}, {message}{sep}{extra}",
                         100.0 * done as f64 / *total as f64
                     );
                     *next_tenth = (done * 10 / *total) + 1;
