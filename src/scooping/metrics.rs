@@ -24,6 +24,33 @@ impl BucketPose {
     }
 }
 
+/// The heap above the strike line in the bucket frame's x-z plane: the
+/// strike line's ends (the lip and the top of the back plate), the unit
+/// vector along it, its normal pointing away from the inside of the profile,
+/// and its length. None for a degenerate profile.
+pub fn strike_line(bucket: &Bucket) -> Option<(DVec2, DVec2, DVec2, f64)> {
+    let pts = &bucket.profile.points;
+    let (&a, &b) = (pts.first()?, pts.last()?);
+    let len = (b - a).length();
+    if len <= 0.0 {
+        return None;
+    }
+    let u = (b - a) / len;
+    let centroid = pts.iter().copied().sum::<DVec2>() / pts.len() as f64;
+    let mut n = DVec2::new(-u.y, u.x);
+    if (centroid - a).dot(n) > 0.0 {
+        n = -n;
+    }
+    Some((a, u, n, len))
+}
+
+/// The heap's apex: above the middle of the strike line, at [`HEAP_SLOPE`]
+/// times half its length.
+pub fn heap_apex(bucket: &Bucket) -> Option<DVec2> {
+    let (a, u, n, len) = strike_line(bucket)?;
+    Some(a + u * (0.5 * len) + n * (HEAP_SLOPE * 0.5 * len))
+}
+
 /// Whether a bucket-frame point lies in the heap above the strike line: the
 /// triangle on the strike line (from the lip to the top of the back plate)
 /// whose sides rise at [`HEAP_SLOPE`] from its two ends, across the inner
@@ -32,22 +59,9 @@ pub fn in_heap(bucket: &Bucket, p: DVec3) -> bool {
     if p.y.abs() > 0.5 * bucket.spec.inner_width_m {
         return false;
     }
-    let pts = &bucket.profile.points;
-    let (Some(&a), Some(&b)) = (pts.first(), pts.last()) else {
+    let Some((a, u, n, len)) = strike_line(bucket) else {
         return false;
     };
-    let along = b - a;
-    let len = along.length();
-    if len <= 0.0 {
-        return false;
-    }
-    let u = along / len;
-    // the normal that points away from the inside of the profile
-    let centroid = pts.iter().copied().sum::<DVec2>() / pts.len() as f64;
-    let mut n = DVec2::new(-u.y, u.x);
-    if (centroid - a).dot(n) > 0.0 {
-        n = -n;
-    }
     let q = DVec2::new(p.x, p.z) - a;
     let s = q.dot(u);
     let d = q.dot(n);

@@ -353,18 +353,8 @@ fn write_force_png(table: &CsvTable, path: &Path, title: &str) -> Result<(), Sco
 /// The outline of what counts as held (struck profile, strike line and heap)
 /// at a pose, drawn over the snapshots.
 fn held_outline(bucket: &crate::bucket::Bucket, pose: &BucketPose) -> Outline {
-    let pts = &bucket.profile.points;
-    let a = pts[0];
-    let b = pts[pts.len() - 1];
-    let u = (b - a).normalize();
-    let centroid = pts.iter().copied().sum::<DVec2>() / pts.len() as f64;
-    let mut n = DVec2::new(-u.y, u.x);
-    if (centroid - a).dot(n) > 0.0 {
-        n = -n;
-    }
-    let apex = 0.5 * (a + b) + n * metrics::HEAP_SLOPE * 0.5 * (b - a).length();
-    let mut ring: Vec<DVec2> = pts.clone();
-    ring.push(apex);
+    let mut ring: Vec<DVec2> = bucket.profile.points.clone();
+    ring.extend(metrics::heap_apex(bucket));
     let points = ring
         .iter()
         .map(|q| {
