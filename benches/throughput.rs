@@ -48,8 +48,11 @@ fn bench() -> Result<(), String> {
     let settle = env_u64("SCOOP_BENCH_SETTLE", DEFAULT_SETTLE_STEPS)?;
     let choice = AdapterChoice::from_env().map_err(|e| e.to_string())?;
     let ctx = GpuContext::new(choice).map_err(|e| e.to_string())?;
+    // SCOOP_BENCH_CLUMP=pair (or another library shape): clumps instead of spheres
+    let clump = std::env::var("SCOOP_BENCH_CLUMP").ok();
     for n in particles {
-        let r = run_bench(&ctx, n, settle, steps).map_err(|e| format!("{n} particles: {e}"))?;
+        let r = run_bench(&ctx, n, settle, steps, clump.as_deref())
+            .map_err(|e| format!("{n} particles: {e}"))?;
         println!("{r}");
         if let Some(line) = r.profile_line() {
             println!("{line}");

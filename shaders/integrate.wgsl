@@ -26,7 +26,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let i = linear_index(wid, nwg, lid);
     // After a failure the state is frozen where it failed, for the diagnosis.
     var moved = 0.0;
-    if (i < params.n_particles && atomicLoad(&control.error_code) == 0u) {
+    // Clump components move with their clump (clump_step).
+    if (i < params.n_particles && ident[i].z == NO_CLUMP && atomicLoad(&control.error_code) == 0u) {
         moved = advance_particle(i);
     }
     // The largest displacement: reduced in the workgroup first, so that one

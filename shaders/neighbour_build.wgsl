@@ -1,7 +1,8 @@
 // Per particle (new cell order): list every particle within r_i + r_j + skin
 // from the 27 surrounding cells, carrying each pair's contact history over
 // from the old list (matched through new_of_old). List rows: [count, j...],
-// a set IN_CONTACT bit on j means the pair touched on the last step.
+// a set IN_CONTACT bit on j means the pair touched on the last step. Two
+// components of one clump never interact: they are one rigid body.
 #import types
 #import grid
 
@@ -16,6 +17,8 @@
 @group(0) @binding(8) var<storage, read> nbr_hist: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> nbr_list_scratch: array<u32>;
 @group(0) @binding(10) var<storage, read_write> nbr_hist_scratch: array<vec4<f32>>;
+// ident.z: the clump a particle belongs to (NO_CLUMP for a free sphere)
+@group(0) @binding(11) var<storage, read> ident: array<vec4<u32>>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -31,6 +34,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let old_row = old_i * (k_max + 1u);
     let old_count = nbr_list[old_row];
     let pi = pos[i];
+    let clump_i = ident[i].z;
     let skin = params.domain_min.w;
     let c = cell_coord(pi.xyz, params);
     let dims = vec3<i32>(params.grid_dims.xyz);
@@ -46,7 +50,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 let start = cell_start[cell];
                 let end = start + cell_fill[cell];
                 for (var j = start; j < end; j++) {
-                    if (j == i) {
+                    if (j == i || (clump_i != NO_CLUMP && ident[j].z == clump_i)) {
                         continue;
                     }
                     let pj = pos[j];

@@ -1,5 +1,5 @@
 // Per new index: the cell-ordered state becomes the state; remember the
-// positions of this build for the rebuild test.
+// positions of this build for the rebuild test, and where each particle went.
 #import types
 
 @group(0) @binding(0) var<uniform> params: SimParams;
@@ -12,6 +12,8 @@
 @group(0) @binding(7) var<storage, read_write> omega: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> ident: array<vec4<u32>>;
 @group(0) @binding(9) var<storage, read_write> ref_pos: array<vec4<f32>>;
+// per original id: its slot, for the clumps to find their components
+@group(0) @binding(10) var<storage, read_write> slot_of: array<u32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -25,4 +27,5 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     omega[k] = omega_scratch[k];
     ident[k] = ident_scratch[k];
     ref_pos[k] = pos_scratch[k];
+    slot_of[ident_scratch[k].x] = k;
 }

@@ -175,6 +175,8 @@ pub fn bed_setup(particles: u32, seed: u64) -> WorldSetup {
         materials,
         pairs,
         particles: list,
+        release_s: Vec::new(),
+        clumps: Vec::new(),
         planes: Vec::new(),
         meshes: vec![walls],
         gravity: DVec3::new(0.0, 0.0, -9.81),
@@ -255,7 +257,11 @@ pub struct BenchResult {
     pub settle_max_speed_m_s: f64,
     /// largest sphere speed at the end of the timed steps, m/s
     pub max_speed_m_s: f64,
+    /// sphere-steps per second (clump components count as spheres)
     pub particle_steps_per_s: f64,
+    /// clumps in the bed (0: spheres only), and clump-steps per second
+    pub clumps: u32,
+    pub clump_steps_per_s: f64,
     /// (2 particle-particle + particle-wall contacts) / particles, at the end
     pub contacts_per_particle: f64,
     pub bytes_per_particle: f64,
@@ -290,12 +296,14 @@ impl std::fmt::Display for BenchResult {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "particles={} steps={} wall_s={:.3} particle_steps_per_s={:.0} contacts_per_particle={:.2} \
-             bytes_per_particle={:.0} adapter={} backend={} rebuilds={}",
+            "particles={} clumps={} steps={} wall_s={:.3} particle_steps_per_s={:.0} clump_steps_per_s={:.0} \
+             contacts_per_particle={:.2} bytes_per_particle={:.0} adapter={} backend={} rebuilds={}",
             self.particles,
+            self.clumps,
             self.steps,
             self.wall_s,
             self.particle_steps_per_s,
+            self.clump_steps_per_s,
             self.contacts_per_particle,
             self.bytes_per_particle,
             self.adapter.replace(char::is_whitespace, "_"),
@@ -313,13 +321,96 @@ fn max_speed(world: &World) -> Result<f64, ScoopError> {
         .fold(0.0, f64::max))
 }
 
-/// Builds the bed of `particles` spheres, lets it settle for `settle_steps`,
-/// then times `steps` steps.
+/// The benchmark bed with each sphere replaced by a clump of the library
+/// shape `shape` (`crate::clump::library_names`), at a random orientation
+/// and scaled to fit the sphere's bounding sphere: the same sites, so the
+/// same bed, with several component spheres per particle. The time step is
+/// the bed's rule applied to the smallest component.
+pub fn clump_bed_setup(particles: u32, seed: u64, shape: &str) -> Result<WorldSetup, ScoopError> {
+    let template = crate::clump::library(shape).ok_or_else(|| {
+        ScoopError::Invalid(format!(
+            "--clump {shape}: unknown shape; the library has {}",
+            crate::clump::library_names().join(", ")
+        ))
+    })?;
+    let body = crate::clump::ClumpBody::from_template(&template, 128)
+        .map_err(|e| ScoopError::Invalid(e.to_string()))?;
+    let bound = body
+        .component_offsets_body_m
+        .iter()
+        .zip(&body.component_radii_m)
+        .map(|(c, r)| c.length() + r)
+        .fold(0.0, f64::max);
+    let spheres = bed_setup(particles, seed);
+    let mut setup = bed_setup(particles, seed);
+    setup.particles.clear();
+    let mut rng = SplitMix64::new(seed ^ 0x5eed);
+    for p in &spheres.particles {
+        let scale = p.radius / bound;
+        let (u1, u2, u3) = (rng.next_f64(), rng.next_f64(), rng.next_f64());
+        let tau = std::f64::consts::TAU;
+        let q = glam::DQuat::from_xyzw(
+            (1.0 - u1).sqrt() * (tau * u2).sin(),
+            (1.0 - u1).sqrt() * (tau * u2).cos(),
+            u1.sqrt() * (tau * u3).sin(),
+            u1.sqrt() * (tau * u3).cos(),
+        )
+        .normalize();
+        let first = setup.particles.len() as u32;
+        for (o, r) in body
+            .component_offsets_body_m
+            .iter()
+            .zip(&body.component_radii_m)
+        {
+            setup.particles.push(Particle {
+                position: p.position + q * (*o * scale),
+                velocity: DVec3::ZERO,
+                angular_velocity: DVec3::ZERO,
+                radius: r * scale,
+                material: 0,
+            });
+        }
+        let mp = body
+            .mass_properties
+            .scaled(scale)
+            .map_err(|e| ScoopError::Invalid(e.to_string()))?;
+        setup.clumps.push(crate::engine::ClumpSetup {
+            first,
+            offsets_body: body
+                .component_offsets_body_m
+                .iter()
+                .map(|o| *o * scale)
+                .collect(),
+            mass: mp
+                .mass_kg(ORE.density)
+                .map_err(|e| ScoopError::Invalid(e.to_string()))?,
+            principal_moments: mp
+                .principal_moments_kg_m2(ORE.density)
+                .map_err(|e| ScoopError::Invalid(e.to_string()))?,
+            state: crate::clump::RigidState {
+                orientation: q,
+                ..crate::clump::RigidState::at_rest(p.position)
+            },
+        });
+    }
+    let r_min = setup
+        .particles
+        .iter()
+        .map(|p| p.radius)
+        .fold(f64::INFINITY, f64::min);
+    setup.dt = RAYLEIGH_FRACTION * rayleigh_time(r_min, &ORE);
+    setup.skin = 0.4 * setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+    Ok(setup)
+}
+
+/// Builds the bed of `particles` spheres (or clumps of the library shape
+/// `clump`), lets it settle for `settle_steps`, then times `steps` steps.
 pub fn run_bench(
     ctx: &GpuContext,
     particles: u32,
     settle_steps: u64,
     steps: u64,
+    clump: Option<&str>,
 ) -> Result<BenchResult, ScoopError> {
     if particles == 0 {
         return Err(ScoopError::Invalid(
@@ -331,7 +422,12 @@ pub fn run_bench(
             "the benchmark needs at least one timed step".into(),
         ));
     }
-    let setup = bed_setup(particles, 1);
+    let setup = match clump {
+        Some(shape) => clump_bed_setup(particles, 1, shape)?,
+        None => bed_setup(particles, 1),
+    };
+    let clumps = setup.clumps.len() as u32;
+    let spheres = setup.particles.len() as u32;
     if setup.meshes[0].triangles.is_empty() {
         return Err(ScoopError::Invalid(format!(
             "{particles} particles: the box of the bed could not be built"
@@ -385,9 +481,11 @@ pub fn run_bench(
         "bench: {particles} particles, largest speed {settle_max_speed_m_s:.3e} m/s after settling, \
          {max_speed_m_s:.3e} m/s at the end"
     );
-    let n = f64::from(particles);
+    let n = f64::from(spheres);
     Ok(BenchResult {
-        particles,
+        particles: spheres,
+        clumps,
+        clump_steps_per_s: f64::from(clumps) * steps as f64 / wall_s.max(1e-12),
         steps,
         settle_steps,
         dt_s: dt,
@@ -459,6 +557,8 @@ mod tests {
             settle_max_speed_m_s: 0.01,
             max_speed_m_s: 0.001,
             particle_steps_per_s: 100.0,
+            clumps: 0,
+            clump_steps_per_s: 0.0,
             contacts_per_particle: 4.0,
             bytes_per_particle: 1000.0,
             gpu_bytes: 10_000,
@@ -471,7 +571,7 @@ mod tests {
         };
         assert_eq!(
             r.to_string(),
-            "particles=10 steps=5 wall_s=0.500 particle_steps_per_s=100 contacts_per_particle=4.00 \
+            "particles=10 clumps=0 steps=5 wall_s=0.500 particle_steps_per_s=100 clump_steps_per_s=0 contacts_per_particle=4.00 \
              bytes_per_particle=1000 adapter=llvmpipe_(LLVM_15.0.6,_256_bits) backend=Vulkan rebuilds=2"
         );
     }

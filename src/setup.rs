@@ -2,13 +2,13 @@
 //! walls with their motion, the time step (checked) and the run's length.
 
 use crate::engine::{
-    Fixed, Linear, MeshWall, Particle, PlaneWall, RigidPose, RollingModel, WorldSetup,
+    ClumpSetup, Fixed, Linear, MeshWall, Particle, PlaneWall, RigidPose, RollingModel, WorldSetup,
 };
 use crate::error::ScoopError;
 use crate::physics::material::pair_table;
 use crate::physics::timestep::{StepCheck, check_time_step};
 use crate::physics::{Interaction, Material};
-use crate::scene::{LoadedScene, MotionSpec, ParticleGroupSpec};
+use crate::scene::{LoadedScene, MotionSpec};
 use glam::DVec3;
 
 /// A scene made ready to run.
@@ -88,8 +88,46 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
             rolling_friction: i.rolling_friction,
         })
     });
-    let particles: Vec<Particle> = loaded
-        .generate_particles()?
+    // Particles are numbered in the order they enter: a stable sort by
+    // release time keeps the scene's order for all that are there from the
+    // start, and lets the engine hold the ones still to come at the end. A
+    // clump's components share a release time, so they stay together.
+    let generated = loaded.generate()?;
+    let mut order: Vec<usize> = (0..generated.particles.len()).collect();
+    order.sort_by(|&a, &b| {
+        generated.particles[a]
+            .release_s
+            .total_cmp(&generated.particles[b].release_s)
+    });
+    let mut new_index = vec![0usize; order.len()];
+    for (k, &i) in order.iter().enumerate() {
+        new_index[i] = k;
+    }
+    let sorted: Vec<&crate::scene::ParticleInit> =
+        order.iter().map(|&i| &generated.particles[i]).collect();
+    let release_s: Vec<f64> = if sorted.iter().any(|p| p.release_s > 0.0) {
+        sorted.iter().map(|p| p.release_s).collect()
+    } else {
+        Vec::new()
+    };
+    let mut clumps: Vec<ClumpSetup> = generated
+        .clumps
+        .iter()
+        .map(|c| ClumpSetup {
+            first: new_index[c.first] as u32,
+            offsets_body: c.offsets_body_m.iter().map(|&o| v(o)).collect(),
+            mass: c.mass_kg,
+            principal_moments: v(c.principal_moments_kg_m2),
+            state: crate::clump::RigidState {
+                position: v(c.position),
+                velocity: v(c.velocity),
+                orientation: glam::DQuat::from_array(c.orientation_xyzw),
+                angular_velocity_body: DVec3::ZERO,
+            },
+        })
+        .collect();
+    clumps.sort_by_key(|c| c.first);
+    let particles: Vec<Particle> = sorted
         .iter()
         .map(|p| Particle {
             position: v(p.position),
@@ -143,8 +181,7 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         .ok_or_else(|| ScoopError::Invalid("the scene has no particles".into()))?;
     let mut smallest: Vec<(usize, f64)> = Vec::new();
     for g in &s.particles {
-        let (ParticleGroupSpec::List { material: m, .. }
-        | ParticleGroupSpec::Lattice { material: m, .. }) = g;
+        let m = g.material();
         if let Some(mi) = s.material_index(m) {
             let r = particles
                 .iter()
@@ -173,6 +210,8 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         materials,
         pairs,
         particles,
+        release_s,
+        clumps,
         planes,
         meshes,
         gravity: v(s.gravity_m_s2),

@@ -52,8 +52,8 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops),
-        (3, 10),
-        "bed, pile, paper pile; five scoops twice"
+        (6, 10),
+        "bed, pile, gate, pour, pour_clumps, paper pile; five scoops twice"
     );
 }
 
@@ -120,6 +120,8 @@ fn a_scene_too_large_for_the_adapter_is_refused() {
         materials,
         pairs,
         particles: bed.particles,
+        release_s: Vec::new(),
+        clumps: Vec::new(),
         planes: vec![],
         meshes: vec![],
         gravity: bed.gravity,

@@ -15,6 +15,8 @@ const ERR_RUNAWAY: u32 = 3u;
 // High bit of a neighbour-list entry: "this pair was in contact on the last step".
 const IN_CONTACT: u32 = 0x80000000u;
 const INDEX_MASK: u32 = 0x7fffffffu;
+// ident.z of a particle that is a free sphere, not a clump's component.
+const NO_CLUMP: u32 = 0xffffffffu;
 
 struct SimParams {
     n_particles: u32,
@@ -36,6 +38,8 @@ struct SimParams {
     domain_min: vec4<f32>,
     // domain max xyz, speed above which a particle is a runaway
     domain_max: vec4<f32>,
+    // number of clumps; yzw unused
+    clumps: vec4<u32>,
 }
 
 // Derived contact parameters of one material pair (see src/physics/material.rs).

@@ -89,6 +89,9 @@ enum Command {
         /// also write the results to this JSON file
         #[arg(long)]
         out: Option<PathBuf>,
+        /// make every particle a clump of this library shape (pair, triangle, tetra, elongated, sphere)
+        #[arg(long)]
+        clump: Option<String>,
     },
     /// Write the benchmark bed as LIGGGHTS input (DIR/bed.data, DIR/params.in) for benches/liggghts/in.bed
     BenchExport {
@@ -152,6 +155,12 @@ enum Command {
         /// most evaluations per line search
         #[arg(long, default_value_t = 8)]
         max_evals: usize,
+        /// with --speed: most rounds of coordinate descent (a depth line search, then a speed one)
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+        /// with --speed: stop when the speed bracket is this narrow, m/s
+        #[arg(long, default_value_t = 0.01)]
+        speed_tol: f64,
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
@@ -214,7 +223,15 @@ fn main() {
             settle,
             adapter,
             out,
-        } => bench(&particles, steps, settle, adapter, out.as_deref()),
+            clump,
+        } => bench(
+            &particles,
+            steps,
+            settle,
+            adapter,
+            out.as_deref(),
+            clump.as_deref(),
+        ),
         Command::BenchExport { particles, out } => bench_export(particles, &out),
         Command::Adapters => adapters(),
         Command::Sweep {
@@ -238,6 +255,8 @@ fn main() {
             min_fill,
             speed,
             max_evals,
+            rounds,
+            speed_tol,
             adapter,
         } => optimise_command(
             &scene,
@@ -245,7 +264,7 @@ fn main() {
             &l_mm,
             l_tol_mm,
             min_fill,
-            speed.as_deref(),
+            (speed.as_deref(), speed_tol, rounds),
             max_evals,
             adapter,
         ),
@@ -416,6 +435,21 @@ fn check(path: &Path) -> Result<()> {
             .fold(f64::INFINITY, f64::min),
         setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max)
     );
+    if !setup.clumps.is_empty() {
+        println!(
+            "clumps {} (their components are the particles above)",
+            setup.clumps.len()
+        );
+    }
+    if let Some(last) = setup.release_s.last() {
+        let later = setup.release_s.iter().filter(|&&t| t > 0.0).count();
+        let mut waves: Vec<f64> = setup.release_s.clone();
+        waves.dedup();
+        println!(
+            "poured: {later} of them enter after t = 0, in {} waves, the last at {last:.3} s",
+            waves.len()
+        );
+    }
     let rayleigh = s.rayleigh_time_s().unwrap_or(f64::NAN);
     println!(
         "dt {:.3e} s ({:.3} of the Rayleigh time {:.3e} s), {} steps = {} s, output every {} steps ({} intervals)",
@@ -923,6 +957,7 @@ fn bench(
     settle: u64,
     adapter: Option<AdapterChoice>,
     out: Option<&Path>,
+    clump: Option<&str>,
 ) -> Result<()> {
     if particles.is_empty() {
         bail!("--particles needs at least one count, e.g. --particles 10000,50000");
@@ -936,7 +971,7 @@ fn bench(
     let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     let mut results = Vec::new();
     for &n in particles {
-        let r = run_bench(&ctx, n, settle, steps)
+        let r = run_bench(&ctx, n, settle, steps, clump)
             .with_context(|| format!("benchmark of {n} particles"))?;
         println!("{r}");
         if let Some(line) = r.profile_line() {
@@ -1288,10 +1323,16 @@ fn optimise_command(
     l_mm: &[f64],
     l_tol_mm: f64,
     min_fill: Option<f64>,
-    speed: Option<&[f64]>,
+    (speed, speed_tol, rounds): (Option<&[f64]>, f64, usize),
     max_evals: usize,
     adapter: Option<AdapterChoice>,
 ) -> Result<()> {
+    if speed_tol.is_nan() || speed_tol <= 0.0 {
+        anyhow::bail!("--speed-tol {speed_tol}: give a positive speed tolerance in m/s");
+    }
+    if rounds == 0 {
+        anyhow::bail!("--rounds 0: give at least one round");
+    }
     let loaded = scoop::scooping::load_scoop_scene(scene)?;
     if l_mm.len() != 2 {
         anyhow::bail!("--l-mm takes two values, LOW,HIGH (got {l_mm:?})");
@@ -1329,8 +1370,9 @@ fn optimise_command(
         l_range: (lo, hi),
         l_tol: l_tol_mm / 1000.0,
         speed_range,
-        speed_tol: 0.01,
+        speed_tol,
         max_evals,
+        rounds,
     };
     // refuse a scene of another method before opening the GPU
     scoop::optimise::variant(&loaded, lo, None)?;

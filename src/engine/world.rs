@@ -56,12 +56,33 @@ pub struct MeshWall {
     pub motion: Box<dyn MeshMotion>,
 }
 
+/// A rigid clump of component spheres (see `crate::clump`): its components
+/// are the setup's particles `first .. first + offsets_body.len()`, whose
+/// radii and materials they keep; their positions and velocities follow
+/// from the clump's pose.
+#[derive(Clone, Debug)]
+pub struct ClumpSetup {
+    pub first: u32,
+    /// component centres in the body (principal, centred) frame, m
+    pub offsets_body: Vec<DVec3>,
+    pub mass: f64,
+    /// principal moments of inertia, kg m²
+    pub principal_moments: DVec3,
+    pub state: crate::clump::RigidState,
+}
+
 /// Everything the engine needs; built from a scene by `crate::setup`.
 pub struct WorldSetup {
     pub materials: Vec<crate::physics::Material>,
     /// n x n, row-major
     pub pairs: Vec<ContactParams>,
     pub particles: Vec<Particle>,
+    /// When each particle enters, s (non-decreasing); empty: all at t = 0.
+    /// Particles still to come do not exist for the kernels: they wait at
+    /// the end of the particle arrays, past `SimParams::n_particles`.
+    pub release_s: Vec<f64>,
+    /// Rigid clumps made of some of the particles (empty: all are spheres).
+    pub clumps: Vec<ClumpSetup>,
     pub planes: Vec<PlaneWall>,
     pub meshes: Vec<MeshWall>,
     pub gravity: DVec3,
@@ -160,7 +181,11 @@ pub struct World {
     staging: wgpu::Buffer,
     meshes: Vec<MeshWall>,
     planes: Vec<PlaneWall>,
+    /// particles the buffers hold, released or not
     n_particles: u32,
+    /// (step, particles there from that step on), increasing in both
+    releases: Vec<(u64, u32)>,
+    n_clumps: u32,
     dt: f64,
     step: u64,
     stats: Stats,
@@ -210,6 +235,13 @@ impl World {
             }
         }
         let n = n as u32;
+        let releases = release_schedule(&setup.release_s, n, setup.dt)?;
+        let active = releases
+            .iter()
+            .take_while(|(step, _)| *step == 0)
+            .map(|(_, count)| *count)
+            .last()
+            .unwrap_or(0);
 
         // Grid: cells at least one interaction range wide; coarsened if the
         // domain would need far more cells than particles.
@@ -230,7 +262,7 @@ impl World {
         };
         let k = setup.max_neighbours;
         let params = SimParams {
-            n_particles: n,
+            n_particles: active,
             n_cells,
             n_planes: setup.planes.len() as u32,
             n_meshes: setup.meshes.len() as u32,
@@ -248,9 +280,12 @@ impl World {
             gravity_dt: f4(setup.gravity, setup.dt as f32),
             domain_min: f4(setup.domain_min, setup.skin as f32),
             domain_max: f4(setup.domain_max, setup.runaway_speed as f32),
+            clumps: [setup.clumps.len() as u32, 0, 0, 0],
         };
 
         // Particle state, in the given order (the first step sorts it).
+        // ident: original id, material, clump (NO_CLUMP for a sphere), and a
+        // component's share of its clump's mass (f32 bits) for the readback.
         let mut pos = Vec::with_capacity(n as usize);
         let mut vel = Vec::with_capacity(n as usize);
         let mut omega = Vec::with_capacity(n as usize);
@@ -262,8 +297,16 @@ impl World {
             pos.push(f4(p.position, p.radius as f32));
             vel.push(f4(p.velocity, (1.0 / mass) as f32));
             omega.push(f4(p.angular_velocity, (1.0 / inertia) as f32));
-            ident.push([i as u32, p.material, i as u32, 0]);
+            ident.push([i as u32, p.material, NO_CLUMP, 0]);
         }
+        let clumps = ClumpTables::new(
+            &setup.clumps,
+            &setup.particles,
+            &mut pos,
+            &mut vel,
+            &mut omega,
+            &mut ident,
+        )?;
         let pairs: Vec<PairParams> = setup.pairs.iter().map(|p| p.to_gpu()).collect();
         let planes: Vec<Plane> = setup
             .planes
@@ -402,6 +445,24 @@ impl World {
         buffers.insert("vel", storage_init(&device, "scoop.vel", &vel, none));
         buffers.insert("omega", storage_init(&device, "scoop.omega", &omega, none));
         buffers.insert("ident", storage_init(&device, "scoop.ident", &ident, none));
+        for (name, data) in [
+            (
+                "clump_info",
+                bytemuck::cast_slice::<[u32; 4], u8>(&clumps.info),
+            ),
+            ("clump_mass", bytemuck::cast_slice(&clumps.mass)),
+            ("body_offset", bytemuck::cast_slice(&clumps.body_offset)),
+            ("clump_pos", bytemuck::cast_slice(&clumps.position)),
+            ("clump_vel", bytemuck::cast_slice(&clumps.velocity)),
+            ("clump_quat", bytemuck::cast_slice(&clumps.orientation)),
+            (
+                "clump_momentum",
+                bytemuck::cast_slice(&clumps.momentum_body),
+            ),
+            ("slot_of", bytemuck::cast_slice(&clumps.slot_of)),
+        ] {
+            buffers.insert(name, storage_init(&device, name, data, none));
+        }
         for (name, bytes) in &sizes {
             buffers.insert(name, storage_zeroed(&device, name, *bytes));
         }
@@ -444,6 +505,12 @@ impl World {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        if active < n {
+            log::info!(
+                "world: {active} particles at the start, {} more to be released",
+                n - active
+            );
+        }
         log::info!(
             "world: {n} particles, {} planes, {} meshes ({n_tri} triangles), grid {}x{}x{} cells of {:.2} mm, \
              dt {:.3e} s, {:.1} MiB on {}",
@@ -470,6 +537,8 @@ impl World {
             meshes: setup.meshes,
             planes: setup.planes,
             n_particles: n,
+            releases,
+            n_clumps: clumps.count,
             dt: setup.dt,
             step: 0,
             stats: Stats::default(),
@@ -487,8 +556,61 @@ impl World {
     pub fn steps_done(&self) -> u64 {
         self.step
     }
+    /// Particles the world holds, released or still to come.
     pub fn n_particles(&self) -> u32 {
         self.n_particles
+    }
+    /// Clumps in the world.
+    pub fn n_clumps(&self) -> u32 {
+        self.n_clumps
+    }
+
+    /// The clumps' state (centre of mass, velocity, orientation, body-frame
+    /// angular velocity), in setup order.
+    pub fn read_clumps(&self) -> Result<Vec<crate::clump::RigidState>, ScoopError> {
+        let nc = self.n_clumps as usize;
+        if nc == 0 {
+            return Ok(Vec::new());
+        }
+        let read = |name: &str| -> Result<Vec<[f32; 4]>, ScoopError> {
+            read_back(&self.device, &self.queue, &self.buffers[name], nc)
+        };
+        let (x, v, q, pi) = (
+            read("clump_pos")?,
+            read("clump_vel")?,
+            read("clump_quat")?,
+            read("clump_momentum")?,
+        );
+        let inertia = read("clump_mass")?;
+        let v3 = |a: [f32; 4]| DVec3::new(a[0].into(), a[1].into(), a[2].into());
+        Ok((0..nc)
+            .map(|c| crate::clump::RigidState {
+                position: v3(x[c]),
+                velocity: v3(v[c]),
+                orientation: glam::DQuat::from_xyzw(
+                    q[c][0].into(),
+                    q[c][1].into(),
+                    q[c][2].into(),
+                    q[c][3].into(),
+                ),
+                angular_velocity_body: v3(pi[c]) / v3(inertia[c]),
+            })
+            .collect())
+    }
+
+    /// Particles released so far (all but those of a pour still to come).
+    pub fn n_released(&self) -> u32 {
+        self.params.n_particles
+    }
+    /// Whether every particle has entered.
+    pub fn all_released(&self) -> bool {
+        self.params.n_particles == self.n_particles
+    }
+    /// Time the last particles enter, s (0 when all are there from the start).
+    pub fn last_release_s(&self) -> f64 {
+        self.releases
+            .last()
+            .map_or(0.0, |(step, _)| *step as f64 * self.dt)
     }
     pub fn stats(&self) -> Stats {
         self.stats
@@ -537,11 +659,52 @@ impl World {
         };
         let mut left = steps;
         while left > 0 {
-            let batch = left.min(u64::from(MAX_BATCH)) as u32;
+            self.release_due();
+            // A batch ends where the next particles enter.
+            let until_release = self
+                .releases
+                .iter()
+                .find(|(step, count)| *step > self.step && *count > self.params.n_particles)
+                .map_or(u64::MAX, |(step, _)| step - self.step);
+            let batch = left.min(u64::from(MAX_BATCH)).min(until_release) as u32;
             self.run_batch(batch, &mut out)?;
             left -= u64::from(batch);
         }
         Ok(out)
+    }
+
+    /// Bring in the particles whose release step has come: they already wait
+    /// in the slots past the released ones (a rebuild only sorts released
+    /// particles), so raising the count and forcing a list rebuild is all.
+    fn release_due(&mut self) {
+        let due = self
+            .releases
+            .iter()
+            .take_while(|(step, _)| *step <= self.step)
+            .map(|(_, count)| *count)
+            .last()
+            .unwrap_or(0);
+        if due > self.params.n_particles {
+            log::debug!(
+                "step {}: {} particles enter ({} in all)",
+                self.step,
+                due - self.params.n_particles,
+                due
+            );
+            self.set_released(due);
+        }
+    }
+
+    /// Set the number of released particles and rebuild the lists on the next step.
+    fn set_released(&mut self, count: u32) {
+        self.params.n_particles = count;
+        self.queue
+            .write_buffer(&self.buffers["params"], 0, bytemuck::bytes_of(&self.params));
+        self.queue.write_buffer(
+            &self.buffers["control"],
+            std::mem::offset_of!(Control, force_rebuild) as u64,
+            bytemuck::bytes_of(&1u32),
+        );
     }
 
     fn run_batch(&mut self, batch: u32, out: &mut Advance) -> Result<(), ScoopError> {
@@ -727,6 +890,9 @@ impl World {
         }
         self.dispatch(pass, "contact_forces", p_groups);
         self.dispatch(pass, "integrate", p_groups);
+        if self.n_clumps > 0 {
+            self.dispatch(pass, "clump_step", self.n_clumps.div_ceil(WG));
+        }
         self.dispatch(pass, "step_end", 1);
     }
 
@@ -802,8 +968,9 @@ impl World {
     }
 
     /// The particles' state, in their original order.
+    /// Particles still to be released are not there, and not returned.
     pub fn read_particles(&self) -> Result<Vec<ParticleState>, ScoopError> {
-        let n = self.n_particles as usize;
+        let n = self.params.n_particles as usize;
         let pos: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["pos"], n)?;
         let vel: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["vel"], n)?;
         let omega: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["omega"], n)?;
@@ -817,7 +984,7 @@ impl World {
             &self.device,
             &self.queue,
             &self.buffers["ident"],
-            self.n_particles as usize,
+            self.params.n_particles as usize,
         )?;
         Ok(ident.iter().map(|m| m[0]).collect())
     }
@@ -825,7 +992,7 @@ impl World {
     /// Particle-particle contacts (pairs, counted once) and particle-wall
     /// contacts touching at the last step.
     pub fn contact_counts(&self) -> Result<(u64, u64), ScoopError> {
-        let n = self.n_particles as usize;
+        let n = self.params.n_particles as usize;
         let k = self.params.max_neighbours as usize;
         let list: Vec<u32> = read_back(
             &self.device,
@@ -860,7 +1027,7 @@ impl World {
     /// the last step) as (id, id) with id < id, sorted; for the all-pairs
     /// comparison tests.
     pub fn neighbour_pairs(&self, touching_only: bool) -> Result<Vec<(u32, u32)>, ScoopError> {
-        let n = self.n_particles as usize;
+        let n = self.params.n_particles as usize;
         let k = self.params.max_neighbours as usize;
         let list: Vec<u32> = read_back(
             &self.device,
@@ -899,6 +1066,14 @@ impl World {
 /// else is rebuilt or rewritten before it is read.
 pub const STATE_BUFFERS: &[&str] = &[
     "control",
+    "clump_info",
+    "clump_mass",
+    "body_offset",
+    "clump_pos",
+    "clump_vel",
+    "clump_quat",
+    "clump_momentum",
+    "slot_of",
     "pos",
     "vel",
     "omega",
@@ -944,7 +1119,15 @@ impl World {
     /// setup (same particles, walls, grid and time step), else the state is
     /// refused with what differs.
     pub fn restore_state(&mut self, state: &EngineState) -> Result<(), ScoopError> {
-        if state.params != self.params || state.dt.to_bits() != self.dt.to_bits() {
+        // The released count is part of the state (a pour may be under way).
+        let same_world = SimParams {
+            n_particles: self.params.n_particles,
+            ..state.params
+        } == self.params;
+        if !same_world
+            || state.params.n_particles > self.n_particles
+            || state.dt.to_bits() != self.dt.to_bits()
+        {
             return Err(ScoopError::Invalid(format!(
                 "the saved state does not fit this world (saved: {} particles, {} meshes, {} triangles, grid {:?}, \
                  dt {:.4e} s; this world: {} particles, {} meshes, {} triangles, grid {:?}, dt {:.4e} s)",
@@ -961,6 +1144,9 @@ impl World {
             )));
         }
         self.upload_saved(state, STATE_BUFFERS)?;
+        self.params.n_particles = state.params.n_particles;
+        self.queue
+            .write_buffer(&self.buffers["params"], 0, bytemuck::bytes_of(&self.params));
         self.queue.submit([]);
         self.step = state.step;
         Ok(())
@@ -998,6 +1184,14 @@ impl World {
 /// when the new world's planes are the same and its meshes extend the old
 /// ones: triangle indices of the old meshes do not change).
 const PARTICLE_BUFFERS: &[&str] = &[
+    "clump_info",
+    "clump_mass",
+    "body_offset",
+    "clump_pos",
+    "clump_vel",
+    "clump_quat",
+    "clump_momentum",
+    "slot_of",
     "pos",
     "vel",
     "omega",
@@ -1022,11 +1216,13 @@ impl World {
                 "the saved particles do not fit this world: {what} {saved} saved, {here} here"
             ))
         };
-        if a.n_particles != b.n_particles {
+        // The buffers' sizes (checked on upload) say the particle capacity;
+        // the state says how many of them were released.
+        if a.n_particles > self.n_particles {
             return Err(differs(
                 "particles",
                 a.n_particles.into(),
-                b.n_particles.into(),
+                self.n_particles.into(),
             ));
         }
         if a.n_planes != b.n_planes {
@@ -1062,10 +1258,139 @@ impl World {
         };
         self.queue
             .write_buffer(&self.buffers["control"], 0, bytemuck::bytes_of(&control));
+        self.params.n_particles = a.n_particles;
+        self.queue
+            .write_buffer(&self.buffers["params"], 0, bytemuck::bytes_of(&self.params));
         self.queue.submit([]);
         self.step = state.step;
         Ok(())
     }
+}
+
+/// `ident.z` of a free sphere (`NO_CLUMP` in `shaders/shared/types.wgsl`).
+pub const NO_CLUMP: u32 = u32::MAX;
+
+/// The clumps' GPU tables, and their components' initial state written
+/// into the particle arrays.
+struct ClumpTables {
+    count: u32,
+    info: Vec<[u32; 4]>,
+    mass: Vec<[f32; 4]>,
+    body_offset: Vec<[f32; 4]>,
+    position: Vec<[f32; 4]>,
+    velocity: Vec<[f32; 4]>,
+    orientation: Vec<[f32; 4]>,
+    /// angular momentum in the body frame (what the kernel keeps)
+    momentum_body: Vec<[f32; 4]>,
+    slot_of: Vec<u32>,
+}
+
+impl ClumpTables {
+    fn new(
+        clumps: &[ClumpSetup],
+        particles: &[Particle],
+        pos: &mut [[f32; 4]],
+        vel: &mut [[f32; 4]],
+        omega: &mut [[f32; 4]],
+        ident: &mut [[u32; 4]],
+    ) -> Result<Self, ScoopError> {
+        let n = particles.len();
+        // the GPU tables need one element even without clumps
+        let mut t = Self {
+            count: clumps.len() as u32,
+            info: vec![[0; 4]; clumps.len().max(1)],
+            mass: vec![[1.0; 4]; clumps.len().max(1)],
+            body_offset: vec![[0.0; 4]; n],
+            position: vec![[0.0; 4]; clumps.len().max(1)],
+            velocity: vec![[0.0; 4]; clumps.len().max(1)],
+            orientation: vec![[0.0, 0.0, 0.0, 1.0]; clumps.len().max(1)],
+            momentum_body: vec![[0.0; 4]; clumps.len().max(1)],
+            slot_of: (0..n as u32).collect(),
+        };
+        let mut next_free = 0usize;
+        for (c, clump) in clumps.iter().enumerate() {
+            let first = clump.first as usize;
+            let count = clump.offsets_body.len();
+            let bad = |why: String| ScoopError::Invalid(format!("clump {c}: {why}"));
+            if count == 0 || first < next_free || first + count > n {
+                return Err(bad(format!(
+                    "components {first}..{} must be particles of the setup ({n}), after those of the clump before, and at least one",
+                    first + count
+                )));
+            }
+            next_free = first + count;
+            let i = clump.principal_moments;
+            if !(clump.mass.is_finite()
+                && clump.mass > 0.0
+                && i.is_finite()
+                && i.min_element() > 0.0)
+            {
+                return Err(bad(format!(
+                    "mass {} kg and principal moments {i} kg m2 must be finite and > 0",
+                    clump.mass
+                )));
+            }
+            let s = &clump.state;
+            let q = s.orientation.normalize();
+            let w_world = q * s.angular_velocity_body;
+            t.info[c] = [first as u32, count as u32, 0, 0];
+            t.mass[c] = [i.x as f32, i.y as f32, i.z as f32, clump.mass as f32];
+            t.position[c] = f4(s.position, 0.0);
+            t.velocity[c] = f4(s.velocity, 0.0);
+            t.orientation[c] = [q.x as f32, q.y as f32, q.z as f32, q.w as f32];
+            t.momentum_body[c] = f4(i * s.angular_velocity_body, 0.0);
+            // mass shares by component volume (overlaps shared out pro rata)
+            let volume: f64 = particles[first..first + count]
+                .iter()
+                .map(|p| p.radius.powi(3))
+                .sum();
+            for (k, offset) in clump.offsets_body.iter().enumerate() {
+                let p = &particles[first + k];
+                let arm = q * *offset;
+                let share = p.radius.powi(3) / volume;
+                let m = clump.mass * share;
+                t.body_offset[first + k] = f4(*offset, 0.0);
+                pos[first + k] = f4(s.position + arm, p.radius as f32);
+                vel[first + k] = f4(s.velocity + w_world.cross(arm), (1.0 / clump.mass) as f32);
+                omega[first + k] = f4(w_world, (1.0 / (0.4 * m * p.radius * p.radius)) as f32);
+                ident[first + k][2] = c as u32;
+                ident[first + k][3] = (share as f32).to_bits();
+            }
+        }
+        Ok(t)
+    }
+}
+
+/// The release schedule: (step, particles there from that step on), one
+/// entry per distinct release step. A particle enters at the first step at
+/// or after its release time.
+fn release_schedule(release_s: &[f64], n: u32, dt: f64) -> Result<Vec<(u64, u32)>, ScoopError> {
+    if release_s.is_empty() {
+        return Ok(vec![(0, n)]);
+    }
+    if release_s.len() != n as usize {
+        return Err(ScoopError::Invalid(format!(
+            "{} release times for {n} particles",
+            release_s.len()
+        )));
+    }
+    let mut out: Vec<(u64, u32)> = Vec::new();
+    let mut last = 0.0f64;
+    for (i, &t) in release_s.iter().enumerate() {
+        if !(t.is_finite() && t >= last) {
+            return Err(ScoopError::Invalid(format!(
+                "particle {i}: release time {t} s; release times must be finite, >= 0 and in the particles' order"
+            )));
+        }
+        last = t;
+        // A whisker of tolerance so that t = k dt lands on step k.
+        let step = (t / dt - 1e-9).ceil().max(0.0) as u64;
+        match out.last_mut() {
+            Some((s, count)) if *s == step => *count = i as u32 + 1,
+            _ => out.push((step, i as u32 + 1)),
+        }
+    }
+    Ok(out)
 }
 
 /// Particles from the raw `pos`, `vel`, `omega` and `ident` buffers (memory
@@ -1097,7 +1422,12 @@ fn decode_particles(
             velocity: v3(vel[k]),
             angular_velocity: v3(omega[k]),
             radius: f64::from(pos[k][3]),
-            mass: 1.0 / f64::from(vel[k][3]),
+            // a clump's component carries its share of the clump's mass
+            mass: if ident[k][2] == NO_CLUMP {
+                1.0 / f64::from(vel[k][3])
+            } else {
+                f64::from(f32::from_bits(ident[k][3])) / f64::from(vel[k][3])
+            },
             material: ident[k][1],
         });
     }
@@ -1111,7 +1441,8 @@ fn decode_particles(
 
 /// Magic and version of the state file format.
 const STATE_MAGIC: &[u8; 8] = b"SCOOPST\0";
-pub const STATE_FORMAT: u32 = 1;
+/// 2: clumps (their state buffers, and `ident.z` is the clump, no longer the id).
+pub const STATE_FORMAT: u32 = 2;
 
 impl EngineState {
     /// The saved particles, in their original order.
@@ -1147,6 +1478,77 @@ impl EngineState {
 
     /// Serialise with a JSON header (`extra` carries the caller's metadata,
     /// e.g. the scene) followed by the raw buffers.
+    /// The clumps of the saved state, as a setup for a world that carries
+    /// them on (`World::restore_particles`): tables and pose as saved.
+    pub fn clumps(&self) -> Result<Vec<ClumpSetup>, ScoopError> {
+        let nc = self.params.clumps[0] as usize;
+        let buffer = |name: &str, len: usize| -> Result<Vec<[f32; 4]>, ScoopError> {
+            let (_, bytes) = self
+                .buffers
+                .iter()
+                .find(|(n, _)| n == name)
+                .ok_or_else(|| {
+                    ScoopError::Invalid(format!("the saved state lacks buffer '{name}'"))
+                })?;
+            if bytes.len() < 16 * len {
+                return Err(ScoopError::Invalid(format!(
+                    "the saved `{name}` buffer is too short"
+                )));
+            }
+            Ok(bytemuck::pod_collect_to_vec(&bytes[..16 * len]))
+        };
+        if nc == 0 {
+            return Ok(Vec::new());
+        }
+        let info = buffer("clump_info", nc)?;
+        let mass = buffer("clump_mass", nc)?;
+        let (x, v, q, w) = (
+            buffer("clump_pos", nc)?,
+            buffer("clump_vel", nc)?,
+            buffer("clump_quat", nc)?,
+            buffer("clump_momentum", nc)?,
+        );
+        let w: Vec<DVec3> = (0..nc)
+            .map(|c| {
+                DVec3::new(w[c][0].into(), w[c][1].into(), w[c][2].into())
+                    / DVec3::new(mass[c][0].into(), mass[c][1].into(), mass[c][2].into())
+            })
+            .collect();
+        let offsets = buffer("body_offset", 0)?;
+        let offsets: Vec<[f32; 4]> = self
+            .buffers
+            .iter()
+            .find(|(n, _)| n == "body_offset")
+            .map(|(_, b)| bytemuck::pod_collect_to_vec(&b[..b.len() / 16 * 16]))
+            .unwrap_or(offsets);
+        let d = |a: [f32; 4]| DVec3::new(a[0].into(), a[1].into(), a[2].into());
+        (0..nc)
+            .map(|c| {
+                let (first, count) = (info[c][0].to_bits() as usize, info[c][1].to_bits() as usize);
+                let members = offsets.get(first..first + count).ok_or_else(|| {
+                    ScoopError::Invalid(format!("saved clump {c}: components out of range"))
+                })?;
+                Ok(ClumpSetup {
+                    first: first as u32,
+                    offsets_body: members.iter().map(|o| d(*o)).collect(),
+                    mass: mass[c][3].into(),
+                    principal_moments: d(mass[c]),
+                    state: crate::clump::RigidState {
+                        position: d(x[c]),
+                        velocity: d(v[c]),
+                        orientation: glam::DQuat::from_xyzw(
+                            q[c][0].into(),
+                            q[c][1].into(),
+                            q[c][2].into(),
+                            q[c][3].into(),
+                        ),
+                        angular_velocity_body: w[c],
+                    },
+                })
+            })
+            .collect()
+    }
+
     pub fn to_bytes(&self, extra: &serde_json::Value) -> Vec<u8> {
         let header = serde_json::json!({
             "format": STATE_FORMAT,

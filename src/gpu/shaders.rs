@@ -36,6 +36,7 @@ pub const KERNELS: &[(&str, &str)] = wgsl! {
     "neighbour_commit" => "neighbour_commit.wgsl",
     "contact_forces" => "contact_forces.wgsl",
     "integrate" => "integrate.wgsl",
+    "clump_step" => "clump_step.wgsl",
     "step_end" => "step_end.wgsl",
 };
 

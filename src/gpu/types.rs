@@ -60,6 +60,8 @@ pub struct SimParams {
     pub domain_min: [f32; 4],
     /// domain max, runaway speed
     pub domain_max: [f32; 4],
+    /// number of clumps, unused x3
+    pub clumps: [u32; 4],
 }
 gpu_layout!(SimParams {
     n_particles,
@@ -74,7 +76,8 @@ gpu_layout!(SimParams {
     grid_origin,
     gravity_dt,
     domain_min,
-    domain_max
+    domain_max,
+    clumps
 });
 
 #[repr(C)]

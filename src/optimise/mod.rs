@@ -200,6 +200,8 @@ pub struct OptimiseOptions {
     pub speed_range: Option<(f64, f64)>,
     pub speed_tol: f64,
     pub max_evals: usize,
+    /// most rounds of the 2-D coordinate descent (depth line, then speed line)
+    pub rounds: usize,
 }
 
 /// The scene with insertion depth `l` (and forward speed `speed`): the
@@ -217,7 +219,9 @@ pub fn variant(base: &LoadedScoop, l: f64, speed: Option<f64>) -> Result<LoadedS
             )));
         }
     }
-    if let Some(s) = speed {
+    // The scene's own speed is the scene itself: same hash and run folder as
+    // a depth-only search, so a 2-D search reuses a 1-D search's runs.
+    if let Some(s) = speed.filter(|s| *s != base.speeds().forward_m_s) {
         let mut sp = base.speeds();
         let k = s / sp.forward_m_s;
         sp.forward_m_s = s;
@@ -230,8 +234,41 @@ pub fn variant(base: &LoadedScoop, l: f64, speed: Option<f64>) -> Result<LoadedS
     Ok(v)
 }
 
-fn run_name(l: f64, speed: Option<f64>) -> String {
-    match speed {
+/// Whether speed moves the optimum: for every forward speed at which three
+/// or more depths were simulated (the depth line searches of a 2-D search),
+/// the depth with the lowest objective there. Empty for a 1-D search.
+fn best_depth_by_speed(history: &[Value]) -> Vec<Value> {
+    let mut speeds: Vec<f64> = history
+        .iter()
+        .filter_map(|e| e["forward_m_s"].as_f64())
+        .collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    speeds
+        .into_iter()
+        .filter_map(|v| {
+            let line: Vec<&Value> = history
+                .iter()
+                .filter(|e| e["forward_m_s"].as_f64() == Some(v))
+                .collect();
+            let best = line
+                .iter()
+                .filter(|e| e["objective"].as_f64().is_some())
+                .min_by(|a, b| {
+                    let (a, b) = (a["objective"].as_f64(), b["objective"].as_f64());
+                    a.unwrap_or(f64::INFINITY)
+                        .total_cmp(&b.unwrap_or(f64::INFINITY))
+                })?;
+            (line.len() >= 3).then(|| {
+                json!({"forward_m_s": v, "depths_simulated": line.len(),
+                       "l_best_m": best["l_m"], "objective_best": best["objective"]})
+            })
+        })
+        .collect()
+}
+
+fn run_name(l: f64, speed: Option<f64>, scene_speed: f64) -> String {
+    match speed.filter(|s| *s != scene_speed) {
         Some(s) => format!("l{:06.2}mm_v{:.4}", 1000.0 * l, s),
         None => format!("l{:06.2}mm", 1000.0 * l),
     }
@@ -251,7 +288,9 @@ pub fn optimise_scoop(
     let mut evaluate = |l: f64, speed: Option<f64>| -> Result<f64, ScoopError> {
         on_evaluation(history.len() + 1, l, speed);
         let v = variant(base, l, speed)?;
-        let dir = out.join("runs").join(run_name(l, speed));
+        let dir = out
+            .join("runs")
+            .join(run_name(l, speed, base.speeds().forward_m_s));
         let summary_path = dir.join("summary.json");
         let cached = std::fs::read_to_string(&summary_path)
             .ok()
@@ -299,12 +338,13 @@ pub fn optimise_scoop(
                 (0.5 * (options.l_range.0 + options.l_range.1), start_speed),
                 (options.l_tol, options.speed_tol),
                 options.max_evals,
-                3,
+                options.rounds,
             )?;
             (l, Some(v), f, true)
         }
     };
     let theory = crate::theory::l_opt(&crate::theory::TheoryParams::default()).ok();
+    let by_speed = best_depth_by_speed(&history);
     let result = json!({
         "scene": base.origin,
         "objective": options.objective,
@@ -313,6 +353,7 @@ pub fn optimise_scoop(
         "forward_m_s_opt": speed_best,
         "objective_opt": f_best,
         "converged": converged,
+        "best_l_by_speed": by_speed,
         "evaluations": history,
         "theory_l_opt_m": theory,
         "adapter": ctx.describe(),

@@ -111,6 +111,16 @@ pub fn form_pile(
         check_steps: ((s.pile.check_interval_s / dt).round() as u64).max(1),
     };
     let mut formation = settle(&mut world, &criterion, &mut on_check)?;
+    let pour_summary = if world.last_release_s() > 0.0 {
+        serde_json::json!({
+            "released_particles": world.n_released(),
+            "all_released": world.all_released(),
+            "last_release_s": world.last_release_s(),
+            "mass_kg": formation.particles.iter().map(|p| p.mass).sum::<f64>(),
+        })
+    } else {
+        serde_json::Value::Null
+    };
     let mut cut_summary = serde_json::Value::Null;
     if let Some(cut) = &s.pile.cut {
         // Fill then cut: keep the particles under the cut slope and the
@@ -119,21 +129,47 @@ pub fn form_pile(
         let floor = s.domain.min_m[2];
         let tan = cut.angle_deg.to_radians().tan();
         let crest = cut.crest_height_m.unwrap_or(f64::INFINITY);
-        let kept: Vec<crate::engine::Particle> = formation
-            .particles
-            .iter()
-            .filter(|p| {
-                let z = p.position.z - floor;
-                z <= (p.position.x - cut.toe_x_m) * tan && z <= crest
-            })
-            .map(|p| crate::engine::Particle {
+        let under = |p: glam::DVec3| {
+            let z = p.z - floor;
+            z <= (p.x - cut.toe_x_m) * tan && z <= crest
+        };
+        // A clump is kept or removed whole, by its centre of mass.
+        let mut again = crate::setup::prepare(loaded)?;
+        let clumps = std::mem::take(&mut again.setup.clumps);
+        let clump_states = world.read_clumps()?;
+        let mut member_of = vec![None; formation.particles.len()];
+        for (c, clump) in clumps.iter().enumerate() {
+            for k in 0..clump.offsets_body.len() {
+                member_of[clump.first as usize + k] = Some(c);
+            }
+        }
+        let keep = |p: &crate::engine::ParticleState| match member_of[p.id as usize] {
+            Some(c) => under(clump_states[c].position),
+            None => under(p.position),
+        };
+        let mut kept: Vec<crate::engine::Particle> = Vec::new();
+        let mut kept_clumps: Vec<crate::engine::ClumpSetup> = Vec::new();
+        for p in formation.particles.iter().filter(|p| keep(p)) {
+            if let Some(c) = member_of[p.id as usize]
+                && clumps[c].first == p.id
+            {
+                let mut clump = clumps[c].clone();
+                clump.first = kept.len() as u32;
+                clump.state = crate::clump::RigidState {
+                    velocity: glam::DVec3::ZERO,
+                    angular_velocity_body: glam::DVec3::ZERO,
+                    ..clump_states[c]
+                };
+                kept_clumps.push(clump);
+            }
+            kept.push(crate::engine::Particle {
                 position: p.position,
                 velocity: glam::DVec3::ZERO,
                 angular_velocity: glam::DVec3::ZERO,
                 radius: p.radius,
                 material: p.material,
-            })
-            .collect();
+            });
+        }
         if kept.is_empty() {
             return Err(ScoopError::Invalid(format!(
                 "pile.cut removes every particle (toe at x = {} m, {} deg): move the toe or fill more",
@@ -159,8 +195,10 @@ pub fn form_pile(
             "angle_deg": cut.angle_deg,
             "crest_height_m": cut.crest_height_m,
         });
-        let mut again = crate::setup::prepare(loaded)?;
         again.setup.particles = kept;
+        again.setup.clumps = kept_clumps;
+        // the kept particles are all there: nothing is still to be poured
+        again.setup.release_s = Vec::new();
         world = World::new(ctx, again.setup)?;
         let relax = SettleCriterion {
             after_s: RELAX_MIN_S.min(cut.relax_max_s),
@@ -243,6 +281,7 @@ pub fn form_pile(
         "dt_s": dt,
         "steps": world.steps_done(),
         "rebuilds": world.stats().rebuilds,
+        "pour": pour_summary,
         "cut": cut_summary,
         "checkpoint": checkpoint.display().to_string(),
         "adapter": ctx.describe(),

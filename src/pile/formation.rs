@@ -51,6 +51,13 @@ pub fn settle(
     mut on_check: impl FnMut(f64, f64),
 ) -> Result<Formation, ScoopError> {
     let max_steps = (criterion.max_time_s / world.dt()).ceil() as u64;
+    if world.last_release_s() > criterion.max_time_s {
+        log::warn!(
+            "the last particles are released at {:.3} s, after the time limit of {:.3} s: the pour will not finish",
+            world.last_release_s(),
+            criterion.max_time_s
+        );
+    }
     loop {
         let left = max_steps.saturating_sub(world.steps_done());
         if left > 0 {
@@ -60,7 +67,9 @@ pub fn settle(
         let ke = mean_kinetic_energy(&particles);
         let t = world.time();
         on_check(t, ke);
-        let settled = t >= criterion.after_s && ke < criterion.kinetic_energy_j;
+        // A pour still under way is never settled, however calm its heap.
+        let settled =
+            world.all_released() && t >= criterion.after_s && ke < criterion.kinetic_energy_j;
         if settled || world.steps_done() >= max_steps {
             if !settled {
                 log::warn!(

@@ -12,6 +12,7 @@
 //! This module depends only on std, serde, serde_json, serde_path_to_error,
 //! thiserror and log.
 
+mod clumps;
 mod mesh;
 mod particles;
 mod rng;
@@ -23,7 +24,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 pub use mesh::{TriMesh, build_mesh};
-pub use particles::{MAX_PARTICLES, ParticleInit, generate_particles};
+pub use particles::{
+    ClumpInit, Generated, MAX_PARTICLES, ParticleInit, generate, generate_particles,
+};
 pub use rng::SplitMix64;
 pub use spec::*;
 pub use stl::{write_stl_ascii, write_stl_binary};
@@ -126,6 +129,11 @@ impl LoadedScene {
     /// [`generate_particles`], with errors labelled with the scene's origin.
     pub fn generate_particles(&self) -> Result<Vec<ParticleInit>, SceneError> {
         generate_particles(&self.scene).map_err(|e| e.with_origin(&self.origin))
+    }
+
+    /// [`generate`] (particles and clumps), with errors labelled with the scene's origin.
+    pub fn generate(&self) -> Result<Generated, SceneError> {
+        generate(&self.scene).map_err(|e| e.with_origin(&self.origin))
     }
 
     /// [`build_mesh`] for every mesh, in order, with errors labelled with the
@@ -276,8 +284,7 @@ impl Scene {
     pub fn rayleigh_time_s(&self) -> Option<f64> {
         let mut best: Option<f64> = None;
         for g in &self.particles {
-            let (ParticleGroupSpec::List { material, .. }
-            | ParticleGroupSpec::Lattice { material, .. }) = g;
+            let material = g.material();
             let (Some(mi), Some((r_min, _))) =
                 (self.material_index(material), group_radius_range(g))
             else {
@@ -330,11 +337,28 @@ pub(crate) fn group_radius_range(g: &ParticleGroupSpec) -> Option<(f64, f64)> {
         ParticleGroupSpec::Lattice {
             radius_m,
             radius_spread,
+            clump,
             ..
-        } => Some((
-            radius_m * (1.0 - radius_spread),
-            radius_m * (1.0 + radius_spread),
-        )),
+        }
+        | ParticleGroupSpec::Pour {
+            radius_m,
+            radius_spread,
+            clump,
+            ..
+        } => {
+            // a clump group's spheres are its components
+            let (lo, hi) = match clump {
+                None => (1.0, 1.0),
+                Some(shape) => {
+                    let shape = clumps::clump_shape("", shape).ok()?;
+                    (shape.radius_min, shape.radius_max)
+                }
+            };
+            Some((
+                lo * radius_m * (1.0 - radius_spread),
+                hi * radius_m * (1.0 + radius_spread),
+            ))
+        }
     }
 }
 

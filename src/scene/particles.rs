@@ -1,9 +1,12 @@
-//! Particle generation: explicit lists and jittered cubic lattices.
+//! Particle generation: explicit lists, jittered cubic lattices, and pours
+//! from an inlet (waves of lattice spheres released at a mass rate).
 
 use super::SceneError;
+use super::clumps::{ClumpShape, clump_shape};
 use super::rng::SplitMix64;
-use super::spec::{BoxRegion, ParticleGroupSpec, Scene};
+use super::spec::{BoxRegion, ClumpShapeSpec, ParticleGroupSpec, Scene};
 use super::validate::{check_finite3, check_material};
+use crate::physics::material::sphere_mass;
 
 /// Most particles a scene may generate in total. Guards against a typo (a
 /// radius in mm instead of m) allocating all memory.
@@ -22,6 +25,11 @@ pub struct ParticleInit {
     pub radius: f64,
     /// Index into `Scene::materials`.
     pub material: u32,
+    /// Time the particle enters the simulation, s (0 for all but poured ones).
+    pub release_s: f64,
+    /// The clump (index into [`Generated::clumps`]) this sphere is a
+    /// component of; `None` for a free sphere.
+    pub clump: Option<u32>,
 }
 
 /// Placement of a lattice group, computed from its parameters.
@@ -150,14 +158,129 @@ pub(crate) fn lattice_layout(
 
 pub(crate) const AXES: [&str; 3] = ["x", "y", "z"];
 
+/// A clump generated from a scene: its components are the particles
+/// `first .. first + offsets_body_m.len()` of [`Generated::particles`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClumpInit {
+    pub first: usize,
+    pub mass_kg: f64,
+    /// principal moments of inertia of the union, kg m²
+    pub principal_moments_kg_m2: [f64; 3],
+    /// centre of mass, m
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    /// body (principal) frame to world, unit quaternion (x, y, z, w)
+    pub orientation_xyzw: [f64; 4],
+    /// component centres in the body frame, m
+    pub offsets_body_m: Vec<[f64; 3]>,
+}
+
+/// Everything a scene's groups generate.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Generated {
+    /// spheres and clump components
+    pub particles: Vec<ParticleInit>,
+    pub clumps: Vec<ClumpInit>,
+}
+
+/// The particles of every group ([`generate`] without the clumps' bodies).
+pub fn generate_particles(scene: &Scene) -> Result<Vec<ParticleInit>, SceneError> {
+    Ok(generate(scene)?.particles)
+}
+
+/// Puts one particle of equivalent radius `radius` at `position`: a sphere,
+/// or a clump of `shape` at a random orientation (uniform over rotations,
+/// Shoemake's method: three more draws). Returns its mass.
+#[allow(clippy::too_many_arguments)]
+fn place(
+    out: &mut Generated,
+    shape: Option<&ClumpShape>,
+    position: [f64; 3],
+    radius: f64,
+    velocity: [f64; 3],
+    material: u32,
+    density: f64,
+    release_s: f64,
+    rng: &mut SplitMix64,
+) -> f64 {
+    let Some(shape) = shape else {
+        out.particles.push(ParticleInit {
+            position,
+            velocity,
+            angular_velocity: [0.0; 3],
+            radius,
+            material,
+            release_s,
+            clump: None,
+        });
+        return sphere_mass(radius, density);
+    };
+    let (u1, u2, u3) = (rng.next_f64(), rng.next_f64(), rng.next_f64());
+    let tau = 2.0 * std::f64::consts::PI;
+    let q = glam::DQuat::from_xyzw(
+        (1.0 - u1).sqrt() * (tau * u2).sin(),
+        (1.0 - u1).sqrt() * (tau * u2).cos(),
+        u1.sqrt() * (tau * u3).sin(),
+        u1.sqrt() * (tau * u3).cos(),
+    )
+    .normalize();
+    let body = &shape.body;
+    let mp = &body.mass_properties;
+    let mass = density * mp.volume_m3 * radius.powi(3);
+    let moments = mp.principal_moments_m5 * (density * radius.powi(5));
+    let centre = glam::DVec3::from_array(position);
+    let index = out.clumps.len() as u32;
+    let first = out.particles.len();
+    let mut offsets = Vec::with_capacity(body.component_radii_m.len());
+    for (offset, r) in body
+        .component_offsets_body_m
+        .iter()
+        .zip(&body.component_radii_m)
+    {
+        let offset = *offset * radius;
+        offsets.push(offset.to_array());
+        out.particles.push(ParticleInit {
+            position: (centre + q * offset).to_array(),
+            velocity,
+            angular_velocity: [0.0; 3],
+            radius: r * radius,
+            material,
+            release_s,
+            clump: Some(index),
+        });
+    }
+    out.clumps.push(ClumpInit {
+        first,
+        mass_kg: mass,
+        principal_moments_kg_m2: moments.to_array(),
+        position,
+        velocity,
+        orientation_xyzw: q.to_array(),
+        offsets_body_m: offsets,
+    });
+    mass
+}
+
+/// The clump shape of a lattice or pour group, if any.
+fn group_shape(
+    path: &str,
+    clump: &Option<ClumpShapeSpec>,
+) -> Result<Option<ClumpShape>, SceneError> {
+    clump
+        .as_ref()
+        .map(|c| clump_shape(&format!("{path}.clump"), c))
+        .transpose()
+}
+
 /// Generates the particles of every group, in order (list particles in list
-/// order; lattice particles x fastest, then y, then z).
+/// order; lattice particles x fastest, then y, then z; a clump's components
+/// one after the other), and the clumps.
 ///
 /// Re-checks each group's own parameters (material, radii, region, ...), so
 /// it is safe on a scene that was not validated; errors name the group's JSON
 /// path. It does not check the domain: that is [`super::parse_scene`]'s job.
-pub fn generate_particles(scene: &Scene) -> Result<Vec<ParticleInit>, SceneError> {
-    let mut out = Vec::new();
+pub fn generate(scene: &Scene) -> Result<Generated, SceneError> {
+    let mut out = Generated::default();
     let mut total: u64 = 0;
     for (gi, group) in scene.particles.iter().enumerate() {
         match group {
@@ -184,12 +307,14 @@ pub fn generate_particles(scene: &Scene) -> Result<Vec<ParticleInit>, SceneError
                             ),
                         ));
                     }
-                    out.push(ParticleInit {
+                    out.particles.push(ParticleInit {
                         position: p.position_m,
                         velocity: p.velocity_m_s,
                         angular_velocity: p.angular_velocity_rad_s,
                         radius: p.radius_m,
                         material: mi,
+                        release_s: 0.0,
+                        clump: None,
                     });
                 }
                 total += particles.len() as u64;
@@ -203,28 +328,96 @@ pub fn generate_particles(scene: &Scene) -> Result<Vec<ParticleInit>, SceneError
                 seed,
                 jitter,
                 velocity_m_s,
+                clump,
             } => {
                 let path = format!("$.particles[{gi}].lattice");
                 let mi = material_u32(scene, &format!("{path}.material"), material)?;
                 check_finite3(&format!("{path}.velocity_m_s"), velocity_m_s)?;
-                let lay =
-                    lattice_layout(&path, region, *radius_m, *radius_spread, *jitter, *count)?;
+                let shape = group_shape(&path, clump)?;
+                // a clump's sites are spaced by its bounding sphere
+                let bound = shape.as_ref().map_or(1.0, |s| s.bound);
+                let lay = lattice_layout(
+                    &path,
+                    region,
+                    *radius_m * bound,
+                    *radius_spread,
+                    *jitter,
+                    *count,
+                )?;
                 total = total.saturating_add(lay.total);
                 if total > MAX_PARTICLES {
                     return Err(too_many(&path, total));
                 }
                 // A count above the capacity is reported (log::warn!) by validation.
-                out.reserve(usize::try_from(lay.total).unwrap_or(0));
-                fill_lattice(
-                    &mut out,
-                    &lay,
-                    *radius_m,
-                    *radius_spread,
-                    *jitter,
-                    *seed,
-                    *velocity_m_s,
-                    mi,
-                );
+                out.particles
+                    .reserve(usize::try_from(lay.total).unwrap_or(0));
+                let density = scene.materials[mi as usize].density_kg_m3;
+                let mut rng = SplitMix64::new(*seed);
+                let sphere = SphereDraw::new(&lay, *radius_m, *radius_spread, *jitter);
+                for site in lay
+                    .sites()
+                    .take(usize::try_from(lay.total).unwrap_or(usize::MAX))
+                {
+                    let (position, radius) = sphere.draw(site, &mut rng);
+                    place(
+                        &mut out,
+                        shape.as_ref(),
+                        position,
+                        radius,
+                        *velocity_m_s,
+                        mi,
+                        density,
+                        0.0,
+                        &mut rng,
+                    );
+                }
+            }
+            ParticleGroupSpec::Pour {
+                material,
+                radius_m,
+                radius_spread,
+                seed,
+                jitter,
+                velocity_m_s,
+                ..
+            } => {
+                let path = format!("$.particles[{gi}].pour");
+                let mi = material_u32(scene, &format!("{path}.material"), material)?;
+                let plan = pour_plan(scene, &path, group)?;
+                let mut rng = SplitMix64::new(*seed);
+                let sphere = SphereDraw::new(&plan.wave, *radius_m, *radius_spread, *jitter);
+                let density = scene.materials[mi as usize].density_kg_m3;
+                let (mut poured, mut poured_mass) = (0u64, 0.0f64);
+                let done = |n: u64, m: f64| match plan.amount {
+                    PourAmount::Count(c) => n >= c,
+                    PourAmount::Mass(kg) => m >= kg,
+                };
+                while !done(poured, poured_mass) {
+                    // A wave enters when the mass before it has been poured.
+                    let release_s = plan.start_s + poured_mass / plan.mass_rate_kg_s;
+                    for site in plan.wave.sites() {
+                        if done(poured, poured_mass) {
+                            break;
+                        }
+                        let (position, radius) = sphere.draw(site, &mut rng);
+                        poured += 1;
+                        poured_mass += place(
+                            &mut out,
+                            plan.shape.as_ref(),
+                            position,
+                            radius,
+                            *velocity_m_s,
+                            mi,
+                            density,
+                            release_s,
+                            &mut rng,
+                        );
+                        total = total.saturating_add(1);
+                        if total > MAX_PARTICLES {
+                            return Err(too_many(&path, total));
+                        }
+                    }
+                }
             }
         }
         if total > MAX_PARTICLES {
@@ -259,44 +452,210 @@ fn material_u32(scene: &Scene, path: &str, name: &str) -> Result<u32, SceneError
 // at most touch (with probability zero). Likewise the margin d/2 =
 // r_max (1+j) from the outermost sites to the region faces keeps every sphere
 // inside the region.
-#[allow(clippy::too_many_arguments)]
-fn fill_lattice(
-    out: &mut Vec<ParticleInit>,
-    lay: &LatticeLayout,
+impl LatticeLayout {
+    /// The sites in generation order: x fastest, then y, then z (bottom up).
+    pub(crate) fn sites(&self) -> impl Iterator<Item = [u64; 3]> + '_ {
+        (0..self.n[2]).flat_map(move |k| {
+            (0..self.n[1]).flat_map(move |j| (0..self.n[0]).map(move |i| [i, j, k]))
+        })
+    }
+}
+
+/// Draws the sphere of a lattice site: radius, then jitter x, y, z.
+struct SphereDraw<'a> {
+    lay: &'a LatticeLayout,
     radius_m: f64,
     spread: f64,
-    jitter: f64,
-    seed: u64,
-    velocity: [f64; 3],
-    material: u32,
-) {
-    let mut rng = SplitMix64::new(seed);
-    let amp = jitter * lay.r_max;
-    let mut left = lay.total;
-    'outer: for k in 0..lay.n[2] {
-        for j in 0..lay.n[1] {
-            for i in 0..lay.n[0] {
-                if left == 0 {
-                    break 'outer;
-                }
-                left -= 1;
-                // Draw order per sphere: radius, then jitter x, y, z.
-                let radius = radius_m * (1.0 + spread * rng.next_signed());
-                let site = [i, j, k];
-                let mut position = [0.0; 3];
-                for (a, p) in position.iter_mut().enumerate() {
-                    *p = lay.first[a] + site[a] as f64 * lay.spacing + amp * rng.next_signed();
-                }
-                out.push(ParticleInit {
-                    position,
-                    velocity,
-                    angular_velocity: [0.0; 3],
-                    radius,
-                    material,
-                });
-            }
+    amp: f64,
+}
+
+impl<'a> SphereDraw<'a> {
+    fn new(lay: &'a LatticeLayout, radius_m: f64, spread: f64, jitter: f64) -> Self {
+        Self {
+            lay,
+            radius_m,
+            spread,
+            amp: jitter * lay.r_max,
         }
     }
+
+    fn draw(&self, site: [u64; 3], rng: &mut SplitMix64) -> ([f64; 3], f64) {
+        let radius = self.radius_m * (1.0 + self.spread * rng.next_signed());
+        let mut position = [0.0; 3];
+        for (a, p) in position.iter_mut().enumerate() {
+            *p = self.lay.first[a]
+                + site[a] as f64 * self.lay.spacing
+                + self.amp * rng.next_signed();
+        }
+        (position, radius)
+    }
+}
+
+/// How much a pour group pours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum PourAmount {
+    Count(u64),
+    Mass(f64),
+}
+
+/// A pour group, checked: its wave (the inlet's lattice), amount and timing.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct PourPlan {
+    /// the clump shape, for a pour of clumps
+    pub shape: Option<ClumpShape>,
+    pub wave: LatticeLayout,
+    pub amount: PourAmount,
+    pub mass_rate_kg_s: f64,
+    pub start_s: f64,
+    /// the lightest possible wave over the mass rate: the shortest time between waves, s
+    pub wave_interval_s: f64,
+    /// an upper bound on the number of spheres
+    pub max_spheres: u64,
+    /// the mean sphere's mass, kg
+    pub mean_sphere_kg: f64,
+}
+
+/// Checks a pour group's own parameters (not the domain) and plans its
+/// waves. A wave may only enter once the one before it, moving at the inlet
+/// velocity under gravity, has left the inlet box: otherwise the two would
+/// overlap and fire each other apart. (Collisions below only slow a wave
+/// down, so keep the inlet above the heap.)
+pub(crate) fn pour_plan(
+    scene: &Scene,
+    path: &str,
+    group: &ParticleGroupSpec,
+) -> Result<PourPlan, SceneError> {
+    let ParticleGroupSpec::Pour {
+        material,
+        inlet,
+        radius_m,
+        radius_spread,
+        count,
+        mass_kg,
+        mass_rate_kg_s,
+        velocity_m_s,
+        start_s,
+        jitter,
+        clump,
+        ..
+    } = group
+    else {
+        return Err(SceneError::invalid(path, "not a pour group"));
+    };
+    let mi = check_material(scene, &format!("{path}.material"), material)?;
+    let density = scene.materials[mi].density_kg_m3;
+    check_finite3(&format!("{path}.velocity_m_s"), velocity_m_s)?;
+    let shape = group_shape(path, clump)?;
+    let wave = lattice_layout(
+        &format!("{path}.inlet"),
+        inlet,
+        *radius_m * shape.as_ref().map_or(1.0, |s| s.bound),
+        *radius_spread,
+        *jitter,
+        None,
+    )
+    .map_err(|e| {
+        // lattice_layout names `inlet.region`; the inlet is the region here.
+        SceneError::invalid(e.path.replace(".inlet.region", ".inlet"), e.message)
+    })?;
+    if !(mass_rate_kg_s.is_finite() && *mass_rate_kg_s > 0.0) {
+        return Err(SceneError::invalid(
+            format!("{path}.mass_rate_kg_s"),
+            format!("mass_rate_kg_s must be a finite number > 0 (kg/s), got {mass_rate_kg_s}"),
+        ));
+    }
+    if !(start_s.is_finite() && *start_s >= 0.0) {
+        return Err(SceneError::invalid(
+            format!("{path}.start_s"),
+            format!("start_s must be a finite time >= 0 (s), got {start_s}"),
+        ));
+    }
+    let amount = match (count, mass_kg) {
+        (Some(_), Some(_)) | (None, None) => {
+            return Err(SceneError::invalid(
+                path,
+                "give exactly one of `count` (spheres) and `mass_kg` (kg) to say how much to pour",
+            ));
+        }
+        (Some(0), None) => {
+            return Err(SceneError::invalid(
+                format!("{path}.count"),
+                "count must be at least 1",
+            ));
+        }
+        (Some(c), None) => PourAmount::Count(*c),
+        (None, Some(m)) if !(m.is_finite() && *m > 0.0) => {
+            return Err(SceneError::invalid(
+                format!("{path}.mass_kg"),
+                format!("mass_kg must be a finite number > 0 (kg), got {m}"),
+            ));
+        }
+        (None, Some(m)) => PourAmount::Mass(*m),
+    };
+    let r_min = radius_m * (1.0 - radius_spread);
+    let m_min = sphere_mass(r_min, density);
+    let mean_sphere_kg = sphere_mass(*radius_m, density) * (1.0 + radius_spread * radius_spread);
+    let max_spheres = match amount {
+        PourAmount::Count(c) => c,
+        PourAmount::Mass(kg) => {
+            let n = (kg / m_min).ceil() + 1.0;
+            if n.is_finite() && n < MAX_PARTICLES as f64 {
+                n as u64
+            } else {
+                MAX_PARTICLES + 1
+            }
+        }
+    };
+    if max_spheres > MAX_PARTICLES {
+        return Err(too_many(path, max_spheres));
+    }
+    let wave_interval_s = wave.capacity as f64 * m_min / mass_rate_kg_s;
+    // One wave only: nothing to clear.
+    if max_spheres > wave.capacity {
+        let v0 = *velocity_m_s;
+        let g = scene.gravity_m_s2;
+        let width: Vec<f64> = (0..3).map(|a| inlet.max_m[a] - inlet.min_m[a]).collect();
+        let clear = |t: f64| (0..3).any(|a| (v0[a] * t + 0.5 * g[a] * t * t).abs() >= width[a]);
+        if !clear(wave_interval_s) {
+            // The shortest time in which a wave leaves the inlet, if any.
+            let mut hi = wave_interval_s.max(1e-6);
+            while !clear(hi) && hi < 1e4 {
+                hi *= 2.0;
+            }
+            let advice = if clear(hi) {
+                let mut lo = hi / 2.0;
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if clear(mid) { hi = mid } else { lo = mid }
+                }
+                format!(
+                    "a wave needs {hi:.4} s to fall clear of the inlet, so the rate can be at most {:.4} kg/s; lower mass_rate_kg_s, widen the inlet across the fall (more spheres per wave) or make it thinner along it",
+                    wave.capacity as f64 * m_min / hi
+                )
+            } else {
+                "the spheres never leave the inlet (no gravity and no inlet velocity); give velocity_m_s"
+                    .to_string()
+            };
+            return Err(SceneError::invalid(
+                format!("{path}.mass_rate_kg_s"),
+                format!(
+                    "at {mass_rate_kg_s} kg/s a new wave of {} spheres ({:.4} kg or more) enters the inlet every {wave_interval_s:.4} s, before the one before it has left: they would overlap; {advice}",
+                    wave.capacity,
+                    wave.capacity as f64 * m_min
+                ),
+            ));
+        }
+    }
+    Ok(PourPlan {
+        shape,
+        wave,
+        amount,
+        mass_rate_kg_s: *mass_rate_kg_s,
+        start_s: *start_s,
+        wave_interval_s,
+        max_spheres,
+        mean_sphere_kg,
+    })
 }
 
 #[cfg(test)]
@@ -353,6 +712,7 @@ mod tests {
             seed,
             jitter,
             velocity_m_s: [0.0, 0.0, -1.0],
+            clump: None,
         }
     }
 
@@ -568,7 +928,9 @@ mod tests {
                 velocity: [1.0, 2.0, 3.0],
                 angular_velocity: [4.0, 5.0, 6.0],
                 radius: 0.01,
-                material: 0
+                material: 0,
+                release_s: 0.0,
+                clump: None,
             }]
         );
     }

@@ -360,7 +360,85 @@ pub enum ParticleGroupSpec {
         /// Initial velocity of every sphere, m/s.
         #[serde(default)]
         velocity_m_s: [f64; 3],
+        /// Make each particle a clump of this shape (at a random
+        /// orientation) instead of a sphere; `radius_m` is then the clump's
+        /// volume-equivalent radius.
+        #[serde(default)]
+        clump: Option<ClumpShapeSpec>,
     },
+    /// Spheres poured from an inlet at a set mass rate: the inlet box is
+    /// filled with one jittered lattice of spheres (a wave) at a time, and
+    /// each wave enters the simulation when the mass poured so far, at
+    /// `mass_rate_kg_s` from `start_s`, reaches it. Until then its spheres
+    /// do not exist for the engine (no contacts, not moved, not read back).
+    Pour {
+        /// Material name.
+        material: String,
+        /// Box the spheres of each wave lie fully inside (inside the domain).
+        inlet: BoxRegion,
+        /// Mean radius in m, > 0.
+        radius_m: f64,
+        /// Relative half-width of the uniform radius distribution, in [0, 1).
+        #[serde(default)]
+        radius_spread: f64,
+        /// Number of spheres to pour (give this or `mass_kg`).
+        #[serde(default)]
+        count: Option<u64>,
+        /// Mass to pour, kg (give this or `count`); the pour stops at the
+        /// first sphere that reaches it.
+        #[serde(default)]
+        mass_kg: Option<f64>,
+        /// Mass rate of the pour, kg/s, > 0.
+        mass_rate_kg_s: f64,
+        /// Velocity of the spheres as they enter, m/s.
+        #[serde(default)]
+        velocity_m_s: [f64; 3],
+        /// Time the first wave enters, s, >= 0.
+        #[serde(default)]
+        start_s: f64,
+        /// Random seed.
+        #[serde(default = "default_seed")]
+        seed: u64,
+        /// Lattice jitter as a fraction of the largest radius, in [0, 0.5].
+        #[serde(default = "default_jitter")]
+        jitter: f64,
+        /// Pour clumps of this shape instead of spheres (as for a lattice).
+        #[serde(default)]
+        clump: Option<ClumpShapeSpec>,
+    },
+}
+
+/// The shape of a group's clumps (multi-sphere particles, rigid unions of
+/// overlapping spheres): a library shape or component spheres, scaled so
+/// that the clump's volume-equivalent radius is the group's `radius_m`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ClumpShapeSpec {
+    /// A shape of `scoop::clump::library_names()` (sphere, pair, triangle,
+    /// tetra, elongated).
+    #[serde(default)]
+    pub library: Option<String>,
+    /// Or component spheres (offset and radius, any one length unit).
+    #[serde(default)]
+    pub spheres: Option<Vec<crate::clump::ComponentSphere>>,
+    /// Columns per axis of the mass-property integration of the union.
+    #[serde(default = "default_clump_resolution")]
+    pub resolution: usize,
+}
+
+pub(crate) fn default_clump_resolution() -> usize {
+    crate::clump::DEFAULT_RESOLUTION
+}
+
+impl ParticleGroupSpec {
+    /// The group's material name.
+    pub fn material(&self) -> &str {
+        match self {
+            Self::List { material, .. }
+            | Self::Lattice { material, .. }
+            | Self::Pour { material, .. } => material,
+        }
+    }
 }
 
 /// One explicitly placed particle.

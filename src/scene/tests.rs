@@ -55,6 +55,13 @@ fn lattice() -> Value {
     json!({"lattice": {"material": "ore", "region": {"min_m": [0, 0, 0], "max_m": [1, 1, 0.5]}, "radius_m": 0.05}})
 }
 
+/// A pour of 10 mm spheres from a one-layer inlet (12 x 12 spheres) high
+/// in the 1 m box: 144 spheres of 12.6 g per wave, 1.81 kg.
+fn pour() -> Value {
+    json!({"pour": {"material": "ore", "inlet": {"min_m": [0.2, 0.2, 0.9], "max_m": [0.5, 0.5, 0.926]},
+        "radius_m": 0.01, "jitter": 0.2, "mass_kg": 5.0, "mass_rate_kg_s": 10.0}})
+}
+
 fn mesh(geometry: Value) -> Value {
     json!({"name": "m", "material": "steel", "geometry": geometry})
 }
@@ -485,6 +492,141 @@ fn bad_scenes() {
             "$.interactions",
             "'steel' and 'steel'",
         ),
+        // Pour.
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/particles/1/pour/count", Some(json!(100))),
+            ],
+            "$.particles[1].pour",
+            "exactly one of `count`",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/particles/1/pour/mass_kg", None),
+            ],
+            "$.particles[1].pour",
+            "exactly one of `count`",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/particles/1/pour/mass_kg", Some(json!(-1))),
+            ],
+            "$.particles[1].pour.mass_kg",
+            "> 0",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/particles/1/pour/mass_rate_kg_s", Some(json!(0))),
+            ],
+            "$.particles[1].pour.mass_rate_kg_s",
+            "> 0",
+        ),
+        (
+            // a 1.81 kg wave every 0.018 s; falling 26 mm from rest takes 0.073 s
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/particles/1/pour/mass_rate_kg_s", Some(json!(100))),
+            ],
+            "$.particles[1].pour.mass_rate_kg_s",
+            "would overlap",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/gravity_m_s2", Some(json!([0, 0, 0]))),
+            ],
+            "$.particles[1].pour.mass_rate_kg_s",
+            "never leave the inlet",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/particles/1/pour/inlet/max_m/2", Some(json!(1.1))),
+            ],
+            "$.particles[1].pour.inlet",
+            "inside the domain",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/particles/1/pour/inlet/max_m/2", Some(json!(0.91))),
+            ],
+            "$.particles[1].pour.inlet",
+            "too small for the radius",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/particles/1/pour/start_s", Some(json!(-1))),
+            ],
+            "$.particles[1].pour.start_s",
+            ">= 0",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                ("/particles/1/pour/rate", Some(json!(1))),
+            ],
+            "$.particles[1].pour.rate",
+            "unknown field `rate`",
+        ),
+        // Clumps.
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                (
+                    "/particles/1/lattice/clump",
+                    Some(json!({"library": "cube"})),
+                ),
+            ],
+            "$.particles[1].lattice.clump.library",
+            "unknown clump shape 'cube'",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                ("/particles/1/lattice/clump", Some(json!({}))),
+            ],
+            "$.particles[1].lattice.clump",
+            "exactly one of `library`",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                (
+                    "/particles/1/lattice/clump",
+                    Some(json!({"library": "pair", "resolution": 2})),
+                ),
+            ],
+            "$.particles[1].lattice.clump.resolution",
+            "[8, 4096]",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                (
+                    "/particles/1/lattice/clump",
+                    Some(json!({"spheres": [{"offset_m": [0, 0, 0], "radius_m": -1}]})),
+                ),
+            ],
+            "$.particles[1].lattice.clump.spheres",
+            "radius",
+        ),
+        (
+            vec![
+                ("/particles/-", Some(pour())),
+                (
+                    "/particles/1/pour/clump",
+                    Some(json!({"library": "pair", "size": 2})),
+                ),
+            ],
+            "$.particles[1].pour.clump.size",
+            "unknown field `size`",
+        ),
         // Neighbour list.
         (
             vec![("/neighbour", Some(json!({"skin_fraction": 0})))],
@@ -531,6 +673,126 @@ fn bad_scenes() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A pour comes in waves of one inlet lattice each, released when the mass
+/// before them has been poured at the set rate, and stops at the mass.
+#[test]
+fn pour_waves_follow_the_mass_rate() {
+    let mut v = base();
+    edit(&mut v, "/particles/-", Some(pour()));
+    let loaded = parse(&v).unwrap();
+    let ps = loaded.generate_particles().unwrap();
+    assert_eq!(
+        ps[0].release_s, 0.0,
+        "the listed particle is there from the start"
+    );
+    let poured = &ps[1..];
+    let rho = 3000.0;
+    let mass = |p: &ParticleInit| 4.0 / 3.0 * std::f64::consts::PI * p.radius.powi(3) * rho;
+    let total: f64 = poured.iter().map(mass).sum();
+    let last = mass(poured.last().unwrap());
+    assert!(
+        total >= 5.0 && total - last < 5.0,
+        "stops at the sphere that reaches 5 kg: {total}"
+    );
+    // 12 x 12 sites per wave: d = 2 r (1 + jitter) = 0.024, floor(0.3 / 0.024) = 12
+    let mut before = 0.0;
+    for (w, wave) in poured.chunks(144).enumerate() {
+        for p in wave {
+            assert!(
+                (p.release_s - before / 10.0).abs() < 1e-12,
+                "wave {w}: {}",
+                p.release_s
+            );
+            assert!(p.position[2] > 0.9 && p.position[2] < 0.926);
+        }
+        before += wave.iter().map(mass).sum::<f64>();
+    }
+    assert_eq!(poured.len().div_ceil(144), 3);
+    // no two spheres of a wave overlap
+    for wave in poured.chunks(144) {
+        for (i, a) in wave.iter().enumerate() {
+            for b in &wave[i + 1..] {
+                let d: f64 = (0..3)
+                    .map(|k| (a.position[k] - b.position[k]).powi(2))
+                    .sum::<f64>();
+                assert!(d.sqrt() >= a.radius + b.radius - 1e-12);
+            }
+        }
+    }
+    // by count: exactly that many
+    edit(&mut v, "/particles/1/pour/mass_kg", None);
+    edit(&mut v, "/particles/1/pour/count", Some(json!(200)));
+    let ps = parse(&v).unwrap().generate_particles().unwrap();
+    assert_eq!(ps.len(), 201);
+    assert_eq!(ps.iter().filter(|p| p.release_s > 0.0).count(), 200 - 144);
+}
+
+/// A lattice of clumps: one clump per site at a random orientation, spaced
+/// by its bounding sphere; components consecutive, masses and moments of the
+/// union scaled to the drawn equivalent radius.
+#[test]
+fn clump_lattices_place_whole_clumps() {
+    let mut v = base();
+    edit(&mut v, "/particles/-", Some(lattice()));
+    edit(
+        &mut v,
+        "/particles/1/lattice/clump",
+        Some(json!({"library": "tetra", "resolution": 64})),
+    );
+    edit(&mut v, "/particles/1/lattice/count", Some(json!(20)));
+    edit(
+        &mut v,
+        "/particles/1/lattice/radius_spread",
+        Some(json!(0.1)),
+    );
+    let g = parse(&v).unwrap().generate().unwrap();
+    assert_eq!(g.clumps.len(), 20);
+    assert_eq!(g.particles.len(), 1 + 4 * 20);
+    let tetra =
+        crate::clump::ClumpBody::from_template(&crate::clump::library("tetra").unwrap(), 64)
+            .unwrap();
+    for (c, clump) in g.clumps.iter().enumerate() {
+        assert_eq!(clump.first, 1 + 4 * c);
+        let q = glam::DQuat::from_array(clump.orientation_xyzw);
+        assert!((q.length() - 1.0).abs() < 1e-12);
+        // the drawn equivalent radius r: mass = rho V r^3, V the unit shape's
+        // integrated volume (4/3 pi up to the integration's accuracy)
+        let volume = tetra.mass_properties.volume_m3;
+        assert!((volume / (4.0 / 3.0 * std::f64::consts::PI) - 1.0).abs() < 0.01);
+        let r = (clump.mass_kg / (3000.0 * volume)).cbrt();
+        assert!((0.045 - 1e-9..=0.055 + 1e-9).contains(&r), "r {r}");
+        for k in 0..4 {
+            let p = &g.particles[clump.first + k];
+            assert_eq!(p.clump, Some(c as u32));
+            let offset = glam::DVec3::from_array(clump.offsets_body_m[k]);
+            let world = glam::DVec3::from_array(clump.position) + q * offset;
+            assert!((world - glam::DVec3::from_array(p.position)).length() < 1e-12);
+            assert!((p.radius - r * tetra.component_radii_m[k]).abs() < 1e-12);
+        }
+        let moments = tetra.mass_properties.principal_moments_m5 * (3000.0 * r.powi(5));
+        assert!(
+            (glam::DVec3::from_array(clump.principal_moments_kg_m2) - moments).length()
+                < 1e-9 * moments.length()
+        );
+    }
+    // random orientations: not all the same
+    assert_ne!(g.clumps[0].orientation_xyzw, g.clumps[1].orientation_xyzw);
+    // no two components of different clumps overlap at the start
+    for a in 1..g.particles.len() {
+        for b in a + 1..g.particles.len() {
+            let (pa, pb) = (&g.particles[a], &g.particles[b]);
+            if pa.clump == pb.clump {
+                continue;
+            }
+            let d: f64 = (0..3)
+                .map(|k| (pa.position[k] - pb.position[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(d >= pa.radius + pb.radius - 1e-12, "{a} {b}");
+        }
+    }
 }
 
 #[test]

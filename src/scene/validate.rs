@@ -9,8 +9,9 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use super::SceneError;
+use super::clumps::clump_shape;
 use super::mesh::build_mesh;
-use super::particles::{AXES, MAX_PARTICLES, lattice_layout};
+use super::particles::{AXES, MAX_PARTICLES, PourAmount, lattice_layout, pour_plan};
 use super::spec::{BoxRegion, MotionSpec, ParticleGroupSpec, Scene};
 
 type R = Result<(), SceneError>;
@@ -358,11 +359,23 @@ fn particles(scene: &Scene) -> R {
                 seed: _,
                 jitter,
                 velocity_m_s,
+                clump,
             } => {
                 let gp = format!("$.particles[{gi}].lattice");
                 check_material(scene, &format!("{gp}.material"), material)?;
                 check_finite3(&format!("{gp}.velocity_m_s"), velocity_m_s)?;
-                let lay = lattice_layout(&gp, region, *radius_m, *radius_spread, *jitter, *count)?;
+                let bound = match clump {
+                    Some(c) => clump_shape(&format!("{gp}.clump"), c)?.bound,
+                    None => 1.0,
+                };
+                let lay = lattice_layout(
+                    &gp,
+                    region,
+                    *radius_m * bound,
+                    *radius_spread,
+                    *jitter,
+                    *count,
+                )?;
                 for (a, name) in AXES.iter().enumerate() {
                     if region.min_m[a] < d.min_m[a] || region.max_m[a] > d.max_m[a] {
                         return Err(bad(
@@ -388,6 +401,37 @@ fn particles(scene: &Scene) -> R {
                 }
                 total = total.saturating_add(lay.total);
                 lattices.push((gp, region));
+            }
+            ParticleGroupSpec::Pour { inlet, .. } => {
+                let gp = format!("$.particles[{gi}].pour");
+                let plan = pour_plan(scene, &gp, g)?;
+                for (a, name) in AXES.iter().enumerate() {
+                    if inlet.min_m[a] < d.min_m[a] || inlet.max_m[a] > d.max_m[a] {
+                        return Err(bad(
+                            format!("{gp}.inlet"),
+                            format!(
+                                "the inlet must lie inside the domain, but on {name} it spans \
+                                 [{}, {}] and the domain [{}, {}]; move the inlet or enlarge \
+                                 $.domain",
+                                inlet.min_m[a], inlet.max_m[a], d.min_m[a], d.max_m[a]
+                            ),
+                        ));
+                    }
+                }
+                let mass = match plan.amount {
+                    PourAmount::Count(c) => c as f64 * plan.mean_sphere_kg,
+                    PourAmount::Mass(kg) => kg,
+                };
+                let end = plan.start_s + mass / plan.mass_rate_kg_s;
+                if end > scene.time.duration_s {
+                    log::warn!(
+                        "{gp}: the pour lasts until about {end:.3} s, past time.duration_s = {} s; \
+                         the rest is never poured and the pile never counts as settled",
+                        scene.time.duration_s
+                    );
+                }
+                total = total.saturating_add(plan.max_spheres);
+                lattices.push((gp, inlet));
             }
         }
     }
@@ -574,8 +618,7 @@ fn coverage(scene: &Scene) -> R {
     // Material index -> JSON path of its first user.
     let mut particle_mats: Vec<User> = Vec::new();
     for (gi, g) in scene.particles.iter().enumerate() {
-        let (ParticleGroupSpec::List { material, .. }
-        | ParticleGroupSpec::Lattice { material, .. }) = g;
+        let material = g.material();
         let i = check_material(scene, &format!("$.particles[{gi}]"), material)?;
         if !particle_mats.iter().any(|(m, _)| *m == i) {
             particle_mats.push((i, format!("$.particles[{gi}]")));
@@ -634,11 +677,8 @@ fn coverage(scene: &Scene) -> R {
 
 fn warnings(scene: &Scene) {
     for (i, m) in scene.materials.iter().enumerate() {
-        let used = scene.particles.iter().any(|g| {
-            let (ParticleGroupSpec::List { material, .. }
-            | ParticleGroupSpec::Lattice { material, .. }) = g;
-            *material == m.name
-        }) || scene.planes.iter().any(|p| p.material == m.name)
+        let used = scene.particles.iter().any(|g| g.material() == m.name)
+            || scene.planes.iter().any(|p| p.material == m.name)
             || scene.meshes.iter().any(|w| w.material == m.name);
         if !used {
             log::warn!("$.materials[{i}]: material '{}' is not used", m.name);

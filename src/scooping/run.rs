@@ -261,7 +261,12 @@ fn ensure_checkpoint(
     on_pile_check: impl FnMut(f64, f64),
 ) -> Result<serde_json::Value, ScoopError> {
     if loaded.checkpoint.exists() {
-        return Ok(json!({"formed_now": false}));
+        // A checkpoint of an older Scoop or of an edited pile scene is stale:
+        // the pile is formed again (the scoop scene names the pile to use).
+        match checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash)) {
+            Ok(_) => return Ok(json!({"formed_now": false})),
+            Err(e) => log::warn!("{e}: forming the pile again"),
+        }
     }
     let dir = loaded
         .checkpoint
@@ -269,7 +274,7 @@ fn ensure_checkpoint(
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     log::info!(
-        "no pile checkpoint at {}: forming the pile of {} first (into {})",
+        "no usable pile checkpoint at {}: forming the pile of {} first (into {})",
         loaded.checkpoint.display(),
         loaded.pile.origin,
         dir.display()
@@ -459,6 +464,9 @@ pub fn run_scoop(
             material: p.material,
         })
         .collect();
+    // the checkpoint's clumps, if any, with the pile's particles
+    prepared.setup.clumps = ckpt.state.clumps()?;
+    prepared.setup.release_s = Vec::new();
     let dt = prepared.dt;
     let material = pile_scene
         .material_index(&s.bucket_material)

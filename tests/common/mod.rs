@@ -78,6 +78,8 @@ pub struct Bed {
     pub ore_side: Interaction,
     pub rolling: RollingModel,
     pub skin_fraction: f64,
+    /// clumps made of some of `particles`
+    pub clumps: Vec<scoop::engine::ClumpSetup>,
 }
 
 impl Bed {
@@ -94,6 +96,7 @@ impl Bed {
             ore_side: interaction(0.5, 0.0, 0.0),
             rolling: RollingModel::ConstantTorque,
             skin_fraction: 0.2,
+            clumps: Vec::new(),
         }
     }
 
@@ -110,6 +113,8 @@ impl Bed {
                 materials,
                 pairs,
                 particles: self.particles,
+                release_s: Vec::new(),
+                clumps: self.clumps,
                 planes: self.planes,
                 meshes: self.meshes,
                 gravity: self.gravity,
