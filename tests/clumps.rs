@@ -397,8 +397,14 @@ fn a_pile_of_clumps_settles_and_reports_its_angle_of_repose() {
         scoop::pile::checkpoint::load(&dir.join("pile.ckpt"), Some(&loaded.source_hash)).unwrap();
     let mut restarted = World::new(&ctx, scoop::setup::prepare(&loaded).unwrap().setup).unwrap();
     restarted.restore_state(&ckpt.state).unwrap();
-    report.world.advance(300).unwrap();
-    restarted.advance(300).unwrap();
+    let at_rest = restarted.read_clumps().unwrap();
+    report.world.advance(1000).unwrap();
+    restarted.advance(1000).unwrap();
+    let creep = at_rest
+        .iter()
+        .zip(&restarted.read_clumps().unwrap())
+        .map(|(a, b)| (a.position - b.position).length())
+        .fold(0.0, f64::max);
     assert_eq!(
         report.world.read_clumps().unwrap(),
         restarted.read_clumps().unwrap()
@@ -407,5 +413,33 @@ fn a_pile_of_clumps_settles_and_reports_its_angle_of_repose() {
         report.world.read_particles().unwrap(),
         restarted.read_particles().unwrap()
     );
+
+    // carried into a world with a bucket (a plate far from the heap), as a
+    // scoop does: the clumps come from the checkpoint and stay at rest
+    let mut setup = scoop::setup::prepare(&loaded).unwrap().setup;
+    setup.clumps = ckpt.state.clumps().unwrap();
+    setup.release_s = Vec::new();
+    let mut plate = floor_plate(0.005, 0.11);
+    plate.name = "bucket".into();
+    setup.meshes.push(plate);
+    let mut with_bucket = World::new(&ctx, setup).unwrap();
+    with_bucket.restore_particles(&ckpt.state).unwrap();
+    let before = with_bucket.read_clumps().unwrap();
+    assert_eq!(before.len(), 200);
+    for (a, b) in before.iter().zip(&ckpt.state.clumps().unwrap()) {
+        assert_eq!(a.position, b.state.position);
+    }
+    with_bucket.advance(1000).unwrap();
+    let after = with_bucket.read_clumps().unwrap();
+    let moved = before
+        .iter()
+        .zip(&after)
+        .map(|(a, b)| (a.position - b.position).length())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "clump heap: largest clump displacement in 1000 steps {creep:.3e} m restarted, {moved:.3e} m with a bucket added"
+    );
+    // the same motion (the last creep of the settled heap) with the bucket far away
+    assert!((moved - creep).abs() < 1e-6, "{moved} vs {creep}");
     let _ = std::fs::remove_dir_all(&dir);
 }

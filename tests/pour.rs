@@ -145,5 +145,12 @@ fn a_poured_heap_settles_against_the_back_wall_and_is_measured() {
     assert!(back > front + 0.02);
     let angle = report.angle_profile_deg.expect("a profile angle");
     assert!((10.0..50.0).contains(&angle), "angle of repose {angle}");
+    // the paper's image method agrees with the surface profile on this real
+    // settled heap (measured: 30.8 and 31.5 deg)
+    let image = report.angle_image_deg.expect("an image angle");
+    assert!(
+        (image - angle).abs() < 2.0,
+        "image {image} vs profile {angle}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

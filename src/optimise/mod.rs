@@ -316,6 +316,27 @@ pub fn optimise_scoop(
             "energy_J": summary["energy_J"], "M_w_kg": summary["M_w_kg"],
             "full_bucket_rate": summary["full_bucket_rate"], "run": dir.display().to_string(),
         }));
+        // A search of many scoops can be stopped at any time: what it has
+        // found so far is on disk after every evaluation.
+        let best = history
+            .iter()
+            .min_by(|a, b| {
+                let f = |e: &Value| e["objective"].as_f64().unwrap_or(f64::INFINITY);
+                f(a).total_cmp(&f(b))
+            })
+            .cloned();
+        crate::output::write_json_atomic(
+            &out.join("optimise.json"),
+            &json!({
+                "scene": base.origin,
+                "finished": false,
+                "objective": options.objective,
+                "options": options,
+                "best_so_far": best,
+                "best_l_by_speed": best_depth_by_speed(&history),
+                "evaluations": history,
+            }),
+        )?;
         Ok(value)
     };
     let (l_best, speed_best, f_best, converged) = match options.speed_range {
@@ -347,6 +368,7 @@ pub fn optimise_scoop(
     let by_speed = best_depth_by_speed(&history);
     let result = json!({
         "scene": base.origin,
+        "finished": true,
         "objective": options.objective,
         "options": options,
         "l_opt_m": l_best,

@@ -325,6 +325,7 @@ pub fn generate(scene: &Scene) -> Result<Generated, SceneError> {
                 radius_m,
                 radius_spread,
                 count,
+                mass_kg,
                 seed,
                 jitter,
                 velocity_m_s,
@@ -333,6 +334,8 @@ pub fn generate(scene: &Scene) -> Result<Generated, SceneError> {
                 let path = format!("$.particles[{gi}].lattice");
                 let mi = material_u32(scene, &format!("{path}.material"), material)?;
                 check_finite3(&format!("{path}.velocity_m_s"), velocity_m_s)?;
+                check_mass(&path, *mass_kg)?;
+                let mut mass_left = mass_kg.unwrap_or(f64::INFINITY);
                 let shape = group_shape(&path, clump)?;
                 // a clump's sites are spaced by its bounding sphere
                 let bound = shape.as_ref().map_or(1.0, |s| s.bound);
@@ -358,8 +361,11 @@ pub fn generate(scene: &Scene) -> Result<Generated, SceneError> {
                     .sites()
                     .take(usize::try_from(lay.total).unwrap_or(usize::MAX))
                 {
+                    if mass_left <= 0.0 {
+                        break;
+                    }
                     let (position, radius) = sphere.draw(site, &mut rng);
-                    place(
+                    mass_left -= place(
                         &mut out,
                         shape.as_ref(),
                         position,
@@ -425,6 +431,17 @@ pub fn generate(scene: &Scene) -> Result<Generated, SceneError> {
         }
     }
     Ok(out)
+}
+
+/// A lattice's `mass_kg`, if given, is a finite mass > 0.
+pub(crate) fn check_mass(path: &str, mass_kg: Option<f64>) -> Result<(), SceneError> {
+    match mass_kg {
+        Some(m) if !(m.is_finite() && m > 0.0) => Err(SceneError::invalid(
+            format!("{path}.mass_kg"),
+            format!("mass_kg must be a finite number > 0 (kg), got {m}; leave it out for no limit"),
+        )),
+        _ => Ok(()),
+    }
 }
 
 fn too_many(path: &str, total: u64) -> SceneError {
@@ -709,6 +726,7 @@ mod tests {
             radius_m: r,
             radius_spread: s,
             count,
+            mass_kg: None,
             seed,
             jitter,
             velocity_m_s: [0.0, 0.0, -1.0],

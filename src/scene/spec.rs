@@ -351,6 +351,10 @@ pub enum ParticleGroupSpec {
         /// Maximum number of spheres; `None` fills the region.
         #[serde(default)]
         count: Option<u64>,
+        /// Maximum mass, kg: filling stops at the first particle that
+        /// reaches it (`None`: no limit; with `count`, whichever comes first).
+        #[serde(default)]
+        mass_kg: Option<f64>,
         /// Random seed.
         #[serde(default = "default_seed")]
         seed: u64,

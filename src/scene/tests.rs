@@ -574,6 +574,14 @@ fn bad_scenes() {
             "$.particles[1].pour.rate",
             "unknown field `rate`",
         ),
+        (
+            vec![
+                ("/particles/-", Some(lattice())),
+                ("/particles/1/lattice/mass_kg", Some(json!(0))),
+            ],
+            "$.particles[1].lattice.mass_kg",
+            "> 0",
+        ),
         // Clumps.
         (
             vec![
@@ -793,6 +801,23 @@ fn clump_lattices_place_whole_clumps() {
             assert!(d >= pa.radius + pb.radius - 1e-12, "{a} {b}");
         }
     }
+}
+
+/// A lattice's mass_kg stops the filling at the sphere that reaches it.
+#[test]
+fn a_lattice_mass_caps_the_fill() {
+    let mut v = base();
+    edit(&mut v, "/particles/-", Some(lattice()));
+    // 0.05 m spheres of 3000 kg/m3: 1.5708 kg each; 10 kg -> 7 spheres
+    edit(&mut v, "/particles/1/lattice/mass_kg", Some(json!(10.0)));
+    let ps = parse(&v).unwrap().generate_particles().unwrap();
+    assert_eq!(ps.len(), 1 + 7);
+    // with a count below it, the count wins
+    edit(&mut v, "/particles/1/lattice/count", Some(json!(3)));
+    assert_eq!(
+        parse(&v).unwrap().generate_particles().unwrap().len(),
+        1 + 3
+    );
 }
 
 #[test]

@@ -360,9 +360,11 @@ fn particles(scene: &Scene) -> R {
                 jitter,
                 velocity_m_s,
                 clump,
+                mass_kg,
             } => {
                 let gp = format!("$.particles[{gi}].lattice");
                 check_material(scene, &format!("{gp}.material"), material)?;
+                super::particles::check_mass(&gp, *mass_kg)?;
                 check_finite3(&format!("{gp}.velocity_m_s"), velocity_m_s)?;
                 let bound = match clump {
                     Some(c) => clump_shape(&format!("{gp}.clump"), c)?.bound,
