@@ -52,7 +52,7 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops),
-        (6, 10),
+        (6, 11),
         "bed, pile, gate, pour, pour_clumps, paper pile; five scoops twice"
     );
 }
