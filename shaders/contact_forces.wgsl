@@ -29,6 +29,11 @@
 
 var<workgroup> share_force: array<vec3<f32>, 64>;
 var<workgroup> share_torque: array<vec3<f32>, 64>;
+// Whether any particle of this workgroup touched a mesh this step (workgroup
+// memory starts zeroed); most workgroups of a pile touch none and skip the
+// reduction and its barriers.
+var<workgroup> touched_mesh: atomic<u32>;
+var<workgroup> touched_mesh_uniform: u32;
 
 // A wall contact found this step (planes and triangles).
 struct WallTouch {
@@ -125,6 +130,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let k_max = params.max_neighbours;
         let row = i * (k_max + 1u);
         let count = nbr_list[row];
+        // The pair with the particle's own material, loaded once: most
+        // contacts of a pile are ore on ore, and a per-contact table load is
+        // a per-lane gather on CPU adapters.
+        let pp_own = pairs[mat_i * params.n_materials + mat_i];
         for (var k = 0u; k < count; k++) {
             let raw = nbr_list[row + 1u + k];
             let j = raw & INDEX_MASK;
@@ -155,7 +164,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             let lever_i = -(pi.w - 0.5 * overlap) * n;
             let lever_j = (pj.w - 0.5 * overlap) * n;
             let v_rel = (vi.xyz + cross(wi.xyz, lever_i)) - (vj.xyz + cross(wj.xyz, lever_j));
-            let pp = pairs[mat_i * params.n_materials + ident[j].y];
+            let mat_j = ident[j].y;
+            var pp = pp_own;
+            if (mat_j != mat_i) {
+                pp = pairs[mat_i * params.n_materials + mat_j];
+            }
             var history = vec3<f32>(0.0);
             if (was_touching) {
                 history = nbr_hist[e].xyz;
@@ -311,6 +324,25 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
 
     // ---- this workgroup's share of each mesh's wrench (uniform control flow) ----
     let group = wid.y * nwg.x + wid.x;
+    if (params.n_meshes == 0u) {
+        return;
+    }
+    if (mesh_a != NO_MESH) {
+        atomicOr(&touched_mesh, 1u);
+    }
+    workgroupBarrier();
+    if (lid == 0u) {
+        touched_mesh_uniform = atomicLoad(&touched_mesh);
+    }
+    if (workgroupUniformLoad(&touched_mesh_uniform) == 0u) {
+        for (var m = 0u; m < params.n_meshes; m++) {
+            if (lid == 0u) {
+                wrench_partial[2u * (group * params.n_meshes + m)] = vec4<f32>(0.0);
+                wrench_partial[2u * (group * params.n_meshes + m) + 1u] = vec4<f32>(0.0);
+            }
+        }
+        return;
+    }
     for (var m = 0u; m < params.n_meshes; m++) {
         share_force[lid] = select(vec3<f32>(0.0), force_a, mesh_a == m) + select(vec3<f32>(0.0), force_b, mesh_b == m);
         share_torque[lid] = select(vec3<f32>(0.0), torque_a, mesh_a == m) + select(vec3<f32>(0.0), torque_b, mesh_b == m);
