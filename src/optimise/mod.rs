@@ -267,6 +267,28 @@ fn best_depth_by_speed(history: &[Value]) -> Vec<Value> {
         .collect()
 }
 
+/// What `optimise.json` holds during a search (`"finished": false`): the
+/// options, every evaluation so far, the best of them, and the best depth at
+/// each speed; the finished search adds the optimum.
+fn search_record(scene: &str, options: &OptimiseOptions, history: &[Value]) -> Value {
+    let best = history
+        .iter()
+        .min_by(|a, b| {
+            let f = |e: &Value| e["objective"].as_f64().unwrap_or(f64::INFINITY);
+            f(a).total_cmp(&f(b))
+        })
+        .cloned();
+    json!({
+        "scene": scene,
+        "finished": false,
+        "objective": options.objective,
+        "options": options,
+        "best_so_far": best,
+        "best_l_by_speed": best_depth_by_speed(history),
+        "evaluations": history,
+    })
+}
+
 fn run_name(l: f64, speed: Option<f64>, scene_speed: f64) -> String {
     match speed.filter(|s| *s != scene_speed) {
         Some(s) => format!("l{:06.2}mm_v{:.4}", 1000.0 * l, s),
@@ -318,24 +340,9 @@ pub fn optimise_scoop(
         }));
         // A search of many scoops can be stopped at any time: what it has
         // found so far is on disk after every evaluation.
-        let best = history
-            .iter()
-            .min_by(|a, b| {
-                let f = |e: &Value| e["objective"].as_f64().unwrap_or(f64::INFINITY);
-                f(a).total_cmp(&f(b))
-            })
-            .cloned();
         crate::output::write_json_atomic(
             &out.join("optimise.json"),
-            &json!({
-                "scene": base.origin,
-                "finished": false,
-                "objective": options.objective,
-                "options": options,
-                "best_so_far": best,
-                "best_l_by_speed": best_depth_by_speed(&history),
-                "evaluations": history,
-            }),
+            &search_record(&base.origin, options, &history),
         )?;
         Ok(value)
     };
@@ -365,21 +372,18 @@ pub fn optimise_scoop(
         }
     };
     let theory = crate::theory::l_opt(&crate::theory::TheoryParams::default()).ok();
-    let by_speed = best_depth_by_speed(&history);
-    let result = json!({
-        "scene": base.origin,
-        "finished": true,
-        "objective": options.objective,
-        "options": options,
-        "l_opt_m": l_best,
-        "forward_m_s_opt": speed_best,
-        "objective_opt": f_best,
-        "converged": converged,
-        "best_l_by_speed": by_speed,
-        "evaluations": history,
-        "theory_l_opt_m": theory,
-        "adapter": ctx.describe(),
-    });
+    let mut result = search_record(&base.origin, options, &history);
+    for (key, value) in [
+        ("finished", json!(true)),
+        ("l_opt_m", json!(l_best)),
+        ("forward_m_s_opt", json!(speed_best)),
+        ("objective_opt", json!(f_best)),
+        ("converged", json!(converged)),
+        ("theory_l_opt_m", json!(theory)),
+        ("adapter", json!(ctx.describe())),
+    ] {
+        result[key] = value;
+    }
     crate::output::write_json_atomic(&out.join("optimise.json"), &result)?;
     Ok(result)
 }
@@ -453,6 +457,40 @@ mod tests {
         assert!((y - 0.15).abs() < 2e-3, "y {y}");
         assert!((v - 1.0).abs() < 1e-6);
         assert!(!evals.is_empty());
+    }
+
+    /// The record written after every evaluation names the best run so far
+    /// and the best depth at each speed with three or more depths.
+    #[test]
+    fn a_search_record_names_the_best_run_so_far() {
+        let options = OptimiseOptions {
+            objective: Objective::EnergyPerMass,
+            l_range: (0.05, 0.09),
+            l_tol: 0.008,
+            speed_range: Some((0.05, 0.2)),
+            speed_tol: 0.02,
+            max_evals: 6,
+            rounds: 2,
+        };
+        let e = |l: f64, v: f64, f: f64| json!({"l_m": l, "forward_m_s": v, "objective": f});
+        let history = vec![
+            e(0.06, 0.1, 4.0),
+            e(0.07, 0.1, 3.5),
+            e(0.08, 0.1, 3.8),
+            e(0.07, 0.15, 3.2),
+            e(0.07, 0.2, 3.6),
+        ];
+        let r = search_record("s.json", &options, &history);
+        assert_eq!(r["finished"], false);
+        assert_eq!(r["best_so_far"]["objective"], 3.2);
+        assert_eq!(r["best_so_far"]["forward_m_s"], 0.15);
+        assert_eq!(r["evaluations"].as_array().unwrap().len(), 5);
+        // only the 0.1 m/s line has three depths
+        let by_speed = r["best_l_by_speed"].as_array().unwrap();
+        assert_eq!(by_speed.len(), 1);
+        assert_eq!(by_speed[0]["forward_m_s"], 0.1);
+        assert_eq!(by_speed[0]["l_best_m"], 0.07);
+        assert!(search_record("s.json", &options, &[])["best_so_far"].is_null());
     }
 
     #[test]
