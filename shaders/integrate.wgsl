@@ -18,7 +18,10 @@ fn not_finite(v: vec3<f32>) -> bool {
     return any((bitcast<vec3<u32>>(v) & e) == e);
 }
 
-var<workgroup> group_max: array<f32, 64>;
+// The workgroup's largest displacement, as f32 bits: displacements are >= 0,
+// so their bit patterns order as the floats do (an integer max is exact and
+// order-independent; workgroup memory starts zeroed).
+var<workgroup> group_max_bits: atomic<u32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -31,17 +34,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         moved = advance_particle(i);
     }
     // The largest displacement: reduced in the workgroup first, so that one
-    // atomic per workgroup (not per particle) reaches the control block.
-    group_max[lid] = moved;
+    // atomic per workgroup (not per particle) reaches the control block. A
+    // workgroup atomic and one barrier, not a tree of barriers: each barrier
+    // is a switch between the lanes' coroutines on CPU adapters.
+    atomicMax(&group_max_bits, bitcast<u32>(moved));
     workgroupBarrier();
-    for (var stride = 32u; stride > 0u; stride = stride >> 1u) {
-        if (lid < stride) {
-            group_max[lid] = max(group_max[lid], group_max[lid + stride]);
-        }
-        workgroupBarrier();
-    }
     if (lid == 0u) {
-        atomicMax(&control.max_disp_bits, bitcast<u32>(group_max[0]));
+        atomicMax(&control.max_disp_bits, atomicLoad(&group_max_bits));
     }
 }
 
