@@ -335,10 +335,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         touched_mesh_uniform = atomicLoad(&touched_mesh);
     }
     if (workgroupUniformLoad(&touched_mesh_uniform) == 0u) {
-        for (var m = 0u; m < params.n_meshes; m++) {
-            if (lid == 0u) {
-                wrench_partial[2u * (group * params.n_meshes + m)] = vec4<f32>(0.0);
-                wrench_partial[2u * (group * params.n_meshes + m) + 1u] = vec4<f32>(0.0);
+        if (lid == 0u) {
+            for (var e = 2u * group * params.n_meshes; e < 2u * (group + 1u) * params.n_meshes; e++) {
+                wrench_partial[e] = vec4<f32>(0.0);
             }
         }
         return;

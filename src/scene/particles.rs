@@ -433,12 +433,12 @@ pub fn generate(scene: &Scene) -> Result<Generated, SceneError> {
     Ok(out)
 }
 
-/// A lattice's `mass_kg`, if given, is a finite mass > 0.
+/// A group's `mass_kg` (lattice or pour), if given, is a finite mass > 0.
 pub(crate) fn check_mass(path: &str, mass_kg: Option<f64>) -> Result<(), SceneError> {
     match mass_kg {
         Some(m) if !(m.is_finite() && m > 0.0) => Err(SceneError::invalid(
             format!("{path}.mass_kg"),
-            format!("mass_kg must be a finite number > 0 (kg), got {m}; leave it out for no limit"),
+            format!("mass_kg must be a finite number > 0 (kg), got {m}"),
         )),
         _ => Ok(()),
     }
@@ -601,13 +601,10 @@ pub(crate) fn pour_plan(
             ));
         }
         (Some(c), None) => PourAmount::Count(*c),
-        (None, Some(m)) if !(m.is_finite() && *m > 0.0) => {
-            return Err(SceneError::invalid(
-                format!("{path}.mass_kg"),
-                format!("mass_kg must be a finite number > 0 (kg), got {m}"),
-            ));
+        (None, Some(m)) => {
+            check_mass(path, *mass_kg)?;
+            PourAmount::Mass(*m)
         }
-        (None, Some(m)) => PourAmount::Mass(*m),
     };
     let r_min = radius_m * (1.0 - radius_spread);
     let m_min = sphere_mass(r_min, density);
