@@ -16,14 +16,17 @@
 @group(0) @binding(5) var<storage, read> ident: array<vec4<u32>>;
 @group(0) @binding(6) var<storage, read> pairs: array<PairParams>;
 @group(0) @binding(7) var<storage, read_write> nbr_list: array<u32>;
-@group(0) @binding(8) var<storage, read_write> nbr_hist: array<vec4<f32>>;
+// per original id: CONTACT_SLOTS x history_width vec4s (see types.wgsl)
+@group(0) @binding(8) var<storage, read_write> contact_hist: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read> planes: array<Plane>;
 @group(0) @binding(10) var<storage, read> mesh_pose: array<MeshPose>;
 @group(0) @binding(11) var<storage, read> tri_world: array<vec4<f32>>;
 @group(0) @binding(12) var<storage, read> wall_cand: array<u32>;
+// per original id, like contact_hist: WALL_SLOTS x history_width vec4s
 @group(0) @binding(13) var<storage, read_write> wall_hist: array<vec4<f32>>;
-// bit s set: wall history slot s holds a contact
-@group(0) @binding(14) var<storage, read_write> wall_mask: array<u32>;
+// per original id: bit s of x set, pair-contact slot s holds a contact; of
+// y, wall slot s (one buffer for both: GL allows 16 storage buffers a stage)
+@group(0) @binding(14) var<storage, read_write> slot_mask: array<vec2<u32>>;
 @group(0) @binding(15) var<storage, read_write> load: array<vec4<f32>>;
 @group(0) @binding(16) var<storage, read_write> wrench_partial: array<vec4<f32>>;
 
@@ -119,7 +122,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let pi = pos[i];
         let vi = vel[i];
         let wi = omega[i];
-        let mat_i = ident[i].y;
+        let id_i = ident[i];
+        let mat_i = id_i.y;
+        // Histories live by original id: they stay put when the particles are
+        // sorted, so a list rebuild needs no copy of them.
+        let orig_i = id_i.x;
         let m_i = 1.0 / vi.w;
         let spin = length(wi.xyz);
         var force = vec3<f32>(0.0);
@@ -130,6 +137,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let k_max = params.max_neighbours;
         let row = i * (k_max + 1u);
         let count = nbr_list[row];
+        let hbase = orig_i * CONTACT_SLOTS * hw;
+        let masks = slot_mask[orig_i];
+        var slots = masks.x;
+        var touching = 0u;
         // The pair with the particle's own material, loaded once: most
         // contacts of a pile are ore on ore, and a per-contact table load is
         // a per-lane gather on CPU adapters.
@@ -138,7 +149,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             let raw = nbr_list[row + 1u + k];
             let j = raw & INDEX_MASK;
             let was_touching = (raw & IN_CONTACT) != 0u;
-            let e = (i * k_max + k) * hw;
             let pj = pos[j];
             let d = pi.xyz - pj.xyz;
             let dist2 = dot(d, d);
@@ -146,14 +156,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             // Cheap test first: most list entries are not touching.
             if (dist2 >= r_sum * r_sum) {
                 if (was_touching) {
-                    // The contact opened: its history is forgotten.
+                    // The contact opened: its slot (and history) is released.
                     nbr_list[row + 1u + k] = j;
-                    for (var h = 0u; h < hw; h++) {
-                        nbr_hist[e + h] = vec4<f32>(0.0);
-                    }
+                    slots &= ~(1u << ((raw >> SLOT_SHIFT) & SLOT_BITS));
                 }
                 continue;
             }
+            touching++;
             let dist = sqrt(dist2);
             let n = d / dist;
             let overlap = r_sum - dist;
@@ -164,34 +173,49 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             let lever_i = -(pi.w - 0.5 * overlap) * n;
             let lever_j = (pj.w - 0.5 * overlap) * n;
             let v_rel = (vi.xyz + cross(wi.xyz, lever_i)) - (vj.xyz + cross(wj.xyz, lever_j));
-            let mat_j = ident[j].y;
+            let id_j = ident[j];
             var pp = pp_own;
-            if (mat_j != mat_i) {
-                pp = pairs[mat_i * params.n_materials + mat_j];
+            if (id_j.y != mat_i) {
+                pp = pairs[mat_i * params.n_materials + id_j.y];
             }
+            var slot = (raw >> SLOT_SHIFT) & SLOT_BITS;
             var history = vec3<f32>(0.0);
+            var moment = vec3<f32>(0.0);
             if (was_touching) {
-                history = nbr_hist[e].xyz;
+                history = contact_hist[hbase + slot * hw].xyz;
+                if (epsd) {
+                    moment = contact_hist[hbase + slot * hw + 1u].xyz;
+                }
+            } else {
+                // A new contact takes the lowest free slot; with all taken
+                // (0xffffffff) it is evaluated without history.
+                slot = firstTrailingBit(~slots & ((1u << CONTACT_SLOTS) - 1u));
             }
             let c = hertz_mindlin(pp, n, overlap, r_eff, m_eff, v_rel, history, dt);
             force += c.force;
             torque += cross(lever_i, c.force);
-            nbr_hist[e] = vec4<f32>(c.tangential, 0.0);
+            var rolling = vec3<f32>(0.0);
             if (epsd) {
-                var moment = vec3<f32>(0.0);
-                if (was_touching) {
-                    moment = nbr_hist[e + 1u].xyz;
-                }
-                let mr = rolling_epsd(pp.rolling_friction, c.normal_force, c.normal_stiffness, r_eff, n,
-                                      wi.xyz - wj.xyz, moment, dt);
-                torque += mr;
-                nbr_hist[e + 1u] = vec4<f32>(mr, 0.0);
+                rolling = rolling_epsd(pp.rolling_friction, c.normal_force, c.normal_stiffness, r_eff, n,
+                                       wi.xyz - wj.xyz, moment, dt);
+                torque += rolling;
             } else {
                 braking += rolling_constant_torque(pp.rolling_friction, c.normal_force, length(lever_i));
             }
-            if (!was_touching) {
-                nbr_list[row + 1u + k] = j | IN_CONTACT;
+            if (slot < CONTACT_SLOTS) {
+                contact_hist[hbase + slot * hw] = vec4<f32>(c.tangential, bitcast<f32>(id_j.x));
+                if (epsd) {
+                    contact_hist[hbase + slot * hw + 1u] = vec4<f32>(rolling, 0.0);
+                }
+                if (!was_touching) {
+                    slots |= 1u << slot;
+                    nbr_list[row + 1u + k] = j | IN_CONTACT | (slot << SLOT_SHIFT);
+                }
             }
+        }
+        var wall_slots = masks.y;
+        if (touching > CONTACT_SLOTS) {
+            atomicMax(&control.contact_slot_overflow, touching);
         }
 
         // ---- walls: planes and candidate triangles, streamed (no per-thread
@@ -201,9 +225,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         // from one triangle onto the next keeps its spring) or a free one. ----
         let crow = i * (MAX_WALL_CANDIDATES + 1u);
         let n_contacts = params.n_planes + wall_cand[crow];
-        let occupied = wall_mask[i];
+        let occupied = masks.y;
         if (n_contacts > 0u || occupied != 0u) {
-            let wbase = i * WALL_SLOTS * hw;
+            let wbase = orig_i * WALL_SLOTS * hw;
             var matched = 0u;
             var handled = 0u;
             for (var round = 0u; round < 2u; round++) {
@@ -316,7 +340,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                     }
                 }
             }
-            wall_mask[i] = matched;
+            wall_slots = matched;
+        }
+        if (slots != masks.x || wall_slots != masks.y) {
+            slot_mask[orig_i] = vec2<u32>(slots, wall_slots);
         }
         load[2u * i] = vec4<f32>(force, braking);
         load[2u * i + 1u] = vec4<f32>(torque, 0.0);

@@ -1,7 +1,9 @@
 // Per particle (new cell order): list every particle within r_i + r_j + skin
-// from the 27 surrounding cells, carrying each pair's contact history over
-// from the old list (matched through new_of_old). List rows: [count, j...],
-// a set IN_CONTACT bit on j means the pair touched on the last step. Two
+// from the 27 surrounding cells. List rows: [count, entry...], an entry being
+// the partner's index, and for a pair that touched on the last step the
+// IN_CONTACT bit and the contact's slot in this particle's history table.
+// That table is keyed by original id, so it survives the sort; the build
+// finds each touching pair's slot by the partner's original id. Two
 // components of one clump never interact: they are one rigid body.
 #import types
 #import grid
@@ -11,14 +13,11 @@
 @group(0) @binding(2) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> cell_start: array<u32>;
 @group(0) @binding(4) var<storage, read> cell_fill: array<u32>;
-@group(0) @binding(5) var<storage, read> sorted_old: array<u32>;
-@group(0) @binding(6) var<storage, read> new_of_old: array<u32>;
-@group(0) @binding(7) var<storage, read> nbr_list: array<u32>;
-@group(0) @binding(8) var<storage, read> nbr_hist: array<vec4<f32>>;
-@group(0) @binding(9) var<storage, read_write> nbr_list_scratch: array<u32>;
-@group(0) @binding(10) var<storage, read_write> nbr_hist_scratch: array<vec4<f32>>;
-// ident.z: the clump a particle belongs to (NO_CLUMP for a free sphere)
-@group(0) @binding(11) var<storage, read> ident: array<vec4<u32>>;
+@group(0) @binding(5) var<storage, read_write> nbr_list: array<u32>;
+@group(0) @binding(6) var<storage, read> contact_hist: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> slot_mask: array<vec2<u32>>;
+// ident.x: original id; ident.z: the clump (NO_CLUMP for a free sphere)
+@group(0) @binding(8) var<storage, read> ident: array<vec4<u32>>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -30,11 +29,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let k_max = params.max_neighbours;
     let hw = params.history_width;
     let row = i * (k_max + 1u);
-    let old_i = sorted_old[i];
-    let old_row = old_i * (k_max + 1u);
-    let old_count = nbr_list[old_row];
     let pi = pos[i];
-    let clump_i = ident[i].z;
+    let id_i = ident[i];
+    let clump_i = id_i.z;
+    let masks = slot_mask[id_i.x];
+    let hbase = id_i.x * CONTACT_SLOTS * hw;
+    // slots whose contact is in the new list; the others are released
+    var kept = 0u;
     let skin = params.domain_min.w;
     let c = cell_coord(pi.xyz, params);
     let dims = vec3<i32>(params.grid_dims.xyz);
@@ -61,28 +62,30 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                     }
                     if (count < k_max) {
                         var entry = j;
-                        let e = i * k_max + count;
-                        for (var h = 0u; h < hw; h++) {
-                            nbr_hist_scratch[e * hw + h] = vec4<f32>(0.0);
-                        }
-                        for (var q = 0u; q < old_count; q++) {
-                            let raw = nbr_list[old_row + 1u + q];
-                            if ((raw & IN_CONTACT) != 0u && new_of_old[raw & INDEX_MASK] == j) {
-                                entry = j | IN_CONTACT;
-                                let oe = old_i * k_max + q;
-                                for (var h = 0u; h < hw; h++) {
-                                    nbr_hist_scratch[e * hw + h] = nbr_hist[oe * hw + h];
+                        var open = masks.x & ~kept;
+                        if (open != 0u) {
+                            let orig_j = ident[j].x;
+                            while (open != 0u) {
+                                let s = firstTrailingBit(open);
+                                open &= open - 1u;
+                                // the partner's id is stored as f32 bits: compared as bits
+                                if (bitcast<u32>(contact_hist[hbase + s * hw].w) == orig_j) {
+                                    entry = j | IN_CONTACT | (s << SLOT_SHIFT);
+                                    kept |= 1u << s;
+                                    break;
                                 }
-                                break;
                             }
                         }
-                        nbr_list_scratch[row + 1u + count] = entry;
+                        nbr_list[row + 1u + count] = entry;
                     }
                     count++;
                 }
             }
         }
     }
-    nbr_list_scratch[row] = min(count, k_max);
+    nbr_list[row] = min(count, k_max);
+    if (kept != masks.x) {
+        slot_mask[id_i.x] = vec2<u32>(kept, masks.y);
+    }
     atomicMax(&control.max_neighbours_seen, count);
 }

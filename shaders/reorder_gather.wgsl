@@ -11,7 +11,6 @@
 @group(0) @binding(7) var<storage, read_write> vel_scratch: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> omega_scratch: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> ident_scratch: array<vec4<u32>>;
-@group(0) @binding(10) var<storage, read_write> new_of_old: array<u32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -25,5 +24,4 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     vel_scratch[k] = vel[old];
     omega_scratch[k] = omega[old];
     ident_scratch[k] = ident[old];
-    new_of_old[old] = k;
 }

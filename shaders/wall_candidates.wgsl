@@ -1,19 +1,14 @@
 // Per particle (new cell order): the triangles within r + skin (brute force
-// over all triangles, at list builds only), and the particle's wall-contact
-// history carried to its new index. Rows: [count, triangle...].
+// over all triangles, at list builds only). Rows: [count, triangle...]. The
+// wall-contact histories are kept by original id and need no carrying.
 #import types
 #import contact_law
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
 @group(0) @binding(2) var<storage, read> pos: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> sorted_old: array<u32>;
-@group(0) @binding(4) var<storage, read> tri_world: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read_write> wall_cand: array<u32>;
-@group(0) @binding(6) var<storage, read> wall_hist: array<vec4<f32>>;
-@group(0) @binding(7) var<storage, read_write> wall_hist_scratch: array<vec4<f32>>;
-@group(0) @binding(8) var<storage, read> wall_mask: array<u32>;
-@group(0) @binding(9) var<storage, read_write> wall_mask_scratch: array<u32>;
+@group(0) @binding(3) var<storage, read> tri_world: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read_write> wall_cand: array<u32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -21,12 +16,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let i = linear_index(wid, nwg, lid);
     if (i >= params.n_particles) {
         return;
-    }
-    let old_i = sorted_old[i];
-    let hw = params.history_width;
-    wall_mask_scratch[i] = wall_mask[old_i];
-    for (var s = 0u; s < WALL_SLOTS * hw; s++) {
-        wall_hist_scratch[i * WALL_SLOTS * hw + s] = wall_hist[old_i * WALL_SLOTS * hw + s];
     }
     let pi = pos[i];
     let reach = pi.w + params.domain_min.w;

@@ -102,10 +102,10 @@ fn a_scene_runs_from_json_to_a_collision() {
 #[test]
 fn a_scene_too_large_for_the_adapter_is_refused() {
     let ctx = context();
-    // neighbour lists of 200,000 particles x 129 entries x 4 bytes = 103 MB; x 128 history vec4s = 410 MB
+    // neighbour lists of 200,000 particles x 513 entries x 4 bytes = 410 MB
     let n = 200_000usize;
     let limit = ctx.limits.max_storage_buffer_binding_size;
-    let needed = 16 * n as u64 * 128;
+    let needed = 4 * n as u64 * 513;
     let mut bed = Bed::new(lattice(
         glam::DVec3::splat(-0.19),
         [100, 100, 20],
@@ -129,7 +129,7 @@ fn a_scene_too_large_for_the_adapter_is_refused() {
         domain_min: bed.domain.0,
         domain_max: bed.domain.1,
         skin: 0.001,
-        max_neighbours: 128,
+        max_neighbours: 512,
         rolling: scoop::engine::RollingModel::ConstantTorque,
         runaway_speed: 10.0,
     };

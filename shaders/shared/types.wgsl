@@ -12,9 +12,18 @@ const ROLLING_EPSD: u32 = 1u;
 const ERR_NAN: u32 = 1u;
 const ERR_ESCAPED: u32 = 2u;
 const ERR_RUNAWAY: u32 = 3u;
-// High bit of a neighbour-list entry: "this pair was in contact on the last step".
+// Pair contacts with tangential history a particle can hold at once: a
+// per-particle table keyed by the particle's original id (so it never moves
+// when the particles are sorted), each slot (tangential spring xyz, partner's
+// original id as f32 bits in w), and a u32 of occupied slots.
+const CONTACT_SLOTS: u32 = 16u;
+// A neighbour-list entry: bit 31 "this pair was in contact on the last step",
+// bits 27-30 the contact's slot in the particle's table, bits 0-26 the
+// partner's index (so at most 2^27 - 1 particles).
 const IN_CONTACT: u32 = 0x80000000u;
-const INDEX_MASK: u32 = 0x7fffffffu;
+const SLOT_SHIFT: u32 = 27u;
+const SLOT_BITS: u32 = 0xfu;
+const INDEX_MASK: u32 = 0x07ffffffu;
 // ident.z of a particle that is a free sphere, not a clump's component.
 const NO_CLUMP: u32 = 0xffffffffu;
 
@@ -100,6 +109,12 @@ struct Control {
     error_code: atomic<u32>,
     error_particle: atomic<u32>,
     error_step: atomic<u32>,
+    // the most contacts one particle held at once, when more than CONTACT_SLOTS
+    // (those beyond the slots were evaluated without tangential history)
+    contact_slot_overflow: atomic<u32>,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 // Parameters of one level of the multi-level prefix scan.

@@ -920,6 +920,7 @@ fn run(
         "particle_steps_per_s": json_number(n_particles as f64 * progress.steps as f64 / wall_s.max(1e-12)),
         "rebuilds": stats.rebuilds,
         "max_neighbours_seen": stats.max_neighbours_seen,
+        "contact_slot_overflow": stats.contact_slot_overflow,
         "final_mean_kinetic_energy_J": json_number(progress.kinetic_energy),
         "final_max_speed_m_s": json_number(progress.max_speed),
         "meshes": meshes,

@@ -161,6 +161,10 @@ pub struct Stats {
     pub rebuilds: u32,
     pub max_neighbours_seen: u32,
     pub max_wall_candidates_seen: u32,
+    /// The most pair contacts one particle held at once, when more than
+    /// `CONTACT_SLOTS` (0 otherwise): contacts beyond the slots were
+    /// evaluated without tangential history (still with their normal force).
+    pub contact_slot_overflow: u32,
 }
 
 // Slots of the rebuild dispatch arguments.
@@ -204,9 +208,9 @@ impl World {
         if n == 0 {
             return Err(ScoopError::Invalid("the scene has no particles".into()));
         }
-        if n >= (1usize << 31) {
+        if n > INDEX_MASK as usize {
             return Err(ScoopError::Invalid(format!(
-                "{n} particles: at most 2^31 - 1 are supported"
+                "{n} particles: at most {INDEX_MASK} are supported (27 bits of a neighbour-list entry)"
             )));
         }
         if setup.planes.len() > MAX_PLANES as usize {
@@ -372,18 +376,14 @@ impl World {
             ("ident_scratch", 16 * nu),
             ("particle_cell", 4 * nu),
             ("sorted_old", 4 * nu),
-            ("new_of_old", 4 * nu),
             ("cell_start", 4 * u64::from(n_cells)),
             ("cell_fill", 4 * u64::from(n_cells)),
             ("nbr_list", 4 * nu * (ku + 1)),
-            ("nbr_list_scratch", 4 * nu * (ku + 1)),
-            ("nbr_hist", 16 * nu * ku * hw),
-            ("nbr_hist_scratch", 16 * nu * ku * hw),
+            // histories by original id, only for touching pairs and walls
+            ("contact_hist", 16 * nu * u64::from(CONTACT_SLOTS) * hw),
             ("wall_cand", 4 * nu * u64::from(MAX_WALL_CANDIDATES + 1)),
             ("wall_hist", 16 * nu * u64::from(WALL_SLOTS) * hw),
-            ("wall_hist_scratch", 16 * nu * u64::from(WALL_SLOTS) * hw),
-            ("wall_mask", 4 * nu),
-            ("wall_mask_scratch", 4 * nu),
+            ("slot_mask", 8 * nu),
             ("tri_ref", 16 * 3 * n_tri as u64),
             ("mesh_pose", 80 * batch_poses),
             (
@@ -739,8 +739,9 @@ impl World {
         }
         self.queue.submit([encoder.finish()]);
         let raw: Vec<u32> = map_read(&self.device, &self.staging, control_bytes + series_bytes)?;
-        let control: Control = bytemuck::pod_read_unaligned(bytemuck::cast_slice(&raw[..12]));
-        let series: &[f32] = bytemuck::cast_slice(&raw[12..]);
+        let words = std::mem::size_of::<Control>() / 4;
+        let control: Control = bytemuck::pod_read_unaligned(bytemuck::cast_slice(&raw[..words]));
+        let series: &[f32] = bytemuck::cast_slice(&raw[words..]);
         for s in 0..batch as usize {
             for (m, trace) in out.wrenches.iter_mut().enumerate() {
                 let o = 8 * (s * n_meshes + m);
@@ -758,6 +759,7 @@ impl World {
             }
         }
         let first_step = self.step;
+        let previous_overflow = self.stats.contact_slot_overflow;
         self.step += u64::from(batch);
         out.steps += u64::from(batch);
         self.stats = Stats {
@@ -771,7 +773,20 @@ impl World {
                 .stats
                 .max_wall_candidates_seen
                 .max(control.max_wall_candidates_seen),
+            contact_slot_overflow: self
+                .stats
+                .contact_slot_overflow
+                .max(control.contact_slot_overflow),
         };
+        if control.contact_slot_overflow > previous_overflow {
+            log::warn!(
+                "a particle held {} contacts at once; the {} beyond the first {CONTACT_SLOTS} were evaluated \
+                 without tangential history (friction underestimated there): a size distribution this wide \
+                 needs more contact slots than Scoop keeps",
+                control.contact_slot_overflow,
+                control.contact_slot_overflow - CONTACT_SLOTS
+            );
+        }
         if control.error_code != 0 {
             // The state froze at the failing step: the world's clock stops there too.
             self.step = (u64::from(control.error_step) + 1).clamp(first_step, self.step);
@@ -884,7 +899,6 @@ impl World {
         self.dispatch_rebuild(pass, "reorder_commit", SLOT_PARTICLES);
         self.dispatch_rebuild(pass, "neighbour_build", SLOT_PARTICLES);
         self.dispatch_rebuild(pass, "wall_candidates", SLOT_PARTICLES);
-        self.dispatch_rebuild(pass, "neighbour_commit", SLOT_PARTICLES);
         if has_tri {
             self.dispatch_rebuild(pass, "mesh_ref", SLOT_TRIANGLES);
         }
@@ -1006,7 +1020,7 @@ impl World {
             let count = row[0] as usize;
             pp += row[1..=count]
                 .iter()
-                .filter(|&&e| e & 0x8000_0000 != 0)
+                .filter(|&&e| e & IN_CONTACT != 0)
                 .count() as u64;
         }
         let hw = self.params.history_width as usize;
@@ -1040,10 +1054,10 @@ impl World {
         for i in 0..n {
             let row = &list[i * (k + 1)..(i + 1) * (k + 1)];
             for &e in &row[1..=row[0] as usize] {
-                if touching_only && e & 0x8000_0000 == 0 {
+                if touching_only && e & IN_CONTACT == 0 {
                     continue;
                 }
-                let (a, b) = (order[i], order[(e & 0x7fff_ffff) as usize]);
+                let (a, b) = (order[i], order[(e & INDEX_MASK) as usize]);
                 pairs.push((a.min(b), a.max(b)));
             }
         }
@@ -1080,10 +1094,10 @@ pub const STATE_BUFFERS: &[&str] = &[
     "ident",
     "ref_pos",
     "nbr_list",
-    "nbr_hist",
+    "contact_hist",
     "wall_cand",
     "wall_hist",
-    "wall_mask",
+    "slot_mask",
     "tri_world",
     "tri_ref",
 ];
@@ -1197,10 +1211,9 @@ const PARTICLE_BUFFERS: &[&str] = &[
     "omega",
     "ident",
     "ref_pos",
-    "nbr_list",
-    "nbr_hist",
+    "contact_hist",
     "wall_hist",
-    "wall_mask",
+    "slot_mask",
 ];
 
 impl World {
@@ -1235,11 +1248,13 @@ impl World {
                 b.n_triangles.into(),
             ));
         }
-        if a.max_neighbours != b.max_neighbours || a.history_width != b.history_width {
+        // The lists are rebuilt; the histories (by original id) need the
+        // same width: one vec4, or two with the EPSD rolling moment.
+        if a.history_width != b.history_width {
             return Err(differs(
-                "neighbour slots",
-                a.max_neighbours.into(),
-                b.max_neighbours.into(),
+                "history vec4s per contact (rolling model)",
+                a.history_width.into(),
+                b.history_width.into(),
             ));
         }
         if state.dt.to_bits() != self.dt.to_bits() {
@@ -1442,7 +1457,7 @@ fn decode_particles(
 /// Magic and version of the state file format.
 const STATE_MAGIC: &[u8; 8] = b"SCOOPST\0";
 /// 2: clumps (their state buffers, and `ident.z` is the clump, no longer the id).
-pub const STATE_FORMAT: u32 = 2;
+pub const STATE_FORMAT: u32 = 3;
 
 impl EngineState {
     /// The saved particles, in their original order.

@@ -33,7 +33,6 @@ pub const KERNELS: &[(&str, &str)] = wgsl! {
     "reorder_commit" => "reorder_commit.wgsl",
     "neighbour_build" => "neighbour_build.wgsl",
     "wall_candidates" => "wall_candidates.wgsl",
-    "neighbour_commit" => "neighbour_commit.wgsl",
     "contact_forces" => "contact_forces.wgsl",
     "integrate" => "integrate.wgsl",
     "clump_step" => "clump_step.wgsl",

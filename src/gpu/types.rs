@@ -17,6 +17,16 @@ pub const MAX_PLANES: u32 = 16;
 pub const MAX_WALL_CANDIDATES: u32 = 16;
 /// Wall contacts with history a particle can hold at once.
 pub const WALL_SLOTS: u32 = 8;
+/// Pair contacts with tangential history a particle can hold at once (its
+/// history table, kept by original id; see `shaders/shared/types.wgsl`).
+pub const CONTACT_SLOTS: u32 = 16;
+/// Neighbour-list entry: "this pair touched on the last step".
+pub const IN_CONTACT: u32 = 0x8000_0000;
+/// Neighbour-list entry: the contact's slot is `(entry >> SLOT_SHIFT) & SLOT_BITS`.
+pub const SLOT_SHIFT: u32 = 27;
+pub const SLOT_BITS: u32 = 0xf;
+/// Neighbour-list entry: the partner's index (27 bits).
+pub const INDEX_MASK: u32 = 0x07ff_ffff;
 /// `Control::error_code` values.
 pub const ERR_NAN: u32 = 1;
 pub const ERR_ESCAPED: u32 = 2;
@@ -172,6 +182,10 @@ pub struct Control {
     pub error_code: u32,
     pub error_particle: u32,
     pub error_step: u32,
+    pub contact_slot_overflow: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
 }
 gpu_layout!(Control {
     step_in_batch,
@@ -185,7 +199,11 @@ gpu_layout!(Control {
     max_wall_candidates_seen,
     error_code,
     error_particle,
-    error_step
+    error_step,
+    contact_slot_overflow,
+    pad0,
+    pad1,
+    pad2
 });
 
 #[repr(C)]
