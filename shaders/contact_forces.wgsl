@@ -173,16 +173,25 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             let lever_i = -(pi.w - 0.5 * overlap) * n;
             let lever_j = (pj.w - 0.5 * overlap) * n;
             let v_rel = (vi.xyz + cross(wi.xyz, lever_i)) - (vj.xyz + cross(wj.xyz, lever_j));
-            let id_j = ident[j];
-            var pp = pp_own;
-            if (id_j.y != mat_i) {
-                pp = pairs[mat_i * params.n_materials + id_j.y];
-            }
             var slot = (raw >> SLOT_SHIFT) & SLOT_BITS;
+            // the partner's original id, kept with the slot's history
+            var partner = 0u;
             var history = vec3<f32>(0.0);
             var moment = vec3<f32>(0.0);
+            var pp = pp_own;
+            // The partner's ident (its material and id) only where it can
+            // matter: one gather less per contact in a one-material pile.
+            if (!was_touching || params.clumps.y == 0u) {
+                let id_j = ident[j];
+                if (id_j.y != mat_i) {
+                    pp = pairs[mat_i * params.n_materials + id_j.y];
+                }
+                partner = id_j.x;
+            }
             if (was_touching) {
-                history = contact_hist[hbase + slot * hw].xyz;
+                let held = contact_hist[hbase + slot * hw];
+                history = held.xyz;
+                partner = bitcast<u32>(held.w);
                 if (epsd) {
                     moment = contact_hist[hbase + slot * hw + 1u].xyz;
                 }
@@ -203,7 +212,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 braking += rolling_constant_torque(pp.rolling_friction, c.normal_force, length(lever_i));
             }
             if (slot < CONTACT_SLOTS) {
-                contact_hist[hbase + slot * hw] = vec4<f32>(c.tangential, bitcast<f32>(id_j.x));
+                contact_hist[hbase + slot * hw] = vec4<f32>(c.tangential, bitcast<f32>(partner));
                 if (epsd) {
                     contact_hist[hbase + slot * hw + 1u] = vec4<f32>(rolling, 0.0);
                 }

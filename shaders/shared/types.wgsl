@@ -47,7 +47,9 @@ struct SimParams {
     domain_min: vec4<f32>,
     // domain max xyz, speed above which a particle is a runaway
     domain_max: vec4<f32>,
-    // number of clumps; yzw unused
+    // x: number of clumps; y: 1 when every particle has the same material
+    // (the contact kernel then needs no partner's ident for the pair
+    // parameters); zw unused
     clumps: vec4<u32>,
 }
 

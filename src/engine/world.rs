@@ -284,7 +284,17 @@ impl World {
             gravity_dt: f4(setup.gravity, setup.dt as f32),
             domain_min: f4(setup.domain_min, setup.skin as f32),
             domain_max: f4(setup.domain_max, setup.runaway_speed as f32),
-            clumps: [setup.clumps.len() as u32, 0, 0, 0],
+            clumps: [
+                setup.clumps.len() as u32,
+                u32::from(
+                    setup
+                        .particles
+                        .iter()
+                        .all(|p| p.material == setup.particles[0].material),
+                ),
+                0,
+                0,
+            ],
         };
 
         // Particle state, in the given order (the first step sorts it).
@@ -1064,6 +1074,57 @@ impl World {
         pairs.sort_unstable();
         pairs.dedup();
         Ok(pairs)
+    }
+
+    /// Every pair contact history held, as (id, partner id, slot, tangential
+    /// spring) by original ids, sorted, and the touching list entries as
+    /// (id, partner id, slot), sorted: each entry must name a held slot whose
+    /// partner is the entry's, for the history-table tests.
+    #[allow(clippy::type_complexity)]
+    pub fn pair_histories(
+        &self,
+    ) -> Result<(Vec<(u32, u32, u32, [f32; 3])>, Vec<(u32, u32, u32)>), ScoopError> {
+        let n = self.params.n_particles as usize;
+        let k = self.params.max_neighbours as usize;
+        let hw = self.params.history_width as usize;
+        let slots = CONTACT_SLOTS as usize;
+        let hist: Vec<[f32; 4]> = read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers["contact_hist"],
+            n * slots * hw,
+        )?;
+        let masks: Vec<[u32; 2]> =
+            read_back(&self.device, &self.queue, &self.buffers["slot_mask"], n)?;
+        let mut held = Vec::new();
+        for (id, mask) in masks.iter().enumerate() {
+            for s in 0..slots {
+                if mask[0] & (1 << s) != 0 {
+                    let h = hist[(id * slots + s) * hw];
+                    held.push((id as u32, h[3].to_bits(), s as u32, [h[0], h[1], h[2]]));
+                }
+            }
+        }
+        held.sort_by_key(|h| (h.0, h.1, h.2));
+        let list: Vec<u32> = read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers["nbr_list"],
+            n * (k + 1),
+        )?;
+        let order = self.memory_order()?;
+        let mut entries = Vec::new();
+        for i in 0..n {
+            let row = &list[i * (k + 1)..(i + 1) * (k + 1)];
+            for &e in &row[1..=row[0] as usize] {
+                if e & IN_CONTACT != 0 {
+                    let slot = (e >> SLOT_SHIFT) & SLOT_BITS;
+                    entries.push((order[i], order[(e & INDEX_MASK) as usize], slot));
+                }
+            }
+        }
+        entries.sort_unstable();
+        Ok((held, entries))
     }
 
     /// The GPU buffers by name (for tests and tools that inspect the state).
