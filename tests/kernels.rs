@@ -152,3 +152,65 @@ fn the_grid_finds_exactly_the_pairs_all_pairs_finds() {
     assert_eq!(strip(&near), strip(&cpu_near), "pairs within the skin");
     assert_eq!(strip(&touching), strip(&cpu_touch), "touching pairs");
 }
+
+#[test]
+fn contact_histories_follow_their_pairs_through_rebuilds() {
+    let ctx = context();
+    // a jittered block dropped on a floor: contacts open and close, the lists
+    // are rebuilt and the particles re-sorted many times
+    let r = 0.003;
+    let mut bed = Bed::new(lattice(
+        DVec3::new(-0.012, -0.012, 0.0),
+        [8, 8, 8],
+        2.1 * r,
+        r,
+        0.02 * r,
+        5,
+    ));
+    bed.planes = vec![plane(DVec3::new(0.0, 0.0, -r), DVec3::Z, 1)];
+    bed.ore_ore = interaction(0.5, 0.5, 0.1);
+    // gravity tilted by 20 degrees: the simple-cubic block shears and collapses
+    bed.gravity = 9.81 * DVec3::new(20f64.to_radians().sin(), 0.0, -20f64.to_radians().cos());
+    let mut world = bed.world(&ctx);
+    world.advance(8000).unwrap();
+    assert!(
+        world.stats().rebuilds > 5,
+        "rebuilds {}",
+        world.stats().rebuilds
+    );
+    let (held, entries) = world.pair_histories().unwrap();
+    // every touching entry names a held slot of its particle with its partner,
+    // and every held slot is named by exactly one entry
+    let held_keys: Vec<(u32, u32, u32)> = held.iter().map(|h| (h.0, h.1, h.2)).collect();
+    let mut entry_keys = entries.clone();
+    entry_keys.sort_by_key(|e| (e.0, e.1, e.2));
+    assert_eq!(
+        held_keys, entry_keys,
+        "history slots and list entries disagree"
+    );
+    assert!(
+        entries.len() > 100,
+        "only {} touching entries",
+        entries.len()
+    );
+    // the pair is held from both sides, with opposite springs
+    let find = |a: u32, b: u32| held.iter().find(|h| h.0 == a && h.1 == b).map(|h| h.3);
+    let mut sliding = 0;
+    for h in &held {
+        let other = find(h.1, h.0).expect("the partner's side of a held contact");
+        for k in 0..3 {
+            assert!(
+                (h.3[k] + other[k]).abs() <= 1e-6 * h.3[k].abs().max(1e-12),
+                "{h:?} vs {other:?}"
+            );
+        }
+        if h.3.iter().any(|v| *v != 0.0) {
+            sliding += 1;
+        }
+    }
+    assert!(
+        sliding > held.len() / 2,
+        "{sliding} of {} springs stretched",
+        held.len()
+    );
+}
