@@ -21,13 +21,15 @@ pub enum ScoopError {
         available: u64,
     },
     #[error(
-        "adapter '{adapter}' is too small for this scene: buffer '{buffer}' needs {bytes} bytes but one binding may hold at most {limit}; use fewer particles or a smaller neighbour.max_neighbours, or a larger GPU"
+        "adapter '{adapter}' is too small for this scene: buffer '{buffer}' needs {bytes} bytes but one binding may hold at most {limit}; {advice}"
     )]
     SceneTooLarge {
         adapter: String,
         buffer: String,
         bytes: u64,
         limit: u64,
+        /// what to change, with the largest particle count that would fit
+        advice: String,
     },
     #[error("could not open a device on '{adapter}': {message}")]
     Device { adapter: String, message: String },

@@ -408,11 +408,22 @@ impl World {
             .chain([("pos", 16 * nu), ("vel", 16 * nu)].iter())
         {
             if *bytes > limit {
+                // Every buffer that can outgrow a binding grows with the particles.
+                let fit = limit / (*bytes / nu).max(1);
+                let advice = if *name == "nbr_list" {
+                    format!(
+                        "use a smaller neighbour.max_neighbours ({k} now) or fewer particles \
+                         (at most {fit} fit at this max_neighbours), or a larger GPU"
+                    )
+                } else {
+                    format!("use at most {fit} particles on this adapter, or a larger GPU")
+                };
                 return Err(ScoopError::SceneTooLarge {
                     adapter: ctx.info.name.clone(),
                     buffer: (*name).into(),
                     bytes: *bytes,
                     limit,
+                    advice,
                 });
             }
         }
