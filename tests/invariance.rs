@@ -173,3 +173,57 @@ fn a_restored_state_continues_bit_identically() {
         "{err}"
     );
 }
+
+#[test]
+fn a_sphere_with_more_contacts_than_slots_keeps_every_normal_force() {
+    let ctx = context();
+    // 24 small spheres pressed onto a large one (3.3 times their radius): more
+    // contacts at once than the 16 history slots a particle keeps
+    let big = 0.01;
+    let small = R;
+    let n = 24;
+    let mut particles = vec![sphere(DVec3::ZERO, DVec3::ZERO, big)];
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    for k in 0..n {
+        let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
+        let ring = (1.0 - z * z).sqrt();
+        let dir = DVec3::new(
+            ring * (golden * k as f64).cos(),
+            ring * (golden * k as f64).sin(),
+            z,
+        );
+        particles.push(sphere(dir * (big + small - 2e-5), DVec3::ZERO, small));
+    }
+    let mut bed = Bed::new(particles);
+    bed.gravity = DVec3::ZERO;
+    bed.dt = 1e-6;
+    let mut world = bed.world(&ctx);
+    world.advance(20).unwrap();
+    assert_eq!(
+        world.stats().contact_slot_overflow,
+        n as u32,
+        "{:?}",
+        world.stats()
+    );
+    let s = world.read_particles().unwrap();
+    // every small sphere is pushed straight out, the large one stays put
+    for p in &s[1..] {
+        let out = p.position.normalize();
+        let v = p.velocity;
+        assert!(v.dot(out) > 0.0, "sphere at {:?} moves {:?}", p.position, v);
+        assert!(
+            v.reject_from(out).length() < 1e-3 * v.length(),
+            "{v:?} not along {out:?}"
+        );
+    }
+    assert!(
+        s[0].velocity.length() < 1e-2 * s[1].velocity.length(),
+        "{:?}",
+        s[0].velocity
+    );
+    let (momentum, _) = momentum_energy(&s);
+    assert!(
+        momentum.length() < 1e-6 * s[1].mass * s[1].velocity.length() * n as f64,
+        "{momentum:?}"
+    );
+}
