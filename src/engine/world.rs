@@ -1024,26 +1024,32 @@ impl World {
         Ok(ident.iter().map(|m| m[0]).collect())
     }
 
-    /// Particle-particle contacts (pairs, counted once) and particle-wall
-    /// contacts touching at the last step.
-    pub fn contact_counts(&self) -> Result<(u64, u64), ScoopError> {
+    /// Each particle's neighbour-list entries, in memory order.
+    fn neighbour_entries(&self) -> Result<Vec<Vec<u32>>, ScoopError> {
         let n = self.params.n_particles as usize;
-        let k = self.params.max_neighbours as usize;
+        let stride = self.params.max_neighbours as usize + 1;
         let list: Vec<u32> = read_back(
             &self.device,
             &self.queue,
             &self.buffers["nbr_list"],
-            n * (k + 1),
+            n * stride,
         )?;
-        let mut pp = 0u64;
-        for i in 0..n {
-            let row = &list[i * (k + 1)..(i + 1) * (k + 1)];
-            let count = row[0] as usize;
-            pp += row[1..=count]
-                .iter()
-                .filter(|&&e| e & IN_CONTACT != 0)
-                .count() as u64;
-        }
+        Ok(list
+            .chunks(stride)
+            .map(|row| row[1..=row[0] as usize].to_vec())
+            .collect())
+    }
+
+    /// Particle-particle contacts (pairs, counted once) and particle-wall
+    /// contacts touching at the last step.
+    pub fn contact_counts(&self) -> Result<(u64, u64), ScoopError> {
+        let n = self.params.n_particles as usize;
+        let pp = self
+            .neighbour_entries()?
+            .iter()
+            .flatten()
+            .filter(|&&e| e & IN_CONTACT != 0)
+            .count() as u64;
         let hw = self.params.history_width as usize;
         let slots = WALL_SLOTS as usize;
         let hist: Vec<[f32; 4]> = read_back(
@@ -1063,18 +1069,11 @@ impl World {
     /// comparison tests.
     pub fn neighbour_pairs(&self, touching_only: bool) -> Result<Vec<(u32, u32)>, ScoopError> {
         let n = self.params.n_particles as usize;
-        let k = self.params.max_neighbours as usize;
-        let list: Vec<u32> = read_back(
-            &self.device,
-            &self.queue,
-            &self.buffers["nbr_list"],
-            n * (k + 1),
-        )?;
+        let list = self.neighbour_entries()?;
         let order = self.memory_order()?;
         let mut pairs = Vec::new();
         for i in 0..n {
-            let row = &list[i * (k + 1)..(i + 1) * (k + 1)];
-            for &e in &row[1..=row[0] as usize] {
+            for &e in &list[i] {
                 if touching_only && e & IN_CONTACT == 0 {
                     continue;
                 }
@@ -1096,7 +1095,6 @@ impl World {
         &self,
     ) -> Result<(Vec<(u32, u32, u32, [f32; 3])>, Vec<(u32, u32, u32)>), ScoopError> {
         let n = self.params.n_particles as usize;
-        let k = self.params.max_neighbours as usize;
         let hw = self.params.history_width as usize;
         let slots = CONTACT_SLOTS as usize;
         let hist: Vec<[f32; 4]> = read_back(
@@ -1117,17 +1115,11 @@ impl World {
             }
         }
         held.sort_by_key(|h| (h.0, h.1, h.2));
-        let list: Vec<u32> = read_back(
-            &self.device,
-            &self.queue,
-            &self.buffers["nbr_list"],
-            n * (k + 1),
-        )?;
+        let list = self.neighbour_entries()?;
         let order = self.memory_order()?;
         let mut entries = Vec::new();
         for i in 0..n {
-            let row = &list[i * (k + 1)..(i + 1) * (k + 1)];
-            for &e in &row[1..=row[0] as usize] {
+            for &e in &list[i] {
                 if e & IN_CONTACT != 0 {
                     let slot = (e >> SLOT_SHIFT) & SLOT_BITS;
                     entries.push((order[i], order[(e & INDEX_MASK) as usize], slot));
