@@ -15,7 +15,8 @@ var<workgroup> share_torque: array<vec3<f32>, 256>;
 
 @compute @workgroup_size(256)
 fn main(@builtin(local_invocation_index) lid: u32) {
-    let n_groups = (params.n_particles + WG - 1u) / WG;
+    // wall_forces' workgroups, the only ones with a share
+    let n_groups = control.wall_group_count;
     let step = control.step_in_batch;
     for (var m = 0u; m < params.n_meshes; m++) {
         var f = vec3<f32>(0.0);

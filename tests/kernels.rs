@@ -10,7 +10,7 @@ use scoop::gpu::scan::scan_exclusive;
 #[test]
 fn prefix_scan_matches_the_cpu_at_awkward_sizes() {
     let ctx = context();
-    let kernels = Kernels::new(&ctx.device).unwrap();
+    let kernels = Kernels::new(&ctx.device, &[]).unwrap();
     let mut rng = Lcg(11);
     for n in [1usize, 255, 256, 257, 65_537, 100_003] {
         let values: Vec<u32> = (0..n).map(|_| (rng.next() * 1000.0) as u32).collect();
@@ -212,5 +212,54 @@ fn contact_histories_follow_their_pairs_through_rebuilds() {
         sliding > held.len() / 2,
         "{sliding} of {} springs stretched",
         held.len()
+    );
+}
+
+/// The compaction of the particles near a wall (wall_candidates' flags,
+/// wall_list's scan) against the CPU: exactly the particles within r + skin
+/// of the floor mesh or of the plane, each once, in ascending memory order.
+#[test]
+fn the_wall_list_holds_exactly_the_particles_near_a_wall_in_order() {
+    let ctx = context();
+    // 1000 spheres; the floor plate and the plane sit 3.5 mm (r + 0.5 mm) from
+    // the lowest layer and the first column, within r + skin (4.2 mm) of them
+    // and of nothing else.
+    let particles = shuffled_cloud(10, 0.0066, 41);
+    let mut bed = Bed::new(particles.clone());
+    bed.meshes.push(floor_plate(0.05, -0.0335));
+    bed.planes
+        .push(plane(DVec3::new(-0.0335, 0.0, 0.0), DVec3::X, 1));
+    let skin = bed.skin_fraction * 2.0 * 0.003;
+    let mut world = bed.world(&ctx);
+    world.advance(1).unwrap();
+    let listed = world.wall_listed().unwrap();
+    assert!(
+        listed.windows(2).all(|w| w[0] < w[1]),
+        "the list is ascending and has no repeats"
+    );
+    let order = world.memory_order().unwrap();
+    let mut expected = Vec::new();
+    let mut ambiguous = Vec::new();
+    for (i, &id) in order.iter().enumerate() {
+        let p = &particles[id as usize];
+        let reach = p.radius + skin;
+        // the plate spans the cloud, so its distance is the height above it
+        let gap = (p.position.z + 0.0335).min(p.position.x + 0.0335);
+        if (gap - reach).abs() < 1e-6 {
+            ambiguous.push(i as u32);
+        } else if gap < reach {
+            expected.push(i as u32);
+        }
+    }
+    let listed_clear: Vec<u32> = listed
+        .iter()
+        .copied()
+        .filter(|i| !ambiguous.contains(i))
+        .collect();
+    assert_eq!(listed_clear, expected, "near-wall particles");
+    assert!(
+        expected.len() > 150 && expected.len() < 250,
+        "the bottom layer and the first column: {}",
+        expected.len()
     );
 }

@@ -114,8 +114,10 @@ struct Control {
     // the most contacts one particle held at once, when more than CONTACT_SLOTS
     // (those beyond the slots were evaluated without tangential history)
     contact_slot_overflow: atomic<u32>,
-    pad0: u32,
-    pad1: u32,
+    // particles near a wall at the last list build (wall_list), and the
+    // workgroups of wall_forces over them
+    wall_particle_count: u32,
+    wall_group_count: u32,
     pad2: u32,
 }
 

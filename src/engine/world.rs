@@ -171,7 +171,9 @@ pub struct Stats {
 const SLOT_PARTICLES: usize = 0;
 const SLOT_CELLS: usize = 1;
 const SLOT_TRIANGLES: usize = 2;
-const SLOT_SCAN: usize = 3;
+/// One workgroup (wall_list).
+const SLOT_ONE: usize = 3;
+const SLOT_SCAN: usize = 4;
 
 pub struct World {
     device: wgpu::Device,
@@ -401,6 +403,9 @@ impl World {
                 32 * u64::from(p_groups) * setup.meshes.len().max(1) as u64,
             ),
             ("wrench_series", 32 * batch_poses),
+            // per particle: near a wall? and the list of those that are
+            ("wall_flag", 4 * nu),
+            ("wall_particles", 4 * nu),
         ];
         let limit = ctx.limits.max_storage_buffer_binding_size;
         for (name, bytes) in sizes
@@ -487,12 +492,28 @@ impl World {
         for (name, bytes) in &sizes {
             buffers.insert(name, storage_zeroed(&device, name, *bytes));
         }
-        let kernels = Kernels::new(&device)?;
+        // Branches on these are resolved when the pipelines are built, so a
+        // CPU adapter never runs the other model's code under a lane mask.
+        let kernels = Kernels::new(
+            &device,
+            &[
+                (
+                    "EPSD",
+                    f64::from(u8::from(setup.rolling == RollingModel::Epsd)),
+                ),
+                ("SINGLE_MATERIAL", f64::from(params.clumps[1])),
+            ],
+        )?;
         let scan = PrefixScan::new(&device, &kernels, &buffers["cell_start"], n_cells)?;
         // Full sizes of every rebuild dispatch, by slot; rebuild_check copies
         // them (or zeros) into the indirect arguments each step.
         let mut args_full: Vec<u32> = Vec::new();
-        for groups in [p_groups, n_cells.div_ceil(WG), (n_tri as u32).div_ceil(WG)] {
+        for groups in [
+            p_groups,
+            n_cells.div_ceil(WG),
+            (n_tri as u32).div_ceil(WG),
+            1,
+        ] {
             args_full.extend(dispatch_dims(groups));
         }
         for groups in scan.level_groups() {
@@ -508,6 +529,16 @@ impl World {
                 &device,
                 "scoop.rebuild_args",
                 &vec![0u32; args_full.len()],
+                wgpu::BufferUsages::INDIRECT,
+            ),
+        );
+        // wall_forces' dispatch, written by wall_list at each list build
+        buffers.insert(
+            "wall_args",
+            storage_init(
+                &device,
+                "scoop.wall_args",
+                &[0u32; 4],
                 wgpu::BufferUsages::INDIRECT,
             ),
         );
@@ -890,10 +921,21 @@ impl World {
     }
 
     fn dispatch_rebuild(&self, passes: &mut Passes, kernel: &'static str, slot: usize) {
+        self.dispatch_indirect(passes, kernel, "rebuild_args", 12 * slot as u64);
+    }
+
+    /// Dispatch `kernel` with the workgroup counts at `offset` in buffer `args`.
+    fn dispatch_indirect(
+        &self,
+        passes: &mut Passes,
+        kernel: &'static str,
+        args: &'static str,
+        offset: u64,
+    ) {
         passes.run(kernel, |pass| {
             pass.set_pipeline(&self.kernels.get(kernel).pipeline);
             pass.set_bind_group(0, &self.bind_groups[kernel], &[]);
-            pass.dispatch_workgroups_indirect(&self.buffers["rebuild_args"], 12 * slot as u64);
+            pass.dispatch_workgroups_indirect(&self.buffers[args], offset);
         });
     }
 
@@ -901,6 +943,7 @@ impl World {
         let p_groups = self.n_particles.div_ceil(WG);
         let t_groups = self.params.n_triangles.div_ceil(WG);
         let has_tri = self.params.n_triangles > 0;
+        let has_walls = has_tri || self.params.n_planes > 0;
         if has_tri {
             self.dispatch(pass, "mesh_transform", t_groups);
         }
@@ -920,10 +963,17 @@ impl World {
         self.dispatch_rebuild(pass, "reorder_commit", SLOT_PARTICLES);
         self.dispatch_rebuild(pass, "neighbour_build", SLOT_PARTICLES);
         self.dispatch_rebuild(pass, "wall_candidates", SLOT_PARTICLES);
+        if has_walls {
+            self.dispatch_rebuild(pass, "wall_list", SLOT_ONE);
+        }
         if has_tri {
             self.dispatch_rebuild(pass, "mesh_ref", SLOT_TRIANGLES);
         }
         self.dispatch(pass, "contact_forces", p_groups);
+        if has_walls {
+            // only the particles near a wall (wall_list's list)
+            self.dispatch_indirect(pass, "wall_forces", "wall_args", 0);
+        }
         self.dispatch(pass, "integrate", p_groups);
         if self.n_clumps > 0 {
             self.dispatch(pass, "clump_step", self.n_clumps.div_ceil(WG));
@@ -1038,6 +1088,23 @@ impl World {
             .chunks(stride)
             .map(|row| row[1..=row[0] as usize].to_vec())
             .collect())
+    }
+
+    /// The particles `wall_forces` visits (those near a wall at the last list
+    /// build), as memory indices in list order; for the compaction tests.
+    pub fn wall_listed(&self) -> Result<Vec<u32>, ScoopError> {
+        let control: Vec<Control> =
+            read_back(&self.device, &self.queue, &self.buffers["control"], 1)?;
+        let count = control[0].wall_particle_count as usize;
+        if count == 0 {
+            return Ok(Vec::new());
+        }
+        read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers["wall_particles"],
+            count,
+        )
     }
 
     /// Particle-particle contacts (pairs, counted once) and particle-wall
@@ -1160,6 +1227,9 @@ pub const STATE_BUFFERS: &[&str] = &[
     "nbr_list",
     "contact_hist",
     "wall_cand",
+    "wall_flag",
+    "wall_particles",
+    "wall_args",
     "wall_hist",
     "slot_mask",
     "tri_world",
@@ -1521,7 +1591,8 @@ fn decode_particles(
 /// Magic and version of the state file format.
 const STATE_MAGIC: &[u8; 8] = b"SCOOPST\0";
 /// 2: clumps (their state buffers, and `ident.z` is the clump, no longer the id).
-pub const STATE_FORMAT: u32 = 3;
+/// 3: pair histories per original id (slot tables). 4: the list of particles near a wall.
+pub const STATE_FORMAT: u32 = 4;
 
 impl EngineState {
     /// The saved particles, in their original order.

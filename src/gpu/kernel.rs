@@ -14,8 +14,26 @@ pub struct Kernel {
 }
 
 impl Kernel {
-    pub fn new(device: &wgpu::Device, name: &'static str) -> Result<Self, ScoopError> {
+    /// Compile kernel `name`, giving its pipeline-overridable constants the
+    /// values in `constants` (by name; those the kernel does not declare are
+    /// left out, the ones it declares but `constants` lacks keep their defaults).
+    pub fn new(
+        device: &wgpu::Device,
+        name: &'static str,
+        constants: &[(&str, f64)],
+    ) -> Result<Self, ScoopError> {
         let (module, _) = shaders::validate(name)?;
+        let declared: Vec<(String, f64)> = module
+            .overrides
+            .iter()
+            .filter_map(|(_, o)| {
+                let o_name = o.name.as_deref()?;
+                constants
+                    .iter()
+                    .find(|(c, _)| *c == o_name)
+                    .map(|(c, v)| ((*c).to_string(), *v))
+            })
+            .collect();
         let bindings = shaders::reflect_bindings(name, &module)?;
         let source = shaders::compose(name)?;
         let entries: Vec<wgpu::BindGroupLayoutEntry> = bindings
@@ -58,7 +76,13 @@ impl Kernel {
             layout: Some(&pipeline_layout),
             module: &shader,
             entry_point: Some("main"),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &declared
+                    .iter()
+                    .map(|(c, v)| (c.as_str(), *v))
+                    .collect::<Vec<_>>(),
+                ..Default::default()
+            },
             cache: None,
         });
         Ok(Self {
@@ -100,10 +124,11 @@ pub struct Kernels {
 }
 
 impl Kernels {
-    pub fn new(device: &wgpu::Device) -> Result<Self, ScoopError> {
+    /// Compile every kernel, specialised by `constants` (see [`Kernel::new`]).
+    pub fn new(device: &wgpu::Device, constants: &[(&str, f64)]) -> Result<Self, ScoopError> {
         let list = shaders::KERNELS
             .iter()
-            .map(|(n, _)| Kernel::new(device, n))
+            .map(|(n, _)| Kernel::new(device, n, constants))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self { list })
     }

@@ -183,8 +183,10 @@ pub struct Control {
     pub error_particle: u32,
     pub error_step: u32,
     pub contact_slot_overflow: u32,
-    pub pad0: u32,
-    pub pad1: u32,
+    /// Particles near a wall at the last list build, and the workgroups of
+    /// `wall_forces` over them.
+    pub wall_particle_count: u32,
+    pub wall_group_count: u32,
     pub pad2: u32,
 }
 gpu_layout!(Control {
@@ -201,8 +203,8 @@ gpu_layout!(Control {
     error_particle,
     error_step,
     contact_slot_overflow,
-    pad0,
-    pad1,
+    wall_particle_count,
+    wall_group_count,
     pad2
 });
 

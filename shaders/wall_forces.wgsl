@@ -1,0 +1,319 @@
+// Per particle near a wall, after contact_forces: the force and torque of its
+// wall contacts (planes and candidate triangles) added to its load, and each
+// workgroup's share of the force and torque on each mesh, reduced in workgroup
+// memory (no float atomics). It runs only over the particles that wall_list
+// listed at the last list build, so the particles inside a pile cost nothing
+// here: CPU adapters would otherwise run all of this under a lane mask for
+// every particle.
+//
+// load[2i]   = (force xyz, constant-torque rolling braking magnitude)
+// load[2i+1] = (torque xyz, 0)
+#import types
+#import contact_law
+
+@group(0) @binding(0) var<uniform> params: SimParams;
+@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(2) var<storage, read> pos: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> vel: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> omega: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> ident: array<vec4<u32>>;
+@group(0) @binding(6) var<storage, read> pairs: array<PairParams>;
+@group(0) @binding(7) var<storage, read> planes: array<Plane>;
+@group(0) @binding(8) var<storage, read> mesh_pose: array<MeshPose>;
+@group(0) @binding(9) var<storage, read> tri_world: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read> wall_cand: array<u32>;
+// per original id: WALL_SLOTS x history_width vec4s
+@group(0) @binding(11) var<storage, read_write> wall_hist: array<vec4<f32>>;
+// per original id: y holds the occupied wall slots (x is contact_forces')
+@group(0) @binding(12) var<storage, read_write> slot_mask: array<vec2<u32>>;
+@group(0) @binding(13) var<storage, read_write> load: array<vec4<f32>>;
+@group(0) @binding(14) var<storage, read_write> wrench_partial: array<vec4<f32>>;
+// the particles near a wall, ascending; control.wall_particle_count of them
+@group(0) @binding(15) var<storage, read> wall_particles: array<u32>;
+
+// The rolling model, specialised when the pipeline is built (see contact_forces).
+override EPSD: bool = false;
+
+var<workgroup> share_force: array<vec3<f32>, 64>;
+var<workgroup> share_torque: array<vec3<f32>, 64>;
+// Whether any particle of this workgroup touched a mesh this step (workgroup
+// memory starts zeroed); most workgroups touch none and skip the reduction.
+var<workgroup> touched_mesh: atomic<u32>;
+var<workgroup> touched_mesh_uniform: u32;
+var<workgroup> in_list: u32;
+
+// A wall contact found this step (planes and triangles).
+struct WallTouch {
+    point: vec3<f32>,
+    // unit vector from the contact point to the particle centre
+    normal: vec3<f32>,
+    distance: f32,
+    // 1 + plane index, or 1 + n_planes + triangle index
+    key: u32,
+    // mesh index, or 0xffffffff for a plane
+    mesh: u32,
+}
+
+const NO_MESH: u32 = 0xffffffffu;
+
+// Wall contact c of particle i: planes first (c < n_planes), then the
+// particle's candidate triangles. distance < 0 when not touching.
+fn wall_touch(p: vec4<f32>, c: u32, crow: u32) -> WallTouch {
+    if (c < params.n_planes) {
+        let pl = planes[c];
+        let s = dot(p.xyz - pl.point.xyz, pl.normal.xyz);
+        if (s < p.w) {
+            return WallTouch(p.xyz - s * pl.normal.xyz, pl.normal.xyz, s, c + 1u, NO_MESH);
+        }
+        return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH);
+    }
+    let t = wall_cand[crow + 1u + c - params.n_planes];
+    let a = tri_world[3u * t];
+    let q = closest_point_triangle(p.xyz, a.xyz, tri_world[3u * t + 1u].xyz, tri_world[3u * t + 2u].xyz);
+    let d = p.xyz - q;
+    let dist2 = dot(d, d);
+    if (dist2 < p.w * p.w && dist2 > 0.0) {
+        let dist = sqrt(dist2);
+        return WallTouch(q, d / dist, dist, params.n_planes + t + 1u, bitcast<u32>(a.w));
+    }
+    return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH);
+}
+
+// One contact seen through a neighbouring triangle of a flat or convex
+// patch: another triangle contact of the same mesh is nearer (ties: lower
+// index) and this contact's point lies on that contact's tangent plane.
+fn is_duplicate(p: vec4<f32>, w: WallTouch, c: u32, n_contacts: u32, crow: u32) -> bool {
+    let tol = 1e-3 * p.w;
+    for (var o = params.n_planes; o < n_contacts; o++) {
+        if (o == c) {
+            continue;
+        }
+        let v = wall_touch(p, o, crow);
+        if (v.distance < 0.0 || v.mesh != w.mesh) {
+            continue;
+        }
+        let nearer = v.distance < w.distance || (v.distance == w.distance && o < c);
+        if (nearer && abs(dot(v.normal, p.xyz - w.point) - v.distance) < tol) {
+            return true;
+        }
+    }
+    return false;
+}
+
+fn mesh_of_key(key: u32) -> u32 {
+    if (key <= params.n_planes) {
+        return NO_MESH;
+    }
+    return bitcast<u32>(tri_world[3u * (key - params.n_planes - 1u)].w);
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    // The 2-D dispatch may hold a few workgroups past the list's end.
+    let group = wid.y * nwg.x + wid.x;
+    if (lid == 0u) {
+        in_list = select(0u, 1u, group < control.wall_group_count);
+    }
+    if (workgroupUniformLoad(&in_list) == 0u) {
+        return;
+    }
+    let e = group * WG + lid;
+    let listed = e < control.wall_particle_count;
+    let i = select(0u, wall_particles[min(e, control.wall_particle_count - 1u)], listed);
+    // The reaction on at most two meshes per particle and step (a particle
+    // touching a third mesh at once leaves that share out of the readback).
+    var mesh_a = NO_MESH;
+    var force_a = vec3<f32>(0.0);
+    var torque_a = vec3<f32>(0.0);
+    var mesh_b = NO_MESH;
+    var force_b = vec3<f32>(0.0);
+    var torque_b = vec3<f32>(0.0);
+    if (listed) {
+        let dt = params.gravity_dt.w;
+        let hw = params.history_width;
+        let pi = pos[i];
+        let vi = vel[i];
+        let wi = omega[i];
+        let id_i = ident[i];
+        let mat_i = id_i.y;
+        let orig_i = id_i.x;
+        let m_i = 1.0 / vi.w;
+        let spin = length(wi.xyz);
+        // Continue the sums contact_forces left, in the same order as one pass
+        // over all contacts would make them.
+        let pair_load = load[2u * i];
+        var force = pair_load.xyz;
+        var braking = pair_load.w;
+        var torque = load[2u * i + 1u].xyz;
+        let masks = slot_mask[orig_i];
+        var wall_slots = masks.y;
+
+        // ---- walls: planes and candidate triangles, streamed (no per-thread
+        // arrays: they are slow on CPU adapters). Round 0 handles contacts
+        // whose history slot matches by key; round 1 gives the others a slot,
+        // inheriting an unmatched one of the same mesh (a particle rolling
+        // from one triangle onto the next keeps its spring) or a free one. ----
+        let crow = i * (MAX_WALL_CANDIDATES + 1u);
+        let n_contacts = params.n_planes + wall_cand[crow];
+        let occupied = masks.y;
+        if (n_contacts > 0u || occupied != 0u) {
+            let wbase = orig_i * WALL_SLOTS * hw;
+            var matched = 0u;
+            var handled = 0u;
+            for (var round = 0u; round < 2u; round++) {
+                for (var c = 0u; c < n_contacts; c++) {
+                    if ((handled & (1u << c)) != 0u) {
+                        continue;
+                    }
+                    let w = wall_touch(pi, c, crow);
+                    if (w.distance < 0.0) {
+                        continue;
+                    }
+                    if (c >= params.n_planes && is_duplicate(pi, w, c, n_contacts, crow)) {
+                        continue;
+                    }
+                    var slot = WALL_SLOTS;
+                    var inherit = false;
+                    for (var s = 0u; s < WALL_SLOTS; s++) {
+                        let bit = 1u << s;
+                        if ((occupied & bit) == 0u || (matched & bit) != 0u) {
+                            continue;
+                        }
+                        let key = bitcast<u32>(wall_hist[wbase + s * hw].w);
+                        if (key == w.key || (round == 1u && w.mesh != NO_MESH && mesh_of_key(key) == w.mesh)) {
+                            slot = s;
+                            inherit = true;
+                            break;
+                        }
+                    }
+                    if (slot == WALL_SLOTS) {
+                        if (round == 0u) {
+                            continue;
+                        }
+                        for (var s = 0u; s < WALL_SLOTS; s++) {
+                            if (((occupied | matched) & (1u << s)) == 0u) {
+                                slot = s;
+                                break;
+                            }
+                        }
+                    }
+                    handled |= 1u << c;
+                    if (slot == WALL_SLOTS) {
+                        // more simultaneous wall contacts than slots: ignored
+                        continue;
+                    }
+                    matched |= 1u << slot;
+                    var wall_material = 0u;
+                    var wall_velocity = vec3<f32>(0.0);
+                    var wall_spin = vec3<f32>(0.0);
+                    var reference = vec3<f32>(0.0);
+                    if (w.mesh == NO_MESH) {
+                        wall_material = planes[c].material;
+                    } else {
+                        let pose = mesh_pose[control.step_in_batch * params.n_meshes + w.mesh];
+                        wall_material = bitcast<u32>(tri_world[3u * (w.key - params.n_planes - 1u) + 1u].w);
+                        wall_velocity = pose.velocity.xyz + cross(pose.angular_velocity.xyz, w.point - pose.position.xyz);
+                        wall_spin = pose.angular_velocity.xyz;
+                        reference = pose.torque_reference.xyz;
+                    }
+                    var history = vec3<f32>(0.0);
+                    var moment = vec3<f32>(0.0);
+                    if (inherit) {
+                        history = wall_hist[wbase + slot * hw].xyz;
+                        if (EPSD) {
+                            moment = wall_hist[wbase + slot * hw + 1u].xyz;
+                        }
+                    }
+                    let pp = pairs[mat_i * params.n_materials + wall_material];
+                    let lever = w.point - pi.xyz;
+                    let v_rel = vi.xyz + cross(wi.xyz, lever) - wall_velocity;
+                    let cf = hertz_mindlin(pp, w.normal, pi.w - w.distance, pi.w, m_i, v_rel, history, dt);
+                    force += cf.force;
+                    torque += cross(lever, cf.force);
+                    var rolling = vec3<f32>(0.0);
+                    if (EPSD) {
+                        rolling = rolling_epsd(pp.rolling_friction, cf.normal_force, cf.normal_stiffness, pi.w, w.normal,
+                                               wi.xyz - wall_spin, moment, dt);
+                        torque += rolling;
+                        wall_hist[wbase + slot * hw + 1u] = vec4<f32>(rolling, 0.0);
+                    } else {
+                        let b = rolling_constant_torque(pp.rolling_friction, cf.normal_force, w.distance);
+                        braking += b;
+                        if (spin > 0.0) {
+                            rolling = -b * (wi.xyz / spin);
+                        }
+                    }
+                    wall_hist[wbase + slot * hw] = vec4<f32>(cf.tangential, bitcast<f32>(w.key));
+                    if (w.mesh != NO_MESH) {
+                        // Reaction on the mesh: the opposite force at the contact
+                        // point, and the opposite rolling couple.
+                        let mf = -cf.force;
+                        let mt = cross(w.point - reference, -cf.force) - rolling;
+                        if (mesh_a == NO_MESH || mesh_a == w.mesh) {
+                            mesh_a = w.mesh;
+                            force_a += mf;
+                            torque_a += mt;
+                        } else if (mesh_b == NO_MESH || mesh_b == w.mesh) {
+                            mesh_b = w.mesh;
+                            force_b += mf;
+                            torque_b += mt;
+                        }
+                    }
+                }
+            }
+            // Contacts that ended: their history is forgotten.
+            let ended = occupied & ~matched;
+            for (var s = 0u; s < WALL_SLOTS; s++) {
+                if ((ended & (1u << s)) != 0u) {
+                    for (var h = 0u; h < hw; h++) {
+                        wall_hist[wbase + s * hw + h] = vec4<f32>(0.0);
+                    }
+                }
+            }
+            wall_slots = matched;
+        }
+        if (wall_slots != masks.y) {
+            slot_mask[orig_i].y = wall_slots;
+        }
+        load[2u * i] = vec4<f32>(force, braking);
+        load[2u * i + 1u] = vec4<f32>(torque, 0.0);
+    }
+
+    // ---- this workgroup's share of each mesh's wrench (uniform control flow) ----
+    if (params.n_meshes == 0u) {
+        return;
+    }
+    if (mesh_a != NO_MESH) {
+        atomicOr(&touched_mesh, 1u);
+    }
+    workgroupBarrier();
+    if (lid == 0u) {
+        touched_mesh_uniform = atomicLoad(&touched_mesh);
+    }
+    if (workgroupUniformLoad(&touched_mesh_uniform) == 0u) {
+        if (lid == 0u) {
+            for (var e = 2u * group * params.n_meshes; e < 2u * (group + 1u) * params.n_meshes; e++) {
+                wrench_partial[e] = vec4<f32>(0.0);
+            }
+        }
+        return;
+    }
+    for (var m = 0u; m < params.n_meshes; m++) {
+        share_force[lid] = select(vec3<f32>(0.0), force_a, mesh_a == m) + select(vec3<f32>(0.0), force_b, mesh_b == m);
+        share_torque[lid] = select(vec3<f32>(0.0), torque_a, mesh_a == m) + select(vec3<f32>(0.0), torque_b, mesh_b == m);
+        workgroupBarrier();
+        for (var stride = 32u; stride > 0u; stride = stride >> 1u) {
+            if (lid < stride) {
+                share_force[lid] += share_force[lid + stride];
+                share_torque[lid] += share_torque[lid + stride];
+            }
+            workgroupBarrier();
+        }
+        if (lid == 0u) {
+            wrench_partial[2u * (group * params.n_meshes + m)] = vec4<f32>(share_force[0], 0.0);
+            wrench_partial[2u * (group * params.n_meshes + m) + 1u] = vec4<f32>(share_torque[0], 0.0);
+        }
+        workgroupBarrier();
+    }
+}
