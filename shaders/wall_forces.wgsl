@@ -80,16 +80,17 @@ fn wall_touch(p: vec4<f32>, c: u32, crow: u32) -> WallTouch {
 }
 
 // One contact seen through a neighbouring triangle of a flat or convex
-// patch: another triangle contact of the same mesh is nearer (ties: lower
-// index) and this contact's point lies on that contact's tangent plane.
-fn is_duplicate(p: vec4<f32>, w: WallTouch, c: u32, n_contacts: u32, crow: u32) -> bool {
+// patch: another touching triangle contact (a bit of `touching`) of the same
+// mesh is nearer (ties: lower index) and this contact's point lies on that
+// contact's tangent plane.
+fn is_duplicate(p: vec4<f32>, w: WallTouch, c: u32, touching: u32, crow: u32) -> bool {
     let tol = 1e-3 * p.w;
-    for (var o = params.n_planes; o < n_contacts; o++) {
-        if (o == c) {
-            continue;
-        }
+    var others = touching & ~(1u << c);
+    while (others != 0u) {
+        let o = firstTrailingBit(others);
+        others &= others - 1u;
         let v = wall_touch(p, o, crow);
-        if (v.distance < 0.0 || v.mesh != w.mesh) {
+        if (v.mesh != w.mesh) {
             continue;
         }
         let nearer = v.distance < w.distance || (v.distance == w.distance && o < c);
@@ -149,130 +150,135 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let masks = slot_mask[orig_i];
         var wall_slots = masks.y;
 
-        // ---- walls: planes and candidate triangles, streamed (no per-thread
-        // arrays: they are slow on CPU adapters). Round 0 handles contacts
-        // whose history slot matches by key; round 1 gives the others a slot,
-        // inheriting an unmatched one of the same mesh (a particle rolling
-        // from one triangle onto the next keeps its spring) or a free one. ----
+        // ---- walls: planes and candidate triangles (no per-thread arrays:
+        // they are slow on CPU adapters). As in contact_forces, work is done in
+        // loops over bit masks, never behind a branch most lanes skip: first
+        // which candidates touch, then which of the triangle contacts are
+        // duplicates, then round 0 for the contacts whose history slot matches
+        // by key and round 1 for the others, which inherit an unmatched slot
+        // of the same mesh (a particle rolling from one triangle onto the next
+        // keeps its spring) or take a free one. ----
         let crow = i * (MAX_WALL_CANDIDATES + 1u);
         let n_contacts = params.n_planes + wall_cand[crow];
         let occupied = masks.y;
-        if (n_contacts > 0u || occupied != 0u) {
-            let wbase = orig_i * WALL_SLOTS * hw;
-            var matched = 0u;
-            var handled = 0u;
-            for (var round = 0u; round < 2u; round++) {
-                for (var c = 0u; c < n_contacts; c++) {
-                    if ((handled & (1u << c)) != 0u) {
-                        continue;
-                    }
-                    let w = wall_touch(pi, c, crow);
-                    if (w.distance < 0.0) {
-                        continue;
-                    }
-                    if (c >= params.n_planes && is_duplicate(pi, w, c, n_contacts, crow)) {
-                        continue;
-                    }
-                    var slot = WALL_SLOTS;
-                    var inherit = false;
-                    for (var s = 0u; s < WALL_SLOTS; s++) {
-                        let bit = 1u << s;
-                        if ((occupied & bit) == 0u || (matched & bit) != 0u) {
-                            continue;
-                        }
-                        let key = bitcast<u32>(wall_hist[wbase + s * hw].w);
-                        if (key == w.key || (round == 1u && w.mesh != NO_MESH && mesh_of_key(key) == w.mesh)) {
-                            slot = s;
-                            inherit = true;
-                            break;
-                        }
-                    }
-                    if (slot == WALL_SLOTS) {
-                        if (round == 0u) {
-                            continue;
-                        }
-                        for (var s = 0u; s < WALL_SLOTS; s++) {
-                            if (((occupied | matched) & (1u << s)) == 0u) {
-                                slot = s;
-                                break;
-                            }
-                        }
-                    }
-                    handled |= 1u << c;
-                    if (slot == WALL_SLOTS) {
-                        // more simultaneous wall contacts than slots: ignored
-                        continue;
-                    }
-                    matched |= 1u << slot;
-                    var wall_material = 0u;
-                    var wall_velocity = vec3<f32>(0.0);
-                    var wall_spin = vec3<f32>(0.0);
-                    var reference = vec3<f32>(0.0);
-                    if (w.mesh == NO_MESH) {
-                        wall_material = planes[c].material;
-                    } else {
-                        let pose = mesh_pose[control.step_in_batch * params.n_meshes + w.mesh];
-                        wall_material = bitcast<u32>(tri_world[3u * (w.key - params.n_planes - 1u) + 1u].w);
-                        wall_velocity = pose.velocity.xyz + cross(pose.angular_velocity.xyz, w.point - pose.position.xyz);
-                        wall_spin = pose.angular_velocity.xyz;
-                        reference = pose.torque_reference.xyz;
-                    }
-                    var history = vec3<f32>(0.0);
-                    var moment = vec3<f32>(0.0);
-                    if (inherit) {
-                        history = wall_hist[wbase + slot * hw].xyz;
-                        if (EPSD) {
-                            moment = wall_hist[wbase + slot * hw + 1u].xyz;
-                        }
-                    }
-                    let pp = pairs[mat_i * params.n_materials + wall_material];
-                    let lever = w.point - pi.xyz;
-                    let v_rel = vi.xyz + cross(wi.xyz, lever) - wall_velocity;
-                    let cf = hertz_mindlin(pp, w.normal, pi.w - w.distance, pi.w, m_i, v_rel, history, dt);
-                    force += cf.force;
-                    torque += cross(lever, cf.force);
-                    var rolling = vec3<f32>(0.0);
-                    if (EPSD) {
-                        rolling = rolling_epsd(pp.rolling_friction, cf.normal_force, cf.normal_stiffness, pi.w, w.normal,
-                                               wi.xyz - wall_spin, moment, dt);
-                        torque += rolling;
-                        wall_hist[wbase + slot * hw + 1u] = vec4<f32>(rolling, 0.0);
-                    } else {
-                        let b = rolling_constant_torque(pp.rolling_friction, cf.normal_force, w.distance);
-                        braking += b;
-                        if (spin > 0.0) {
-                            rolling = -b * (wi.xyz / spin);
-                        }
-                    }
-                    wall_hist[wbase + slot * hw] = vec4<f32>(cf.tangential, bitcast<f32>(w.key));
-                    if (w.mesh != NO_MESH) {
-                        // Reaction on the mesh: the opposite force at the contact
-                        // point, and the opposite rolling couple.
-                        let mf = -cf.force;
-                        let mt = cross(w.point - reference, -cf.force) - rolling;
-                        if (mesh_a == NO_MESH || mesh_a == w.mesh) {
-                            mesh_a = w.mesh;
-                            force_a += mf;
-                            torque_a += mt;
-                        } else if (mesh_b == NO_MESH || mesh_b == w.mesh) {
-                            mesh_b = w.mesh;
-                            force_b += mf;
-                            torque_b += mt;
-                        }
-                    }
-                }
-            }
-            // Contacts that ended: their history is forgotten.
-            let ended = occupied & ~matched;
-            for (var s = 0u; s < WALL_SLOTS; s++) {
-                if ((ended & (1u << s)) != 0u) {
-                    for (var h = 0u; h < hw; h++) {
-                        wall_hist[wbase + s * hw + h] = vec4<f32>(0.0);
-                    }
-                }
-            }
-            wall_slots = matched;
+        let wbase = orig_i * WALL_SLOTS * hw;
+        var touching = 0u;
+        for (var c = 0u; c < n_contacts; c++) {
+            touching |= select(0u, 1u << c, wall_touch(pi, c, crow).distance >= 0.0);
         }
+        let triangles = touching & ~((1u << params.n_planes) - 1u);
+        var duplicates = 0u;
+        var scan = triangles;
+        while (scan != 0u) {
+            let c = firstTrailingBit(scan);
+            scan &= scan - 1u;
+            if (is_duplicate(pi, wall_touch(pi, c, crow), c, triangles, crow)) {
+                duplicates |= 1u << c;
+            }
+        }
+        let contacts = touching & ~duplicates;
+        var matched = 0u;
+        var pending = 0u;
+        for (var round = 0u; round < 2u; round++) {
+            var todo = select(pending, contacts, round == 0u);
+            while (todo != 0u) {
+                let c = firstTrailingBit(todo);
+                todo &= todo - 1u;
+                let w = wall_touch(pi, c, crow);
+                var slot = WALL_SLOTS;
+                var inherit = false;
+                var held = occupied & ~matched;
+                while (held != 0u) {
+                    let s = firstTrailingBit(held);
+                    held &= held - 1u;
+                    let key = bitcast<u32>(wall_hist[wbase + s * hw].w);
+                    if (key == w.key || (round == 1u && w.mesh != NO_MESH && mesh_of_key(key) == w.mesh)) {
+                        slot = s;
+                        inherit = true;
+                        break;
+                    }
+                }
+                if (slot == WALL_SLOTS) {
+                    if (round == 0u) {
+                        pending |= 1u << c;
+                        continue;
+                    }
+                    // the lowest free slot; none: more simultaneous wall
+                    // contacts than slots, this one is ignored
+                    slot = min(firstTrailingBit(~(occupied | matched) & ((1u << WALL_SLOTS) - 1u)), WALL_SLOTS);
+                    if (slot == WALL_SLOTS) {
+                        continue;
+                    }
+                }
+                matched |= 1u << slot;
+                var wall_material = 0u;
+                var wall_velocity = vec3<f32>(0.0);
+                var wall_spin = vec3<f32>(0.0);
+                var reference = vec3<f32>(0.0);
+                if (w.mesh == NO_MESH) {
+                    wall_material = planes[c].material;
+                } else {
+                    let pose = mesh_pose[control.step_in_batch * params.n_meshes + w.mesh];
+                    wall_material = bitcast<u32>(tri_world[3u * (w.key - params.n_planes - 1u) + 1u].w);
+                    wall_velocity = pose.velocity.xyz + cross(pose.angular_velocity.xyz, w.point - pose.position.xyz);
+                    wall_spin = pose.angular_velocity.xyz;
+                    reference = pose.torque_reference.xyz;
+                }
+                var history = vec3<f32>(0.0);
+                var moment = vec3<f32>(0.0);
+                if (inherit) {
+                    history = wall_hist[wbase + slot * hw].xyz;
+                    if (EPSD) {
+                        moment = wall_hist[wbase + slot * hw + 1u].xyz;
+                    }
+                }
+                let pp = pairs[mat_i * params.n_materials + wall_material];
+                let lever = w.point - pi.xyz;
+                let v_rel = vi.xyz + cross(wi.xyz, lever) - wall_velocity;
+                let cf = hertz_mindlin(pp, w.normal, pi.w - w.distance, pi.w, m_i, v_rel, history, dt);
+                force += cf.force;
+                torque += cross(lever, cf.force);
+                var rolling = vec3<f32>(0.0);
+                if (EPSD) {
+                    rolling = rolling_epsd(pp.rolling_friction, cf.normal_force, cf.normal_stiffness, pi.w, w.normal,
+                                           wi.xyz - wall_spin, moment, dt);
+                    torque += rolling;
+                    wall_hist[wbase + slot * hw + 1u] = vec4<f32>(rolling, 0.0);
+                } else {
+                    let b = rolling_constant_torque(pp.rolling_friction, cf.normal_force, w.distance);
+                    braking += b;
+                    if (spin > 0.0) {
+                        rolling = -b * (wi.xyz / spin);
+                    }
+                }
+                wall_hist[wbase + slot * hw] = vec4<f32>(cf.tangential, bitcast<f32>(w.key));
+                if (w.mesh != NO_MESH) {
+                    // Reaction on the mesh: the opposite force at the contact
+                    // point, and the opposite rolling couple.
+                    let mf = -cf.force;
+                    let mt = cross(w.point - reference, -cf.force) - rolling;
+                    if (mesh_a == NO_MESH || mesh_a == w.mesh) {
+                        mesh_a = w.mesh;
+                        force_a += mf;
+                        torque_a += mt;
+                    } else if (mesh_b == NO_MESH || mesh_b == w.mesh) {
+                        mesh_b = w.mesh;
+                        force_b += mf;
+                        torque_b += mt;
+                    }
+                }
+            }
+        }
+        // Contacts that ended: their history is forgotten.
+        var ended = occupied & ~matched;
+        while (ended != 0u) {
+            let s = firstTrailingBit(ended);
+            ended &= ended - 1u;
+            for (var h = 0u; h < hw; h++) {
+                wall_hist[wbase + s * hw + h] = vec4<f32>(0.0);
+            }
+        }
+        wall_slots = matched;
         if (wall_slots != masks.y) {
             slot_mask[orig_i].y = wall_slots;
         }
