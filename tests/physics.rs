@@ -291,3 +291,57 @@ fn momentum_is_conserved_and_energy_never_grows() {
         "the cluster should have lost energy in collisions: {e0} -> {e1}"
     );
 }
+
+/// Two materials in one contact (the multi-material pipeline, which looks
+/// the pair up by the partner's material from both sides): an ore sphere
+/// and a steel sphere rebound with the ore-steel restitution, not the
+/// ore-ore one, and their momentum is conserved although their masses differ.
+#[test]
+fn an_ore_and_a_steel_sphere_rebound_with_their_pairs_restitution() {
+    let ctx = context();
+    let v = 0.5;
+    let m_ore = sphere_mass(R, ORE.density);
+    let m_steel = sphere_mass(R, STEEL.density);
+    let m_eff = m_ore * m_steel / (m_ore + m_steel);
+    let h = hertz_impact(m_eff, R / 2.0, effective_youngs(&ORE, &STEEL), v);
+    let gap = 0.05 * v * h.duration;
+    for steel_first in [false, true] {
+        let ore = sphere(
+            DVec3::new(-R - gap, 0.0, 0.0),
+            DVec3::new(v / 2.0, 0.0, 0.0),
+            R,
+        );
+        let mut steel = sphere(
+            DVec3::new(R + gap, 0.0, 0.0),
+            DVec3::new(-v / 2.0, 0.0, 0.0),
+            R,
+        );
+        steel.material = 1;
+        let (a, b) = if steel_first { (1, 0) } else { (0, 1) };
+        let mut particles = vec![ore, steel];
+        if steel_first {
+            particles.swap(0, 1);
+        }
+        let mut bed = Bed::new(particles);
+        bed.gravity = DVec3::ZERO;
+        bed.dt = h.duration / 200.0;
+        bed.ore_ore = interaction(0.8, 0.5, 0.0);
+        bed.ore_steel = interaction(0.3, 0.5, 0.0);
+        let mut world = bed.world(&ctx);
+        world.advance(400).unwrap();
+        let s = world.read_particles().unwrap();
+        let (u_ore, u_steel) = (s[a].velocity.x, s[b].velocity.x);
+        let ratio = (u_steel - u_ore) / v;
+        eprintln!("ore on steel (steel listed first: {steel_first}): rebound ratio {ratio:.5}");
+        assert!(
+            (ratio - 0.3).abs() < 0.005,
+            "rebound ratio {ratio}, expected the ore-steel 0.3"
+        );
+        let p_before = (m_ore - m_steel) * v / 2.0;
+        let p_after = m_ore * u_ore + m_steel * u_steel;
+        assert!(
+            (p_after - p_before).abs() < 1e-6 * m_steel * v,
+            "momentum {p_before} -> {p_after}"
+        );
+    }
+}
