@@ -8,10 +8,10 @@ use bytemuck::{Pod, Zeroable};
 pub const WG: u32 = 64;
 /// Workgroup size (and block length) of the prefix scan.
 pub const SCAN_WG: u32 = 256;
-/// Most meshes one scene may hold (private arrays in `contact_forces`).
+/// Most meshes one scene may hold.
 pub const MAX_MESHES: u32 = 8;
 /// Most planes one scene may hold (with the triangle candidates, a particle's
-/// wall contacts are indexed by the bits of a u32 in `contact_forces`).
+/// wall contacts are indexed by the bits of a u32 in `wall_forces`).
 pub const MAX_PLANES: u32 = 16;
 /// Triangle candidates kept per particle at a list build.
 pub const MAX_WALL_CANDIDATES: u32 = 16;
