@@ -439,7 +439,8 @@ fn the_shipped_sweeps_parse() {
 /// started again, ends with the same records as an uninterrupted sweep: the
 /// finished run is kept, the killed one is redone from the start, and the
 /// engine is deterministic. The bucket touches the corner spheres here, so
-/// the records hold real forces and energies.
+/// the records hold real forces and energies. Run as two shards side by side
+/// (`--jobs 2`), the sweep merges to the same records too.
 #[test]
 fn a_sweep_killed_mid_way_and_restarted_equals_an_uninterrupted_one() {
     let exe = env!("CARGO_BIN_EXE_scoop");
@@ -527,4 +528,17 @@ fn a_sweep_killed_mid_way_and_restarted_equals_an_uninterrupted_one() {
         );
     }
     assert_eq!(ra, rb);
+    // the same sweep as two shards side by side (`--jobs 2`): the pile formed
+    // first, one log per shard, and the same merged records
+    let (c, sweep_c) = setup("kill_c");
+    let out_c = c.join("out");
+    let status = sweep_cmd(&sweep_c, &out_c)
+        .args(["--jobs", "2"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert!(out_c.join("jobs/shard_1_of_2.log").exists());
+    assert!(out_c.join("jobs/shard_2_of_2.log").exists());
+    let rc = without_path(comparable(&records(&read(out_c.join("sweep.json")))));
+    assert_eq!(ra, rc, "--jobs 2 against one process");
 }

@@ -114,6 +114,11 @@ enum Command {
         /// run only shard i of n (1-based): the runs whose index k has k % n == i - 1; merge the shards with `scoop merge`
         #[arg(long, value_parser = parse_shard)]
         shard: Option<scoop::sweep::Shard>,
+        /// run the sweep as N shards side by side (child processes, one
+        /// software-adapter thread each unless LP_NUM_THREADS is set), after
+        /// forming any missing pile here, then merge; logs in DIR/jobs/
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
@@ -238,8 +243,17 @@ fn main() {
             sweep,
             out,
             shard,
+            jobs,
             adapter,
-        } => sweep_command(&sweep, &out, shard, adapter),
+        } => {
+            if jobs > 1 {
+                sweep_jobs_command(&sweep, &out, shard, jobs, adapter)
+            } else if jobs == 0 {
+                Err(anyhow::anyhow!("--jobs 0: give at least 1"))
+            } else {
+                sweep_command(&sweep, &out, shard, adapter)
+            }
+        }
         Command::Merge { sweep, out, from } => merge_command(&sweep, &out, &from),
         Command::Report {
             methods,
@@ -1253,6 +1267,100 @@ fn sweep_command(
     );
     if let Some(e) = result.error() {
         return Err(e.into());
+    }
+    Ok(())
+}
+
+/// `scoop sweep --jobs N`: the piles first (in this process, all threads),
+/// then N `scoop sweep --shard k/N` children side by side, then the merge.
+/// On a CPU adapter one lavapipe thread per process does more work in all
+/// than one process with every thread (docs/performance.md).
+fn sweep_jobs_command(
+    path: &Path,
+    out: &Path,
+    shard: Option<scoop::sweep::Shard>,
+    jobs: usize,
+    adapter: Option<AdapterChoice>,
+) -> Result<()> {
+    if shard.is_some() {
+        anyhow::bail!(
+            "--jobs and --shard together: use --jobs N to run the whole sweep as N shards here, \
+             or --shard i/n to run one shard"
+        );
+    }
+    let sweep = scoop::sweep::load_sweep(path)?;
+    if jobs > sweep.runs.len() {
+        log::info!(
+            "--jobs {jobs} for {} runs: {} shards",
+            sweep.runs.len(),
+            sweep.runs.len()
+        );
+    }
+    let jobs = jobs.min(sweep.runs.len()).max(1);
+    {
+        let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+        let formed = scoop::sweep::ensure_piles(&ctx, &sweep, |t, ke| {
+            log::info!("pile: t = {t:.3} s, mean kinetic energy {ke:.3e} J")
+        })?;
+        log::info!("sweep '{}': {formed} piles formed first", sweep.name);
+    }
+    let logs = out.join("jobs");
+    std::fs::create_dir_all(&logs).with_context(|| format!("creating '{}'", logs.display()))?;
+    let exe = std::env::current_exe().context("finding the scoop executable")?;
+    let mut children = Vec::with_capacity(jobs);
+    for k in 1..=jobs {
+        let log_path = logs.join(format!("shard_{k}_of_{jobs}.log"));
+        let log_file = std::fs::File::create(&log_path)
+            .with_context(|| format!("creating '{}'", log_path.display()))?;
+        let mut c = std::process::Command::new(&exe);
+        c.arg("sweep")
+            .arg(path)
+            .arg("--out")
+            .arg(out)
+            .arg("--shard")
+            .arg(format!("{k}/{jobs}"))
+            .stdout(log_file.try_clone()?)
+            .stderr(log_file);
+        if let Some(a) = adapter {
+            c.arg("--adapter").arg(match a {
+                AdapterChoice::Auto => "auto",
+                AdapterChoice::Hardware => "hardware",
+                AdapterChoice::Software => "software",
+            });
+        }
+        if std::env::var_os("LP_NUM_THREADS").is_none() {
+            c.env("LP_NUM_THREADS", "1");
+        }
+        let child = c
+            .spawn()
+            .with_context(|| format!("starting shard {k}/{jobs} ({})", exe.display()))?;
+        log::info!(
+            "shard {k}/{jobs}: process {}, log {}",
+            child.id(),
+            log_path.display()
+        );
+        children.push((k, log_path, child));
+    }
+    let mut failed = Vec::new();
+    for (k, log_path, mut child) in children {
+        let status = child.wait()?;
+        if !status.success() {
+            log::error!(
+                "shard {k}/{jobs} ended with {status}: see {}",
+                log_path.display()
+            );
+            failed.push(k);
+        }
+    }
+    // Whatever finished is merged (a failed run leaves its error.json).
+    merge_command(path, out, &[])?;
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "shards {failed:?} of {jobs} ended with an error (a failed run, or the shard itself): \
+             see their logs in '{}'; \
+             run the same command again to finish the sweep (finished runs are kept)",
+            logs.display()
+        );
     }
     Ok(())
 }

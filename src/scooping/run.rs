@@ -254,8 +254,9 @@ fn phase_at(phases: &[(String, f64)], tau: f64) -> &str {
     name
 }
 
-/// Form the pile into the checkpoint's folder if the checkpoint is missing.
-fn ensure_checkpoint(
+/// Form the pile into the checkpoint's folder if the checkpoint is missing
+/// (or stale); returns `{"formed_now": bool, ...}`.
+pub fn ensure_checkpoint(
     ctx: &GpuContext,
     loaded: &LoadedScoop,
     on_pile_check: impl FnMut(f64, f64),

@@ -14,5 +14,5 @@ mod run;
 mod spec;
 
 pub use merge::{MergeReport, RECORD_NUMBERS, RunStatus, merge, record_of};
-pub use run::{RunAction, RunOutcome, RunProgress, RunStart, SweepResult, run_sweep};
+pub use run::{RunAction, RunOutcome, RunProgress, RunStart, SweepResult, ensure_piles, run_sweep};
 pub use spec::{Shard, Sweep, SweepRun, Varied, load_sweep, parse_sweep};

@@ -4,6 +4,7 @@ use super::merge::{merge, read_json};
 use super::spec::{Shard, Sweep, SweepRun};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
+use crate::scooping::run::ensure_checkpoint;
 use crate::scooping::{ScoopProgress, run_scoop};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -147,6 +148,31 @@ fn plan(run: &SweepRun, dir: &Path) -> (RunAction, Option<serde_json::Value>) {
             (RunAction::Rerun, None)
         }
     }
+}
+
+/// Forms every pile checkpoint the runs of `sweep` name that is missing or
+/// stale, each once, in sweep order; returns how many were formed. Run it
+/// before shards start side by side, so that they do not each form the same
+/// pile.
+pub fn ensure_piles(
+    ctx: &GpuContext,
+    sweep: &Sweep,
+    mut on_pile_check: impl FnMut(f64, f64),
+) -> Result<usize, ScoopError> {
+    let mut seen: Vec<&Path> = Vec::new();
+    let mut formed = 0;
+    for run in &sweep.runs {
+        let checkpoint = run.loaded.checkpoint.as_path();
+        if seen.contains(&checkpoint) {
+            continue;
+        }
+        seen.push(checkpoint);
+        let report = ensure_checkpoint(ctx, &run.loaded, &mut on_pile_check)?;
+        if report["formed_now"] == json!(true) {
+            formed += 1;
+        }
+    }
+    Ok(formed)
 }
 
 /// Runs the runs of `shard` (all for `None`) of `sweep` into
