@@ -147,8 +147,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         var force = pair_load.xyz;
         var braking = pair_load.w;
         var torque = load[2u * i + 1u].xyz;
-        let masks = slot_mask[orig_i];
-        var wall_slots = masks.y;
+        let occupied = slot_mask[orig_i].y;
 
         // ---- walls: planes and candidate triangles (no per-thread arrays:
         // they are slow on CPU adapters). As in contact_forces, work is done in
@@ -160,7 +159,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         // keeps its spring) or take a free one. ----
         let crow = i * (MAX_WALL_CANDIDATES + 1u);
         let n_contacts = params.n_planes + wall_cand[crow];
-        let occupied = masks.y;
         let wbase = orig_i * WALL_SLOTS * hw;
         var touching = 0u;
         for (var c = 0u; c < n_contacts; c++) {
@@ -278,9 +276,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 wall_hist[wbase + s * hw + h] = vec4<f32>(0.0);
             }
         }
-        wall_slots = matched;
-        if (wall_slots != masks.y) {
-            slot_mask[orig_i].y = wall_slots;
+        if (matched != occupied) {
+            slot_mask[orig_i].y = matched;
         }
         load[2u * i] = vec4<f32>(force, braking);
         load[2u * i + 1u] = vec4<f32>(torque, 0.0);

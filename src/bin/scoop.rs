@@ -1322,11 +1322,7 @@ fn sweep_jobs_command(
             .stdout(log_file.try_clone()?)
             .stderr(log_file);
         if let Some(a) = adapter {
-            c.arg("--adapter").arg(match a {
-                AdapterChoice::Auto => "auto",
-                AdapterChoice::Hardware => "hardware",
-                AdapterChoice::Software => "software",
-            });
+            c.arg("--adapter").arg(a.to_string());
         }
         if std::env::var_os("LP_NUM_THREADS").is_none() {
             c.env("LP_NUM_THREADS", "1");

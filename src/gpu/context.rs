@@ -32,6 +32,17 @@ impl FromStr for AdapterChoice {
     }
 }
 
+/// The `--adapter` word `FromStr` reads back.
+impl std::fmt::Display for AdapterChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Auto => "auto",
+            Self::Hardware => "hardware",
+            Self::Software => "software",
+        })
+    }
+}
+
 impl AdapterChoice {
     /// `SCOOP_ADAPTER`, or `Auto`.
     pub fn from_env() -> Result<Self, ScoopError> {
