@@ -1,19 +1,24 @@
 // One workgroup, at the end of each step: sum the workgroups' shares of each
 // mesh's wrench in a fixed order (deterministic), store it in this step's slot
 // of the batch's wrench series, and advance the step counters.
+//
+// 64 threads, not 256: CPU adapters run a workgroup's lanes as coroutines, 8
+// at a time, and every barrier switches through all of them (a 256-wide tree
+// cost 48 us a step on lavapipe, this one 30). Up to 64 shares, the sums are
+// the same as the wider tree's, bit for bit.
 #import types
 
-const REDUCE_WG: u32 = 256u;
+const REDUCE_WG: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
 @group(0) @binding(2) var<storage, read> wrench_partial: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read_write> wrench_series: array<vec4<f32>>;
 
-var<workgroup> share_force: array<vec3<f32>, 256>;
-var<workgroup> share_torque: array<vec3<f32>, 256>;
+var<workgroup> share_force: array<vec3<f32>, 64>;
+var<workgroup> share_torque: array<vec3<f32>, 64>;
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(64)
 fn main(@builtin(local_invocation_index) lid: u32) {
     // wall_forces' workgroups, the only ones with a share
     let n_groups = control.wall_group_count;

@@ -56,7 +56,7 @@ fn imports_are_pasted_once() {
 
 fn check_layout<T: GpuLayout>() {
     // The shared types are the same in every kernel; one that imports them will do.
-    let types = compose("mesh_transform").unwrap();
+    let types = compose("step_begin").unwrap();
     let module = naga::front::wgsl::parse_str(&types).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();

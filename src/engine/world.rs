@@ -505,7 +505,7 @@ impl World {
             ],
         )?;
         let scan = PrefixScan::new(&device, &kernels, &buffers["cell_start"], n_cells)?;
-        // Full sizes of every rebuild dispatch, by slot; rebuild_check copies
+        // Full sizes of every rebuild dispatch, by slot; step_begin copies
         // them (or zeros) into the indirect arguments each step.
         let mut args_full: Vec<u32> = Vec::new();
         for groups in [
@@ -941,14 +941,11 @@ impl World {
 
     fn encode_step(&self, pass: &mut Passes) {
         let p_groups = self.n_particles.div_ceil(WG);
-        let t_groups = self.params.n_triangles.div_ceil(WG);
         let has_tri = self.params.n_triangles > 0;
         let has_walls = has_tri || self.params.n_planes > 0;
-        if has_tri {
-            self.dispatch(pass, "mesh_transform", t_groups);
-        }
-        self.dispatch(pass, "rebuild_check", 1);
-        // The rebuild: every dispatch sized by rebuild_check (zero when not needed).
+        // the meshes placed and the rebuild decided, in one workgroup
+        self.dispatch(pass, "step_begin", 1);
+        // The rebuild: every dispatch sized by step_begin (zero when not needed).
         self.dispatch_rebuild(pass, "grid_clear", SLOT_CELLS);
         self.dispatch_rebuild(pass, "grid_count", SLOT_PARTICLES);
         let args = &self.buffers["rebuild_args"];

@@ -20,9 +20,8 @@ pub const SHARED: &[(&str, &str)] = wgsl! {
 
 /// One kernel per file, entry point `main`.
 pub const KERNELS: &[(&str, &str)] = wgsl! {
-    "mesh_transform" => "mesh_transform.wgsl",
+    "step_begin" => "step_begin.wgsl",
     "mesh_ref" => "mesh_ref.wgsl",
-    "rebuild_check" => "rebuild_check.wgsl",
     "grid_clear" => "grid_clear.wgsl",
     "grid_count" => "grid_count.wgsl",
     "scan_blocks" => "scan_blocks.wgsl",

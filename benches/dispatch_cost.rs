@@ -1,0 +1,92 @@
+//! What one dispatch costs on the adapter, for a scene of the main job's size
+//! (1744 threads, a trivial kernel, 4000 dispatches in one pass): direct,
+//! indirect with zero workgroups (a rebuild kernel on a step without rebuild),
+//! indirect with the full size, and direct with the pipeline and bind group
+//! set again each time. `cargo bench --bench dispatch_cost`; on lavapipe,
+//! compare LP_NUM_THREADS=0 (the driver's own thread) with the default.
+use scoop::gpu::context::{AdapterChoice, GpuContext};
+use std::time::Instant;
+use wgpu::util::DeviceExt;
+
+const SRC: &str = r#"
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+    let i = g.x;
+    if (i < arrayLength(&out)) { out[i] = out[i] * 0.5 + 1.0; }
+}
+"#;
+
+fn main() {
+    let ctx = match AdapterChoice::from_env().and_then(GpuContext::new) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    };
+    let adapter = ctx.info.name.replace(' ', "_");
+    let d = &ctx.device;
+    let n = 1744u32;
+    let out = d.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: n as u64 * 4,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    let args = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: None,
+        contents: bytemuck::cast_slice(&[0u32, 0, 0, n.div_ceil(64), 1, 1]),
+        usage: wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::STORAGE,
+    });
+    let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: None,
+        source: wgpu::ShaderSource::Wgsl(SRC.into()),
+    });
+    let p = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: None,
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &p.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: out.as_entire_binding(),
+        }],
+    });
+    let reps = 4000;
+    for round in 0..2 {
+        for mode in ["direct", "indirect0", "indirect", "direct_rebind"] {
+            let mut enc = d.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&p);
+                pass.set_bind_group(0, &bg, &[]);
+                for _ in 0..reps {
+                    match mode {
+                        "direct" => pass.dispatch_workgroups(n.div_ceil(64), 1, 1),
+                        "direct_rebind" => {
+                            pass.set_pipeline(&p);
+                            pass.set_bind_group(0, &bg, &[]);
+                            pass.dispatch_workgroups(n.div_ceil(64), 1, 1)
+                        }
+                        "indirect0" => pass.dispatch_workgroups_indirect(&args, 0),
+                        _ => pass.dispatch_workgroups_indirect(&args, 12),
+                    }
+                }
+            }
+            let t = Instant::now();
+            ctx.queue.submit([enc.finish()]);
+            ctx.wait_idle().unwrap();
+            let us = t.elapsed().as_secs_f64() * 1e6 / reps as f64;
+            println!(
+                "dispatch round={round} mode={mode} us_per_dispatch={us:.1} adapter={adapter}"
+            );
+        }
+    }
+}
