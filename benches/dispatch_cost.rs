@@ -17,6 +17,28 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
 }
 "#;
 
+// A kernel with ten storage bindings, like the engine's: switching to it and
+// its bind group is part of each dispatch's cost.
+const WIDE: &str = r#"
+@group(0) @binding(0) var<storage, read_write> b0: array<f32>;
+@group(0) @binding(1) var<storage, read_write> b1: array<f32>;
+@group(0) @binding(2) var<storage, read_write> b2: array<f32>;
+@group(0) @binding(3) var<storage, read_write> b3: array<f32>;
+@group(0) @binding(4) var<storage, read_write> b4: array<f32>;
+@group(0) @binding(5) var<storage, read_write> b5: array<f32>;
+@group(0) @binding(6) var<storage, read_write> b6: array<f32>;
+@group(0) @binding(7) var<storage, read_write> b7: array<f32>;
+@group(0) @binding(8) var<storage, read_write> b8: array<f32>;
+@group(0) @binding(9) var<storage, read_write> b9: array<f32>;
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+    let i = g.x;
+    if (i < arrayLength(&b0)) {
+        b0[i] = b1[i] + b2[i] + b3[i] + b4[i] + b5[i] + b6[i] + b7[i] + b8[i] + b9[i];
+    }
+}
+"#;
+
 fn main() {
     let ctx = match AdapterChoice::from_env().and_then(GpuContext::new) {
         Ok(c) => c,
@@ -59,9 +81,50 @@ fn main() {
             resource: out.as_entire_binding(),
         }],
     });
+    let wide_module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: None,
+        source: wgpu::ShaderSource::Wgsl(WIDE.into()),
+    });
+    let wide = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: None,
+        layout: None,
+        module: &wide_module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let wide_buffers: Vec<wgpu::Buffer> = (0..10)
+        .map(|_| {
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: None,
+                size: n as u64 * 4,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        })
+        .collect();
+    let wide_entries: Vec<wgpu::BindGroupEntry> = wide_buffers
+        .iter()
+        .enumerate()
+        .map(|(b, buf)| wgpu::BindGroupEntry {
+            binding: b as u32,
+            resource: buf.as_entire_binding(),
+        })
+        .collect();
+    let wide_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &wide.get_bind_group_layout(0),
+        entries: &wide_entries,
+    });
     let reps = 4000;
     for round in 0..2 {
-        for mode in ["direct", "indirect0", "indirect", "direct_rebind"] {
+        for mode in [
+            "direct",
+            "indirect0",
+            "indirect",
+            "direct_rebind",
+            "indirect0_switch",
+        ] {
             let mut enc = d.create_command_encoder(&Default::default());
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
@@ -76,6 +139,15 @@ fn main() {
                             pass.dispatch_workgroups(n.div_ceil(64), 1, 1)
                         }
                         "indirect0" => pass.dispatch_workgroups_indirect(&args, 0),
+                        // alternately the small and the wide kernel, each empty
+                        "indirect0_switch" => {
+                            pass.set_pipeline(&wide);
+                            pass.set_bind_group(0, &wide_bg, &[]);
+                            pass.dispatch_workgroups_indirect(&args, 0);
+                            pass.set_pipeline(&p);
+                            pass.set_bind_group(0, &bg, &[]);
+                            pass.dispatch_workgroups_indirect(&args, 0);
+                        }
                         _ => pass.dispatch_workgroups_indirect(&args, 12),
                     }
                 }
@@ -83,7 +155,12 @@ fn main() {
             let t = Instant::now();
             ctx.queue.submit([enc.finish()]);
             ctx.wait_idle().unwrap();
-            let us = t.elapsed().as_secs_f64() * 1e6 / reps as f64;
+            let per = if mode == "indirect0_switch" {
+                2 * reps
+            } else {
+                reps
+            };
+            let us = t.elapsed().as_secs_f64() * 1e6 / f64::from(per);
             println!(
                 "dispatch round={round} mode={mode} us_per_dispatch={us:.1} adapter={adapter}"
             );

@@ -114,8 +114,8 @@ enum Command {
         /// run only shard i of n (1-based): the runs whose index k has k % n == i - 1; merge the shards with `scoop merge`
         #[arg(long, value_parser = parse_shard)]
         shard: Option<scoop::sweep::Shard>,
-        /// run the sweep as N shards side by side (child processes, one
-        /// software-adapter thread each unless LP_NUM_THREADS is set), after
+        /// run the sweep as N shards side by side (child processes, the
+        /// software adapter on one thread each unless LP_NUM_THREADS is set), after
         /// forming any missing pile here, then merge; logs in DIR/jobs/
         #[arg(long, default_value_t = 1)]
         jobs: usize,
@@ -1324,8 +1324,11 @@ fn sweep_jobs_command(
         if let Some(a) = adapter {
             c.arg("--adapter").arg(a.to_string());
         }
+        // 0: lavapipe runs each dispatch on its own queue thread, with no
+        // hand-off to a worker (about 8 us a dispatch against 13 with one
+        // worker: 4% of a scoop of the default pile).
         if std::env::var_os("LP_NUM_THREADS").is_none() {
-            c.env("LP_NUM_THREADS", "1");
+            c.env("LP_NUM_THREADS", "0");
         }
         let child = c
             .spawn()
