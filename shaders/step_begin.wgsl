@@ -6,7 +6,10 @@
 //
 // One kernel, not two: on CPU adapters each dispatch costs a fork and join of
 // the driver's threads (about 20 us on two cores), more than this work. A
-// workgroup loops over the triangles (meshes have thousands at most).
+// workgroup loops over the triangles: BEGIN_WG threads, set per adapter when
+// the pipeline is built (256 on GPUs, so that a mesh of thousands of
+// triangles takes a few passes; 64 on CPU adapters, whose workgroup lanes
+// run as coroutines, 8 at a time, each through the whole loop).
 //
 // Lists hold every pair closer than the skin at the last build. Two particles
 // that each moved d approach by at most 2d; a particle and a mesh by d + d_mesh.
@@ -14,7 +17,7 @@
 // material in w of the second.
 #import types
 
-const BEGIN_WG: u32 = 64u;
+override BEGIN_WG: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -32,7 +35,7 @@ const BEGIN_WG: u32 = 64u;
 // order-independent; workgroup memory starts zeroed).
 var<workgroup> mesh_moved_bits: atomic<u32>;
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(BEGIN_WG)
 fn main(@builtin(local_invocation_index) lid: u32) {
     let step = control.step_in_batch;
     var moved = 0.0;

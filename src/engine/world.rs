@@ -493,7 +493,8 @@ impl World {
             buffers.insert(name, storage_zeroed(&device, name, *bytes));
         }
         // Branches on these are resolved when the pipelines are built, so a
-        // CPU adapter never runs the other model's code under a lane mask.
+        // CPU adapter never runs the other model's code under a lane mask;
+        // and one workgroup size is chosen per kind of adapter.
         let kernels = Kernels::new(
             &device,
             &[
@@ -502,6 +503,8 @@ impl World {
                     f64::from(u8::from(setup.rolling == RollingModel::Epsd)),
                 ),
                 ("SINGLE_MATERIAL", f64::from(params.clumps[1])),
+                // step_begin's threads (see its header)
+                ("BEGIN_WG", if ctx.is_software() { 64.0 } else { 256.0 }),
             ],
         )?;
         let scan = PrefixScan::new(&device, &kernels, &buffers["cell_start"], n_cells)?;
