@@ -1,27 +1,69 @@
 #!/usr/bin/env bash
 # The GPU benchmark of the Performance issue, for a machine with a GPU:
-# builds the release binary and runs the bed at 10k, 100k and 1M spheres on
-# the hardware adapter. Writes $OUT/bench.json (OUT defaults to ./out) and
-# $OUT/bench.txt (the key=value lines) and $OUT/bench.log (the log).
-# Extra arguments go to `scoop bench` (e.g. --steps 2000). Then (unless
-# SCOOP_BENCH_SCOOP=0) it forms the default pile and runs the optimised scoop
-# on the GPU: $OUT/pile/pile.json and $OUT/optimised/summary.json hold the wall times.
+# runs the bed at 10k, 100k and 1M spheres on the hardware adapter, then
+# (unless SCOOP_BENCH_SCOOP=0) forms the default pile and runs the optimised
+# scoop on the GPU (the issue's target 4).
+#
+# Writes into $OUT (default ./out): bench.json, bench.txt (the key=value
+# lines), bench.log (the log), adapters.txt, and, after the scoop,
+# pile.json and scoop_summary.json (the wall times) and scoop.txt. The pile's
+# and the scoop's full outputs go to $RUNS/pile and $RUNS/optimised (RUNS
+# defaults to $OUT). Extra arguments go to `scoop bench` (e.g. --steps 2000).
+#
+# Builds the release binary first (scripts/setup.sh installs what it needs),
+# unless SCOOP_BIN names a binary built elsewhere (scripts/gpu_prepare.sh
+# makes one for a machine with no Rust and no network, with the Vulkan
+# loader packages beside it in .gpu/debs, unpacked here if the loader is
+# missing). SCOOP_GPU_PARTICLES and SCOOP_GPU_ADAPTER change the cases and
+# the adapter (a dry run on a CPU: SCOOP_GPU_ADAPTER=software).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 OUT="${OUT:-./out}"
-mkdir -p "$OUT"
-# shellcheck source=scripts/setup.sh
-source scripts/setup.sh
-cargo build --release --quiet
-./target/release/scoop adapters 2>>"$OUT/bench.log" | tee "$OUT/adapters.txt"
-./target/release/scoop bench --particles 10000,100000,1000000 --adapter hardware \
+RUNS="${RUNS:-$OUT}"
+PARTICLES="${SCOOP_GPU_PARTICLES:-10000,100000,1000000}"
+ADAPTER="${SCOOP_GPU_ADAPTER:-hardware}"
+mkdir -p "$OUT" "$RUNS"
+if [ -n "${SCOOP_BIN:-}" ]; then
+    BIN="$SCOOP_BIN"
+    [ -x "$BIN" ] || { echo "gpu_bench: SCOOP_BIN=$BIN is not an executable" >&2; exit 1; }
+    # (grep without -q: an early exit would fail the pipe under pipefail)
+    if ! ldconfig -p 2>/dev/null | grep 'libvulkan\.so\.1' >/dev/null; then
+        if compgen -G ".gpu/debs/*.deb" >/dev/null && [ "$(id -u)" -eq 0 ]; then
+            echo "gpu_bench: no Vulkan loader; unpacking .gpu/debs" >&2
+            for f in .gpu/debs/*.deb; do dpkg -x "$f" /; done
+            ldconfig
+        else
+            echo "gpu_bench: no Vulkan loader (libvulkan.so.1) and no .gpu/debs to unpack (as root)" >&2
+        fi
+    fi
+    # NVIDIA's driver manifest where containers mount it, if the loader misses it
+    nvidia_icd=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+    if [ -z "${VK_DRIVER_FILES:-}" ] && [ -e "$nvidia_icd" ]; then
+        export VK_DRIVER_FILES="$nvidia_icd"
+    fi
+    if [ -z "${XDG_RUNTIME_DIR:-}" ]; then
+        export XDG_RUNTIME_DIR="/tmp/xdg-runtime-$(id -u)"
+        mkdir -p -m 0700 "$XDG_RUNTIME_DIR"
+    fi
+else
+    # shellcheck source=scripts/setup.sh
+    source scripts/setup.sh
+    cargo build --release --quiet
+    BIN=./target/release/scoop
+fi
+"$BIN" adapters 2>>"$OUT/bench.log" | tee "$OUT/adapters.txt"
+"$BIN" bench --particles "$PARTICLES" --adapter "$ADAPTER" \
     --out "$OUT/bench.json" "$@" 2>>"$OUT/bench.log" | tee "$OUT/bench.txt"
 echo "wrote $OUT/bench.json" >&2
-# A whole scoop on the GPU (the Performance issue's target 4): the default
-# pile formed, then the optimised scoop; wall times in the summaries.
 if [ "${SCOOP_BENCH_SCOOP:-1}" = "1" ]; then
-    ./target/release/scoop pile scenes/pile.json --out "$OUT/pile" --adapter hardware 2>>"$OUT/bench.log" || true
-    mkdir -p out/pile && cp "$OUT/pile/pile.ckpt" out/pile/pile.ckpt
-    ./target/release/scoop run scenes/optimised.json --out "$OUT/optimised" --adapter hardware \
+    # scenes/optimised.json starts from out/pile/pile.ckpt (formed there if missing)
+    if "$BIN" pile scenes/pile.json --out "$RUNS/pile" --adapter "$ADAPTER" 2>>"$OUT/bench.log"; then
+        cp "$RUNS/pile/pile.json" "$OUT/pile.json"
+        if [ "$(realpath "$RUNS/pile")" != "$(realpath -m out/pile)" ]; then
+            mkdir -p out/pile && cp "$RUNS/pile/pile.ckpt" out/pile/pile.ckpt
+        fi
+    fi
+    "$BIN" run scenes/optimised.json --out "$RUNS/optimised" --adapter "$ADAPTER" \
         2>>"$OUT/bench.log" | tee "$OUT/scoop.txt"
+    cp "$RUNS/optimised/summary.json" "$OUT/scoop_summary.json"
 fi
