@@ -64,6 +64,18 @@ _scoop_setup() {
     if [ ! -d "$XDG_RUNTIME_DIR" ]; then
         mkdir -p -m 0700 "$XDG_RUNTIME_DIR"
     fi
+
+    # Opt-in, no GPU: the newer lavapipe of bookworm-backports, fetched into a
+    # private folder (scripts/mesa_backports.sh), 1.3-1.9 times faster.
+    if [ "${SCOOP_MESA:-}" = "backports" ]; then
+        local env_lines
+        env_lines="$(bash "${BASH_SOURCE[0]%/*}/mesa_backports.sh")" ||
+            _scoop_die "SCOOP_MESA=backports: fetching the backports lavapipe failed (see above); unset SCOOP_MESA to use the system's driver"
+        eval "$env_lines"
+        echo "setup: using the backports lavapipe ($VK_DRIVER_FILES)" >&2
+    elif [ -n "${SCOOP_MESA:-}" ]; then
+        _scoop_die "SCOOP_MESA=$SCOOP_MESA: the only choice is 'backports' (or leave it unset for the system's driver)"
+    fi
 }
 
 _scoop_setup
