@@ -243,3 +243,70 @@ fn contacts_across_one_flat_patch_are_counted_once() {
         assert_eq!(walls, 1, "on a {what}");
     }
 }
+
+/// Every triangle of a mesh of many moves with it: a floor of 288 triangles
+/// (more than one workgroup of `step_begin` places in one pass, on CPU
+/// adapters and on GPUs) rises at 20 mm/s, and each of 36 spheres spread over
+/// it, resting on triangles all over the list, rides on it at floor + r.
+/// A triangle left where it was would leave its sphere 2 mm behind.
+#[test]
+fn every_triangle_of_a_large_rising_floor_carries_its_sphere() {
+    let ctx = context();
+    let h = 0.02;
+    let cells = 12usize;
+    let mut vertices = Vec::new();
+    for j in 0..=cells {
+        for i in 0..=cells {
+            let step = 2.0 * h / cells as f64;
+            vertices.push(DVec3::new(-h + i as f64 * step, -h + j as f64 * step, 0.0));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..cells {
+        for i in 0..cells {
+            let a = (j * (cells + 1) + i) as u32;
+            let row = (cells + 1) as u32;
+            triangles.push([a, a + 1, a + row + 1]);
+            triangles.push([a, a + row + 1, a + row]);
+        }
+    }
+    assert_eq!(triangles.len(), 288);
+    let spacing = 2.0 * h / 6.0;
+    let particles = lattice(
+        DVec3::new(-h + 0.5 * spacing, -h + 0.5 * spacing, 1.1 * R),
+        [6, 6, 1],
+        spacing,
+        R,
+        0.0,
+        5,
+    );
+    let mut bed = Bed::new(particles);
+    let (start, speed) = (0.05, 0.02);
+    bed.meshes.push(MeshWall {
+        name: "floor".into(),
+        material: 1,
+        vertices,
+        triangles,
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(Linear {
+            origin: DVec3::ZERO,
+            velocity: DVec3::new(0.0, 0.0, speed),
+            start,
+            end: f64::INFINITY,
+        }),
+    });
+    bed.domain = (DVec3::new(-0.05, -0.05, -0.01), DVec3::new(0.05, 0.05, 0.1));
+    let mut world = bed.world(&ctx);
+    world.advance(7_500).unwrap(); // 0.15 s: settled, then 0.1 s rising (2 mm)
+    let floor_z = speed * (world.time() - start);
+    assert!(floor_z > 0.0019, "the floor rose {floor_z} m");
+    for p in world.read_particles().unwrap() {
+        let gap = p.position.z - (floor_z + R);
+        assert!(
+            gap.abs() < 0.05 * R,
+            "sphere at ({:.4}, {:.4}) sits {gap:.2e} m off the floor's height {floor_z:.4} + r",
+            p.position.x,
+            p.position.y
+        );
+    }
+}
