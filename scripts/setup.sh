@@ -69,7 +69,7 @@ _scoop_setup() {
     # private folder (scripts/mesa_backports.sh), 1.3-1.9 times faster.
     if [ "${SCOOP_MESA:-}" = "backports" ]; then
         local env_lines
-        env_lines="$(bash "${BASH_SOURCE[0]%/*}/mesa_backports.sh")" ||
+        env_lines="$(bash "$(dirname "${BASH_SOURCE[0]}")/mesa_backports.sh")" ||
             _scoop_die "SCOOP_MESA=backports: fetching the backports lavapipe failed (see above); unset SCOOP_MESA to use the system's driver"
         eval "$env_lines"
         echo "setup: using the backports lavapipe ($VK_DRIVER_FILES)" >&2
