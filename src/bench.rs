@@ -268,6 +268,8 @@ pub struct BenchResult {
     pub gpu_bytes: u64,
     pub adapter: String,
     pub backend: String,
+    /// the driver and its version (two lavapipes share one adapter name)
+    pub driver: String,
     pub device_type: String,
     /// neighbour-list rebuilds during the timed steps
     pub rebuilds: u32,
@@ -297,7 +299,7 @@ impl std::fmt::Display for BenchResult {
         write!(
             f,
             "particles={} clumps={} steps={} wall_s={:.3} particle_steps_per_s={:.0} clump_steps_per_s={:.0} \
-             contacts_per_particle={:.2} bytes_per_particle={:.0} adapter={} backend={} rebuilds={}",
+             contacts_per_particle={:.2} bytes_per_particle={:.0} adapter={} backend={} rebuilds={} driver={}",
             self.particles,
             self.clumps,
             self.steps,
@@ -308,7 +310,8 @@ impl std::fmt::Display for BenchResult {
             self.bytes_per_particle,
             self.adapter.replace(char::is_whitespace, "_"),
             self.backend.replace(char::is_whitespace, "_"),
-            self.rebuilds
+            self.rebuilds,
+            self.driver.replace(char::is_whitespace, "_")
         )
     }
 }
@@ -499,6 +502,9 @@ pub fn run_bench(
         gpu_bytes: world.gpu_bytes(),
         adapter: ctx.info.name.clone(),
         backend: format!("{:?}", ctx.info.backend),
+        driver: format!("{} {}", ctx.info.driver, ctx.info.driver_info)
+            .trim()
+            .to_string(),
         device_type: format!("{:?}", ctx.info.device_type),
         rebuilds: stats.rebuilds.saturating_sub(rebuilds_before),
         max_neighbours_seen: stats.max_neighbours_seen,
@@ -564,6 +570,7 @@ mod tests {
             gpu_bytes: 10_000,
             adapter: "llvmpipe (LLVM 15.0.6, 256 bits)".into(),
             backend: "Vulkan".into(),
+            driver: "llvmpipe Mesa 22.3.6 (LLVM 15.0.6)".into(),
             device_type: "Cpu".into(),
             rebuilds: 2,
             max_neighbours_seen: 12,
@@ -572,7 +579,8 @@ mod tests {
         assert_eq!(
             r.to_string(),
             "particles=10 clumps=0 steps=5 wall_s=0.500 particle_steps_per_s=100 clump_steps_per_s=0 contacts_per_particle=4.00 \
-             bytes_per_particle=1000 adapter=llvmpipe_(LLVM_15.0.6,_256_bits) backend=Vulkan rebuilds=2"
+             bytes_per_particle=1000 adapter=llvmpipe_(LLVM_15.0.6,_256_bits) backend=Vulkan rebuilds=2 \
+             driver=llvmpipe_Mesa_22.3.6_(LLVM_15.0.6)"
         );
     }
 }
