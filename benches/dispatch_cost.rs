@@ -50,29 +50,36 @@ fn main() {
     let adapter = ctx.info.name.replace(' ', "_");
     let d = &ctx.device;
     let n = 1744u32;
-    let out = d.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size: n as u64 * 4,
-        usage: wgpu::BufferUsages::STORAGE,
-        mapped_at_creation: false,
-    });
+    // one f32 per thread
+    let storage = || {
+        d.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: n as u64 * 4,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        })
+    };
+    let out = storage();
     let args = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: None,
         contents: bytemuck::cast_slice(&[0u32, 0, 0, n.div_ceil(64), 1, 1]),
         usage: wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::STORAGE,
     });
-    let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: None,
-        source: wgpu::ShaderSource::Wgsl(SRC.into()),
-    });
-    let p = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: None,
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
+    let pipeline = |src: &str| {
+        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: None,
+            source: wgpu::ShaderSource::Wgsl(src.into()),
+        });
+        d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: None,
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        })
+    };
+    let p = pipeline(SRC);
     let bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout: &p.get_bind_group_layout(0),
@@ -81,28 +88,8 @@ fn main() {
             resource: out.as_entire_binding(),
         }],
     });
-    let wide_module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: None,
-        source: wgpu::ShaderSource::Wgsl(WIDE.into()),
-    });
-    let wide = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: None,
-        layout: None,
-        module: &wide_module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let wide_buffers: Vec<wgpu::Buffer> = (0..10)
-        .map(|_| {
-            d.create_buffer(&wgpu::BufferDescriptor {
-                label: None,
-                size: n as u64 * 4,
-                usage: wgpu::BufferUsages::STORAGE,
-                mapped_at_creation: false,
-            })
-        })
-        .collect();
+    let wide = pipeline(WIDE);
+    let wide_buffers: Vec<wgpu::Buffer> = (0..10).map(|_| storage()).collect();
     let wide_entries: Vec<wgpu::BindGroupEntry> = wide_buffers
         .iter()
         .enumerate()
