@@ -3,10 +3,12 @@
 //!
 //! Environment: SCOOP_BENCH_PARTICLES (comma-separated counts, default
 //! 10000,50000,200000), SCOOP_BENCH_STEPS (timed steps, default 500),
-//! SCOOP_BENCH_SETTLE (settling steps, default 3000), SCOOP_ADAPTER
-//! (auto|hardware|software).
+//! SCOOP_BENCH_SETTLE (settling steps, default 3000), SCOOP_BENCH_LAYERS
+//! (beds of this many lattice layers, as `scoop bench --layers`; default:
+//! as high as half the width), SCOOP_BENCH_CLUMP (a clump shape for every
+//! particle), SCOOP_ADAPTER (auto|hardware|software).
 
-use scoop::bench::{DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
+use scoop::bench::{BedHeight, BenchCase, DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
 use scoop::gpu::{AdapterChoice, GpuContext};
 
 fn env_list(name: &str, default: &str) -> Result<Vec<u32>, String> {
@@ -48,11 +50,26 @@ fn bench() -> Result<(), String> {
     let settle = env_u64("SCOOP_BENCH_SETTLE", DEFAULT_SETTLE_STEPS)?;
     let choice = AdapterChoice::from_env().map_err(|e| e.to_string())?;
     let ctx = GpuContext::new(choice).map_err(|e| e.to_string())?;
-    // SCOOP_BENCH_CLUMP=pair (or another library shape): clumps instead of spheres
-    let clump = std::env::var("SCOOP_BENCH_CLUMP").ok();
+    let height = match std::env::var("SCOOP_BENCH_LAYERS") {
+        Ok(text) => match text.trim().parse::<u32>() {
+            Ok(layers) if layers > 0 => BedHeight::Layers(layers),
+            _ => {
+                return Err(format!(
+                    "SCOOP_BENCH_LAYERS: '{text}' is not a layer count (expected e.g. 16)"
+                ));
+            }
+        },
+        Err(_) => BedHeight::HalfWidth,
+    };
+    let case = BenchCase {
+        settle_steps: settle,
+        steps,
+        // SCOOP_BENCH_CLUMP=pair (or another library shape): clumps instead of spheres
+        clump: std::env::var("SCOOP_BENCH_CLUMP").ok(),
+        height,
+    };
     for n in particles {
-        let r = run_bench(&ctx, n, settle, steps, clump.as_deref())
-            .map_err(|e| format!("{n} particles: {e}"))?;
+        let r = run_bench(&ctx, n, &case).map_err(|e| format!("{n} particles: {e}"))?;
         println!("{r}");
         if let Some(line) = r.profile_line() {
             println!("{line}");

@@ -2,11 +2,15 @@
 # The GPU benchmark of the Performance issue, for a machine with a GPU:
 # runs the bed at 10k, 100k and 1M spheres on the hardware adapter, then
 # (unless SCOOP_BENCH_SCOOP=0) forms the default pile and runs the optimised
-# scoop on the GPU (the issue's target 4).
+# scoop on the GPU (the issue's target 4), then the scaling series: beds of
+# SCOOP_GPU_LAYERS lattice layers (default 16; 0 skips it) at
+# SCOOP_GPU_SCALING spheres (default 10k, 100k, 1M), which all settle to the
+# same contacts per sphere (`scoop bench --layers`).
 #
 # Writes into $OUT (default ./out): bench.json, bench.txt (the key=value
-# lines), bench.log (the log), adapters.txt, and, after the scoop,
-# pile.json and scoop_summary.json (the wall times) and scoop.txt. The pile's
+# lines), bench.log (the log), adapters.txt, after the scoop pile.json and
+# scoop_summary.json (the wall times) and scoop.txt, and last
+# bench_layers.json and bench_layers.txt (the scaling series). The pile's
 # and the scoop's full outputs go to $RUNS/pile and $RUNS/optimised (RUNS
 # defaults to $OUT). Extra arguments go to `scoop bench` (e.g. --steps 2000).
 #
@@ -21,6 +25,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 OUT="${OUT:-./out}"
 RUNS="${RUNS:-$OUT}"
 PARTICLES="${SCOOP_GPU_PARTICLES:-10000,100000,1000000}"
+SCALING="${SCOOP_GPU_SCALING:-10000,100000,1000000}"
+LAYERS="${SCOOP_GPU_LAYERS:-16}"
 ADAPTER="${SCOOP_GPU_ADAPTER:-hardware}"
 mkdir -p "$OUT" "$RUNS"
 if [ -n "${SCOOP_BIN:-}" ]; then
@@ -66,4 +72,9 @@ if [ "${SCOOP_BENCH_SCOOP:-1}" = "1" ]; then
     "$BIN" run scenes/optimised.json --out "$RUNS/optimised" --adapter "$ADAPTER" \
         2>>"$OUT/bench.log" | tee "$OUT/scoop.txt"
     cp "$RUNS/optimised/summary.json" "$OUT/scoop_summary.json"
+fi
+if [ -n "$LAYERS" ] && [ "$LAYERS" != "0" ]; then
+    "$BIN" bench --particles "$SCALING" --layers "$LAYERS" --adapter "$ADAPTER" \
+        --out "$OUT/bench_layers.json" "$@" 2>>"$OUT/bench.log" | tee "$OUT/bench_layers.txt"
+    echo "wrote $OUT/bench_layers.json" >&2
 fi

@@ -48,16 +48,57 @@ pub const STEEL: Material = Material {
     poisson_ratio: 0.30,
 };
 
-/// Sites of the lattice per side of the square base, and layers, for `n` spheres.
-fn lattice_shape(n: u32) -> (u32, u32) {
-    let n = u64::from(n.max(1));
-    // side^2 * side / 2 = n: the height is about half the width.
-    let mut side = (2.0 * n as f64).cbrt().ceil().max(1.0) as u64;
-    while side > 1 && (side - 1).pow(3) >= 2 * n {
-        side -= 1;
+/// How tall the benchmark bed is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BedHeight {
+    /// About half the width of its square base: the bed of the LIGGGHTS
+    /// comparison (a 30,000 bed is 19 layers on a 40 x 40 base).
+    #[default]
+    HalfWidth,
+    /// At most this many lattice layers, on the narrowest square base that
+    /// holds the count in them (a large bed fills all of them). Beds
+    /// of every size then fall the same height and settle alike, to the same
+    /// contacts per sphere: the bed for a scaling study (the half-width bed
+    /// of a million spheres is 63 layers and still falling after thousands
+    /// of steps).
+    Layers(u32),
+}
+
+/// Lattice sites in the first `layers` layers on a base of `side` x `side`
+/// sites: odd layers sit in the pockets of the even ones, one site fewer a
+/// row (see `bed_setup_with`).
+fn lattice_capacity(side: u32, layers: u32) -> u64 {
+    let (side, layers) = (u64::from(side), u64::from(layers));
+    let shifted = if side > 1 { side - 1 } else { side };
+    layers.div_ceil(2) * side * side + (layers / 2) * shifted * shifted
+}
+
+/// Sites per side of the square base, and the layers filled, for `n` spheres.
+fn lattice_shape(n: u32, height: BedHeight) -> (u32, u32) {
+    let n = n.max(1);
+    let side = match height {
+        BedHeight::HalfWidth => {
+            // side^2 * side / 2 = n: the height is about half the width.
+            let mut side = (2.0 * f64::from(n)).cbrt().ceil().max(1.0) as u64;
+            while side > 1 && (side - 1).pow(3) >= 2 * u64::from(n) {
+                side -= 1;
+            }
+            side as u32
+        }
+        BedHeight::Layers(layers) => {
+            let layers = layers.max(1);
+            let mut side = (f64::from(n) / f64::from(layers)).sqrt().floor().max(1.0) as u32;
+            while lattice_capacity(side, layers) < u64::from(n) {
+                side += 1;
+            }
+            side
+        }
+    };
+    let mut layers = 1;
+    while lattice_capacity(side, layers) < u64::from(n) {
+        layers += 1;
     }
-    let layers = n.div_ceil(side * side);
-    (side as u32, layers as u32)
+    (side, layers)
 }
 
 /// Speed of a fall through the whole domain height (sets the runaway speed).
@@ -89,16 +130,26 @@ fn impact_speed(setup: &WorldSetup) -> f64 {
 
 /// The benchmark bed with `particles` spheres; `seed` draws radii and jitter.
 pub fn bed_setup(particles: u32, seed: u64) -> WorldSetup {
+    bed_setup_with(particles, seed, BedHeight::HalfWidth)
+}
+
+/// The benchmark bed of `particles` spheres, as tall as `height` says.
+pub fn bed_setup_with(particles: u32, seed: u64, height: BedHeight) -> WorldSetup {
     let r_max = RADIUS_M * (1.0 + RADIUS_SPREAD);
     let r_min = RADIUS_M * (1.0 - RADIUS_SPREAD);
     let d = SPACING * r_max;
-    let (side, _) = lattice_shape(particles);
+    let (side, _) = lattice_shape(particles, height);
     let width = f64::from(side) * d;
     // Square layers, each offset by half a spacing from the one below and
     // d / sqrt(2) above it: every sphere sits in the pocket of four below (a
     // face-centred cubic stacking), so the bed packs densely without the
-    // free-standing columns a simple cubic lattice leaves.
-    let dz = d / std::f64::consts::SQRT_2;
+    // free-standing columns a simple cubic lattice leaves. A base of one
+    // site has no pockets: its column stands d apart.
+    let dz = if side > 1 {
+        d / std::f64::consts::SQRT_2
+    } else {
+        d
+    };
     let box_min = DVec3::ZERO;
 
     let mut rng = SplitMix64::new(seed);
@@ -106,7 +157,9 @@ pub fn bed_setup(particles: u32, seed: u64) -> WorldSetup {
     let mut k = 0u32;
     'fill: loop {
         let shifted = k % 2 == 1;
-        let per_row = if shifted && side > 1 { side - 1 } else { side };
+        // (a base of one site is a column: nothing to shift into)
+        let shifted = shifted && side > 1;
+        let per_row = if shifted { side - 1 } else { side };
         let base = if shifted { 1.0 } else { 0.5 };
         for j in 0..per_row {
             for i in 0..per_row {
@@ -244,6 +297,8 @@ pub fn liggghts_files(setup: &WorldSetup) -> (String, String) {
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BenchResult {
     pub particles: u32,
+    /// lattice layers the bed started in (see `BedHeight`)
+    pub layers: u32,
     /// timed steps
     pub steps: u64,
     /// steps run before the timing (settling)
@@ -299,7 +354,7 @@ impl std::fmt::Display for BenchResult {
         write!(
             f,
             "particles={} clumps={} steps={} wall_s={:.3} particle_steps_per_s={:.0} clump_steps_per_s={:.0} \
-             contacts_per_particle={:.2} bytes_per_particle={:.0} adapter={} backend={} rebuilds={} driver={}",
+             contacts_per_particle={:.2} bytes_per_particle={:.0} adapter={} backend={} rebuilds={} layers={} driver={}",
             self.particles,
             self.clumps,
             self.steps,
@@ -311,6 +366,7 @@ impl std::fmt::Display for BenchResult {
             self.adapter.replace(char::is_whitespace, "_"),
             self.backend.replace(char::is_whitespace, "_"),
             self.rebuilds,
+            self.layers,
             self.driver.replace(char::is_whitespace, "_")
         )
     }
@@ -329,7 +385,12 @@ fn max_speed(world: &World) -> Result<f64, ScoopError> {
 /// and scaled to fit the sphere's bounding sphere: the same sites, so the
 /// same bed, with several component spheres per particle. The time step is
 /// the bed's rule applied to the smallest component.
-pub fn clump_bed_setup(particles: u32, seed: u64, shape: &str) -> Result<WorldSetup, ScoopError> {
+pub fn clump_bed_setup(
+    particles: u32,
+    seed: u64,
+    shape: &str,
+    height: BedHeight,
+) -> Result<WorldSetup, ScoopError> {
     let template = crate::clump::library(shape).ok_or_else(|| {
         ScoopError::Invalid(format!(
             "--clump {shape}: unknown shape; the library has {}",
@@ -344,8 +405,8 @@ pub fn clump_bed_setup(particles: u32, seed: u64, shape: &str) -> Result<WorldSe
         .zip(&body.component_radii_m)
         .map(|(c, r)| c.length() + r)
         .fold(0.0, f64::max);
-    let spheres = bed_setup(particles, seed);
-    let mut setup = bed_setup(particles, seed);
+    let spheres = bed_setup_with(particles, seed, height);
+    let mut setup = bed_setup_with(particles, seed, height);
     setup.particles.clear();
     let mut rng = SplitMix64::new(seed ^ 0x5eed);
     for p in &spheres.particles {
@@ -406,15 +467,27 @@ pub fn clump_bed_setup(particles: u32, seed: u64, shape: &str) -> Result<WorldSe
     Ok(setup)
 }
 
+/// What one benchmark case runs, besides the particle count.
+#[derive(Clone, Debug, Default)]
+pub struct BenchCase {
+    /// steps run untimed first, so that the bed has settled
+    pub settle_steps: u64,
+    /// timed steps
+    pub steps: u64,
+    /// a clump library shape for every particle, or spheres
+    pub clump: Option<String>,
+    pub height: BedHeight,
+}
+
 /// Builds the bed of `particles` spheres (or clumps of the library shape
-/// `clump`), lets it settle for `settle_steps`, then times `steps` steps.
+/// `case.clump`), lets it settle for `case.settle_steps`, then times
+/// `case.steps` steps.
 pub fn run_bench(
     ctx: &GpuContext,
     particles: u32,
-    settle_steps: u64,
-    steps: u64,
-    clump: Option<&str>,
+    case: &BenchCase,
 ) -> Result<BenchResult, ScoopError> {
+    let (settle_steps, steps) = (case.settle_steps, case.steps);
     if particles == 0 {
         return Err(ScoopError::Invalid(
             "the benchmark needs at least one particle".into(),
@@ -425,10 +498,16 @@ pub fn run_bench(
             "the benchmark needs at least one timed step".into(),
         ));
     }
-    let setup = match clump {
-        Some(shape) => clump_bed_setup(particles, 1, shape)?,
-        None => bed_setup(particles, 1),
+    if case.height == BedHeight::Layers(0) {
+        return Err(ScoopError::Invalid(
+            "the bed needs at least one layer (--layers 1 or more)".into(),
+        ));
+    }
+    let setup = match &case.clump {
+        Some(shape) => clump_bed_setup(particles, 1, shape, case.height)?,
+        None => bed_setup_with(particles, 1, case.height),
     };
+    let (_, layers) = lattice_shape(particles, case.height);
     let clumps = setup.clumps.len() as u32;
     let spheres = setup.particles.len() as u32;
     if setup.meshes[0].triangles.is_empty() {
@@ -487,6 +566,7 @@ pub fn run_bench(
     let n = f64::from(spheres);
     Ok(BenchResult {
         particles: spheres,
+        layers,
         clumps,
         clump_steps_per_s: f64::from(clumps) * steps as f64 / wall_s.max(1e-12),
         steps,
@@ -518,8 +598,16 @@ mod tests {
 
     #[test]
     fn the_bed_has_the_asked_count_and_no_overlap_on_a_small_case() {
-        for n in [1u32, 7, 1000, 1234] {
-            let s = bed_setup(n, 3);
+        let heights = [
+            BedHeight::HalfWidth,
+            BedHeight::Layers(4),
+            BedHeight::Layers(50),
+        ];
+        for (n, height) in [1u32, 7, 1000, 1234]
+            .into_iter()
+            .flat_map(|n| heights.map(|h| (n, h)))
+        {
+            let s = bed_setup_with(n, 3, height);
             assert_eq!(s.particles.len(), n as usize);
             assert_eq!(s.meshes[0].triangles.len(), 10);
             let p = &s.particles;
@@ -529,20 +617,82 @@ mod tests {
                     assert!(gap > 0.0, "{a} and {b} overlap by {}", -gap);
                 }
             }
+            let width = s.meshes[0].vertices.iter().map(|v| v.x).fold(0.0, f64::max);
             for q in p {
                 assert!(
                     q.position.cmpgt(s.domain_min).all() && q.position.cmplt(s.domain_max).all()
                 );
+                // inside the box's walls, not touching them
+                for c in [q.position.x, q.position.y] {
+                    assert!(
+                        c > q.radius && c < width - q.radius,
+                        "{n}, {height:?}: {c} in {width}"
+                    );
+                }
             }
         }
     }
 
     #[test]
     fn the_bed_is_about_twice_as_wide_as_it_is_high() {
-        let (side, layers) = lattice_shape(200_000);
-        assert!(side * side * layers >= 200_000);
+        let (side, layers) = lattice_shape(200_000, BedHeight::HalfWidth);
+        assert!(lattice_capacity(side, layers) >= 200_000);
+        assert!(lattice_capacity(side, layers - 1) < 200_000);
         let ratio = f64::from(side) / f64::from(layers);
         assert!((1.8..2.2).contains(&ratio), "{side} x {layers}");
+    }
+
+    #[test]
+    fn a_layered_bed_has_its_layers_on_the_narrowest_base_that_holds_it() {
+        for (n, layers) in [
+            (10_000u32, 16u32),
+            (1_000_000, 16),
+            (30_000, 12),
+            (7, 3),
+            (5, 40),
+        ] {
+            let (side, filled) = lattice_shape(n, BedHeight::Layers(layers));
+            assert!(
+                lattice_capacity(side, layers) >= u64::from(n),
+                "{n}: {side}"
+            );
+            if side > 1 {
+                assert!(
+                    lattice_capacity(side - 1, layers) < u64::from(n),
+                    "{n}: {side}"
+                );
+            }
+            // at most as many layers as asked, and each of them needed
+            assert!(
+                filled <= layers,
+                "{n} in {layers} layers on {side}: {filled}"
+            );
+            assert!(
+                lattice_capacity(side, filled - 1) < u64::from(n),
+                "{n}: {filled}"
+            );
+            if n >= 10_000 {
+                assert_eq!(filled, layers, "{n} in {layers} layers on {side}");
+            }
+            let s = bed_setup_with(n, 1, BedHeight::Layers(layers));
+            assert_eq!(s.particles.len(), n as usize);
+            // the spheres stand in `filled` layers d / sqrt(2) apart
+            let d = SPACING * RADIUS_M * (1.0 + RADIUS_SPREAD);
+            let z_top = s.particles.iter().map(|p| p.position.z).fold(0.0, f64::max);
+            let dz = if side > 1 {
+                d / std::f64::consts::SQRT_2
+            } else {
+                d
+            };
+            let expected = 0.5 * d + f64::from(filled - 1) * dz;
+            assert!(
+                (z_top - expected).abs() < 0.05 * d,
+                "{n}: top {z_top} against {expected}"
+            );
+        }
+        // a million spheres in 16 layers: about 250 sites a side, 1.6 m wide
+        let (side, _) = lattice_shape(1_000_000, BedHeight::Layers(16));
+        assert!((245..=255).contains(&side), "{side}");
     }
 
     #[test]
@@ -555,6 +705,7 @@ mod tests {
     fn the_line_has_the_fields_scripts_read() {
         let r = BenchResult {
             particles: 10,
+            layers: 2,
             steps: 5,
             settle_steps: 1,
             dt_s: 1e-5,
@@ -580,7 +731,7 @@ mod tests {
             r.to_string(),
             "particles=10 clumps=0 steps=5 wall_s=0.500 particle_steps_per_s=100 clump_steps_per_s=0 contacts_per_particle=4.00 \
              bytes_per_particle=1000 adapter=llvmpipe_(LLVM_15.0.6,_256_bits) backend=Vulkan rebuilds=2 \
-             driver=llvmpipe_Mesa_22.3.6_(LLVM_15.0.6)"
+             layers=2 driver=llvmpipe_Mesa_22.3.6_(LLVM_15.0.6)"
         );
     }
 }

@@ -7,7 +7,9 @@
 # faster LIGGGHTS run.
 #
 # Environment: N (spheres, default 30000), SETTLE (default 3000), STEPS
-# (timed, default 500), OUT (folder, default out/liggghts), RANKS (default "1 2").
+# (timed, default 500), OUT (folder, default out/liggghts), RANKS (default "1 2"),
+# LAYERS (the bed in at most this many lattice layers, as `scoop bench
+# --layers`; default: as high as half its width).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 N="${N:-30000}"
@@ -15,6 +17,8 @@ SETTLE="${SETTLE:-3000}"
 STEPS="${STEPS:-500}"
 OUT="${OUT:-out/liggghts}"
 RANKS="${RANKS:-1 2}"
+shape=()
+[ -z "${LAYERS:-}" ] || shape=(--layers "$LAYERS")
 # shellcheck source=scripts/setup.sh
 source scripts/setup.sh
 
@@ -28,7 +32,7 @@ fi
 
 cargo build --release --quiet
 mkdir -p "$OUT"
-./target/release/scoop bench-export --particles "$N" --out "$OUT"
+./target/release/scoop bench-export --particles "$N" "${shape[@]}" --out "$OUT"
 
 best=0
 for np in $RANKS; do
@@ -52,7 +56,7 @@ for np in $RANKS; do
     best="$(awk -v a="$rate" -v b="$best" 'BEGIN {print (a > b) ? a : b}')"
 done
 
-scoop_line="$(./target/release/scoop bench --particles "$N" --settle "$SETTLE" --steps "$STEPS" \
+scoop_line="$(./target/release/scoop bench --particles "$N" "${shape[@]}" --settle "$SETTLE" --steps "$STEPS" \
     --adapter software --out "$OUT/scoop.json" 2>"$OUT/scoop.log")"
 echo "code=scoop $scoop_line"
 rate="$(echo "$scoop_line" | tr ' ' '\n' | awk -F= '$1 == "particle_steps_per_s" {print $2}')"

@@ -4,7 +4,7 @@
 use anyhow::{Context as _, Result, bail};
 use clap::{Parser, Subcommand};
 use scoop::ScoopError;
-use scoop::bench::{DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
+use scoop::bench::{BedHeight, BenchCase, DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
 use scoop::engine::{Advance, World, Wrench};
 use scoop::gpu::{AdapterChoice, GpuContext};
 use scoop::output::{CsvTable, json_number, json_vec3, write_atomic, write_json_atomic};
@@ -92,12 +92,19 @@ enum Command {
         /// make every particle a clump of this library shape (pair, triangle, tetra, elongated, sphere)
         #[arg(long)]
         clump: Option<String>,
+        /// build every bed in this many lattice layers on a base as wide as the count needs, so that
+        /// beds of every size settle alike (for a scaling study); default: as high as half the width
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        layers: Option<u32>,
     },
     /// Write the benchmark bed as LIGGGHTS input (DIR/bed.data, DIR/params.in) for benches/liggghts/in.bed
     BenchExport {
         /// particle count
         #[arg(long, default_value_t = 30000, value_parser = clap::value_parser!(u32).range(1..))]
         particles: u32,
+        /// the bed in this many lattice layers (as `scoop bench --layers`)
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+        layers: Option<u32>,
         /// folder for the files (created if missing)
         #[arg(long)]
         out: PathBuf,
@@ -229,15 +236,23 @@ fn main() {
             adapter,
             out,
             clump,
+            layers,
         } => bench(
             &particles,
-            steps,
-            settle,
+            &BenchCase {
+                settle_steps: settle,
+                steps,
+                clump,
+                height: bed_height(layers),
+            },
             adapter,
             out.as_deref(),
-            clump.as_deref(),
         ),
-        Command::BenchExport { particles, out } => bench_export(particles, &out),
+        Command::BenchExport {
+            particles,
+            layers,
+            out,
+        } => bench_export(particles, bed_height(layers), &out),
         Command::Adapters => adapters(),
         Command::Sweep {
             sweep,
@@ -966,13 +981,15 @@ fn run(
 
 // ---------------------------------------------------------------- bench
 
+fn bed_height(layers: Option<u32>) -> BedHeight {
+    layers.map_or(BedHeight::HalfWidth, BedHeight::Layers)
+}
+
 fn bench(
     particles: &[u32],
-    steps: u64,
-    settle: u64,
+    case: &BenchCase,
     adapter: Option<AdapterChoice>,
     out: Option<&Path>,
-    clump: Option<&str>,
 ) -> Result<()> {
     if particles.is_empty() {
         bail!("--particles needs at least one count, e.g. --particles 10000,50000");
@@ -986,13 +1003,11 @@ fn bench(
     let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     let mut results = Vec::new();
     for &n in particles {
-        let r = run_bench(&ctx, n, settle, steps, clump)
-            .with_context(|| format!("benchmark of {n} particles"))?;
-        println!("{r}");
-        if let Some(line) = r.profile_line() {
-            println!("{line}");
-        }
+        let r = run_bench(&ctx, n, case).with_context(|| format!("benchmark of {n} particles"))?;
+        let lines = [Some(r.to_string()), r.profile_line()];
         results.push(r);
+        // The file first: a reader that closes stdout early (`| head -1`)
+        // must not cost the case its record.
         if let Some(path) = out {
             let doc = json!({
                 "scoop_version": env!("CARGO_PKG_VERSION"),
@@ -1001,14 +1016,17 @@ fn bench(
             });
             write_json_atomic(path, &doc)?;
         }
+        for line in lines.into_iter().flatten() {
+            println!("{line}");
+        }
     }
     Ok(())
 }
 
-fn bench_export(particles: u32, out: &Path) -> Result<()> {
+fn bench_export(particles: u32, height: BedHeight, out: &Path) -> Result<()> {
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create the folder '{}'", out.display()))?;
-    let setup = scoop::bench::bed_setup(particles, 1);
+    let setup = scoop::bench::bed_setup_with(particles, 1, height);
     let (data, params) = scoop::bench::liggghts_files(&setup);
     write_atomic(&out.join("bed.data"), data.as_bytes())?;
     write_atomic(&out.join("params.in"), params.as_bytes())?;

@@ -1,0 +1,95 @@
+//! `scoop bench` on a tiny bed: the fields scripts read, the layered bed, and
+//! the errors for impossible cases. Timings are never asserted.
+
+mod common;
+
+use common::*;
+use scoop::bench::{BedHeight, BenchCase, run_bench};
+
+#[test]
+fn a_layered_bed_is_timed_with_its_layers_and_settles_into_contacts() {
+    let ctx = context();
+    let case = BenchCase {
+        settle_steps: 3000,
+        steps: 20,
+        clump: None,
+        height: BedHeight::Layers(3),
+    };
+    // 300 spheres in 3 layers: 121 + 100 + 121 sites on an 11 x 11 base
+    let r = run_bench(&ctx, 300, &case).unwrap();
+    assert_eq!((r.particles, r.layers, r.steps), (300, 3, 20));
+    assert!(r.wall_s > 0.0 && r.particle_steps_per_s > 0.0);
+    // a bed three layers deep, fallen onto the floor (0.052 s): every sphere
+    // rests on spheres below or on the floor, so about three contacts a
+    // sphere (0.1 after 600 steps, while the layers still fall)
+    assert!(
+        (2.0..8.0).contains(&r.contacts_per_particle),
+        "{}",
+        r.contacts_per_particle
+    );
+    // the memory a sphere costs is reported from the world's buffers
+    assert!(
+        (300.0..4000.0).contains(&r.bytes_per_particle),
+        "{}",
+        r.bytes_per_particle
+    );
+    let line = r.to_string();
+    for key in [
+        "particles=300 ",
+        " layers=3 ",
+        " steps=20 ",
+        " particle_steps_per_s=",
+        " contacts_per_particle=",
+        " bytes_per_particle=",
+        " adapter=",
+        " backend=",
+    ] {
+        assert!(line.contains(key), "{key} not in {line}");
+    }
+}
+
+#[test]
+fn the_bench_command_writes_its_record_and_refuses_a_bed_without_layers() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let dir = std::env::temp_dir().join(format!("scoop-bench-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("bench.json");
+    let out = std::process::Command::new(exe)
+        .args([
+            "bench",
+            "--particles",
+            "200",
+            "--layers",
+            "2",
+            "--settle",
+            "10",
+            "--steps",
+            "5",
+            "--out",
+            json.to_str().unwrap(),
+        ])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.starts_with("particles=200 "), "{stdout}");
+    assert!(stdout.contains(" layers=2 "), "{stdout}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["results"][0]["particles"], 200);
+    assert_eq!(doc["results"][0]["layers"], 2);
+
+    let refused = std::process::Command::new(exe)
+        .args(["bench", "--particles", "200", "--layers", "0"])
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("--layers"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
