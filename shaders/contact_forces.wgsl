@@ -7,6 +7,7 @@
 // load[2i+1] = (torque xyz, 0)
 #import types
 #import contact_law
+#import pair_history
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -16,8 +17,7 @@
 @group(0) @binding(5) var<storage, read> ident: array<vec4<u32>>;
 @group(0) @binding(6) var<storage, read> pairs: array<PairParams>;
 @group(0) @binding(7) var<storage, read_write> nbr_list: array<u32>;
-// per original id: CONTACT_SLOTS x history_width vec4s (see types.wgsl)
-@group(0) @binding(8) var<storage, read_write> contact_hist: array<vec4<f32>>;
+// (the pair histories, contact_hist: see pair_history.wgsl)
 // per original id: bit s of x set, pair-contact slot s holds a contact; of
 // y, wall slot s (wall_forces' half; one buffer for both: GL allows 16
 // storage buffers a stage)
@@ -25,10 +25,9 @@
 @group(0) @binding(10) var<storage, read_write> load: array<vec4<f32>>;
 
 // Specialised per world when the pipeline is built (src/engine/world.rs):
-// the rolling model (false: constant torque, true: elastic-plastic spring-
-// dashpot), and whether every particle has the same material. A branch on a
-// constant costs nothing; on a uniform it would cost CPU adapters its body.
-override EPSD: bool = false;
+// the rolling model (EPSD, declared with the pair histories), and whether
+// every particle has the same material. A branch on a constant costs
+// nothing; on a uniform it would cost CPU adapters its body.
 override SINGLE_MATERIAL: bool = false;
 
 @compute @workgroup_size(64)
@@ -37,7 +36,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let i = linear_index(wid, nwg, lid);
     if (i < params.n_particles) {
         let dt = params.gravity_dt.w;
-        let hw = params.history_width;
         let pi = pos[i];
         let vi = vel[i];
         let wi = omega[i];
@@ -54,7 +52,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let k_max = params.max_neighbours;
         let row = i * (k_max + 1u);
         let count = nbr_list[row];
-        let hbase = orig_i * CONTACT_SLOTS * hw;
         let masks = slot_mask[orig_i];
         var slots = masks.x;
         var touching = 0u;
@@ -105,9 +102,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                     let j = nbr_list[first + k] & INDEX_MASK;
                     slots |= 1u << slot;
                     nbr_list[first + k] = j | IN_CONTACT | (slot << SLOT_SHIFT);
-                    contact_hist[hbase + slot * hw] = vec4<f32>(vec3<f32>(0.0), bitcast<f32>(ident[j].x));
+                    pair_hist_store(orig_i, slot, 0u, vec4<f32>(vec3<f32>(0.0), bitcast<f32>(ident[j].x)));
                     if (EPSD) {
-                        contact_hist[hbase + slot * hw + 1u] = vec4<f32>(0.0);
+                        pair_hist_store(orig_i, slot, 1u, vec4<f32>(0.0));
                     }
                 }
             }
@@ -139,13 +136,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 }
                 // Without the IN_CONTACT bit, the contact found no free slot.
                 let has_slot = (raw & IN_CONTACT) != 0u;
-                let h = hbase + ((raw >> SLOT_SHIFT) & SLOT_BITS) * hw;
+                let slot = (raw >> SLOT_SHIFT) & SLOT_BITS;
                 var held = vec4<f32>(0.0);
                 var moment = vec3<f32>(0.0);
                 if (has_slot) {
-                    held = contact_hist[h];
+                    held = pair_hist_load(orig_i, slot, 0u);
                     if (EPSD) {
-                        moment = contact_hist[h + 1u].xyz;
+                        moment = pair_hist_load(orig_i, slot, 1u).xyz;
                     }
                 }
                 let c = hertz_mindlin(pp, n, overlap, r_eff, m_eff, v_rel, held.xyz, dt);
@@ -156,14 +153,14 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                                                wi.xyz - wj.xyz, moment, dt);
                     torque += rolling;
                     if (has_slot) {
-                        contact_hist[h + 1u] = vec4<f32>(rolling, 0.0);
+                        pair_hist_store(orig_i, slot, 1u, vec4<f32>(rolling, 0.0));
                     }
                 } else {
                     braking += rolling_constant_torque(pp.rolling_friction, c.normal_force, length(lever_i));
                 }
                 if (has_slot) {
                     // w keeps the partner's original id
-                    contact_hist[h] = vec4<f32>(c.tangential, held.w);
+                    pair_hist_store(orig_i, slot, 0u, vec4<f32>(c.tangential, held.w));
                 }
             }
         }

@@ -7,6 +7,7 @@
 // components of one clump never interact: they are one rigid body.
 #import types
 #import grid
+#import pair_history
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -14,7 +15,7 @@
 @group(0) @binding(3) var<storage, read> cell_start: array<u32>;
 @group(0) @binding(4) var<storage, read> cell_fill: array<u32>;
 @group(0) @binding(5) var<storage, read_write> nbr_list: array<u32>;
-@group(0) @binding(6) var<storage, read> contact_hist: array<vec4<f32>>;
+// (the pair histories, contact_hist: see pair_history.wgsl)
 @group(0) @binding(7) var<storage, read_write> slot_mask: array<vec2<u32>>;
 // ident.x: original id; ident.z: the clump (NO_CLUMP for a free sphere)
 @group(0) @binding(8) var<storage, read> ident: array<vec4<u32>>;
@@ -27,13 +28,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         return;
     }
     let k_max = params.max_neighbours;
-    let hw = params.history_width;
     let row = i * (k_max + 1u);
     let pi = pos[i];
     let id_i = ident[i];
     let clump_i = id_i.z;
     let masks = slot_mask[id_i.x];
-    let hbase = id_i.x * CONTACT_SLOTS * hw;
     // slots whose contact is in the new list; the others are released
     var kept = 0u;
     let skin = params.domain_min.w;
@@ -69,7 +68,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                                 let s = firstTrailingBit(open);
                                 open &= open - 1u;
                                 // the partner's id is stored as f32 bits: compared as bits
-                                if (bitcast<u32>(contact_hist[hbase + s * hw].w) == orig_j) {
+                                if (bitcast<u32>(pair_hist_load(id_i.x, s, 0u).w) == orig_j) {
                                     entry = j | IN_CONTACT | (s << SLOT_SHIFT);
                                     kept |= 1u << s;
                                     break;

@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use glam::DVec3;
-use scoop::engine::ParticleState;
+use scoop::engine::{ParticleState, RollingModel};
 
 const R: f64 = 0.003;
 
@@ -226,4 +226,106 @@ fn a_sphere_with_more_contacts_than_slots_keeps_every_normal_force() {
         momentum.length() < 1e-6 * s[1].mass * s[1].velocity.length() * n as f64,
         "{momentum:?}"
     );
+}
+
+/// 100 spheres: a large one spinning with 24 small ones pressed onto it (more
+/// contacts at once than its 16 history slots, so its upper slots are in
+/// use) and 75 loose ones, no gravity.
+fn crowded_sphere(rolling: RollingModel) -> Bed {
+    let big = 0.01;
+    let n = 24;
+    let mut centre = sphere(DVec3::ZERO, DVec3::ZERO, big);
+    centre.angular_velocity = DVec3::new(0.0, 0.0, 20.0);
+    let mut particles = vec![centre];
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    for k in 0..n {
+        let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
+        let ring = (1.0 - z * z).sqrt();
+        let dir = DVec3::new(
+            ring * (golden * k as f64).cos(),
+            ring * (golden * k as f64).sin(),
+            z,
+        );
+        particles.push(sphere(dir * (big + R - 2e-5), DVec3::ZERO, R));
+    }
+    for k in 0..75 {
+        let (a, b) = ((k % 9) as f64, (k / 9) as f64);
+        let at = DVec3::new(-0.036 + 3.0 * R * a, -0.036 + 3.0 * R * b, 0.04);
+        particles.push(sphere(at, DVec3::ZERO, R));
+    }
+    let mut bed = Bed::new(particles);
+    bed.gravity = DVec3::ZERO;
+    bed.dt = 1e-6;
+    bed.domain = (DVec3::splat(-0.05), DVec3::splat(0.05));
+    bed.ore_ore = interaction(0.5, 0.9, 0.15);
+    bed.rolling = rolling;
+    bed
+}
+
+/// Where one pair-history table would outgrow a storage binding (lavapipe's
+/// 128 MiB past 524,288 spheres; here a binding limit lowered to just below
+/// the table of 100 spheres), the slots are kept in two halves: the run is
+/// bit-identical to the one with one table, under either rolling model,
+/// and a state saved from either layout continues bit for bit in the other,
+/// as does one saved before the halves existed (no `contact_hist_hi`).
+#[test]
+fn pair_histories_in_two_halves_change_nothing() {
+    let ctx = context();
+    let mut small = context();
+    let table = 16 * 100 * 16; // bytes: 100 spheres, 16 slots of one vec4
+    for rolling in [RollingModel::ConstantTorque, RollingModel::Epsd] {
+        let hw = if rolling == RollingModel::Epsd { 2 } else { 1 };
+        small.limits.max_storage_buffer_binding_size = table * hw - 16;
+        let mut one = crowded_sphere(rolling).world(&ctx);
+        let mut halves = crowded_sphere(rolling).world(&small);
+        assert!(!one.pair_history_split() && halves.pair_history_split());
+        let tail_one = one.advance(12).unwrap();
+        let tail_halves = halves.advance(12).unwrap();
+        assert_eq!(
+            one.read_particles().unwrap(),
+            halves.read_particles().unwrap(),
+            "{rolling:?}"
+        );
+        assert_eq!(tail_one.wrenches, tail_halves.wrenches);
+        let (held, entries) = one.pair_histories().unwrap();
+        assert_eq!(
+            (held.clone(), entries),
+            halves.pair_histories().unwrap(),
+            "{rolling:?}"
+        );
+        // the upper half is in use, with loaded springs
+        assert!(
+            held.iter().any(|h| h.2 >= 8 && h.3 != [0.0; 3]),
+            "{rolling:?}: no loaded spring in slots 8-15: {held:?}"
+        );
+
+        // saved in halves, continued in one table; and the other way round
+        let from_halves = halves.save_state().unwrap();
+        let from_one = one.save_state().unwrap();
+        let mut older = from_one.clone();
+        older.buffers.retain(|(n, _)| n != "contact_hist_hi");
+        let straight = one.advance(12).unwrap();
+        let end = one.read_particles().unwrap();
+        for (state, target, what) in [
+            (&from_halves, &ctx, "halves into one"),
+            (&from_one, &small, "one into halves"),
+            (&older, &ctx, "older into one"),
+            (&older, &small, "older into halves"),
+        ] {
+            let mut resumed = crowded_sphere(rolling).world(target);
+            resumed.restore_state(state).unwrap();
+            assert_eq!(
+                resumed.pair_histories().unwrap().0,
+                held,
+                "{rolling:?}, {what}"
+            );
+            let tail = resumed.advance(12).unwrap();
+            assert_eq!(
+                resumed.read_particles().unwrap(),
+                end,
+                "{rolling:?}, {what}"
+            );
+            assert_eq!(tail.wrenches, straight.wrenches, "{rolling:?}, {what}");
+        }
+    }
 }

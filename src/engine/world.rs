@@ -199,6 +199,30 @@ pub struct World {
     gpu_bytes: u64,
 }
 
+/// Bytes of the pair-history table of `n` particles in one piece:
+/// CONTACT_SLOTS slots of `history_width` vec4s each.
+fn pair_history_bytes(n: usize, history_width: u32) -> u64 {
+    16 * n as u64 * u64::from(CONTACT_SLOTS) * u64::from(history_width)
+}
+
+/// The pair-history table in one piece from its halves (`lo`: each
+/// particle's slots below HALF_SLOTS, `hi`: the rest), `half` bytes a
+/// particle in each; see shaders/shared/pair_history.wgsl.
+fn join_pair_history<T: Copy>(lo: &[T], hi: &[T], half: usize) -> Vec<T> {
+    lo.chunks_exact(half)
+        .zip(hi.chunks_exact(half))
+        .flat_map(|(a, b)| a.iter().chain(b).copied())
+        .collect()
+}
+
+/// The halves of a pair-history table in one piece, `half` a particle each.
+fn split_pair_history<T: Copy>(table: &[T], half: usize) -> (Vec<T>, Vec<T>) {
+    let rows = table.chunks_exact(2 * half);
+    let lo = rows.clone().flat_map(|r| r[..half].to_vec()).collect();
+    let hi = rows.flat_map(|r| r[half..].to_vec()).collect();
+    (lo, hi)
+}
+
 fn f4(v: DVec3, w: f32) -> [f32; 4] {
     [v.x as f32, v.y as f32, v.z as f32, w]
 }
@@ -379,6 +403,9 @@ impl World {
         let ku = u64::from(k);
         let hw = u64::from(history_width);
         let batch_poses = u64::from(MAX_BATCH) * setup.meshes.len().max(1) as u64;
+        let limit = ctx.limits.max_storage_buffer_binding_size;
+        let pair_table = pair_history_bytes(n as usize, history_width);
+        let split_history = pair_table > limit;
         let sizes: Vec<(&'static str, u64)> = vec![
             ("ref_pos", 16 * nu),
             ("load", 32 * nu),
@@ -391,8 +418,17 @@ impl World {
             ("cell_start", 4 * u64::from(n_cells)),
             ("cell_fill", 4 * u64::from(n_cells)),
             ("nbr_list", 4 * nu * (ku + 1)),
-            // histories by original id, only for touching pairs and walls
-            ("contact_hist", 16 * nu * u64::from(CONTACT_SLOTS) * hw),
+            // histories by original id, only for touching pairs and walls;
+            // the pairs' in two halves where one table outgrows a binding
+            // (shaders/shared/pair_history.wgsl)
+            (
+                "contact_hist",
+                pair_table / if split_history { 2 } else { 1 },
+            ),
+            (
+                "contact_hist_hi",
+                if split_history { pair_table / 2 } else { 16 },
+            ),
             ("wall_cand", 4 * nu * u64::from(MAX_WALL_CANDIDATES + 1)),
             ("wall_hist", 16 * nu * u64::from(WALL_SLOTS) * hw),
             ("slot_mask", 8 * nu),
@@ -407,7 +443,6 @@ impl World {
             ("wall_flag", 4 * nu),
             ("wall_particles", 4 * nu),
         ];
-        let limit = ctx.limits.max_storage_buffer_binding_size;
         for (name, bytes) in sizes
             .iter()
             .chain([("pos", 16 * nu), ("vel", 16 * nu)].iter())
@@ -505,6 +540,7 @@ impl World {
                 ("SINGLE_MATERIAL", f64::from(params.clumps[1])),
                 // step_begin's threads (see its header)
                 ("BEGIN_WG", if ctx.is_software() { 64.0 } else { 256.0 }),
+                ("SPLIT_HISTORY", f64::from(u8::from(split_history))),
             ],
         )?;
         let scan = PrefixScan::new(&device, &kernels, &buffers["cell_start"], n_cells)?;
@@ -1164,12 +1200,7 @@ impl World {
         let n = self.params.n_particles as usize;
         let hw = self.params.history_width as usize;
         let slots = CONTACT_SLOTS as usize;
-        let hist: Vec<[f32; 4]> = read_back(
-            &self.device,
-            &self.queue,
-            &self.buffers["contact_hist"],
-            n * slots * hw,
-        )?;
+        let hist = self.pair_history_table()?;
         let masks: Vec<[u32; 2]> =
             read_back(&self.device, &self.queue, &self.buffers["slot_mask"], n)?;
         let mut held = Vec::new();
@@ -1195,6 +1226,77 @@ impl World {
         }
         entries.sort_unstable();
         Ok((held, entries))
+    }
+
+    /// Whether the pair histories are kept in two halves (a table in one
+    /// piece would outgrow a storage binding on this adapter).
+    pub fn pair_history_split(&self) -> bool {
+        self.buffers["contact_hist_hi"].size() == self.buffers["contact_hist"].size()
+    }
+
+    /// The pair-history table in one piece (CONTACT_SLOTS x history_width
+    /// vec4s per original id), however the world keeps it.
+    fn pair_history_table(&self) -> Result<Vec<[f32; 4]>, ScoopError> {
+        let vec4s = pair_history_bytes(self.n_particles as usize, self.params.history_width) / 16;
+        let read = |name: &str, count: u64| {
+            read_back::<[f32; 4]>(
+                &self.device,
+                &self.queue,
+                &self.buffers[name],
+                count as usize,
+            )
+        };
+        if !self.pair_history_split() {
+            return read("contact_hist", vec4s);
+        }
+        let half = vec4s as usize / self.n_particles as usize / 2;
+        Ok(join_pair_history(
+            &read("contact_hist", vec4s / 2)?,
+            &read("contact_hist_hi", vec4s / 2)?,
+            half,
+        ))
+    }
+
+    /// Write a saved state's pair histories into this world's table(s),
+    /// whichever way the state kept them: in one piece, in halves, or (saved
+    /// before the halves existed) in one piece with no `contact_hist_hi`.
+    fn upload_pair_history(&self, state: &EngineState) -> Result<(), ScoopError> {
+        let saved = |name: &str| {
+            state
+                .buffers
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, b)| b.as_slice())
+        };
+        let lo = saved("contact_hist").ok_or_else(|| {
+            ScoopError::Invalid("the saved state lacks buffer 'contact_hist'".into())
+        })?;
+        let n = self.n_particles as usize;
+        let bytes = pair_history_bytes(n, self.params.history_width) as usize;
+        let half = bytes / n / 2;
+        let table = match saved("contact_hist_hi") {
+            Some(hi) if hi.len() == lo.len() && lo.len() == bytes / 2 => {
+                join_pair_history(lo, hi, half)
+            }
+            _ => lo.to_vec(),
+        };
+        if table.len() != bytes {
+            return Err(ScoopError::Invalid(format!(
+                "the saved pair histories have {} bytes, this world's have {bytes}",
+                table.len()
+            )));
+        }
+        if self.pair_history_split() {
+            let (a, b) = split_pair_history(&table, half);
+            self.queue
+                .write_buffer(&self.buffers["contact_hist"], 0, &a);
+            self.queue
+                .write_buffer(&self.buffers["contact_hist_hi"], 0, &b);
+        } else {
+            self.queue
+                .write_buffer(&self.buffers["contact_hist"], 0, &table);
+        }
+        Ok(())
     }
 
     /// The GPU buffers by name (for tests and tools that inspect the state).
@@ -1226,6 +1328,7 @@ pub const STATE_BUFFERS: &[&str] = &[
     "ref_pos",
     "nbr_list",
     "contact_hist",
+    "contact_hist_hi",
     "wall_cand",
     "wall_flag",
     "wall_particles",
@@ -1306,6 +1409,15 @@ impl World {
     /// of the same names (sizes checked).
     fn upload_saved(&self, state: &EngineState, names: &[&str]) -> Result<(), ScoopError> {
         for name in names {
+            // the pair histories' one or two tables go together
+            match *name {
+                "contact_hist" => {
+                    self.upload_pair_history(state)?;
+                    continue;
+                }
+                "contact_hist_hi" => continue,
+                _ => {}
+            }
             let (_, bytes) = state
                 .buffers
                 .iter()
@@ -1346,6 +1458,7 @@ const PARTICLE_BUFFERS: &[&str] = &[
     "ident",
     "ref_pos",
     "contact_hist",
+    "contact_hist_hi",
     "wall_hist",
     "slot_mask",
 ];

@@ -15,6 +15,7 @@ pub const SHARED: &[(&str, &str)] = wgsl! {
     "types" => "shared/types.wgsl",
     "grid" => "shared/grid.wgsl",
     "contact_law" => "shared/contact_law.wgsl",
+    "pair_history" => "shared/pair_history.wgsl",
     "view" => "shared/view.wgsl",
 };
 
