@@ -5,14 +5,16 @@
 # scoop on the GPU (the target 4), then the scaling series: beds of
 # SCOOP_GPU_LAYERS lattice layers (default 16; 0 skips it) at
 # SCOOP_GPU_SCALING spheres (default 10k, 100k, 1M), which all settle to the
-# same contacts per sphere (`scoop bench --layers`).
+# same contacts per sphere (`scoop bench --layers`; SCOOP_GPU_LAYERS_SETTLE
+# and SCOOP_GPU_LAYERS_STEPS, default 4000 and 300).
 #
 # Writes into $OUT (default ./out): bench.json, bench.txt (the key=value
 # lines), bench.log (the log), adapters.txt, after the scoop pile.json and
 # scoop_summary.json (the wall times) and scoop.txt, and last
 # bench_layers.json and bench_layers.txt (the scaling series). The pile's
 # and the scoop's full outputs go to $RUNS/pile and $RUNS/optimised (RUNS
-# defaults to $OUT). Extra arguments go to `scoop bench` (e.g. --steps 2000).
+# defaults to $OUT). Extra arguments go to the first `scoop bench` (e.g.
+# --steps 2000).
 #
 # Builds the release binary first (scripts/setup.sh installs what it needs),
 # unless SCOOP_BIN names a binary built elsewhere (scripts/gpu_prepare.sh
@@ -74,7 +76,9 @@ if [ "${SCOOP_BENCH_SCOOP:-1}" = "1" ]; then
     cp "$RUNS/optimised/summary.json" "$OUT/scoop_summary.json"
 fi
 if [ -n "$LAYERS" ] && [ "$LAYERS" != "0" ]; then
+    # 4000 steps settle these beds to about 3.9 contacts a sphere at every size
     "$BIN" bench --particles "$SCALING" --layers "$LAYERS" --adapter "$ADAPTER" \
-        --out "$OUT/bench_layers.json" "$@" 2>>"$OUT/bench.log" | tee "$OUT/bench_layers.txt"
+        --settle "${SCOOP_GPU_LAYERS_SETTLE:-4000}" --steps "${SCOOP_GPU_LAYERS_STEPS:-300}" \
+        --out "$OUT/bench_layers.json" 2>>"$OUT/bench.log" | tee "$OUT/bench_layers.txt"
     echo "wrote $OUT/bench_layers.json" >&2
 fi
