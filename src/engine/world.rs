@@ -218,8 +218,8 @@ fn join_pair_history<T: Copy>(lo: &[T], hi: &[T], half: usize) -> Vec<T> {
 /// The halves of a pair-history table in one piece, `half` a particle each.
 fn split_pair_history<T: Copy>(table: &[T], half: usize) -> (Vec<T>, Vec<T>) {
     let rows = table.chunks_exact(2 * half);
-    let lo = rows.clone().flat_map(|r| r[..half].to_vec()).collect();
-    let hi = rows.flat_map(|r| r[half..].to_vec()).collect();
+    let lo = rows.clone().flat_map(|r| &r[..half]).copied().collect();
+    let hi = rows.flat_map(|r| &r[half..]).copied().collect();
     (lo, hi)
 }
 
