@@ -174,14 +174,10 @@ fn a_restored_state_continues_bit_identically() {
     );
 }
 
-#[test]
-fn a_sphere_with_more_contacts_than_slots_keeps_every_normal_force() {
-    let ctx = context();
-    // 24 small spheres pressed onto a large one (3.3 times their radius): more
-    // contacts at once than the 16 history slots a particle keeps
+/// A sphere of radius 0.01 m at the origin (first) and `n` spheres of radius
+/// R spread over it on a golden spiral, each pressed 20 um into it.
+fn pressed_onto_a_large_sphere(n: usize) -> Vec<scoop::engine::Particle> {
     let big = 0.01;
-    let small = R;
-    let n = 24;
     let mut particles = vec![sphere(DVec3::ZERO, DVec3::ZERO, big)];
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     for k in 0..n {
@@ -192,9 +188,18 @@ fn a_sphere_with_more_contacts_than_slots_keeps_every_normal_force() {
             ring * (golden * k as f64).sin(),
             z,
         );
-        particles.push(sphere(dir * (big + small - 2e-5), DVec3::ZERO, small));
+        particles.push(sphere(dir * (big + R - 2e-5), DVec3::ZERO, R));
     }
-    let mut bed = Bed::new(particles);
+    particles
+}
+
+#[test]
+fn a_sphere_with_more_contacts_than_slots_keeps_every_normal_force() {
+    let ctx = context();
+    // 24 small spheres pressed onto a large one (3.3 times their radius): more
+    // contacts at once than the 16 history slots a particle keeps
+    let n = 24;
+    let mut bed = Bed::new(pressed_onto_a_large_sphere(n));
     bed.gravity = DVec3::ZERO;
     bed.dt = 1e-6;
     let mut world = bed.world(&ctx);
@@ -232,22 +237,8 @@ fn a_sphere_with_more_contacts_than_slots_keeps_every_normal_force() {
 /// contacts at once than its 16 history slots, so its upper slots are in
 /// use) and 75 loose ones, no gravity.
 fn crowded_sphere(rolling: RollingModel) -> Bed {
-    let big = 0.01;
-    let n = 24;
-    let mut centre = sphere(DVec3::ZERO, DVec3::ZERO, big);
-    centre.angular_velocity = DVec3::new(0.0, 0.0, 20.0);
-    let mut particles = vec![centre];
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    for k in 0..n {
-        let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
-        let ring = (1.0 - z * z).sqrt();
-        let dir = DVec3::new(
-            ring * (golden * k as f64).cos(),
-            ring * (golden * k as f64).sin(),
-            z,
-        );
-        particles.push(sphere(dir * (big + R - 2e-5), DVec3::ZERO, R));
-    }
+    let mut particles = pressed_onto_a_large_sphere(24);
+    particles[0].angular_velocity = DVec3::new(0.0, 0.0, 20.0);
     for k in 0..75 {
         let (a, b) = ((k % 9) as f64, (k / 9) as f64);
         let at = DVec3::new(-0.036 + 3.0 * R * a, -0.036 + 3.0 * R * b, 0.04);
