@@ -310,3 +310,47 @@ fn every_triangle_of_a_large_rising_floor_carries_its_sphere() {
         );
     }
 }
+
+/// Each step places a moving mesh at that step's own pose: after N steps the
+/// triangles stand where the motion puts them at the last step's time,
+/// (N - 1) dt, inside a batch and across the batches of 256 steps (where the
+/// start of a step moves from `step_turn` to `step_begin`). One step late
+/// would be v dt = 2 um off.
+#[test]
+fn a_moving_mesh_is_placed_at_each_steps_own_pose() {
+    let ctx = context();
+    let speed = 0.1;
+    let mut floor = floor_plate(0.02, 0.0);
+    floor.motion = Box::new(Linear {
+        origin: DVec3::ZERO,
+        velocity: DVec3::new(0.0, 0.0, speed),
+        start: 0.0,
+        end: f64::INFINITY,
+    });
+    // one sphere, far from the plate: only the mesh's placement is looked at
+    let mut bed = Bed::new(vec![sphere(DVec3::new(0.0, 0.0, 0.05), DVec3::ZERO, R)]);
+    bed.gravity = DVec3::ZERO;
+    bed.meshes.push(floor);
+    let dt = bed.dt;
+    let mut world = bed.world(&ctx);
+    for advance in [1u64, 1, 100, 153, 1, 1, 300] {
+        world.advance(advance).unwrap();
+        let n = world.steps_done();
+        let tri: Vec<[f32; 4]> = scoop::gpu::buffers::read_back(
+            &ctx.device,
+            &ctx.queue,
+            world.buffer("tri_world").unwrap(),
+            6,
+        )
+        .unwrap();
+        let expected = (speed * (n - 1) as f64 * dt) as f32;
+        for v in &tri {
+            assert!(
+                (v[2] - expected).abs() < 1e-9,
+                "after {n} steps: vertex at z = {} m, the motion at step {} puts it at {expected} m",
+                v[2],
+                n - 1
+            );
+        }
+    }
+}

@@ -812,9 +812,7 @@ impl World {
                 timestamp_writes: None,
             });
             let mut passes = Passes::One(&mut pass);
-            for _ in 0..batch {
-                self.encode_step(&mut passes);
-            }
+            self.encode_steps(&mut passes, batch);
         }
         let control_bytes = std::mem::size_of::<Control>() as u64;
         let series_bytes = 32 * u64::from(batch) * n_meshes as u64;
@@ -978,12 +976,31 @@ impl World {
         });
     }
 
-    fn encode_step(&self, pass: &mut Passes) {
+    /// The steps of a batch: each step's kernels, with the end of one step
+    /// and the start of the next in one dispatch (`step_turn`) between them.
+    fn encode_steps(&self, pass: &mut Passes, steps: u32) {
+        for s in 0..steps {
+            self.encode_step(pass, s == 0);
+        }
+        if steps > 0 {
+            self.dispatch(pass, "step_end", 1);
+        }
+    }
+
+    /// One step, from its start (in `step_begin` for the batch's first step,
+    /// else in `step_turn` after the previous step's end) to its last force
+    /// and integration kernels; the step ends in the next dispatch.
+    fn encode_step(&self, pass: &mut Passes, first_in_batch: bool) {
         let p_groups = self.n_particles.div_ceil(WG);
         let has_tri = self.params.n_triangles > 0;
         let has_walls = has_tri || self.params.n_planes > 0;
         // the meshes placed and the rebuild decided, in one workgroup
-        self.dispatch(pass, "step_begin", 1);
+        let begin = if first_in_batch {
+            "step_begin"
+        } else {
+            "step_turn"
+        };
+        self.dispatch(pass, begin, 1);
         // The rebuild: every dispatch sized by step_begin (zero when not needed).
         self.dispatch_rebuild(pass, "grid_clear", SLOT_CELLS);
         self.dispatch_rebuild(pass, "grid_count", SLOT_PARTICLES);
@@ -1014,7 +1031,6 @@ impl World {
         if self.n_clumps > 0 {
             self.dispatch(pass, "clump_step", self.n_clumps.div_ceil(WG));
         }
-        self.dispatch(pass, "step_end", 1);
     }
 
     /// Time each kernel over `steps` steps (at most 32) with timestamp queries,
@@ -1065,9 +1081,7 @@ impl World {
                 queries: &queries,
                 labels: &mut labels,
             };
-            for _ in 0..steps {
-                self.encode_step(&mut passes);
-            }
+            self.encode_steps(&mut passes, steps);
         }
         let used = 2 * labels.len() as u32;
         encoder.resolve_query_set(&queries, 0..used, &resolve, 0);

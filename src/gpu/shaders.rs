@@ -16,6 +16,8 @@ pub const SHARED: &[(&str, &str)] = wgsl! {
     "grid" => "shared/grid.wgsl",
     "contact_law" => "shared/contact_law.wgsl",
     "pair_history" => "shared/pair_history.wgsl",
+    "step_begin_body" => "shared/step_begin_body.wgsl",
+    "step_end_body" => "shared/step_end_body.wgsl",
     "view" => "shared/view.wgsl",
 };
 
@@ -39,6 +41,7 @@ pub const KERNELS: &[(&str, &str)] = wgsl! {
     "integrate" => "integrate.wgsl",
     "clump_step" => "clump_step.wgsl",
     "step_end" => "step_end.wgsl",
+    "step_turn" => "step_turn.wgsl",
 };
 
 /// Render shaders (one per file under `shaders/render/`, entry points
