@@ -52,7 +52,7 @@ pub const STEEL: Material = Material {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BedHeight {
     /// About half the width of its square base: the bed of the LIGGGHTS
-    /// comparison (a 30,000 bed is 19 layers on a 40 x 40 base).
+    /// comparison (a 30,000 bed is 20 layers on a 40 x 40 base).
     #[default]
     HalfWidth,
     /// At most this many lattice layers, on the narrowest square base that
@@ -156,9 +156,8 @@ pub fn bed_setup_with(particles: u32, seed: u64, height: BedHeight) -> WorldSetu
     let mut list = Vec::with_capacity(particles as usize);
     let mut k = 0u32;
     'fill: loop {
-        let shifted = k % 2 == 1;
-        // (a base of one site is a column: nothing to shift into)
-        let shifted = shifted && side > 1;
+        // odd layers in the pockets (a base of one site is a column: no pockets)
+        let shifted = k % 2 == 1 && side > 1;
         let per_row = if shifted { side - 1 } else { side };
         let base = if shifted { 1.0 } else { 0.5 };
         for j in 0..per_row {
