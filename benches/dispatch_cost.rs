@@ -4,7 +4,8 @@
 //! indirect with the full size, and direct with the pipeline and bind group
 //! set again each time. `cargo bench --bench dispatch_cost`; on lavapipe,
 //! compare LP_NUM_THREADS=0 (the driver's own thread) with the default.
-use scoop::gpu::context::{AdapterChoice, GpuContext};
+mod common;
+
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
@@ -40,14 +41,7 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
 "#;
 
 fn main() {
-    let ctx = match AdapterChoice::from_env().and_then(GpuContext::new) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(1);
-        }
-    };
-    let adapter = ctx.info.name.replace(' ', "_");
+    let (ctx, adapter) = common::context_or_exit();
     let d = &ctx.device;
     let n = 1744u32;
     // one f32 per thread

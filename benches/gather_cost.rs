@@ -4,7 +4,8 @@
 //! vec4 buffers (position, velocity, spin), 1 = three textures, 2 = three
 //! textures and the indices from an rgba32uint texture, 4 = one vec4 buffer,
 //! 5 = one texture. `cargo bench --bench gather_cost`; SCOOP_ADAPTER chooses.
-use scoop::gpu::context::{AdapterChoice, GpuContext};
+mod common;
+
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
@@ -49,14 +50,7 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
 "#;
 
 fn main() {
-    let ctx = match AdapterChoice::from_env().and_then(GpuContext::new) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(1);
-        }
-    };
-    let adapter = ctx.info.name.replace(' ', "_");
+    let (ctx, adapter) = common::context_or_exit();
     let n: u32 = 30720;
     let k = 12u32;
     let d = &ctx.device;
