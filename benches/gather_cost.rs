@@ -1,9 +1,15 @@
 //! What gathering a partner's state costs on the adapter: 30,720 threads each
 //! read 12 partners (indices within +-300 of their own, as after the cell
-//! sort) from storage buffers or from rgba32float textures. Modes: 0 = three
-//! vec4 buffers (position, velocity, spin), 1 = three textures, 2 = three
-//! textures and the indices from an rgba32uint texture, 4 = one vec4 buffer,
-//! 5 = one texture. `cargo bench --bench gather_cost`; SCOOP_ADAPTER chooses.
+//! sort) from storage buffers, rgba32float textures or uniform arrays. Modes:
+//! 0 = three vec4 buffers (position, velocity, spin), 1 = three textures, 2 =
+//! three textures and the indices from an rgba32uint texture, 4 = one vec4
+//! buffer, 5 = one texture, 6 = three uniform arrays, 7 = one uniform array,
+//! 8 = three uniform arrays and the indices from a uniform array. A uniform
+//! binding holds at most 64 KiB on lavapipe (4096 vec4), so modes 6-8 wrap
+//! the indices at 4096: they measure what a uniform gather would cost, not
+//! a layout the engine could use at scale. The adapter's two binding limits
+//! are printed first. `cargo bench --bench gather_cost`; SCOOP_ADAPTER
+//! chooses.
 mod common;
 
 use std::time::Instant;
@@ -19,6 +25,10 @@ const SRC: &str = r#"
 @group(0) @binding(6) var tvel: texture_2d<f32>;
 @group(0) @binding(7) var tomega: texture_2d<f32>;
 @group(0) @binding(8) var tnbr: texture_2d<u32>;
+@group(0) @binding(9) var<uniform> upos: array<vec4<f32>, 4096>;
+@group(0) @binding(10) var<uniform> uvel: array<vec4<f32>, 4096>;
+@group(0) @binding(11) var<uniform> uomega: array<vec4<f32>, 4096>;
+@group(0) @binding(12) var<uniform> unbr: array<vec4<u32>, 4096>;
 override MODE: u32 = 0u;
 const K: u32 = 12u;
 fn tc(j: u32) -> vec2<i32> { return vec2<i32>(i32(j & 2047u), i32(j >> 11u)); }
@@ -32,6 +42,9 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
         if (MODE >= 2u) {
             let t = textureLoad(tnbr, vec2<i32>(i32(((i * 3u) + k / 4u) & 2047u), i32(((i * 3u) + k / 4u) >> 11u)), 0);
             j = t[k % 4u];
+        } else if (MODE == 8u) {
+            let e = i * K + k;
+            j = unbr[(e / 4u) & 4095u][e % 4u];
         } else {
             j = nbr[i * K + k];
         }
@@ -39,6 +52,11 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>) {
             acc += pos[j] + vel[j] + omega[j];
         } else if (MODE == 4u) {
             acc += pos[j];
+        } else if (MODE == 6u || MODE == 8u) {
+            let ju = j & 4095u;
+            acc += upos[ju] + uvel[ju] + uomega[ju];
+        } else if (MODE == 7u) {
+            acc += upos[j & 4095u];
         } else if (MODE == 5u) {
             acc += textureLoad(tpos, tc(j), 0);
         } else {
@@ -135,11 +153,26 @@ fn main() {
         label: None,
         source: wgpu::ShaderSource::Wgsl(SRC.into()),
     });
-    let bgl_entries: Vec<wgpu::BindGroupLayoutEntry> = (0..9u32)
+    println!(
+        "limits max_uniform_buffer_binding_size={} max_storage_buffer_binding_size={}",
+        ctx.limits.max_uniform_buffer_binding_size, ctx.limits.max_storage_buffer_binding_size
+    );
+    let u = wgpu::BufferUsages::UNIFORM;
+    let up = buf(bytemuck::cast_slice(&state[..4096 * 4]), u);
+    let uv = buf(bytemuck::cast_slice(&state[..4096 * 4]), u);
+    let uw = buf(bytemuck::cast_slice(&state[..4096 * 4]), u);
+    let un = buf(bytemuck::cast_slice(&nbr[..4096 * 4]), u);
+    let bgl_entries: Vec<wgpu::BindGroupLayoutEntry> = (0..13u32)
         .map(|b| wgpu::BindGroupLayoutEntry {
             binding: b,
             visibility: wgpu::ShaderStages::COMPUTE,
-            ty: if b < 5 {
+            ty: if b >= 9 {
+                wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                }
+            } else if b < 5 {
                 wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Storage { read_only: b != 4 },
                     has_dynamic_offset: false,
@@ -183,12 +216,18 @@ fn main() {
             resource: wgpu::BindingResource::TextureView(x),
         });
     }
+    for (b, x) in [&up, &uv, &uw, &un].iter().enumerate() {
+        entries.push(wgpu::BindGroupEntry {
+            binding: 9 + b as u32,
+            resource: x.as_entire_binding(),
+        });
+    }
     let bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout: &bgl,
         entries: &entries,
     });
-    for mode in [0u32, 1, 2, 4, 5, 0, 1, 2, 4, 5] {
+    for mode in [0u32, 1, 2, 4, 5, 6, 7, 8, 0, 1, 2, 4, 5, 6, 7, 8] {
         let consts = [("MODE", mode as f64)];
         let p = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: None,
