@@ -175,6 +175,41 @@ mod tests {
         assert!((g - ORE.shear_modulus / (2.0 * (2.0 - 0.25))).abs() / g < 1e-12);
     }
 
+    /// Ore on steel, by hand: E = 2G(1 + nu) gives 1.25e8 and 2.6e10 Pa, so
+    /// 1/E* = 0.9375/1.25e8 + 0.91/2.6e10 and E* = 1.32714e8 Pa;
+    /// 1/G* = 1.75/5e7 + 1.7/1e10 and G* = 2.84333e7 Pa. The impact of a 3 mm
+    /// ore sphere at 0.5 m/s on steel (reference section 3, with m* = m, R* =
+    /// R): t_c = 2.7107e-4 s, delta_max = 4.6021e-5 m, F_max = 3.0258 N.
+    #[test]
+    fn effective_moduli_and_impact_of_ore_on_steel() {
+        let steel = Material {
+            density: 7850.0,
+            shear_modulus: 1e10,
+            poisson_ratio: 0.3,
+        };
+        let e = effective_youngs(&ORE, &steel);
+        assert!((e - 1.32714e8).abs() / 1.32714e8 < 1e-5, "E* = {e}");
+        assert!((effective_youngs(&steel, &ORE) - e).abs() < 1e-6 * e);
+        let g = effective_shear(&ORE, &steel);
+        assert!((g - 2.84333e7).abs() / 2.84333e7 < 1e-5, "G* = {g}");
+        let h = hertz_impact(sphere_mass(0.003, ORE.density), 0.003, e, 0.5);
+        assert!(
+            (h.duration - 2.7107e-4).abs() / 2.7107e-4 < 1e-3,
+            "t_c = {}",
+            h.duration
+        );
+        assert!(
+            (h.max_overlap - 4.6021e-5).abs() / 4.6021e-5 < 1e-3,
+            "delta = {}",
+            h.max_overlap
+        );
+        assert!(
+            (h.max_force - 3.0258).abs() / 3.0258 < 1e-3,
+            "F = {}",
+            h.max_force
+        );
+    }
+
     #[test]
     fn pair_table_is_symmetric() {
         let steel = Material {
