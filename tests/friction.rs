@@ -347,3 +347,82 @@ fn rolling_friction_holds_a_sphere_on_a_slope_below_its_angle() {
         s.position.x - x0
     );
 }
+
+/// The pair kernel against its f64 twin (`scoop::physics::contact`), one
+/// step of a new contact between two spheres of different radii along an
+/// oblique line of centres, with their own velocities and spins, gravity
+/// off: each sphere's change of velocity is F dt / m and of spin
+/// tau dt / I, with F and the lever arm R_i - overlap/2 as the twin computes
+/// them (within 1e-3 of the change: f32 against f64). Once with the
+/// tangential spring below the Coulomb limit (sticking) and once on it
+/// (sliding), which the twin's force also confirms.
+#[test]
+fn the_pair_kernel_matches_its_f64_twin_for_one_step() {
+    use scoop::physics::contact::hertz_mindlin;
+    let ctx = context();
+    let (ra, rb, overlap, dt) = (0.003, 0.0028, 2e-5, 1e-5);
+    let n = DVec3::new(1.0, 0.4, -0.3).normalize(); // from b to a
+    for (v_t, sliding) in [(0.01, false), (1.0, true)] {
+        let tangent = n.cross(DVec3::Z).normalize();
+        let mut a = sphere(
+            DVec3::ZERO,
+            DVec3::new(-0.05, 0.02, 0.01) + 0.5 * v_t * tangent,
+            ra,
+        );
+        a.angular_velocity = DVec3::new(3.0, -2.0, 5.0);
+        let mut b = sphere(
+            -(ra + rb - overlap) * n,
+            DVec3::new(0.03, -0.01, 0.0) - 0.5 * v_t * tangent,
+            rb,
+        );
+        b.angular_velocity = DVec3::new(-4.0, 1.0, 2.0);
+        let mut bed = Bed::new(vec![a, b]);
+        bed.gravity = DVec3::ZERO;
+        bed.dt = dt;
+        bed.ore_ore = interaction(0.5, 0.5, 0.0);
+        bed.domain = (DVec3::splat(-0.05), DVec3::splat(0.05));
+        let pp = materials(bed.ore_ore, bed.ore_steel, bed.ore_side).1[0];
+        let mut world = bed.world(&ctx);
+        world.advance(1).unwrap();
+        let after = world.read_particles().unwrap();
+
+        let (ma, mb) = (sphere_mass(ra, ORE.density), sphere_mass(rb, ORE.density));
+        let lever_a = -(ra - 0.5 * overlap) * n;
+        let lever_b = (rb - 0.5 * overlap) * n;
+        let v_rel = (a.velocity + a.angular_velocity.cross(lever_a))
+            - (b.velocity + b.angular_velocity.cross(lever_b));
+        let r_eff = ra * rb / (ra + rb);
+        let m_eff = ma * mb / (ma + mb);
+        let c = hertz_mindlin(&pp, n, overlap, r_eff, m_eff, v_rel, DVec3::ZERO, dt);
+        let f_t = c.force - c.force.dot(n) * n;
+        let on_limit = (f_t.length() - 0.5 * c.normal_force).abs() < 1e-9 * c.normal_force;
+        assert_eq!(
+            on_limit,
+            sliding,
+            "the case must {} the Coulomb limit",
+            if sliding { "reach" } else { "stay under" }
+        );
+        // on b: the opposite force, at b's own lever arm
+        let expected = [
+            (a, after[0], c.force, lever_a.cross(c.force), ma, ra),
+            (b, after[1], -c.force, lever_b.cross(-c.force), mb, rb),
+        ];
+        for (k, (p, q, f, tau, m, r)) in expected.into_iter().enumerate() {
+            let dv = q.velocity - p.velocity;
+            let dw = q.angular_velocity - p.angular_velocity;
+            let dv_twin = f * dt / m;
+            let dw_twin = tau * dt / (0.4 * m * r * r);
+            eprintln!(
+                "twin (sliding {sliding}) sphere {k}: dv {dv:?} twin {dv_twin:?}; dw {dw:?} twin {dw_twin:?}"
+            );
+            assert!(
+                (dv - dv_twin).length() < 1e-3 * dv_twin.length(),
+                "sphere {k}: dv {dv:?} against the twin's {dv_twin:?}"
+            );
+            assert!(
+                (dw - dw_twin).length() < 1e-3 * dw_twin.length(),
+                "sphere {k}: dw {dw:?} against the twin's {dw_twin:?}"
+            );
+        }
+    }
+}

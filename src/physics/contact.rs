@@ -1,5 +1,5 @@
 //! f64 mirror of `shaders/shared/contact_law.wgsl`, same names and steps.
-//! Tests drive it against closed forms and against the GPU.
+//! Tests drive it against closed forms and against the GPU (tests/friction.rs).
 
 use super::material::ContactParams;
 use glam::DVec3;
