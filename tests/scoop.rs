@@ -258,6 +258,53 @@ fn a_lifted_load_weighs_on_the_bucket_and_the_outputs_are_complete() {
     // energy: the drive does work against the particles and the weight
     assert!(num(&summary, "energy_particles_J") > 0.0);
     assert!(num(&summary, "f_max_N") > 0.0);
+    // the summary's figures from the time series and the trajectory's phases:
+    // the energy is the last row's running total; t_w runs from the end of
+    // the approach to the end of the trajectory; f_max is the largest
+    // resistance inside t_w, so it lies between the largest interval peak of
+    // the rows wholly inside t_w and that of the rows reaching into it
+    let energy = num(&summary, "energy_J");
+    assert!(
+        (last[col("energy_J")] - energy).abs() <= 1e-9 * energy.abs(),
+        "last row's energy {} against the summary's {energy}",
+        last[col("energy_J")]
+    );
+    let phases = summary["trajectory"]["phases"].as_array().unwrap();
+    let work_start = phases
+        .iter()
+        .find(|p| p["name"] != "approach")
+        .map(|p| p["t_start_s"].as_f64().unwrap())
+        .unwrap();
+    let duration = num(&summary, "trajectory_s");
+    assert!(
+        work_start > 0.0,
+        "the scoop starts with an approach: {phases:?}"
+    );
+    assert!(
+        (num(&summary, "t_w_s") - (duration - work_start)).abs() < 1e-9,
+        "t_w {} against {duration} - {work_start}",
+        num(&summary, "t_w_s")
+    );
+    let f_max = num(&summary, "f_max_N");
+    let (mut inside, mut reaching) = (f64::MIN, f64::MIN);
+    for w in rows.windows(2) {
+        let (t0, t1, peak) = (
+            w[0][col("t_s")],
+            w[1][col("t_s")],
+            w[1][col("resistance_peak_N")],
+        );
+        if t0 >= work_start && t1 <= duration {
+            inside = inside.max(peak);
+        }
+        if t1 >= work_start && t0 <= duration {
+            reaching = reaching.max(peak);
+        }
+    }
+    eprintln!("f_max {f_max} N; interval peaks inside t_w {inside}, reaching into it {reaching}");
+    assert!(
+        inside <= f_max && f_max <= reaching,
+        "f_max {f_max} outside [{inside}, {reaching}]"
+    );
     let v_w = num(&summary, "V_w_m3");
     assert!(
         (num(&summary, "full_bucket_rate") - v_w / loaded.bucket.struck_capacity_m3()).abs()
