@@ -215,6 +215,69 @@ fn contact_histories_follow_their_pairs_through_rebuilds() {
     );
 }
 
+/// The Verlet list stays complete between rebuilds: while a block collapses in a box
+/// (the particles moving, the list rebuilt only when one has moved half the
+/// skin), every pair touching at the end of a stretch of steps (by the CPU,
+/// from the read-back positions, by more than the two particles can close in
+/// a step) is in the list, checked every 80 steps over
+/// 8000 steps in which the list is rebuilt many times.
+#[test]
+fn the_neighbour_list_holds_every_touching_pair_between_rebuilds() {
+    let ctx = context();
+    let r = 0.003;
+    let mut bed = Bed::new(lattice(
+        DVec3::new(-2.5 * 2.1 * r, -2.5 * 2.1 * r, 0.0),
+        [6, 6, 6],
+        2.1 * r,
+        r,
+        0.1 * r,
+        8,
+    ));
+    // a box a little wider than the block: the jittered simple-cubic stack
+    // falls in on itself and settles into a packing
+    let h = 2.5 * 2.1 * r + 1.2 * r;
+    bed.planes = vec![
+        plane(DVec3::new(0.0, 0.0, -r), DVec3::Z, 1),
+        plane(DVec3::new(-h, 0.0, 0.0), DVec3::X, 2),
+        plane(DVec3::new(h, 0.0, 0.0), -DVec3::X, 2),
+        plane(DVec3::new(0.0, -h, 0.0), DVec3::Y, 2),
+        plane(DVec3::new(0.0, h, 0.0), -DVec3::Y, 2),
+    ];
+    let dt = bed.dt;
+    let mut world = bed.world(&ctx);
+    let mut checked = 0;
+    for _ in 0..100 {
+        world.advance(80).unwrap();
+        let state = world.read_particles().unwrap();
+        let list: std::collections::HashSet<(u32, u32)> =
+            world.neighbour_pairs(false).unwrap().into_iter().collect();
+        for i in 0..state.len() {
+            for j in i + 1..state.len() {
+                let d = state[i].position.distance(state[j].position);
+                // what the pair may have closed in the step since the kernel saw it
+                let margin = (state[i].velocity.length() + state[j].velocity.length()) * dt + 1e-8;
+                if d < state[i].radius + state[j].radius - margin {
+                    let key = (state[i].id.min(state[j].id), state[i].id.max(state[j].id));
+                    assert!(
+                        list.contains(&key),
+                        "at step {}: touching pair {key:?} (gap {:.3e} m) is not in the list",
+                        world.steps_done(),
+                        d - state[i].radius - state[j].radius
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    let rebuilds = world.stats().rebuilds;
+    eprintln!("list complete: {checked} touching pairs checked, {rebuilds} rebuilds");
+    assert!(
+        rebuilds > 3,
+        "the block must move enough to rebuild: {rebuilds}"
+    );
+    assert!(checked > 10_000, "checked {checked}");
+}
+
 /// The compaction of the particles near a wall (wall_candidates' flags,
 /// wall_list's scan) against the CPU: exactly the particles within r + skin
 /// of the floor mesh or of the plane, each once, in ascending memory order.

@@ -354,3 +354,68 @@ fn a_moving_mesh_is_placed_at_each_steps_own_pose() {
         }
     }
 }
+
+/// A mesh that moves through particles far beyond the skin between list
+/// builds is still met by every one of them: a vertical plate sweeps at 0.5
+/// m/s through a layer of 5 x 5 spheres at rest (gravity off), 8 cm in all,
+/// about 65 skins. The wall lists must be rebuilt as the plate moves, or it
+/// passes through spheres it was never listed against; at the end every
+/// sphere is ahead of the plate by at least 0.95 r.
+#[test]
+fn a_plate_sweeping_far_beyond_the_skin_meets_every_sphere() {
+    let ctx = context();
+    let particles = lattice(
+        DVec3::new(0.0, -0.018, 0.0),
+        [5, 5, 1],
+        3.0 * R,
+        R,
+        0.0,
+        1,
+    );
+    let mut bed = Bed::new(particles);
+    bed.gravity = DVec3::ZERO;
+    let plate = MeshWall {
+        name: "plate".into(),
+        material: 1,
+        vertices: vec![
+            DVec3::new(0.0, -0.03, -0.01),
+            DVec3::new(0.0, 0.03, -0.01),
+            DVec3::new(0.0, 0.03, 0.01),
+            DVec3::new(0.0, -0.03, 0.01),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(Linear {
+            origin: DVec3::new(-0.02, 0.0, 0.0),
+            velocity: DVec3::new(0.5, 0.0, 0.0),
+            start: 0.0,
+            end: f64::INFINITY,
+        }),
+    };
+    bed.meshes.push(plate);
+    bed.domain = (
+        DVec3::new(-0.05, -0.05, -0.05),
+        DVec3::new(0.25, 0.05, 0.05),
+    );
+    let mut world = bed.world(&ctx);
+    world.advance(8_000).unwrap(); // 0.16 s: the plate from x = -2 cm to 6 cm
+    let plate_x = -0.02 + 0.5 * world.time();
+    let s = world.read_particles().unwrap();
+    let behind = s
+        .iter()
+        .map(|p| p.position.x - plate_x)
+        .fold(f64::MAX, f64::min);
+    eprintln!(
+        "sweep: plate at {plate_x:.4} m, nearest sphere {behind:.4e} m ahead, {} rebuilds",
+        world.stats().rebuilds
+    );
+    assert!(
+        behind > 0.95 * R,
+        "a sphere is {behind} m from the plate's front (r = {R}): the plate passed through it"
+    );
+    assert!(
+        world.stats().rebuilds > 10,
+        "rebuilds {}",
+        world.stats().rebuilds
+    );
+}
