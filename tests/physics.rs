@@ -114,27 +114,29 @@ fn rebound_on_plane(v: f64, e: f64) -> f64 {
 }
 
 /// Case 2: the total normal force is not clamped, so the rebound ratio
-/// equals the input restitution at any speed (within 1%).
+/// equals the input restitution at any speed (within 0.005): at 0.5 at two
+/// speeds, and at 0.1 and 0.9 (a model that clamped the force at zero would
+/// give about 0.25 for 0.1, the reference's warning).
 #[test]
-fn restitution_sphere_sphere_at_two_speeds() {
-    for v in [0.2, 2.0] {
-        let ratio = rebound_two_spheres(v, 0.5);
-        eprintln!("sphere-sphere v = {v}: rebound ratio {ratio:.5}");
+fn restitution_sphere_sphere_equals_the_input() {
+    for (v, e) in [(0.2, 0.5), (2.0, 0.5), (0.5, 0.1), (0.5, 0.9)] {
+        let ratio = rebound_two_spheres(v, e);
+        eprintln!("sphere-sphere v = {v}, e = {e}: rebound ratio {ratio:.5}");
         assert!(
-            (ratio - 0.5).abs() < 0.005,
-            "v = {v}: rebound ratio {ratio}, expected 0.5"
+            (ratio - e).abs() < 0.005,
+            "v = {v}: rebound ratio {ratio}, expected {e}"
         );
     }
 }
 
 #[test]
-fn restitution_sphere_plane_at_two_speeds() {
-    for v in [0.2, 2.0] {
-        let ratio = rebound_on_plane(v, 0.5);
-        eprintln!("sphere-plane v = {v}: rebound ratio {ratio:.5}");
+fn restitution_sphere_plane_equals_the_input() {
+    for (v, e) in [(0.2, 0.5), (2.0, 0.5), (0.5, 0.1), (0.5, 0.9)] {
+        let ratio = rebound_on_plane(v, e);
+        eprintln!("sphere-plane v = {v}, e = {e}: rebound ratio {ratio:.5}");
         assert!(
-            (ratio - 0.5).abs() < 0.005,
-            "v = {v}: rebound ratio {ratio}, expected 0.5"
+            (ratio - e).abs() < 0.005,
+            "v = {v}: rebound ratio {ratio}, expected {e}"
         );
     }
 }

@@ -364,14 +364,7 @@ fn a_moving_mesh_is_placed_at_each_steps_own_pose() {
 #[test]
 fn a_plate_sweeping_far_beyond_the_skin_meets_every_sphere() {
     let ctx = context();
-    let particles = lattice(
-        DVec3::new(0.0, -0.018, 0.0),
-        [5, 5, 1],
-        3.0 * R,
-        R,
-        0.0,
-        1,
-    );
+    let particles = lattice(DVec3::new(0.0, -0.018, 0.0), [5, 5, 1], 3.0 * R, R, 0.0, 1);
     let mut bed = Bed::new(particles);
     bed.gravity = DVec3::ZERO;
     let plate = MeshWall {
