@@ -195,6 +195,7 @@ fn pressed_onto_a_large_sphere(n: usize) -> Vec<scoop::engine::Particle> {
 
 #[test]
 fn a_sphere_with_more_contacts_than_slots_keeps_every_normal_force() {
+    let ore_ore = interaction(0.5, 0.5, 0.0);
     let ctx = context();
     // 24 small spheres pressed onto a large one (3.3 times their radius): more
     // contacts at once than the 16 history slots a particle keeps
@@ -202,6 +203,7 @@ fn a_sphere_with_more_contacts_than_slots_keeps_every_normal_force() {
     let mut bed = Bed::new(pressed_onto_a_large_sphere(n));
     bed.gravity = DVec3::ZERO;
     bed.dt = 1e-6;
+    bed.ore_ore = ore_ore;
     let mut world = bed.world(&ctx);
     world.advance(20).unwrap();
     assert_eq!(
@@ -211,6 +213,47 @@ fn a_sphere_with_more_contacts_than_slots_keeps_every_normal_force() {
         world.stats()
     );
     let s = world.read_particles().unwrap();
+    // each small sphere's speed is that of one Hertz contact with the large
+    // one (which the others' symmetric pushes keep at rest), integrated by the
+    // f64 twin of the contact law with the engine's step (v then x), within
+    // 1%; and the 24 agree within 1e-3 of each other
+    let expected = {
+        let pp = materials(ore_ore, ore_ore, ore_ore).1[0];
+        let (big, m_s) = (0.01, s[1].mass);
+        let m_eff = m_s * s[0].mass / (m_s + s[0].mass);
+        let r_eff = big * R / (big + R);
+        let (mut overlap, mut v) = (2e-5, 0.0);
+        for _ in 0..20 {
+            // v_rel of the small sphere's contact point toward the large one
+            let c = scoop::physics::contact::hertz_mindlin(
+                &pp,
+                DVec3::X,
+                overlap,
+                r_eff,
+                m_eff,
+                DVec3::new(v, 0.0, 0.0),
+                DVec3::ZERO,
+                1e-6,
+            );
+            v += c.normal_force / m_s * 1e-6;
+            overlap -= v * 1e-6;
+        }
+        v
+    };
+    let speeds: Vec<f64> = s[1..].iter().map(|p| p.velocity.length()).collect();
+    let mean = speeds.iter().sum::<f64>() / n as f64;
+    let spread = speeds.iter().map(|v| (v - mean).abs()).fold(0.0, f64::max);
+    eprintln!(
+        "pressed spheres: mean speed {mean:.5} m/s (twin {expected:.5}), spread {spread:.2e}"
+    );
+    assert!(
+        (mean - expected).abs() < 0.01 * expected,
+        "mean speed {mean} against {expected}"
+    );
+    assert!(
+        spread < 1e-3 * mean,
+        "speeds differ by {spread}: {speeds:?}"
+    );
     // every small sphere is pushed straight out, the large one stays put
     for p in &s[1..] {
         let out = p.position.normalize();
