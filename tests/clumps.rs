@@ -297,8 +297,8 @@ fn a_pair_dropped_flat_rebounds_without_spin() {
 }
 
 /// Components of one clump never touch each other (they overlap by design);
-/// components of two clumps do: two pairs placed side by side push apart
-/// and rebound from each other, conserving momentum.
+/// components of two clumps do: two pairs meeting end on rebound from each
+/// other with the pair's restitution, conserving momentum.
 #[test]
 fn two_clumps_collide_and_their_own_components_do_not() {
     let ctx = context();
@@ -342,8 +342,16 @@ fn two_clumps_collide_and_their_own_components_do_not() {
         "two pairs after the collision: {:?} / {:?} m/s",
         c[0].velocity, c[1].velocity
     );
-    // they bounced: each now moves away from the other
-    assert!(c[0].velocity.x < -0.02 && c[1].velocity.x > 0.02);
+    // they bounced end on, one component contact with the clumps' masses:
+    // each moves away at e times its approach speed, 0.5 x 0.2 m/s (1%)
+    for (k, sign) in [(0, -1.0), (1, 1.0)] {
+        assert!(
+            (c[k].velocity.x - sign * 0.1).abs() < 1e-3,
+            "clump {k} leaves at {:?}, expected {} m/s along x",
+            c[k].velocity,
+            sign * 0.1
+        );
+    }
     // momentum (equal masses) is conserved
     assert!((c[0].velocity + c[1].velocity).length() < 1e-4);
     // head on and symmetric: no spin
