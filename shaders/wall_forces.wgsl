@@ -122,14 +122,21 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let e = group * WG + lid;
     let listed = e < control.wall_particle_count;
     let i = select(0u, wall_particles[min(e, control.wall_particle_count - 1u)], listed);
-    // The reaction on at most two meshes per particle and step (a particle
-    // touching a third mesh at once leaves that share out of the readback).
+    // The reaction on at most MESH_SHARES = 3 meshes per particle and step,
+    // as many as meet in the corner of a box built of meshes; a particle
+    // touching a fourth at once leaves that share out of the readback and
+    // says so in control.mesh_share_overflow. (Named variables, not an array:
+    // CPU adapters keep per-thread arrays in memory.)
     var mesh_a = NO_MESH;
     var force_a = vec3<f32>(0.0);
     var torque_a = vec3<f32>(0.0);
     var mesh_b = NO_MESH;
     var force_b = vec3<f32>(0.0);
     var torque_b = vec3<f32>(0.0);
+    var mesh_c = NO_MESH;
+    var force_c = vec3<f32>(0.0);
+    var torque_c = vec3<f32>(0.0);
+    var meshes_missed = 0u;
     if (listed) {
         let dt = params.gravity_dt.w;
         let hw = params.history_width;
@@ -263,6 +270,14 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                         mesh_b = w.mesh;
                         force_b += mf;
                         torque_b += mt;
+                    } else if (mesh_c == NO_MESH || mesh_c == w.mesh) {
+                        mesh_c = w.mesh;
+                        force_c += mf;
+                        torque_c += mt;
+                    } else {
+                        // a contact with a fourth mesh (a count of contacts,
+                        // at least the meshes missed)
+                        meshes_missed += 1u;
                     }
                 }
             }
@@ -281,6 +296,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         }
         load[2u * i] = vec4<f32>(force, braking);
         load[2u * i + 1u] = vec4<f32>(torque, 0.0);
+        if (meshes_missed > 0u) {
+            atomicMax(&control.mesh_share_overflow, MESH_SHARES + meshes_missed);
+        }
     }
 
     // ---- this workgroup's share of each mesh's wrench (uniform control flow) ----
@@ -303,8 +321,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         return;
     }
     for (var m = 0u; m < params.n_meshes; m++) {
-        share_force[lid] = select(vec3<f32>(0.0), force_a, mesh_a == m) + select(vec3<f32>(0.0), force_b, mesh_b == m);
-        share_torque[lid] = select(vec3<f32>(0.0), torque_a, mesh_a == m) + select(vec3<f32>(0.0), torque_b, mesh_b == m);
+        share_force[lid] = select(vec3<f32>(0.0), force_a, mesh_a == m) + select(vec3<f32>(0.0), force_b, mesh_b == m)
+            + select(vec3<f32>(0.0), force_c, mesh_c == m);
+        share_torque[lid] = select(vec3<f32>(0.0), torque_a, mesh_a == m) + select(vec3<f32>(0.0), torque_b, mesh_b == m)
+            + select(vec3<f32>(0.0), torque_c, mesh_c == m);
         workgroupBarrier();
         for (var stride = 32u; stride > 0u; stride = stride >> 1u) {
             if (lid < stride) {

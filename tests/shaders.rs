@@ -122,6 +122,7 @@ fn host_constants_match_the_wgsl() {
     assert_eq!(value("MAX_MESHES"), MAX_MESHES);
     assert_eq!(value("MAX_WALL_CANDIDATES"), MAX_WALL_CANDIDATES);
     assert_eq!(value("WALL_SLOTS"), WALL_SLOTS);
+    assert_eq!(value("MESH_SHARES"), MESH_SHARES);
     assert_eq!(value("CONTACT_SLOTS"), CONTACT_SLOTS);
     assert_eq!(value("IN_CONTACT"), IN_CONTACT);
     assert_eq!(value("SLOT_SHIFT"), SLOT_SHIFT);

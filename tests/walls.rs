@@ -412,3 +412,139 @@ fn a_plate_sweeping_far_beyond_the_skin_meets_every_sphere() {
         world.stats().rebuilds
     );
 }
+
+/// A steel rectangle (two triangles) through `corner` spanned by `a` and `b`.
+fn rectangle(name: &str, corner: DVec3, a: DVec3, b: DVec3) -> MeshWall {
+    MeshWall {
+        name: name.into(),
+        material: 1,
+        vertices: vec![corner, corner + a, corner + a + b, corner + b],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(scoop::engine::Fixed(scoop::engine::RigidPose::IDENTITY)),
+    }
+}
+
+/// Momentum balance over every mesh: a bed in a box made of meshes alone
+/// (floor and four sides), a plate pushed through it. Over the push, the
+/// impulse the particles exert on all the meshes together, sum of (mean force
+/// x duration), equals M g T - dP, their weight's impulse less their own
+/// change of momentum, within 1e-3 of M g T: every contact's force reaches
+/// the reduction once, with the right sign, while the plate moves and the
+/// bed flows.
+#[test]
+fn the_meshes_together_take_the_impulse_the_particles_lose() {
+    let ctx = context();
+    let h = 0.02;
+    let particles = lattice(
+        DVec3::new(-h + 1.1 * R, -h + 1.1 * R, 1.1 * R),
+        [6, 6, 3],
+        2.2 * R,
+        R,
+        0.05 * R,
+        3,
+    );
+    let mut bed = Bed::new(particles);
+    let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
+    let top = 0.04;
+    bed.meshes = vec![
+        rectangle("floor", DVec3::new(-h, -h, 0.0), 2.0 * h * x, 2.0 * h * y),
+        rectangle("x-", DVec3::new(-h, -h, 0.0), 2.0 * h * y, top * z),
+        rectangle("x+", DVec3::new(h, -h, 0.0), 2.0 * h * y, top * z),
+        rectangle("y-", DVec3::new(-h, -h, 0.0), 2.0 * h * x, top * z),
+        rectangle("y+", DVec3::new(-h, h, 0.0), 2.0 * h * x, top * z),
+    ];
+    let mut plate = rectangle("plate", DVec3::new(0.0, -h, 0.0), 2.0 * h * y, 0.03 * z);
+    plate.motion = Box::new(Linear {
+        origin: DVec3::new(-h + 0.2 * R, 0.0, 0.0),
+        velocity: DVec3::new(0.1, 0.0, 0.0),
+        start: 0.1,
+        end: f64::INFINITY,
+    });
+    bed.meshes.push(plate);
+    bed.domain = (DVec3::new(-0.05, -0.05, -0.01), DVec3::new(0.05, 0.05, 0.1));
+    let mut world = bed.world(&ctx);
+    world.advance(5_000).unwrap(); // settle 0.1 s
+    let momentum = |w: &scoop::engine::World| {
+        w.read_particles()
+            .unwrap()
+            .iter()
+            .map(|p| p.mass * p.velocity)
+            .sum::<DVec3>()
+    };
+    let p0 = momentum(&world);
+    let push = world.advance(5_000).unwrap(); // push 1 cm
+    let p1 = momentum(&world);
+    let duration = push.steps as f64 * push.dt;
+    let mass: f64 = world.read_particles().unwrap().iter().map(|p| p.mass).sum();
+    let weight_impulse = mass * DVec3::new(0.0, 0.0, -G) * duration;
+    let on_meshes: DVec3 = (0..6).map(|k| push.mean(k).force * duration).sum();
+
+    let expected = weight_impulse - (p1 - p0);
+    eprintln!(
+        "impulse on the meshes {on_meshes:?} N s; weight's impulse less dP {expected:?} (M g T {:.4e}); plate alone {:?}",
+        weight_impulse.length(),
+        push.mean(5).force * duration
+    );
+    assert!(
+        (on_meshes - expected).length() < 1e-3 * weight_impulse.length(),
+        "impulse on the meshes {on_meshes:?} against {expected:?}"
+    );
+    assert!(push.mean(5).force.x < -0.01, "the plate meets resistance");
+    assert_eq!(world.stats().mesh_share_overflow, 0, "{:?}", world.stats());
+}
+
+/// A sphere resting on `k` coincident floor plates, each its own mesh.
+fn on_coincident_floors(k: usize) -> (scoop::engine::World, Vec<scoop::engine::Wrench>, f64) {
+    let ctx = context();
+    let mut bed = Bed::new(vec![sphere(DVec3::new(0.0, 0.0, R), DVec3::ZERO, R)]);
+    for m in 0..k {
+        let mut floor = floor_plate(0.02, 0.0);
+        floor.name = format!("floor{m}");
+        bed.meshes.push(floor);
+    }
+    bed.domain = (
+        DVec3::new(-0.05, -0.05, -0.01),
+        DVec3::new(0.05, 0.05, 0.05),
+    );
+    let mut world = bed.world(&ctx);
+    world.advance(5_000).unwrap(); // 0.1 s: at rest
+    let last = world.advance(1_000).unwrap();
+    let means = (0..k).map(|m| last.mean(m)).collect();
+    let weight = weight(&world);
+    (world, means, weight)
+}
+
+/// The reaction of one particle on three meshes at once (the corner of a box
+/// built of meshes) is read back on all three: a sphere at rest on three
+/// coincident floors, each its own mesh, puts a third of its weight on each
+/// (1%). On four, the fourth's share is left out of the readback, and the
+/// world says so (`mesh_share_overflow`, and a warning).
+#[test]
+fn a_particle_on_three_meshes_at_once_loads_all_three_and_a_fourth_is_reported() {
+    let (world, means, weight) = on_coincident_floors(3);
+    eprintln!(
+        "three floors: {:?} N (weight {weight:.4e} N)",
+        means.iter().map(|w| w.force.z).collect::<Vec<_>>()
+    );
+    for (m, w) in means.iter().enumerate() {
+        assert!(
+            (-w.force.z - weight / 3.0).abs() < 0.01 * weight / 3.0,
+            "floor {m} carries {} N, a third of the weight is {} N",
+            -w.force.z,
+            weight / 3.0
+        );
+    }
+    assert_eq!(world.stats().mesh_share_overflow, 0);
+    let (world, means, weight) = on_coincident_floors(4);
+    let carried: f64 = means.iter().map(|w| -w.force.z).sum();
+    eprintln!(
+        "four floors: {carried:.4e} N read back of {weight:.4e} N; {:?}",
+        world.stats()
+    );
+    assert_eq!(world.stats().mesh_share_overflow, 4, "{:?}", world.stats());
+    assert!(
+        (carried - 0.75 * weight).abs() < 0.01 * weight,
+        "{carried} N read back"
+    );
+}

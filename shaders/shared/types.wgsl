@@ -7,6 +7,8 @@ const MAX_MESHES: u32 = 8u;
 const MAX_WALL_CANDIDATES: u32 = 16u;
 // Wall contacts (planes and triangles) a particle can hold at once, with history.
 const WALL_SLOTS: u32 = 8u;
+// Meshes whose reaction wall_forces keeps per particle and step.
+const MESH_SHARES: u32 = 3u;
 const ROLLING_CONSTANT_TORQUE: u32 = 0u;
 const ROLLING_EPSD: u32 = 1u;
 const ERR_NAN: u32 = 1u;
@@ -118,7 +120,10 @@ struct Control {
     // workgroups of wall_forces over them
     wall_particle_count: u32,
     wall_group_count: u32,
-    pad2: u32,
+    // the most meshes one particle touched at once, when more than the
+    // MESH_SHARES whose reactions wall_forces keeps per particle and step
+    // (the wrench readback missed the reaction on the others)
+    mesh_share_overflow: atomic<u32>,
 }
 
 // Parameters of one level of the multi-level prefix scan.

@@ -165,6 +165,10 @@ pub struct Stats {
     /// `CONTACT_SLOTS` (0 otherwise): contacts beyond the slots were
     /// evaluated without tangential history (still with their normal force).
     pub contact_slot_overflow: u32,
+    /// More than `MESH_SHARES` when some particle touched more meshes than
+    /// that at once (`MESH_SHARES` plus the contacts left out; 0 otherwise):
+    /// the mesh wrenches then miss the reaction on the meshes beyond them.
+    pub mesh_share_overflow: u32,
 }
 
 // Slots of the rebuild dispatch arguments.
@@ -849,6 +853,7 @@ impl World {
         }
         let first_step = self.step;
         let previous_overflow = self.stats.contact_slot_overflow;
+        let previous_mesh_overflow = self.stats.mesh_share_overflow;
         self.step += u64::from(batch);
         out.steps += u64::from(batch);
         self.stats = Stats {
@@ -866,7 +871,19 @@ impl World {
                 .stats
                 .contact_slot_overflow
                 .max(control.contact_slot_overflow),
+            mesh_share_overflow: self
+                .stats
+                .mesh_share_overflow
+                .max(control.mesh_share_overflow),
         };
+        if control.mesh_share_overflow > previous_mesh_overflow {
+            log::warn!(
+                "a particle touched more than {MESH_SHARES} meshes at once ({} contacts beyond them): the \
+                 forces and torques read back for the meshes miss its reaction on the others (its own \
+                 motion is right); join meshes that meet at a corner into one mesh, or make fixed walls planes",
+                control.mesh_share_overflow - MESH_SHARES
+            );
+        }
         if control.contact_slot_overflow > previous_overflow {
             log::warn!(
                 "a particle held {} contacts at once; the {} beyond the first {CONTACT_SLOTS} were evaluated \

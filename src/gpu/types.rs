@@ -17,6 +17,9 @@ pub const MAX_PLANES: u32 = 16;
 pub const MAX_WALL_CANDIDATES: u32 = 16;
 /// Wall contacts with history a particle can hold at once.
 pub const WALL_SLOTS: u32 = 8;
+/// Meshes one particle may touch at once with its reaction on each read back
+/// (a box corner built of meshes is three).
+pub const MESH_SHARES: u32 = 3;
 /// Pair contacts with tangential history a particle can hold at once (its
 /// history table, kept by original id; see `shaders/shared/types.wgsl`).
 pub const CONTACT_SLOTS: u32 = 16;
@@ -187,7 +190,10 @@ pub struct Control {
     /// `wall_forces` over them.
     pub wall_particle_count: u32,
     pub wall_group_count: u32,
-    pub pad2: u32,
+    /// The most meshes one particle touched at once, when more than
+    /// `MESH_SHARES` (0 otherwise): the wrench readback missed the reaction
+    /// on the meshes beyond them.
+    pub mesh_share_overflow: u32,
 }
 gpu_layout!(Control {
     step_in_batch,
@@ -205,7 +211,7 @@ gpu_layout!(Control {
     contact_slot_overflow,
     wall_particle_count,
     wall_group_count,
-    pad2
+    mesh_share_overflow
 });
 
 #[repr(C)]
