@@ -8,8 +8,13 @@ use crate::error::ScoopError;
 use crate::physics::material::pair_table;
 use crate::physics::timestep::{StepCheck, check_time_step};
 use crate::physics::{Interaction, Material};
-use crate::scene::{LoadedScene, MotionSpec};
+use crate::scene::{LoadedScene, MotionSpec, SceneError};
 use glam::DVec3;
+
+/// The most steps one run may take: 1e11 is weeks on a GPU, and a scene
+/// that asks for more has a step or a duration off by orders of magnitude
+/// (a modulus in the wrong unit, say).
+pub const MAX_STEPS: u64 = 100_000_000_000;
 
 /// A scene made ready to run.
 pub struct Prepared {
@@ -143,7 +148,8 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         .iter()
         .map(|p| PlaneWall {
             point: v(p.point_m),
-            normal: v(p.normal).normalize(),
+            // validated non-zero; unit() at any scale
+            normal: v(crate::scene::mesh::unit(p.normal).unwrap_or([0.0, 0.0, 1.0])),
             material: material(&p.material),
         })
         .collect();
@@ -194,6 +200,12 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         }
     }
     let speed = impact_speed(loaded, &particles);
+    // The scene's time step is either given or a fraction of the Rayleigh time.
+    let dt_path = if s.time.dt_s.is_some() {
+        "$.time.dt_s"
+    } else {
+        "$.time.rayleigh_fraction"
+    };
     check_time_step(
         dt,
         &StepCheck {
@@ -202,9 +214,23 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
             pairs: &pairs,
             impact_speed: speed,
         },
-    )?;
+    )
+    .map_err(|e| SceneError::invalid(dt_path, e.to_string()).with_origin(&loaded.origin))?;
 
-    let steps = (s.time.duration_s / dt).ceil() as u64;
+    let steps_f = (s.time.duration_s / dt).ceil();
+    if steps_f > MAX_STEPS as f64 {
+        return Err(SceneError::invalid(
+            "$.time.duration_s",
+            format!(
+                "{} s at a time step of {dt:.3e} s ({dt_path}) is {steps_f:.3e} steps, more than the {MAX_STEPS:.0e} \
+                 one run may take; shorten the duration, or check the materials and radii that set the step",
+                s.time.duration_s
+            ),
+        )
+        .with_origin(&loaded.origin)
+        .into());
+    }
+    let steps = steps_f as u64;
     let output_steps = ((s.time.output_interval_s / dt).round() as u64).max(1);
     let setup = WorldSetup {
         materials,

@@ -87,6 +87,93 @@ fn a_time_step_too_coarse_for_the_contacts_is_refused_with_the_numbers() {
     assert!(err.contains("Rayleigh time"), "{err}");
 }
 
+/// The time-step refusal names the scene file and the field that sets the
+/// step; a run of more steps than a run may take is refused naming the
+/// duration, the step and the count.
+#[test]
+fn step_errors_name_the_file_and_the_field() {
+    let err = scoop::setup::prepare(&scene(&BASE.replace(" DT", r#", "dt_s": 2e-4"#)))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.starts_with("test.json: $.time.dt_s: "), "{err}");
+    let long = BASE
+        .replace(r#""duration_s": 0.01"#, r#""duration_s": 1e300"#)
+        .replace(" DT", "");
+    let err = scoop::setup::prepare(&scene(&long))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.starts_with("test.json: $.time.duration_s: ") && err.contains("steps"),
+        "{err}"
+    );
+}
+
+/// Values beyond the range Scoop simulates are unit slips: refused with the
+/// field, before any step (not a time step of 1e147 s or a radius the f32
+/// state cannot hold).
+#[test]
+fn values_outside_the_simulated_range_are_refused_with_the_field() {
+    let base = BASE.replace(" DT", "");
+    for (from, to, path) in [
+        (
+            r#""density_kg_m3": 3940"#,
+            r#""density_kg_m3": 1e308"#,
+            "$.materials[0].density_kg_m3",
+        ),
+        (
+            r#""shear_modulus_pa": 5e7"#,
+            r#""shear_modulus_pa": 1e30"#,
+            "$.materials[0].shear_modulus_pa",
+        ),
+        (
+            r#""radius_m": 0.003}"#,
+            r#""radius_m": 1e-300}"#,
+            "$.particles[0].list.particles[0].radius_m",
+        ),
+    ] {
+        let json = base.replacen(from, to, 1);
+        assert_ne!(json, base, "{from}");
+        let err = scoop::scene::parse_scene(&json, "test.json", Path::new("."))
+            .err()
+            .unwrap_or_else(|| panic!("{to} accepted"))
+            .to_string();
+        assert!(err.contains(path) && err.contains("range"), "{to}: {err}");
+    }
+    let heavy = base.replacen(
+        r#""materials""#,
+        r#""gravity_m_s2": [0, 0, -1e30], "materials""#,
+        1,
+    );
+    let err = scoop::scene::parse_scene(&heavy, "test.json", Path::new("."))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("$.gravity_m_s2"), "{err}");
+}
+
+/// A plane normal is a direction at any scale: [0, 0, 1e300] and
+/// [0, 0, 1e-300] face up like [0, 0, 1].
+#[test]
+fn a_plane_normal_at_any_scale_is_a_unit_vector() {
+    for n in ["1e300", "1e-300", "7"] {
+        let json = BASE.replace(" DT", "").replacen(
+            r#""particles""#,
+            &format!(
+                r#""planes": [{{"name": "floor", "point_m": [0, 0, -0.05], "normal": [0, 0, {n}], "material": "ore"}}], "particles""#
+            ),
+            1,
+        );
+        let p = scoop::setup::prepare(&scene(&json)).unwrap();
+        assert_eq!(
+            p.setup.planes[0].normal,
+            glam::DVec3::Z,
+            "normal [0, 0, {n}]"
+        );
+    }
+}
+
 #[test]
 fn a_scene_runs_from_json_to_a_collision() {
     let ctx = context();

@@ -5,7 +5,7 @@ use anyhow::{Context as _, Result, bail};
 use clap::{Parser, Subcommand};
 use scoop::ScoopError;
 use scoop::bench::{BedHeight, BenchCase, DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
-use scoop::engine::{Advance, World, Wrench};
+use scoop::engine::{Advance, MAX_ADVANCE_STEPS, World, Wrench};
 use scoop::gpu::{AdapterChoice, GpuContext};
 use scoop::output::{CsvTable, json_number, json_vec3, write_atomic, write_json_atomic};
 use serde_json::json;
@@ -625,38 +625,52 @@ fn wrench_json(w: &Wrench) -> serde_json::Value {
     json!({"force_N": json_vec3(w.force), "torque_Nm": json_vec3(w.torque)})
 }
 
-/// What one run has done so far, for the summary.
-struct Progress {
+/// Every mesh's wrench over a stretch of steps: the last step's, the sum
+/// (for the mean, which keeps the work) and the peak force.
+struct WrenchTally {
     steps: u64,
-    intervals: u64,
-    final_wrench: Vec<Wrench>,
-    sum_wrench: Vec<Wrench>,
+    last: Vec<Wrench>,
+    sum: Vec<Wrench>,
     peak_force: Vec<f64>,
-    kinetic_energy: f64,
-    max_speed: f64,
 }
 
-impl Progress {
+impl WrenchTally {
+    fn new(n_meshes: usize) -> Self {
+        Self {
+            steps: 0,
+            last: vec![Wrench::default(); n_meshes],
+            sum: vec![Wrench::default(); n_meshes],
+            peak_force: vec![0.0; n_meshes],
+        }
+    }
+
     fn add(&mut self, adv: &Advance) {
         self.steps += adv.steps;
-        self.intervals += 1;
-        for m in 0..self.final_wrench.len() {
-            self.final_wrench[m] = adv.last(m);
+        for m in 0..self.last.len() {
+            self.last[m] = adv.last(m);
             let mean = adv.mean(m);
             let n = adv.steps as f64;
-            self.sum_wrench[m].force += mean.force * n;
-            self.sum_wrench[m].torque += mean.torque * n;
+            self.sum[m].force += mean.force * n;
+            self.sum[m].torque += mean.torque * n;
             self.peak_force[m] = self.peak_force[m].max(adv.peak_force(m));
         }
     }
 
-    fn run_mean(&self, m: usize) -> Wrench {
+    fn mean(&self, m: usize) -> Wrench {
         let n = self.steps.max(1) as f64;
         Wrench {
-            force: self.sum_wrench[m].force / n,
-            torque: self.sum_wrench[m].torque / n,
+            force: self.sum[m].force / n,
+            torque: self.sum[m].torque / n,
         }
     }
+}
+
+/// What one run has done so far, for the summary.
+struct Progress {
+    intervals: u64,
+    run: WrenchTally,
+    kinetic_energy: f64,
+    max_speed: f64,
 }
 
 /// An interval reporter: a progress bar on a terminal, log lines otherwise.
@@ -844,11 +858,8 @@ fn run(
     }
 
     let mut progress = Progress {
-        steps: 0,
         intervals: 0,
-        final_wrench: vec![Wrench::default(); n_meshes],
-        sum_wrench: vec![Wrench::default(); n_meshes],
-        peak_force: vec![0.0; n_meshes],
+        run: WrenchTally::new(n_meshes),
         kinetic_energy: f64::NAN,
         max_speed: f64::NAN,
     };
@@ -865,16 +876,29 @@ fn run(
     let mut reporter = Reporter::new(prepared.steps);
     let t0 = Instant::now();
     let mut failure: Option<anyhow::Error> = None;
-    while progress.steps < prepared.steps {
-        let n = prepared.output_steps.min(prepared.steps - progress.steps);
-        let adv = match world.advance(n) {
-            Ok(a) => a,
-            Err(e) => {
-                failure = Some(e.into());
-                break;
+    while progress.run.steps < prepared.steps {
+        let n = prepared
+            .output_steps
+            .min(prepared.steps - progress.run.steps);
+        // An interval in pieces: `advance` keeps every step's wrenches, so a
+        // long interval would hold them all at once.
+        let mut interval = WrenchTally::new(n_meshes);
+        while interval.steps < n {
+            match world.advance((n - interval.steps).min(MAX_ADVANCE_STEPS)) {
+                Ok(adv) => {
+                    interval.add(&adv);
+                    progress.run.add(&adv);
+                }
+                Err(e) => {
+                    failure = Some(e.into());
+                    break;
+                }
             }
-        };
-        progress.add(&adv);
+        }
+        if failure.is_some() {
+            break;
+        }
+        progress.intervals += 1;
         let particles = match world.read_particles() {
             Ok(p) => p,
             Err(e) => {
@@ -891,22 +915,22 @@ fn run(
         progress.max_speed = max_speed;
         let mut row = vec![world.time(), energy, max_speed];
         for m in 0..n_meshes {
-            let last = adv.last(m);
-            let mean = adv.mean(m);
+            let last = interval.last[m];
+            let mean = interval.mean(m);
             for v in [last.force, last.torque, mean.force, mean.torque] {
                 row.extend(v.to_array());
             }
-            row.push(adv.peak_force(m));
+            row.push(interval.peak_force[m]);
         }
         table.push(row)?;
         table.write(&csv_path)?;
-        reporter.update(progress.steps, world.time(), energy);
+        reporter.update(progress.run.steps, world.time(), energy);
     }
     reporter.finish();
     let wall_s = t0.elapsed().as_secs_f64();
     let stats = world.stats();
     // time at the end of the last interval that finished
-    let done_s = progress.steps as f64 * prepared.dt;
+    let done_s = progress.run.steps as f64 * prepared.dt;
 
     let meshes: Vec<serde_json::Value> = names
         .iter()
@@ -914,9 +938,9 @@ fn run(
         .map(|(m, name)| {
             json!({
                 "name": name,
-                "final": wrench_json(&progress.final_wrench[m]),
-                "run_mean": wrench_json(&progress.run_mean(m)),
-                "peak_force_N": json_number(progress.peak_force[m]),
+                "final": wrench_json(&progress.run.last[m]),
+                "run_mean": wrench_json(&progress.run.mean(m)),
+                "peak_force_N": json_number(progress.run.peak_force[m]),
             })
         })
         .collect();
@@ -939,14 +963,14 @@ fn run(
         "device_type": format!("{:?}", ctx.info.device_type),
         "particles": n_particles,
         "dt_s": json_number(prepared.dt),
-        "steps": progress.steps,
+        "steps": progress.run.steps,
         "steps_planned": prepared.steps,
         "output_steps": prepared.output_steps,
         "intervals": progress.intervals,
         "simulated_s": json_number(done_s),
         "setup_s": json_number(build_s),
         "wall_s": json_number(wall_s),
-        "particle_steps_per_s": json_number(n_particles as f64 * progress.steps as f64 / wall_s.max(1e-12)),
+        "particle_steps_per_s": json_number(n_particles as f64 * progress.run.steps as f64 / wall_s.max(1e-12)),
         "rebuilds": stats.rebuilds,
         "max_neighbours_seen": stats.max_neighbours_seen,
         "contact_slot_overflow": stats.contact_slot_overflow,
@@ -962,7 +986,7 @@ fn run(
             "the run stopped in the output interval after t = {:.6} s ({} of {} steps done); the intervals \
              that finished are in {} and {}",
             done_s,
-            progress.steps,
+            progress.run.steps,
             prepared.steps,
             csv_path.display(),
             summary_path.display()
@@ -970,8 +994,8 @@ fn run(
     }
     log::info!(
         "done: {} steps in {wall_s:.1} s ({:.3e} particle-steps/s), {} rebuilds, final mean kinetic energy {:.3e} J; wrote {} and {}",
-        progress.steps,
-        n_particles as f64 * progress.steps as f64 / wall_s.max(1e-12),
+        progress.run.steps,
+        n_particles as f64 * progress.run.steps as f64 / wall_s.max(1e-12),
         stats.rebuilds,
         progress.kinetic_energy,
         csv_path.display(),

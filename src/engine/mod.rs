@@ -9,6 +9,6 @@ pub mod world;
 pub use diagnosis::{Diagnosis, Failure};
 pub use motion::{Fixed, Linear, MeshMotion, RigidPose};
 pub use world::{
-    Advance, ClumpSetup, EngineState, MeshWall, NO_CLUMP, Particle, ParticleState, PlaneWall,
-    RollingModel, STATE_FORMAT, Stats, World, WorldSetup, Wrench,
+    Advance, ClumpSetup, EngineState, MAX_ADVANCE_STEPS, MeshWall, NO_CLUMP, Particle,
+    ParticleState, PlaneWall, RollingModel, STATE_FORMAT, Stats, World, WorldSetup, Wrench,
 };

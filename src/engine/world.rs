@@ -142,6 +142,11 @@ impl Advance {
     }
 }
 
+/// The steps one call to [`World::advance`] should cover at most: it keeps
+/// every step's wrench on every mesh (48 bytes each), so longer stretches are
+/// advanced in pieces of this size (3 MiB a mesh).
+pub const MAX_ADVANCE_STEPS: u64 = 1 << 16;
+
 /// One particle's state as read back, in original order.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParticleState {
@@ -750,7 +755,10 @@ impl World {
             steps: 0,
             t_start: self.time(),
             dt: self.dt,
-            wrenches: vec![Vec::with_capacity(steps as usize); self.meshes.len()],
+            wrenches: vec![
+                Vec::with_capacity(steps.min(MAX_ADVANCE_STEPS) as usize);
+                self.meshes.len()
+            ],
         };
         let mut left = steps;
         while left > 0 {

@@ -49,6 +49,20 @@ pub(crate) fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// The unit vector along a direction given at any scale: scaled by its
+/// largest component first, so that [0, 0, 1e300] and [0, 0, 1e-300] are
+/// [0, 0, 1] rather than an overflow or a division by zero. None for zero or
+/// non-finite components.
+pub(crate) fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
+    let big = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if !(big > 0.0 && big.is_finite()) {
+        return None;
+    }
+    let s = a.map(|x| x / big);
+    let l = norm(s);
+    Some(s.map(|x| x / l))
+}
+
 /// Relative tolerance for zero-area triangles: |(b-a)×(c-a)| must exceed
 /// this times the longest edge squared.
 const DEGENERATE_TOL: f64 = 1e-12;
@@ -103,15 +117,14 @@ pub fn build_mesh(
             check_finite3(&format!("{p}.center_m"), center_m)?;
             check_sizes(&format!("{p}.size_m"), size_m)?;
             check_finite3(&format!("{p}.normal"), normal)?;
-            let l = norm(*normal);
-            if !(l > 0.0 && l.is_finite()) {
+            let Some(n) = unit(*normal) else {
                 return Err(SceneError::invalid(
                     format!("{p}.normal"),
                     "the plate normal must not be zero; give the direction the plate faces, \
                      e.g. [0, 0, 1]",
                 ));
-            }
-            Ok(plate_mesh(*center_m, *size_m, normal.map(|x| x / l)))
+            };
+            Ok(plate_mesh(*center_m, *size_m, n))
         }
         GeometrySpec::Stl { path, scale } => {
             let p = format!("{json_path}.stl");

@@ -13,7 +13,7 @@
 //! thiserror and log.
 
 mod clumps;
-mod mesh;
+pub(crate) mod mesh;
 mod particles;
 mod rng;
 mod spec;

@@ -73,12 +73,7 @@ pub(crate) fn lattice_layout(
             ));
         }
     }
-    if !(radius_m.is_finite() && radius_m > 0.0) {
-        return Err(SceneError::invalid(
-            format!("{path}.radius_m"),
-            format!("radius_m must be a finite number > 0 (metres), got {radius_m}"),
-        ));
-    }
+    super::validate::check_radius(&format!("{path}.radius_m"), radius_m)?;
     if !(radius_spread.is_finite() && (0.0..1.0).contains(&radius_spread)) {
         return Err(SceneError::invalid(
             format!("{path}.radius_spread"),
@@ -298,15 +293,7 @@ pub fn generate(scene: &Scene) -> Result<Generated, SceneError> {
                         &format!("{pp}.angular_velocity_rad_s"),
                         &p.angular_velocity_rad_s,
                     )?;
-                    if !(p.radius_m.is_finite() && p.radius_m > 0.0) {
-                        return Err(SceneError::invalid(
-                            format!("{pp}.radius_m"),
-                            format!(
-                                "radius_m must be a finite number > 0 (metres), got {}",
-                                p.radius_m
-                            ),
-                        ));
-                    }
+                    super::validate::check_radius(&format!("{pp}.radius_m"), p.radius_m)?;
                     out.particles.push(ParticleInit {
                         position: p.position_m,
                         velocity: p.velocity_m_s,

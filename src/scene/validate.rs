@@ -51,6 +51,30 @@ fn check_positive(path: &str, x: f64, what: &str) -> R {
     }
 }
 
+/// A positive value inside the range Scoop simulates: beyond it the f32
+/// state on the adapter loses the contact (or the step needed runs to zero),
+/// so such a value is a unit slip, not a scene.
+fn check_range(path: &str, x: f64, (lo, hi): (f64, f64), what: &str) -> R {
+    check_positive(path, x, what)?;
+    if x < lo || x > hi {
+        return Err(bad(
+            path,
+            format!(
+                "{what} = {x:e} is outside the range Scoop simulates, {lo:e} to {hi:e}; check the unit"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Particle radii, m: 1 um to 10 m.
+pub(crate) const RADIUS_RANGE_M: (f64, f64) = (1e-6, 10.0);
+
+/// A particle radius: positive and inside [`RADIUS_RANGE_M`].
+pub(crate) fn check_radius(path: &str, r: f64) -> R {
+    check_range(path, r, RADIUS_RANGE_M, "radius_m (metres)")
+}
+
 fn check_name(path: &str, name: &str, what: &str) -> R {
     if name.trim().is_empty() {
         Err(bad(
@@ -99,6 +123,15 @@ fn check_box(path: &str, b: &BoxRegion) -> R {
 pub(crate) fn validate(scene: &Scene, base_dir: &Path) -> R {
     check_name("$.name", &scene.name, "the scene name")?;
     check_finite3("$.gravity_m_s2", &scene.gravity_m_s2)?;
+    let g = scene.gravity_m_s2.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if g > 1e3 {
+        return Err(bad(
+            "$.gravity_m_s2",
+            format!(
+                "gravity of {g:e} m/s² is beyond what Scoop simulates (1e3 m/s² at most); it is in m/s², e.g. [0, 0, -9.81]"
+            ),
+        ));
+    }
     materials(scene)?;
     interactions(scene)?;
     check_box("$.domain", &scene.domain)?;
@@ -130,14 +163,16 @@ fn materials(scene: &Scene) -> R {
                 ),
             ));
         }
-        check_positive(
+        check_range(
             &format!("{p}.density_kg_m3"),
             m.density_kg_m3,
+            (1.0, 1e5),
             "density_kg_m3 (kg/m³)",
         )?;
-        check_positive(
+        check_range(
             &format!("{p}.shear_modulus_pa"),
             m.shear_modulus_pa,
+            (1e3, 1e13),
             "shear_modulus_pa (Pa)",
         )?;
         let nu = m.poisson_ratio;
@@ -330,7 +365,7 @@ fn particles(scene: &Scene) -> R {
                 for (pi, p) in particles.iter().enumerate() {
                     let pp = format!("{gp}.particles[{pi}]");
                     check_finite3(&format!("{pp}.position_m"), &p.position_m)?;
-                    check_positive(&format!("{pp}.radius_m"), p.radius_m, "radius_m (m)")?;
+                    check_radius(&format!("{pp}.radius_m"), p.radius_m)?;
                     check_finite3(&format!("{pp}.velocity_m_s"), &p.velocity_m_s)?;
                     check_finite3(
                         &format!("{pp}.angular_velocity_rad_s"),

@@ -603,8 +603,9 @@ pub fn run_scoop(
     let mut done = 0u64;
     let capacity = bucket.struck_capacity_m3();
     for (&step, ev) in &events {
-        if step > done {
-            let adv = match world.advance(step - done) {
+        // in pieces: `advance` keeps every step's wrench
+        while step > done {
+            let adv = match world.advance((step - done).min(crate::engine::MAX_ADVANCE_STEPS)) {
                 Ok(a) => a,
                 Err(e) => {
                     table.write(&csv_path)?;
@@ -636,7 +637,7 @@ pub fn run_scoop(
                     acc.force_max = acc.force_max.max(w.force.length());
                 }
             }
-            done = step;
+            done += adv.steps;
         }
         let tau = done as f64 * dt;
         let particles = world.read_particles()?;
