@@ -502,6 +502,22 @@ pub fn run_bench(
             "the bed needs at least one layer (--layers 1 or more)".into(),
         ));
     }
+    // Before the bed is built on the host (88 bytes a sphere there): no
+    // adapter binds the positions of more spheres than this, and the world
+    // then says exactly how many fit.
+    let limit = ctx.limits.max_storage_buffer_binding_size;
+    if 16 * u64::from(particles) > limit {
+        return Err(ScoopError::SceneTooLarge {
+            adapter: ctx.info.name.clone(),
+            buffer: "pos".into(),
+            bytes: 16 * u64::from(particles),
+            limit,
+            advice: format!(
+                "use at most {} particles on this adapter, or a larger GPU",
+                limit / 16
+            ),
+        });
+    }
     let setup = match &case.clump {
         Some(shape) => clump_bed_setup(particles, 1, shape, case.height)?,
         None => bed_setup_with(particles, 1, case.height),

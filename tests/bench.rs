@@ -91,5 +91,25 @@ fn the_bench_command_writes_its_record_and_refuses_a_bed_without_layers() {
     assert!(!refused.status.success());
     let err = String::from_utf8_lossy(&refused.stderr);
     assert!(err.contains("--layers"), "{err}");
+    // more spheres than any adapter binds: refused before the bed is built
+    // on the host (which aborted on an allocation of 88 GB for 1e9)
+    let refused = std::process::Command::new(exe)
+        .args([
+            "bench",
+            "--particles",
+            "4000000000",
+            "--steps",
+            "1",
+            "--settle",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("too small") && err.contains("use at most"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
