@@ -332,6 +332,19 @@ fn bad_scoop_scenes_are_refused_with_the_field() {
     assert!(err(&base(r#", "colour": 1"#)).contains("colour"));
     assert!(err(&base(r#", "bucket": {"inner_width_m": -0.1}"#)).contains("inner_width_m"));
     assert!(err(&base(r#", "speeds": {"forward": 1}"#)).contains("$.speeds"));
+    // a bucket material the pile scene has no interaction with the ore for
+    let rubber = pile_scene(particles, 0.5).replacen(
+        r#"{"name": "steel""#,
+        r#"{"name": "rubber", "density_kg_m3": 1000, "shear_modulus_pa": 1e6, "poisson_ratio": 0.45},
+    {"name": "steel""#,
+        1,
+    );
+    write(&dir, "rubber_pile.json", &rubber);
+    let e = err(&base(r#", "bucket_material": "rubber""#).replace("pile.json", "rubber_pile.json"));
+    assert!(
+        e.contains("$.bucket_material") && e.contains("pass through"),
+        "{e}"
+    );
     let missing = r#"{"name": "bad", "pile": {"scene": "nowhere.json", "checkpoint": "p.ckpt"}, "trajectory": {"method": "one_step"}}"#;
     assert!(err(missing).contains("$.pile.scene"));
     let unknown_method = r#"{"name": "bad", "pile": {"scene": "pile.json", "checkpoint": "p.ckpt"}, "trajectory": {"method": "shovel"}}"#;

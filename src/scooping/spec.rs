@@ -253,6 +253,30 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
             ),
         ));
     }
+    // The bucket meets every material the pile holds: each pair needs its
+    // contact parameters, or the bucket passes through that material.
+    let bucket = pile
+        .scene
+        .material_index(&scoop.bucket_material)
+        .unwrap_or_default();
+    for g in &pile.scene.particles {
+        let m = g.material();
+        if let Some(mi) = pile.scene.material_index(m)
+            && pile.scene.interaction(mi, bucket).is_none()
+        {
+            return Err(invalid(
+                origin,
+                "$.bucket_material",
+                format!(
+                    "the pile scene has no interaction for '{m}' (its particles) and '{}' (the \
+                     bucket), so the bucket would pass through the pile; add {{\"materials\": [\"{m}\", \
+                     \"{}\"], \"restitution\": ..., \"static_friction\": ...}} to the pile scene's \
+                     interactions, or choose a bucket_material it has one for",
+                    scoop.bucket_material, scoop.bucket_material
+                ),
+            ));
+        }
+    }
     if let Some(y) = scoop.section.y_m
         && !(y.is_finite() && y > pile.scene.domain.min_m[1] && y < pile.scene.domain.max_m[1])
     {
