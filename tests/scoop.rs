@@ -391,3 +391,53 @@ fn impossible_scoops_are_refused_before_running() {
     eprintln!("{e}");
     assert!(e.contains("$.trajectory"), "{e}");
 }
+
+/// Work is not lost to a result path that cannot be written: a checkpoint
+/// path that is a folder is refused before the pile is formed (by `scoop run`
+/// of a scoop scene and by `scoop pile`), and the old summary.json of an
+/// earlier run in the output folder is gone as soon as a new run starts, so
+/// a run stopped part-way cannot pass for finished.
+#[test]
+fn unwritable_results_are_refused_before_the_work_and_old_summaries_go() {
+    let ctx = context();
+    let dir = temp_dir("unwritable");
+    let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.1, 0.001, 0.001], "max_m": [0.399, 0.199, 0.03]}, "radius_m": 0.008, "seed": 2}}"#;
+    write(&dir, "pile.json", &pile_scene(particles, 0.4));
+    std::fs::create_dir_all(dir.join("pile/pile.ckpt")).unwrap();
+    let scene = scoop::scooping::parse_scoop_scene(
+        r#"{"name": "w", "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}, "trajectory": {"method": "one_step"}, "pile_geometry": {"toe_x_m": 0.1, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.03}}"#,
+        "w.json",
+        &dir,
+    )
+    .unwrap();
+    let out = dir.join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    write(
+        &out,
+        "summary.json",
+        r#"{"status": "completed", "steps": 12377}"#,
+    );
+    let started = std::time::Instant::now();
+    let e = scoop::scooping::run_scoop(&ctx, &scene, &out, |_, _| {}, |_| {})
+        .expect_err("refused")
+        .to_string();
+    assert!(e.contains("pile.ckpt") && e.contains("is a folder"), "{e}");
+    assert!(
+        started.elapsed().as_secs_f64() < 5.0,
+        "refused only after {:?}",
+        started.elapsed()
+    );
+    assert!(
+        !out.join("summary.json").exists(),
+        "the earlier run's summary is still there"
+    );
+
+    let pile = scoop::scene::load_scene(&dir.join("pile.json")).unwrap();
+    std::fs::create_dir_all(dir.join("pile_out/pile.ckpt")).unwrap();
+    let e = scoop::pile::build::form_pile(&ctx, &pile, &dir.join("pile_out"), |_, _| {})
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("is a folder"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -60,6 +60,29 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ScoopError> {
     Ok(())
 }
 
+/// Before long work whose results go to `files`: each can be written, so a
+/// run does not find out at its end (a path that is a folder, a read-only
+/// folder) and lose what it computed. Writes and removes a probe file in
+/// each file's folder.
+pub fn check_writable(files: &[&Path]) -> Result<(), ScoopError> {
+    for path in files {
+        if path.is_dir() {
+            return Err(ScoopError::Invalid(format!(
+                "'{}' is a folder, where a result file is to be written: remove or rename it",
+                path.display()
+            )));
+        }
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        let probe = dir.join(format!(".scoop_write_probe.{}", std::process::id()));
+        std::fs::File::create(&probe).map_err(|e| io_error(&probe, e))?;
+        let _ = std::fs::remove_file(&probe);
+    }
+    Ok(())
+}
+
 /// Writes `value` as pretty-printed JSON (with a final newline) to `path`
 /// atomically.
 pub fn write_json_atomic(path: &Path, value: &serde_json::Value) -> Result<(), ScoopError> {

@@ -100,10 +100,17 @@ pub fn form_pile(
         path: out.display().to_string(),
         source,
     })?;
+    // the files this writes once the pile has settled (minutes later)
+    let s = &loaded.scene;
+    crate::output::check_writable(&[
+        &out.join(&s.pile.checkpoint),
+        &out.join("pile.json"),
+        &out.join("pile.png"),
+        &out.join("repose.png"),
+    ])?;
     let prepared = crate::setup::prepare(loaded)?;
     let dt = prepared.dt;
     let mut world = World::new(ctx, prepared.setup)?;
-    let s = &loaded.scene;
     let criterion = SettleCriterion {
         kinetic_energy_j: s.pile.settle_kinetic_energy_j,
         after_s: s.pile.settle_after_s,

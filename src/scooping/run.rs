@@ -261,6 +261,17 @@ pub fn ensure_checkpoint(
     loaded: &LoadedScoop,
     on_pile_check: impl FnMut(f64, f64),
 ) -> Result<serde_json::Value, ScoopError> {
+    let dir = loaded
+        .checkpoint
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    // forming a pile takes minutes: the checkpoint must be writable first
+    std::fs::create_dir_all(dir).map_err(|source| ScoopError::Io {
+        path: dir.display().to_string(),
+        source,
+    })?;
+    crate::output::check_writable(&[&loaded.checkpoint])?;
     if loaded.checkpoint.exists() {
         // A checkpoint of an older Scoop or of an edited pile scene is stale:
         // the pile is formed again (the scoop scene names the pile to use).
@@ -269,11 +280,6 @@ pub fn ensure_checkpoint(
             Err(e) => log::warn!("{e}: forming the pile again"),
         }
     }
-    let dir = loaded
-        .checkpoint
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
     log::info!(
         "no usable pile checkpoint at {}: forming the pile of {} first (into {})",
         loaded.checkpoint.display(),
@@ -394,6 +400,14 @@ pub fn run_scoop(
         move |source| ScoopError::Io { path, source }
     };
     std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
+    // No result of an earlier run in `out` may pass for this one's: a run
+    // stopped part-way leaves no summary (its time series says how far it got).
+    let summary_path = out.join("summary.json");
+    crate::output::check_writable(&[&summary_path, &out.join("timeseries.csv")])?;
+    match std::fs::remove_file(&summary_path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&summary_path)(e)),
+        _ => {}
+    }
     let s = &loaded.scoop;
     let pile_scene = &loaded.pile.scene;
     let bucket = &loaded.bucket;
@@ -733,7 +747,7 @@ pub fn run_scoop(
         "snapshots": snapshots,
         "paper_table3": paper,
     });
-    crate::output::write_json_atomic(&out.join("summary.json"), &summary)?;
+    crate::output::write_json_atomic(&summary_path, &summary)?;
     log::info!(
         "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
         trajectory.method(),
