@@ -381,15 +381,50 @@ fn impossible_scoops_are_refused_before_running() {
         .expect_err("refused")
         .to_string();
     assert!(e.contains("starts inside the pile"), "{e}");
-    // the trajectory itself: insertion into the pile from a start behind the surface
-    let behind = scene(
-        r#""trajectory": {"method": "one_step"}, "start": {"gap_m": 0.02, "height_m": 0.05}, "pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.01}"#,
+    // the trajectory itself, on the scene's pile geometry: a start above
+    // the crest has no slope to insert into; refused when the scene is
+    // loaded (so by `scoop check` and a sweep too), at the start's path
+    let behind = scoop::scooping::parse_scoop_scene(
+        &format!(
+            r#"{{"name": "refuse", "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}}, {}}}"#,
+            r#""trajectory": {"method": "one_step"}, "start": {"gap_m": 0.02, "height_m": 0.05}, "pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.01}"#
+        ),
+        "refuse.json",
+        &dir,
+    )
+    .expect_err("refused")
+    .to_string();
+    assert!(
+        behind.contains("refuse.json: $.start: ") && behind.contains("crest"),
+        "{behind}"
     );
-    let e = scoop::scooping::run_scoop(&ctx, &behind, &dir.join("c"), |_, _| {}, |_| {})
+    // and the trajectory's own values, whatever the pile: a tilt of 400 deg,
+    // a speed of 0, a repose angle of 95 deg, each at its own path
+    for (extra, path) in [
+        (
+            r#""trajectory": {"method": "one_step", "tilt_deg": 400}"#,
+            "$.trajectory.tilt_deg",
+        ),
+        (
+            r#""trajectory": {"method": "one_step"}, "speeds": {"forward_m_s": 0, "tilt_rad_s": 1, "lift_m_s": 0.1, "ramp_s": 0.01}"#,
+            "$.speeds.forward_m_s",
+        ),
+        (
+            r#""trajectory": {"method": "one_step"}, "pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0, "repose_deg": 95, "crest_height_m": 0.1}"#,
+            "$.pile_geometry.repose_deg",
+        ),
+    ] {
+        let e = scoop::scooping::parse_scoop_scene(
+            &format!(
+                r#"{{"name": "refuse", "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}}, {extra}}}"#
+            ),
+            "refuse.json",
+            &dir,
+        )
         .expect_err("refused")
         .to_string();
-    eprintln!("{e}");
-    assert!(e.contains("$.trajectory"), "{e}");
+        assert!(e.contains(path), "{extra}: {e}");
+    }
 }
 
 /// Work is not lost to a result path that cannot be written: a checkpoint

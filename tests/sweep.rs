@@ -342,6 +342,11 @@ fn bad_sweep_files_are_refused_with_the_json_path() {
             r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "hold_s", "values": [-1], "name": "v{index}"}]}"#,
             vec!["#v0", "$.hold_s"],
         ),
+        (
+            // so is the trajectory a substituted value makes, before any run
+            r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "trajectory.tilt_deg", "values": [5, 400], "name": "t{index}"}]}"#,
+            vec!["#t1", "$.trajectory.tilt_deg", "400"],
+        ),
         (r#"{"name": "s"}"#, vec!["no runs"]),
     ];
     for (text, wanted) in cases {

@@ -14,7 +14,7 @@ use crate::output::plot::{PALETTE, Plot, Series};
 use crate::output::section::wall_outlines;
 use crate::output::snapshot::{Outline, SectionView, SnapshotRenderer, save_png};
 use crate::pile::{checkpoint, formation, repose};
-use crate::trajectory::{PileGeometry, Trajectory};
+use crate::trajectory::{PileGeometry, Trajectory, TrajectoryError};
 use glam::{DVec2, DVec3};
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -110,6 +110,71 @@ pub fn measure_pile(
 /// bucket rocks on its heel without the arc dipping under the lip's height).
 pub fn tilt_pivot(bucket: &crate::bucket::Bucket) -> DVec2 {
     DVec2::new(-bucket.spec.bottom_length_m, bucket.spec.heel_radius_m)
+}
+
+/// The JSON path in the scoop scene of the value a trajectory error is
+/// about: the speeds, the pile geometry (the scene's, or the one measured
+/// from the checkpoint), the start, or the trajectory's own parameters.
+fn trajectory_error_path(loaded: &LoadedScoop, e: &TrajectoryError) -> String {
+    let name = match e {
+        TrajectoryError::NonPositive { name, .. } | TrajectoryError::Invalid { name, .. } => *name,
+        TrajectoryError::StartInsidePile { .. }
+        | TrajectoryError::StartBelowFloor { .. }
+        | TrajectoryError::StartAboveCrest { .. } => return "$.start".into(),
+        _ => return "$.trajectory".into(),
+    };
+    if let Some(field) = name.strip_prefix("pile.") {
+        if loaded.scoop.pile_geometry.is_some() {
+            format!("$.pile_geometry.{field}")
+        } else {
+            format!("$.pile (its geometry as measured from the checkpoint: {field})")
+        }
+    } else if let Some(field) = name.strip_prefix("speeds.") {
+        format!("$.speeds.{field}")
+    } else if name.starts_with("start_lip") {
+        "$.start".into()
+    } else if name.starts_with("tilt_pivot") || name == "bottom_length_m" {
+        "$.bucket".into()
+    } else {
+        format!("$.trajectory.{name}")
+    }
+}
+
+/// The error of a trajectory the scene asks for, at its JSON path.
+fn trajectory_error(loaded: &LoadedScoop, e: &TrajectoryError) -> crate::scene::SceneError {
+    crate::scene::SceneError::invalid(trajectory_error_path(loaded, e), e.to_string())
+        .with_origin(&loaded.origin)
+}
+
+/// The trajectory's own values (angles, lengths, speeds) checked when the
+/// scene is loaded, so that `scoop check` and a sweep refuse what a run
+/// would, before anything runs: the path is built on the scene's
+/// `pile_geometry` from the toe less `start.gap_m`. Where the geometry is
+/// measured from the checkpoint only at run time, the paper's pile stands in
+/// and only errors of the values themselves count (not those of where the
+/// pile lies, which the run decides).
+pub(crate) fn check_trajectory(loaded: &LoadedScoop) -> Result<(), crate::scene::SceneError> {
+    let s = &loaded.scoop;
+    let geometry = s.pile_geometry.unwrap_or_default();
+    let start = DVec2::new(
+        geometry.toe_x_m - s.start.gap_m,
+        geometry.floor_z_m + s.start.height_m,
+    );
+    match Trajectory::build_with_pivot(
+        &s.trajectory,
+        &geometry,
+        &loaded.speeds(),
+        start,
+        loaded.bucket.spec.bottom_length_m,
+        tilt_pivot(&loaded.bucket),
+    ) {
+        Ok(_) => Ok(()),
+        Err(e @ (TrajectoryError::NonPositive { .. } | TrajectoryError::Invalid { .. })) => {
+            Err(trajectory_error(loaded, &e))
+        }
+        Err(e) if s.pile_geometry.is_some() => Err(trajectory_error(loaded, &e)),
+        Err(_) => Ok(()),
+    }
 }
 
 /// Step by which the start moves back from stray particles, m.
@@ -452,7 +517,7 @@ pub fn run_scoop(
         bucket.spec.bottom_length_m,
         tilt_pivot(bucket),
     )
-    .map_err(|e| ScoopError::Invalid(format!("{}: $.trajectory: {e}", loaded.origin)))?;
+    .map_err(|e| trajectory_error(loaded, &e))?;
     let duration = trajectory.duration_s();
     let phases = trajectory.phase_times();
     log::info!(

@@ -315,14 +315,16 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
         }
     };
     let checkpoint = base.join(&scoop.pile.checkpoint);
-    Ok(LoadedScoop {
+    let loaded = LoadedScoop {
         scoop,
         pile,
         checkpoint,
         bucket,
         origin: origin.to_string(),
         source_hash: crate::scene::fnv1a64_hex(json.as_bytes()),
-    })
+    };
+    super::run::check_trajectory(&loaded)?;
+    Ok(loaded)
 }
 
 impl LoadedScoop {
