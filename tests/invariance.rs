@@ -163,6 +163,19 @@ fn a_restored_state_continues_bit_identically() {
     let mut other = Bed::new(cluster()[..10].to_vec()).world(&ctx);
     let err = other.restore_state(&state).unwrap_err().to_string();
     assert!(err.contains("does not fit"), "{err}");
+    // one byte of a buffer changed (a NaN written into a position, say):
+    // refused as damaged rather than simulated
+    let mut damaged = bytes.clone();
+    let last = damaged.len() - 1;
+    damaged[last] ^= 0x40;
+    let err = scoop::engine::EngineState::from_bytes(&damaged, "pile.ckpt")
+        .err()
+        .expect("a damaged state is refused")
+        .to_string();
+    assert!(
+        err.contains("pile.ckpt") && err.contains("damaged"),
+        "{err}"
+    );
     let mut newer = bytes.clone();
     newer[8] = 99;
     let err = scoop::engine::EngineState::from_bytes(&newer, "pile.ckpt")

@@ -1854,6 +1854,9 @@ impl EngineState {
     pub fn to_bytes(&self, extra: &serde_json::Value) -> Vec<u8> {
         let header = serde_json::json!({
             "format": STATE_FORMAT,
+            // of the buffers' bytes: a damaged file is refused on reading,
+            // not simulated (files without it, from before, are read as they are)
+            "checksum": buffers_checksum(self.buffers.iter().map(|(_, b)| b.as_slice())),
             "step": self.step,
             "dt_bits": self.dt.to_bits(),
             "params": bytemuck::cast_slice::<SimParams, u32>(std::slice::from_ref(&self.params)),
@@ -1922,6 +1925,15 @@ impl EngineState {
             buffers.push((name, data.to_vec()));
             offset += n;
         }
+        if let Some(expected) = header.get("checksum").and_then(|c| c.as_str()) {
+            let actual = buffers_checksum(buffers.iter().map(|(_, b)| b.as_slice()));
+            if actual != expected {
+                return Err(ScoopError::Invalid(format!(
+                    "{origin}: the state file is damaged (checksum {actual}, written as {expected}); \
+                     delete it and create it again (a pile checkpoint: `scoop pile`, or a scoop forms the pile itself)"
+                )));
+            }
+        }
         let state = Self {
             step: header["step"].as_u64().ok_or_else(|| bad("step"))?,
             dt: f64::from_bits(header["dt_bits"].as_u64().ok_or_else(|| bad("dt"))?),
@@ -1930,6 +1942,18 @@ impl EngineState {
         };
         Ok((state, header["extra"].clone()))
     }
+}
+
+/// FNV-1a (64 bits) over the state's buffers in order, as hex.
+fn buffers_checksum<'a>(buffers: impl Iterator<Item = &'a [u8]>) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in buffers {
+        for &x in b {
+            h ^= u64::from(x);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
 }
 
 /// Where a step's dispatches go: into one long pass, or (profiling) each
