@@ -547,3 +547,64 @@ fn a_sweep_killed_mid_way_and_restarted_equals_an_uninterrupted_one() {
     let rc = without_path(comparable(&records(&read(out_c.join("sweep.json")))));
     assert_eq!(ra, rc, "--jobs 2 against one process");
 }
+
+/// A shard started by `scoop sweep --jobs` whose parent has gone stops
+/// before its next run instead of running on beside its replacement (here
+/// the parent it was told of, process 1, is not its parent); and a second
+/// sweep into a folder whose runs a running process holds is refused with
+/// that process's id.
+#[test]
+fn an_orphaned_shard_stops_and_a_held_sweep_folder_is_refused() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let dir = temp_dir("orphan");
+    write(&dir, "pile.json", PILE);
+    write(&dir, "scoop.json", &scoop_scene(0.05));
+    let sweep = lift_sweep(&dir, &[0.04, 0.05]);
+    let out = dir.join("out");
+    let run = |shard: &str, parent: Option<&str>| {
+        let mut c = std::process::Command::new(exe);
+        c.args([
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--shard",
+            shard,
+        ]);
+        if let Some(p) = parent {
+            c.env(scoop::sweep::JOBS_PARENT_ENV, p);
+        }
+        c.output().unwrap()
+    };
+    let orphan = run("1/2", Some("1"));
+    assert!(!orphan.status.success());
+    let err = String::from_utf8_lossy(&orphan.stderr);
+    assert!(
+        err.contains("has ended") && err.contains("finished runs are kept"),
+        "{err}"
+    );
+    assert!(!out.join("runs/lift0").exists(), "no run was started");
+    assert!(
+        !out.join(".lock.shard_1_of_2").exists(),
+        "the lock went with the shard"
+    );
+    // process 1 holds shard 1/2: the whole sweep overlaps it
+    std::fs::write(out.join(".lock.shard_1_of_2"), "1\n").unwrap();
+    let mut c = std::process::Command::new(exe);
+    let held = c
+        .args([
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!held.status.success());
+    let err = String::from_utf8_lossy(&held.stderr);
+    assert!(
+        err.contains("already running") && err.contains("process 1"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1340,6 +1340,20 @@ fn sweep_jobs_command(
         );
     }
     let jobs = jobs.min(sweep.runs.len()).max(1);
+    // Shards of an earlier `--jobs` still running (its parent killed): found
+    // before their logs are reopened and their runs started a second time.
+    for k in 1..=jobs {
+        if let Some((pid, lock)) =
+            scoop::sweep::lock::holder(out, Some(scoop::sweep::Shard::new(k, jobs)?))
+        {
+            anyhow::bail!(
+                "runs of this sweep are already running into '{}' (process {pid}, lock {}): wait for \
+                 it to end or stop it (kill {pid}), then run this again; finished runs are kept",
+                out.display(),
+                lock.display()
+            );
+        }
+    }
     {
         let ctx = GpuContext::new(choose_adapter(adapter)?)?;
         let formed = scoop::sweep::ensure_piles(&ctx, &sweep, |t, ke| {
@@ -1362,6 +1376,10 @@ fn sweep_jobs_command(
             .arg(out)
             .arg("--shard")
             .arg(format!("{k}/{jobs}"))
+            .env(
+                scoop::sweep::JOBS_PARENT_ENV,
+                std::process::id().to_string(),
+            )
             .stdout(log_file.try_clone()?)
             .stderr(log_file);
         if let Some(a) = adapter {

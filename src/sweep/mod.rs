@@ -9,10 +9,15 @@
 //! `OUT/runs/<name>/`, skipping those already done; [`merge`] collects the
 //! runs' summaries into `OUT/sweep.json` and `OUT/sweep.csv`.
 
+pub mod lock;
 mod merge;
 mod run;
 mod spec;
 
+pub use lock::ShardLock;
 pub use merge::{MergeReport, RECORD_NUMBERS, RunStatus, merge, record_of};
-pub use run::{RunAction, RunOutcome, RunProgress, RunStart, SweepResult, ensure_piles, run_sweep};
+pub use run::{
+    JOBS_PARENT_ENV, RunAction, RunOutcome, RunProgress, RunStart, SweepResult, ensure_piles,
+    run_sweep,
+};
 pub use spec::{Shard, Sweep, SweepRun, Varied, load_sweep, parse_sweep};

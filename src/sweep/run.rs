@@ -175,6 +175,9 @@ pub fn ensure_piles(
     Ok(formed)
 }
 
+/// Set by `scoop sweep --jobs` for the shards it starts: its process id.
+pub const JOBS_PARENT_ENV: &str = "SCOOP_SWEEP_PARENT";
+
 /// Runs the runs of `shard` (all for `None`) of `sweep` into
 /// `out/runs/<name>/`, in sweep order, one after another on `ctx`.
 ///
@@ -200,6 +203,12 @@ pub fn run_sweep(
     }
     let runs = sweep.shard_runs(shard);
     std::fs::create_dir_all(out.join("runs")).map_err(io(&out.join("runs")))?;
+    let _lock = super::lock::ShardLock::acquire(out, shard)?;
+    // A shard started by `scoop sweep --jobs` stops when that process has
+    // gone (killed, say), rather than running on beside its replacement.
+    let parent: Option<u32> = std::env::var(JOBS_PARENT_ENV)
+        .ok()
+        .and_then(|p| p.parse().ok());
     let started = Instant::now();
     log::info!(
         "sweep '{}' ({}): {} of {} runs{} into {}",
@@ -212,6 +221,18 @@ pub fn run_sweep(
     );
     let mut outcomes = Vec::with_capacity(runs.len());
     for (k, run) in runs.iter().enumerate() {
+        #[cfg(unix)]
+        if let Some(p) = parent
+            && std::os::unix::process::parent_id() != p
+        {
+            return Err(ScoopError::Invalid(format!(
+                "the `scoop sweep --jobs` process that started this shard ({p}) has ended, so this \
+                 shard stops before run {} ({} of {}); finished runs are kept: run the sweep again to finish it",
+                run.name,
+                k + 1,
+                runs.len()
+            )));
+        }
         let dir = run_dir(out, &run.name);
         let (action, done) = plan(run, &dir);
         on_run_start(&RunStart {
