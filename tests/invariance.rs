@@ -169,8 +169,7 @@ fn a_restored_state_continues_bit_identically() {
     let last = damaged.len() - 1;
     damaged[last] ^= 0x40;
     let err = scoop::engine::EngineState::from_bytes(&damaged, "pile.ckpt")
-        .err()
-        .expect("a damaged state is refused")
+        .expect_err("a damaged state is refused")
         .to_string();
     assert!(
         err.contains("pile.ckpt") && err.contains("damaged"),
