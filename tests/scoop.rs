@@ -476,3 +476,36 @@ fn unwritable_results_are_refused_before_the_work_and_old_summaries_go() {
     assert!(e.contains("is a folder"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A cut that leaves nothing says which bound did it, at its JSON path: a
+/// crest below the lowest particles' centres, or a toe beyond the fill.
+#[test]
+fn a_cut_that_removes_every_particle_names_the_bound_to_move() {
+    let ctx = context();
+    let dir = temp_dir("cut_all");
+    let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.2, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "seed": 2}}"#;
+    for (cut, path) in [
+        (
+            r#", "cut": {"toe_x_m": 0.15, "angle_deg": 35, "crest_height_m": 0.0001, "relax_max_s": 0.1}"#,
+            "$.pile.cut.crest_height_m",
+        ),
+        (
+            r#", "cut": {"toe_x_m": 5.0, "angle_deg": 35, "relax_max_s": 0.1}"#,
+            "$.pile.cut.toe_x_m",
+        ),
+    ] {
+        let mut scene = pile_scene_cut(particles, 0.3, cut);
+        scene = scene.replace(r#""settle_after_s": 0.2"#, r#""settle_after_s": 0.05"#);
+        write(&dir, "pile.json", &scene);
+        let pile = scoop::scene::load_scene(&dir.join("pile.json")).unwrap();
+        let e = scoop::pile::build::form_pile(&ctx, &pile, &dir.join("out"), |_, _| {})
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(
+            e.contains(path) && e.contains("removes every particle"),
+            "{e}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

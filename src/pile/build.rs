@@ -178,10 +178,41 @@ pub fn form_pile(
             });
         }
         if kept.is_empty() {
-            return Err(ScoopError::Invalid(format!(
-                "pile.cut removes every particle (toe at x = {} m, {} deg): move the toe or fill more",
-                cut.toe_x_m, cut.angle_deg
-            )));
+            // which of the two bounds left nothing under it
+            let lowest = formation
+                .particles
+                .iter()
+                .map(|p| p.position.z - floor)
+                .fold(f64::INFINITY, f64::min);
+            let reach = formation
+                .particles
+                .iter()
+                .map(|p| p.position.x)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let (path, why) = if crest < lowest {
+                (
+                    "$.pile.cut.crest_height_m",
+                    format!(
+                        "the crest, {crest} m above the floor, is below the centres of the lowest particles \
+                         ({lowest:.4} m): raise crest_height_m"
+                    ),
+                )
+            } else {
+                (
+                    "$.pile.cut.toe_x_m",
+                    format!(
+                        "no particle lies under the {} deg slope from the toe at x = {} m (the fill reaches \
+                         x = {reach:.4} m): move the toe to smaller x, lower the angle, or fill more",
+                        cut.angle_deg, cut.toe_x_m
+                    ),
+                )
+            };
+            return Err(crate::scene::SceneError::invalid(
+                path,
+                format!("the cut removes every particle: {why}"),
+            )
+            .with_origin(&loaded.origin)
+            .into());
         }
         let fill_time = formation.time_s;
         let fill_steps = world.steps_done();
