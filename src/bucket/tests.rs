@@ -402,4 +402,12 @@ fn stl_ascii_and_binary() {
     assert!((b.hinge - DVec3::new(-0.13, 0.0, 0.04)).length() < 1e-15);
     assert!(matches!(parse_stl(b"garbage"), Err(BucketError::Stl(_))));
     assert!(parse_stl(b"solid x\nfacet\nvertex 1 2\nendfacet\n").is_err());
+    // a degenerate (collinear) facet is refused with its index, not dropped
+    let degenerate = ascii.replace(
+        "vertex 10 10 0\n   vertex 0 10 0",
+        "vertex 20 0 0\n   vertex 30 0 0",
+    );
+    assert_ne!(degenerate, ascii);
+    let e = parse_stl(degenerate.as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("triangle 1 ") && e.contains("zero area"), "{e}");
 }

@@ -63,6 +63,26 @@ pub(crate) fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
     Some(s.map(|x| x / l))
 }
 
+/// An STL file's triangles (ASCII or binary), exactly equal vertices merged;
+/// refused with the reason: no triangles, or a zero-area triangle (named by
+/// its index in the file and its vertices). Scene meshes and STL buckets
+/// read their files through this one function.
+pub(crate) fn stl_triangles(bytes: &[u8]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), String> {
+    let raw = read_stl(bytes)?;
+    if raw.is_empty() {
+        return Err("it has no triangles".into());
+    }
+    let (vertices, triangles) = merge_vertices(&raw);
+    if let Some(t) = first_degenerate(&vertices, &triangles) {
+        let [a, b, c] = raw[t];
+        return Err(format!(
+            "triangle {t} (0-based, in file order) has zero area (vertices {a:?}, {b:?}, {c:?}); \
+             remove degenerate triangles from the file"
+        ));
+    }
+    Ok((vertices, triangles))
+}
+
 /// Relative tolerance for zero-area triangles: |(b-a)×(c-a)| must exceed
 /// this times the longest edge squared.
 const DEGENERATE_TOL: f64 = 1e-12;
@@ -155,19 +175,12 @@ pub fn build_mesh(
                     e,
                 )
             })?;
-            let raw = read_stl(&bytes).map_err(|m| {
+            let (mut vertices, triangles) = stl_triangles(&bytes).map_err(|m| {
                 SceneError::invalid(
                     format!("{p}.path"),
                     format!("STL file '{}': {m}", resolved.display()),
                 )
             })?;
-            if raw.is_empty() {
-                return Err(SceneError::invalid(
-                    format!("{p}.path"),
-                    format!("STL file '{}' has no triangles", resolved.display()),
-                ));
-            }
-            let (mut vertices, triangles) = merge_vertices(&raw);
             for v in &mut vertices {
                 *v = v.map(|x| x * scale);
             }
@@ -181,12 +194,10 @@ pub fn build_mesh(
                 ));
             }
             if let Some(t) = first_degenerate(&vertices, &triangles) {
-                let [a, b, c] = raw[t].map(|v| v.map(|x| x * scale));
                 return Err(SceneError::invalid(
-                    format!("{p}.path"),
+                    format!("{p}.scale"),
                     format!(
-                        "triangle {t} (0-based, in file order) of STL file '{}' has zero area \
-                         (vertices {a:?}, {b:?}, {c:?}); remove degenerate triangles from the file",
+                        "scale {scale} collapses triangle {t} of STL file '{}' to zero area",
                         resolved.display()
                     ),
                 ));

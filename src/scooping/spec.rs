@@ -311,7 +311,14 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
                 glam::DVec3::from_array(stl.hinge_m),
                 scoop.bucket.clone(),
             )
-            .map_err(|e| invalid(origin, "$.bucket_stl", e.to_string()))?
+            .map_err(|e| match e {
+                crate::bucket::BucketError::Stl(m) => invalid(
+                    origin,
+                    "$.bucket_stl.path",
+                    format!("bucket STL '{}': {m}", file.display()),
+                ),
+                e => invalid(origin, "$.bucket_stl", e.to_string()),
+            })?
         }
     };
     let checkpoint = base.join(&scoop.pile.checkpoint);
