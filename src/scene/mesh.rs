@@ -63,11 +63,14 @@ pub(crate) fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
     Some(s.map(|x| x / l))
 }
 
+/// Vertices and triangles (indices into them).
+pub(crate) type StlMesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
 /// An STL file's triangles (ASCII or binary), exactly equal vertices merged;
 /// refused with the reason: no triangles, or a zero-area triangle (named by
 /// its index in the file and its vertices). Scene meshes and STL buckets
 /// read their files through this one function.
-pub(crate) fn stl_triangles(bytes: &[u8]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), String> {
+pub(crate) fn stl_triangles(bytes: &[u8]) -> Result<StlMesh, String> {
     let raw = read_stl(bytes)?;
     if raw.is_empty() {
         return Err("it has no triangles".into());
