@@ -65,18 +65,30 @@ pub(crate) fn read_json(path: &Path) -> Result<Value, String> {
 }
 
 /// The file's JSON if it exists, parses and carries `hash` as `scene_hash`.
+/// A file that does not parse, or has no `scene_hash`, is warned about: its
+/// run counts as not finished.
 fn matching(path: &Path, hash: &str) -> Option<Value> {
     if !path.exists() {
         return None;
     }
     match read_json(path) {
         Ok(v) if v["scene_hash"].as_str() == Some(hash) => Some(v),
-        Ok(_) => {
+        Ok(v) if v["scene_hash"].is_string() => {
             log::debug!("{} is for another scene hash: ignored", path.display());
             None
         }
+        Ok(_) => {
+            log::warn!(
+                "{} has no scene_hash (not a file Scoop wrote, or damaged): the run is treated as \
+                 not finished and `scoop sweep` runs it again",
+                path.display()
+            );
+            None
+        }
         Err(e) => {
-            log::warn!("cannot read {e}: ignored");
+            log::warn!(
+                "cannot read {e}: the run is treated as not finished and `scoop sweep` runs it again"
+            );
             None
         }
     }
@@ -205,6 +217,19 @@ fn to_csv(records: &[Value]) -> String {
 /// folders); one found only elsewhere is copied into `out/runs/<name>/`, so
 /// that `out` ends up as if the whole sweep had run there.
 pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport, ScoopError> {
+    for dir in from {
+        if !dir.is_dir() {
+            return Err(ScoopError::Invalid(format!(
+                "the results folder to merge from, '{}', {}: give the --out folder of another shard",
+                dir.display(),
+                if dir.exists() {
+                    "is not a folder"
+                } else {
+                    "does not exist"
+                }
+            )));
+        }
+    }
     std::fs::create_dir_all(out.join("runs")).map_err(|source| ScoopError::Io {
         path: out.join("runs").display().to_string(),
         source,

@@ -15,7 +15,8 @@ use std::time::Instant;
 pub enum RunAction {
     /// Its summary is there with its scene's hash: nothing to do.
     Skip,
-    /// Not run before (or it failed, or was cut off): run it.
+    /// Not run before (or it failed, or was cut off, or its summary is
+    /// damaged): run it.
     Run,
     /// Its summary is there for another scene (the sweep changed): run again.
     Rerun,
@@ -130,7 +131,15 @@ fn plan(run: &SweepRun, dir: &Path) -> (RunAction, Option<serde_json::Value>) {
     }
     match read_json(&path) {
         Ok(summary) => {
-            let hash = summary["scene_hash"].as_str().unwrap_or("");
+            let Some(hash) = summary["scene_hash"].as_str() else {
+                log::warn!(
+                    "run {}: {} has no scene_hash (not a file Scoop wrote, or damaged): \
+                     treated as not finished, running it again",
+                    run.name,
+                    path.display()
+                );
+                return (RunAction::Run, None);
+            };
             if hash == run.hash() {
                 (RunAction::Skip, Some(summary))
             } else {
@@ -144,8 +153,11 @@ fn plan(run: &SweepRun, dir: &Path) -> (RunAction, Option<serde_json::Value>) {
             }
         }
         Err(e) => {
-            log::warn!("run {}: cannot read {e}: running it again", run.name);
-            (RunAction::Rerun, None)
+            log::warn!(
+                "run {}: cannot read {e}: treated as not finished, running it again",
+                run.name
+            );
+            (RunAction::Run, None)
         }
     }
 }
@@ -314,4 +326,45 @@ pub fn run_sweep(
         started.elapsed().as_secs_f64()
     );
     Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The first run of the shipped depth sweep (parsing loads its scenes,
+    /// no GPU).
+    fn a_run() -> SweepRun {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sweeps/depths.json");
+        crate::sweep::load_sweep(&path)
+            .unwrap()
+            .runs
+            .into_iter()
+            .next()
+            .unwrap()
+    }
+
+    #[test]
+    fn a_damaged_summary_is_run_again_as_not_finished() {
+        let run = a_run();
+        let dir = std::env::temp_dir().join(format!("scoop_plan_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let summary = dir.join("summary.json");
+        assert_eq!(plan(&run, &dir).0, RunAction::Run, "no summary");
+        for damaged in [
+            "",
+            "{\"scene_hash\": \"ab",
+            "[1, 2]",
+            "{\"status\": \"completed\"}",
+        ] {
+            std::fs::write(&summary, damaged).unwrap();
+            assert_eq!(plan(&run, &dir), (RunAction::Run, None), "{damaged:?}");
+        }
+        std::fs::write(&summary, r#"{"scene_hash": "another"}"#).unwrap();
+        assert_eq!(plan(&run, &dir).0, RunAction::Rerun);
+        let done = json!({"scene_hash": run.hash()});
+        std::fs::write(&summary, done.to_string()).unwrap();
+        assert_eq!(plan(&run, &dir), (RunAction::Skip, Some(done)));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

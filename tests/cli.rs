@@ -1,0 +1,101 @@
+//! The `scoop` command's answers to mistakes: wrong folders, wrong kinds of
+//! file, bad options (exit status 2), adapter filters that exclude every
+//! adapter. None of these runs the simulator.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+const EXE: &str = env!("CARGO_BIN_EXE_scoop");
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("scoop_cli_{tag}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs `scoop ARGS` with `env` set (and the adapter filters of the
+/// caller's environment removed).
+fn scoop(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = std::process::Command::new(EXE);
+    c.args(args)
+        .env_remove("WGPU_BACKEND")
+        .env_remove("WGPU_ADAPTER_NAME")
+        .env("LP_NUM_THREADS", "1")
+        .env("RUST_LOG", "warn");
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The command failed with status `code` and its stderr holds every one of `words`.
+fn assert_fails(out: &Output, code: i32, words: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    for w in words {
+        assert!(err.contains(w), "missing {w:?} in: {err}");
+    }
+}
+
+#[test]
+fn merge_refuses_a_from_that_is_not_a_folder() {
+    let out = temp_dir("merge_from");
+    let sweep = repo("scenes/sweeps/depths.json");
+    let file = out.join("plain_file");
+    std::fs::write(&file, "x").unwrap();
+    let missing = out.join("no_such_folder");
+    for (from, why) in [(&missing, "does not exist"), (&file, "is not a folder")] {
+        let r = scoop(
+            &[
+                "merge",
+                sweep.to_str().unwrap(),
+                "--out",
+                out.join("merged").to_str().unwrap(),
+                "--from",
+                from.to_str().unwrap(),
+            ],
+            &[],
+        );
+        assert_fails(&r, 1, &[from.to_str().unwrap(), why]);
+        assert!(!out.join("merged/sweep.json").exists());
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn merge_warns_of_a_damaged_summary() {
+    let out = temp_dir("merge_damaged");
+    let sweep = repo("scenes/sweeps/depths.json");
+    for (run, text) in [("l_50mm", "{\"scene_hash\": \"ab"), ("l_60mm", "{}")] {
+        std::fs::create_dir_all(out.join("runs").join(run)).unwrap();
+        std::fs::write(out.join("runs").join(run).join("summary.json"), text).unwrap();
+    }
+    let r = scoop(
+        &[
+            "merge",
+            sweep.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = stderr(&r);
+    assert!(r.status.success(), "{err}");
+    for run in ["l_50mm", "l_60mm"] {
+        let line = err
+            .lines()
+            .find(|l| l.contains("WARN") && l.contains(&format!("{run}/summary.json")))
+            .unwrap_or_else(|| panic!("no warning about {run}: {err}"));
+        assert!(line.contains("not finished"), "{line}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
