@@ -5,12 +5,20 @@ use crate::scene::SceneError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ScoopError {
+    #[error("no {wanted} GPU adapter found (adapters seen: {seen}). {advice}")]
+    NoAdapter {
+        wanted: String,
+        seen: String,
+        /// what to do: unset or correct WGPU_BACKEND or WGPU_ADAPTER_NAME
+        /// when they excluded the adapters, install Mesa when there are none,
+        /// or choose another kind with --adapter
+        advice: String,
+    },
     #[error(
-        "no {wanted} GPU adapter found (adapters seen: {seen}). For the software adapter install Mesa's \
-         Vulkan driver: `apt-get install -y mesa-vulkan-drivers libvulkan1` (GL fallback: libegl1 libegl-mesa0 \
-         libgl1-mesa-dri), or choose another with --adapter auto|hardware|software"
+        "WGPU_BACKEND={value}: unknown backend '{name}' (wgpu knows vulkan, gl, metal, dx12, webgpu, \
+         noop; Scoop is built with vulkan and gl): set WGPU_BACKEND=vulkan or gl, or unset it"
     )]
-    NoAdapter { wanted: String, seen: String },
+    UnknownBackend { value: String, name: String },
     #[error(
         "adapter '{adapter}' cannot run Scoop: {what} (needed {needed}, adapter allows {available})"
     )]

@@ -99,3 +99,31 @@ fn merge_warns_of_a_damaged_summary() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn adapter_filters_that_exclude_every_adapter_say_so() {
+    let r = scoop(&["adapters"], &[("WGPU_ADAPTER_NAME", "no-such-gpu-x")]);
+    assert_fails(
+        &r,
+        1,
+        &["WGPU_ADAPTER_NAME=no-such-gpu-x", "unset WGPU_ADAPTER_NAME"],
+    );
+    assert!(!stderr(&r).contains("apt-get"), "{}", stderr(&r));
+
+    let r = scoop(&["adapters"], &[("WGPU_BACKEND", "foo")]);
+    assert_fails(&r, 1, &["WGPU_BACKEND=foo", "unknown backend 'foo'"]);
+
+    let dir = temp_dir("backend");
+    let r = scoop(
+        &[
+            "run",
+            repo("scenes/bed.json").to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+        &[("WGPU_BACKEND", "metal")],
+    );
+    assert_fails(&r, 1, &["WGPU_BACKEND=metal", "Unset WGPU_BACKEND"]);
+    assert!(!stderr(&r).contains("apt-get"), "{}", stderr(&r));
+    let _ = std::fs::remove_dir_all(&dir);
+}

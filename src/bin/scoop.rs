@@ -1067,16 +1067,10 @@ fn bench_export(particles: u32, height: BedHeight, out: &Path) -> Result<()> {
 // ---------------------------------------------------------------- adapters
 
 fn adapters() -> Result<()> {
-    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-    desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
-    let instance = wgpu::Instance::new(desc.with_env());
+    let instance = scoop::gpu::context::instance(wgpu::InstanceFlags::default())?;
     let found = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
     if found.is_empty() {
-        return Err(ScoopError::NoAdapter {
-            wanted: "usable".into(),
-            seen: "none".into(),
-        }
-        .into());
+        return Err(scoop::gpu::context::no_adapter_error("usable", &found).into());
     }
     for a in &found {
         let i = a.get_info();

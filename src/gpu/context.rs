@@ -6,7 +6,8 @@ use std::str::FromStr;
 
 /// Which adapter to run on. `SCOOP_ADAPTER` sets it from the environment;
 /// `WGPU_BACKEND` (vulkan, gl) and `WGPU_ADAPTER_NAME` (a substring) narrow
-/// the search further.
+/// the search further ([`no_adapter_error`] says which of them excluded
+/// every adapter).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum AdapterChoice {
     /// A hardware GPU when there is one, else the software adapter.
@@ -53,6 +54,137 @@ impl AdapterChoice {
     }
 }
 
+/// The backends this build of Scoop has (wgpu's `vulkan` and `gles` features).
+pub const BUILT_BACKENDS: wgpu::Backends = wgpu::Backends::VULKAN.union(wgpu::Backends::GL);
+
+/// The backends a `WGPU_BACKEND` value names (comma-separated, as wgpu reads
+/// it); a name wgpu does not know is an error naming it.
+pub fn parse_backends(value: &str) -> Result<wgpu::Backends, ScoopError> {
+    let mut backends = wgpu::Backends::empty();
+    for name in value.split(',') {
+        backends |= match name.trim().to_lowercase().as_str() {
+            "vulkan" | "vk" => wgpu::Backends::VULKAN,
+            "dx12" | "d3d12" => wgpu::Backends::DX12,
+            "metal" | "mtl" => wgpu::Backends::METAL,
+            "opengl" | "gles" | "gl" => wgpu::Backends::GL,
+            "webgpu" => wgpu::Backends::BROWSER_WEBGPU,
+            "noop" => wgpu::Backends::NOOP,
+            other => {
+                return Err(ScoopError::UnknownBackend {
+                    value: value.into(),
+                    name: other.into(),
+                });
+            }
+        };
+    }
+    Ok(backends)
+}
+
+/// The backends to search: `WGPU_BACKEND`'s when it is set, else Vulkan and GL.
+fn backends_from_env() -> Result<wgpu::Backends, ScoopError> {
+    match std::env::var("WGPU_BACKEND") {
+        Ok(v) => parse_backends(&v),
+        Err(_) => Ok(BUILT_BACKENDS),
+    }
+}
+
+/// A wgpu instance on the backends `WGPU_BACKEND` (else Vulkan and GL)
+/// names, with wgpu's other environment settings applied.
+pub fn instance(flags: wgpu::InstanceFlags) -> Result<wgpu::Instance, ScoopError> {
+    // before wgpu reads it (and only warns of a name it does not know)
+    let backends = backends_from_env()?;
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.flags = flags;
+    let mut desc = desc.with_env();
+    desc.backends = backends;
+    Ok(wgpu::Instance::new(desc))
+}
+
+/// "name (backend, type)" of each adapter.
+fn describe_all(adapters: &[wgpu::Adapter]) -> Vec<String> {
+    adapters
+        .iter()
+        .map(|a| {
+            let i = a.get_info();
+            format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+        })
+        .collect()
+}
+
+/// What to do when no adapter was chosen: `seen` the adapters found,
+/// `names` their names, `name_filter` and `backend` the values of
+/// `WGPU_ADAPTER_NAME` and `WGPU_BACKEND`, `unfiltered` the adapters
+/// found without `WGPU_BACKEND` (asked for only when it matters).
+pub fn no_adapter_advice(
+    names: &[String],
+    name_filter: Option<&str>,
+    backend: Option<&str>,
+    unfiltered: impl FnOnce() -> Vec<String>,
+) -> String {
+    if names.is_empty()
+        && let Some(b) = backend
+    {
+        let built = parse_backends(b).is_ok_and(|set| set.intersects(BUILT_BACKENDS));
+        let others = unfiltered();
+        return format!(
+            "WGPU_BACKEND={b} {}; without it wgpu sees: {}. Unset WGPU_BACKEND or correct it (vulkan or gl)",
+            if built {
+                "selected no adapter"
+            } else {
+                "selected no backend this build has (Scoop is built with vulkan and gl)"
+            },
+            if others.is_empty() {
+                "none".to_string()
+            } else {
+                others.join(", ")
+            }
+        );
+    }
+    if let Some(f) = name_filter
+        && !names.is_empty()
+        && !names
+            .iter()
+            .any(|n| n.to_lowercase().contains(&f.to_lowercase()))
+    {
+        return format!(
+            "WGPU_ADAPTER_NAME={f} excluded every adapter seen (it must be part of an adapter's \
+             name): unset WGPU_ADAPTER_NAME or correct it"
+        );
+    }
+    let mesa = "For the software adapter install Mesa's Vulkan driver: `apt-get install -y \
+                mesa-vulkan-drivers libvulkan1` (GL fallback: libegl1 libegl-mesa0 libgl1-mesa-dri)";
+    if names.is_empty() {
+        return mesa.into();
+    }
+    format!("{mesa}, or choose another with --adapter auto|hardware|software")
+}
+
+/// The error for no adapter of the kind `wanted` among `adapters`, with
+/// the advice of [`no_adapter_advice`] for this environment.
+pub fn no_adapter_error(wanted: &str, adapters: &[wgpu::Adapter]) -> ScoopError {
+    let seen = describe_all(adapters);
+    let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
+    let name_filter = std::env::var("WGPU_ADAPTER_NAME").ok();
+    let backend = std::env::var("WGPU_BACKEND").ok();
+    let advice = no_adapter_advice(&names, name_filter.as_deref(), backend.as_deref(), || {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = BUILT_BACKENDS;
+        let instance = wgpu::Instance::new(desc);
+        describe_all(&pollster::block_on(
+            instance.enumerate_adapters(wgpu::Backends::all()),
+        ))
+    });
+    ScoopError::NoAdapter {
+        wanted: wanted.into(),
+        seen: if seen.is_empty() {
+            "none".into()
+        } else {
+            seen.join(", ")
+        },
+        advice,
+    }
+}
+
 /// An open device with what we know of its adapter.
 pub struct GpuContext {
     pub adapter: wgpu::Adapter,
@@ -71,22 +203,11 @@ impl GpuContext {
         // unless WGPU_VALIDATION_INDIRECT_CALL asks for it.
         let mut flags = wgpu::InstanceFlags::default();
         flags.remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
-        desc.flags = flags;
-        let desc = desc.with_env();
-        let instance = wgpu::Instance::new(desc);
+        let instance = instance(flags)?;
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
         let name_filter = std::env::var("WGPU_ADAPTER_NAME")
             .ok()
             .map(|s| s.to_lowercase());
-        let seen: Vec<String> = adapters
-            .iter()
-            .map(|a| {
-                let i = a.get_info();
-                format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
-            })
-            .collect();
         let rank = |a: &wgpu::Adapter| -> Option<u32> {
             let i = a.get_info();
             if let Some(f) = &name_filter
@@ -110,24 +231,24 @@ impl GpuContext {
                 _ => Some(kind * 2 + u32::from(!vulkan)),
             }
         };
+        let Some(best) = adapters
+            .iter()
+            .enumerate()
+            .filter_map(|(k, a)| rank(a).map(|r| (r, k)))
+            .min_by_key(|(r, _)| *r)
+            .map(|(_, k)| k)
+        else {
+            let wanted = match choice {
+                AdapterChoice::Auto => "usable",
+                AdapterChoice::Hardware => "hardware",
+                AdapterChoice::Software => "software",
+            };
+            return Err(no_adapter_error(wanted, &adapters));
+        };
         let adapter = adapters
             .into_iter()
-            .filter_map(|a| rank(&a).map(|r| (r, a)))
-            .min_by_key(|(r, _)| *r)
-            .map(|(_, a)| a)
-            .ok_or_else(|| ScoopError::NoAdapter {
-                wanted: match choice {
-                    AdapterChoice::Auto => "usable",
-                    AdapterChoice::Hardware => "hardware",
-                    AdapterChoice::Software => "software",
-                }
-                .into(),
-                seen: if seen.is_empty() {
-                    "none".into()
-                } else {
-                    seen.join(", ")
-                },
-            })?;
+            .nth(best)
+            .expect("an index into adapters");
         let info = adapter.get_info();
         log::info!(
             "adapter: {} ({:?}, {:?}, driver {} {})",
@@ -188,5 +309,48 @@ impl GpuContext {
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
             .map_err(|e| ScoopError::Gpu(e.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wgpu_backend_values_parse_as_wgpu_reads_them_and_unknown_ones_are_refused() {
+        assert_eq!(parse_backends("vulkan").unwrap(), wgpu::Backends::VULKAN);
+        assert_eq!(parse_backends(" GL , vk").unwrap(), BUILT_BACKENDS);
+        assert_eq!(parse_backends("metal").unwrap(), wgpu::Backends::METAL);
+        let e = parse_backends("vulkan,foo").unwrap_err().to_string();
+        assert!(e.contains("WGPU_BACKEND=vulkan,foo"), "{e}");
+        assert!(e.contains("unknown backend 'foo'"), "{e}");
+        assert!(e.contains("unset it"), "{e}");
+    }
+
+    #[test]
+    fn the_advice_names_the_variable_that_excluded_the_adapters() {
+        let names = vec!["llvmpipe (LLVM 15.0.6, 256 bits)".to_string()];
+        let unused = || -> Vec<String> { panic!("not needed") };
+        let a = no_adapter_advice(&names, Some("H100"), None, unused);
+        assert!(a.contains("WGPU_ADAPTER_NAME=H100"), "{a}");
+        assert!(a.contains("unset WGPU_ADAPTER_NAME"), "{a}");
+        assert!(!a.contains("apt-get"), "{a}");
+        // a filter that matches: the adapters were excluded by --adapter
+        let a = no_adapter_advice(&names, Some("LLVMpipe"), None, unused);
+        assert!(a.contains("--adapter"), "{a}");
+        assert!(!a.contains("WGPU_ADAPTER_NAME"), "{a}");
+
+        let others = || vec!["llvmpipe (Vulkan, Cpu)".to_string()];
+        let a = no_adapter_advice(&[], None, Some("metal"), others);
+        assert!(a.contains("WGPU_BACKEND=metal"), "{a}");
+        assert!(a.contains("no backend this build has"), "{a}");
+        assert!(a.contains("llvmpipe (Vulkan, Cpu)"), "{a}");
+        assert!(a.contains("Unset WGPU_BACKEND"), "{a}");
+        assert!(!a.contains("apt-get"), "{a}");
+        let a = no_adapter_advice(&[], Some("llvm"), Some("gl"), Vec::new);
+        assert!(a.contains("WGPU_BACKEND=gl selected no adapter"), "{a}");
+
+        let a = no_adapter_advice(&[], None, None, unused);
+        assert!(a.contains("apt-get install"), "{a}");
     }
 }
