@@ -127,3 +127,37 @@ fn adapter_filters_that_exclude_every_adapter_say_so() {
     assert!(!stderr(&r).contains("apt-get"), "{}", stderr(&r));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_file_of_another_kind_is_named_for_what_it_is() {
+    let dir = temp_dir("kind");
+    let out = dir.to_str().unwrap();
+    let depths = repo("scenes/sweeps/depths.json");
+    let depths = depths.to_str().unwrap();
+    let one_step = repo("scenes/one_step.json");
+    let one_step = one_step.to_str().unwrap();
+    let pile = repo("scenes/pile.json");
+    let pile = pile.to_str().unwrap();
+    let sweep_advice = format!("`scoop sweep {depths} --out DIR`");
+    for args in [
+        vec!["run", depths, "--out", out],
+        vec!["check", depths],
+        vec!["pile", depths, "--out", out],
+    ] {
+        let r = scoop(&args, &[]);
+        assert_fails(&r, 1, &["is a sweep file", &sweep_advice, "docs/sweeps.md"]);
+        assert!(!stderr(&r).contains("unknown field"), "{}", stderr(&r));
+    }
+    let r = scoop(&["pile", one_step, "--out", out], &[]);
+    assert_fails(&r, 1, &["is a scoop scene", "`scoop run", "'pile.json'"]);
+    assert!(!stderr(&r).contains("unknown field"), "{}", stderr(&r));
+    for args in [
+        vec!["sweep", pile, "--out", out],
+        vec!["optimise", pile, "--out", out],
+    ] {
+        let r = scoop(&args, &[]);
+        assert_fails(&r, 1, &["is a plain scene"]);
+        assert!(!stderr(&r).contains("unknown field"), "{}", stderr(&r));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

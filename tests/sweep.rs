@@ -307,7 +307,23 @@ fn bad_sweep_files_are_refused_with_the_json_path() {
             r#"{"name": "s", "runs": [{"name": "a", "scene": "scoop.json", "scen": "x"}]}"#,
             vec!["$.runs[0]", "scen"],
         ),
-        (r#"{"name": "s", "runz": []}"#, vec!["runz"]),
+        (
+            r#"{"name": "s", "runz": []}"#,
+            vec!["runz", "docs/sweeps.md"],
+        ),
+        (
+            // a plain scene is not a run: named for what it is, not by its first field
+            r#"{"name": "s", "runs": [{"name": "a", "scene": "pile.json"}]}"#,
+            vec![
+                "$.runs[0].scene",
+                "pile.json' is a plain scene",
+                "not a scoop scene",
+            ],
+        ),
+        (
+            r#"{"name": "s", "vary": [{"scene": "pile.json", "path": "time.duration_s", "values": [1], "name": "v{index}"}]}"#,
+            vec!["$.vary[0].scene", "is a plain scene"],
+        ),
         (
             r#"{"name": "s", "runs": [{"name": "a", "scene": "scoop.json"}, {"name": "a", "scene": "scoop.json"}]}"#,
             vec!["$.runs[1].name", "duplicate run name 'a'"],

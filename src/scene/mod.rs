@@ -13,6 +13,7 @@
 //! thiserror and log.
 
 mod clumps;
+mod kind;
 pub(crate) mod mesh;
 mod particles;
 mod rng;
@@ -23,6 +24,8 @@ mod validate;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+pub(crate) use kind::wrong_kind_error;
+pub use kind::{FileKind, wrong_kind};
 pub use mesh::{TriMesh, build_mesh};
 pub use particles::{
     ClumpInit, Generated, MAX_PARTICLES, ParticleInit, generate, generate_particles,
@@ -194,12 +197,16 @@ pub fn parse_scene(json: &str, origin: &str, base_dir: &Path) -> Result<LoadedSc
     let source_hash = fnv1a64_hex(json.as_bytes());
     let mut de = serde_json::Deserializer::from_str(json);
     let scene: Scene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        if let Some(wrong) = wrong_kind_error(json, origin, FileKind::Scene) {
+            return wrong;
+        }
         let path = json_path(e.path());
         let inner = e.into_inner();
-        SceneError::parse(path, parse_message(&inner)).with_origin(origin)
+        SceneError::parse(path, parse_message(&inner, FileKind::Scene)).with_origin(origin)
     })?;
-    de.end()
-        .map_err(|e| SceneError::parse("$", parse_message(&e)).with_origin(origin))?;
+    de.end().map_err(|e| {
+        SceneError::parse("$", parse_message(&e, FileKind::Scene)).with_origin(origin)
+    })?;
     validate::validate(&scene, base_dir).map_err(|e| e.with_origin(origin))?;
     Ok(LoadedScene {
         scene,
@@ -209,13 +216,15 @@ pub fn parse_scene(json: &str, origin: &str, base_dir: &Path) -> Result<LoadedSc
     })
 }
 
-pub(crate) fn parse_message(e: &serde_json::Error) -> String {
+/// serde's message with what to do; `kind` is the kind of file being read
+/// (its documentation is named).
+pub(crate) fn parse_message(e: &serde_json::Error, kind: FileKind) -> String {
     use serde_json::error::Category;
     let hint = match e.classify() {
-        Category::Syntax => "the file is not valid JSON",
-        Category::Eof => "the JSON ends too early (unclosed bracket or brace?)",
-        Category::Data => "fix the value or field name (see docs/scenes.md)",
-        Category::Io => "the input could not be read",
+        Category::Syntax => "the file is not valid JSON".to_string(),
+        Category::Eof => "the JSON ends too early (unclosed bracket or brace?)".to_string(),
+        Category::Data => format!("fix the value or field name (see {})", kind.doc()),
+        Category::Io => "the input could not be read".to_string(),
     };
     format!("{e}; {hint}")
 }

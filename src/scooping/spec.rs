@@ -7,7 +7,7 @@
 //! field. Errors name the file and the JSON path, like scene errors.
 
 use crate::bucket::{Bucket, BucketSpec};
-use crate::scene::{LoadedScene, SceneError, load_scene};
+use crate::scene::{FileKind, LoadedScene, SceneError, load_scene};
 use crate::trajectory::{PileGeometry, Speeds, TrajectorySpec};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -190,12 +190,17 @@ pub fn load_scoop_scene(path: &Path) -> Result<LoadedScoop, SceneError> {
 pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<LoadedScoop, SceneError> {
     let mut de = serde_json::Deserializer::from_str(json);
     let scoop: ScoopScene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        if let Some(wrong) = crate::scene::wrong_kind_error(json, origin, FileKind::Scoop) {
+            return wrong;
+        }
         let path = crate::scene::json_path(e.path());
         let inner = e.into_inner();
-        SceneError::parse(path, crate::scene::parse_message(&inner)).with_origin(origin)
+        SceneError::parse(path, crate::scene::parse_message(&inner, FileKind::Scoop))
+            .with_origin(origin)
     })?;
-    de.end()
-        .map_err(|e| SceneError::parse("$", crate::scene::parse_message(&e)).with_origin(origin))?;
+    de.end().map_err(|e| {
+        SceneError::parse("$", crate::scene::parse_message(&e, FileKind::Scoop)).with_origin(origin)
+    })?;
     if scoop.name.trim().is_empty() {
         return Err(invalid(origin, "$.name", "give the scene a name"));
     }

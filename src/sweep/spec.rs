@@ -1,7 +1,7 @@
 //! The sweep file: its format, the runs it names and generates, shards.
 
 use crate::error::ScoopError;
-use crate::scene::SceneError;
+use crate::scene::{FileKind, SceneError, wrong_kind};
 use crate::scooping::{LoadedScoop, parse_scoop_scene};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -269,20 +269,38 @@ fn json_kind(v: &serde_json::Value) -> &'static str {
     }
 }
 
+/// An error at `at` of the sweep `origin` when the scene `file` (its text
+/// `text`) is not a scoop scene but another kind of file.
+fn not_a_scoop(text: &str, file: &Path, origin: &str, at: &str) -> Result<(), ScoopError> {
+    match wrong_kind(text, &file.display().to_string(), FileKind::Scoop) {
+        Some(m) => Err(invalid(
+            origin,
+            at,
+            format!("the scene '{}' {m}", file.display()),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Parses sweep JSON; scene paths resolve against `base` (the sweep file's
 /// folder). Every run's scene is parsed (the pile scenes too), nothing runs.
 pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, ScoopError> {
     let mut de = serde_json::Deserializer::from_str(json);
     let file: SweepFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        if let Some(wrong) = crate::scene::wrong_kind_error(json, origin, FileKind::Sweep) {
+            return ScoopError::Scene(wrong);
+        }
         let path = crate::scene::json_path(e.path());
         let inner = e.into_inner();
         ScoopError::Scene(
-            SceneError::parse(path, crate::scene::parse_message(&inner)).with_origin(origin),
+            SceneError::parse(path, crate::scene::parse_message(&inner, FileKind::Sweep))
+                .with_origin(origin),
         )
     })?;
     de.end().map_err(|e| {
         ScoopError::Scene(
-            SceneError::parse("$", crate::scene::parse_message(&e)).with_origin(origin),
+            SceneError::parse("$", crate::scene::parse_message(&e, FileKind::Sweep))
+                .with_origin(origin),
         )
     })?;
     if file.name.trim().is_empty() {
@@ -328,7 +346,9 @@ pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, Scoop
     let mut runs = Vec::new();
     for (i, entry) in file.runs.iter().enumerate() {
         check_name(&entry.name, &format!("$.runs[{i}].name"))?;
-        let (scene_file, text) = read_scene(&entry.scene, &format!("$.runs[{i}].scene"))?;
+        let at = format!("$.runs[{i}].scene");
+        let (scene_file, text) = read_scene(&entry.scene, &at)?;
+        not_a_scoop(&text, &scene_file, origin, &at)?;
         let loaded = parse_scoop_scene(
             &text,
             &format!("{origin}#{}", entry.name),
@@ -362,6 +382,7 @@ pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, Scoop
                 ),
             )
         })?;
+        not_a_scoop(&text, &scene_file, origin, &format!("{at}.scene"))?;
         for (j, value) in entry.values.iter().enumerate() {
             let name = expand_name(&entry.name, value, j)
                 .map_err(|m| invalid(origin, &format!("{at}.name"), m))?;
