@@ -161,3 +161,37 @@ fn a_file_of_another_kind_is_named_for_what_it_is() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn check_refuses_a_theory_section_that_theory_refuses() {
+    let dir = temp_dir("theory");
+    let text = std::fs::read_to_string(repo("scenes/pile.json")).unwrap();
+    let mut scene: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for (theory, words) in [
+        (
+            serde_json::json!({"foo": 1}),
+            vec!["$.theory.foo", "unknown field"],
+        ),
+        (
+            serde_json::json!({"beta_deg": -5}),
+            vec!["$.theory", "beta_deg = -5"],
+        ),
+    ] {
+        scene["theory"] = theory;
+        let path = dir.join("pile.json");
+        std::fs::write(&path, scene.to_string()).unwrap();
+        let path = path.to_str().unwrap();
+        let checked = scoop(&["check", path], &[]);
+        assert_fails(&checked, 1, &words);
+        let theory = scoop(&["theory", path, "--out", dir.to_str().unwrap()], &[]);
+        assert_fails(&theory, 1, &words);
+    }
+    let ok = scoop(&["check", repo("scenes/pile.json").to_str().unwrap()], &[]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let stdout = String::from_utf8_lossy(&ok.stdout);
+    assert!(
+        stdout.contains("theory: the paper's Appendix A"),
+        "{stdout}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -445,6 +445,9 @@ fn run_scoop(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result
 
 fn check(path: &Path) -> Result<()> {
     let (loaded, prepared) = load(path)?;
+    // as `scoop theory` reads it
+    let theory =
+        scoop::output::theory::params_from_scene(loaded.scene.theory.as_ref(), &loaded.origin)?;
     let s = &loaded.scene;
     let setup = &prepared.setup;
     let intervals = prepared.steps.div_ceil(prepared.output_steps);
@@ -523,6 +526,18 @@ fn check(path: &Path) -> Result<()> {
     println!(
         "domain {:?} to {:?} m, skin {:.3e} m, max_neighbours {}, rolling {:?}",
         s.domain.min_m, s.domain.max_m, setup.skin, setup.max_neighbours, setup.rolling
+    );
+    println!(
+        "theory: {} (beta {} deg, width {} m, capacity {:.3e} m3, K0 {})",
+        if s.theory.is_some() {
+            "the scene's parameters"
+        } else {
+            "the paper's Appendix A"
+        },
+        theory.beta_deg,
+        theory.width_m,
+        theory.capacity_m3,
+        theory.k0
     );
     println!("ok");
     Ok(())

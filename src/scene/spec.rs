@@ -85,7 +85,7 @@ pub struct Scene {
     pub pile: PileSpec,
     /// Parameters of the Coulomb energy model for `scoop theory` (the fields
     /// of `scoop::theory::TheoryParams`; absent: the paper's Appendix A).
-    /// Checked by `scoop theory`, which names the offending field.
+    /// Checked by `scoop theory` and `scoop check`, which name the offending field.
     #[serde(default)]
     pub theory: Option<serde_json::Value>,
 }
