@@ -195,3 +195,51 @@ fn check_refuses_a_theory_section_that_theory_refuses() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn zero_or_inverted_options_exit_with_status_2_before_anything_runs() {
+    let dir = temp_dir("options");
+    let out = dir.to_str().unwrap();
+    let scene = repo("scenes/optimised.json");
+    let scene = scene.to_str().unwrap();
+    let sweep = repo("scenes/sweeps/depths.json");
+    let sweep = sweep.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--max-evals", "0"], "--max-evals"),
+        (vec!["--max-evals", "1"], "--max-evals"),
+        (vec!["--rounds", "0"], "--rounds"),
+        (vec!["--l-mm", "90,50"], "--l-mm 90,50"),
+        (vec!["--l-mm", "50"], "--l-mm"),
+        (vec!["--min-fill", "2"], "--min-fill"),
+        (vec!["--min-fill", "0"], "--min-fill"),
+        (vec!["--speed", "0.2,0.1"], "--speed 0.2,0.1"),
+        (vec!["--speed=0,0.1"], "--speed 0,0.1"),
+        (vec!["--speed", "0.1"], "--speed"),
+        (vec!["--speed-tol", "0"], "--speed-tol"),
+        (vec!["--l-tol-mm", "0"], "--l-tol-mm"),
+    ];
+    for (extra, flag) in cases {
+        let mut args = vec!["optimise", scene, "--out", out];
+        args.extend(extra);
+        let r = scoop(&args, &[]);
+        assert_fails(&r, 2, &[flag]);
+    }
+    for (args, flag) in [
+        (vec!["sweep", sweep, "--out", out, "--jobs", "0"], "--jobs"),
+        (
+            vec![
+                "sweep", sweep, "--out", out, "--jobs", "2", "--shard", "1/2",
+            ],
+            "--shard",
+        ),
+        (vec!["bench", "--clump", "no_such_shape"], "--clump"),
+        (vec!["bench", "--particles", "0"], "--particles"),
+    ] {
+        let r = scoop(&args, &[]);
+        assert_fails(&r, 2, &[flag]);
+    }
+    // nothing ran: no evaluation folder, no pile
+    assert!(!dir.join("runs").exists());
+    assert!(!dir.join("optimise.json").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,8 +1,8 @@
 //! The `scoop` command: run a scene, check a scene, benchmark the engine,
 //! list the GPU adapters.
 
-use anyhow::{Context as _, Result, bail};
-use clap::{Parser, Subcommand};
+use anyhow::{Context as _, Result};
+use clap::{CommandFactory as _, Parser, Subcommand};
 use scoop::ScoopError;
 use scoop::bench::{BedHeight, BenchCase, DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
 use scoop::engine::{Advance, MAX_ADVANCE_STEPS, World, Wrench};
@@ -124,7 +124,7 @@ enum Command {
         /// run the sweep as N shards side by side (child processes, the
         /// software adapter on one thread each unless LP_NUM_THREADS is set), after
         /// forming any missing pile here, then merge; logs in DIR/jobs/
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = at_least::<1>)]
         jobs: usize,
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
@@ -156,22 +156,22 @@ enum Command {
         #[arg(long, value_delimiter = ',', default_values_t = [50.0, 90.0])]
         l_mm: Vec<f64>,
         /// stop when the bracket is this narrow, mm
-        #[arg(long, default_value_t = 4.0)]
+        #[arg(long, default_value_t = 4.0, value_parser = positive)]
         l_tol_mm: f64,
         /// minimise energy subject to a minimum full bucket rate (e.g. 0.5) instead of energy per kg
-        #[arg(long)]
+        #[arg(long, value_parser = fill_rate)]
         min_fill: Option<f64>,
         /// also search the forward speed over this range, m/s (e.g. 0.05,0.2), by coordinate descent
         #[arg(long, value_delimiter = ',')]
         speed: Option<Vec<f64>>,
-        /// most evaluations per line search
-        #[arg(long, default_value_t = 8)]
+        /// most evaluations per line search (at least 2: the search starts from two)
+        #[arg(long, default_value_t = 8, value_parser = at_least::<2>)]
         max_evals: usize,
         /// with --speed: most rounds of coordinate descent (a depth line search, then a speed one)
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 3, value_parser = at_least::<1>)]
         rounds: usize,
         /// with --speed: stop when the speed bracket is this narrow, m/s
-        #[arg(long, default_value_t = 0.01)]
+        #[arg(long, default_value_t = 0.01, value_parser = positive)]
         speed_tol: f64,
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
@@ -194,9 +194,108 @@ fn parse_adapter(s: &str) -> Result<AdapterChoice, String> {
     s.parse().map_err(|e: ScoopError| e.to_string())
 }
 
+/// A whole number of at least `MIN`.
+fn at_least<const MIN: usize>(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= MIN => Ok(n),
+        Ok(n) => Err(format!("{n} is below {MIN}: give at least {MIN}")),
+        Err(e) => Err(format!("{e}: give a whole number of at least {MIN}")),
+    }
+}
+
+/// A finite number above 0.
+fn positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Ok(x) => Err(format!("{x}: give a number above 0")),
+        Err(e) => Err(format!("{e}: give a number above 0")),
+    }
+}
+
+/// A full bucket rate for --min-fill: in (0, 1.5] (zeta is V_w over the
+/// struck capacity; a heaped load holds more than 1).
+fn fill_rate(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(z) if z > 0.0 && z <= 1.5 => Ok(z),
+        Ok(z) => Err(format!(
+            "{z}: give a full bucket rate in (0, 1.5] (e.g. 0.5; 1 is the struck capacity)"
+        )),
+        Err(e) => Err(format!(
+            "{e}: give a full bucket rate in (0, 1.5], e.g. 0.5"
+        )),
+    }
+}
+
+/// The mistakes on the command line that clap's parsers cannot see (a range
+/// given HIGH,LOW, two flags that exclude each other): the subcommand's
+/// name and the message.
+fn check_options(command: &Command) -> Result<(), (&'static str, String)> {
+    let range = |flag: &str, unit: &str, v: &[f64]| -> Result<(), String> {
+        match v {
+            [lo, hi] if lo.is_finite() && hi.is_finite() && *lo > 0.0 && hi > lo => Ok(()),
+            [lo, hi] => Err(format!(
+                "{flag} {lo},{hi}: give the range as LOW,HIGH in {unit} with 0 < LOW < HIGH"
+            )),
+            _ => Err(format!(
+                "{flag} takes two values, LOW,HIGH in {unit} (got {})",
+                v.iter().map(f64::to_string).collect::<Vec<_>>().join(",")
+            )),
+        }
+    };
+    match command {
+        Command::Optimise { l_mm, speed, .. } => {
+            range("--l-mm", "mm", l_mm).map_err(|m| ("optimise", m))?;
+            if let Some(v) = speed {
+                range("--speed", "m/s", v).map_err(|m| ("optimise", m))?;
+            }
+        }
+        Command::Sweep { shard, jobs, .. } if shard.is_some() && *jobs > 1 => {
+            return Err((
+                "sweep",
+                "--jobs and --shard together: use --jobs N to run the whole sweep as N shards \
+                 here, or --shard i/n to run one shard"
+                    .into(),
+            ));
+        }
+        Command::Bench {
+            particles, clump, ..
+        } => {
+            if particles.is_empty() {
+                return Err((
+                    "bench",
+                    "--particles needs at least one count, e.g. --particles 10000,50000".into(),
+                ));
+            }
+            if let Some(c) = clump
+                && scoop::clump::library(c).is_none()
+            {
+                return Err((
+                    "bench",
+                    format!(
+                        "--clump {c}: unknown shape; the library has {}",
+                        scoop::clump::library_names().join(", ")
+                    ),
+                ));
+            }
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 fn main() {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
     let cli = Cli::parse();
+    // a command-line mistake exits with status 2, as clap's own do
+    if let Err((name, message)) = check_options(&cli.command) {
+        let mut cmd = Cli::command();
+        let sub = cmd
+            .find_subcommand_mut(name)
+            .map(|c| c.clone().bin_name(format!("scoop {name}")));
+        sub.unwrap_or(cmd)
+            .error(clap::error::ErrorKind::ValueValidation, message)
+            .exit();
+    }
     let result = match cli.command {
         Command::Run {
             scene,
@@ -262,9 +361,7 @@ fn main() {
             adapter,
         } => {
             if jobs > 1 {
-                sweep_jobs_command(&sweep, &out, shard, jobs, adapter)
-            } else if jobs == 0 {
-                Err(anyhow::anyhow!("--jobs 0: give at least 1"))
+                sweep_jobs_command(&sweep, &out, jobs, adapter)
             } else {
                 sweep_command(&sweep, &out, shard, adapter)
             }
@@ -1031,9 +1128,6 @@ fn bench(
     adapter: Option<AdapterChoice>,
     out: Option<&Path>,
 ) -> Result<()> {
-    if particles.is_empty() {
-        bail!("--particles needs at least one count, e.g. --particles 10000,50000");
-    }
     if let Some(parent) = out.and_then(Path::parent)
         && !parent.as_os_str().is_empty()
     {
@@ -1330,16 +1424,9 @@ fn sweep_command(
 fn sweep_jobs_command(
     path: &Path,
     out: &Path,
-    shard: Option<scoop::sweep::Shard>,
     jobs: usize,
     adapter: Option<AdapterChoice>,
 ) -> Result<()> {
-    if shard.is_some() {
-        anyhow::bail!(
-            "--jobs and --shard together: use --jobs N to run the whole sweep as N shards here, \
-             or --shard i/n to run one shard"
-        );
-    }
     let sweep = scoop::sweep::load_sweep(path)?;
     if jobs > sweep.runs.len() {
         log::info!(
@@ -1505,41 +1592,10 @@ fn optimise_command(
     max_evals: usize,
     adapter: Option<AdapterChoice>,
 ) -> Result<()> {
-    if speed_tol.is_nan() || speed_tol <= 0.0 {
-        anyhow::bail!("--speed-tol {speed_tol}: give a positive speed tolerance in m/s");
-    }
-    if rounds == 0 {
-        anyhow::bail!("--rounds 0: give at least one round");
-    }
+    // the options were checked by clap and check_options
     let loaded = scoop::scooping::load_scoop_scene(scene)?;
-    if l_mm.len() != 2 {
-        anyhow::bail!("--l-mm takes two values, LOW,HIGH (got {l_mm:?})");
-    }
-    if speed.is_some_and(|v| v.len() != 2) {
-        anyhow::bail!("--speed takes two values, LOW,HIGH in m/s (got {speed:?})");
-    }
     let (lo, hi) = (l_mm[0] / 1000.0, l_mm[1] / 1000.0);
-    if !(lo > 0.0 && hi > lo) {
-        anyhow::bail!(
-            "--l-mm {},{}: give the range as LOW,HIGH with 0 < LOW < HIGH",
-            l_mm[0],
-            l_mm[1]
-        );
-    }
-    if let Some(z) = min_fill
-        && !(z > 0.0 && z <= 1.5)
-    {
-        anyhow::bail!("--min-fill {z}: give a full bucket rate in (0, 1.5]");
-    }
-    let speed_range = match speed {
-        Some(v) if v[0] > 0.0 && v[1] > v[0] => Some((v[0], v[1])),
-        Some(v) => anyhow::bail!(
-            "--speed {},{}: give LOW,HIGH in m/s with 0 < LOW < HIGH",
-            v[0],
-            v[1]
-        ),
-        None => None,
-    };
+    let speed_range = speed.map(|v| (v[0], v[1]));
     let options = scoop::optimise::OptimiseOptions {
         objective: match min_fill {
             Some(min_fill) => scoop::optimise::Objective::EnergyWithMinFill { min_fill },
