@@ -202,10 +202,11 @@ pub fn parse_scene(json: &str, origin: &str, base_dir: &Path) -> Result<LoadedSc
         }
         let path = json_path(e.path());
         let inner = e.into_inner();
-        SceneError::parse(path, parse_message(&inner, FileKind::Scene)).with_origin(origin)
+        let message = parse_message(&inner, FileKind::Scene, json, &path);
+        SceneError::parse(path, message).with_origin(origin)
     })?;
     de.end().map_err(|e| {
-        SceneError::parse("$", parse_message(&e, FileKind::Scene)).with_origin(origin)
+        SceneError::parse("$", parse_message(&e, FileKind::Scene, json, "$")).with_origin(origin)
     })?;
     validate::validate(&scene, base_dir).map_err(|e| e.with_origin(origin))?;
     Ok(LoadedScene {
@@ -217,9 +218,24 @@ pub fn parse_scene(json: &str, origin: &str, base_dir: &Path) -> Result<LoadedSc
 }
 
 /// serde's message with what to do; `kind` is the kind of file being read
-/// (its documentation is named).
-pub(crate) fn parse_message(e: &serde_json::Error, kind: FileKind) -> String {
+/// (its documentation is named), `json` its text and `path` the JSON path
+/// of the error. A syntax error in text that is valid JSON is a value of
+/// the wrong shape (an array too long, an object of two kinds at once): it
+/// says so rather than that the file is not JSON.
+pub(crate) fn parse_message(
+    e: &serde_json::Error,
+    kind: FileKind,
+    json: &str,
+    path: &str,
+) -> String {
     use serde_json::error::Category;
+    let syntax = matches!(e.classify(), Category::Syntax | Category::Eof);
+    if syntax && let Ok(doc) = serde_json::from_str::<serde_json::Value>(json) {
+        let what = shape_problem(&doc, path).unwrap_or_else(|| {
+            "the file is valid JSON but this value does not have the shape the field takes".into()
+        });
+        return format!("{what} (see {}; serde: {e})", kind.doc());
+    }
     let hint = match e.classify() {
         Category::Syntax => "the file is not valid JSON".to_string(),
         Category::Eof => "the JSON ends too early (unclosed bracket or brace?)".to_string(),
@@ -227,6 +243,66 @@ pub(crate) fn parse_message(e: &serde_json::Error, kind: FileKind) -> String {
         Category::Io => "the input could not be read".to_string(),
     };
     format!("{e}; {hint}")
+}
+
+/// The value at a JSON path `$.a.b[3].c` of `doc`.
+fn value_at<'a>(doc: &'a serde_json::Value, path: &str) -> Option<&'a serde_json::Value> {
+    let mut v = doc;
+    let mut rest = path.strip_prefix('$')?;
+    while !rest.is_empty() {
+        if let Some(r) = rest.strip_prefix('[') {
+            let end = r.find(']')?;
+            v = v.get(r[..end].parse::<usize>().ok()?)?;
+            rest = &r[end + 1..];
+        } else {
+            let r = rest.strip_prefix('.')?;
+            let end = r.find(['.', '[']).unwrap_or(r.len());
+            v = v.get(&r[..end])?;
+            rest = &r[end..];
+        }
+    }
+    Some(v)
+}
+
+/// What is wrong with the shape of the value at `path` when serde stopped
+/// there with a syntax error although the text is valid JSON.
+fn shape_problem(doc: &serde_json::Value, path: &str) -> Option<String> {
+    let value = value_at(doc, path)?;
+    let last = path
+        .rsplit(['.', '['])
+        .next()
+        .unwrap_or("")
+        .trim_end_matches(']');
+    let is_group = path.contains(".particles[") && last.parse::<usize>().is_ok();
+    let kinds = if is_group {
+        "a particles group holds exactly one of lattice, list, pour"
+    } else if last == "geometry" {
+        "a mesh geometry holds exactly one of box, plate, stl, triangles"
+    } else if last == "motion" {
+        "a mesh motion is \"fixed\" or {\"linear\": {...}}"
+    } else {
+        "this field is one of several kinds and holds exactly one key, naming its kind"
+    };
+    match value {
+        serde_json::Value::Array(items) => Some(format!(
+            "an array with more elements than expected ({} given): {}",
+            items.len(),
+            if last == "materials" {
+                "an interaction's materials are a pair [a, b]"
+            } else {
+                "a 3-vector is [x, y, z] (a few fields take pairs, e.g. a plate's size_m)"
+            }
+        )),
+        serde_json::Value::Object(o) if o.is_empty() => Some(format!(
+            "an empty object where one kind is expected: {kinds}"
+        )),
+        serde_json::Value::Object(o) if o.len() > 1 => Some(format!(
+            "an object with {} keys ({}) where one kind is expected: {kinds}",
+            o.len(),
+            o.keys().cloned().collect::<Vec<_>>().join(", ")
+        )),
+        _ => None,
+    }
 }
 
 /// Formats a serde_path_to_error path as `$.a.b[3].c`.

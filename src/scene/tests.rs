@@ -833,6 +833,63 @@ fn syntax_errors() {
     assert!(e.message.contains("line 1"), "{e}");
 }
 
+/// Valid JSON of the wrong shape (serde stops with a syntax error) is
+/// described by its shape at its JSON path, not called invalid JSON.
+#[test]
+fn wrong_shapes_are_not_called_invalid_json() {
+    let mut v = base();
+    edit(&mut v, "/domain/max_m/-", Some(json!(1)));
+    let e = parse(&v).unwrap_err();
+    assert_eq!(
+        (e.kind, e.path.as_str()),
+        (SceneErrorKind::Parse, "$.domain.max_m")
+    );
+    assert!(
+        e.message.contains("more elements than expected (4 given)"),
+        "{e}"
+    );
+    assert!(e.message.contains("[x, y, z]"), "{e}");
+    assert!(!e.message.contains("not valid JSON"), "{e}");
+
+    let mut v = base();
+    edit(&mut v, "/interactions/0/materials/-", Some(json!("ore")));
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.path, "$.interactions[0].materials");
+    assert!(e.message.contains("a pair [a, b]"), "{e}");
+
+    let mut v = base();
+    edit(
+        &mut v,
+        "/particles/0/lattice",
+        lattice().get("lattice").cloned(),
+    );
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.path, "$.particles[0]");
+    assert!(e.message.contains("2 keys (lattice, list)"), "{e}");
+    assert!(
+        e.message.contains("exactly one of lattice, list, pour"),
+        "{e}"
+    );
+    assert!(!e.message.contains("not valid JSON"), "{e}");
+
+    let mut v = base();
+    edit(&mut v, "/particles/0", Some(json!({})));
+    let e = parse(&v).unwrap_err();
+    assert!(e.message.contains("an empty object"), "{e}");
+
+    let mut v = base();
+    edit(&mut v, "/meshes", Some(json!([mesh(json!({}))])));
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.path, "$.meshes[0].geometry");
+    assert!(e.message.contains("box, plate, stl, triangles"), "{e}");
+
+    // text that is not JSON still says so
+    let text = v.to_string().replacen("[0,0,0]", "[0 0 0]", 1);
+    assert_ne!(text, v.to_string());
+    let e = parse_scene(&text, "s.json", Path::new(".")).unwrap_err();
+    assert!(e.message.contains("not valid JSON"), "{e}");
+}
+
 fn temp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("scoop_scene_{tag}_{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();

@@ -195,11 +195,12 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
         }
         let path = crate::scene::json_path(e.path());
         let inner = e.into_inner();
-        SceneError::parse(path, crate::scene::parse_message(&inner, FileKind::Scoop))
-            .with_origin(origin)
+        let message = crate::scene::parse_message(&inner, FileKind::Scoop, json, &path);
+        SceneError::parse(path, message).with_origin(origin)
     })?;
     de.end().map_err(|e| {
-        SceneError::parse("$", crate::scene::parse_message(&e, FileKind::Scoop)).with_origin(origin)
+        let message = crate::scene::parse_message(&e, FileKind::Scoop, json, "$");
+        SceneError::parse("$", message).with_origin(origin)
     })?;
     if scoop.name.trim().is_empty() {
         return Err(invalid(origin, "$.name", "give the scene a name"));

@@ -292,16 +292,12 @@ pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, Scoop
         }
         let path = crate::scene::json_path(e.path());
         let inner = e.into_inner();
-        ScoopError::Scene(
-            SceneError::parse(path, crate::scene::parse_message(&inner, FileKind::Sweep))
-                .with_origin(origin),
-        )
+        let message = crate::scene::parse_message(&inner, FileKind::Sweep, json, &path);
+        ScoopError::Scene(SceneError::parse(path, message).with_origin(origin))
     })?;
     de.end().map_err(|e| {
-        ScoopError::Scene(
-            SceneError::parse("$", crate::scene::parse_message(&e, FileKind::Sweep))
-                .with_origin(origin),
-        )
+        let message = crate::scene::parse_message(&e, FileKind::Sweep, json, "$");
+        ScoopError::Scene(SceneError::parse("$", message).with_origin(origin))
     })?;
     if file.name.trim().is_empty() {
         return Err(invalid(origin, "$.name", "give the sweep a name"));
