@@ -243,3 +243,28 @@ fn zero_or_inverted_options_exit_with_status_2_before_anything_runs() {
     assert!(!dir.join("optimise.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `scoop check` of a scoop scene says what `scoop run` will do with its
+/// pile checkpoint: a file that is there but damaged (not a state file) is
+/// "present but unusable", with the reason, not "present".
+#[test]
+fn check_says_whether_a_present_checkpoint_is_usable() {
+    let dir = temp_dir("ckpt");
+    // the shipped optimised scoop, its pile scene by absolute path
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(repo("scenes/optimised.json")).unwrap())
+            .unwrap();
+    doc["pile"]["scene"] = repo("scenes/pile.json").display().to_string().into();
+    doc["pile"]["checkpoint"] = "bad.ckpt".into();
+    let scene = serde_json::to_string_pretty(&doc).unwrap();
+    std::fs::write(dir.join("o.json"), scene).unwrap();
+    std::fs::write(dir.join("bad.ckpt"), b"not a state file at all").unwrap();
+    let out = scoop(&["check", dir.join("o.json").to_str().unwrap()], &[]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("present but unusable") && stdout.contains("not a Scoop state file"),
+        "{stdout}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -459,11 +459,7 @@ fn check_scoop(path: &Path) -> Result<()> {
         loaded.pile.origin,
         loaded.pile.source_hash,
         loaded.checkpoint.display(),
-        if loaded.checkpoint.exists() {
-            "present"
-        } else {
-            "missing: `scoop run` forms the pile first"
-        }
+        checkpoint_status(&loaded)
     );
     let speeds = loaded.speeds();
     println!(
@@ -1630,4 +1626,20 @@ fn optimise_command(
         out.join("optimise.json").display()
     );
     Ok(())
+}
+
+/// What `scoop run` will do with a scoop scene's pile checkpoint: load it,
+/// or form the pile first (missing, damaged, of another scene or format).
+fn checkpoint_status(loaded: &scoop::scooping::LoadedScoop) -> String {
+    if !loaded.checkpoint.exists() {
+        return "missing: `scoop run` forms the pile first".into();
+    }
+    match scoop::pile::checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash)) {
+        Ok(c) => format!(
+            "present, {} particles at t = {:.4} s",
+            c.state.particles().map_or(0, |p| p.len()),
+            c.time_s
+        ),
+        Err(e) => format!("present but unusable ({e}): `scoop run` forms the pile again"),
+    }
 }
