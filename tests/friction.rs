@@ -240,21 +240,32 @@ fn a_turning_plate_drags_a_sphere_along_its_surface_velocity() {
     assert!(s.velocity.x.abs() < 0.05 * expected, "v_x {}", s.velocity.x);
 }
 
-/// A sphere released on a plane under gravity tilted by theta (the slope is
-/// the plane, the tilt in g), the acceleration along the slope between 10 and
-/// 50 ms.
-fn slope_acceleration(theta_deg: f64, mu: f64, mu_r: f64, rolling: RollingModel) -> (f64, f64) {
+/// A sphere at rest at x0 on a steel plane under gravity tilted by theta
+/// (the slope is the plane, the tilt in g).
+fn slope_world(
+    theta_deg: f64,
+    mu: f64,
+    mu_r: f64,
+    rolling: RollingModel,
+    x0: f64,
+) -> scoop::engine::World {
     let ctx = context();
     let th = theta_deg.to_radians();
     let z = R - static_overlap(R, &STEEL, G * th.cos());
-    let mut bed = Bed::new(vec![sphere(DVec3::new(-0.1, 0.0, z), DVec3::ZERO, R)]);
+    let mut bed = Bed::new(vec![sphere(DVec3::new(x0, 0.0, z), DVec3::ZERO, R)]);
     bed.planes.push(plane(DVec3::ZERO, DVec3::Z, 1));
     bed.gravity = DVec3::new(G * th.sin(), 0.0, -G * th.cos());
     bed.ore_steel = interaction(0.5, mu, mu_r);
     bed.rolling = rolling;
     bed.dt = 1e-5;
     bed.domain = (DVec3::new(-0.2, -0.05, -0.05), DVec3::new(0.2, 0.05, 0.05));
-    let mut world = bed.world(&ctx);
+    bed.world(&ctx)
+}
+
+/// The acceleration along the slope between 10 and 50 ms of a sphere
+/// released at rest, and its slip (contact-point speed over speed) at the end.
+fn slope_acceleration(theta_deg: f64, mu: f64, mu_r: f64, rolling: RollingModel) -> (f64, f64) {
+    let mut world = slope_world(theta_deg, mu, mu_r, rolling, -0.1);
     world.advance(1_000).unwrap();
     let (v1, t1) = (world.read_particles().unwrap()[0].velocity.x, world.time());
     world.advance(4_000).unwrap();
@@ -321,17 +332,7 @@ fn rolling_friction_brakes_a_sphere_rolling_down_a_slope() {
 /// rolling would take it 0.27 m).
 #[test]
 fn rolling_friction_holds_a_sphere_on_a_slope_below_its_angle() {
-    let ctx = context();
-    let th = 5f64.to_radians();
-    let z = R - static_overlap(R, &STEEL, G * th.cos());
-    let mut bed = Bed::new(vec![sphere(DVec3::new(0.0, 0.0, z), DVec3::ZERO, R)]);
-    bed.planes.push(plane(DVec3::ZERO, DVec3::Z, 1));
-    bed.gravity = DVec3::new(G * th.sin(), 0.0, -G * th.cos());
-    bed.ore_steel = interaction(0.5, 0.5, 0.15);
-    bed.rolling = RollingModel::Epsd;
-    bed.dt = 1e-5;
-    bed.domain = (DVec3::new(-0.2, -0.05, -0.05), DVec3::new(0.2, 0.05, 0.05));
-    let mut world = bed.world(&ctx);
+    let mut world = slope_world(5.0, 0.5, 0.15, RollingModel::Epsd, 0.0);
     world.advance(2_000).unwrap(); // the rolling spring loads
     let x0 = world.read_particles().unwrap()[0].position.x;
     world.advance(50_000).unwrap();

@@ -20,6 +20,18 @@ fn weight(world: &scoop::engine::World) -> f64 {
         .sum()
 }
 
+/// A 6 x 6 x `layers` jittered lattice of spheres inside [-h, h]^2 above z = 0.
+fn bed_in_box(h: f64, layers: u32, seed: u64) -> Vec<scoop::engine::Particle> {
+    lattice(
+        DVec3::new(-h + 1.1 * R, -h + 1.1 * R, 1.1 * R),
+        [6, 6, layers],
+        2.2 * R,
+        R,
+        0.05 * R,
+        seed,
+    )
+}
+
 /// Four frictionless side planes around [-h, h]^2.
 fn side_planes(h: f64) -> Vec<scoop::engine::PlaneWall> {
     vec![
@@ -37,14 +49,7 @@ fn side_planes(h: f64) -> Vec<scoop::engine::PlaneWall> {
 fn a_settled_bed_puts_its_weight_on_the_mesh_floor() {
     let ctx = context();
     let h = 0.02;
-    let particles = lattice(
-        DVec3::new(-h + 1.1 * R, -h + 1.1 * R, 1.1 * R),
-        [6, 6, 4],
-        2.2 * R,
-        R,
-        0.05 * R,
-        1,
-    );
+    let particles = bed_in_box(h, 4, 1);
     let mut bed = Bed::new(particles);
     let mut floor = floor_plate(0.03, 0.0);
     // torque about a point off the bed: the weight's moment arm
@@ -143,14 +148,7 @@ fn a_box_lifted_slowly_carries_its_load() {
 fn a_plate_pushed_through_a_bed_meets_resistance() {
     let ctx = context();
     let h = 0.02;
-    let particles = lattice(
-        DVec3::new(-h + 1.1 * R, -h + 1.1 * R, 1.1 * R),
-        [6, 6, 3],
-        2.2 * R,
-        R,
-        0.05 * R,
-        3,
-    );
+    let particles = bed_in_box(h, 3, 3);
     let mut bed = Bed::new(particles);
     bed.planes = side_planes(h);
     bed.planes.push(plane(DVec3::ZERO, DVec3::Z, 1));
@@ -436,14 +434,7 @@ fn rectangle(name: &str, corner: DVec3, a: DVec3, b: DVec3) -> MeshWall {
 fn the_meshes_together_take_the_impulse_the_particles_lose() {
     let ctx = context();
     let h = 0.02;
-    let particles = lattice(
-        DVec3::new(-h + 1.1 * R, -h + 1.1 * R, 1.1 * R),
-        [6, 6, 3],
-        2.2 * R,
-        R,
-        0.05 * R,
-        3,
-    );
+    let particles = bed_in_box(h, 3, 3);
     let mut bed = Bed::new(particles);
     let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
     let top = 0.04;
