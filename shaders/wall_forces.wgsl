@@ -125,7 +125,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     // The reaction on at most MESH_SHARES = 3 meshes per particle and step,
     // as many as meet in the corner of a box built of meshes; a particle
     // touching a fourth at once leaves that share out of the readback and
-    // says so in control.mesh_share_overflow. (Named variables, not an array:
+    // says so in control.wall_overflow_bits. (Named variables, not an array:
     // CPU adapters keep per-thread arrays in memory.)
     var mesh_a = NO_MESH;
     var force_a = vec3<f32>(0.0);
@@ -184,6 +184,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let contacts = touching & ~duplicates;
         var matched = 0u;
         var pending = 0u;
+        var beyond_slots = 0u;
         for (var round = 0u; round < 2u; round++) {
             var todo = select(pending, contacts, round == 0u);
             while (todo != 0u) {
@@ -209,13 +210,17 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                         continue;
                     }
                     // the lowest free slot; none: more simultaneous wall
-                    // contacts than slots, this one is ignored
+                    // contacts than slots, this one is evaluated without
+                    // tangential history (its normal force still keeps the
+                    // particle out of the wall) and counted
                     slot = min(firstTrailingBit(~(occupied | matched) & ((1u << WALL_SLOTS) - 1u)), WALL_SLOTS);
-                    if (slot == WALL_SLOTS) {
-                        continue;
-                    }
                 }
-                matched |= 1u << slot;
+                let kept = slot < WALL_SLOTS;
+                if (kept) {
+                    matched |= 1u << slot;
+                } else {
+                    beyond_slots += 1u;
+                }
                 var wall_material = 0u;
                 var wall_velocity = vec3<f32>(0.0);
                 var wall_spin = vec3<f32>(0.0);
@@ -248,7 +253,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                     rolling = rolling_epsd(pp.rolling_friction, cf.normal_force, cf.normal_stiffness, pi.w, w.normal,
                                            wi.xyz - wall_spin, moment, dt);
                     torque += rolling;
-                    wall_hist[wbase + slot * hw + 1u] = vec4<f32>(rolling, 0.0);
+                    if (kept) {
+                        wall_hist[wbase + slot * hw + 1u] = vec4<f32>(rolling, 0.0);
+                    }
                 } else {
                     let b = rolling_constant_torque(pp.rolling_friction, cf.normal_force, w.distance);
                     braking += b;
@@ -256,7 +263,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                         rolling = -b * (wi.xyz / spin);
                     }
                 }
-                wall_hist[wbase + slot * hw] = vec4<f32>(cf.tangential, bitcast<f32>(w.key));
+                if (kept) {
+                    wall_hist[wbase + slot * hw] = vec4<f32>(cf.tangential, bitcast<f32>(w.key));
+                }
                 if (w.mesh != NO_MESH) {
                     // Reaction on the mesh: the opposite force at the contact
                     // point, and the opposite rolling couple.
@@ -296,8 +305,15 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         }
         load[2u * i] = vec4<f32>(force, braking);
         load[2u * i + 1u] = vec4<f32>(torque, 0.0);
+        var overflow = 0u;
         if (meshes_missed > 0u) {
-            atomicMax(&control.mesh_share_overflow, MESH_SHARES + meshes_missed);
+            overflow |= 1u << (min(meshes_missed, 16u) - 1u);
+        }
+        if (beyond_slots > 0u) {
+            overflow |= 1u << (15u + min(beyond_slots, 16u));
+        }
+        if (overflow != 0u) {
+            atomicOr(&control.wall_overflow_bits, overflow);
         }
     }
 

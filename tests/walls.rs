@@ -539,3 +539,52 @@ fn a_particle_on_three_meshes_at_once_loads_all_three_and_a_fourth_is_reported()
         "{carried} N read back"
     );
 }
+
+/// More wall contacts at once than a particle has history slots
+/// (`WALL_SLOTS`): a sphere pressed by ten planes from symmetric directions
+/// (gravity off) stays where it is, because the contacts beyond the slots
+/// still push (without tangential history; with the two beyond the slots
+/// left out, as before, it moved off at 1e-3 m/s in these 100 steps), and
+/// the overflow is reported.
+#[test]
+fn contacts_beyond_the_wall_slots_still_push_and_are_reported() {
+    let ctx = context();
+    let d1 = DVec3::new(1.0, 1.0, 0.0).normalize();
+    let d2 = DVec3::new(1.0, -1.0, 0.0).normalize();
+    // the last two are not a pair, so leaving them out would not cancel
+    let normals = [
+        DVec3::X,
+        -DVec3::X,
+        DVec3::Y,
+        -DVec3::Y,
+        DVec3::Z,
+        -DVec3::Z,
+        d1,
+        d2,
+        -d1,
+        -d2,
+    ];
+    let overlap = 1e-6;
+    let mut bed = Bed::new(vec![sphere(DVec3::ZERO, DVec3::ZERO, R)]);
+    bed.gravity = DVec3::ZERO;
+    bed.dt = 1e-6;
+    bed.domain = (DVec3::splat(-0.01), DVec3::splat(0.01));
+    bed.planes = normals
+        .iter()
+        .map(|&n| plane(-(R - overlap) * n, n, 1))
+        .collect();
+    let mut world = bed.world(&ctx);
+    world.advance(100).unwrap();
+    let s = world.read_particles().unwrap()[0];
+    // one contact's push over the 100 steps, for scale
+    let e_star = scoop::physics::material::effective_youngs(&ORE, &STEEL);
+    let f_one = 4.0 / 3.0 * e_star * R.sqrt() * overlap.powf(1.5);
+    let dv_one = f_one / s.mass * 100.0 * 1e-6;
+    eprintln!(
+        "ten planes: v {:?} (one contact's push {dv_one:.3e} m/s), {:?}",
+        s.velocity,
+        world.stats()
+    );
+    assert!(s.velocity.length() < 1e-3 * dv_one, "v {:?}", s.velocity);
+    assert_eq!(world.stats().wall_slot_overflow, 10, "{:?}", world.stats());
+}

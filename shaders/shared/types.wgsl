@@ -120,10 +120,13 @@ struct Control {
     // workgroups of wall_forces over them
     wall_particle_count: u32,
     wall_group_count: u32,
-    // the most meshes one particle touched at once, when more than the
-    // MESH_SHARES whose reactions wall_forces keeps per particle and step
-    // (the wrench readback missed the reaction on the others)
-    mesh_share_overflow: atomic<u32>,
+    // Wall contacts left out, as bit flags (atomicOr: two counts in one
+    // word, so the block and the states saved with it keep their size):
+    // bit k-1 (k <= 16) when a particle touched MESH_SHARES + k meshes at
+    // once, so the wrench readback missed its reaction on the last k; bit
+    // 16 + k-1 when it held WALL_SLOTS + k wall contacts, the last k
+    // evaluated without tangential history.
+    wall_overflow_bits: atomic<u32>,
 }
 
 // Parameters of one level of the multi-level prefix scan.

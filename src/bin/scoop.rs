@@ -1083,6 +1083,7 @@ fn run(
         "max_neighbours_seen": stats.max_neighbours_seen,
         "contact_slot_overflow": stats.contact_slot_overflow,
         "mesh_share_overflow": stats.mesh_share_overflow,
+        "wall_slot_overflow": stats.wall_slot_overflow,
         "final_mean_kinetic_energy_J": json_number(progress.kinetic_energy),
         "final_max_speed_m_s": json_number(progress.max_speed),
         "meshes": meshes,

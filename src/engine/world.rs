@@ -174,6 +174,10 @@ pub struct Stats {
     /// that at once (`MESH_SHARES` plus the contacts left out; 0 otherwise):
     /// the mesh wrenches then miss the reaction on the meshes beyond them.
     pub mesh_share_overflow: u32,
+    /// The most wall contacts one particle held at once, when more than
+    /// `WALL_SLOTS` (0 otherwise): those beyond were evaluated without
+    /// tangential history (still with their normal force).
+    pub wall_slot_overflow: u32,
 }
 
 // Slots of the rebuild dispatch arguments.
@@ -862,6 +866,8 @@ impl World {
         let first_step = self.step;
         let previous_overflow = self.stats.contact_slot_overflow;
         let previous_mesh_overflow = self.stats.mesh_share_overflow;
+        let previous_wall_overflow = self.stats.wall_slot_overflow;
+        let (mesh_overflow, wall_overflow) = control.overflows();
         self.step += u64::from(batch);
         out.steps += u64::from(batch);
         self.stats = Stats {
@@ -879,17 +885,24 @@ impl World {
                 .stats
                 .contact_slot_overflow
                 .max(control.contact_slot_overflow),
-            mesh_share_overflow: self
-                .stats
-                .mesh_share_overflow
-                .max(control.mesh_share_overflow),
+            mesh_share_overflow: self.stats.mesh_share_overflow.max(mesh_overflow),
+            wall_slot_overflow: self.stats.wall_slot_overflow.max(wall_overflow),
         };
-        if control.mesh_share_overflow > previous_mesh_overflow {
+        if wall_overflow > previous_wall_overflow {
+            log::warn!(
+                "a particle touched {} walls at once; the {} beyond the first {WALL_SLOTS} were evaluated \
+                 without tangential history (friction underestimated there): fewer planes, or a mesh \
+                 without folds finer than a particle, keep contacts within the slots",
+                wall_overflow,
+                wall_overflow - WALL_SLOTS
+            );
+        }
+        if mesh_overflow > previous_mesh_overflow {
             log::warn!(
                 "a particle touched more than {MESH_SHARES} meshes at once ({} contacts beyond them): the \
                  forces and torques read back for the meshes miss its reaction on the others (its own \
                  motion is right); join meshes that meet at a corner into one mesh, or make fixed walls planes",
-                control.mesh_share_overflow - MESH_SHARES
+                mesh_overflow - MESH_SHARES
             );
         }
         if control.contact_slot_overflow > previous_overflow {

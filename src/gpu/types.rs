@@ -190,10 +190,29 @@ pub struct Control {
     /// `wall_forces` over them.
     pub wall_particle_count: u32,
     pub wall_group_count: u32,
-    /// The most meshes one particle touched at once, when more than
-    /// `MESH_SHARES` (0 otherwise): the wrench readback missed the reaction
-    /// on the meshes beyond them.
-    pub mesh_share_overflow: u32,
+    /// Wall contacts left out, as bit flags (see `shaders/shared/types.wgsl`):
+    /// bits 0-15 for meshes beyond `MESH_SHARES`, 16-31 for wall contacts
+    /// beyond `WALL_SLOTS`; [`Control::overflows`] reads them.
+    pub wall_overflow_bits: u32,
+}
+
+impl Control {
+    /// The most meshes one particle touched at once and the most wall
+    /// contacts it held, each only when over `MESH_SHARES` / `WALL_SLOTS`
+    /// (0 otherwise), from `wall_overflow_bits`.
+    pub fn overflows(&self) -> (u32, u32) {
+        let most = |bits: u32, base: u32| {
+            if bits == 0 {
+                0
+            } else {
+                base + 32 - bits.leading_zeros()
+            }
+        };
+        (
+            most(self.wall_overflow_bits & 0xffff, MESH_SHARES),
+            most(self.wall_overflow_bits >> 16, WALL_SLOTS),
+        )
+    }
 }
 gpu_layout!(Control {
     step_in_batch,
@@ -211,7 +230,7 @@ gpu_layout!(Control {
     contact_slot_overflow,
     wall_particle_count,
     wall_group_count,
-    mesh_share_overflow
+    wall_overflow_bits
 });
 
 #[repr(C)]
