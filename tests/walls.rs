@@ -153,24 +153,7 @@ fn a_plate_pushed_through_a_bed_meets_resistance() {
     bed.planes = side_planes(h);
     bed.planes.push(plane(DVec3::ZERO, DVec3::Z, 1));
     // a vertical plate across y, starting outside the bed at x = -h + 0.5 R (inside the walls), moving +x
-    let plate = MeshWall {
-        name: "plate".into(),
-        material: 1,
-        vertices: vec![
-            DVec3::new(0.0, -h, 0.0),
-            DVec3::new(0.0, h, 0.0),
-            DVec3::new(0.0, h, 0.03),
-            DVec3::new(0.0, -h, 0.03),
-        ],
-        triangles: vec![[0, 1, 2], [0, 2, 3]],
-        torque_reference: DVec3::ZERO,
-        motion: Box::new(Linear {
-            origin: DVec3::new(-h + 0.2 * R, 0.0, 0.0),
-            velocity: DVec3::new(0.1, 0.0, 0.0),
-            start: 0.1,
-            end: f64::INFINITY,
-        }),
-    };
+    let plate = pushing_plate(h);
     bed.meshes.push(plate);
     bed.domain = (DVec3::new(-0.05, -0.05, -0.01), DVec3::new(0.05, 0.05, 0.1));
     let mut world = bed.world(&ctx);
@@ -411,6 +394,24 @@ fn a_plate_sweeping_far_beyond_the_skin_meets_every_sphere() {
     );
 }
 
+/// A vertical plate across y, 3 cm high, starting just inside x = -h and
+/// moving +x at 0.1 m/s from t = 0.1 s.
+fn pushing_plate(h: f64) -> MeshWall {
+    let mut plate = rectangle(
+        "plate",
+        DVec3::new(0.0, -h, 0.0),
+        2.0 * h * DVec3::Y,
+        0.03 * DVec3::Z,
+    );
+    plate.motion = Box::new(Linear {
+        origin: DVec3::new(-h + 0.2 * R, 0.0, 0.0),
+        velocity: DVec3::new(0.1, 0.0, 0.0),
+        start: 0.1,
+        end: f64::INFINITY,
+    });
+    plate
+}
+
 /// A steel rectangle (two triangles) through `corner` spanned by `a` and `b`.
 fn rectangle(name: &str, corner: DVec3, a: DVec3, b: DVec3) -> MeshWall {
     MeshWall {
@@ -445,14 +446,7 @@ fn the_meshes_together_take_the_impulse_the_particles_lose() {
         rectangle("y-", DVec3::new(-h, -h, 0.0), 2.0 * h * x, top * z),
         rectangle("y+", DVec3::new(-h, h, 0.0), 2.0 * h * x, top * z),
     ];
-    let mut plate = rectangle("plate", DVec3::new(0.0, -h, 0.0), 2.0 * h * y, 0.03 * z);
-    plate.motion = Box::new(Linear {
-        origin: DVec3::new(-h + 0.2 * R, 0.0, 0.0),
-        velocity: DVec3::new(0.1, 0.0, 0.0),
-        start: 0.1,
-        end: f64::INFINITY,
-    });
-    bed.meshes.push(plate);
+    bed.meshes.push(pushing_plate(h));
     bed.domain = (DVec3::new(-0.05, -0.05, -0.01), DVec3::new(0.05, 0.05, 0.1));
     let mut world = bed.world(&ctx);
     world.advance(5_000).unwrap(); // settle 0.1 s
