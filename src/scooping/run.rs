@@ -331,20 +331,22 @@ pub fn ensure_checkpoint(
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
+    if loaded.checkpoint.exists() && !loaded.checkpoint.is_dir() {
+        // A checkpoint of an older Scoop or of an edited pile scene is stale:
+        // the pile is formed again (the scoop scene names the pile to use).
+        // A usable one is only read: it may sit where this process cannot
+        // write (a pile shared by many sweeps).
+        match checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash)) {
+            Ok(_) => return Ok(json!({"formed_now": false})),
+            Err(e) => log::warn!("{e}: forming the pile again"),
+        }
+    }
     // forming a pile takes minutes: the checkpoint must be writable first
     std::fs::create_dir_all(dir).map_err(|source| ScoopError::Io {
         path: dir.display().to_string(),
         source,
     })?;
     crate::output::check_writable(&[&loaded.checkpoint])?;
-    if loaded.checkpoint.exists() {
-        // A checkpoint of an older Scoop or of an edited pile scene is stale:
-        // the pile is formed again (the scoop scene names the pile to use).
-        match checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash)) {
-            Ok(_) => return Ok(json!({"formed_now": false})),
-            Err(e) => log::warn!("{e}: forming the pile again"),
-        }
-    }
     log::info!(
         "no usable pile checkpoint at {}: forming the pile of {} first (into {})",
         loaded.checkpoint.display(),
