@@ -285,7 +285,9 @@ pub fn surface_profile(
 /// The angle of repose from a surface profile `(x, z)` (e.g. from [`surface_profile`]): the
 /// rising slope section whose heights lie in `height_window` fractions of the pile's height
 /// (base: the profile's lowest point, top: its highest, both after a 5-bin median filter that
-/// ignores single stray particles), fitted by least squares.
+/// ignores single stray particles), fitted by least squares to the bins on the profile's closing
+/// (a running maximum over three bins, then a running minimum over three): a bin whose top
+/// sphere sits in a hole of the surface is left out, a face rising in order keeps every bin.
 pub fn repose_from_profile(
     profile: &[(f64, f64)],
     height_window: (f64, f64),
@@ -307,6 +309,7 @@ pub fn repose_from_profile(
         median_width: 5,
         min_height: 0.0,
         min_tolerance: 0.0,
+        fit_closed: true,
     };
     fit_rising_face(&pts, height_window, &spec)
 }
@@ -442,6 +445,8 @@ pub fn repose_from_image(
         median_width,
         min_height: MIN_PILE_HEIGHT_PX,
         min_tolerance: 1.0,
+        // the paper's method fits the processed images' boundary itself
+        fit_closed: false,
     };
     let opening = fit_rising_face(
         &to_xz(&boundary_opening),
@@ -615,6 +620,36 @@ struct FaceSpec {
     min_height: f64,
     /// Outlier rejection never drops points closer to the line than this.
     min_tolerance: f64,
+    /// Fit only the points on the closed surface (the upper envelope: a
+    /// running maximum over three points, then a running minimum over three,
+    /// as the image method's closing fills gaps between discs): a surface
+    /// profile's bin whose top sphere sits in a hole of the surface would
+    /// otherwise pull a short fit off the slope. Closing keeps a face rising
+    /// in order exactly, so such a face loses no point.
+    fit_closed: bool,
+}
+
+/// Grey-scale closing of a sequence with a flat element of three points: the
+/// running maximum over each point and its neighbours, then the running
+/// minimum of that (a sequence's ends use the neighbours they have).
+fn closing3(z: &[f64]) -> Vec<f64> {
+    let window = |v: &[f64], k: usize| k.saturating_sub(1)..(k + 2).min(v.len());
+    let dilated: Vec<f64> = (0..z.len())
+        .map(|k| {
+            z[window(z, k)]
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    (0..z.len())
+        .map(|k| {
+            dilated[window(&dilated, k)]
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
 }
 
 fn median_filter(z: &[f64], width: usize) -> Vec<f64> {
@@ -669,10 +704,16 @@ fn fit_rising_face(
     let lo = base + low * pile_height;
     let hi = base + high * pile_height;
     let in_window = |z: f64| z >= lo && z <= hi;
+    // with fit_closed, the points under the closed surface (holes) are left out
+    let closed = if spec.fit_closed {
+        closing3(&z)
+    } else {
+        z.clone()
+    };
     let select = |a: usize, b: usize| -> Vec<(f64, f64)> {
-        pts[a..b]
-            .iter()
-            .copied()
+        (a..b)
+            .filter(|&k| pts[k].1 >= closed[k])
+            .map(|k| pts[k])
             .filter(|p| in_window(p.1))
             .collect()
     };
@@ -1286,6 +1327,22 @@ mod tests {
             assert_angle(fit.angle_deg, deg, 1.0, "profile");
             assert!(fit.points >= 10);
         }
+    }
+
+    /// A short face (as on a heap a few spheres high) with one bin whose top sphere sits in a
+    /// hole of the surface, 14 mm below the face: the fit follows the face (within 1 deg of
+    /// 27 deg; fitting every bin gave 10.9 deg on such a heap, against 26.9 from its image).
+    #[test]
+    fn a_hole_in_the_surface_does_not_pull_the_profile_fit() {
+        let k = 27f64.to_radians().tan();
+        let mut profile: Vec<(f64, f64)> = (0..8).map(|i| (0.003 * f64::from(i), 0.006)).collect();
+        for i in 0..16 {
+            let x = 0.024 + 0.003 * f64::from(i);
+            profile.push((x, 0.006 + k * (x - 0.021)));
+        }
+        profile[19].1 -= 0.014;
+        let fit = repose_from_profile(&profile, (0.2, 0.8)).unwrap();
+        assert_angle(fit.angle_deg, 27.0, 1.0, "profile with a hole");
     }
 
     /// The two methods agree on the same pile: the slab's spheres drawn as discs at true scale
