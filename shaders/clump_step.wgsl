@@ -9,8 +9,10 @@
 // each an exact rotation about one principal axis, so the quaternion stays
 // unit (renormalised against rounding) and the world angular momentum of a
 // free clump is conserved. Constant-torque rolling friction then brakes the
-// spin the contacts saw, and at most stops it, as for spheres.
+// spin the contacts saw (relative to the partners': rolling_load.wgsl), and
+// at most stops it, as for spheres.
 #import types
+#import rolling_load
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -118,13 +120,18 @@ fn advance_clump(c: u32) -> f32 {
     var force = vec3<f32>(0.0);
     var torque = vec3<f32>(0.0);
     var braking = 0.0;
+    var partner_spin = vec3<f32>(0.0);
     for (var k = 0u; k < count; k++) {
         let s = slot_of[first + k];
-        let f = load[2u * s];
-        let t = load[2u * s + 1u];
+        let base = load_base(s);
+        let f = load[base];
+        let t = load[base + 1u];
         force += f.xyz;
         torque += t.xyz + cross(pos[s].xyz - x, f.xyz);
         braking += f.w;
+        if (RELATIVE_SPIN) {
+            partner_spin += load[base + 2u].xyz;
+        }
     }
 
     let v_new = v + (force / mass + params.gravity_dt.xyz) * dt;
@@ -147,12 +154,22 @@ fn advance_clump(c: u32) -> f32 {
         pi_new *= pi_length / length(r.pi);
     }
     var w_new = pi_new / inertia;
-    // Rolling friction: brake along the spin axis the contacts saw, by the
-    // summed braking torque over the moment of inertia about that axis.
-    let spin = length(w_body);
+    // Rolling friction: brake along the spin axis the contacts saw (relative
+    // to the partners' mean spin, see rolling_load.wgsl), by the summed
+    // braking torque over the moment of inertia about that axis. In the body
+    // frame: the old one for the spin the contacts saw, the new one after.
+    var ref_old = vec3<f32>(0.0);
+    var ref_new = vec3<f32>(0.0);
+    if (RELATIVE_SPIN && braking > 0.0) {
+        let reference = partner_spin / braking;
+        ref_old = quat_rotate(quat_conj(q), reference);
+        ref_new = quat_rotate(quat_conj(q_new), reference);
+    }
+    let relative = w_body - ref_old;
+    let spin = length(relative);
     if (braking > 0.0 && spin > 0.0) {
-        let axis = w_body / spin;
-        let along = dot(w_new, axis);
+        let axis = relative / spin;
+        let along = dot(w_new - ref_new, axis);
         if (along > 0.0) {
             let i_axis = dot(inertia * axis, axis);
             w_new += (max(along - braking * dt / i_axis, 0.0) - along) * axis;

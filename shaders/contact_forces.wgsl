@@ -3,11 +3,11 @@
 // opposite results). The walls follow in wall_forces, for the particles near
 // one only.
 //
-// load[2i]   = (force xyz, constant-torque rolling braking magnitude)
-// load[2i+1] = (torque xyz, 0)
+// load: force, torque and constant-torque rolling braking (rolling_load.wgsl)
 #import types
 #import contact_law
 #import pair_history
+#import rolling_load
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -25,9 +25,10 @@
 @group(0) @binding(10) var<storage, read_write> load: array<vec4<f32>>;
 
 // Specialised per world when the pipeline is built (src/engine/world.rs):
-// the rolling model (EPSD, declared with the pair histories), and whether
-// every particle has the same material. A branch on a constant costs
-// nothing; on a uniform it would cost CPU adapters its body.
+// the rolling model (EPSD, declared with the pair histories; RELATIVE_SPIN,
+// with the load), and whether every particle has the same material. A
+// branch on a constant costs nothing; on a uniform it would cost CPU
+// adapters its body.
 override SINGLE_MATERIAL: bool = false;
 
 @compute @workgroup_size(64)
@@ -47,6 +48,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         var force = vec3<f32>(0.0);
         var torque = vec3<f32>(0.0);
         var braking = 0.0;
+        var partner_spin = vec3<f32>(0.0);
 
         // ---- particle-particle, through the neighbour list ----
         let k_max = params.max_neighbours;
@@ -156,7 +158,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                         pair_hist_store(orig_i, slot, 1u, vec4<f32>(rolling, 0.0));
                     }
                 } else {
-                    braking += rolling_constant_torque(pp.rolling_friction, c.normal_force, length(lever_i));
+                    let b = rolling_constant_torque(pp.rolling_friction, c.normal_force, length(lever_i));
+                    braking += b;
+                    if (RELATIVE_SPIN) {
+                        partner_spin += b * wj.xyz;
+                    }
                 }
                 if (has_slot) {
                     // w keeps the partner's original id
@@ -170,7 +176,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         if (slots != masks.x) {
             slot_mask[orig_i].x = slots;
         }
-        load[2u * i] = vec4<f32>(force, braking);
-        load[2u * i + 1u] = vec4<f32>(torque, 0.0);
+        let base = load_base(i);
+        load[base] = vec4<f32>(force, braking);
+        load[base + 1u] = vec4<f32>(torque, 0.0);
+        if (RELATIVE_SPIN) {
+            load[base + 2u] = vec4<f32>(partner_spin, 0.0);
+        }
     }
 }

@@ -2,6 +2,7 @@
 // then the health checks (NaN, escape, runaway speed) and the displacement
 // since the last list build.
 #import types
+#import rolling_load
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -50,18 +51,22 @@ fn advance_particle(i: u32) -> f32 {
     let p = pos[i];
     let v = vel[i];
     let w = omega[i];
-    let f = load[2u * i];
-    let t = load[2u * i + 1u];
+    let base = load_base(i);
+    let f = load[base];
+    let t = load[base + 1u];
     let v_new = v.xyz + (f.xyz * v.w + params.gravity_dt.xyz) * dt;
     let x_new = p.xyz + v_new * dt;
     var w_new = w.xyz + t.xyz * (w.w * dt);
-    // Constant-torque rolling friction brakes the spin the contacts saw, and
-    // at most stops it: a braking torque never reverses the spin (EDEM's
-    // model otherwise chatters about zero).
-    let spin = length(w.xyz);
+    // Constant-torque rolling friction brakes the spin the contacts saw,
+    // relative to the partners' (rolling_load.wgsl), and at most stops it: a
+    // braking torque never reverses that spin (the model otherwise chatters
+    // about zero).
+    let reference = rolling_reference_spin(base, f.w);
+    let relative = w.xyz - reference;
+    let spin = length(relative);
     if (f.w > 0.0 && spin > 0.0) {
-        let axis = w.xyz / spin;
-        let along = dot(w_new, axis);
+        let axis = relative / spin;
+        let along = dot(w_new - reference, axis);
         if (along > 0.0) {
             w_new += (max(along - f.w * w.w * dt, 0.0) - along) * axis;
         }

@@ -6,10 +6,10 @@
 // here: CPU adapters would otherwise run all of this under a lane mask for
 // every particle.
 //
-// load[2i]   = (force xyz, constant-torque rolling braking magnitude)
-// load[2i+1] = (torque xyz, 0)
+// load: force, torque and constant-torque rolling braking (rolling_load.wgsl)
 #import types
 #import contact_law
+#import rolling_load
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -147,13 +147,17 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let mat_i = id_i.y;
         let orig_i = id_i.x;
         let m_i = 1.0 / vi.w;
-        let spin = length(wi.xyz);
         // Continue the sums contact_forces left, in the same order as one pass
         // over all contacts would make them.
-        let pair_load = load[2u * i];
+        let base = load_base(i);
+        let pair_load = load[base];
         var force = pair_load.xyz;
         var braking = pair_load.w;
-        var torque = load[2u * i + 1u].xyz;
+        var torque = load[base + 1u].xyz;
+        var partner_spin = vec3<f32>(0.0);
+        if (RELATIVE_SPIN) {
+            partner_spin = load[base + 2u].xyz;
+        }
         let occupied = slot_mask[orig_i].y;
 
         // ---- walls: planes and candidate triangles (no per-thread arrays:
@@ -259,8 +263,16 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 } else {
                     let b = rolling_constant_torque(pp.rolling_friction, cf.normal_force, w.distance);
                     braking += b;
-                    if (spin > 0.0) {
-                        rolling = -b * (wi.xyz / spin);
+                    // the couple the mesh takes: along the spin relative to
+                    // the wall (a turning mesh; planes do not turn), or own
+                    var against = wi.xyz;
+                    if (RELATIVE_SPIN) {
+                        partner_spin += b * wall_spin;
+                        against -= wall_spin;
+                    }
+                    let s = length(against);
+                    if (s > 0.0) {
+                        rolling = -b * (against / s);
                     }
                 }
                 if (kept) {
@@ -303,8 +315,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         if (matched != occupied) {
             slot_mask[orig_i].y = matched;
         }
-        load[2u * i] = vec4<f32>(force, braking);
-        load[2u * i + 1u] = vec4<f32>(torque, 0.0);
+        load[base] = vec4<f32>(force, braking);
+        load[base + 1u] = vec4<f32>(torque, 0.0);
+        if (RELATIVE_SPIN) {
+            load[base + 2u] = vec4<f32>(partner_spin, 0.0);
+        }
         var overflow = 0u;
         if (meshes_missed > 0u) {
             overflow |= 1u << (min(meshes_missed, 16u) - 1u);

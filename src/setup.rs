@@ -246,10 +246,7 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         domain_max: v(s.domain.max_m),
         skin: s.skin_m(),
         max_neighbours: s.neighbour.max_neighbours,
-        rolling: match s.rolling_model {
-            crate::scene::RollingModel::ConstantTorque => RollingModel::ConstantTorque,
-            crate::scene::RollingModel::Epsd => RollingModel::Epsd,
-        },
+        rolling: engine_rolling(s.rolling_model),
         runaway_speed: (20.0 * speed).max(10.0),
     };
     Ok(Prepared {
@@ -258,4 +255,13 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         steps,
         output_steps,
     })
+}
+
+/// The engine's rolling model for a scene's `rolling_model`.
+pub fn engine_rolling(model: crate::scene::RollingModel) -> RollingModel {
+    match model {
+        crate::scene::RollingModel::ConstantTorque => RollingModel::ConstantTorque,
+        crate::scene::RollingModel::ConstantTorqueOwnSpin => RollingModel::ConstantTorqueOwnSpin,
+        crate::scene::RollingModel::Epsd => RollingModel::Epsd,
+    }
 }

@@ -1,7 +1,8 @@
 //! Tangential contact against closed forms: sphere–sphere friction in a
 //! glancing impact (the pair kernel), friction on a moving mesh (the mesh's
 //! own velocity and spin at the contact point, the torque on the mesh), and
-//! the stick and slip regimes on a slope. Each tolerance is stated; the
+//! the stick and slip regimes on a slope, and constant-torque rolling
+//! friction against the partner's spin. Each tolerance is stated; the
 //! physics reference's cases 3-4 (sliding to rolling, rolling resistance) are
 //! in tests/physics.rs.
 
@@ -425,5 +426,202 @@ fn the_pair_kernel_matches_its_f64_twin_for_one_step() {
                 "sphere {k}: dw {dw:?} against the twin's {dw_twin:?}"
             );
         }
+    }
+}
+
+/// Two equal spheres meet head-on along x at 0.1 m/s each (e = 0.5, mu_r =
+/// 0.15, gravity off), A spinning about x at 80 rad/s, B not. The line of
+/// centres is the spin axis, so the contact does not slip and only rolling
+/// friction acts: a torque mu_r F_n R along the relative spin, so over the
+/// normal impulse J = m (1 + e) v each spin changes by mu_r J R / I =
+/// 18.75 rad/s (5%; 19.32 on lavapipe: the brake follows the positive
+/// normal force, whose impulse exceeds J by the force's short negative tail
+/// at the end of the contact, and the lever is R - overlap/2). Relative (`constant_torque`): A slows by
+/// that, B spins up by as much, their sum stays 80 (1e-5: one couple, two
+/// opposite torques). Own spin (`constant_torque_own_spin`): A slows by the
+/// same, B stays at rest.
+#[test]
+fn rolling_friction_brakes_the_spin_relative_to_the_partner() {
+    let ctx = context();
+    let (v, w0, mu_r, e) = (0.1, 80.0, 0.15, 0.5);
+    let dw = mu_r * (1.0 + e) * v / (0.4 * R);
+    for model in [
+        RollingModel::ConstantTorque,
+        RollingModel::ConstantTorqueOwnSpin,
+    ] {
+        let mut a = sphere(DVec3::new(-1.05 * R, 0.0, 0.0), DVec3::new(v, 0.0, 0.0), R);
+        a.angular_velocity = DVec3::new(w0, 0.0, 0.0);
+        let b = sphere(DVec3::new(1.05 * R, 0.0, 0.0), DVec3::new(-v, 0.0, 0.0), R);
+        let mut bed = Bed::new(vec![a, b]);
+        bed.gravity = DVec3::ZERO;
+        bed.ore_ore = interaction(e, 0.5, mu_r);
+        bed.rolling = model;
+        // small steps keep the anti-chatter cap (a share of the relative
+        // spin a step) well above the torque
+        bed.dt = 2e-6;
+        bed.domain = (DVec3::splat(-0.05), DVec3::splat(0.05));
+        let mut world = bed.world(&ctx);
+        world.advance(1_000).unwrap();
+        let s = world.read_particles().unwrap();
+        assert!(
+            s[0].velocity.x < 0.0 && s[1].velocity.x > 0.0,
+            "{model:?}: they did not part"
+        );
+        let (wa, wb) = (s[0].angular_velocity.x, s[1].angular_velocity.x);
+        eprintln!(
+            "{model:?}: spins {wa:.4} / {wb:.4} rad/s (A {:.4} expected), speeds {:.5} / {:.5}",
+            w0 - dw,
+            s[0].velocity.x,
+            s[1].velocity.x
+        );
+        assert!(
+            ((w0 - wa) - dw).abs() < 0.05 * dw,
+            "{model:?}: A slowed by {} against {dw}",
+            w0 - wa
+        );
+        match model {
+            RollingModel::ConstantTorque => {
+                assert!(
+                    (wb - dw).abs() < 0.05 * dw,
+                    "B spun up to {wb} against {dw}"
+                );
+                assert!(
+                    (wa + wb - w0).abs() < 1e-5 * w0,
+                    "the pair's spin {} against {w0}",
+                    wa + wb
+                );
+            }
+            _ => assert_eq!(wb, 0.0, "own spin: B has none to brake"),
+        }
+        for p in &s {
+            assert!(p.angular_velocity.y == 0.0 && p.angular_velocity.z == 0.0);
+        }
+    }
+}
+
+/// A sphere at rest on a turntable's axis (turning about z at 5 rad/s),
+/// spinning with it. The contact point is on the axis, so nothing slips.
+/// Against the relative spin (`constant_torque`) nothing brakes it: its spin
+/// stays 5 rad/s (1e-4) for 50 ms. Against its own spin
+/// (`constant_torque_own_spin`) it is braked at mu_r m g R / I = mu_r g /
+/// (0.4 R) = 408.75 rad/s^2: 2.956 rad/s after 5 ms (2%), though it turns
+/// with the table beneath it.
+#[test]
+fn a_sphere_turning_with_a_turntable_is_not_braked() {
+    let ctx = context();
+    let (omega, mu_r) = (5.0, 0.05);
+    for model in [
+        RollingModel::ConstantTorque,
+        RollingModel::ConstantTorqueOwnSpin,
+    ] {
+        // one triangle around the axis (no edge under the contact point)
+        let mut table = floor_plate(0.1, 0.0);
+        table.vertices = vec![
+            DVec3::new(-0.1, -0.1, 0.0),
+            DVec3::new(0.1, -0.1, 0.0),
+            DVec3::new(0.0, 0.1, 0.0),
+        ];
+        table.triangles = vec![[0, 1, 2]];
+        table.motion = Box::new(move |t: f64| RigidPose {
+            position: DVec3::ZERO,
+            orientation: DQuat::from_rotation_z(omega * t),
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::new(0.0, 0.0, omega),
+        });
+        let z = R - static_overlap(R, &STEEL, G);
+        let mut p = sphere(DVec3::new(0.0, 0.0, z), DVec3::ZERO, R);
+        p.angular_velocity = DVec3::new(0.0, 0.0, omega);
+        let mut bed = Bed::new(vec![p]);
+        bed.meshes.push(table);
+        bed.ore_steel = interaction(0.5, 0.5, mu_r);
+        bed.rolling = model;
+        bed.dt = 1e-5;
+        bed.domain = (DVec3::new(-0.1, -0.1, -0.05), DVec3::new(0.1, 0.1, 0.05));
+        let mut world = bed.world(&ctx);
+        world.advance(500).unwrap();
+        let w5 = world.read_particles().unwrap()[0].angular_velocity.z;
+        world.advance(4_500).unwrap();
+        let s = world.read_particles().unwrap()[0];
+        eprintln!(
+            "{model:?} on a turntable: spin {w5:.4} after 5 ms, {:.5} after 50 ms",
+            s.angular_velocity.z
+        );
+        match model {
+            RollingModel::ConstantTorque => {
+                for w in [w5, s.angular_velocity.z] {
+                    assert!((w - omega).abs() < 1e-4 * omega, "braked to {w}");
+                }
+                assert!(s.velocity.length() < 1e-6, "it moved: {:?}", s.velocity);
+            }
+            _ => {
+                let expected = omega - mu_r * G / (0.4 * R) * 0.005;
+                assert!(
+                    (w5 - expected).abs() < 0.02 * expected,
+                    "{w5} against {expected}"
+                );
+                assert!(
+                    s.angular_velocity.z.abs() < 1e-3,
+                    "not stopped: {}",
+                    s.angular_velocity.z
+                );
+            }
+        }
+    }
+}
+
+/// A sphere rolling on a plane at 0.05 m/s (mu_r = 0.05) stops after
+/// v0 / ((5/7) mu_r g) = 0.1427 s (3%) and then stays at rest, with either
+/// constant-torque model: no chatter about zero spin (under 1e-5 m/s and
+/// 0.01 rad/s, and under 1 um of creep, over the next 0.1 s).
+#[test]
+fn a_rolling_sphere_stops_and_stays_stopped() {
+    let ctx = context();
+    let (v0, mu_r) = (0.05, 0.05);
+    let t_stop = v0 / (5.0 / 7.0 * mu_r * G);
+    for model in [
+        RollingModel::ConstantTorque,
+        RollingModel::ConstantTorqueOwnSpin,
+    ] {
+        let z = R - static_overlap(R, &STEEL, G);
+        let mut p = sphere(DVec3::new(-0.05, 0.0, z), DVec3::new(v0, 0.0, 0.0), R);
+        p.angular_velocity = DVec3::new(0.0, v0 / R, 0.0);
+        let mut bed = Bed::new(vec![p]);
+        bed.planes.push(plane(DVec3::ZERO, DVec3::Z, 1));
+        bed.ore_steel = interaction(0.5, 0.5, mu_r);
+        bed.rolling = model;
+        bed.dt = 1e-5;
+        bed.domain = (DVec3::new(-0.2, -0.05, -0.05), DVec3::new(0.2, 0.05, 0.05));
+        let mut world = bed.world(&ctx);
+        let mut stopped = None;
+        while world.time() < 1.3 * t_stop {
+            world.advance(100).unwrap();
+            let s = world.read_particles().unwrap()[0];
+            if stopped.is_none() && s.velocity.x < 1e-3 * v0 {
+                stopped = Some(world.time());
+            }
+        }
+        let t = stopped.unwrap_or_else(|| panic!("{model:?}: still rolling"));
+        let x0 = world.read_particles().unwrap()[0].position.x;
+        let mut worst = (0.0f64, 0.0f64);
+        for _ in 0..10 {
+            world.advance(1_000).unwrap();
+            let s = world.read_particles().unwrap()[0];
+            worst.0 = worst.0.max(s.velocity.length());
+            worst.1 = worst.1.max(s.angular_velocity.length());
+        }
+        let crept = world.read_particles().unwrap()[0].position.x - x0;
+        eprintln!(
+            "{model:?}: stopped at {t:.4} s (theory {t_stop:.4}); then at most {:.2e} m/s, {:.2e} rad/s, crept {crept:.2e} m",
+            worst.0, worst.1
+        );
+        assert!(
+            (t - t_stop).abs() < 0.03 * t_stop,
+            "{model:?}: stopped at {t}, expected {t_stop}"
+        );
+        assert!(
+            worst.0 < 1e-5 && worst.1 < 0.01,
+            "{model:?}: chatter {worst:?}"
+        );
+        assert!(crept.abs() < 1e-6, "{model:?}: crept {crept}");
     }
 }

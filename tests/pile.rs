@@ -101,6 +101,26 @@ fn a_gate_pile_settles_is_measured_and_restarts_bit_identically() {
         .unwrap()
         .to_string();
     assert!(err.contains("another scene"), "{err}");
+
+    // a pile an older Scoop formed (its constant torque braked each
+    // particle's own spin: rolling code 0) is stale for today's
+    // "constant_torque", so a scoop run forms it again
+    let bytes = std::fs::read(dir.join("pile.ckpt")).unwrap();
+    let (mut state, extra) = scoop::engine::EngineState::from_bytes(&bytes, "pile.ckpt").unwrap();
+    assert_eq!(
+        state.params.grid_dims[3],
+        scoop::engine::RollingModel::ConstantTorque.code()
+    );
+    state.params.grid_dims[3] = scoop::engine::RollingModel::ConstantTorqueOwnSpin.code();
+    std::fs::write(dir.join("old.ckpt"), state.to_bytes(&extra)).unwrap();
+    let err = scoop::pile::checkpoint::load(&dir.join("old.ckpt"), Some(&loaded.source_hash))
+        .err()
+        .expect("an own-spin pile is stale")
+        .to_string();
+    assert!(
+        err.contains("rolling model") && err.contains("constant_torque_own_spin"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

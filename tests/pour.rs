@@ -146,7 +146,10 @@ fn a_poured_heap_settles_against_the_back_wall_and_is_measured() {
     let angle = report.angle_profile_deg.expect("a profile angle");
     assert!((10.0..50.0).contains(&angle), "angle of repose {angle}");
     // the paper's image method agrees with the surface profile on this real
-    // settled heap (measured: 30.8 and 31.5 deg)
+    // settled heap (measured: 25.2 and 26.9 deg; 30.8 and 31.5 with the
+    // own-spin rolling brake; before the profile's fit left out the bins
+    // under its closing, one bin whose top sphere sat in a hole of the
+    // surface pulled it to 10.9 deg)
     let image = report.angle_image_deg.expect("an image angle");
     assert!(
         (image - angle).abs() < 2.0,

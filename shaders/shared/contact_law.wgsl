@@ -61,10 +61,11 @@ fn hertz_mindlin(
     return HertzMindlin(f_n * n + f_t, f_n, disp, s_n);
 }
 
-// EDEM's standard rolling friction (constant directional torque): the torque
-// opposes i's own spin, with i's own lever arm (not LIGGGHTS' effective radius
-// and relative spin). Returned as a braking magnitude along -spin; the
-// integrator applies it without letting it reverse the spin (no chatter).
+// The constant directional torque's magnitude, mu_r F_n R_i, with i's own
+// lever arm R_i (EDEM's standard rolling friction, type A). The contact
+// kernels sum it per particle (with the partners' spins it is taken against:
+// rolling_load.wgsl), and the integrators apply it without letting it reverse
+// the spin it brakes (the model otherwise chatters about zero).
 fn rolling_constant_torque(mu_r: f32, normal_force: f32, lever: f32) -> f32 {
     return mu_r * max(normal_force, 0.0) * lever;
 }

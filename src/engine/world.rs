@@ -19,11 +19,71 @@ pub const MAX_BATCH: u32 = 256;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum RollingModel {
-    /// EDEM's standard rolling friction (type A)
+    /// Constant directional torque (type A) against the spin relative to
+    /// the contact partner, as dem-physics.md states EDEM's standard model
     #[default]
     ConstantTorque,
+    /// the same torque against each particle's own spin (Scoop before
+    /// 2026-12-17, and a literal reading of EDEM's manual)
+    ConstantTorqueOwnSpin,
     /// elastic-plastic spring-dashpot (type C)
     Epsd,
+}
+
+impl RollingModel {
+    /// Every model, by the name a scene's `rolling_model` gives it.
+    pub const NAMED: [(&'static str, RollingModel); 3] = [
+        ("constant_torque", RollingModel::ConstantTorque),
+        (
+            "constant_torque_own_spin",
+            RollingModel::ConstantTorqueOwnSpin,
+        ),
+        ("epsd", RollingModel::Epsd),
+    ];
+
+    /// The name a scene gives the model.
+    pub fn name(self) -> &'static str {
+        Self::NAMED
+            .iter()
+            .find(|(_, m)| *m == self)
+            .map_or("constant_torque", |(n, _)| *n)
+    }
+
+    /// The model a scene's name stands for.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::NAMED
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, m)| *m)
+    }
+
+    /// The model's code in a saved state (`SimParams::grid_dims[3]`). Codes
+    /// 0 and 1 are those older states carry: their constant torque braked
+    /// each particle's own spin.
+    pub fn code(self) -> u32 {
+        match self {
+            RollingModel::ConstantTorqueOwnSpin => 0,
+            RollingModel::Epsd => 1,
+            RollingModel::ConstantTorque => 2,
+        }
+    }
+
+    /// vec4s of load per particle (shaders/shared/rolling_load.wgsl): force
+    /// and torque, and the partners' spins a relative brake is taken against.
+    pub fn load_vec4s(self) -> u32 {
+        match self {
+            RollingModel::ConstantTorque => 3,
+            _ => 2,
+        }
+    }
+
+    /// History vec4s per contact: the tangential spring, and the EPSD moment.
+    pub fn history_width(self) -> u32 {
+        match self {
+            RollingModel::Epsd => 2,
+            _ => 1,
+        }
+    }
 }
 
 /// One sphere at the start.
@@ -299,10 +359,7 @@ impl World {
         let n_cells = dims.element_product() as u32;
 
         let n_tri: usize = setup.meshes.iter().map(|m| m.triangles.len()).sum();
-        let history_width = match setup.rolling {
-            RollingModel::ConstantTorque => 1u32,
-            RollingModel::Epsd => 2,
-        };
+        let history_width = setup.rolling.history_width();
         let k = setup.max_neighbours;
         let params = SimParams {
             n_particles: active,
@@ -317,7 +374,7 @@ impl World {
                 dims.x as u32,
                 dims.y as u32,
                 dims.z as u32,
-                history_width - 1,
+                setup.rolling.code(),
             ],
             grid_origin: f4(setup.domain_min, cell as f32),
             gravity_dt: f4(setup.gravity, setup.dt as f32),
@@ -421,7 +478,7 @@ impl World {
         let split_history = pair_table > limit;
         let sizes: Vec<(&'static str, u64)> = vec![
             ("ref_pos", 16 * nu),
-            ("load", 32 * nu),
+            ("load", 16 * u64::from(setup.rolling.load_vec4s()) * nu),
             ("pos_scratch", 16 * nu),
             ("vel_scratch", 16 * nu),
             ("omega_scratch", 16 * nu),
@@ -549,6 +606,10 @@ impl World {
                 (
                     "EPSD",
                     f64::from(u8::from(setup.rolling == RollingModel::Epsd)),
+                ),
+                (
+                    "RELATIVE_SPIN",
+                    f64::from(u8::from(setup.rolling == RollingModel::ConstantTorque)),
                 ),
                 ("SINGLE_MATERIAL", f64::from(params.clumps[1])),
                 // step_begin's threads (see its header)

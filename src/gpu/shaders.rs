@@ -16,6 +16,7 @@ pub const SHARED: &[(&str, &str)] = wgsl! {
     "grid" => "shared/grid.wgsl",
     "contact_law" => "shared/contact_law.wgsl",
     "pair_history" => "shared/pair_history.wgsl",
+    "rolling_load" => "shared/rolling_load.wgsl",
     "step_begin_body" => "shared/step_begin_body.wgsl",
     "step_end_body" => "shared/step_end_body.wgsl",
     "view" => "shared/view.wgsl",

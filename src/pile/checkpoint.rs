@@ -52,6 +52,23 @@ pub fn load(path: &Path, expected_hash: Option<&str>) -> Result<PileCheckpoint, 
              form the pile again with `scoop pile` or name the right checkpoint"
         )));
     }
+    // The scene names the rolling model; the state says which physics formed
+    // the pile. A pile of an older Scoop whose `constant_torque` braked each
+    // particle's own spin is stale for today's `constant_torque`.
+    let formed_with = state.params.grid_dims[3];
+    if let Ok(model) = serde_json::from_value::<crate::scene::RollingModel>(
+        extra["scene"]["rolling_model"].clone(),
+    ) {
+        let expected = crate::setup::engine_rolling(model).code();
+        if formed_with != expected {
+            return Err(ScoopError::Invalid(format!(
+                "{origin}: this pile was formed with another rolling model than its scene's {model:?} now means \
+                 (state code {formed_with}, expected {expected}: an older Scoop's constant torque braked each \
+                 particle's own spin); form the pile again with `scoop pile`, or set \
+                 \"rolling_model\": \"constant_torque_own_spin\" in the pile scene to keep the old physics"
+            )));
+        }
+    }
     Ok(PileCheckpoint {
         state,
         scene: extra["scene"].clone(),

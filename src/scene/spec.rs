@@ -200,9 +200,13 @@ pub struct InteractionSpec {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum RollingModel {
-    /// Constant directional torque (model A of Ai et al. 2011).
+    /// Constant directional torque (model A of Ai et al. 2011) against the
+    /// spin relative to the contact partner.
     #[default]
     ConstantTorque,
+    /// The same torque against each particle's own spin (Scoop's
+    /// `constant_torque` before 2026-12-17).
+    ConstantTorqueOwnSpin,
     /// Elastic-plastic spring-dashpot (model C of Ai et al. 2011).
     Epsd,
 }
