@@ -6,7 +6,8 @@
 //! SCOOP_BENCH_SETTLE (settling steps, default 3000), SCOOP_BENCH_LAYERS
 //! (beds of this many lattice layers, as `scoop bench --layers`; default:
 //! as high as half the width), SCOOP_BENCH_CLUMP (a clump shape for every
-//! particle), SCOOP_ADAPTER (auto|hardware|software).
+//! particle), SCOOP_BENCH_ROLLING (a rolling model other than
+//! constant_torque), SCOOP_ADAPTER (auto|hardware|software).
 
 use scoop::bench::{BedHeight, BenchCase, DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
 use scoop::gpu::{AdapterChoice, GpuContext};
@@ -67,6 +68,12 @@ fn bench() -> Result<(), String> {
         // SCOOP_BENCH_CLUMP=pair (or another library shape): clumps instead of spheres
         clump: std::env::var("SCOOP_BENCH_CLUMP").ok(),
         height,
+        // SCOOP_BENCH_ROLLING=constant_torque_own_spin (or epsd): another rolling model
+        rolling: match std::env::var("SCOOP_BENCH_ROLLING") {
+            Ok(name) => scoop::engine::RollingModel::from_name(&name)
+                .ok_or_else(|| format!("SCOOP_BENCH_ROLLING={name}: not a rolling model"))?,
+            Err(_) => Default::default(),
+        },
     };
     for n in particles {
         let r = run_bench(&ctx, n, &case).map_err(|e| format!("{n} particles: {e}"))?;

@@ -327,6 +327,8 @@ pub struct BenchResult {
     pub device_type: String,
     /// neighbour-list rebuilds during the timed steps
     pub rebuilds: u32,
+    /// the rolling model, as a scene names it
+    pub rolling: String,
     /// most neighbours any particle had within the skin (of max_neighbours)
     pub max_neighbours_seen: u32,
     /// mean ms per step of each kernel, from timestamp queries after the
@@ -353,7 +355,7 @@ impl std::fmt::Display for BenchResult {
         write!(
             f,
             "particles={} clumps={} steps={} wall_s={:.3} particle_steps_per_s={:.0} clump_steps_per_s={:.0} \
-             contacts_per_particle={:.2} bytes_per_particle={:.0} adapter={} backend={} rebuilds={} layers={} driver={}",
+             contacts_per_particle={:.2} bytes_per_particle={:.0} adapter={} backend={} rebuilds={} layers={} driver={} rolling={}",
             self.particles,
             self.clumps,
             self.steps,
@@ -366,7 +368,8 @@ impl std::fmt::Display for BenchResult {
             self.backend.replace(char::is_whitespace, "_"),
             self.rebuilds,
             self.layers,
-            self.driver.replace(char::is_whitespace, "_")
+            self.driver.replace(char::is_whitespace, "_"),
+            self.rolling
         )
     }
 }
@@ -476,6 +479,8 @@ pub struct BenchCase {
     /// a clump library shape for every particle, or spheres
     pub clump: Option<String>,
     pub height: BedHeight,
+    /// the rolling model (the bed's default: `constant_torque`)
+    pub rolling: RollingModel,
 }
 
 /// Builds the bed of `particles` spheres (or clumps of the library shape
@@ -518,10 +523,11 @@ pub fn run_bench(
             ),
         });
     }
-    let setup = match &case.clump {
+    let mut setup = match &case.clump {
         Some(shape) => clump_bed_setup(particles, 1, shape, case.height)?,
         None => bed_setup_with(particles, 1, case.height),
     };
+    setup.rolling = case.rolling;
     let (_, layers) = lattice_shape(particles, case.height);
     let clumps = setup.clumps.len() as u32;
     let spheres = setup.particles.len() as u32;
@@ -602,6 +608,7 @@ pub fn run_bench(
             .to_string(),
         device_type: format!("{:?}", ctx.info.device_type),
         rebuilds: stats.rebuilds.saturating_sub(rebuilds_before),
+        rolling: case.rolling.name().to_string(),
         max_neighbours_seen: stats.max_neighbours_seen,
         kernel_ms,
     })
@@ -739,6 +746,7 @@ mod tests {
             driver: "llvmpipe Mesa 22.3.6 (LLVM 15.0.6)".into(),
             device_type: "Cpu".into(),
             rebuilds: 2,
+            rolling: "constant_torque".into(),
             max_neighbours_seen: 12,
             kernel_ms: vec![("contact_forces".into(), 1.5)],
         };
@@ -746,7 +754,7 @@ mod tests {
             r.to_string(),
             "particles=10 clumps=0 steps=5 wall_s=0.500 particle_steps_per_s=100 clump_steps_per_s=0 contacts_per_particle=4.00 \
              bytes_per_particle=1000 adapter=llvmpipe_(LLVM_15.0.6,_256_bits) backend=Vulkan rebuilds=2 \
-             layers=2 driver=llvmpipe_Mesa_22.3.6_(LLVM_15.0.6)"
+             layers=2 driver=llvmpipe_Mesa_22.3.6_(LLVM_15.0.6) rolling=constant_torque"
         );
     }
 }

@@ -14,6 +14,7 @@ fn a_layered_bed_is_timed_with_its_layers_and_settles_into_contacts() {
         steps: 20,
         clump: None,
         height: BedHeight::Layers(3),
+        rolling: Default::default(),
     };
     // 300 spheres in 3 layers: 121 + 100 + 121 sites on an 11 x 11 base
     let r = run_bench(&ctx, 300, &case).unwrap();
@@ -43,6 +44,7 @@ fn a_layered_bed_is_timed_with_its_layers_and_settles_into_contacts() {
         " bytes_per_particle=",
         " adapter=",
         " backend=",
+        " rolling=constant_torque",
     ] {
         assert!(line.contains(key), "{key} not in {line}");
     }
@@ -83,6 +85,53 @@ fn the_bench_command_writes_its_record_and_refuses_a_bed_without_layers() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(doc["results"][0]["particles"], 200);
     assert_eq!(doc["results"][0]["layers"], 2);
+    assert_eq!(doc["results"][0]["rolling"], "constant_torque");
+
+    // another rolling model: named in the line, and the own-spin brake needs
+    // no partner spins (16 bytes a sphere less of load)
+    let own = std::process::Command::new(exe)
+        .args([
+            "bench",
+            "--particles",
+            "200",
+            "--layers",
+            "2",
+            "--settle",
+            "10",
+            "--steps",
+            "5",
+            "--rolling",
+            "constant_torque_own_spin",
+        ])
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    let own_line = String::from_utf8_lossy(&own.stdout);
+    assert!(
+        own_line.contains(" rolling=constant_torque_own_spin"),
+        "{own_line}"
+    );
+    let bytes = |line: &str| -> f64 {
+        let field = line
+            .split_whitespace()
+            .find_map(|kv| kv.strip_prefix("bytes_per_particle="))
+            .unwrap_or_else(|| panic!("no bytes_per_particle in {line}"));
+        field.parse().unwrap()
+    };
+    assert!(
+        (bytes(&stdout) - bytes(&own_line) - 16.0).abs() <= 1.0,
+        "{stdout} / {own_line}"
+    );
+    let refused = std::process::Command::new(exe)
+        .args(["bench", "--particles", "200", "--rolling", "sticky"])
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("sticky") && err.contains("constant_torque_own_spin"),
+        "{err}"
+    );
 
     let refused = std::process::Command::new(exe)
         .args(["bench", "--particles", "200", "--layers", "0"])

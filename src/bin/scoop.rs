@@ -96,6 +96,9 @@ enum Command {
         /// beds of every size settle alike (for a scaling study); default: as high as half the width
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         layers: Option<u32>,
+        /// the rolling model: constant_torque (the default), constant_torque_own_spin or epsd
+        #[arg(long, default_value = "constant_torque", value_parser = parse_rolling)]
+        rolling: scoop::engine::RollingModel,
     },
     /// Write the benchmark bed as LIGGGHTS input (DIR/bed.data, DIR/params.in) for benches/liggghts/in.bed
     BenchExport {
@@ -188,6 +191,19 @@ enum Command {
         #[arg(long)]
         from: Vec<PathBuf>,
     },
+}
+
+fn parse_rolling(s: &str) -> Result<scoop::engine::RollingModel, String> {
+    scoop::engine::RollingModel::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = scoop::engine::RollingModel::NAMED
+            .iter()
+            .map(|(n, _)| *n)
+            .collect();
+        format!(
+            "unknown rolling model {s:?}; use one of {}",
+            names.join(", ")
+        )
+    })
 }
 
 fn parse_adapter(s: &str) -> Result<AdapterChoice, String> {
@@ -336,6 +352,7 @@ fn main() {
             out,
             clump,
             layers,
+            rolling,
         } => bench(
             &particles,
             &BenchCase {
@@ -343,6 +360,7 @@ fn main() {
                 steps,
                 clump,
                 height: bed_height(layers),
+                rolling,
             },
             adapter,
             out.as_deref(),
