@@ -326,6 +326,16 @@ pub fn ensure_checkpoint(
     loaded: &LoadedScoop,
     on_pile_check: impl FnMut(f64, f64),
 ) -> Result<serde_json::Value, ScoopError> {
+    Ok(ensure_pile(ctx, loaded, on_pile_check)?.0)
+}
+
+/// [`ensure_checkpoint`], with the checkpoint it read when one was usable
+/// (a large pile's file is not read and checksummed twice).
+fn ensure_pile(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    on_pile_check: impl FnMut(f64, f64),
+) -> Result<(serde_json::Value, Option<checkpoint::PileCheckpoint>), ScoopError> {
     let dir = loaded
         .checkpoint
         .parent()
@@ -337,7 +347,7 @@ pub fn ensure_checkpoint(
         // A usable one is only read: it may sit where this process cannot
         // write (a pile shared by many sweeps).
         match checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash)) {
-            Ok(_) => return Ok(json!({"formed_now": false})),
+            Ok(usable) => return Ok((json!({"formed_now": false}), Some(usable))),
             Err(e) => log::warn!("{e}: forming the pile again"),
         }
     }
@@ -368,7 +378,7 @@ pub fn ensure_checkpoint(
             }
         })?;
     }
-    Ok(json!({"formed_now": true, "pile": report.summary}))
+    Ok((json!({"formed_now": true, "pile": report.summary}), None))
 }
 
 fn write_force_png(table: &CsvTable, path: &Path, title: &str) -> Result<(), ScoopError> {
@@ -479,8 +489,11 @@ pub fn run_scoop(
     let pile_scene = &loaded.pile.scene;
     let bucket = &loaded.bucket;
 
-    let formed = ensure_checkpoint(ctx, loaded, on_pile_check)?;
-    let ckpt = checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash))?;
+    let (formed, usable) = ensure_pile(ctx, loaded, on_pile_check)?;
+    let ckpt = match usable {
+        Some(ckpt) => ckpt,
+        None => checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash))?,
+    };
     let pile_particles = ckpt.state.particles()?;
 
     // the section plane and the bucket's mid-plane
