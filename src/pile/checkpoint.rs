@@ -59,13 +59,15 @@ pub fn load(path: &Path, expected_hash: Option<&str>) -> Result<PileCheckpoint, 
     if let Ok(model) = serde_json::from_value::<crate::scene::RollingModel>(
         extra["scene"]["rolling_model"].clone(),
     ) {
-        let expected = crate::setup::engine_rolling(model).code();
+        let model = crate::setup::engine_rolling(model);
+        let expected = model.code();
         if formed_with != expected {
             return Err(ScoopError::Invalid(format!(
-                "{origin}: this pile was formed with another rolling model than its scene's {model:?} now means \
-                 (state code {formed_with}, expected {expected}: an older Scoop's constant torque braked each \
+                "{origin}: this pile was formed with another rolling model than its scene's \"{}\" now means \
+                 (state code {formed_with}, expected {expected}: an older Scoop's constant_torque braked each \
                  particle's own spin); form the pile again with `scoop pile`, or set \
-                 \"rolling_model\": \"constant_torque_own_spin\" in the pile scene to keep the old physics"
+                 \"rolling_model\": \"constant_torque_own_spin\" in the pile scene to keep the old physics",
+                model.name()
             )));
         }
     }
