@@ -451,3 +451,85 @@ fn a_pile_of_clumps_settles_and_reports_its_angle_of_repose() {
     assert!((moved - creep).abs() < 1e-6, "{moved} vs {creep}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A one-sphere clump at rest on a turntable's axis (turning about z at 5
+/// rad/s), spinning with it: the contact point is on the axis, so nothing
+/// slips. `clump_step` brakes the spin relative to the partners' (here the
+/// table's) in the body frame, so under `constant_torque` the clump keeps
+/// 5 rad/s (1e-4) for 50 ms while its body frame turns with it; under
+/// `constant_torque_own_spin` it is braked at mu_r m g R / I (2%).
+#[test]
+fn a_clump_turning_with_a_turntable_is_not_braked() {
+    let ctx = context();
+    let (omega, mu_r) = (5.0, 0.05);
+    let ball = ClumpBody::from_template(
+        &scoop::clump::library("sphere")
+            .unwrap()
+            .scaled(0.003)
+            .unwrap(),
+        256,
+    )
+    .unwrap();
+    let r = ball.component_radii_m[0];
+    let i = moments(&ball);
+    for model in [
+        scoop::engine::RollingModel::ConstantTorque,
+        scoop::engine::RollingModel::ConstantTorqueOwnSpin,
+    ] {
+        let mut table = floor_plate(0.1, 0.0);
+        // one triangle around the axis (no edge under the contact point)
+        table.vertices = vec![
+            DVec3::new(-0.1, -0.1, 0.0),
+            DVec3::new(0.1, -0.1, 0.0),
+            DVec3::new(0.0, 0.1, 0.0),
+        ];
+        table.triangles = vec![[0, 1, 2]];
+        table.motion = Box::new(move |t: f64| scoop::engine::RigidPose {
+            position: DVec3::ZERO,
+            orientation: DQuat::from_rotation_z(omega * t),
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::new(0.0, 0.0, omega),
+        });
+        // tilted body axes, so that the spin about world z has three body
+        // components and the braking reference turns in the body frame
+        let orientation = DQuat::from_rotation_x(0.7) * DQuat::from_rotation_y(0.4);
+        let state = RigidState {
+            orientation,
+            angular_velocity_body: orientation.inverse() * DVec3::new(0.0, 0.0, omega),
+            ..RigidState::at_rest(DVec3::new(0.0, 0.0, r - static_overlap(r, &STEEL, 9.81)))
+        };
+        let (particles, clump) = one_clump(&ball, i, state);
+        let mut bed = Bed::new(particles);
+        bed.clumps = vec![clump];
+        bed.meshes.push(table);
+        bed.ore_steel = interaction(0.5, 0.5, mu_r);
+        bed.rolling = model;
+        bed.dt = 1e-5;
+        bed.domain = (DVec3::new(-0.1, -0.1, -0.05), DVec3::new(0.1, 0.1, 0.05));
+        let mut world = bed.world(&ctx);
+        let spin_z = |world: &World| {
+            let c = world.read_clumps().unwrap()[0];
+            (c.orientation * c.angular_velocity_body).z
+        };
+        world.advance(500).unwrap();
+        let w5 = spin_z(&world);
+        world.advance(4_500).unwrap();
+        let w50 = spin_z(&world);
+        eprintln!("{model:?}: clump on a turntable, spin {w5:.4} after 5 ms, {w50:.5} after 50 ms");
+        match model {
+            scoop::engine::RollingModel::ConstantTorque => {
+                for w in [w5, w50] {
+                    assert!((w - omega).abs() < 1e-4 * omega, "braked to {w}");
+                }
+            }
+            _ => {
+                // a sphere: I = 0.4 m r^2, so the rate is mu_r g / (0.4 r)
+                let expected = omega - mu_r * 9.81 / (0.4 * r) * 0.005;
+                assert!(
+                    (w5 - expected).abs() < 0.02 * expected,
+                    "{w5} against {expected}"
+                );
+            }
+        }
+    }
+}
