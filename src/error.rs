@@ -73,6 +73,10 @@ pub enum ScoopError {
          coarser mesh (triangles larger than the particles) or a smaller neighbour.skin_fraction"
     )]
     WallCandidateOverflow { seen: u32, capacity: u32 },
+    /// The work stopped on purpose, its finished part kept (the message says
+    /// why and how to go on).
+    #[error("stopped: {0}")]
+    Stopped(String),
     #[error("{path}: {source}")]
     Io {
         path: String,

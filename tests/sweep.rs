@@ -596,7 +596,9 @@ fn an_orphaned_shard_stops_and_a_held_sweep_folder_is_refused() {
     assert!(!orphan.status.success());
     let err = String::from_utf8_lossy(&orphan.stderr);
     assert!(
-        err.contains("has ended") && err.contains("finished runs are kept"),
+        err.contains("stopped: ")
+            && err.contains("has ended")
+            && err.contains("finished runs are kept"),
         "{err}"
     );
     assert!(!out.join("runs/lift0").exists(), "no run was started");

@@ -237,7 +237,7 @@ pub fn run_sweep(
         if let Some(p) = parent
             && std::os::unix::process::parent_id() != p
         {
-            return Err(ScoopError::Invalid(format!(
+            return Err(ScoopError::Stopped(format!(
                 "the `scoop sweep --jobs` process that started this shard ({p}) has ended, so this \
                  shard stops before run {} ({} of {}); finished runs are kept: run the sweep again to finish it",
                 run.name,
