@@ -73,6 +73,10 @@ pub enum ScoopError {
          coarser mesh (triangles larger than the particles) or a smaller neighbour.skin_fraction"
     )]
     WallCandidateOverflow { seen: u32, capacity: u32 },
+    /// A pile checkpoint that cannot serve this scene (another scene's, or
+    /// formed with other physics); the message names the file and the fix.
+    #[error("{0}")]
+    StaleCheckpoint(String),
     /// The work stopped on purpose, its finished part kept (the message says
     /// why and how to go on).
     #[error("stopped: {0}")]

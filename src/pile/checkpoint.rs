@@ -47,7 +47,7 @@ pub fn load(path: &Path, expected_hash: Option<&str>) -> Result<PileCheckpoint, 
     if let Some(expected) = expected_hash
         && expected != scene_hash
     {
-        return Err(ScoopError::Invalid(format!(
+        return Err(ScoopError::StaleCheckpoint(format!(
             "{origin}: this checkpoint was formed from another scene (scene hash {scene_hash}, expected {expected}); \
              form the pile again with `scoop pile` or name the right checkpoint"
         )));
@@ -62,7 +62,7 @@ pub fn load(path: &Path, expected_hash: Option<&str>) -> Result<PileCheckpoint, 
         let model = crate::setup::engine_rolling(model);
         let expected = model.code();
         if formed_with != expected {
-            return Err(ScoopError::Invalid(format!(
+            return Err(ScoopError::StaleCheckpoint(format!(
                 "{origin}: this pile was formed with another rolling model than its scene's \"{}\" now means \
                  (state code {formed_with}, expected {expected}: an older Scoop's constant_torque braked each \
                  particle's own spin); form the pile again with `scoop pile`, or set \
