@@ -56,23 +56,26 @@ fn the_bench_command_writes_its_record_and_refuses_a_bed_without_layers() {
     let dir = std::env::temp_dir().join(format!("scoop-bench-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let json = dir.join("bench.json");
-    let out = std::process::Command::new(exe)
-        .args([
-            "bench",
-            "--particles",
-            "200",
-            "--layers",
-            "2",
-            "--settle",
-            "10",
-            "--steps",
-            "5",
-            "--out",
-            json.to_str().unwrap(),
-        ])
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap();
+    // a tiny layered bed, with `extra` arguments
+    let tiny_bench = |extra: &[&str]| {
+        std::process::Command::new(exe)
+            .args([
+                "bench",
+                "--particles",
+                "200",
+                "--layers",
+                "2",
+                "--settle",
+                "10",
+                "--steps",
+                "5",
+            ])
+            .args(extra)
+            .env("RUST_LOG", "warn")
+            .output()
+            .unwrap()
+    };
+    let out = tiny_bench(&["--out", json.to_str().unwrap()]);
     assert!(
         out.status.success(),
         "{}",
@@ -89,23 +92,7 @@ fn the_bench_command_writes_its_record_and_refuses_a_bed_without_layers() {
 
     // another rolling model: named in the line, and the own-spin brake needs
     // no partner spins (16 bytes a sphere less of load)
-    let own = std::process::Command::new(exe)
-        .args([
-            "bench",
-            "--particles",
-            "200",
-            "--layers",
-            "2",
-            "--settle",
-            "10",
-            "--steps",
-            "5",
-            "--rolling",
-            "constant_torque_own_spin",
-        ])
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap();
+    let own = tiny_bench(&["--rolling", "constant_torque_own_spin"]);
     let own_line = String::from_utf8_lossy(&own.stdout);
     assert!(
         own_line.contains(" rolling=constant_torque_own_spin"),

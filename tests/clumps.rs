@@ -476,20 +476,7 @@ fn a_clump_turning_with_a_turntable_is_not_braked() {
         scoop::engine::RollingModel::ConstantTorque,
         scoop::engine::RollingModel::ConstantTorqueOwnSpin,
     ] {
-        let mut table = floor_plate(0.1, 0.0);
-        // one triangle around the axis (no edge under the contact point)
-        table.vertices = vec![
-            DVec3::new(-0.1, -0.1, 0.0),
-            DVec3::new(0.1, -0.1, 0.0),
-            DVec3::new(0.0, 0.1, 0.0),
-        ];
-        table.triangles = vec![[0, 1, 2]];
-        table.motion = Box::new(move |t: f64| scoop::engine::RigidPose {
-            position: DVec3::ZERO,
-            orientation: DQuat::from_rotation_z(omega * t),
-            velocity: DVec3::ZERO,
-            angular_velocity: DVec3::new(0.0, 0.0, omega),
-        });
+        let table = turntable(omega);
         // tilted body axes, so that the spin about world z has three body
         // components and the braking reference turns in the body frame
         let orientation = DQuat::from_rotation_x(0.7) * DQuat::from_rotation_y(0.4);

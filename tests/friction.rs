@@ -514,20 +514,7 @@ fn a_sphere_turning_with_a_turntable_is_not_braked() {
         RollingModel::ConstantTorque,
         RollingModel::ConstantTorqueOwnSpin,
     ] {
-        // one triangle around the axis (no edge under the contact point)
-        let mut table = floor_plate(0.1, 0.0);
-        table.vertices = vec![
-            DVec3::new(-0.1, -0.1, 0.0),
-            DVec3::new(0.1, -0.1, 0.0),
-            DVec3::new(0.0, 0.1, 0.0),
-        ];
-        table.triangles = vec![[0, 1, 2]];
-        table.motion = Box::new(move |t: f64| RigidPose {
-            position: DVec3::ZERO,
-            orientation: DQuat::from_rotation_z(omega * t),
-            velocity: DVec3::ZERO,
-            angular_velocity: DVec3::new(0.0, 0.0, omega),
-        });
+        let table = turntable(omega);
         let z = R - static_overlap(R, &STEEL, G);
         let mut p = sphere(DVec3::new(0.0, 0.0, z), DVec3::ZERO, R);
         p.angular_velocity = DVec3::new(0.0, 0.0, omega);

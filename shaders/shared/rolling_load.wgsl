@@ -1,5 +1,6 @@
 // The load the contact kernels gather per particle and the integrators
-// read, in `load` (declared by each kernel), LOAD_VEC4S vec4s a particle:
+// read, in `load` (declared by each kernel), 2 vec4s a particle, 3 with
+// RELATIVE_SPIN (`RollingModel::load_vec4s` sizes the buffer):
 //   load[base]     = (force xyz, constant-torque braking magnitude B)
 //   load[base + 1] = (torque xyz, 0)
 //   load[base + 2] = (sum over contacts of b_c x the partner's spin, 0),

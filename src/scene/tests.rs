@@ -165,6 +165,13 @@ fn mesh_and_lattice_defaults() {
     );
     let epsd: RollingModel = serde_json::from_value(json!("epsd")).unwrap();
     assert_eq!(epsd, RollingModel::Epsd);
+    // the engine's names (bench --rolling, messages) are the scene's
+    for (name, engine) in crate::engine::RollingModel::NAMED {
+        let model: RollingModel = serde_json::from_value(json!(name)).unwrap();
+        assert_eq!(crate::setup::engine_rolling(model), engine, "{name}");
+        assert_eq!(serde_json::to_value(model).unwrap(), json!(name));
+        assert_eq!(engine.name(), name);
+    }
 }
 
 #[test]

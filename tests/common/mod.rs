@@ -147,6 +147,25 @@ pub fn floor_plate(half: f64, z: f64) -> MeshWall {
     }
 }
 
+/// A steel turntable at z = 0 turning about z at `omega`: one triangle
+/// around the axis, so that no edge lies under a contact on the axis.
+pub fn turntable(omega: f64) -> MeshWall {
+    let mut table = floor_plate(0.1, 0.0);
+    table.vertices = vec![
+        DVec3::new(-0.1, -0.1, 0.0),
+        DVec3::new(0.1, -0.1, 0.0),
+        DVec3::new(0.0, 0.1, 0.0),
+    ];
+    table.triangles = vec![[0, 1, 2]];
+    table.motion = Box::new(move |t: f64| scoop::engine::RigidPose {
+        position: DVec3::ZERO,
+        orientation: glam::DQuat::from_rotation_z(omega * t),
+        velocity: DVec3::ZERO,
+        angular_velocity: DVec3::new(0.0, 0.0, omega),
+    });
+    table
+}
+
 pub fn plane(point: DVec3, normal: DVec3, material: u32) -> PlaneWall {
     PlaneWall {
         point,
