@@ -476,7 +476,6 @@ fn a_clump_turning_with_a_turntable_is_not_braked() {
         scoop::engine::RollingModel::ConstantTorque,
         scoop::engine::RollingModel::ConstantTorqueOwnSpin,
     ] {
-        let table = turntable(omega);
         // tilted body axes, so that the spin about world z has three body
         // components and the braking reference turns in the body frame
         let orientation = DQuat::from_rotation_x(0.7) * DQuat::from_rotation_y(0.4);
@@ -486,13 +485,8 @@ fn a_clump_turning_with_a_turntable_is_not_braked() {
             ..RigidState::at_rest(DVec3::new(0.0, 0.0, r - static_overlap(r, &STEEL, 9.81)))
         };
         let (particles, clump) = one_clump(&ball, i, state);
-        let mut bed = Bed::new(particles);
+        let mut bed = turntable_bed(particles, omega, mu_r, model);
         bed.clumps = vec![clump];
-        bed.meshes.push(table);
-        bed.ore_steel = interaction(0.5, 0.5, mu_r);
-        bed.rolling = model;
-        bed.dt = 1e-5;
-        bed.domain = (DVec3::new(-0.1, -0.1, -0.05), DVec3::new(0.1, 0.1, 0.05));
         let mut world = bed.world(&ctx);
         let spin_z = |world: &World| {
             let c = world.read_clumps().unwrap()[0];

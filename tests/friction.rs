@@ -514,17 +514,10 @@ fn a_sphere_turning_with_a_turntable_is_not_braked() {
         RollingModel::ConstantTorque,
         RollingModel::ConstantTorqueOwnSpin,
     ] {
-        let table = turntable(omega);
         let z = R - static_overlap(R, &STEEL, G);
         let mut p = sphere(DVec3::new(0.0, 0.0, z), DVec3::ZERO, R);
         p.angular_velocity = DVec3::new(0.0, 0.0, omega);
-        let mut bed = Bed::new(vec![p]);
-        bed.meshes.push(table);
-        bed.ore_steel = interaction(0.5, 0.5, mu_r);
-        bed.rolling = model;
-        bed.dt = 1e-5;
-        bed.domain = (DVec3::new(-0.1, -0.1, -0.05), DVec3::new(0.1, 0.1, 0.05));
-        let mut world = bed.world(&ctx);
+        let mut world = turntable_bed(vec![p], omega, mu_r, model).world(&ctx);
         world.advance(500).unwrap();
         let w5 = world.read_particles().unwrap()[0].angular_velocity.z;
         world.advance(4_500).unwrap();

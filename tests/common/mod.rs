@@ -166,6 +166,23 @@ pub fn turntable(omega: f64) -> MeshWall {
     table
 }
 
+/// `particles` on a [`turntable`] (ore on steel with rolling friction
+/// `mu_r`, friction 0.5), dt 1e-5 s, in a 0.2 x 0.2 x 0.1 m domain.
+pub fn turntable_bed(
+    particles: Vec<Particle>,
+    omega: f64,
+    mu_r: f64,
+    rolling: RollingModel,
+) -> Bed {
+    let mut bed = Bed::new(particles);
+    bed.meshes.push(turntable(omega));
+    bed.ore_steel = interaction(0.5, 0.5, mu_r);
+    bed.rolling = rolling;
+    bed.dt = 1e-5;
+    bed.domain = (DVec3::new(-0.1, -0.1, -0.05), DVec3::new(0.1, 0.1, 0.05));
+    bed
+}
+
 pub fn plane(point: DVec3, normal: DVec3, material: u32) -> PlaneWall {
     PlaneWall {
         point,
