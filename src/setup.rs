@@ -6,7 +6,7 @@ use crate::engine::{
 };
 use crate::error::ScoopError;
 use crate::physics::material::pair_table;
-use crate::physics::timestep::{StepCheck, check_time_step};
+use crate::physics::timestep::{StepCheck, check_time_step, refuse_time_step};
 use crate::physics::{Interaction, Material};
 use crate::scene::{LoadedScene, MotionSpec, SceneError};
 use glam::DVec3;
@@ -24,6 +24,37 @@ pub struct Prepared {
     pub steps: u64,
     /// steps per output interval
     pub output_steps: u64,
+    /// the fastest impact the time step was checked for, m/s
+    pub impact_speed_m_s: f64,
+}
+
+impl Prepared {
+    /// Checks the time step again for impacts at `speed` m/s (a scoop's
+    /// bucket on top of the scene's own speeds): the refusals of
+    /// [`check_time_step`], without its warning, which the scene's own check
+    /// has given. The runaway speed that stops a diverging run follows.
+    pub fn recheck_time_step(&mut self, speed: f64) -> Result<(), ScoopError> {
+        let mut smallest: Vec<(usize, f64)> = Vec::new();
+        for p in &self.setup.particles {
+            let m = p.material as usize;
+            match smallest.iter_mut().find(|(k, _)| *k == m) {
+                Some((_, r)) => *r = r.min(p.radius),
+                None => smallest.push((m, p.radius)),
+            }
+        }
+        refuse_time_step(
+            self.dt,
+            &StepCheck {
+                materials: &self.setup.materials,
+                particle_materials: &smallest,
+                pairs: &self.setup.pairs,
+                impact_speed: speed,
+            },
+        )?;
+        self.impact_speed_m_s = self.impact_speed_m_s.max(speed);
+        self.setup.runaway_speed = self.setup.runaway_speed.max(20.0 * speed);
+        Ok(())
+    }
 }
 
 fn v(a: [f64; 3]) -> DVec3 {
@@ -254,6 +285,7 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         dt,
         steps,
         output_steps,
+        impact_speed_m_s: speed,
     })
 }
 

@@ -381,6 +381,19 @@ fn impossible_scoops_are_refused_before_running() {
         .expect_err("refused")
         .to_string();
     assert!(e.contains("starts inside the pile"), "{e}");
+    // a bucket at 40 m/s: the pile's time step was checked for a fall
+    // through its domain, not for the bucket striking the ore at that speed
+    let fast = scene(
+        r#""trajectory": {"method": "one_step"}, "speeds": {"forward_m_s": 40, "tilt_rad_s": 1, "lift_m_s": 40, "ramp_s": 0.0002}, "pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.2}"#,
+    );
+    let e = scoop::scooping::run_scoop(&ctx, &fast, &dir.join("c"), |_, _| {}, |_| {})
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        e.contains("refuse.json: $.speeds: the bucket's fastest point moves at 40.")
+            && e.contains("at least 10 needed"),
+        "{e}"
+    );
     // the trajectory itself, on the scene's pile geometry: a start above
     // the crest has no slope to insert into; refused when the scene is
     // loaded (so by `scoop check` and a sweep too), at the start's path
@@ -412,6 +425,19 @@ fn impossible_scoops_are_refused_before_running() {
         (
             r#""trajectory": {"method": "one_step"}, "pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0, "repose_deg": 95, "crest_height_m": 0.1}"#,
             "$.pile_geometry.repose_deg",
+        ),
+        // runs no machine could finish, or a PNG every nanosecond
+        (
+            r#""trajectory": {"method": "one_step"}, "start": {"gap_m": 1e300, "height_m": 0.002}"#,
+            "$.start.gap_m: the bucket's path takes inf s",
+        ),
+        (
+            r#""trajectory": {"method": "one_step"}, "hold_s": 1e7"#,
+            "$.hold_s: a hold of 1e7 s is",
+        ),
+        (
+            r#""trajectory": {"method": "one_step"}, "snapshot_every_s": 1e-6"#,
+            "$.snapshot_every_s: a snapshot every 1e-6 s",
         ),
     ] {
         let e = scoop::scooping::parse_scoop_scene(

@@ -29,8 +29,26 @@ pub fn min_rayleigh_time(check: &StepCheck) -> f64 {
 }
 
 /// Refuse a step that is above the Rayleigh time or too coarse for the
-/// shortest contact at the expected impact speed.
+/// shortest contact at the expected impact speed, and warn where it resolves
+/// that contact in fewer than [`GOOD_STEPS_PER_CONTACT`] steps.
 pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
+    let shortest = refuse_time_step(dt, check)?;
+    if shortest.is_finite() && shortest / dt < GOOD_STEPS_PER_CONTACT {
+        log::warn!(
+            "time step {dt:.3e} s resolves the shortest contact ({shortest:.3e} s at {:.2} m/s) in {:.1} steps; \
+             {GOOD_STEPS_PER_CONTACT} or more is safer (time.dt_s <= {:.3e} s)",
+            check.impact_speed,
+            shortest / dt,
+            shortest / GOOD_STEPS_PER_CONTACT
+        );
+    }
+    Ok(())
+}
+
+/// [`check_time_step`]'s refusals alone, without the warning (for a second
+/// check of a step already checked, at a higher impact speed): the
+/// duration of the shortest contact, s (infinite where no pair touches).
+pub fn refuse_time_step(dt: f64, check: &StepCheck) -> Result<f64, ScoopError> {
     let t_r = min_rayleigh_time(check);
     let n = check.materials.len();
     let mut shortest = f64::INFINITY;
@@ -87,14 +105,5 @@ pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
             suggested_fraction: suggested / t_r,
         });
     }
-    if shortest.is_finite() && shortest / dt < GOOD_STEPS_PER_CONTACT {
-        log::warn!(
-            "time step {dt:.3e} s resolves the shortest contact ({shortest:.3e} s at {:.2} m/s) in {:.1} steps; \
-             {GOOD_STEPS_PER_CONTACT} or more is safer (time.dt_s <= {:.3e} s)",
-            check.impact_speed,
-            shortest / dt,
-            shortest / GOOD_STEPS_PER_CONTACT
-        );
-    }
-    Ok(())
+    Ok(shortest)
 }

@@ -6,7 +6,7 @@
 use super::metrics::{self, BucketPose, BucketRates, Load};
 use super::spec::LoadedScoop;
 use super::{TrajectoryMotion, bucket_wall};
-use crate::engine::{Particle, ParticleState, World};
+use crate::engine::{MeshMotion, Particle, ParticleState, World};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::output::CsvTable;
@@ -168,13 +168,104 @@ pub(crate) fn check_trajectory(loaded: &LoadedScoop) -> Result<(), crate::scene:
         loaded.bucket.spec.bottom_length_m,
         tilt_pivot(&loaded.bucket),
     ) {
-        Ok(_) => Ok(()),
+        Ok(trajectory) => check_run_length(loaded, &trajectory),
         Err(e @ (TrajectoryError::NonPositive { .. } | TrajectoryError::Invalid { .. })) => {
             Err(trajectory_error(loaded, &e))
         }
         Err(e) if s.pile_geometry.is_some() => Err(trajectory_error(loaded, &e)),
         Err(_) => Ok(()),
     }
+}
+
+/// Most snapshots one scoop may ask for with `snapshot_every_s`: each is a
+/// PNG file; more is an interval slipped by orders of magnitude.
+pub const MAX_SNAPSHOTS: f64 = 10_000.0;
+
+/// A scoop the pile's time step can step through and snapshots it can
+/// write: the bucket's path and the hold take at most
+/// [`crate::setup::MAX_STEPS`] steps (a start 1e300 m from the pile would
+/// never arrive), and `snapshot_every_s` asks for at most [`MAX_SNAPSHOTS`].
+/// On the trajectory built for the scene: where the pile is measured at run
+/// time, the paper's pile stands in, which changes the length by
+/// centimetres, not orders of magnitude.
+fn check_run_length(
+    loaded: &LoadedScoop,
+    trajectory: &Trajectory,
+) -> Result<(), crate::scene::SceneError> {
+    let s = &loaded.scoop;
+    let invalid = |path: &str, message: String| {
+        crate::scene::SceneError::invalid(path, message).with_origin(&loaded.origin)
+    };
+    let Some(dt) = loaded.pile.scene.time_step_s() else {
+        return Ok(());
+    };
+    let max_steps = crate::setup::MAX_STEPS as f64;
+    let path_s = trajectory.duration_s();
+    if !(path_s / dt).is_finite() || path_s / dt > max_steps {
+        return Err(invalid(
+            "$.start.gap_m",
+            format!(
+                "the bucket's path takes {path_s:.3e} s, {:.3e} steps of the pile's {dt:.3e} s, more than the \
+                 {max_steps:.0e} one run may take: start.gap_m ({:e} m) or a speed of $.speeds is off by orders \
+                 of magnitude",
+                path_s / dt,
+                s.start.gap_m
+            ),
+        ));
+    }
+    if !(s.hold_s / dt).is_finite() || s.hold_s / dt > max_steps {
+        return Err(invalid(
+            "$.hold_s",
+            format!(
+                "a hold of {:e} s is {:.3e} steps of the pile's {dt:.3e} s, more than the {max_steps:.0e} one run \
+                 may take; a hold of 0.2-1 s lets the ore in the bucket settle",
+                s.hold_s,
+                s.hold_s / dt
+            ),
+        ));
+    }
+    if let Some(every) = s.snapshot_every_s {
+        let count = (path_s + s.hold_s) / every;
+        if !count.is_finite() || count > MAX_SNAPSHOTS {
+            return Err(invalid(
+                "$.snapshot_every_s",
+                format!(
+                    "a snapshot every {every:e} s of a {:.3} s scoop is {count:.3e} PNG files, more than the \
+                     {MAX_SNAPSHOTS:.0} a scoop may write; raise snapshot_every_s (0.1 s gives {:.0})",
+                    path_s + s.hold_s,
+                    (path_s + s.hold_s) / 0.1
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The fastest any point of the bucket moves along `trajectory`, m/s: its
+/// translation and its turn about the lip, at every vertex, sampled finely
+/// enough to see each phase's cruise (the ramps only lead up to it).
+pub fn bucket_top_speed(bucket: &crate::bucket::Bucket, trajectory: &Trajectory) -> f64 {
+    let motion = TrajectoryMotion {
+        trajectory: trajectory.clone(),
+        t0: 0.0,
+        y_mid: 0.0,
+    };
+    let duration = trajectory.duration_s();
+    let samples = (0..1024)
+        .map(|i| duration * i as f64 / 1024.0)
+        .chain(trajectory.keyframes().iter().map(|k| k.t_s));
+    samples
+        .map(|t| {
+            let pose = motion.pose_at(t);
+            bucket
+                .vertices
+                .iter()
+                .map(|&v| {
+                    (pose.velocity + pose.angular_velocity.cross(pose.orientation * v)).length()
+                })
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
 }
 
 /// Step by which the start moves back from stray particles, m.
@@ -549,6 +640,22 @@ pub fn run_scoop(
 
     // the world: the pile scene's walls, the checkpoint's particles, the bucket
     let mut prepared = crate::setup::prepare(&loaded.pile)?;
+    // The pile's step was checked for its own impacts (a fall through the
+    // domain); the bucket strikes the ore on top of that.
+    let bucket_speed = bucket_top_speed(bucket, &trajectory);
+    log::debug!("the bucket's fastest point moves at {bucket_speed:.4} m/s");
+    prepared
+        .recheck_time_step(prepared.impact_speed_m_s + bucket_speed)
+        .map_err(|e| {
+            crate::scene::SceneError::invalid(
+                "$.speeds",
+                format!(
+                    "the bucket's fastest point moves at {bucket_speed:.3} m/s, and the pile scene's time step \
+                     cannot resolve its impacts on the ore: {e}; lower the speeds, or the pile scene's time step"
+                ),
+            )
+            .with_origin(&loaded.origin)
+        })?;
     prepared.setup.particles = pile_particles
         .iter()
         .map(|p| Particle {
