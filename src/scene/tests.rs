@@ -335,11 +335,55 @@ fn bad_scenes() {
             "$.time.rayleigh_fraction",
             "(0, 1]",
         ),
+        (
+            vec![("/interactions/1/static_friction", Some(json!(1e300)))],
+            "$.interactions[1].static_friction",
+            "use at most 1000",
+        ),
+        (
+            vec![("/interactions/0/rolling_friction", Some(json!(1000.5)))],
+            "$.interactions[0].rolling_friction",
+            "use at most 1000",
+        ),
         // Walls.
         (
             vec![("/planes/0/normal", Some(json!([0, 0, 0])))],
             "$.planes[0].normal",
             "must not be zero",
+        ),
+        // a floor facing down: the whole 1 m domain lies behind it
+        (
+            vec![("/planes/0/normal", Some(json!([0, 0, -2])))],
+            "$.planes[0].normal",
+            "faces away from the whole domain: its normal [0.0, 0.0, -2.0] points out of it, and particles \
+             meet a plane only on the side its normal points to; reverse the normal to [0.0, 0.0, 2.0]",
+        ),
+        // a back wall at the domain's far face, facing out of it
+        (
+            vec![(
+                "/planes/-",
+                Some(
+                    json!({"name": "back", "point_m": [1, 0, 0], "normal": [1, 0, 0], "material": "steel"}),
+                ),
+            )],
+            "$.planes[1].normal",
+            "reverse the normal to [-1.0, 0.0, 0.0]",
+        ),
+        // the floor through a point 101 domain sizes away along it
+        (
+            vec![("/planes/0/point_m", Some(json!([102, 0.5, 0])))],
+            "$.planes[0].point_m",
+            "lies 1.010e2 m outside the domain, more than 100 times its size",
+        ),
+        (
+            vec![(
+                "/meshes",
+                Some(json!([mesh(
+                    json!({"plate": {"center_m": [0.5, 0.5, 0], "size_m": [1e20, 1], "normal": [0, 0, 1]}})
+                )])),
+            )],
+            "$.meshes[0].geometry",
+            "outside the domain, more than 100 times its size",
         ),
         (
             vec![("/planes/0/material", Some(json!("glass")))],

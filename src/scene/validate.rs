@@ -232,6 +232,15 @@ fn interactions(scene: &Scene) -> R {
                     format!("{field} must be a finite number >= 0, got {v}"),
                 ));
             }
+            if v > MAX_FRICTION {
+                return Err(bad(
+                    format!("{p}.{field}"),
+                    format!(
+                        "{field} = {v:e} is beyond any material (ore, rock and steel lie within 0-1.5), and \
+                         {MAX_FRICTION:.0} already stops all sliding or rolling; use at most {MAX_FRICTION:.0}"
+                    ),
+                ));
+            }
         }
     }
     Ok(())
@@ -281,6 +290,31 @@ fn wall_name<'a>(seen: &mut HashMap<&'a str, String>, path: &str, name: &'a str)
     Ok(())
 }
 
+/// Friction coefficients (static and rolling), at most: the adapter's 32-bit
+/// arithmetic holds far more, but no material comes near.
+pub(crate) const MAX_FRICTION: f64 = 1000.0;
+
+/// Walls may reach this many domain sizes (its largest extent) outside the
+/// domain. A wall's geometry goes to the adapter in 32-bit floats, and a
+/// triangle's closest point (a plane's distance) is computed from its
+/// vertices (its point): 100 sizes of a 0.45 m domain resolve a particle's
+/// contact to about 1e-5 m, a vertex 1e20 m away to nothing (particles fall
+/// through the floor).
+pub(crate) const WALL_REACH_DOMAINS: f64 = 100.0;
+
+/// How far `x` lies outside `domain`, m (0 inside), and the limit.
+fn outside_domain(domain: &super::spec::BoxRegion, x: [f64; 3]) -> (f64, f64) {
+    let (lo, hi) = (domain.min_m, domain.max_m);
+    let mut d2 = 0.0;
+    let mut size: f64 = 0.0;
+    for a in 0..3 {
+        let e = (lo[a] - x[a]).max(x[a] - hi[a]).max(0.0);
+        d2 += e * e;
+        size = size.max(hi[a] - lo[a]);
+    }
+    (d2.sqrt(), WALL_REACH_DOMAINS * size)
+}
+
 fn walls(scene: &Scene, base_dir: &Path) -> R {
     let mut seen: HashMap<&str, String> = HashMap::new();
     for (i, pl) in scene.planes.iter().enumerate() {
@@ -296,12 +330,64 @@ fn walls(scene: &Scene, base_dir: &Path) -> R {
             ));
         }
         check_material(scene, &format!("{p}.material"), &pl.material)?;
+        let (far, limit) = outside_domain(&scene.domain, pl.point_m);
+        if far.is_nan() || far > limit {
+            return Err(bad(
+                format!("{p}.point_m"),
+                format!(
+                    "the point {:?} m lies {far:.3e} m outside the domain, more than {WALL_REACH_DOMAINS:.0} \
+                     times its size: the adapter computes distances to the plane from this point in 32-bit \
+                     floats; give a point of the plane near the domain (any point of it will do)",
+                    pl.point_m
+                ),
+            ));
+        }
+        // A particle meets a plane only on the side its normal points to:
+        // a plane with the whole domain behind it holds nothing back.
+        let n = pl.normal;
+        let (lo, hi) = (scene.domain.min_m, scene.domain.max_m);
+        let ahead = (0..8).any(|c: usize| {
+            let corner = [0, 1, 2].map(|a| if c >> a & 1 == 1 { hi[a] } else { lo[a] });
+            (0..3)
+                .map(|a| (corner[a] - pl.point_m[a]) * n[a])
+                .sum::<f64>()
+                > 0.0
+        });
+        if !ahead {
+            return Err(bad(
+                format!("{p}.normal"),
+                format!(
+                    "the plane faces away from the whole domain: its normal {n:?} points out of it, and \
+                     particles meet a plane only on the side its normal points to; reverse the normal to \
+                     {:?}",
+                    n.map(|x| if x == 0.0 { 0.0 } else { -x })
+                ),
+            ));
+        }
     }
     for (i, m) in scene.meshes.iter().enumerate() {
         let p = format!("$.meshes[{i}]");
         wall_name(&mut seen, &p, &m.name)?;
         check_material(scene, &format!("{p}.material"), &m.material)?;
-        build_mesh(&m.geometry, base_dir, &format!("{p}.geometry"))?;
+        let mesh = build_mesh(&m.geometry, base_dir, &format!("{p}.geometry"))?;
+        let farthest = mesh
+            .vertices
+            .iter()
+            .map(|&v| (outside_domain(&scene.domain, v), v))
+            .max_by(|a, b| a.0.0.total_cmp(&b.0.0));
+        if let Some(((far, limit), v)) = farthest
+            && (far.is_nan() || far > limit)
+        {
+            return Err(bad(
+                format!("{p}.geometry"),
+                format!(
+                    "a vertex at {v:?} m lies {far:.3e} m outside the domain, more than \
+                     {WALL_REACH_DOMAINS:.0} times its size: the adapter finds contacts with a triangle \
+                     from its vertices in 32-bit floats, which then miss particles; make the mesh smaller \
+                     (a floor a few times the domain's size is enough)"
+                ),
+            ));
+        }
         if let MotionSpec::Linear {
             velocity_m_s,
             start_s,
