@@ -1570,11 +1570,20 @@ fn report_command(
         }
         None => scoop::theory::TheoryParams::default(),
     };
-    let m = scoop::report::read_runs(methods)
-        .with_context(|| format!("reading the method runs under '{}'", methods.display()))?;
+    let m = scoop::report::read_runs(methods).with_context(|| {
+        format!(
+            "reading the method runs under '{}' (the --out folder of `scoop sweep scenes/sweeps/methods.json`)",
+            methods.display()
+        )
+    })?;
     let d = match depths {
-        Some(p) => scoop::report::read_runs(p)
-            .with_context(|| format!("reading the insertion-depth runs under '{}'", p.display()))?,
+        Some(p) => scoop::report::read_runs(p).with_context(|| {
+            format!(
+                "reading the insertion-depth runs under '{}' (the --out folder of `scoop sweep \
+                 scenes/sweeps/depths.json`)",
+                p.display()
+            )
+        })?,
         None => Vec::new(),
     };
     let report = scoop::report::write_report(&m, &d, &params, out)?;
