@@ -217,6 +217,8 @@ fn zero_or_inverted_options_exit_with_status_2_before_anything_runs() {
         (vec!["--speed", "0.1"], "--speed"),
         (vec!["--speed-tol", "0"], "--speed-tol"),
         (vec!["--l-tol-mm", "0"], "--l-tol-mm"),
+        (vec!["--replicas", "0"], "--replicas"),
+        (vec!["--replicas", "10"], "10 is above 9"),
     ];
     for (extra, flag) in cases {
         let mut args = vec!["optimise", scene, "--out", out];

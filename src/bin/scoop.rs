@@ -176,6 +176,9 @@ enum Command {
         /// with --speed: stop when the speed bracket is this narrow, m/s
         #[arg(long, default_value_t = 0.01, value_parser = positive)]
         speed_tol: f64,
+        /// scoops per evaluation, the bucket moved across the pile by a fraction of a particle each; the objective is their mean (1 to 9)
+        #[arg(long, default_value_t = 1, value_parser = replica_count)]
+        replicas: usize,
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
@@ -216,6 +219,17 @@ fn at_least<const MIN: usize>(s: &str) -> Result<usize, String> {
         Ok(n) if n >= MIN => Ok(n),
         Ok(n) => Err(format!("{n} is below {MIN}: give at least {MIN}")),
         Err(e) => Err(format!("{e}: give a whole number of at least {MIN}")),
+    }
+}
+
+/// `--replicas`: 1 to `MAX_REPLICAS` scoops an evaluation.
+fn replica_count(s: &str) -> Result<usize, String> {
+    let max = scoop::optimise::MAX_REPLICAS;
+    match at_least::<1>(s)? {
+        n if n <= max => Ok(n),
+        n => Err(format!(
+            "{n} is above {max}: each replica is a whole scoop; give 1 to {max} (3 halves the noise of 1 by a factor of 1.7)"
+        )),
     }
 }
 
@@ -401,6 +415,7 @@ fn main() {
             max_evals,
             rounds,
             speed_tol,
+            replicas,
             adapter,
         } => optimise_command(
             &scene,
@@ -409,7 +424,7 @@ fn main() {
             l_tol_mm,
             min_fill,
             (speed.as_deref(), speed_tol, rounds),
-            max_evals,
+            (max_evals, replicas),
             adapter,
         ),
     };
@@ -1613,7 +1628,7 @@ fn optimise_command(
     l_tol_mm: f64,
     min_fill: Option<f64>,
     (speed, speed_tol, rounds): (Option<&[f64]>, f64, usize),
-    max_evals: usize,
+    (max_evals, replicas): (usize, usize),
     adapter: Option<AdapterChoice>,
 ) -> Result<()> {
     // the options were checked by clap and check_options
@@ -1631,6 +1646,7 @@ fn optimise_command(
         speed_tol,
         max_evals,
         rounds,
+        replicas,
     };
     // refuse a scene of another method before opening the GPU
     scoop::optimise::variant(&loaded, lo, None)?;
@@ -1643,12 +1659,17 @@ fn optimise_command(
         );
     })?;
     println!(
-        "optimum: l = {:.1} mm{} (objective {:.4}) after {} evaluations; the theory's optimum (paper's parameters) is {:.1} mm; wrote {}",
+        "optimum: l = {:.1} mm{} (objective {:.4}{}) after {} evaluations; the theory's optimum (paper's parameters) is {:.1} mm; wrote {}",
         1000.0 * result["l_opt_m"].as_f64().unwrap_or(f64::NAN),
         result["forward_m_s_opt"]
             .as_f64()
             .map_or(String::new(), |v| format!(", forward speed {v:.3} m/s")),
         result["objective_opt"].as_f64().unwrap_or(f64::NAN),
+        result["objective_opt_error"]
+            .as_f64()
+            .map_or(String::new(), |e| format!(
+                " +- {e:.4} over {replicas} replicas"
+            )),
         result["evaluations"].as_array().map_or(0, |a| a.len()),
         1000.0 * result["theory_l_opt_m"].as_f64().unwrap_or(f64::NAN),
         out.join("optimise.json").display()

@@ -202,13 +202,68 @@ pub struct OptimiseOptions {
     pub max_evals: usize,
     /// most rounds of the 2-D coordinate descent (depth line, then speed line)
     pub rounds: usize,
+    /// scoops per evaluation ([`replica_offsets`]); the objective is their mean
+    pub replicas: usize,
+}
+
+/// Most replicas one evaluation may take.
+pub const MAX_REPLICAS: usize = 9;
+
+/// Where the replicas of one evaluation put the bucket's mid-plane, as
+/// offsets across the channel (y) from the scene's: `replicas` offsets
+/// `diameter / replicas` apart, centred on 0 (an odd count has the scene
+/// itself in the middle, so a search with one replica shares its runs).
+/// A single DEM scoop of coarse spheres is a chaotic function of its
+/// trajectory (two runs 0.005 mm apart in l differed by 20% in energy per
+/// kg, docs/scoop.md): moving the bucket across the same pile by a fraction
+/// of a particle makes it meet other particles along the same path, a fresh
+/// draw of that scatter, so the mean of the replicas and its standard error
+/// say how well a depth's objective is known.
+pub fn replica_offsets(replicas: usize, diameter: f64) -> Vec<f64> {
+    let k = replicas.max(1);
+    let step = diameter / k as f64;
+    (0..k)
+        .map(|i| (i as f64 - 0.5 * (k - 1) as f64) * step)
+        .collect()
+}
+
+/// The mean of `values` and the standard error of that mean (None for
+/// fewer than two values).
+pub fn mean_and_error(values: &[f64]) -> (f64, Option<f64>) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    if values.len() < 2 {
+        return (mean, None);
+    }
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, Some((var / n).sqrt()))
 }
 
 /// The scene with insertion depth `l` (and forward speed `speed`): the
 /// optimised trajectory's `l_m`, and all three drive speeds scaled with the
 /// forward speed (the paper's assumption 4, equal speeds).
 pub fn variant(base: &LoadedScoop, l: f64, speed: Option<f64>) -> Result<LoadedScoop, ScoopError> {
+    replica(base, l, speed, 0.0)
+}
+
+/// [`variant`] with the bucket's mid-plane (and the snapshots' section)
+/// moved across the channel by `y_offset` m from the scene's (a replica,
+/// [`replica_offsets`]); offset 0 is the variant itself.
+pub fn replica(
+    base: &LoadedScoop,
+    l: f64,
+    speed: Option<f64>,
+    y_offset: f64,
+) -> Result<LoadedScoop, ScoopError> {
     let mut v = base.clone();
+    if y_offset != 0.0 {
+        let y = base
+            .scoop
+            .section
+            .y_m
+            .unwrap_or_else(|| crate::pile::build::section(&base.pile).0);
+        v.scoop.section.y_m = Some(y + y_offset);
+    }
     match &mut v.scoop.trajectory {
         TrajectorySpec::Optimised { l_m, .. } => *l_m = l,
         other => {
@@ -289,11 +344,15 @@ fn search_record(scene: &str, options: &OptimiseOptions, history: &[Value]) -> V
     })
 }
 
-fn run_name(l: f64, speed: Option<f64>, scene_speed: f64) -> String {
-    match speed.filter(|s| *s != scene_speed) {
+fn run_name(l: f64, speed: Option<f64>, scene_speed: f64, y_offset: f64) -> String {
+    let mut name = match speed.filter(|s| *s != scene_speed) {
         Some(s) => format!("l{:06.2}mm_v{:.4}", 1000.0 * l, s),
         None => format!("l{:06.2}mm", 1000.0 * l),
+    };
+    if y_offset != 0.0 {
+        name.push_str(&format!("_y{:+.2}mm", 1000.0 * y_offset));
     }
+    name
 }
 
 /// Minimise the objective over the insertion depth (and the forward speed)
@@ -307,37 +366,68 @@ pub fn optimise_scoop(
     mut on_evaluation: impl FnMut(usize, f64, Option<f64>),
 ) -> Result<Value, ScoopError> {
     let mut history: Vec<Value> = Vec::new();
+    let offsets = replica_offsets(options.replicas, 2.0 * base.pile.scene.max_radius());
     let mut evaluate = |l: f64, speed: Option<f64>| -> Result<f64, ScoopError> {
         on_evaluation(history.len() + 1, l, speed);
-        let v = variant(base, l, speed)?;
-        let dir = out
-            .join("runs")
-            .join(run_name(l, speed, base.speeds().forward_m_s));
-        let summary_path = dir.join("summary.json");
-        let cached = std::fs::read_to_string(&summary_path)
-            .ok()
-            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
-            .filter(|s| s["scene_hash"].as_str() == Some(v.source_hash.as_str()));
-        let (summary, reused) = match cached {
-            Some(s) => (s, true),
-            None => (
-                crate::scooping::run_scoop(ctx, &v, &dir, |_, _| {}, |_| {})?,
-                false,
-            ),
+        let mut runs = Vec::new();
+        // (kept apart from the JSON, where an infinite objective is null)
+        let mut values = Vec::new();
+        for &y_offset in &offsets {
+            let v = replica(base, l, speed, y_offset)?;
+            let dir =
+                out.join("runs")
+                    .join(run_name(l, speed, base.speeds().forward_m_s, y_offset));
+            let summary_path = dir.join("summary.json");
+            let cached = std::fs::read_to_string(&summary_path)
+                .ok()
+                .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+                .filter(|s| s["scene_hash"].as_str() == Some(v.source_hash.as_str()));
+            let (summary, reused) = match cached {
+                Some(s) => (s, true),
+                None => (
+                    crate::scooping::run_scoop(ctx, &v, &dir, |_, _| {}, |_| {})?,
+                    false,
+                ),
+            };
+            let value = options.objective.value(&summary);
+            values.push(value);
+            runs.push(json!({
+                "y_offset_m": y_offset, "objective": value, "reused": reused,
+                "energy_J": summary["energy_J"], "M_w_kg": summary["M_w_kg"],
+                "full_bucket_rate": summary["full_bucket_rate"], "run": dir.display().to_string(),
+            }));
+        }
+        let field =
+            |key: &str| -> Vec<f64> { runs.iter().filter_map(|r| r[key].as_f64()).collect() };
+        let (value, error) = mean_and_error(&values);
+        let mean = |key: &str| {
+            let v = field(key);
+            (v.len() == runs.len()).then(|| mean_and_error(&v).0)
         };
-        let value = options.objective.value(&summary);
         log::info!(
-            "evaluation {}: l = {:.2} mm{} -> {value:.4} ({})",
+            "evaluation {}: l = {:.2} mm{} -> {value:.4}{} ({} of {} read back)",
             history.len() + 1,
             1000.0 * l,
             speed.map_or(String::new(), |s| format!(", speed {s:.3} m/s")),
-            if reused { "read back" } else { "simulated" }
+            error.map_or(String::new(), |e| format!(
+                " +- {e:.4} over {} replicas",
+                runs.len()
+            )),
+            runs.iter().filter(|r| r["reused"] == true).count(),
+            runs.len()
         );
-        history.push(json!({
-            "l_m": l, "forward_m_s": speed, "objective": value, "reused": reused,
-            "energy_J": summary["energy_J"], "M_w_kg": summary["M_w_kg"],
-            "full_bucket_rate": summary["full_bucket_rate"], "run": dir.display().to_string(),
-        }));
+        let mut entry = json!({
+            "l_m": l, "forward_m_s": speed, "objective": value, "objective_error": error,
+            "reused": runs.iter().all(|r| r["reused"] == true),
+            "energy_J": mean("energy_J"), "M_w_kg": mean("M_w_kg"),
+            "full_bucket_rate": mean("full_bucket_rate"),
+        });
+        if runs.len() == 1 {
+            entry["run"] = runs[0]["run"].clone();
+        } else {
+            entry["replicas"] = json!(runs);
+        }
+        history.push(entry);
         // A search of many scoops can be stopped at any time: what it has
         // found so far is on disk after every evaluation.
         crate::output::write_json_atomic(
@@ -371,6 +461,11 @@ pub fn optimise_scoop(
             (l, Some(v), f, true)
         }
     };
+    // the optimum's standard error over its replicas (null for one)
+    let best_error = history
+        .iter()
+        .find(|e| e["l_m"].as_f64() == Some(l_best) && e["objective"].as_f64() == Some(f_best))
+        .map_or(Value::Null, |e| e["objective_error"].clone());
     let theory = crate::theory::l_opt(&crate::theory::TheoryParams::default()).ok();
     let mut result = search_record(&base.origin, options, &history);
     for (key, value) in [
@@ -378,6 +473,8 @@ pub fn optimise_scoop(
         ("l_opt_m", json!(l_best)),
         ("forward_m_s_opt", json!(speed_best)),
         ("objective_opt", json!(f_best)),
+        ("objective_opt_error", best_error),
+        ("replicas", json!(options.replicas)),
         ("converged", json!(converged)),
         ("theory_l_opt_m", json!(theory)),
         ("adapter", json!(ctx.describe())),
@@ -471,6 +568,7 @@ mod tests {
             speed_tol: 0.02,
             max_evals: 6,
             rounds: 2,
+            replicas: 1,
         };
         let e = |l: f64, v: f64, f: f64| json!({"l_m": l, "forward_m_s": v, "objective": f});
         let history = vec![
@@ -491,6 +589,58 @@ mod tests {
         assert_eq!(by_speed[0]["forward_m_s"], 0.1);
         assert_eq!(by_speed[0]["l_best_m"], 0.07);
         assert!(search_record("s.json", &options, &[])["best_so_far"].is_null());
+    }
+
+    #[test]
+    fn replicas_sit_a_fraction_of_a_particle_apart_around_the_scene() {
+        assert_eq!(replica_offsets(1, 0.012), vec![0.0]);
+        assert_eq!(replica_offsets(0, 0.012), vec![0.0]);
+        let three = replica_offsets(3, 0.012);
+        assert_eq!(three.len(), 3);
+        assert_eq!(
+            three[1], 0.0,
+            "an odd count keeps the scene itself: {three:?}"
+        );
+        assert!((three[0] + 0.004).abs() < 1e-15 && (three[2] - 0.004).abs() < 1e-15);
+        let four = replica_offsets(4, 0.012);
+        assert!((four[0] + 0.0045).abs() < 1e-15 && (four[3] - 0.0045).abs() < 1e-15);
+        assert!(four.windows(2).all(|w| (w[1] - w[0] - 0.003).abs() < 1e-15));
+        // names: the scene's own run keeps its name, the others say their offset
+        assert_eq!(run_name(0.07, None, 0.1, 0.0), "l070.00mm");
+        assert_eq!(run_name(0.07, None, 0.1, -0.004), "l070.00mm_y-4.00mm");
+        assert_eq!(
+            run_name(0.07, Some(0.2), 0.1, 0.004),
+            "l070.00mm_v0.2000_y+4.00mm"
+        );
+    }
+
+    /// A replica is the scene with the bucket's mid-plane moved across the
+    /// pile: its own scene (hash, so its own run), and at offset 0 the
+    /// variant itself.
+    #[test]
+    fn a_replica_moves_the_bucket_across_the_pile() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/optimised.json");
+        let base = crate::scooping::load_scoop_scene(&path).unwrap();
+        let v = variant(&base, 0.07, None).unwrap();
+        assert_eq!(
+            replica(&base, 0.07, None, 0.0).unwrap().source_hash,
+            v.source_hash
+        );
+        let r = replica(&base, 0.07, None, 0.004).unwrap();
+        let y = crate::pile::build::section(&base.pile).0;
+        assert_eq!(v.scoop.section.y_m, None);
+        assert_eq!(r.scoop.section.y_m, Some(y + 0.004));
+        assert_ne!(r.source_hash, v.source_hash);
+        assert_eq!(r.scoop.trajectory, v.scoop.trajectory);
+    }
+
+    #[test]
+    fn mean_and_standard_error() {
+        assert_eq!(mean_and_error(&[3.0]), (3.0, None));
+        // 2, 4, 6: mean 4, sample sd 2, standard error 2 / sqrt 3
+        let (m, e) = mean_and_error(&[2.0, 4.0, 6.0]);
+        assert_eq!(m, 4.0);
+        assert!((e.unwrap() - 2.0 / 3f64.sqrt()).abs() < 1e-12);
     }
 
     #[test]
