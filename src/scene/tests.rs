@@ -369,6 +369,30 @@ fn bad_scenes() {
             "$.planes[1].normal",
             "reverse the normal to [-1.0, 0.0, 0.0]",
         ),
+        // particles behind a plane would pass through it
+        (
+            vec![(
+                "/planes/-",
+                Some(
+                    json!({"name": "shelf", "point_m": [0, 0, 0.6], "normal": [0, 0, 1], "material": "steel"}),
+                ),
+            )],
+            "$.particles[0].list.particles[0].position_m",
+            "[0.5, 0.5, 0.5] m lies 0.1000 m behind plane 'shelf' ($.planes[1])",
+        ),
+        (
+            vec![
+                ("/particles", Some(json!([lattice()]))),
+                (
+                    "/planes/-",
+                    Some(
+                        json!({"name": "back", "point_m": [0.8, 0, 0], "normal": [-1, 0, 0], "material": "steel"}),
+                    ),
+                ),
+            ],
+            "$.particles[0].lattice.region",
+            "lies 0.2000 m behind plane 'back' ($.planes[1])",
+        ),
         // the floor through a point 101 domain sizes away along it
         (
             vec![("/planes/0/point_m", Some(json!([102, 0.5, 0])))],

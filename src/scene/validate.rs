@@ -138,6 +138,7 @@ pub(crate) fn validate(scene: &Scene, base_dir: &Path) -> R {
     time(scene)?;
     walls(scene, base_dir)?;
     particles(scene)?;
+    in_front_of_planes(scene)?;
     neighbour(scene)?;
     pile(scene)?;
     coverage(scene)?;
@@ -301,6 +302,75 @@ pub(crate) const MAX_FRICTION: f64 = 1000.0;
 /// contact to about 1e-5 m, a vertex 1e20 m away to nothing (particles fall
 /// through the floor).
 pub(crate) const WALL_REACH_DOMAINS: f64 = 100.0;
+
+/// Every particle group in front of every plane: a particle meets a plane
+/// only on the side its normal points to, so one placed behind it would
+/// pass through it (and leave the domain, which then reads as a
+/// divergence). Lattices and pours by their region's corners (the region
+/// may touch the plane), listed particles by their centres.
+fn in_front_of_planes(scene: &Scene) -> R {
+    let places = scene.particles.iter().enumerate().flat_map(|(gi, g)| {
+        let boxed = |path: String, r: &BoxRegion| {
+            let corners: Vec<[f64; 3]> = (0..8usize)
+                .map(|c| {
+                    [0, 1, 2].map(|a| {
+                        if c >> a & 1 == 1 {
+                            r.max_m[a]
+                        } else {
+                            r.min_m[a]
+                        }
+                    })
+                })
+                .collect();
+            vec![(path, corners)]
+        };
+        match g {
+            ParticleGroupSpec::List { particles, .. } => particles
+                .iter()
+                .enumerate()
+                .map(|(pi, p)| {
+                    (
+                        format!("$.particles[{gi}].list.particles[{pi}].position_m"),
+                        vec![p.position_m],
+                    )
+                })
+                .collect(),
+            ParticleGroupSpec::Lattice { region, .. } => {
+                boxed(format!("$.particles[{gi}].lattice.region"), region)
+            }
+            ParticleGroupSpec::Pour { inlet, .. } => {
+                boxed(format!("$.particles[{gi}].pour.inlet"), inlet)
+            }
+        }
+    });
+    // Rounding of a region drawn against the plane is no reason to refuse.
+    let size = (0..3)
+        .map(|a| scene.domain.max_m[a] - scene.domain.min_m[a])
+        .fold(0.0, f64::max);
+    let tolerance = 1e-9 * size;
+    for (path, points) in places {
+        for (i, pl) in scene.planes.iter().enumerate() {
+            let Some(n) = super::mesh::unit(pl.normal) else {
+                continue;
+            };
+            for x in &points {
+                let ahead: f64 = (0..3).map(|a| (x[a] - pl.point_m[a]) * n[a]).sum();
+                if ahead < -tolerance {
+                    return Err(bad(
+                        path,
+                        format!(
+                            "{x:?} m lies {:.4} m behind plane '{}' ($.planes[{i}]): particles meet a plane only \
+                             on the side its normal {:?} points to, so these would pass through it; keep the \
+                             particles in front of it, or move the plane",
+                            -ahead, pl.name, pl.normal
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
 
 /// How far `x` lies outside `domain`, m (0 inside), and the limit.
 fn outside_domain(domain: &super::spec::BoxRegion, x: [f64; 3]) -> (f64, f64) {
