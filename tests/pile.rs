@@ -218,3 +218,137 @@ fn the_default_pile_image_and_profile_angles_agree() {
         .unwrap();
     assert!((fit.angle_deg - prof.angle_deg).abs() < 2.0);
 }
+
+/// A small pile filled, cut at 35 deg and relaxed, for the formation that
+/// is stopped and continued.
+const CUT_PILE: &str = r#"{
+  "name": "small_cut_pile",
+  "materials": [
+    {"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25},
+    {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}
+  ],
+  "interactions": [
+    {"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.9, "rolling_friction": 0.15},
+    {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}
+  ],
+  "domain": {"min_m": [0, 0, 0], "max_m": [0.16, 0.04, 0.1]},
+  "time": {"duration_s": 0.6, "output_interval_s": 0.05},
+  "planes": [
+    {"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"},
+    {"name": "front", "point_m": [0, 0, 0], "normal": [1, 0, 0], "material": "steel"},
+    {"name": "back", "point_m": [0.16, 0, 0], "normal": [-1, 0, 0], "material": "steel"},
+    {"name": "left", "point_m": [0, 0, 0], "normal": [0, 1, 0], "material": "steel"},
+    {"name": "right", "point_m": [0, 0.04, 0], "normal": [0, -1, 0], "material": "steel"}
+  ],
+  "particles": [{"lattice": {"material": "ore", "region": {"min_m": [0.0005, 0.0005, 0.0005], "max_m": [0.1595, 0.0395, 0.05]},
+    "radius_m": 0.003, "radius_spread": 0.05, "jitter": 0.3, "seed": 5}}],
+  "pile": {"settle_kinetic_energy_j": 1e-9, "settle_after_s": 0.15, "check_interval_s": 0.02,
+    "cut": {"toe_x_m": 0.05, "angle_deg": 35, "relax_max_s": 0.3}}
+}"#;
+
+/// A formation killed (SIGKILL) while filling, continued, killed again
+/// while the cut pile relaxes, and continued to the end saves the same
+/// pile, byte for byte, as one that ran through: the progress saved at the
+/// checks (`SCOOP_AUTOSAVE_S=0`: at every one) holds the whole state, and
+/// what the fill left for the summary.
+#[test]
+fn a_pile_formation_killed_twice_and_continued_equals_an_uninterrupted_one() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let root = std::env::temp_dir().join(format!("scoop_pile_resume_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(&root).unwrap();
+    let scene = root.join("cut_pile.json");
+    std::fs::write(&scene, CUT_PILE).unwrap();
+    // each start's log, to see where it started from
+    let pile = |out: &Path, autosave: &str, log: &str| {
+        let mut c = std::process::Command::new(exe);
+        c.args([
+            "pile",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("RUST_LOG", "info")
+        .env("SCOOP_AUTOSAVE_S", autosave)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(root.join(log)).unwrap());
+        c
+    };
+    let log = |name: &str| std::fs::read_to_string(root.join(name)).unwrap();
+    // through, without a save on the way
+    let a = root.join("a");
+    assert!(pile(&a, "1000", "a.log").status().unwrap().success());
+    assert!(!a.join("pile.ckpt.partial").exists());
+
+    // stopped in the fill, then in the relaxation
+    let b = root.join("b");
+    let partial = b.join("pile.ckpt.partial");
+    let phase_saved = || -> Option<(String, f64)> {
+        let bytes = std::fs::read(&partial).ok()?;
+        let (_, extra) = scoop::engine::EngineState::from_bytes(&bytes, "partial").ok()?;
+        Some((
+            extra["phase"].as_str()?.to_string(),
+            extra["time_s"].as_f64()?,
+        ))
+    };
+    let mut seen = Vec::new();
+    for (k, phase) in ["fill", "relax"].into_iter().enumerate() {
+        let mut child = pile(&b, "0", &format!("b{k}.log")).spawn().unwrap();
+        let t0 = std::time::Instant::now();
+        loop {
+            if let Some((p, t)) = phase_saved()
+                && p == phase
+                && seen
+                    .last()
+                    .is_none_or(|&(_, t_last): &(String, f64)| p != "fill" || t > t_last)
+            {
+                seen.push((p, t));
+                break;
+            }
+            assert!(t0.elapsed().as_secs() < 600, "no {phase} progress saved");
+            if let Some(s) = child.try_wait().unwrap() {
+                panic!("the formation ended ({s}) before it could be killed in the {phase}");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        assert!(!b.join("pile.ckpt").exists(), "killed after the end");
+    }
+    eprintln!("killed at {seen:?}");
+    assert!(pile(&b, "0", "b2.log").status().unwrap().success());
+    assert!(!partial.exists(), "the progress file outlived the pile");
+    // the first start began afresh; the second went on with the fill, the
+    // third with the relaxation (the fill not run again)
+    assert!(!log("b0.log").contains("continuing the formation"));
+    assert!(log("b1.log").contains("continuing the formation saved in"));
+    assert!(log("b1.log").contains(" (fill, t = "), "{}", log("b1.log"));
+    assert!(log("b2.log").contains(" (relax, t = "), "{}", log("b2.log"));
+    assert!(
+        !log("b2.log").contains("cut at 35 deg"),
+        "the fill ran again"
+    );
+    assert!(log("a.log").contains("cut at 35 deg"));
+
+    let ckpt = |dir: &Path| std::fs::read(dir.join("pile.ckpt")).unwrap();
+    assert!(
+        ckpt(&a) == ckpt(&b),
+        "the continued pile differs from the uninterrupted one"
+    );
+    let summary = |dir: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("pile.json")).unwrap()).unwrap()
+    };
+    let (sa, sb) = (summary(&a), summary(&b));
+    for key in [
+        "particles",
+        "settle_time_s",
+        "steps",
+        "cut",
+        "angle_of_repose_profile_deg",
+        "bulk_density_kg_m3",
+    ] {
+        assert_eq!(sa[key], sb[key], "{key}");
+    }
+    assert!(sa["cut"]["kept_particles"].as_u64().unwrap() > 0);
+    let _ = std::fs::remove_dir_all(&root);
+}

@@ -1,7 +1,7 @@
 //! `scoop pile`: form the pile of a scene, measure it, and save it.
 
 use super::checkpoint;
-use super::formation::{Formation, SettleCriterion, bulk_density, settle};
+use super::formation::{Autosave, Formation, SettleCriterion, bulk_density, settle};
 use super::repose;
 use crate::engine::World;
 use crate::error::ScoopError;
@@ -31,6 +31,88 @@ pub struct PileReport {
     pub bulk_density_kg_m3: Option<f64>,
     pub checkpoint: PathBuf,
     pub summary: serde_json::Value,
+}
+
+/// Wall time between saves of a formation's progress, s, unless
+/// `SCOOP_AUTOSAVE_S` says otherwise (0: at every check).
+pub const AUTOSAVE_S: f64 = 60.0;
+
+fn autosave_every() -> std::time::Duration {
+    let s = std::env::var("SCOOP_AUTOSAVE_S")
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .filter(|s| s.is_finite() && *s >= 0.0)
+        .unwrap_or(AUTOSAVE_S);
+    std::time::Duration::from_secs_f64(s)
+}
+
+/// The progress file of a formation under way: `<checkpoint>.partial`
+/// beside the checkpoint, removed once the pile is saved.
+pub fn partial_path(loaded: &LoadedScene, out: &Path) -> PathBuf {
+    out.join(format!("{}.partial", loaded.scene.pile.checkpoint))
+}
+
+/// A formation stopped part way: the world's state, which phase it was in
+/// ("fill", or "relax" after the cut), and what the fill left for the
+/// summary.
+struct Partial {
+    state: crate::engine::EngineState,
+    phase: String,
+    fill: serde_json::Value,
+}
+
+fn save_partial(
+    path: &Path,
+    world: &World,
+    loaded: &LoadedScene,
+    phase: &str,
+    fill: &serde_json::Value,
+) -> Result<(), ScoopError> {
+    let state = world.save_state()?;
+    let extra = serde_json::json!({
+        "kind": "pile_partial",
+        "scene_hash": loaded.source_hash,
+        "phase": phase,
+        "fill": fill,
+        "time_s": world.time(),
+    });
+    crate::output::write_atomic(path, &state.to_bytes(&extra))?;
+    log::info!(
+        "progress saved at t = {:.4} s ({phase}) to {}",
+        world.time(),
+        path.display()
+    );
+    Ok(())
+}
+
+/// The partial formation at `path`, if there is one of this scene; one of
+/// another scene, or one that cannot be read, is set aside with a warning
+/// (the formation starts again and overwrites it).
+fn load_partial(path: &Path, loaded: &LoadedScene) -> Option<Partial> {
+    let bytes = std::fs::read(path).ok()?;
+    let origin = path.display().to_string();
+    match crate::engine::EngineState::from_bytes(&bytes, &origin) {
+        Ok((state, extra))
+            if extra["kind"] == "pile_partial"
+                && extra["scene_hash"].as_str() == Some(loaded.source_hash.as_str()) =>
+        {
+            Some(Partial {
+                state,
+                phase: extra["phase"].as_str().unwrap_or("fill").to_string(),
+                fill: extra["fill"].clone(),
+            })
+        }
+        Ok(_) => {
+            log::warn!(
+                "{origin}: the progress of another scene's formation; forming this one from the start"
+            );
+            None
+        }
+        Err(e) => {
+            log::warn!("{origin}: unreadable ({e}); forming the pile from the start");
+            None
+        }
+    }
 }
 
 /// The section through the pile: plane y and slab half-thickness.
@@ -87,8 +169,55 @@ pub fn repose_image(
     )
 }
 
+/// The cut pile's relaxation in `world` (from the cut, or continued from a
+/// save): `fill` holds what the fill left for the summary (its pour and
+/// cut records and `fill_time_s`), saved with the progress.
+fn relax_after_cut(
+    world: &mut World,
+    loaded: &LoadedScene,
+    criterion: &SettleCriterion,
+    fill: &serde_json::Value,
+    partial: &Path,
+    every: std::time::Duration,
+    on_check: &mut impl FnMut(f64, f64),
+) -> Result<Formation, ScoopError> {
+    let cut = loaded
+        .scene
+        .pile
+        .cut
+        .as_ref()
+        .ok_or_else(|| ScoopError::Invalid("a relaxation without a cut".into()))?;
+    let fill_time = fill["fill_time_s"].as_f64().unwrap_or(0.0);
+    let relax = SettleCriterion {
+        after_s: RELAX_MIN_S.min(cut.relax_max_s),
+        max_time_s: cut.relax_max_s,
+        ..*criterion
+    };
+    let mut save = |w: &World| save_partial(partial, w, loaded, "relax", fill);
+    let mut autosave = Autosave {
+        every,
+        save: &mut save,
+    };
+    let relaxed = settle(
+        world,
+        &relax,
+        |t, ke| on_check(fill_time + t, ke),
+        Some(&mut autosave),
+    )?;
+    Ok(Formation {
+        // the fill only has to come to rest enough to be cut (its own state
+        // is reported as cut.fill_settled); the pile is what relaxes
+        settled: relaxed.settled,
+        time_s: fill_time + relaxed.time_s,
+        ..relaxed
+    })
+}
+
 /// Form the pile, write DIR/<checkpoint> and DIR/pile.json. `on_check(t, ke)`
-/// reports progress at each settling check.
+/// reports progress at each settling check. Every `SCOOP_AUTOSAVE_S` of wall
+/// time (default [`AUTOSAVE_S`]) the formation's progress is saved to
+/// [`partial_path`]; a formation of the same scene into the same folder
+/// continues from it, bit for bit as if it had not stopped.
 pub fn form_pile(
     ctx: &GpuContext,
     loaded: &LoadedScene,
@@ -110,26 +239,85 @@ pub fn form_pile(
     ])?;
     let prepared = crate::setup::prepare(loaded)?;
     let dt = prepared.dt;
-    let mut world = World::new(ctx, prepared.setup)?;
     let criterion = SettleCriterion {
         kinetic_energy_j: s.pile.settle_kinetic_energy_j,
         after_s: s.pile.settle_after_s,
         max_time_s: s.time.duration_s,
         check_steps: ((s.pile.check_interval_s / dt).round() as u64).max(1),
     };
-    let mut formation = settle(&mut world, &criterion, &mut on_check)?;
-    let pour_summary = if world.last_release_s() > 0.0 {
-        serde_json::json!({
-            "released_particles": world.n_released(),
-            "all_released": world.all_released(),
-            "last_release_s": world.last_release_s(),
-            "mass_kg": formation.particles.iter().map(|p| p.mass).sum::<f64>(),
-        })
-    } else {
-        serde_json::Value::Null
-    };
-    let mut cut_summary = serde_json::Value::Null;
-    if let Some(cut) = &s.pile.cut {
+    // A long formation saves its progress as it goes, and continues from it.
+    let partial = partial_path(loaded, out);
+    let resumed = load_partial(&partial, loaded);
+    if let Some(p) = &resumed {
+        log::info!(
+            "continuing the formation saved in {} ({}, t = {:.4} s)",
+            partial.display(),
+            p.phase,
+            p.state.step as f64 * p.state.dt
+        );
+    }
+    let every = autosave_every();
+    let mut world;
+    let mut formation;
+    let (pour_summary, mut cut_summary);
+    match resumed {
+        Some(p) if p.phase == "relax" && s.pile.cut.is_some() => {
+            // the relaxing world: the kept particles, from the saved state
+            let mut again = prepared;
+            again.setup.particles = p
+                .state
+                .particles()?
+                .iter()
+                .map(|q| crate::engine::Particle {
+                    position: q.position,
+                    velocity: q.velocity,
+                    angular_velocity: q.angular_velocity,
+                    radius: q.radius,
+                    material: q.material,
+                })
+                .collect();
+            again.setup.clumps = p.state.clumps()?;
+            again.setup.release_s = Vec::new();
+            world = World::new(ctx, again.setup)?;
+            world.restore_state(&p.state)?;
+            pour_summary = p.fill["pour"].clone();
+            cut_summary = p.fill["cut"].clone();
+            formation = relax_after_cut(
+                &mut world,
+                loaded,
+                &criterion,
+                &p.fill,
+                &partial,
+                every,
+                &mut on_check,
+            )?;
+        }
+        resumed => {
+            world = World::new(ctx, prepared.setup)?;
+            if let Some(p) = resumed.filter(|p| p.phase == "fill") {
+                world.restore_state(&p.state)?;
+            }
+            let mut save =
+                |w: &World| save_partial(&partial, w, loaded, "fill", &serde_json::Value::Null);
+            let mut autosave = Autosave {
+                every,
+                save: &mut save,
+            };
+            formation = settle(&mut world, &criterion, &mut on_check, Some(&mut autosave))?;
+            pour_summary = if world.last_release_s() > 0.0 {
+                serde_json::json!({
+                    "released_particles": world.n_released(),
+                    "all_released": world.all_released(),
+                    "last_release_s": world.last_release_s(),
+                    "mass_kg": formation.particles.iter().map(|p| p.mass).sum::<f64>(),
+                })
+            } else {
+                serde_json::Value::Null
+            };
+            cut_summary = serde_json::Value::Null;
+        }
+    }
+    if let (Some(cut), true) = (&s.pile.cut, cut_summary.is_null()) {
         // Fill then cut: keep the particles under the cut slope and the
         // flat top, and let them settle again in a fresh world (the removed
         // particles' contacts go with them; the kept ones start from rest).
@@ -238,22 +426,29 @@ pub fn form_pile(
         // the kept particles are all there: nothing is still to be poured
         again.setup.release_s = Vec::new();
         world = World::new(ctx, again.setup)?;
-        let relax = SettleCriterion {
-            after_s: RELAX_MIN_S.min(cut.relax_max_s),
-            max_time_s: cut.relax_max_s,
-            ..criterion
-        };
-        let relaxed = settle(&mut world, &relax, |t, ke| on_check(fill_time + t, ke))?;
-        formation = Formation {
-            // the fill only has to come to rest enough to be cut (its own
-            // state is reported as cut.fill_settled); the pile is what relaxes
-            settled: relaxed.settled,
-            time_s: fill_time + relaxed.time_s,
-            ..relaxed
-        };
+        let fill =
+            serde_json::json!({"pour": pour_summary, "cut": cut_summary, "fill_time_s": fill_time});
+        formation = relax_after_cut(
+            &mut world,
+            loaded,
+            &criterion,
+            &fill,
+            &partial,
+            every,
+            &mut on_check,
+        )?;
     }
     let checkpoint = out.join(&s.pile.checkpoint);
     checkpoint::save(&checkpoint, &world, loaded)?;
+    match std::fs::remove_file(&partial) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            log::warn!(
+                "{}: could not remove the saved progress ({e})",
+                partial.display()
+            )
+        }
+        _ => {}
+    }
 
     let (y0, half) = section(loaded);
     let spheres: Vec<(f64, f64, f64, f64)> = formation

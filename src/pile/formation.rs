@@ -44,12 +44,25 @@ pub fn mean_kinetic_energy(particles: &[ParticleState]) -> f64 {
     total / particles.len() as f64
 }
 
-/// Advance until settled or out of time; `on_check(t, ke)` is called at each check.
+/// Saving a long formation's progress: `save` is called at the first check
+/// after every `every` of wall time (not at the last check: the finished
+/// pile is saved by its caller). Checks fall on the same steps however the
+/// run was interrupted, and saving only reads the state back, so a run
+/// continued from a save is the run that was not stopped.
+pub struct Autosave<'a> {
+    pub every: std::time::Duration,
+    pub save: &'a mut dyn FnMut(&World) -> Result<(), ScoopError>,
+}
+
+/// Advance until settled or out of time; `on_check(t, ke)` is called at each
+/// check, and `autosave`'s save as it says.
 pub fn settle(
     world: &mut World,
     criterion: &SettleCriterion,
     mut on_check: impl FnMut(f64, f64),
+    mut autosave: Option<&mut Autosave>,
 ) -> Result<Formation, ScoopError> {
+    let mut last_save = std::time::Instant::now();
     let max_steps = (criterion.max_time_s / world.dt()).ceil() as u64;
     if world.last_release_s() > criterion.max_time_s {
         log::warn!(
@@ -84,6 +97,12 @@ pub fn settle(
                 mean_kinetic_energy_j: ke,
                 particles,
             });
+        }
+        if let Some(a) = autosave.as_deref_mut()
+            && last_save.elapsed() >= a.every
+        {
+            (a.save)(world)?;
+            last_save = std::time::Instant::now();
         }
     }
 }
