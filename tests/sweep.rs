@@ -626,3 +626,102 @@ fn an_orphaned_shard_stops_and_a_held_sweep_folder_is_refused() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A scoop killed (SIGKILL) part way and run again into the same folder
+/// goes on from the progress it saved (`SCOOP_AUTOSAVE_S=0`: at every
+/// output) and ends with the time series and results of a scoop that ran
+/// through, byte for byte.
+#[test]
+fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let scene = r#"{
+  "name": "resumed_scoop",
+  "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
+  "trajectory": {"method": "one_step", "insert_m": 0.06, "tilt_deg": 20, "lift_m": 0.05},
+  "speeds": {"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02},
+  "pile_geometry": {"toe_x_m": 0.32, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.3,
+  "output_interval_s": 0.02
+}"#;
+    let dir = temp_dir("resume");
+    write(&dir, "pile.json", PILE);
+    let scoop_json = write(&dir, "scoop.json", scene);
+    let run = |out: &str, autosave: &str, log: &str| {
+        let mut c = std::process::Command::new(exe);
+        c.args(["run", scoop_json.to_str().unwrap(), "--out"])
+            .arg(dir.join(out))
+            .env("RUST_LOG", "info")
+            .env("SCOOP_AUTOSAVE_S", autosave)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::fs::File::create(dir.join(log)).unwrap());
+        c
+    };
+    let log = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
+    // through (the pile formed first, then shared)
+    assert!(run("a", "1000", "a.log").status().unwrap().success());
+    // killed once the bucket is in the ore (the saved energy is not 0),
+    // then run again
+    let partial = dir.join("b/scoop.partial");
+    let mut child = run("b", "0", "b0.log").spawn().unwrap();
+    let t0 = Instant::now();
+    let done_at_kill = loop {
+        let saved = std::fs::read(&partial).ok().and_then(|bytes| {
+            let (_, extra) = scoop::engine::EngineState::from_bytes(&bytes, "partial").ok()?;
+            // the accumulators' first field: the energy given to the particles
+            let energy = f64::from_bits(extra["acc_bits"][0].as_u64()?);
+            Some((extra["done"].as_u64()?, energy))
+        });
+        if let Some((done, energy)) = saved
+            && energy > 0.0
+        {
+            break done;
+        }
+        assert!(t0.elapsed().as_secs() < 600, "no progress saved");
+        if let Some(s) = child.try_wait().unwrap() {
+            panic!("the scoop ended ({s}) before it could be killed in the ore");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!dir.join("b/summary.json").exists(), "killed after the end");
+    assert!(run("b", "0", "b1.log").status().unwrap().success());
+    let resumed_log = log("b1.log");
+    assert!(
+        resumed_log.contains("continuing the scoop saved in")
+            && !log("b0.log").contains("continuing"),
+        "{resumed_log}"
+    );
+    eprintln!("killed after at least {done_at_kill} steps");
+    assert!(!partial.exists(), "the progress file outlived the scoop");
+    let bytes = |p: &str| std::fs::read(dir.join(p)).unwrap();
+    assert!(
+        bytes("a/timeseries.csv") == bytes("b/timeseries.csv"),
+        "time series differ"
+    );
+    let summary = |p: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(p)).unwrap()).unwrap()
+    };
+    let (sa, sb) = (summary("a/summary.json"), summary("b/summary.json"));
+    for key in [
+        "steps",
+        "V_w_m3",
+        "M_w_kg",
+        "held_particles",
+        "full_bucket_rate",
+        "f_max_N",
+        "f_max_at_s",
+        "force_max_N",
+        "energy_J",
+        "energy_particles_J",
+        "energy_weight_J",
+        "snapshots",
+    ] {
+        assert_eq!(sa[key], sb[key], "{key}");
+    }
+    assert!(
+        sa["energy_particles_J"].as_f64().unwrap() > 0.0,
+        "the bucket should touch the spheres"
+    );
+}

@@ -37,7 +37,7 @@ pub struct PileReport {
 /// `SCOOP_AUTOSAVE_S` says otherwise (0: at every check).
 pub const AUTOSAVE_S: f64 = 60.0;
 
-fn autosave_every() -> std::time::Duration {
+pub fn autosave_every() -> std::time::Duration {
     let s = std::env::var("SCOOP_AUTOSAVE_S")
         .ok()
         .and_then(|v| v.trim().parse::<f64>().ok())

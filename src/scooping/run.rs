@@ -374,6 +374,146 @@ impl Accumulator {
     }
 }
 
+impl Accumulator {
+    /// Every field as f64 bit patterns, for a run's saved progress (JSON's
+    /// decimal floats need not parse back to the same bits).
+    fn to_bits(&self) -> Vec<u64> {
+        let mut v = vec![
+            self.energy_particles,
+            self.energy_weight,
+            self.resistance,
+            self.resistance_peak,
+            self.power,
+            self.f_max,
+            self.f_max_at,
+            self.force_max,
+        ];
+        for a in [self.force, self.torque, self.direction] {
+            v.extend(a.to_array());
+        }
+        let mut bits: Vec<u64> = v.iter().map(|x| x.to_bits()).collect();
+        bits.push(self.steps);
+        bits
+    }
+
+    fn from_bits(bits: &[u64]) -> Option<Self> {
+        if bits.len() != 18 {
+            return None;
+        }
+        let f = |i: usize| f64::from_bits(bits[i]);
+        let v = |i: usize| DVec3::new(f(i), f(i + 1), f(i + 2));
+        Some(Self {
+            energy_particles: f(0),
+            energy_weight: f(1),
+            resistance: f(2),
+            resistance_peak: f(3),
+            power: f(4),
+            f_max: f(5),
+            f_max_at: f(6),
+            force_max: f(7),
+            force: v(8),
+            torque: v(11),
+            direction: v(14),
+            steps: bits[17],
+        })
+    }
+}
+
+/// A scoop stopped part way: the world's state at an output event, and the
+/// run's own: steps done, accumulators, the time-series rows and the
+/// snapshots written. Saved to `<out>/scoop.partial` every
+/// `SCOOP_AUTOSAVE_S` of wall time; a run of the same scene on the same
+/// pile checkpoint into the same folder continues from it.
+struct ScoopPartial {
+    state: crate::engine::EngineState,
+    done: u64,
+    acc: Accumulator,
+    rows: Vec<Vec<f64>>,
+    snapshots: Vec<String>,
+    wall_s: f64,
+}
+
+/// The progress file of a scoop under way.
+pub fn scoop_partial_path(out: &Path) -> std::path::PathBuf {
+    out.join("scoop.partial")
+}
+
+/// What identifies the pile a scoop started from: a hash of its checkpoint's bytes.
+fn pile_identity(checkpoint: &Path) -> Option<String> {
+    std::fs::read(checkpoint)
+        .ok()
+        .map(|b| crate::scene::fnv1a64_hex(&b))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn save_scoop_partial(
+    path: &Path,
+    world: &World,
+    loaded: &LoadedScoop,
+    pile: &str,
+    done: u64,
+    acc: &Accumulator,
+    table: &CsvTable,
+    snapshots: &[String],
+    wall_s: f64,
+) -> Result<(), ScoopError> {
+    let state = world.save_state()?;
+    let extra = json!({
+        "kind": "scoop_partial", "scene_hash": loaded.source_hash, "pile": pile,
+        "done": done, "acc_bits": acc.to_bits(),
+        "row_bits": table.rows().iter().map(|r| r.iter().map(|x| x.to_bits()).collect::<Vec<u64>>()).collect::<Vec<_>>(),
+        "snapshots": snapshots,
+        "wall_s": wall_s,
+    });
+    crate::output::write_atomic(path, &state.to_bytes(&extra))?;
+    log::info!("progress saved after {done} steps to {}", path.display());
+    Ok(())
+}
+
+/// The scoop progress at `path`, if there is one of this scene on this
+/// pile; any other is set aside with a warning (the run starts again and
+/// overwrites it).
+fn load_scoop_partial(path: &Path, loaded: &LoadedScoop, pile: &str) -> Option<ScoopPartial> {
+    let bytes = std::fs::read(path).ok()?;
+    let origin = path.display().to_string();
+    let parsed = crate::engine::EngineState::from_bytes(&bytes, &origin).map_err(|e| e.to_string());
+    let partial = parsed.and_then(|(state, extra)| {
+        if extra["kind"] != "scoop_partial"
+            || extra["scene_hash"].as_str() != Some(&loaded.source_hash)
+        {
+            return Err("the progress of another scene".into());
+        }
+        if extra["pile"].as_str() != Some(pile) {
+            return Err("the progress of a scoop of another pile (formed again since)".into());
+        }
+        let row_bits: Vec<Vec<u64>> =
+            serde_json::from_value(extra["row_bits"].clone()).map_err(|e| e.to_string())?;
+        let rows = row_bits
+            .iter()
+            .map(|r| r.iter().map(|&b| f64::from_bits(b)).collect())
+            .collect();
+        let acc_bits: Vec<u64> =
+            serde_json::from_value(extra["acc_bits"].clone()).map_err(|e| e.to_string())?;
+        let snapshots: Vec<String> =
+            serde_json::from_value(extra["snapshots"].clone()).map_err(|e| e.to_string())?;
+        Ok(ScoopPartial {
+            state,
+            done: extra["done"].as_u64().ok_or("no step count")?,
+            acc: Accumulator::from_bits(&acc_bits).ok_or("no accumulators")?,
+            rows,
+            snapshots,
+            wall_s: extra["wall_s"].as_f64().unwrap_or(0.0),
+        })
+    });
+    match partial {
+        Ok(p) => Some(p),
+        Err(why) => {
+            log::warn!("{origin}: {why}; running the scoop from the start");
+            None
+        }
+    }
+}
+
 /// What happens at one step offset of the schedule.
 #[derive(Default, Clone)]
 struct Event {
@@ -687,7 +827,21 @@ pub fn run_scoop(
     let bucket_mesh = prepared.setup.meshes.len() - 1;
     let gravity = prepared.setup.gravity;
     let mut world = World::new(ctx, prepared.setup)?;
-    world.restore_particles(&ckpt.state)?;
+    // a scoop stopped part way goes on from its saved progress
+    let partial_path = scoop_partial_path(out);
+    let pile_id = pile_identity(&loaded.checkpoint).unwrap_or_default();
+    let resumed = load_scoop_partial(&partial_path, loaded, &pile_id);
+    match &resumed {
+        Some(p) => {
+            world.restore_state(&p.state)?;
+            log::info!(
+                "continuing the scoop saved in {} after {} steps",
+                partial_path.display(),
+                p.done
+            );
+        }
+        None => world.restore_particles(&ckpt.state)?,
+    }
 
     let pose_at = |tau: f64| BucketPose {
         lip: trajectory.lip3(tau.clamp(0.0, duration), y0),
@@ -802,8 +956,23 @@ pub fn run_scoop(
     let mut load_now = Load::default();
     let csv_path = out.join("timeseries.csv");
     let mut done = 0u64;
+    let mut wall_before = 0.0;
+    let mut first_event = 0u64;
+    if let Some(p) = resumed {
+        // its events up to the saved step are done
+        first_event = p.done + 1;
+        for row in p.rows {
+            table.push(row)?;
+        }
+        acc = p.acc;
+        done = p.done;
+        snapshots = p.snapshots;
+        wall_before = p.wall_s;
+    }
+    let every_save = crate::pile::build::autosave_every();
+    let mut last_save = Instant::now();
     let capacity = bucket.struck_capacity_m3();
-    for (&step, ev) in &events {
+    for (&step, ev) in events.range(first_event..) {
         // in pieces: `advance` keeps every step's wrench
         while step > done {
             let adv = match world.advance((step - done).min(crate::engine::MAX_ADVANCE_STEPS)) {
@@ -880,6 +1049,22 @@ pub fn run_scoop(
             t_s: tau,
             phase: phase_at(&phases, tau),
         });
+        if done < total_steps && last_save.elapsed() >= every_save {
+            // the rows so far go with it, and to the time series
+            table.write(&csv_path)?;
+            save_scoop_partial(
+                &partial_path,
+                &world,
+                loaded,
+                &pile_id,
+                done,
+                &acc,
+                &table,
+                &snapshots,
+                wall_before + started.elapsed().as_secs_f64(),
+            )?;
+            last_save = Instant::now();
+        }
     }
     table.write(&csv_path)?;
     write_force_png(&table, &out.join("force.png"), trajectory.method())?;
@@ -899,7 +1084,7 @@ pub fn run_scoop(
         "particles": world.n_particles(),
         "dt_s": dt,
         "steps": done,
-        "wall_s": started.elapsed().as_secs_f64(),
+        "wall_s": wall_before + started.elapsed().as_secs_f64(),
         "V_w_m3": v_w,
         "V_w_solid_m3": load_now.solid_m3,
         "M_w_kg": load_now.mass_kg,
@@ -935,6 +1120,15 @@ pub fn run_scoop(
         "paper_table3": paper,
     });
     crate::output::write_json_atomic(&summary_path, &summary)?;
+    match std::fs::remove_file(&partial_path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            log::warn!(
+                "{}: could not remove the saved progress ({e})",
+                partial_path.display()
+            )
+        }
+        _ => {}
+    }
     log::info!(
         "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
         trajectory.method(),
