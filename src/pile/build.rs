@@ -68,51 +68,30 @@ fn save_partial(
     phase: &str,
     fill: &serde_json::Value,
 ) -> Result<(), ScoopError> {
-    let state = world.save_state()?;
-    let extra = serde_json::json!({
-        "kind": "pile_partial",
-        "scene_hash": loaded.source_hash,
-        "phase": phase,
-        "fill": fill,
-        "time_s": world.time(),
-    });
-    crate::output::write_atomic(path, &state.to_bytes(&extra))?;
-    log::info!(
-        "progress saved at t = {:.4} s ({phase}) to {}",
-        world.time(),
-        path.display()
-    );
-    Ok(())
+    checkpoint::save_progress(
+        path,
+        world,
+        "pile_partial",
+        &loaded.source_hash,
+        serde_json::json!({"phase": phase, "fill": fill, "time_s": world.time()}),
+        &format!("at t = {:.4} s ({phase})", world.time()),
+    )
 }
 
-/// The partial formation at `path`, if there is one of this scene; one of
-/// another scene, or one that cannot be read, is set aside with a warning
-/// (the formation starts again and overwrites it).
+/// The partial formation at `path`, if there is one of this scene.
 fn load_partial(path: &Path, loaded: &LoadedScene) -> Option<Partial> {
-    let bytes = std::fs::read(path).ok()?;
-    let origin = path.display().to_string();
-    match crate::engine::EngineState::from_bytes(&bytes, &origin) {
-        Ok((state, extra))
-            if extra["kind"] == "pile_partial"
-                && extra["scene_hash"].as_str() == Some(loaded.source_hash.as_str()) =>
-        {
-            Some(Partial {
+    checkpoint::load_progress(
+        path,
+        "pile_partial",
+        &loaded.source_hash,
+        |state, fields| {
+            Ok(Partial {
                 state,
-                phase: extra["phase"].as_str().unwrap_or("fill").to_string(),
-                fill: extra["fill"].clone(),
+                phase: fields["phase"].as_str().unwrap_or("fill").to_string(),
+                fill: fields["fill"].clone(),
             })
-        }
-        Ok(_) => {
-            log::warn!(
-                "{origin}: the progress of another scene's formation; forming this one from the start"
-            );
-            None
-        }
-        Err(e) => {
-            log::warn!("{origin}: unreadable ({e}); forming the pile from the start");
-            None
-        }
-    }
+        },
+    )
 }
 
 /// The section through the pile: plane y and slab half-thickness.

@@ -78,3 +78,53 @@ pub fn load(path: &Path, expected_hash: Option<&str>) -> Result<PileCheckpoint, 
         time_s: extra["time_s"].as_f64().unwrap_or(0.0),
     })
 }
+
+/// The progress of a long run (a pile's formation, a scoop), saved as it
+/// goes so that a stopped run continues: the world's state and the run's
+/// own `fields`, marked with the run's `kind` and `scene_hash`. Written
+/// atomically; logs `what` (where the run stands).
+pub fn save_progress(
+    path: &Path,
+    world: &World,
+    kind: &str,
+    scene_hash: &str,
+    mut fields: serde_json::Value,
+    what: &str,
+) -> Result<(), ScoopError> {
+    let state = world.save_state()?;
+    fields["kind"] = kind.into();
+    fields["scene_hash"] = scene_hash.into();
+    crate::output::write_atomic(path, &state.to_bytes(&fields))?;
+    log::info!("progress saved {what} to {}", path.display());
+    Ok(())
+}
+
+/// The progress saved at `path` by [`save_progress`] for `kind` and
+/// `scene_hash`, checked by `accept` (which says why it does not fit); none
+/// where there is no file. A file of another kind, another scene, or one
+/// `accept` refuses or that cannot be read is set aside with a warning:
+/// the run starts from the beginning and overwrites it.
+pub fn load_progress<T>(
+    path: &Path,
+    kind: &str,
+    scene_hash: &str,
+    accept: impl FnOnce(EngineState, &serde_json::Value) -> Result<T, String>,
+) -> Option<T> {
+    let bytes = std::fs::read(path).ok()?;
+    let origin = path.display().to_string();
+    let loaded = EngineState::from_bytes(&bytes, &origin)
+        .map_err(|e| format!("unreadable ({e})"))
+        .and_then(|(state, fields)| {
+            if fields["kind"] != kind || fields["scene_hash"].as_str() != Some(scene_hash) {
+                return Err("the progress of another scene's run".into());
+            }
+            accept(state, &fields)
+        });
+    match loaded {
+        Ok(t) => Some(t),
+        Err(why) => {
+            log::warn!("{origin}: {why}; starting from the beginning");
+            None
+        }
+    }
+}

@@ -457,61 +457,53 @@ fn save_scoop_partial(
     snapshots: &[String],
     wall_s: f64,
 ) -> Result<(), ScoopError> {
-    let state = world.save_state()?;
-    let extra = json!({
-        "kind": "scoop_partial", "scene_hash": loaded.source_hash, "pile": pile,
-        "done": done, "acc_bits": acc.to_bits(),
-        "row_bits": table.rows().iter().map(|r| r.iter().map(|x| x.to_bits()).collect::<Vec<u64>>()).collect::<Vec<_>>(),
-        "snapshots": snapshots,
-        "wall_s": wall_s,
-    });
-    crate::output::write_atomic(path, &state.to_bytes(&extra))?;
-    log::info!("progress saved after {done} steps to {}", path.display());
-    Ok(())
+    let row_bits: Vec<Vec<u64>> = table
+        .rows()
+        .iter()
+        .map(|r| r.iter().map(|x| x.to_bits()).collect())
+        .collect();
+    checkpoint::save_progress(
+        path,
+        world,
+        "scoop_partial",
+        &loaded.source_hash,
+        json!({
+            "pile": pile, "done": done, "acc_bits": acc.to_bits(), "row_bits": row_bits,
+            "snapshots": snapshots, "wall_s": wall_s,
+        }),
+        &format!("after {done} steps"),
+    )
 }
 
-/// The scoop progress at `path`, if there is one of this scene on this
-/// pile; any other is set aside with a warning (the run starts again and
-/// overwrites it).
+/// The scoop progress at `path`, if there is one of this scene on this pile.
 fn load_scoop_partial(path: &Path, loaded: &LoadedScoop, pile: &str) -> Option<ScoopPartial> {
-    let bytes = std::fs::read(path).ok()?;
-    let origin = path.display().to_string();
-    let parsed = crate::engine::EngineState::from_bytes(&bytes, &origin).map_err(|e| e.to_string());
-    let partial = parsed.and_then(|(state, extra)| {
-        if extra["kind"] != "scoop_partial"
-            || extra["scene_hash"].as_str() != Some(&loaded.source_hash)
-        {
-            return Err("the progress of another scene".into());
-        }
-        if extra["pile"].as_str() != Some(pile) {
-            return Err("the progress of a scoop of another pile (formed again since)".into());
-        }
-        let row_bits: Vec<Vec<u64>> =
-            serde_json::from_value(extra["row_bits"].clone()).map_err(|e| e.to_string())?;
-        let rows = row_bits
-            .iter()
-            .map(|r| r.iter().map(|&b| f64::from_bits(b)).collect())
-            .collect();
-        let acc_bits: Vec<u64> =
-            serde_json::from_value(extra["acc_bits"].clone()).map_err(|e| e.to_string())?;
-        let snapshots: Vec<String> =
-            serde_json::from_value(extra["snapshots"].clone()).map_err(|e| e.to_string())?;
-        Ok(ScoopPartial {
-            state,
-            done: extra["done"].as_u64().ok_or("no step count")?,
-            acc: Accumulator::from_bits(&acc_bits).ok_or("no accumulators")?,
-            rows,
-            snapshots,
-            wall_s: extra["wall_s"].as_f64().unwrap_or(0.0),
-        })
-    });
-    match partial {
-        Ok(p) => Some(p),
-        Err(why) => {
-            log::warn!("{origin}: {why}; running the scoop from the start");
-            None
-        }
-    }
+    checkpoint::load_progress(
+        path,
+        "scoop_partial",
+        &loaded.source_hash,
+        |state, extra| {
+            if extra["pile"].as_str() != Some(pile) {
+                return Err("the progress of a scoop of another pile (formed again since)".into());
+            }
+            let field = |k: &str| -> Result<Vec<u64>, String> {
+                serde_json::from_value(extra[k].clone()).map_err(|e| format!("{k}: {e}"))
+            };
+            let row_bits: Vec<Vec<u64>> =
+                serde_json::from_value(extra["row_bits"].clone()).map_err(|e| e.to_string())?;
+            Ok(ScoopPartial {
+                state,
+                done: extra["done"].as_u64().ok_or("no step count")?,
+                acc: Accumulator::from_bits(&field("acc_bits")?).ok_or("no accumulators")?,
+                rows: row_bits
+                    .iter()
+                    .map(|r| r.iter().map(|&b| f64::from_bits(b)).collect())
+                    .collect(),
+                snapshots: serde_json::from_value(extra["snapshots"].clone())
+                    .map_err(|e| e.to_string())?,
+                wall_s: extra["wall_s"].as_f64().unwrap_or(0.0),
+            })
+        },
+    )
 }
 
 /// What happens at one step offset of the schedule.
