@@ -79,3 +79,93 @@ fn an_output_interval_longer_than_one_advance_is_stepped_in_pieces() {
     assert_eq!(rows[0][col("plate_peak_force_N")], peak);
     let _ = std::fs::remove_dir_all(Path::new(&dir));
 }
+
+/// A plain run killed (SIGKILL) part way and run again into the same
+/// folder goes on from the progress it saved (`SCOOP_AUTOSAVE_S=0`: at every
+/// output) and ends with the time series and summary values of a run that
+/// went through, byte for byte.
+#[test]
+fn a_plain_run_killed_part_way_continues_to_the_uninterrupted_results() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let dir = std::env::temp_dir().join(format!("scoop_run_resume_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // 400 spheres falling into an open box: the box (a mesh) carries them
+    let scene = r#"{
+  "name": "falling_into_a_box",
+  "materials": [
+    {"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25},
+    {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}],
+  "interactions": [{"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.5, "rolling_friction": 0.1},
+    {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4}],
+  "domain": {"min_m": [0, 0, 0], "max_m": [0.06, 0.06, 0.1]},
+  "time": {"duration_s": 0.12, "output_interval_s": 0.005},
+  "meshes": [{"name": "box", "material": "steel",
+    "geometry": {"box": {"center_m": [0.03, 0.03, 0.05], "size_m": [0.06, 0.06, 0.1], "open_top": true}}}],
+  "particles": [{"lattice": {"material": "ore", "region": {"min_m": [0.001, 0.001, 0.001], "max_m": [0.059, 0.059, 0.08]},
+    "radius_m": 0.003, "radius_spread": 0.05, "count": 400, "seed": 4}}]
+}"#;
+    let path = dir.join("box.json");
+    std::fs::write(&path, scene).unwrap();
+    let run = |out: &str, autosave: &str, log: &str| {
+        let mut c = std::process::Command::new(exe);
+        c.args(["run", path.to_str().unwrap(), "--out"])
+            .arg(dir.join(out))
+            .env("RUST_LOG", "info")
+            .env("SCOOP_AUTOSAVE_S", autosave)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::fs::File::create(dir.join(log)).unwrap());
+        c
+    };
+    assert!(run("a", "1000", "a.log").status().unwrap().success());
+    // killed once the box carries weight in the saved tally (its summed
+    // force is the tally's 10th value: steps, then last force and torque,
+    // then the summed force)
+    let partial = dir.join("b/run.partial");
+    let mut child = run("b", "0", "b0.log").spawn().unwrap();
+    let t0 = std::time::Instant::now();
+    loop {
+        let loaded = std::fs::read(&partial).ok().and_then(|bytes| {
+            let (_, extra) = scoop::engine::EngineState::from_bytes(&bytes, "partial").ok()?;
+            Some(f64::from_bits(extra["tally_bits"][9].as_u64()?))
+        });
+        if loaded.is_some_and(|sum_fz| sum_fz != 0.0) {
+            break;
+        }
+        assert!(t0.elapsed().as_secs() < 600, "no progress saved");
+        if let Some(s) = child.try_wait().unwrap() {
+            panic!("the run ended ({s}) before it could be killed");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!dir.join("b/summary.json").exists(), "killed after the end");
+    assert!(run("b", "0", "b1.log").status().unwrap().success());
+    let log = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
+    assert!(
+        log("b1.log").contains("continuing the run saved in"),
+        "{}",
+        log("b1.log")
+    );
+    assert!(!partial.exists(), "the progress file outlived the run");
+    let bytes = |p: &str| std::fs::read(dir.join(p)).unwrap();
+    assert!(
+        bytes("a/timeseries.csv") == bytes("b/timeseries.csv"),
+        "time series differ"
+    );
+    let summary = |p: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(p)).unwrap()).unwrap()
+    };
+    let (sa, sb) = (summary("a/summary.json"), summary("b/summary.json"));
+    for key in [
+        "status",
+        "steps",
+        "intervals",
+        "final_mean_kinetic_energy_J",
+        "meshes",
+    ] {
+        assert_eq!(sa[key], sb[key], "{key}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -806,6 +806,46 @@ impl WrenchTally {
     }
 }
 
+impl WrenchTally {
+    /// Every value as bit patterns, for a run's saved progress: the step
+    /// count, then per mesh the last and summed force and torque and the
+    /// peak force.
+    fn to_bits(&self) -> Vec<u64> {
+        let mut bits = vec![self.steps];
+        for m in 0..self.last.len() {
+            let w = [self.last[m], self.sum[m]];
+            for v in w.iter().flat_map(|w| [w.force, w.torque]) {
+                bits.extend(v.to_array().map(f64::to_bits));
+            }
+            bits.push(self.peak_force[m].to_bits());
+        }
+        bits
+    }
+
+    fn from_bits(bits: &[u64], n_meshes: usize) -> Option<Self> {
+        if bits.len() != 1 + 13 * n_meshes {
+            return None;
+        }
+        let f = |i: usize| f64::from_bits(bits[i]);
+        let v = |i: usize| glam::DVec3::new(f(i), f(i + 1), f(i + 2));
+        let mut t = Self::new(n_meshes);
+        t.steps = bits[0];
+        for m in 0..n_meshes {
+            let b = 1 + 13 * m;
+            t.last[m] = Wrench {
+                force: v(b),
+                torque: v(b + 3),
+            };
+            t.sum[m] = Wrench {
+                force: v(b + 6),
+                torque: v(b + 9),
+            };
+            t.peak_force[m] = f(b + 12);
+        }
+        Some(t)
+    }
+}
+
 /// What one run has done so far, for the summary.
 struct Progress {
     intervals: u64,
@@ -988,6 +1028,50 @@ fn run(
     let mut table = CsvTable::new(header);
     let csv_path = out.join("timeseries.csv");
     let summary_path = out.join("summary.json");
+    let mut progress = Progress {
+        intervals: 0,
+        run: WrenchTally::new(n_meshes),
+        kinetic_energy: f64::NAN,
+        max_speed: f64::NAN,
+    };
+    // A run stopped part way goes on from the progress it saved.
+    let partial = out.join("run.partial");
+    let mut wall_before = 0.0;
+    let resumed = scoop::pile::checkpoint::load_progress(
+        &partial,
+        "run_partial",
+        &loaded.source_hash,
+        |state, fields| {
+            let bits = |k: &str| -> Result<Vec<u64>, String> {
+                serde_json::from_value(fields[k].clone()).map_err(|e| format!("{k}: {e}"))
+            };
+            let run = WrenchTally::from_bits(&bits("tally_bits")?, n_meshes)
+                .ok_or("the wrench tally does not fit this scene's meshes")?;
+            let rows: Vec<Vec<u64>> =
+                serde_json::from_value(fields["row_bits"].clone()).map_err(|e| e.to_string())?;
+            Ok((
+                state,
+                run,
+                rows,
+                fields["intervals"].as_u64().unwrap_or(0),
+                fields["wall_s"].as_f64().unwrap_or(0.0),
+            ))
+        },
+    );
+    if let Some((state, run, rows, intervals, wall_s)) = resumed {
+        world.restore_state(&state)?;
+        for r in rows {
+            table.push(r.into_iter().map(f64::from_bits).collect())?;
+        }
+        log::info!(
+            "continuing the run saved in {} after {} steps",
+            partial.display(),
+            run.steps
+        );
+        progress.run = run;
+        progress.intervals = intervals;
+        wall_before = wall_s;
+    }
     // No result of an earlier run in DIR may pass for this one's.
     table.write(&csv_path)?;
     match std::fs::remove_file(&summary_path) {
@@ -997,13 +1081,8 @@ fn run(
         }
         _ => {}
     }
-
-    let mut progress = Progress {
-        intervals: 0,
-        run: WrenchTally::new(n_meshes),
-        kinetic_energy: f64::NAN,
-        max_speed: f64::NAN,
-    };
+    let save_every = scoop::pile::build::autosave_every();
+    let mut last_save = Instant::now();
     log::info!(
         "running {} ({} particles, {} steps of {:.3e} s, output every {} steps) into {}",
         loaded.scene.name,
@@ -1066,9 +1145,40 @@ fn run(
         table.push(row)?;
         table.write(&csv_path)?;
         reporter.update(progress.run.steps, world.time(), energy);
+        if progress.run.steps < prepared.steps && last_save.elapsed() >= save_every {
+            let row_bits: Vec<Vec<u64>> = table
+                .rows()
+                .iter()
+                .map(|r| r.iter().map(|x| x.to_bits()).collect())
+                .collect();
+            scoop::pile::checkpoint::save_progress(
+                &partial,
+                &world,
+                "run_partial",
+                &loaded.source_hash,
+                json!({
+                    "tally_bits": progress.run.to_bits(), "row_bits": row_bits,
+                    "intervals": progress.intervals,
+                    "wall_s": wall_before + t0.elapsed().as_secs_f64(),
+                }),
+                &format!("after {} steps", progress.run.steps),
+            )?;
+            last_save = Instant::now();
+        }
     }
     reporter.finish();
-    let wall_s = t0.elapsed().as_secs_f64();
+    let wall_s = wall_before + t0.elapsed().as_secs_f64();
+    if failure.is_none() {
+        match std::fs::remove_file(&partial) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                log::warn!(
+                    "{}: could not remove the saved progress ({e})",
+                    partial.display()
+                )
+            }
+            _ => {}
+        }
+    }
     let stats = world.stats();
     // time at the end of the last interval that finished
     let done_s = progress.run.steps as f64 * prepared.dt;
