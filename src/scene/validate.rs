@@ -310,20 +310,7 @@ pub(crate) const WALL_REACH_DOMAINS: f64 = 100.0;
 /// may touch the plane), listed particles by their centres.
 fn in_front_of_planes(scene: &Scene) -> R {
     let places = scene.particles.iter().enumerate().flat_map(|(gi, g)| {
-        let boxed = |path: String, r: &BoxRegion| {
-            let corners: Vec<[f64; 3]> = (0..8usize)
-                .map(|c| {
-                    [0, 1, 2].map(|a| {
-                        if c >> a & 1 == 1 {
-                            r.max_m[a]
-                        } else {
-                            r.min_m[a]
-                        }
-                    })
-                })
-                .collect();
-            vec![(path, corners)]
-        };
+        let boxed = |path: String, r: &BoxRegion| vec![(path, corners(r))];
         match g {
             ParticleGroupSpec::List { particles, .. } => particles
                 .iter()
@@ -350,11 +337,8 @@ fn in_front_of_planes(scene: &Scene) -> R {
     let tolerance = 1e-9 * size;
     for (path, points) in places {
         for (i, pl) in scene.planes.iter().enumerate() {
-            let Some(n) = super::mesh::unit(pl.normal) else {
-                continue;
-            };
             for x in &points {
-                let ahead: f64 = (0..3).map(|a| (x[a] - pl.point_m[a]) * n[a]).sum();
+                let ahead = in_front_of(pl, *x);
                 if ahead < -tolerance {
                     return Err(bad(
                         path,
@@ -370,6 +354,28 @@ fn in_front_of_planes(scene: &Scene) -> R {
         }
     }
     Ok(())
+}
+
+/// The 8 corners of a box.
+fn corners(b: &BoxRegion) -> Vec<[f64; 3]> {
+    (0..8usize)
+        .map(|c| {
+            [0, 1, 2].map(|a| {
+                if c >> a & 1 == 1 {
+                    b.max_m[a]
+                } else {
+                    b.min_m[a]
+                }
+            })
+        })
+        .collect()
+}
+
+/// How far `x` lies in front of a plane (on the side its normal points
+/// to), m; negative behind it. 0 for a zero normal (refused elsewhere).
+fn in_front_of(plane: &super::spec::PlaneSpec, x: [f64; 3]) -> f64 {
+    let n = super::mesh::unit(plane.normal).unwrap_or([0.0; 3]);
+    (0..3).map(|a| (x[a] - plane.point_m[a]) * n[a]).sum()
 }
 
 /// How far `x` lies outside `domain`, m (0 inside), and the limit.
@@ -415,15 +421,10 @@ fn walls(scene: &Scene, base_dir: &Path) -> R {
         // A particle meets a plane only on the side its normal points to:
         // a plane with the whole domain behind it holds nothing back.
         let n = pl.normal;
-        let (lo, hi) = (scene.domain.min_m, scene.domain.max_m);
-        let ahead = (0..8).any(|c: usize| {
-            let corner = [0, 1, 2].map(|a| if c >> a & 1 == 1 { hi[a] } else { lo[a] });
-            (0..3)
-                .map(|a| (corner[a] - pl.point_m[a]) * n[a])
-                .sum::<f64>()
-                > 0.0
-        });
-        if !ahead {
+        if !corners(&scene.domain)
+            .into_iter()
+            .any(|c| in_front_of(pl, c) > 0.0)
+        {
             return Err(bad(
                 format!("{p}.normal"),
                 format!(
