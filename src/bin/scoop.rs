@@ -1784,6 +1784,22 @@ fn optimise_command(
         1000.0 * result["theory_l_opt_m"].as_f64().unwrap_or(f64::NAN),
         out.join("optimise.json").display()
     );
+    let r = &result["optimum_resolution"];
+    if let (Some(d), Some(e), Some(resolved)) = (
+        r["difference"].as_f64(),
+        r["difference_error"].as_f64(),
+        r["resolved"].as_bool(),
+    ) {
+        println!(
+            "the runner-up, l = {:.1} mm, is worse by {d:.4} +- {e:.4}: the optimum is {}",
+            1000.0 * r["runner_up"]["l_m"].as_f64().unwrap_or(f64::NAN),
+            if resolved {
+                "resolved (more than twice the error)"
+            } else {
+                "NOT resolved from it (within twice the error: more replicas, or finer particles)"
+            }
+        );
+    }
     Ok(())
 }
 

@@ -322,6 +322,39 @@ fn best_depth_by_speed(history: &[Value]) -> Vec<Value> {
         .collect()
 }
 
+/// Whether the optimum stands out from the scatter: the runner-up (the
+/// next-best evaluation at another depth or speed), the difference of their
+/// objectives and its standard error (from the replicas of both), and
+/// `resolved`: the difference exceeds twice its error. Null with fewer than
+/// two evaluations; `resolved` null without replicas (one run an
+/// evaluation says nothing of its scatter).
+fn optimum_resolution(history: &[Value], best: &Value) -> Value {
+    let key = |e: &Value| (e["l_m"].as_f64(), e["forward_m_s"].as_f64());
+    let objective = |e: &Value| e["objective"].as_f64().unwrap_or(f64::INFINITY);
+    let Some(runner_up) = history
+        .iter()
+        .filter(|e| key(e) != key(best))
+        .min_by(|a, b| objective(a).total_cmp(&objective(b)))
+    else {
+        return Value::Null;
+    };
+    let difference = objective(runner_up) - objective(best);
+    let error = match (
+        best["objective_error"].as_f64(),
+        runner_up["objective_error"].as_f64(),
+    ) {
+        (Some(a), Some(b)) => Some(a.hypot(b)),
+        _ => None,
+    };
+    json!({
+        "runner_up": {"l_m": runner_up["l_m"], "forward_m_s": runner_up["forward_m_s"],
+                      "objective": runner_up["objective"], "objective_error": runner_up["objective_error"]},
+        "difference": difference,
+        "difference_error": error,
+        "resolved": error.map(|e| difference > 2.0 * e),
+    })
+}
+
 /// What `optimise.json` holds during a search (`"finished": false`): the
 /// options, every evaluation so far, the best of them, and the best depth at
 /// each speed; the finished search adds the optimum.
@@ -461,11 +494,15 @@ pub fn optimise_scoop(
             (l, Some(v), f, true)
         }
     };
-    // the optimum's standard error over its replicas (null for one)
-    let best_error = history
+    // the optimum's evaluation: its standard error over its replicas (null
+    // for one), and whether it stands out from the runner-up
+    let best = history
         .iter()
         .find(|e| e["l_m"].as_f64() == Some(l_best) && e["objective"].as_f64() == Some(f_best))
-        .map_or(Value::Null, |e| e["objective_error"].clone());
+        .cloned()
+        .unwrap_or(Value::Null);
+    let best_error = best["objective_error"].clone();
+    let resolution = optimum_resolution(&history, &best);
     let theory = crate::theory::l_opt(&crate::theory::TheoryParams::default()).ok();
     let mut result = search_record(&base.origin, options, &history);
     for (key, value) in [
@@ -474,6 +511,7 @@ pub fn optimise_scoop(
         ("forward_m_s_opt", json!(speed_best)),
         ("objective_opt", json!(f_best)),
         ("objective_opt_error", best_error),
+        ("optimum_resolution", resolution),
         ("replicas", json!(options.replicas)),
         ("converged", json!(converged)),
         ("theory_l_opt_m", json!(theory)),
@@ -632,6 +670,31 @@ mod tests {
         assert_eq!(r.scoop.section.y_m, Some(y + 0.004));
         assert_ne!(r.source_hash, v.source_hash);
         assert_eq!(r.scoop.trajectory, v.scoop.trajectory);
+    }
+
+    /// The optimum stands out only by more than twice the error of its
+    /// difference from the runner-up; without replicas that is unknown.
+    #[test]
+    fn an_optimum_is_resolved_by_more_than_twice_its_error() {
+        let e = |l: f64, f: f64, se: Option<f64>| json!({"l_m": l, "forward_m_s": null, "objective": f, "objective_error": se});
+        // 4.0 +- 0.1 against 3.5 +- 0.1: 0.5 > 2 * 0.141
+        let h = vec![
+            e(0.06, 4.0, Some(0.1)),
+            e(0.07, 3.5, Some(0.1)),
+            e(0.08, 4.4, Some(0.1)),
+        ];
+        let r = optimum_resolution(&h, &h[1]);
+        assert_eq!(r["runner_up"]["l_m"], 0.06);
+        assert!((r["difference"].as_f64().unwrap() - 0.5).abs() < 1e-12);
+        assert!((r["difference_error"].as_f64().unwrap() - 0.02f64.sqrt()).abs() < 1e-12);
+        assert_eq!(r["resolved"], true);
+        // 3.7 +- 0.2 against 3.5 +- 0.1: 0.2 < 2 * 0.224
+        let h = vec![e(0.06, 3.7, Some(0.2)), e(0.07, 3.5, Some(0.1))];
+        assert_eq!(optimum_resolution(&h, &h[1])["resolved"], false);
+        // one run an evaluation: unknown; one evaluation: nothing to compare
+        let h = vec![e(0.06, 3.7, None), e(0.07, 3.5, None)];
+        assert!(optimum_resolution(&h, &h[1])["resolved"].is_null());
+        assert!(optimum_resolution(&h[1..], &h[1]).is_null());
     }
 
     #[test]
