@@ -253,7 +253,6 @@ const CUT_PILE: &str = r#"{
 /// what the fill left for the summary.
 #[test]
 fn a_pile_formation_killed_twice_and_continued_equals_an_uninterrupted_one() {
-    let exe = env!("CARGO_BIN_EXE_scoop");
     let root = std::env::temp_dir().join(format!("scoop_pile_resume_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
     std::fs::create_dir_all(&root).unwrap();
@@ -261,18 +260,16 @@ fn a_pile_formation_killed_twice_and_continued_equals_an_uninterrupted_one() {
     std::fs::write(&scene, CUT_PILE).unwrap();
     // each start's log, to see where it started from
     let pile = |out: &Path, autosave: &str, log: &str| {
-        let mut c = std::process::Command::new(exe);
-        c.args([
-            "pile",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .env("RUST_LOG", "info")
-        .env("SCOOP_AUTOSAVE_S", autosave)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::fs::File::create(root.join(log)).unwrap());
-        c
+        scoop_logged(
+            &[
+                "pile".as_ref(),
+                scene.as_os_str(),
+                "--out".as_ref(),
+                out.as_os_str(),
+            ],
+            autosave,
+            &root.join(log),
+        )
     };
     let log = |name: &str| std::fs::read_to_string(root.join(name)).unwrap();
     // through, without a save on the way
@@ -280,39 +277,21 @@ fn a_pile_formation_killed_twice_and_continued_equals_an_uninterrupted_one() {
     assert!(pile(&a, "1000", "a.log").status().unwrap().success());
     assert!(!a.join("pile.ckpt.partial").exists());
 
-    // stopped in the fill, then in the relaxation
+    // stopped in the fill, then (the second start going on from there) in
+    // the relaxation
     let b = root.join("b");
     let partial = b.join("pile.ckpt.partial");
-    let phase_saved = || -> Option<(String, f64)> {
-        let bytes = std::fs::read(&partial).ok()?;
-        let (_, extra) = scoop::engine::EngineState::from_bytes(&bytes, "partial").ok()?;
-        Some((
-            extra["phase"].as_str()?.to_string(),
-            extra["time_s"].as_f64()?,
-        ))
-    };
     let mut seen = Vec::new();
     for (k, phase) in ["fill", "relax"].into_iter().enumerate() {
         let mut child = pile(&b, "0", &format!("b{k}.log")).spawn().unwrap();
-        let t0 = std::time::Instant::now();
-        loop {
-            if let Some((p, t)) = phase_saved()
-                && p == phase
-                && seen
-                    .last()
-                    .is_none_or(|&(_, t_last): &(String, f64)| p != "fill" || t > t_last)
-            {
-                seen.push((p, t));
-                break;
-            }
-            assert!(t0.elapsed().as_secs() < 600, "no {phase} progress saved");
-            if let Some(s) = child.try_wait().unwrap() {
-                panic!("the formation ended ({s}) before it could be killed in the {phase}");
-            }
-            std::thread::sleep(std::time::Duration::from_millis(10));
-        }
-        child.kill().unwrap();
-        child.wait().unwrap();
+        kill_when(&mut child, &format!("a save in the {phase}"), || {
+            let saved = saved_progress(&partial);
+            let at = saved
+                .as_ref()
+                .filter(|f| f["phase"] == phase)
+                .map(|f| f["time_s"].clone());
+            at.map(|t| seen.push((phase, t))).is_some()
+        });
         assert!(!b.join("pile.ckpt").exists(), "killed after the end");
     }
     eprintln!("killed at {seen:?}");

@@ -1,5 +1,7 @@
 //! `scoop run` on a plain scene, through the command line.
 
+mod common;
+use common::*;
 use std::path::Path;
 
 /// An output interval longer than one `advance` may cover (`MAX_ADVANCE_STEPS`)
@@ -86,7 +88,6 @@ fn an_output_interval_longer_than_one_advance_is_stepped_in_pieces() {
 /// went through, byte for byte.
 #[test]
 fn a_plain_run_killed_part_way_continues_to_the_uninterrupted_results() {
-    let exe = env!("CARGO_BIN_EXE_scoop");
     let dir = std::env::temp_dir().join(format!("scoop_run_resume_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -108,14 +109,17 @@ fn a_plain_run_killed_part_way_continues_to_the_uninterrupted_results() {
     let path = dir.join("box.json");
     std::fs::write(&path, scene).unwrap();
     let run = |out: &str, autosave: &str, log: &str| {
-        let mut c = std::process::Command::new(exe);
-        c.args(["run", path.to_str().unwrap(), "--out"])
-            .arg(dir.join(out))
-            .env("RUST_LOG", "info")
-            .env("SCOOP_AUTOSAVE_S", autosave)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::fs::File::create(dir.join(log)).unwrap());
-        c
+        let out = dir.join(out);
+        scoop_logged(
+            &[
+                "run".as_ref(),
+                path.as_os_str(),
+                "--out".as_ref(),
+                out.as_os_str(),
+            ],
+            autosave,
+            &dir.join(log),
+        )
     };
     assert!(run("a", "1000", "a.log").status().unwrap().success());
     // killed once the box carries weight in the saved tally (its summed
@@ -123,23 +127,11 @@ fn a_plain_run_killed_part_way_continues_to_the_uninterrupted_results() {
     // then the summed force)
     let partial = dir.join("b/run.partial");
     let mut child = run("b", "0", "b0.log").spawn().unwrap();
-    let t0 = std::time::Instant::now();
-    loop {
-        let loaded = std::fs::read(&partial).ok().and_then(|bytes| {
-            let (_, extra) = scoop::engine::EngineState::from_bytes(&bytes, "partial").ok()?;
-            Some(f64::from_bits(extra["tally_bits"][9].as_u64()?))
-        });
-        if loaded.is_some_and(|sum_fz| sum_fz != 0.0) {
-            break;
-        }
-        assert!(t0.elapsed().as_secs() < 600, "no progress saved");
-        if let Some(s) = child.try_wait().unwrap() {
-            panic!("the run ended ({s}) before it could be killed");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    kill_when(&mut child, "a tally with the box's load", || {
+        saved_progress(&partial)
+            .and_then(|f| f["tally_bits"][9].as_u64())
+            .is_some_and(|bits| f64::from_bits(bits) != 0.0)
+    });
     assert!(!dir.join("b/summary.json").exists(), "killed after the end");
     assert!(run("b", "0", "b1.log").status().unwrap().success());
     let log = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();

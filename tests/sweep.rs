@@ -633,7 +633,6 @@ fn an_orphaned_shard_stops_and_a_held_sweep_folder_is_refused() {
 /// through, byte for byte.
 #[test]
 fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
-    let exe = env!("CARGO_BIN_EXE_scoop");
     let scene = r#"{
   "name": "resumed_scoop",
   "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
@@ -648,43 +647,39 @@ fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
     write(&dir, "pile.json", PILE);
     let scoop_json = write(&dir, "scoop.json", scene);
     let run = |out: &str, autosave: &str, log: &str| {
-        let mut c = std::process::Command::new(exe);
-        c.args(["run", scoop_json.to_str().unwrap(), "--out"])
-            .arg(dir.join(out))
-            .env("RUST_LOG", "info")
-            .env("SCOOP_AUTOSAVE_S", autosave)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::fs::File::create(dir.join(log)).unwrap());
-        c
+        let out = dir.join(out);
+        scoop_logged(
+            &[
+                "run".as_ref(),
+                scoop_json.as_os_str(),
+                "--out".as_ref(),
+                out.as_os_str(),
+            ],
+            autosave,
+            &dir.join(log),
+        )
     };
     let log = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
     // through (the pile formed first, then shared)
     assert!(run("a", "1000", "a.log").status().unwrap().success());
-    // killed once the bucket is in the ore (the saved energy is not 0),
-    // then run again
+    // killed once the bucket is in the ore (the saved energy is not 0: the
+    // accumulators' first field, the energy given to the particles), then
+    // run again
     let partial = dir.join("b/scoop.partial");
     let mut child = run("b", "0", "b0.log").spawn().unwrap();
-    let t0 = Instant::now();
-    let done_at_kill = loop {
-        let saved = std::fs::read(&partial).ok().and_then(|bytes| {
-            let (_, extra) = scoop::engine::EngineState::from_bytes(&bytes, "partial").ok()?;
-            // the accumulators' first field: the energy given to the particles
-            let energy = f64::from_bits(extra["acc_bits"][0].as_u64()?);
-            Some((extra["done"].as_u64()?, energy))
+    let mut done_at_kill = 0;
+    kill_when(&mut child, "a save with the bucket in the ore", || {
+        let saved = saved_progress(&partial).and_then(|f| {
+            Some((
+                f["done"].as_u64()?,
+                f64::from_bits(f["acc_bits"][0].as_u64()?),
+            ))
         });
-        if let Some((done, energy)) = saved
-            && energy > 0.0
-        {
-            break done;
-        }
-        assert!(t0.elapsed().as_secs() < 600, "no progress saved");
-        if let Some(s) = child.try_wait().unwrap() {
-            panic!("the scoop ended ({s}) before it could be killed in the ore");
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    };
-    child.kill().unwrap();
-    child.wait().unwrap();
+        saved.is_some_and(|(done, energy)| {
+            done_at_kill = done;
+            energy > 0.0
+        })
+    });
     assert!(!dir.join("b/summary.json").exists(), "killed after the end");
     assert!(run("b", "0", "b1.log").status().unwrap().success());
     let resumed_log = log("b1.log");

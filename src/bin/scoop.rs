@@ -1169,15 +1169,7 @@ fn run(
     reporter.finish();
     let wall_s = wall_before + t0.elapsed().as_secs_f64();
     if failure.is_none() {
-        match std::fs::remove_file(&partial) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                log::warn!(
-                    "{}: could not remove the saved progress ({e})",
-                    partial.display()
-                )
-            }
-            _ => {}
-        }
+        scoop::pile::checkpoint::remove_progress(&partial);
     }
     let stats = world.stats();
     // time at the end of the last interval that finished

@@ -419,15 +419,7 @@ pub fn form_pile(
     }
     let checkpoint = out.join(&s.pile.checkpoint);
     checkpoint::save(&checkpoint, &world, loaded)?;
-    match std::fs::remove_file(&partial) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            log::warn!(
-                "{}: could not remove the saved progress ({e})",
-                partial.display()
-            )
-        }
-        _ => {}
-    }
+    checkpoint::remove_progress(&partial);
 
     let (y0, half) = section(loaded);
     let spheres: Vec<(f64, f64, f64, f64)> = formation

@@ -1112,15 +1112,7 @@ pub fn run_scoop(
         "paper_table3": paper,
     });
     crate::output::write_json_atomic(&summary_path, &summary)?;
-    match std::fs::remove_file(&partial_path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            log::warn!(
-                "{}: could not remove the saved progress ({e})",
-                partial_path.display()
-            )
-        }
-        _ => {}
-    }
+    checkpoint::remove_progress(&partial_path);
     log::info!(
         "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
         trajectory.method(),

@@ -250,3 +250,43 @@ pub fn static_overlap(r: f64, other: &Material, g: f64) -> f64 {
     let e = scoop::physics::material::effective_youngs(&ORE, other);
     (3.0 * m * g / (4.0 * e * r.sqrt())).powf(2.0 / 3.0)
 }
+
+/// `scoop ARGS` as a child process: progress saved every `autosave` s
+/// (`SCOOP_AUTOSAVE_S`), its info log written to `log`.
+pub fn scoop_logged(
+    args: &[&std::ffi::OsStr],
+    autosave: &str,
+    log: &std::path::Path,
+) -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_scoop"));
+    c.args(args)
+        .env("RUST_LOG", "info")
+        .env("SCOOP_AUTOSAVE_S", autosave)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(log).unwrap());
+    c
+}
+
+/// The fields saved with a progress file (`scoop::pile::checkpoint::
+/// save_progress`), once it is there and whole.
+pub fn saved_progress(path: &std::path::Path) -> Option<serde_json::Value> {
+    let bytes = std::fs::read(path).ok()?;
+    scoop::engine::EngineState::from_bytes(&bytes, "progress")
+        .ok()
+        .map(|(_, fields)| fields)
+}
+
+/// Kills `child` (SIGKILL) as soon as `ready()` holds; fails the test when
+/// the child ends first (`what` says what was awaited) or after 600 s.
+pub fn kill_when(child: &mut std::process::Child, what: &str, mut ready: impl FnMut() -> bool) {
+    let t0 = std::time::Instant::now();
+    while !ready() {
+        assert!(t0.elapsed().as_secs() < 600, "{what}: never came");
+        if let Some(s) = child.try_wait().unwrap() {
+            panic!("the run ended ({s}) before {what}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
