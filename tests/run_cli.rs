@@ -141,23 +141,16 @@ fn a_plain_run_killed_part_way_continues_to_the_uninterrupted_results() {
         log("b1.log")
     );
     assert!(!partial.exists(), "the progress file outlived the run");
-    let bytes = |p: &str| std::fs::read(dir.join(p)).unwrap();
-    assert!(
-        bytes("a/timeseries.csv") == bytes("b/timeseries.csv"),
-        "time series differ"
+    assert_same_results(
+        &dir.join("a"),
+        &dir.join("b"),
+        &[
+            "status",
+            "steps",
+            "intervals",
+            "final_mean_kinetic_energy_J",
+            "meshes",
+        ],
     );
-    let summary = |p: &str| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(dir.join(p)).unwrap()).unwrap()
-    };
-    let (sa, sb) = (summary("a/summary.json"), summary("b/summary.json"));
-    for key in [
-        "status",
-        "steps",
-        "intervals",
-        "final_mean_kinetic_energy_J",
-        "meshes",
-    ] {
-        assert_eq!(sa[key], sb[key], "{key}");
-    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -690,31 +690,24 @@ fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
     );
     eprintln!("killed after at least {done_at_kill} steps");
     assert!(!partial.exists(), "the progress file outlived the scoop");
-    let bytes = |p: &str| std::fs::read(dir.join(p)).unwrap();
-    assert!(
-        bytes("a/timeseries.csv") == bytes("b/timeseries.csv"),
-        "time series differ"
+    let sa = assert_same_results(
+        &dir.join("a"),
+        &dir.join("b"),
+        &[
+            "steps",
+            "V_w_m3",
+            "M_w_kg",
+            "held_particles",
+            "full_bucket_rate",
+            "f_max_N",
+            "f_max_at_s",
+            "force_max_N",
+            "energy_J",
+            "energy_particles_J",
+            "energy_weight_J",
+            "snapshots",
+        ],
     );
-    let summary = |p: &str| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(dir.join(p)).unwrap()).unwrap()
-    };
-    let (sa, sb) = (summary("a/summary.json"), summary("b/summary.json"));
-    for key in [
-        "steps",
-        "V_w_m3",
-        "M_w_kg",
-        "held_particles",
-        "full_bucket_rate",
-        "f_max_N",
-        "f_max_at_s",
-        "force_max_N",
-        "energy_J",
-        "energy_particles_J",
-        "energy_weight_J",
-        "snapshots",
-    ] {
-        assert_eq!(sa[key], sb[key], "{key}");
-    }
     assert!(
         sa["energy_particles_J"].as_f64().unwrap() > 0.0,
         "the bucket should touch the spheres"

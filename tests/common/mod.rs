@@ -290,3 +290,22 @@ pub fn kill_when(child: &mut std::process::Child, what: &str, mut ready: impl Fn
     child.kill().unwrap();
     child.wait().unwrap();
 }
+
+/// Two runs' folders `a` and `b` hold the same results: `timeseries.csv`
+/// byte for byte and the summary values under `keys`. Returns `a`'s summary.
+pub fn assert_same_results(
+    a: &std::path::Path,
+    b: &std::path::Path,
+    keys: &[&str],
+) -> serde_json::Value {
+    let bytes = |d: &std::path::Path| std::fs::read(d.join("timeseries.csv")).unwrap();
+    assert!(bytes(a) == bytes(b), "time series differ");
+    let summary = |d: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
+    };
+    let (sa, sb) = (summary(a), summary(b));
+    for key in keys {
+        assert_eq!(sa[key], sb[key], "{key}");
+    }
+    sa
+}
