@@ -364,6 +364,27 @@ fn bad_sweep_files_are_refused_with_the_json_path() {
             vec!["#t1", "$.trajectory.tilt_deg", "400"],
         ),
         (r#"{"name": "s"}"#, vec!["no runs"]),
+        (
+            r#"{"name": "s", "replicas": 0, "runs": [{"name": "a", "scene": "scoop.json"}]}"#,
+            vec!["$.replicas", "1 to 9"],
+        ),
+        (
+            r#"{"name": "s", "replicas": 10, "runs": [{"name": "a", "scene": "scoop.json"}]}"#,
+            vec!["$.replicas", "1 to 9"],
+        ),
+        (
+            r#"{"name": "s", "replicas": "three", "runs": [{"name": "a", "scene": "scoop.json"}]}"#,
+            vec!["$.replicas"],
+        ),
+        (
+            // a replica's generated name may not take an explicit run's
+            r#"{"name": "s", "replicas": 3, "runs": [{"name": "a", "scene": "scoop.json"}, {"name": "a_y-5.33mm", "scene": "scoop.json"}]}"#,
+            vec![
+                "$.replicas",
+                "duplicate run name 'a_y-5.33mm'",
+                "$.runs[1].name",
+            ],
+        ),
     ];
     for (text, wanted) in cases {
         let e = sweep_error(&dir, text);
@@ -454,6 +475,144 @@ fn the_shipped_sweeps_parse() {
     assert_eq!(shard(1), [0, 3, 6]);
     assert_eq!(shard(2), [1, 4]);
     assert_eq!(shard(3), [2, 5]);
+
+    // the replica sweeps: every run of methods.json and depths.json three
+    // times, the first five being those runs themselves (names and hashes),
+    // then each run moved by -d/3 and +d/3 across the pile
+    for (plain, with_replicas) in [
+        ("methods.json", "methods_replicas.json"),
+        ("depths.json", "depths_replicas.json"),
+    ] {
+        let plain = load_sweep(&root.join(plain)).unwrap();
+        let rep = load_sweep(&root.join(with_replicas)).unwrap();
+        assert_eq!((plain.replicas, rep.replicas), (1, 3));
+        assert!(plain.runs.iter().all(|r| r.replica.is_none()));
+        assert_eq!(rep.runs.len(), 15);
+        let d = 2.0 * plain.runs[0].loaded.pile.scene.max_radius();
+        for (layer, offset) in [0.0, -d / 3.0, d / 3.0].into_iter().enumerate() {
+            for (k, base) in plain.runs.iter().enumerate() {
+                let r = &rep.runs[5 * layer + k];
+                assert_eq!(r.index, 5 * layer + k);
+                let replica = r.replica.as_ref().unwrap();
+                assert_eq!(replica.of, base.name);
+                assert!((replica.y_offset_m - offset).abs() < 1e-15);
+                assert_eq!(r.name, scoop::sweep::replica_name(&base.name, offset));
+                assert!(
+                    (r.loaded.section_y() - base.loaded.section_y() - offset).abs() < 1e-12,
+                    "{}: the bucket's plane moves by the offset",
+                    r.name
+                );
+                assert_eq!(r.loaded.scoop.trajectory, base.loaded.scoop.trajectory);
+                assert_eq!(r.varied, base.varied);
+                if layer == 0 {
+                    assert_eq!(r.name, base.name);
+                    assert_eq!(r.hash(), base.hash(), "the plain sweep's run itself");
+                } else {
+                    assert_ne!(r.hash(), base.hash());
+                }
+            }
+        }
+        assert_eq!(rep.runs[5].name, format!("{}_y-4.40mm", plain.runs[0].name));
+        let hashes: std::collections::HashSet<&str> = rep.runs.iter().map(|r| r.hash()).collect();
+        assert_eq!(hashes.len(), 15);
+    }
+}
+
+/// A sweep with `replicas` runs each run with the bucket moved across the
+/// pile, groups them in sweep.json and sweep_groups.csv (mean and standard
+/// error), resumes without running them again, and the report reads the
+/// group as one row.
+#[test]
+fn a_sweep_with_replicas_moves_the_bucket_and_reports_each_run_as_a_mean() {
+    let dir = temp_dir("replicas");
+    write(&dir, "pile.json", PILE);
+    write(&dir, "scoop.json", &scoop_scene(0.05));
+    let path = write(
+        &dir,
+        "sweeps/replicas.json",
+        r#"{"name": "replicas", "replicas": 3,
+  "vary": [{"scene": "../scoop.json", "path": "trajectory.lift_m", "values": [0.05], "name": "lift{index}"}]}"#,
+    );
+    let sweep = load_sweep(&path).unwrap();
+    let names: Vec<&str> = sweep.runs.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["lift0", "lift0_y-5.33mm", "lift0_y+5.33mm"]);
+    let ctx = context();
+    let out = dir.join("out");
+    let (result, started, wall) = run_counting(&ctx, &sweep, &out, None);
+    eprintln!("3 replicas in {wall:.1} s");
+    assert!(result.error().is_none());
+    assert_eq!((result.ran(), started), (3, 3));
+    let planes: Vec<f64> = names
+        .iter()
+        .map(|n| {
+            let s: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(out.join("runs").join(n).join("summary.json")).unwrap(),
+            )
+            .unwrap();
+            s["bucket"]["mid_plane_y_m"].as_f64().unwrap()
+        })
+        .collect();
+    let d = 0.016;
+    assert!(
+        (planes[0] - 0.1).abs() < 1e-12,
+        "the pile's section: {planes:?}"
+    );
+    assert!((planes[1] - (0.1 - d / 3.0)).abs() < 1e-12, "{planes:?}");
+    assert!((planes[2] - (0.1 + d / 3.0)).abs() < 1e-12, "{planes:?}");
+
+    let merged = merge(&sweep, &out, &[]).unwrap();
+    assert_eq!(merged.document["replicas"], 3);
+    assert_eq!(merged.groups.len(), 1);
+    let g = &merged.groups[0];
+    assert_eq!(
+        (
+            g["name"].as_str(),
+            g["replicas"].as_u64(),
+            g["done"].as_u64()
+        ),
+        (Some("lift0"), Some(3), Some(3))
+    );
+    let f: Vec<f64> = merged
+        .records
+        .iter()
+        .map(|r| r["f_max_N"].as_f64().unwrap())
+        .collect();
+    let (mean, error) = scoop::optimise::mean_and_error(&f);
+    assert_eq!(g["f_max_N"].as_f64(), Some(mean));
+    assert_eq!(g["f_max_N_error"].as_f64(), error);
+    for r in &merged.records {
+        assert_eq!(r["replica_of"], "lift0");
+    }
+    let csv = std::fs::read_to_string(out.join("sweep_groups.csv")).unwrap();
+    assert!(
+        csv.starts_with("name,value,method,l_m,replicas,done,failed,V_w_m3,V_w_m3_error,"),
+        "{csv}"
+    );
+    assert!(
+        csv.lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("lift0,0.05,one_step,,3,3,0,"),
+        "{csv}"
+    );
+
+    // resumed: nothing runs again
+    let (_, started, _) = run_counting(&ctx, &sweep, &out, None);
+    assert_eq!(started, 0);
+
+    let groups = scoop::report::read_groups(&out).unwrap();
+    assert_eq!(groups.len(), 1);
+    assert_eq!(groups[0].replicas(), 3);
+    let report = scoop::report::write_report(
+        &groups,
+        &[],
+        &scoop::theory::TheoryParams::default(),
+        &dir.join("report"),
+    )
+    .unwrap();
+    assert_eq!(report["table3"][0]["replicas"], 3);
+    assert_eq!(report["table3"][0]["f_max_N"].as_f64(), Some(mean));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A sweep killed (SIGKILL) right after its first run finished, then

@@ -1380,6 +1380,30 @@ fn sweep_record_line(r: &serde_json::Value) -> String {
     }
 }
 
+/// A named run's replicas: `mean +- standard error` of the key numbers.
+fn sweep_group_line(g: &serde_json::Value) -> String {
+    let pm = |k: &str, scale: f64, digits: usize| match (
+        g[k].as_f64(),
+        g[format!("{k}_error")].as_f64(),
+    ) {
+        (Some(m), Some(e)) => format!("{:.digits$} +- {:.digits$}", scale * m, scale * e),
+        (Some(m), None) => format!("{:.digits$}", scale * m),
+        _ => "n/a".into(),
+    };
+    format!(
+        "{} ({} of {} replicas done): V_w = {} cm3, zeta = {} %, t_w = {} s, f_max = {} N, zeta_bar = {} %/s, energy = {} J",
+        g["name"].as_str().unwrap_or("?"),
+        g["done"],
+        g["replicas"],
+        pm("V_w_m3", 1e6, 1),
+        pm("full_bucket_rate", 100.0, 1),
+        pm("t_w_s", 1.0, 2),
+        pm("f_max_N", 1.0, 1),
+        pm("full_bucket_rate_per_s", 100.0, 2),
+        pm("energy_J", 1.0, 3),
+    )
+}
+
 fn sweep_command(
     path: &Path,
     out: &Path,
@@ -1659,6 +1683,12 @@ fn merge_command(path: &Path, out: &Path, from: &[PathBuf]) -> Result<()> {
     for r in &report.records {
         println!("{}", sweep_record_line(r));
     }
+    if sweep.replicas > 1 {
+        println!("mean +- standard error of the mean over each run's replicas:");
+        for g in &report.groups {
+            println!("{}", sweep_group_line(g));
+        }
+    }
     println!(
         "{} runs: {} done, {} failed, {} missing ({} copied in); wrote {} and {}",
         report.records.len(),
@@ -1687,14 +1717,14 @@ fn report_command(
         }
         None => scoop::theory::TheoryParams::default(),
     };
-    let m = scoop::report::read_runs(methods).with_context(|| {
+    let m = scoop::report::read_groups(methods).with_context(|| {
         format!(
             "reading the method runs under '{}' (the --out folder of `scoop sweep scenes/sweeps/methods.json`)",
             methods.display()
         )
     })?;
     let d = match depths {
-        Some(p) => scoop::report::read_runs(p).with_context(|| {
+        Some(p) => scoop::report::read_groups(p).with_context(|| {
             format!(
                 "reading the insertion-depth runs under '{}' (the --out folder of `scoop sweep \
                  scenes/sweeps/depths.json`)",

@@ -256,14 +256,7 @@ pub fn replica(
     y_offset: f64,
 ) -> Result<LoadedScoop, ScoopError> {
     let mut v = base.clone();
-    if y_offset != 0.0 {
-        let y = base
-            .scoop
-            .section
-            .y_m
-            .unwrap_or_else(|| crate::pile::build::section(&base.pile).0);
-        v.scoop.section.y_m = Some(y + y_offset);
-    }
+    v.move_across(y_offset);
     match &mut v.scoop.trajectory {
         TrajectorySpec::Optimised { l_m, .. } => *l_m = l,
         other => {
@@ -284,8 +277,7 @@ pub fn replica(
         sp.tilt_rad_s *= k;
         v.scoop.speeds = Some(sp);
     }
-    let spec = serde_json::to_string(&v.scoop).map_err(|e| ScoopError::Invalid(e.to_string()))?;
-    v.source_hash = crate::scene::fnv1a64_hex(format!("{}|{spec}", base.source_hash).as_bytes());
+    v.source_hash = crate::scooping::derived_hash(&base.source_hash, &v.scoop)?;
     Ok(v)
 }
 

@@ -62,6 +62,9 @@ pub struct Series {
     /// Draw a small square at each point.
     pub markers: bool,
     pub dashed: bool,
+    /// Error bars: the half-length of a vertical bar at each point (empty:
+    /// none; a missing or non-finite entry: no bar at that point).
+    pub errors: Vec<f64>,
 }
 
 impl Series {
@@ -73,7 +76,28 @@ impl Series {
             rgba,
             markers: false,
             dashed: false,
+            errors: Vec::new(),
         }
+    }
+
+    /// The same series with error bars of half-length `errors` (one per
+    /// point; None draws none there).
+    pub fn with_errors(mut self, errors: impl IntoIterator<Item = Option<f64>>) -> Self {
+        self.errors = errors.into_iter().map(|e| e.unwrap_or(f64::NAN)).collect();
+        self
+    }
+
+    /// The points with the ends of their error bars, for the axis ranges.
+    fn extent(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.points.iter().enumerate().flat_map(|(i, &(x, y))| {
+            let e = self
+                .errors
+                .get(i)
+                .copied()
+                .filter(|e| e.is_finite())
+                .unwrap_or(0.0);
+            [(x, y - e), (x, y + e)]
+        })
     }
 }
 
@@ -271,7 +295,7 @@ impl Plot {
         let finite: Vec<(f64, f64)> = self
             .series
             .iter()
-            .flat_map(|s| s.points.iter().copied())
+            .flat_map(|s| s.extent())
             .filter(|(x, y)| x.is_finite() && y.is_finite())
             .collect();
         if finite.is_empty() {
@@ -543,6 +567,21 @@ fn draw_series(img: &mut RgbaImage, frame: &Frame, s: &Series) {
         }
         prev = Some(p);
     }
+    for (&(x, y), &e) in s.points.iter().zip(&s.errors) {
+        if !(x.is_finite() && y.is_finite() && e.is_finite()) {
+            continue;
+        }
+        let (lo, hi) = (frame.map(x, y - e), frame.map(x, y + e));
+        if lo.0.abs() > 1e7 || lo.1.abs() > 1e7 || hi.1.abs() > 1e7 {
+            continue;
+        }
+        let mut dash = 0.0;
+        draw_segment(img, Some(frame), lo, hi, s.rgba, false, &mut dash);
+        for end in [lo, hi] {
+            let (a, b) = ((end.0 - 4.0, end.1), (end.0 + 4.0, end.1));
+            draw_segment(img, Some(frame), a, b, s.rgba, false, &mut dash);
+        }
+    }
     if s.markers {
         for &(x, y) in &s.points {
             if x.is_finite() && y.is_finite() {
@@ -794,6 +833,29 @@ mod tests {
         p.y_range = Some((0.0, 1e-3));
         p.x_range = Some((1.0, 1.0 + 1e-6));
         p.render().unwrap();
+    }
+
+    /// An error bar spans y - e .. y + e at its point only, and the axis
+    /// range takes it in.
+    #[test]
+    fn error_bars_are_drawn_where_given_and_fit_the_axes() {
+        let mut p = Plot::new("bars", "x", "y");
+        p.add(
+            Series::new("s", vec![(0.0, 1.0), (2.0, 1.0)], PALETTE[0])
+                .with_errors([Some(0.5), None]),
+        );
+        let img = p.render().unwrap();
+        let (frame, _, _) = p.layout().unwrap();
+        assert!(frame.y.0 <= 0.5 && frame.y.1 >= 1.5, "{:?}", frame.y);
+        let colour_at = |x: f64, y: f64| {
+            let (px, py) = frame.map(x, y);
+            img.get_pixel(px.round() as u32, py.round() as u32).0
+        };
+        for y in [0.6, 1.3, 1.45] {
+            assert_eq!(colour_at(0.0, y), PALETTE[0], "bar at x = 0, y = {y}");
+            assert_ne!(colour_at(2.0, y), PALETTE[0], "no bar at x = 2, y = {y}");
+        }
+        assert_ne!(colour_at(0.0, 1.7), PALETTE[0], "the bar ends at 1.5");
     }
 
     #[test]

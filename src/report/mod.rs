@@ -73,6 +73,96 @@ pub fn read_runs(dir: &Path) -> Result<Vec<RunRecord>, ScoopError> {
     Ok(out)
 }
 
+/// The scoops of one named run: its replicas, the bucket moved across the
+/// pile between them (`scoop sweep` with `replicas`), or the run alone.
+#[derive(Debug, Clone)]
+pub struct RunGroup {
+    pub name: String,
+    /// The replicas; first the one at the scene's own plane (named as the
+    /// group), whose time series and snapshots stand for the group.
+    pub runs: Vec<RunRecord>,
+}
+
+impl RunGroup {
+    fn first(&self) -> &RunRecord {
+        &self.runs[0]
+    }
+    fn method(&self) -> &str {
+        self.first().method()
+    }
+    /// The optimised trajectory's insertion depth l (m), if this is one.
+    pub fn insertion_depth_m(&self) -> Option<f64> {
+        self.first().insertion_depth_m()
+    }
+    /// How many scoops the group holds.
+    pub fn replicas(&self) -> usize {
+        self.runs.len()
+    }
+    /// The mean of a summary number over the replicas and the standard
+    /// error of that mean (None for one replica); NaN where no replica has it.
+    pub fn stat(&self, key: &str) -> (f64, Option<f64>) {
+        let values: Vec<f64> = self
+            .runs
+            .iter()
+            .map(|r| r.num(key))
+            .filter(|v| v.is_finite())
+            .collect();
+        if values.is_empty() {
+            return (f64::NAN, None);
+        }
+        crate::optimise::mean_and_error(&values)
+    }
+    fn mean(&self, key: &str) -> f64 {
+        self.stat(key).0
+    }
+}
+
+/// The finished runs under `dir/runs/` ([`read_runs`]) in groups of
+/// replicas: `dir/sweep.json` (written by `scoop sweep` and `scoop merge`)
+/// says which run replicates which (`replica_of`); a run it does not name,
+/// or every run when there is no sweep.json, is a group of one. Groups are
+/// sorted by name.
+pub fn read_groups(dir: &Path) -> Result<Vec<RunGroup>, ScoopError> {
+    let runs = read_runs(dir)?;
+    let sweep_path = dir.join("sweep.json");
+    let mut replica_of = std::collections::HashMap::new();
+    if sweep_path.exists() {
+        match crate::sweep::read_sweep_json(&sweep_path) {
+            Ok(doc) => {
+                for r in doc["records"].as_array().into_iter().flatten() {
+                    if let (Some(name), Some(of)) = (r["name"].as_str(), r["replica_of"].as_str()) {
+                        replica_of.insert(name.to_string(), of.to_string());
+                    }
+                }
+            }
+            Err(e) => log::warn!(
+                "cannot read {e}: each run under {} counts as a group of one",
+                dir.display()
+            ),
+        }
+    }
+    let mut groups: Vec<RunGroup> = Vec::new();
+    for run in runs {
+        let of = replica_of
+            .get(&run.name)
+            .cloned()
+            .unwrap_or(run.name.clone());
+        match groups.iter_mut().find(|g| g.name == of) {
+            Some(g) => g.runs.push(run),
+            None => groups.push(RunGroup {
+                name: of,
+                runs: vec![run],
+            }),
+        }
+    }
+    for g in &mut groups {
+        // the scene's own plane first, then by name
+        g.runs.sort_by_key(|r| (r.name != g.name, r.name.clone()));
+    }
+    groups.sort_by(|a, b| a.name.cmp(&b.name));
+    Ok(groups)
+}
+
 /// A column of a run's `timeseries.csv` against `t_s`.
 fn series(run: &RunRecord, column: &str) -> Result<Vec<(f64, f64)>, ScoopError> {
     let path = run.dir.join("timeseries.csv");
@@ -101,9 +191,16 @@ fn save_plot(plot: &Plot, path: &Path) -> Result<(), ScoopError> {
     crate::output::write_atomic(path, &png)
 }
 
-/// A conclusion of the paper and whether the runs reproduce it.
-fn conclusion(claim: &str, reproduced: Option<bool>, evidence: String) -> Value {
-    json!({"claim": claim, "reproduced": reproduced, "evidence": evidence})
+/// A conclusion of the paper, whether the runs reproduce it, and whether
+/// the replicas' scatter resolves the comparison it rests on (null without
+/// replicas).
+fn conclusion(
+    claim: &str,
+    reproduced: Option<bool>,
+    evidence: String,
+    resolved: Option<bool>,
+) -> Value {
+    json!({"claim": claim, "reproduced": reproduced, "evidence": evidence, "resolved": resolved})
 }
 
 fn fmt(x: f64, digits: usize) -> String {
@@ -114,12 +211,81 @@ fn fmt(x: f64, digits: usize) -> String {
     }
 }
 
+/// `mean ± error` (the mean alone without an error), both times `scale`.
+fn fmt_pm((mean, error): (f64, Option<f64>), scale: f64, digits: usize) -> String {
+    match error {
+        Some(e) if mean.is_finite() => {
+            format!("{} ± {}", fmt(scale * mean, digits), fmt(scale * e, digits))
+        }
+        _ => fmt(scale * mean, digits),
+    }
+}
+
+/// [`fmt_pm`] in scientific notation, the error in the mean's exponent.
+fn fmt_pm_sci((mean, error): (f64, Option<f64>)) -> String {
+    match error {
+        Some(e) if mean.is_finite() && mean != 0.0 => {
+            let exp = mean.abs().log10().floor() as i32;
+            let k = 10f64.powi(exp);
+            format!("({:.3} ± {:.3})e{exp}", mean / k, e / k)
+        }
+        _ => format!("{mean:.3e}"),
+    }
+}
+
+/// Whether `a` is above `b` by more than twice the standard error of the
+/// difference (None without errors on both).
+fn beats(a: (f64, Option<f64>), b: (f64, Option<f64>)) -> Option<bool> {
+    let (ea, eb) = (a.1?, b.1?);
+    Some(a.0 - b.0 > 2.0 * (ea * ea + eb * eb).sqrt())
+}
+
+/// The group with the largest (`largest`) or smallest mean of `key`, the
+/// runner-up, and whether the leader stands out from it beyond twice the
+/// standard error of their difference: (leader, evidence, resolved).
+fn leader(
+    groups: &[&RunGroup],
+    key: &str,
+    largest: bool,
+    scale: f64,
+    digits: usize,
+) -> (String, String, Option<bool>) {
+    let sign = if largest { 1.0 } else { -1.0 };
+    let mut ranked: Vec<&&RunGroup> = groups.iter().collect();
+    ranked.sort_by(|a, b| (sign * b.mean(key)).total_cmp(&(sign * a.mean(key))));
+    let Some(first) = ranked.first() else {
+        return (String::new(), String::new(), None);
+    };
+    let a = first.stat(key);
+    let mut evidence = format!("{} {}", first.method(), fmt_pm(a, scale, digits));
+    let mut resolved = None;
+    if let Some(second) = ranked.get(1) {
+        let b = second.stat(key);
+        let flip = |(m, e): (f64, Option<f64>)| (sign * m, e);
+        resolved = beats(flip(a), flip(b));
+        let _ = write!(
+            evidence,
+            " against {} {}{}",
+            second.method(),
+            fmt_pm(b, scale, digits),
+            match resolved {
+                Some(true) => ": apart by more than twice the error of the difference",
+                Some(false) => ": within twice the error of the difference, not resolved",
+                None => "",
+            }
+        );
+    }
+    (first.method().to_string(), evidence, resolved)
+}
+
 /// Write `out/report.md`, `out/report.json`, the figures and the methods'
-/// snapshots. `methods`: runs of the four methods (others are listed too);
-/// `depths`: optimised runs over insertion depths (optional).
+/// snapshots. `methods`: groups of runs of the four methods (others are
+/// listed too); `depths`: groups of optimised runs over insertion depths
+/// (optional). A group of replicas ([`read_groups`]) is one row: its mean,
+/// the standard error of the mean, and its first replica's curves.
 pub fn write_report(
-    methods: &[RunRecord],
-    depths: &[RunRecord],
+    methods: &[RunGroup],
+    depths: &[RunGroup],
     theory: &TheoryParams,
     out: &Path,
 ) -> Result<Value, ScoopError> {
@@ -129,73 +295,110 @@ pub fn write_report(
     let adapters: std::collections::BTreeSet<&str> = methods
         .iter()
         .chain(depths)
+        .flat_map(|g| &g.runs)
         .filter_map(|r| r.summary["adapter"].as_str())
         .collect();
+    let scoops = |gs: &[RunGroup]| gs.iter().map(RunGroup::replicas).sum::<usize>();
     let _ = writeln!(
         md,
-        "Generated by `scoop report` from {} method runs and {} insertion-depth runs; adapter(s): {}.\n",
+        "Generated by `scoop report` from {} method runs ({} scoops) and {} insertion-depth runs ({} scoops); adapter(s): {}.\n",
         methods.len(),
+        scoops(methods),
         depths.len(),
+        scoops(depths),
         adapters.iter().copied().collect::<Vec<_>>().join(", ")
     );
+    let with_replicas = methods.iter().chain(depths).any(|g| g.replicas() > 1);
+    if with_replicas {
+        let _ = writeln!(
+            md,
+            "A run of n > 1 scoops (replicas: the bucket's mid-plane moved across the pile by a fraction of a particle \
+             between them, `replicas` in docs/sweeps.md) shows the mean ± the standard error of the mean; a single \
+             DEM scoop of coarse spheres is one draw from a scatter of several per cent. Time series and snapshots \
+             are those of the replica at the scene's own plane.\n"
+        );
+    }
 
     // ---- Table 3
     let _ = writeln!(md, "## Table 3: the scooping methods\n");
     let _ = writeln!(
         md,
-        "| method | V_w (m3) | zeta | t_w (s) | f_max (N) | zeta_bar (%/s) | energy (J) | paper V_w | paper zeta | paper t_w | paper f_max | paper zeta_bar | wall (s) |"
+        "| method | n | V_w (m3) | zeta (%) | t_w (s) | f_max (N) | zeta_bar (%/s) | energy (J) | paper V_w | paper zeta | paper t_w | paper f_max | paper zeta_bar | wall (s) |"
     );
     let _ = writeln!(
         md,
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     );
     let mut table = Vec::new();
     // the paper's order, then any other runs
-    let order = |r: &RunRecord| {
+    let order = |g: &RunGroup| {
         METHODS
             .iter()
-            .position(|m| *m == r.method())
+            .position(|m| *m == g.method())
             .unwrap_or(METHODS.len())
     };
-    let mut methods: Vec<&RunRecord> = methods.iter().collect();
-    methods.sort_by_key(|r| order(r));
+    let mut methods: Vec<&RunGroup> = methods.iter().collect();
+    methods.sort_by_key(|g| order(g));
     let methods = &methods[..];
-    for run in methods {
-        let m = run.method();
+    let stats_json = |g: &RunGroup, keys: &[&str]| {
+        let mut m = serde_json::Map::new();
+        for key in keys {
+            let (mean, error) = g.stat(key);
+            m.insert(key.to_string(), json!(mean));
+            m.insert(format!("{key}_error"), json!(error));
+        }
+        m
+    };
+    for group in methods {
+        let m = group.method();
         let paper = crate::scooping::run::paper_table3(m);
         let p = |i: usize, scale: f64, d: usize| {
             paper.map_or("-".to_string(), |p| fmt(p[i] * scale, d))
         };
         let _ = writeln!(
             md,
-            "| {m} | {:.3e} | {}% | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            run.num("V_w_m3"),
-            fmt(100.0 * run.num("full_bucket_rate"), 1),
-            fmt(run.num("t_w_s"), 2),
-            fmt(run.num("f_max_N"), 1),
-            fmt(100.0 * run.num("full_bucket_rate_per_s"), 2),
-            fmt(run.num("energy_J"), 3),
+            "| {m} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            group.replicas(),
+            fmt_pm_sci(group.stat("V_w_m3")),
+            fmt_pm(group.stat("full_bucket_rate"), 100.0, 1),
+            fmt_pm(group.stat("t_w_s"), 1.0, 2),
+            fmt_pm(group.stat("f_max_N"), 1.0, 1),
+            fmt_pm(group.stat("full_bucket_rate_per_s"), 100.0, 2),
+            fmt_pm(group.stat("energy_J"), 1.0, 3),
             paper.map_or("-".to_string(), |p| format!("{:.3e}", p[0])),
             paper.map_or("-".to_string(), |p| format!("{:.2}%", 100.0 * p[1])),
             p(2, 1.0, 1),
             p(3, 1.0, 2),
             p(4, 100.0, 2),
-            fmt(run.num("wall_s"), 0),
+            fmt(group.mean("wall_s"), 0),
         );
-        table.push(json!({
-            "run": run.name,
-            "method": m,
-            "V_w_m3": run.num("V_w_m3"),
-            "full_bucket_rate": run.num("full_bucket_rate"),
-            "t_w_s": run.num("t_w_s"),
-            "f_max_N": run.num("f_max_N"),
-            "full_bucket_rate_per_s": run.num("full_bucket_rate_per_s"),
-            "energy_J": run.num("energy_J"),
-            "wall_s": run.num("wall_s"),
-            "adapter": run.summary["adapter"],
-            "particles": run.summary["particles"],
-            "paper": paper.map(|p| json!({"V_w_m3": p[0], "full_bucket_rate": p[1], "t_w_s": p[2], "f_max_N": p[3], "full_bucket_rate_per_s": p[4]})),
-        }));
+        let mut row = serde_json::Map::new();
+        row.insert("run".into(), json!(group.name));
+        row.insert("method".into(), json!(m));
+        row.insert("replicas".into(), json!(group.replicas()));
+        row.insert(
+            "replica_runs".into(),
+            json!(group.runs.iter().map(|r| &r.name).collect::<Vec<_>>()),
+        );
+        row.extend(stats_json(
+            group,
+            &[
+                "V_w_m3",
+                "full_bucket_rate",
+                "t_w_s",
+                "f_max_N",
+                "full_bucket_rate_per_s",
+                "energy_J",
+                "wall_s",
+            ],
+        ));
+        row.insert("adapter".into(), group.first().summary["adapter"].clone());
+        row.insert(
+            "particles".into(),
+            group.first().summary["particles"].clone(),
+        );
+        row.insert("paper".into(), json!(paper.map(|p| json!({"V_w_m3": p[0], "full_bucket_rate": p[1], "t_w_s": p[2], "f_max_N": p[3], "full_bucket_rate_per_s": p[4]}))));
+        table.push(Value::Object(row));
     }
 
     // ---- snapshots of each method
@@ -204,7 +407,8 @@ pub fn write_report(
         "\n## Cross-sections (the paper's Fig. 8, 11, 12, 13, 20)\n"
     );
     let mut snapshot_files = Vec::new();
-    for run in methods.iter().copied() {
+    for &group in methods {
+        let run = group.first();
         let names: Vec<String> = run.summary["snapshots"]
             .as_array()
             .map(|a| {
@@ -232,42 +436,43 @@ pub fn write_report(
 
     // ---- depths: Fig. 21, 22, 23
     let mut depth_rows = Vec::new();
-    let mut depth_sorted: Vec<&RunRecord> = depths
+    let mut depth_sorted: Vec<&RunGroup> = depths
         .iter()
-        .filter(|r| r.insertion_depth_m().is_some())
+        .filter(|g| g.insertion_depth_m().is_some())
         .collect();
     depth_sorted.sort_by(|a, b| {
         a.insertion_depth_m()
             .partial_cmp(&b.insertion_depth_m())
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    let mut sim_min: Option<(f64, f64)> = None;
+    // the depth of the lowest mean energy, and that mean with its error
+    let mut sim_min: Option<(f64, (f64, Option<f64>))> = None;
     let theory_opt = crate::theory::l_opt(theory).ok();
     let mut sim_beta = None;
+    let l_mm = |g: &RunGroup| 1000.0 * g.insertion_depth_m().unwrap_or(f64::NAN);
     if !depth_sorted.is_empty() {
         let mut fig21 = Plot::new(
             "Fig. 21: resistance, optimised trajectory",
             "t (s)",
             "resistance (N)",
         );
-        for (i, run) in depth_sorted.iter().enumerate() {
-            let l_mm = 1000.0 * run.insertion_depth_m().unwrap_or(f64::NAN);
+        for (i, group) in depth_sorted.iter().enumerate() {
             fig21.add(Series::new(
-                format!("l = {l_mm:.0} mm"),
-                series(run, "resistance_N")?,
+                format!("l = {:.0} mm", l_mm(group)),
+                series(group.first(), "resistance_N")?,
                 PALETTE[i % PALETTE.len()],
             ));
         }
         save_plot(&fig21, &out.join("fig21_resistance.png"))?;
 
-        sim_beta = depth_sorted[0].summary["pile"]["geometry"]["repose_deg"].as_f64();
+        sim_beta = depth_sorted[0].first().summary["pile"]["geometry"]["repose_deg"].as_f64();
         let mut at_sim_beta = *theory;
         if let Some(b) = sim_beta {
             at_sim_beta.beta_deg = b;
         }
         let ls: Vec<f64> = depth_sorted
             .iter()
-            .filter_map(|r| r.insertion_depth_m())
+            .filter_map(|g| g.insertion_depth_m())
             .collect();
         let (lo, hi) = (ls[0], ls[ls.len() - 1]);
         let grid: Vec<f64> = (0..=60).map(|i| lo + (hi - lo) * i as f64 / 60.0).collect();
@@ -277,18 +482,10 @@ pub fn write_report(
                 .filter(|(_, e)| e.is_finite())
                 .collect()
         };
-        let sim: Vec<(f64, f64)> = depth_sorted
-            .iter()
-            .map(|r| {
-                (
-                    1000.0 * r.insertion_depth_m().unwrap_or(f64::NAN),
-                    r.num("energy_J"),
-                )
-            })
-            .collect();
-        for (l, e) in &sim {
-            if sim_min.is_none_or(|(_, m)| *e < m) {
-                sim_min = Some((*l, *e));
+        for g in &depth_sorted {
+            let e = g.stat("energy_J");
+            if sim_min.is_none_or(|(_, m)| e.0 < m.0) {
+                sim_min = Some((l_mm(g), e));
             }
         }
         let mut fig22 = Plot::new(
@@ -296,7 +493,19 @@ pub fn write_report(
             "l (mm)",
             "energy (J)",
         );
-        let mut s = Series::new("Scoop (simulated)", sim.clone(), PALETTE[0]);
+        let mut s = Series::new(
+            if with_replicas {
+                "Scoop (simulated, mean +- standard error)"
+            } else {
+                "Scoop (simulated)"
+            },
+            depth_sorted
+                .iter()
+                .map(|g| (l_mm(g), g.mean("energy_J")))
+                .collect(),
+            PALETTE[0],
+        )
+        .with_errors(depth_sorted.iter().map(|g| g.stat("energy_J").1));
         s.markers = true;
         fig22.add(s);
         fig22.add(Series::new(
@@ -320,18 +529,18 @@ pub fn write_report(
             "V_w (bulk)",
             depth_sorted
                 .iter()
-                .map(|r| {
-                    (
-                        1000.0 * r.insertion_depth_m().unwrap_or(f64::NAN),
-                        1e6 * r.num("V_w_m3"),
-                    )
-                })
+                .map(|g| (l_mm(g), 1e6 * g.mean("V_w_m3")))
                 .collect(),
             PALETTE[0],
+        )
+        .with_errors(
+            depth_sorted
+                .iter()
+                .map(|g| g.stat("V_w_m3").1.map(|e| 1e6 * e)),
         );
         s.markers = true;
         fig23.add(s);
-        let cap = depth_sorted[0].num("capacity_m3");
+        let cap = depth_sorted[0].first().num("capacity_m3");
         let mut c = Series::new(
             "capacity V0",
             vec![(1000.0 * lo, 1e6 * cap), (1000.0 * hi, 1e6 * cap)],
@@ -348,107 +557,121 @@ pub fn write_report(
         );
         let _ = writeln!(
             md,
-            "| l (mm) | energy (J) | theory E_s, beta 36.9 (J) | theory E_s, pile's beta (J) | V_w (m3) | zeta | f_max (N) | t_w (s) |"
+            "| l (mm) | n | energy (J) | theory E_s, beta 36.9 (J) | theory E_s, pile's beta (J) | V_w (m3) | zeta (%) | f_max (N) | t_w (s) |"
         );
-        let _ = writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |");
-        for run in &depth_sorted {
-            let l = run.insertion_depth_m().unwrap_or(f64::NAN);
+        let _ = writeln!(
+            md,
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+        );
+        for group in &depth_sorted {
+            let l = group.insertion_depth_m().unwrap_or(f64::NAN);
             let e_paper = crate::theory::energies(theory, l).total;
             let e_pile = crate::theory::energies(&at_sim_beta, l).total;
             let _ = writeln!(
                 md,
-                "| {:.0} | {} | {} | {} | {:.3e} | {}% | {} | {} |",
+                "| {:.0} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 1000.0 * l,
-                fmt(run.num("energy_J"), 3),
+                group.replicas(),
+                fmt_pm(group.stat("energy_J"), 1.0, 3),
                 fmt(e_paper, 3),
                 fmt(e_pile, 3),
-                run.num("V_w_m3"),
-                fmt(100.0 * run.num("full_bucket_rate"), 1),
-                fmt(run.num("f_max_N"), 1),
-                fmt(run.num("t_w_s"), 2)
+                fmt_pm_sci(group.stat("V_w_m3")),
+                fmt_pm(group.stat("full_bucket_rate"), 100.0, 1),
+                fmt_pm(group.stat("f_max_N"), 1.0, 1),
+                fmt_pm(group.stat("t_w_s"), 1.0, 2)
             );
-            depth_rows.push(json!({
-                "run": run.name, "l_m": l, "energy_J": run.num("energy_J"),
-                "theory_energy_paper_beta_J": e_paper, "theory_energy_pile_beta_J": e_pile,
-                "V_w_m3": run.num("V_w_m3"), "full_bucket_rate": run.num("full_bucket_rate"),
-                "f_max_N": run.num("f_max_N"), "t_w_s": run.num("t_w_s"), "wall_s": run.num("wall_s"),
-            }));
+            let mut row = serde_json::Map::new();
+            row.insert("run".into(), json!(group.name));
+            row.insert("l_m".into(), json!(l));
+            row.insert("replicas".into(), json!(group.replicas()));
+            row.insert("theory_energy_paper_beta_J".into(), json!(e_paper));
+            row.insert("theory_energy_pile_beta_J".into(), json!(e_pile));
+            row.extend(stats_json(
+                group,
+                &[
+                    "energy_J",
+                    "V_w_m3",
+                    "full_bucket_rate",
+                    "f_max_N",
+                    "t_w_s",
+                    "wall_s",
+                ],
+            ));
+            depth_rows.push(Value::Object(row));
         }
     }
 
     // ---- conclusions
-    let by = |m: &str| methods.iter().copied().find(|r| r.method() == m);
-    let four: Vec<&RunRecord> = METHODS.iter().filter_map(|m| by(m)).collect();
+    let by = |m: &str| methods.iter().copied().find(|g| g.method() == m);
+    let four: Vec<&RunGroup> = METHODS.iter().filter_map(|m| by(m)).collect();
     let mut conclusions = Vec::new();
     if four.len() == 4 {
-        let best_rate = four
-            .iter()
-            .max_by(|a, b| {
-                a.num("full_bucket_rate_per_s")
-                    .total_cmp(&b.num("full_bucket_rate_per_s"))
-            })
-            .map(|r| r.method().to_string())
-            .unwrap_or_default();
+        let (best_rate, evidence, resolved) =
+            leader(&four, "full_bucket_rate_per_s", true, 100.0, 2);
         conclusions.push(conclusion(
             "the coordinated method has the highest full bucket rate per unit time",
             Some(best_rate == "coordinated"),
-            format!("highest zeta_bar: {best_rate}"),
+            format!("highest zeta_bar (%/s): {evidence}"),
+            resolved,
         ));
-        let best_fill = four
-            .iter()
-            .max_by(|a, b| {
-                a.num("full_bucket_rate")
-                    .total_cmp(&b.num("full_bucket_rate"))
-            })
-            .map(|r| r.method().to_string())
-            .unwrap_or_default();
+        let (best_fill, evidence, resolved) = leader(&four, "full_bucket_rate", true, 100.0, 1);
         conclusions.push(conclusion(
             "step-by-step fills the bucket most, coordinated second",
             Some(best_fill == "step_by_step"),
-            format!("highest zeta: {best_fill}"),
+            format!("highest zeta (%): {evidence}"),
+            resolved,
         ));
-        let least = four
-            .iter()
-            .min_by(|a, b| {
-                a.num("full_bucket_rate")
-                    .total_cmp(&b.num("full_bucket_rate"))
-            })
-            .map(|r| r.method().to_string())
-            .unwrap_or_default();
+        let (least, evidence, resolved) = leader(&four, "full_bucket_rate", false, 100.0, 1);
         conclusions.push(conclusion(
             "excavation fills the bucket least",
             Some(least == "excavation"),
-            format!("lowest zeta: {least}"),
+            format!("lowest zeta (%): {evidence}"),
+            resolved,
         ));
-        let peak = four
-            .iter()
-            .max_by(|a, b| a.num("f_max_N").total_cmp(&b.num("f_max_N")))
-            .map(|r| r.method().to_string())
-            .unwrap_or_default();
+        let (peak, evidence, resolved) = leader(&four, "f_max_N", true, 1.0, 1);
         conclusions.push(conclusion(
             "step-by-step meets the highest peak resistance",
             Some(peak == "step_by_step"),
-            format!("highest f_max: {peak}"),
+            format!("highest f_max (N): {evidence}"),
+            resolved,
         ));
     } else {
         conclusions.push(conclusion(
             "the coordinated method has the highest full bucket rate per unit time",
             None,
             format!("needs runs of all four methods; found {}", four.len()),
+            None,
         ));
     }
     if depth_sorted.len() >= 3 {
-        let (l_min, _) = sim_min.unwrap_or((f64::NAN, f64::NAN));
-        let first = 1000.0 * depth_sorted[0].insertion_depth_m().unwrap_or(f64::NAN);
-        let last = 1000.0
-            * depth_sorted[depth_sorted.len() - 1]
-                .insertion_depth_m()
-                .unwrap_or(f64::NAN);
-        let interior = l_min > first && l_min < last;
+        let (l_min, e_min) = sim_min.unwrap_or((f64::NAN, (f64::NAN, None)));
+        let (first, last) = (depth_sorted[0], depth_sorted[depth_sorted.len() - 1]);
+        let interior = l_min > l_mm(first) && l_min < l_mm(last);
+        // resolved: both ends lie above the minimum beyond twice the error
+        let resolved = match (
+            beats(first.stat("energy_J"), e_min),
+            beats(last.stat("energy_J"), e_min),
+        ) {
+            (Some(a), Some(b)) if interior => Some(a && b),
+            _ => None,
+        };
         conclusions.push(conclusion(
             "the simulated energy falls then rises with the insertion depth",
             Some(interior),
-            format!("simulated minimum at l = {l_min:.0} mm over {first:.0}..{last:.0} mm"),
+            format!(
+                "simulated minimum at l = {l_min:.0} mm ({} J) over {:.0}..{:.0} mm ({} and {} J at the ends){}",
+                fmt_pm(e_min, 1.0, 3),
+                l_mm(first),
+                l_mm(last),
+                fmt_pm(first.stat("energy_J"), 1.0, 3),
+                fmt_pm(last.stat("energy_J"), 1.0, 3),
+                match resolved {
+                    Some(true) => "; both ends above it beyond twice the error",
+                    Some(false) => "; an end within twice the error of it, not resolved",
+                    None => "",
+                }
+            ),
+            resolved,
         ));
         if let Some(l_t) = theory_opt {
             conclusions.push(conclusion(
@@ -458,6 +681,7 @@ pub fn write_report(
                     "simulated {l_min:.0} mm, theoretical (paper's parameters) {:.1} mm",
                     1000.0 * l_t
                 ),
+                None,
             ));
         }
     } else {
@@ -468,6 +692,7 @@ pub fn write_report(
                 "needs at least three insertion-depth runs; found {}",
                 depth_sorted.len()
             ),
+            None,
         ));
     }
     let _ = writeln!(md, "\n## The paper's conclusions\n");
@@ -560,8 +785,8 @@ mod tests {
                 s,
             );
         }
-        let methods = read_runs(&dir.join("methods")).unwrap();
-        let depths = read_runs(&dir.join("depths")).unwrap();
+        let methods = read_groups(&dir.join("methods")).unwrap();
+        let depths = read_groups(&dir.join("depths")).unwrap();
         assert_eq!(methods.len(), 4);
         let out = dir.join("report");
         let report = write_report(&methods, &depths, &TheoryParams::default(), &out).unwrap();
@@ -598,5 +823,117 @@ mod tests {
             "the paper's one-step zeta beside Scoop's"
         );
         assert!(out.join("snapshots/coordinated_00_start.png").exists());
+        assert!(
+            report["conclusions"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|c| c["resolved"].is_null()),
+            "one scoop a run says nothing of the scatter"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Replicas named in sweep.json form one row: the mean, its standard
+    /// error, and whether a comparison stands out from the scatter.
+    #[test]
+    fn replicas_give_a_row_of_means_and_errors_and_resolve_comparisons() {
+        let dir = std::env::temp_dir().join(format!("scoop_report_rep_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let m = |method: &str, zeta: f64, rate: f64, f_max: f64| {
+            json!({"method": method, "V_w_m3": zeta * 5.38e-4, "full_bucket_rate": zeta, "t_w_s": 3.0,
+                   "f_max_N": f_max, "full_bucket_rate_per_s": rate, "energy_J": 2.0, "wall_s": 1.0})
+        };
+        let methods = dir.join("methods");
+        let mut records = Vec::new();
+        // coordinated leads zeta_bar clearly; one_step leads zeta within
+        // the scatter
+        for (method, zetas, rates) in [
+            ("one_step", [0.60, 0.70, 0.50], [0.20, 0.21, 0.19]),
+            ("step_by_step", [0.55, 0.56, 0.57], [0.10, 0.10, 0.11]),
+            ("excavation", [0.10, 0.11, 0.12], [0.05, 0.05, 0.06]),
+            ("coordinated", [0.45, 0.46, 0.47], [0.40, 0.41, 0.42]),
+        ] {
+            for (k, suffix) in ["", "_y-4.40mm", "_y+4.40mm"].iter().enumerate() {
+                let name = format!("{method}{suffix}");
+                fake_run(
+                    &methods,
+                    &name,
+                    m(method, zetas[k], rates[k], 10.0 + k as f64),
+                );
+                records.push(json!({"name": name, "replica_of": method, "status": "done"}));
+            }
+        }
+        // a run the sweep does not name is a group of its own
+        fake_run(&methods, "extra", m("optimised", 0.7, 0.3, 9.0));
+        std::fs::write(
+            methods.join("sweep.json"),
+            json!({"records": records}).to_string(),
+        )
+        .unwrap();
+        let groups = read_groups(&methods).unwrap();
+        let names: Vec<(&str, usize)> = groups
+            .iter()
+            .map(|g| (g.name.as_str(), g.replicas()))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                ("coordinated", 3),
+                ("excavation", 3),
+                ("extra", 1),
+                ("one_step", 3),
+                ("step_by_step", 3)
+            ]
+        );
+        let one_step = groups.iter().find(|g| g.name == "one_step").unwrap();
+        assert_eq!(
+            one_step.runs[0].name, "one_step",
+            "the scene's own plane first"
+        );
+        let (mean, error) = one_step.stat("full_bucket_rate");
+        assert!((mean - 0.6).abs() < 1e-12);
+        // sd 0.1 over 3: standard error 0.1 / sqrt(3)
+        assert!((error.unwrap() - 0.1 / 3f64.sqrt()).abs() < 1e-12);
+
+        let out = dir.join("report");
+        let report = write_report(&groups, &[], &TheoryParams::default(), &out).unwrap();
+        let row = report["table3"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["method"] == "one_step")
+            .unwrap();
+        assert_eq!(row["replicas"], json!(3));
+        assert!(
+            (row["full_bucket_rate_error"].as_f64().unwrap() - 0.1 / 3f64.sqrt()).abs() < 1e-12
+        );
+        let conclusion = |claim: &str| {
+            report["conclusions"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["claim"].as_str().unwrap().contains(claim))
+                .unwrap()
+                .clone()
+        };
+        let rate = conclusion("highest full bucket rate per unit time");
+        assert_eq!(rate["reproduced"], json!(true));
+        assert_eq!(rate["resolved"], json!(true), "{rate}");
+        let fill = conclusion("fills the bucket most");
+        assert_eq!(
+            fill["reproduced"],
+            json!(false),
+            "one_step leads on the mean"
+        );
+        assert_eq!(
+            fill["resolved"],
+            json!(false),
+            "but within the scatter: {fill}"
+        );
+        let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(md.contains("| one_step | 3 | "), "{md}");
+        assert!(md.contains("60.0 ± 5.8"), "zeta's mean and error: {md}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

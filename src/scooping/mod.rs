@@ -8,7 +8,9 @@ pub mod run;
 pub mod spec;
 
 pub use run::{ScoopProgress, run_scoop};
-pub use spec::{LoadedScoop, ScoopScene, is_scoop_scene, load_scoop_scene, parse_scoop_scene};
+pub use spec::{
+    LoadedScoop, ScoopScene, derived_hash, is_scoop_scene, load_scoop_scene, parse_scoop_scene,
+};
 
 use crate::bucket::Bucket;
 use crate::engine::{MeshMotion, MeshWall, RigidPose};

@@ -1106,7 +1106,7 @@ pub fn run_scoop(
         "speeds": speeds,
         "start_lip_m": [start.x, start.y],
         "start_gap_m": pile_geometry.toe_x_m - start.x,
-        "bucket": {"mass_kg": mass, "hinge_m": bucket.hinge.to_array(), "centre_of_mass_m": com3.to_array(), "material": s.bucket_material},
+        "bucket": {"mass_kg": mass, "hinge_m": bucket.hinge.to_array(), "centre_of_mass_m": com3.to_array(), "material": s.bucket_material, "mid_plane_y_m": y0},
         "trajectory": trajectory.report(),
         "snapshots": snapshots,
         "paper_table3": paper,

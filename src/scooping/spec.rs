@@ -340,7 +340,36 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
     Ok(loaded)
 }
 
+/// The hash of a scene derived from one whose hash is `base_hash` (a depth
+/// variant or a replica across the pile): the base's hash and the derived
+/// scene's whole spec, so it changes with the base file and the change.
+pub fn derived_hash(base_hash: &str, scoop: &ScoopScene) -> Result<String, crate::ScoopError> {
+    let spec = serde_json::to_string(scoop)
+        .map_err(|e| crate::ScoopError::Invalid(format!("cannot encode the derived scene: {e}")))?;
+    Ok(crate::scene::fnv1a64_hex(
+        format!("{base_hash}|{spec}").as_bytes(),
+    ))
+}
+
 impl LoadedScoop {
+    /// Where the bucket's mid-plane (and the snapshots' section) lies
+    /// across the channel, m: the scene's `section.y_m`, else the pile's.
+    pub fn section_y(&self) -> f64 {
+        self.scoop
+            .section
+            .y_m
+            .unwrap_or_else(|| crate::pile::build::section(&self.pile).0)
+    }
+
+    /// Moves the bucket's mid-plane (and the snapshots' section) across the
+    /// channel by `y_offset` m; the hash is left to the caller
+    /// ([`derived_hash`]), who may change more. Offset 0 changes nothing.
+    pub fn move_across(&mut self, y_offset: f64) {
+        if y_offset != 0.0 {
+            self.scoop.section.y_m = Some(self.section_y() + y_offset);
+        }
+    }
+
     /// The drive speeds: the scene's, else the paper's equal speeds at
     /// 0.1 m/s for this bucket's bottom length.
     pub fn speeds(&self) -> Speeds {

@@ -52,6 +52,9 @@ pub struct MergeReport {
     pub document: Value,
     /// One record per run, in sweep order (also `document["records"]`).
     pub records: Vec<Value>,
+    /// One per named run, its replicas' mean and error ([`group_records`];
+    /// also `document["groups"]`).
+    pub groups: Vec<Value>,
     /// Runs copied into the results folder from the other folders.
     pub copied: usize,
     pub done: usize,
@@ -128,7 +131,80 @@ pub fn record_of(
         record.insert(key.into(), value);
     }
     record.insert("error".into(), error.map_or(Value::Null, |e| json!(e)));
+    record.insert(
+        "replica_of".into(),
+        run.replica.as_ref().map_or(Value::Null, |r| json!(r.of)),
+    );
+    record.insert(
+        "y_offset_m".into(),
+        run.replica
+            .as_ref()
+            .map_or(Value::Null, |r| json!(r.y_offset_m)),
+    );
     Value::Object(record)
+}
+
+/// The numbers of which a group of replicas gets the mean and its standard
+/// error.
+pub const GROUP_NUMBERS: [&str; 8] = [
+    "V_w_m3",
+    "full_bucket_rate",
+    "t_w_s",
+    "f_max_N",
+    "full_bucket_rate_per_s",
+    "energy_J",
+    "energy_particles_J",
+    "energy_weight_J",
+];
+
+/// One record per named run of the sweep, in sweep order: its replicas'
+/// count, how many are done and failed, and for each of [`GROUP_NUMBERS`]
+/// the mean over the done replicas and the standard error of that mean
+/// (`<key>_error`, null below two done replicas). Without replicas, one
+/// group per run with its own numbers.
+pub fn group_records(records: &[Value]) -> Vec<Value> {
+    let mut order: Vec<String> = Vec::new();
+    let mut members: std::collections::HashMap<String, Vec<&Value>> = Default::default();
+    for r in records {
+        let of = r["replica_of"]
+            .as_str()
+            .or(r["name"].as_str())
+            .unwrap_or_default()
+            .to_string();
+        if !members.contains_key(&of) {
+            order.push(of.clone());
+        }
+        members.entry(of).or_default().push(r);
+    }
+    order
+        .into_iter()
+        .map(|name| {
+            let runs = &members[&name];
+            let done: Vec<&&Value> = runs.iter().filter(|r| r["status"] == "done").collect();
+            let first = done.first().copied().unwrap_or(&runs[0]);
+            let mut g = serde_json::Map::new();
+            g.insert("name".into(), json!(name));
+            g.insert("value".into(), first["value"].clone());
+            g.insert("method".into(), first["method"].clone());
+            g.insert("l_m".into(), first["l_m"].clone());
+            g.insert("replicas".into(), json!(runs.len()));
+            g.insert("done".into(), json!(done.len()));
+            let failed = runs.iter().filter(|r| r["status"] == "failed").count();
+            g.insert("failed".into(), json!(failed));
+            for key in GROUP_NUMBERS {
+                let values: Vec<f64> = done.iter().filter_map(|r| r[key].as_f64()).collect();
+                let (mean, error) = if values.is_empty() {
+                    (None, None)
+                } else {
+                    let (m, e) = crate::optimise::mean_and_error(&values);
+                    (Some(m), e)
+                };
+                g.insert(key.into(), json!(mean));
+                g.insert(format!("{key}_error"), json!(error));
+            }
+            Value::Object(g)
+        })
+        .collect()
 }
 
 /// Copies the files of `from` into `to` (made if missing), sub-folders
@@ -199,8 +275,27 @@ fn to_csv(records: &[Value]) -> String {
         .iter()
         .copied()
         .chain(RECORD_NUMBERS)
-        .chain(["error"])
+        .chain(["error", "replica_of", "y_offset_m"])
         .collect();
+    table_csv(&columns, records)
+}
+
+/// `sweep_groups.csv`: a group's fields, each number beside its error.
+fn groups_csv(groups: &[Value]) -> String {
+    let mut columns: Vec<String> = [
+        "name", "value", "method", "l_m", "replicas", "done", "failed",
+    ]
+    .map(String::from)
+    .to_vec();
+    for key in GROUP_NUMBERS {
+        columns.push(key.to_string());
+        columns.push(format!("{key}_error"));
+    }
+    let columns: Vec<&str> = columns.iter().map(String::as_str).collect();
+    table_csv(&columns, groups)
+}
+
+fn table_csv(columns: &[&str], records: &[Value]) -> String {
     let mut out = columns.join(",");
     out.push('\n');
     for r in records {
@@ -276,6 +371,7 @@ pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport,
         };
         records.push(record);
     }
+    let groups = group_records(&records);
     let document = json!({
         "sweep": sweep.name,
         "description": sweep.description,
@@ -284,10 +380,16 @@ pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport,
         "done": done,
         "failed": failed,
         "missing": missing,
+        "replicas": sweep.replicas,
         "records": records,
+        "groups": groups,
     });
     crate::output::write_json_atomic(&out.join("sweep.json"), &document)?;
     crate::output::write_atomic(&out.join("sweep.csv"), to_csv(&records).as_bytes())?;
+    crate::output::write_atomic(
+        &out.join("sweep_groups.csv"),
+        groups_csv(&groups).as_bytes(),
+    )?;
     log::info!(
         "merged sweep '{}' into {}: {done} done, {failed} failed, {missing} missing{}",
         sweep.name,
@@ -301,6 +403,7 @@ pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport,
     Ok(MergeReport {
         document,
         records,
+        groups,
         copied,
         done,
         failed,

@@ -15,9 +15,12 @@ mod run;
 mod spec;
 
 pub use lock::ShardLock;
-pub use merge::{MergeReport, RECORD_NUMBERS, RunStatus, merge, record_of};
+pub(crate) use merge::read_json as read_sweep_json;
+pub use merge::{
+    GROUP_NUMBERS, MergeReport, RECORD_NUMBERS, RunStatus, group_records, merge, record_of,
+};
 pub use run::{
     JOBS_PARENT_ENV, RunAction, RunOutcome, RunProgress, RunStart, SweepResult, ensure_piles,
     run_sweep,
 };
-pub use spec::{Shard, Sweep, SweepRun, Varied, load_sweep, parse_sweep};
+pub use spec::{Replica, Shard, Sweep, SweepRun, Varied, load_sweep, parse_sweep, replica_name};

@@ -1,8 +1,9 @@
 //! The sweep file: its format, the runs it names and generates, shards.
 
 use crate::error::ScoopError;
+use crate::optimise::{MAX_REPLICAS, replica_offsets};
 use crate::scene::{FileKind, SceneError, wrong_kind};
-use crate::scooping::{LoadedScoop, parse_scoop_scene};
+use crate::scooping::{LoadedScoop, derived_hash, parse_scoop_scene};
 use serde::Deserialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -18,6 +19,10 @@ struct SweepFile {
     runs: Vec<RunEntry>,
     #[serde(default)]
     vary: Vec<VaryEntry>,
+    /// Scoops per run, the bucket moved across the pile between them
+    /// (1: the runs as given).
+    #[serde(default)]
+    replicas: Option<usize>,
 }
 
 /// An explicit run: a name and a scoop scene (relative to the sweep file).
@@ -48,6 +53,16 @@ pub struct Varied {
     pub value: serde_json::Value,
 }
 
+/// Which replica of a sweep run a run is (sweeps with `replicas` > 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replica {
+    /// The run it replicates: the name the sweep file gives (or generates),
+    /// shared by all its replicas; the report's rows are these groups.
+    pub of: String,
+    /// The bucket's mid-plane across the channel from the scene's, m.
+    pub y_offset_m: f64,
+}
+
 /// One run of a sweep, its scene parsed.
 pub struct SweepRun {
     /// Position in the sweep's run order (0-based): explicit runs first,
@@ -62,6 +77,8 @@ pub struct SweepRun {
     /// The run's scene (origin `<sweep file>#<name>`; relative paths resolve
     /// from the scene file's folder).
     pub loaded: LoadedScoop,
+    /// Its group and offset, in a sweep with replicas.
+    pub replica: Option<Replica>,
 }
 
 impl SweepRun {
@@ -78,6 +95,8 @@ pub struct Sweep {
     pub description: String,
     /// The sweep file, as given.
     pub origin: String,
+    /// Scoops per named run (1: no replicas).
+    pub replicas: usize,
     pub runs: Vec<SweepRun>,
 }
 
@@ -175,7 +194,7 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, ScoopError> {
 }
 
 /// Whether `name` can be a folder name everywhere: letters, digits, `_`,
-/// `-`, `.`, not starting with `.`, at most 100 characters.
+/// `-`, `+`, `.`, not starting with `.`, at most 100 characters.
 fn name_problem(name: &str) -> Option<String> {
     if name.is_empty() {
         return Some("a run name may not be empty".into());
@@ -188,10 +207,10 @@ fn name_problem(name: &str) -> Option<String> {
     }
     if let Some(c) = name
         .chars()
-        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '+' | '.')))
     {
         return Some(format!(
-            "run name '{name}' holds '{c}'; a run name is a folder name: use letters, digits, '_', '-' and '.'"
+            "run name '{name}' holds '{c}'; a run name is a folder name: use letters, digits, '_', '-', '+' and '.'"
         ));
     }
     None
@@ -356,6 +375,7 @@ pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, Scoop
             scene_file,
             varied: None,
             loaded,
+            replica: None,
         });
     }
     for (i, entry) in file.vary.iter().enumerate() {
@@ -402,15 +422,92 @@ pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, Scoop
                     value: value.clone(),
                 }),
                 loaded,
+                replica: None,
             });
         }
     }
+    let replicas = file.replicas.unwrap_or(1);
+    if !(1..=MAX_REPLICAS).contains(&replicas) {
+        return Err(invalid(
+            origin,
+            "$.replicas",
+            format!(
+                "{replicas} replicas: give 1 to {MAX_REPLICAS} scoops per run (1 runs each scene \
+                 once; 3 or 5 give each run's mean and its standard error)"
+            ),
+        ));
+    }
+    let runs = if replicas > 1 {
+        with_replicas(runs, replicas, &mut check_name)?
+    } else {
+        runs
+    };
     Ok(Sweep {
         name: file.name,
         description: file.description,
         origin: origin.to_string(),
+        replicas,
         runs,
     })
+}
+
+/// The name of the replica of run `of` with the bucket moved `y_offset` m
+/// across the pile (`of` itself at offset 0): `one_step_y+2.64mm`.
+pub fn replica_name(of: &str, y_offset: f64) -> String {
+    if y_offset == 0.0 {
+        of.to_string()
+    } else {
+        format!("{of}_y{:+.2}mm", 1000.0 * y_offset)
+    }
+}
+
+/// Every run of `runs` as `replicas` scoops with the bucket's mid-plane at
+/// [`replica_offsets`] across the pile (a run's particle diameter over
+/// `replicas` apart). The replica at offset 0 (odd counts) is the run
+/// itself, with its name and hash, so a sweep given replicas later keeps
+/// the runs it has. Order: every run's replica nearest the scene's plane
+/// first, then the next nearest of every run, and so on, so that a sweep
+/// cut short has its runs' first replicas done.
+fn with_replicas(
+    runs: Vec<SweepRun>,
+    replicas: usize,
+    check_name: &mut impl FnMut(&str, &str) -> Result<(), ScoopError>,
+) -> Result<Vec<SweepRun>, ScoopError> {
+    let mut layers: Vec<Vec<SweepRun>> = (0..replicas).map(|_| Vec::new()).collect();
+    for run in runs {
+        let mut offsets = replica_offsets(replicas, 2.0 * run.loaded.pile.scene.max_radius());
+        // nearest first; of a pair, the negative side first
+        offsets.sort_by(|a, b| a.abs().total_cmp(&b.abs()).then(a.total_cmp(b)));
+        for (layer, &y) in layers.iter_mut().zip(&offsets) {
+            let name = replica_name(&run.name, y);
+            let mut loaded = run.loaded.clone();
+            if y != 0.0 {
+                check_name(
+                    &name,
+                    &format!("$.replicas ({name}, replica of {})", run.name),
+                )?;
+                loaded.move_across(y);
+                loaded.source_hash = derived_hash(&run.loaded.source_hash, &loaded.scoop)?;
+                loaded.origin = format!("{}_y{:+.2}mm", run.loaded.origin, 1000.0 * y);
+            }
+            layer.push(SweepRun {
+                index: 0,
+                name,
+                scene_file: run.scene_file.clone(),
+                varied: run.varied.clone(),
+                loaded,
+                replica: Some(Replica {
+                    of: run.name.clone(),
+                    y_offset_m: y,
+                }),
+            });
+        }
+    }
+    let mut out: Vec<SweepRun> = layers.into_iter().flatten().collect();
+    for (i, r) in out.iter_mut().enumerate() {
+        r.index = i;
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
