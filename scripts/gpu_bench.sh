@@ -9,7 +9,8 @@
 # and SCOOP_GPU_LAYERS_STEPS, default 4000 and 300).
 #
 # Writes into $OUT (default ./out): bench.json, bench.txt (the key=value
-# lines), bench.log (the log), adapters.txt, after the scoop pile.json and
+# lines), bench_in_turn.txt (the first case with SCOOP_OVERLAP_BATCHES=0),
+# bench.log (the log), adapters.txt, after the scoop pile.json and
 # scoop_summary.json (the wall times) and scoop.txt, and last
 # bench_layers.json and bench_layers.txt (the scaling series). The pile's
 # and the scoop's full outputs go to $RUNS/pile and $RUNS/optimised (RUNS
@@ -63,6 +64,13 @@ fi
 "$BIN" bench --particles "$PARTICLES" --adapter "$ADAPTER" \
     --out "$OUT/bench.json" "$@" 2>>"$OUT/bench.log" | tee "$OUT/bench.txt"
 echo "wrote $OUT/bench.json" >&2
+# the same first case with the batches in turn rather than overlapped (the
+# default on a GPU): what overlapping the host's encoding and readback with
+# the adapter's work gains there (bench_in_turn.txt against bench.txt)
+if [ "${SCOOP_GPU_OVERLAP_AB:-1}" = "1" ]; then
+    SCOOP_OVERLAP_BATCHES=0 "$BIN" bench --particles "${PARTICLES%%,*}" --adapter "$ADAPTER" \
+        "$@" 2>>"$OUT/bench.log" | tee "$OUT/bench_in_turn.txt"
+fi
 if [ "${SCOOP_BENCH_SCOOP:-1}" = "1" ]; then
     # scenes/optimised.json starts from out/pile/pile.ckpt (formed there if missing)
     if "$BIN" pile scenes/pile.json --out "$RUNS/pile" --adapter "$ADAPTER" 2>>"$OUT/bench.log"; then

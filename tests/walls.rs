@@ -582,3 +582,52 @@ fn contacts_beyond_the_wall_slots_still_push_and_are_reported() {
     assert!(s.velocity.length() < 1e-3 * dv_one, "v {:?}", s.velocity);
     assert_eq!(world.stats().wall_slot_overflow, 10, "{:?}", world.stats());
 }
+
+/// With batches overlapped, a long `advance` keeps one batch in flight
+/// while the next is encoded (two staging buffers in turn); it must give
+/// the run that batches of any size give one at a time: a bed falling on a
+/// rising mesh plate, 700 steps in one call (three batches, two
+/// overlapping), in turn, in batches of 256 and 44, and in single steps:
+/// the same particle states and the same mesh wrench every step, bit for
+/// bit.
+#[test]
+fn overlapping_batches_give_the_run_of_batches_one_at_a_time() {
+    let ctx = context();
+    let run = |chunks: &[u64], overlap: bool| {
+        let h = 0.02;
+        let mut bed = Bed::new(bed_in_box(h, 2, 3));
+        let mut floor = floor_plate(0.03, 0.0);
+        floor.motion = Box::new(Linear {
+            origin: DVec3::ZERO,
+            velocity: DVec3::new(0.0, 0.0, 0.02),
+            start: 0.0,
+            end: f64::INFINITY,
+        });
+        bed.meshes.push(floor);
+        bed.planes = side_planes(h);
+        let mut world = bed.world(&ctx);
+        world.set_overlap_batches(overlap);
+        let mut wrenches = Vec::new();
+        for &n in chunks {
+            let a = world.advance(n).unwrap();
+            wrenches.extend(a.wrenches[0].iter().map(|w| (w.force, w.torque)));
+        }
+        assert_eq!(world.steps_done(), 700);
+        let state: Vec<_> = world
+            .read_particles()
+            .unwrap()
+            .iter()
+            .map(|p| (p.position, p.velocity, p.angular_velocity))
+            .collect();
+        (state, wrenches)
+    };
+    let one_call = run(&[700], true);
+    assert!(
+        one_call.1.iter().any(|(f, _)| f.z > 0.0),
+        "the plate meets the bed"
+    );
+    assert_eq!(run(&[700], false), one_call, "the batches in turn");
+    let by_batch = [256, 44, 256, 44, 100];
+    assert_eq!(run(&by_batch, true), one_call, "batches of 256 and 44");
+    assert_eq!(run(&[1; 700], true), one_call, "single steps");
+}

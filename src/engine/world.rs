@@ -6,7 +6,9 @@ use super::diagnosis::{Diagnosis, Failure};
 use super::motion::{MeshMotion, RigidPose};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
-use crate::gpu::buffers::{map_read, read_back, storage_init, storage_zeroed, uniform_init};
+use crate::gpu::buffers::{
+    map_read, map_read_after, read_back, storage_init, storage_zeroed, uniform_init,
+};
 use crate::gpu::kernel::Kernels;
 use crate::gpu::scan::PrefixScan;
 use crate::gpu::types::*;
@@ -164,6 +166,42 @@ pub struct Wrench {
     pub torque: DVec3,
 }
 
+/// Whether `World::advance` keeps one batch in flight while it encodes the
+/// next and reads the one before back: on a GPU, so that the host's
+/// encoding and readback hide behind the adapter's work (not measured yet:
+/// no GPU has been lent); not on a CPU adapter, whose device is the host's
+/// own cores: on lavapipe (2 cores) the optimised scoop took 127 s
+/// overlapped against 114 s in turn with the driver's two worker threads,
+/// and 124 against 120 s on its single queue thread (`LP_NUM_THREADS=0`).
+/// `SCOOP_OVERLAP_BATCHES=1` or `0` overrides; the results are the same
+/// bit for bit either way.
+pub fn overlap_batches(info: &wgpu::AdapterInfo) -> bool {
+    let default = info.device_type != wgpu::DeviceType::Cpu;
+    match std::env::var("SCOOP_OVERLAP_BATCHES")
+        .as_deref()
+        .map(str::trim)
+    {
+        Err(_) => default,
+        Ok("1") => true,
+        Ok("0") => false,
+        Ok(other) => {
+            log::warn!(
+                "SCOOP_OVERLAP_BATCHES={other:?} is neither 0 nor 1: batches {} on this adapter",
+                if default { "overlap" } else { "run in turn" }
+            );
+            default
+        }
+    }
+}
+
+/// A batch submitted and not yet read back.
+struct InFlight {
+    batch: u32,
+    /// Which of the two staging buffers its readback goes to.
+    slot: usize,
+    submission: wgpu::SubmissionIndex,
+}
+
 /// What one call to `advance` did: every step's wrench on every mesh.
 #[derive(Clone, Debug, Default)]
 pub struct Advance {
@@ -257,7 +295,12 @@ pub struct World {
     buffers: HashMap<&'static str, wgpu::Buffer>,
     bind_groups: HashMap<&'static str, wgpu::BindGroup>,
     scan: PrefixScan,
-    staging: wgpu::Buffer,
+    /// Readback buffers of the control block and the mesh wrenches, used
+    /// in turn by successive batches.
+    staging: [wgpu::Buffer; 2],
+    /// Whether `advance` submits a batch before reading the one before back
+    /// ([`overlap_batches`]).
+    overlap_batches: bool,
     meshes: Vec<MeshWall>,
     planes: Vec<PlaneWall>,
     /// particles the buffers hold, released or not
@@ -664,11 +707,16 @@ impl World {
             let bg = kernels.get(name).bind(&device, |b| buffers.get(b))?;
             bind_groups.insert(*name, bg);
         }
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("scoop.staging"),
-            size: (std::mem::size_of::<Control>() as u64 + 32 * batch_poses).next_multiple_of(16),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
+        // two, so that one batch's readback can land while the host reads
+        // the one before (World::advance)
+        let staging = ["scoop.staging.0", "scoop.staging.1"].map(|label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: (std::mem::size_of::<Control>() as u64 + 32 * batch_poses)
+                    .next_multiple_of(16),
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
         });
         if active < n {
             log::info!(
@@ -699,6 +747,7 @@ impl World {
             bind_groups,
             scan,
             staging,
+            overlap_batches: overlap_batches(&ctx.info),
             meshes: setup.meshes,
             planes: setup.planes,
             n_particles: n,
@@ -718,6 +767,12 @@ impl World {
     pub fn time(&self) -> f64 {
         self.step as f64 * self.dt
     }
+    /// Whether [`World::advance`] overlaps batches (default:
+    /// [`overlap_batches`] of the adapter); the results do not depend on it.
+    pub fn set_overlap_batches(&mut self, overlap: bool) {
+        self.overlap_batches = overlap;
+    }
+
     pub fn steps_done(&self) -> u64 {
         self.step
     }
@@ -826,36 +881,68 @@ impl World {
             ],
         };
         let mut left = steps;
-        while left > 0 {
-            self.release_due();
-            // A batch ends where the next particles enter.
-            let until_release = self
-                .releases
-                .iter()
-                .find(|(step, count)| *step > self.step && *count > self.params.n_particles)
-                .map_or(u64::MAX, |(step, _)| step - self.step);
-            let batch = left.min(u64::from(MAX_BATCH)).min(until_release) as u32;
-            self.run_batch(batch, &mut out)?;
-            left -= u64::from(batch);
+        // With `overlap_batches`, the next batch is encoded and submitted
+        // before the host waits for the one in flight, so the adapter is not
+        // idle while the host encodes (16-29 us a step on lavapipe, as much
+        // as a small scene's whole step on a GPU) and reads back. The GPU
+        // work and its order are those of one batch after the other.
+        let mut in_flight: Option<InFlight> = None;
+        loop {
+            if !self.overlap_batches
+                && let Some(done) = in_flight.take()
+            {
+                self.finish_batch(done, &mut out)?;
+            }
+            let next = if left > 0 {
+                let first = self.step + in_flight.as_ref().map_or(0, |f| u64::from(f.batch));
+                self.release_due(first);
+                // A batch ends where the next particles enter.
+                let until_release = self
+                    .releases
+                    .iter()
+                    .find(|(step, count)| *step > first && *count > self.params.n_particles)
+                    .map_or(u64::MAX, |(step, _)| step - first);
+                let batch = left.min(u64::from(MAX_BATCH)).min(until_release) as u32;
+                left -= u64::from(batch);
+                let slot = in_flight.as_ref().map_or(0, |f| 1 - f.slot);
+                Some(self.submit_batch(batch, first, slot))
+            } else {
+                None
+            };
+            if let Some(done) = in_flight.take()
+                && let Err(e) = self.finish_batch(done, &mut out)
+            {
+                // A failed batch froze the state (the integrators stop on
+                // the error flag), so the one behind it changed nothing;
+                // let it drain before the caller reads the world.
+                if next.is_some() {
+                    let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+                }
+                return Err(e);
+            }
+            match next {
+                Some(f) => in_flight = Some(f),
+                None => break,
+            }
         }
         Ok(out)
     }
 
-    /// Bring in the particles whose release step has come: they already wait
-    /// in the slots past the released ones (a rebuild only sorts released
-    /// particles), so raising the count and forcing a list rebuild is all.
-    fn release_due(&mut self) {
+    /// Bring in the particles whose release step has come by step `at`:
+    /// they already wait in the slots past the released ones (a rebuild only
+    /// sorts released particles), so raising the count and forcing a list
+    /// rebuild is all.
+    fn release_due(&mut self, at: u64) {
         let due = self
             .releases
             .iter()
-            .take_while(|(step, _)| *step <= self.step)
+            .take_while(|(step, _)| *step <= at)
             .map(|(_, count)| *count)
             .last()
             .unwrap_or(0);
         if due > self.params.n_particles {
             log::debug!(
-                "step {}: {} particles enter ({} in all)",
-                self.step,
+                "step {at}: {} particles enter ({} in all)",
                 due - self.params.n_particles,
                 due
             );
@@ -875,9 +962,11 @@ impl World {
         );
     }
 
-    fn run_batch(&mut self, batch: u32, out: &mut Advance) -> Result<(), ScoopError> {
+    /// Encode and submit `batch` steps from step `first_step`, their
+    /// readback into staging buffer `slot`.
+    fn submit_batch(&mut self, batch: u32, first_step: u64, slot: usize) -> InFlight {
         let n_meshes = self.meshes.len();
-        self.upload_batch(batch);
+        self.upload_batch(batch, first_step);
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -893,18 +982,43 @@ impl World {
         }
         let control_bytes = std::mem::size_of::<Control>() as u64;
         let series_bytes = 32 * u64::from(batch) * n_meshes as u64;
-        encoder.copy_buffer_to_buffer(&self.buffers["control"], 0, &self.staging, 0, control_bytes);
+        let staging = &self.staging[slot];
+        encoder.copy_buffer_to_buffer(&self.buffers["control"], 0, staging, 0, control_bytes);
         if series_bytes > 0 {
             encoder.copy_buffer_to_buffer(
                 &self.buffers["wrench_series"],
                 0,
-                &self.staging,
+                staging,
                 control_bytes,
                 series_bytes,
             );
         }
-        self.queue.submit([encoder.finish()]);
-        let raw: Vec<u32> = map_read(&self.device, &self.staging, control_bytes + series_bytes)?;
+        let submission = self.queue.submit([encoder.finish()]);
+        InFlight {
+            batch,
+            slot,
+            submission,
+        }
+    }
+
+    /// Wait for a submitted batch, read its control block and wrenches back
+    /// into `out`, and move the world's clock on by it (or stop it at the
+    /// failing step).
+    fn finish_batch(&mut self, done: InFlight, out: &mut Advance) -> Result<(), ScoopError> {
+        let InFlight {
+            batch,
+            slot,
+            submission,
+        } = done;
+        let n_meshes = self.meshes.len();
+        let control_bytes = std::mem::size_of::<Control>() as u64;
+        let series_bytes = 32 * u64::from(batch) * n_meshes as u64;
+        let raw: Vec<u32> = map_read_after(
+            &self.device,
+            &self.staging[slot],
+            control_bytes + series_bytes,
+            Some(submission),
+        )?;
         let words = std::mem::size_of::<Control>() / 4;
         let control: Control = bytemuck::pod_read_unaligned(bytemuck::cast_slice(&raw[..words]));
         let series: &[f32] = bytemuck::cast_slice(&raw[words..]);
@@ -1019,14 +1133,14 @@ impl World {
         }))
     }
 
-    /// Upload every step's mesh poses for the next `batch` steps, and restart
-    /// the batch's step counter.
-    fn upload_batch(&self, batch: u32) {
+    /// Upload every step's mesh poses for the `batch` steps from step
+    /// `first_step`, and restart the batch's step counter.
+    fn upload_batch(&self, batch: u32, first_step: u64) {
         let n_meshes = self.meshes.len();
         if n_meshes > 0 {
             let mut poses = Vec::with_capacity(batch as usize * n_meshes);
             for s in 0..batch {
-                let t = (self.step + u64::from(s)) as f64 * self.dt;
+                let t = (first_step + u64::from(s)) as f64 * self.dt;
                 for m in &self.meshes {
                     let p: RigidPose = m.motion.pose_at(t);
                     let q = p.orientation.normalize();
@@ -1167,7 +1281,7 @@ impl World {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        self.upload_batch(steps);
+        self.upload_batch(steps, self.step);
         let mut labels = Vec::new();
         let mut encoder = self
             .device

@@ -74,13 +74,28 @@ pub fn map_read<T: Pod>(
     staging: &wgpu::Buffer,
     bytes: u64,
 ) -> Result<Vec<T>, ScoopError> {
+    map_read_after(device, staging, bytes, None)
+}
+
+/// [`map_read`] waiting only for `submission` (the one that wrote
+/// `staging`) rather than for the last, so that later submissions keep the
+/// adapter busy while the host reads.
+pub fn map_read_after<T: Pod>(
+    device: &wgpu::Device,
+    staging: &wgpu::Buffer,
+    bytes: u64,
+    submission: Option<wgpu::SubmissionIndex>,
+) -> Result<Vec<T>, ScoopError> {
     let slice = staging.slice(..bytes.next_multiple_of(4));
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
     });
     device
-        .poll(wgpu::PollType::wait_indefinitely())
+        .poll(wgpu::PollType::Wait {
+            submission_index: submission,
+            timeout: None,
+        })
         .map_err(|e| ScoopError::Gpu(e.to_string()))?;
     rx.recv()
         .map_err(|e| ScoopError::Gpu(e.to_string()))?
