@@ -101,10 +101,14 @@ impl RunGroup {
     /// The mean of a summary number over the replicas and the standard
     /// error of that mean (None for one replica); NaN where no replica has it.
     pub fn stat(&self, key: &str) -> (f64, Option<f64>) {
+        self.stat_of(|r| r.num(key))
+    }
+    /// [`RunGroup::stat`] of a number derived from each replica's summary.
+    pub fn stat_of(&self, value: impl Fn(&RunRecord) -> f64) -> (f64, Option<f64>) {
         let values: Vec<f64> = self
             .runs
             .iter()
-            .map(|r| r.num(key))
+            .map(value)
             .filter(|v| v.is_finite())
             .collect();
         if values.is_empty() {
@@ -161,6 +165,17 @@ pub fn read_groups(dir: &Path) -> Result<Vec<RunGroup>, ScoopError> {
     }
     groups.sort_by(|a, b| a.name.cmp(&b.name));
     Ok(groups)
+}
+
+/// The energy a scoop took per kg it held (`scoop optimise`'s objective):
+/// `energy_J / M_w_kg`, NaN for an empty bucket.
+fn energy_per_kg(run: &RunRecord) -> f64 {
+    let m = run.num("M_w_kg");
+    if m > 0.0 {
+        run.num("energy_J") / m
+    } else {
+        f64::NAN
+    }
 }
 
 /// A column of a run's `timeseries.csv` against `t_s`.
@@ -242,7 +257,8 @@ fn beats(a: (f64, Option<f64>), b: (f64, Option<f64>)) -> Option<bool> {
 
 /// The group with the largest (`largest`) or smallest mean of `key`, the
 /// runner-up, and whether the leader stands out from it beyond twice the
-/// standard error of their difference: (leader, evidence, resolved).
+/// standard error of their difference: (leader's method, evidence,
+/// resolved).
 fn leader(
     groups: &[&RunGroup],
     key: &str,
@@ -250,23 +266,54 @@ fn leader(
     scale: f64,
     digits: usize,
 ) -> (String, String, Option<bool>) {
+    let (best, evidence, resolved) = leader_by(
+        groups,
+        &|g| g.stat(key),
+        &|g| g.method().to_string(),
+        largest,
+        scale,
+        digits,
+    );
+    (
+        best.map(|g| g.method().to_string()).unwrap_or_default(),
+        evidence,
+        resolved,
+    )
+}
+
+/// [`leader`] of any statistic of the groups, each named by `label`.
+fn leader_by<'a>(
+    groups: &[&'a RunGroup],
+    stat: &dyn Fn(&RunGroup) -> (f64, Option<f64>),
+    label: &dyn Fn(&RunGroup) -> String,
+    largest: bool,
+    scale: f64,
+    digits: usize,
+) -> (Option<&'a RunGroup>, String, Option<bool>) {
     let sign = if largest { 1.0 } else { -1.0 };
-    let mut ranked: Vec<&&RunGroup> = groups.iter().collect();
-    ranked.sort_by(|a, b| (sign * b.mean(key)).total_cmp(&(sign * a.mean(key))));
-    let Some(first) = ranked.first() else {
-        return (String::new(), String::new(), None);
+    let mut ranked: Vec<(&'a RunGroup, (f64, Option<f64>))> =
+        groups.iter().map(|g| (*g, stat(g))).collect();
+    // NaN last either way
+    let key = |m: f64| {
+        if m.is_finite() {
+            -sign * m
+        } else {
+            f64::INFINITY
+        }
     };
-    let a = first.stat(key);
-    let mut evidence = format!("{} {}", first.method(), fmt_pm(a, scale, digits));
+    ranked.sort_by(|a, b| key(a.1.0).total_cmp(&key(b.1.0)));
+    let Some(&(first, a)) = ranked.first() else {
+        return (None, String::new(), None);
+    };
+    let mut evidence = format!("{} {}", label(first), fmt_pm(a, scale, digits));
     let mut resolved = None;
-    if let Some(second) = ranked.get(1) {
-        let b = second.stat(key);
+    if let Some(&(second, b)) = ranked.get(1) {
         let flip = |(m, e): (f64, Option<f64>)| (sign * m, e);
         resolved = beats(flip(a), flip(b));
         let _ = write!(
             evidence,
             " against {} {}{}",
-            second.method(),
+            label(second),
             fmt_pm(b, scale, digits),
             match resolved {
                 Some(true) => ": apart by more than twice the error of the difference",
@@ -275,7 +322,7 @@ fn leader(
             }
         );
     }
-    (first.method().to_string(), evidence, resolved)
+    (Some(first), evidence, resolved)
 }
 
 /// Write `out/report.md`, `out/report.json`, the figures and the methods'
@@ -380,18 +427,13 @@ pub fn write_report(
             "replica_runs".into(),
             json!(group.runs.iter().map(|r| &r.name).collect::<Vec<_>>()),
         );
-        row.extend(stats_json(
-            group,
-            &[
-                "V_w_m3",
-                "full_bucket_rate",
-                "t_w_s",
-                "f_max_N",
-                "full_bucket_rate_per_s",
-                "energy_J",
-                "wall_s",
-            ],
-        ));
+        // the numbers a sweep's groups average, and the wall time
+        let keys: Vec<&str> = crate::sweep::GROUP_NUMBERS
+            .iter()
+            .copied()
+            .chain(["wall_s"])
+            .collect();
+        row.extend(stats_json(group, &keys));
         row.insert("adapter".into(), group.first().summary["adapter"].clone());
         row.insert(
             "particles".into(),
@@ -449,6 +491,7 @@ pub fn write_report(
     let mut sim_min: Option<(f64, (f64, Option<f64>))> = None;
     let theory_opt = crate::theory::l_opt(theory).ok();
     let mut sim_beta = None;
+    let mut least_per_kg = Value::Null;
     let l_mm = |g: &RunGroup| 1000.0 * g.insertion_depth_m().unwrap_or(f64::NAN);
     if !depth_sorted.is_empty() {
         let mut fig21 = Plot::new(
@@ -557,22 +600,24 @@ pub fn write_report(
         );
         let _ = writeln!(
             md,
-            "| l (mm) | n | energy (J) | theory E_s, beta 36.9 (J) | theory E_s, pile's beta (J) | V_w (m3) | zeta (%) | f_max (N) | t_w (s) |"
+            "| l (mm) | n | energy (J) | energy per kg held (J/kg) | theory E_s, beta 36.9 (J) | theory E_s, pile's beta (J) | V_w (m3) | zeta (%) | f_max (N) | t_w (s) |"
         );
         let _ = writeln!(
             md,
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
         );
         for group in &depth_sorted {
             let l = group.insertion_depth_m().unwrap_or(f64::NAN);
             let e_paper = crate::theory::energies(theory, l).total;
             let e_pile = crate::theory::energies(&at_sim_beta, l).total;
+            let per_kg = group.stat_of(energy_per_kg);
             let _ = writeln!(
                 md,
-                "| {:.0} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 1000.0 * l,
                 group.replicas(),
                 fmt_pm(group.stat("energy_J"), 1.0, 3),
+                fmt_pm(per_kg, 1.0, 3),
                 fmt(e_paper, 3),
                 fmt(e_pile, 3),
                 fmt_pm_sci(group.stat("V_w_m3")),
@@ -584,6 +629,8 @@ pub fn write_report(
             row.insert("run".into(), json!(group.name));
             row.insert("l_m".into(), json!(l));
             row.insert("replicas".into(), json!(group.replicas()));
+            row.insert("energy_per_kg_J_kg".into(), json!(per_kg.0));
+            row.insert("energy_per_kg_J_kg_error".into(), json!(per_kg.1));
             row.insert("theory_energy_paper_beta_J".into(), json!(e_paper));
             row.insert("theory_energy_pile_beta_J".into(), json!(e_pile));
             row.extend(stats_json(
@@ -599,6 +646,23 @@ pub fn write_report(
             ));
             depth_rows.push(Value::Object(row));
         }
+        let (best, evidence, resolved) = leader_by(
+            &depth_sorted,
+            &|g| g.stat_of(energy_per_kg),
+            &|g| format!("l = {:.0} mm", l_mm(g)),
+            false,
+            1.0,
+            3,
+        );
+        let _ = writeln!(
+            md,
+            "\nLeast energy per kg held (`scoop optimise`'s objective, J/kg): {evidence}."
+        );
+        least_per_kg = json!({
+            "l_mm": best.map(l_mm),
+            "evidence": evidence,
+            "resolved": resolved,
+        });
     }
 
     // ---- conclusions
@@ -724,6 +788,7 @@ pub fn write_report(
         "depths": depth_rows,
         "theory_l_opt_m": theory_opt,
         "simulated_l_min_mm": sim_min.map(|m| m.0),
+        "least_energy_per_kg": least_per_kg,
         "conclusions": conclusions,
         "snapshots": snapshot_files,
         "adapters": adapters,
@@ -773,9 +838,11 @@ mod tests {
         ] {
             fake_run(&dir.join("methods"), name, s);
         }
-        for (l, e) in [(0.03, 5.0), (0.06, 3.0), (0.09, 4.0)] {
+        // least energy at 60 mm, least per kg held at 90 mm
+        for (l, e, held) in [(0.03, 5.0, 1.0), (0.06, 3.0, 0.5), (0.09, 4.0, 1.0)] {
             let mut s = m("optimised", 0.5, 2.0, 10.0);
             s["energy_J"] = json!(e);
+            s["M_w_kg"] = json!(held);
             s["capacity_m3"] = json!(5.38e-4);
             s["trajectory"] = json!({"optimised": {"l_m": l}});
             s["pile"] = json!({"geometry": {"repose_deg": 35.0}});
@@ -816,6 +883,8 @@ mod tests {
         // the theory's optimum (28 mm) lies left of 60 mm
         assert_eq!(verdict("to the right of the theoretical"), Some(true));
         assert_eq!(report["simulated_l_min_mm"], json!(60.0));
+        assert_eq!(report["least_energy_per_kg"]["l_mm"], json!(90.0));
+        assert!(report["least_energy_per_kg"]["resolved"].is_null());
         let md = std::fs::read_to_string(out.join("report.md")).unwrap();
         assert!(md.contains("| coordinated |"));
         assert!(

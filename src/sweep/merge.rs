@@ -145,7 +145,8 @@ pub fn record_of(
 }
 
 /// The numbers of which a group of replicas gets the mean and its standard
-/// error.
+/// error: those of [`RECORD_NUMBERS`] that a scoop measures (`scoop report`
+/// averages the same).
 pub const GROUP_NUMBERS: [&str; 8] = [
     "V_w_m3",
     "full_bucket_rate",
