@@ -479,20 +479,23 @@ fn the_shipped_sweeps_parse() {
     // the replica sweeps: every run of methods.json and depths.json three
     // times, the first five being those runs themselves (names and hashes),
     // then each run moved by -d/3 and +d/3 across the pile
-    for (plain, with_replicas) in [
-        ("methods.json", "methods_replicas.json"),
-        ("depths.json", "depths_replicas.json"),
+    for (folder, plain, with_replicas) in [
+        (&root, "methods.json", "methods_replicas.json"),
+        (&root, "depths.json", "depths_replicas.json"),
+        (&paper, "methods.json", "methods_replicas.json"),
+        (&paper, "depths.json", "depths_replicas.json"),
     ] {
-        let plain = load_sweep(&root.join(plain)).unwrap();
-        let rep = load_sweep(&root.join(with_replicas)).unwrap();
+        let plain = load_sweep(&folder.join(plain)).unwrap();
+        let rep = load_sweep(&folder.join(with_replicas)).unwrap();
         assert_eq!((plain.replicas, rep.replicas), (1, 3));
         assert!(plain.runs.iter().all(|r| r.replica.is_none()));
-        assert_eq!(rep.runs.len(), 15);
+        let n = plain.runs.len();
+        assert_eq!(rep.runs.len(), 3 * n);
         let d = 2.0 * plain.runs[0].loaded.pile.scene.max_radius();
         for (layer, offset) in [0.0, -d / 3.0, d / 3.0].into_iter().enumerate() {
             for (k, base) in plain.runs.iter().enumerate() {
-                let r = &rep.runs[5 * layer + k];
-                assert_eq!(r.index, 5 * layer + k);
+                let r = &rep.runs[n * layer + k];
+                assert_eq!(r.index, n * layer + k);
                 let replica = r.replica.as_ref().unwrap();
                 assert_eq!(replica.of, base.name);
                 assert!((replica.y_offset_m - offset).abs() < 1e-15);
@@ -512,9 +515,13 @@ fn the_shipped_sweeps_parse() {
                 }
             }
         }
-        assert_eq!(rep.runs[5].name, format!("{}_y-4.40mm", plain.runs[0].name));
+        let step_mm = format!("{:.2}", 1000.0 * d / 3.0);
+        assert_eq!(
+            rep.runs[n].name,
+            format!("{}_y-{step_mm}mm", plain.runs[0].name)
+        );
         let hashes: std::collections::HashSet<&str> = rep.runs.iter().map(|r| r.hash()).collect();
-        assert_eq!(hashes.len(), 15);
+        assert_eq!(hashes.len(), 3 * n);
     }
 }
 
