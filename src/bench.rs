@@ -329,6 +329,9 @@ pub struct BenchResult {
     pub rebuilds: u32,
     /// the rolling model, as a scene names it
     pub rolling: String,
+    /// whether the batches overlapped (`World::advance`: on GPUs by
+    /// default, `SCOOP_OVERLAP_BATCHES`)
+    pub overlap_batches: bool,
     /// most neighbours any particle had within the skin (of max_neighbours)
     pub max_neighbours_seen: u32,
     /// mean ms per step of each kernel, from timestamp queries after the
@@ -355,7 +358,7 @@ impl std::fmt::Display for BenchResult {
         write!(
             f,
             "particles={} clumps={} steps={} wall_s={:.3} particle_steps_per_s={:.0} clump_steps_per_s={:.0} \
-             contacts_per_particle={:.2} bytes_per_particle={:.0} adapter={} backend={} rebuilds={} layers={} driver={} rolling={}",
+             contacts_per_particle={:.2} bytes_per_particle={:.0} adapter={} backend={} rebuilds={} layers={} driver={} rolling={} overlap={}",
             self.particles,
             self.clumps,
             self.steps,
@@ -369,7 +372,8 @@ impl std::fmt::Display for BenchResult {
             self.rebuilds,
             self.layers,
             self.driver.replace(char::is_whitespace, "_"),
-            self.rolling
+            self.rolling,
+            u8::from(self.overlap_batches)
         )
     }
 }
@@ -609,6 +613,7 @@ pub fn run_bench(
         device_type: format!("{:?}", ctx.info.device_type),
         rebuilds: stats.rebuilds.saturating_sub(rebuilds_before),
         rolling: case.rolling.name().to_string(),
+        overlap_batches: world.overlaps_batches(),
         max_neighbours_seen: stats.max_neighbours_seen,
         kernel_ms,
     })
@@ -747,6 +752,7 @@ mod tests {
             device_type: "Cpu".into(),
             rebuilds: 2,
             rolling: "constant_torque".into(),
+            overlap_batches: false,
             max_neighbours_seen: 12,
             kernel_ms: vec![("contact_forces".into(), 1.5)],
         };
@@ -754,7 +760,7 @@ mod tests {
             r.to_string(),
             "particles=10 clumps=0 steps=5 wall_s=0.500 particle_steps_per_s=100 clump_steps_per_s=0 contacts_per_particle=4.00 \
              bytes_per_particle=1000 adapter=llvmpipe_(LLVM_15.0.6,_256_bits) backend=Vulkan rebuilds=2 \
-             layers=2 driver=llvmpipe_Mesa_22.3.6_(LLVM_15.0.6) rolling=constant_torque"
+             layers=2 driver=llvmpipe_Mesa_22.3.6_(LLVM_15.0.6) rolling=constant_torque overlap=0"
         );
     }
 }

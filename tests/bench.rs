@@ -45,9 +45,15 @@ fn a_layered_bed_is_timed_with_its_layers_and_settles_into_contacts() {
         " adapter=",
         " backend=",
         " rolling=constant_torque",
+        " overlap=",
     ] {
         assert!(line.contains(key), "{key} not in {line}");
     }
+    // batches overlap on GPUs, not on CPU adapters (docs/performance.md)
+    if std::env::var_os("SCOOP_OVERLAP_BATCHES").is_none() {
+        assert_eq!(r.overlap_batches, r.device_type != "Cpu", "{line}");
+    }
+    assert!(line.ends_with(&format!(" overlap={}", u8::from(r.overlap_batches))));
 }
 
 #[test]

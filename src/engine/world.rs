@@ -773,6 +773,11 @@ impl World {
         self.overlap_batches = overlap;
     }
 
+    /// Whether [`World::advance`] overlaps batches.
+    pub fn overlaps_batches(&self) -> bool {
+        self.overlap_batches
+    }
+
     pub fn steps_done(&self) -> u64 {
         self.step
     }
