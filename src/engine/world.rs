@@ -917,9 +917,11 @@ impl World {
             if let Some(done) = in_flight.take()
                 && let Err(e) = self.finish_batch(done, &mut out)
             {
-                // A failed batch froze the state (the integrators stop on
-                // the error flag), so the one behind it changed nothing;
-                // let it drain before the caller reads the world.
+                // A divergence froze the state (the integrators stop on the
+                // error flag), so the batch behind it changed nothing; a
+                // list overflow does not freeze it, but ends the run (no
+                // caller goes on from one). Let the batch drain before the
+                // caller reads the world for its diagnosis.
                 if next.is_some() {
                     let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
                 }

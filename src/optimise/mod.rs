@@ -227,6 +227,17 @@ pub fn replica_offsets(replicas: usize, diameter: f64) -> Vec<f64> {
         .collect()
 }
 
+/// A difference of two means is resolved when it exceeds this many
+/// standard errors of the difference (`optimum_resolution`, and the
+/// verdicts of `scoop report`).
+pub const RESOLVED_SIGMAS: f64 = 2.0;
+
+/// The standard error of the difference of two means with standard errors
+/// `a` and `b` (in quadrature; None unless both are known).
+pub fn difference_error(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    Some(a?.hypot(b?))
+}
+
 /// The mean of `values` and the standard error of that mean (None for
 /// fewer than two values).
 pub fn mean_and_error(values: &[f64]) -> (f64, Option<f64>) {
@@ -331,19 +342,16 @@ fn optimum_resolution(history: &[Value], best: &Value) -> Value {
         return Value::Null;
     };
     let difference = objective(runner_up) - objective(best);
-    let error = match (
+    let error = difference_error(
         best["objective_error"].as_f64(),
         runner_up["objective_error"].as_f64(),
-    ) {
-        (Some(a), Some(b)) => Some(a.hypot(b)),
-        _ => None,
-    };
+    );
     json!({
         "runner_up": {"l_m": runner_up["l_m"], "forward_m_s": runner_up["forward_m_s"],
                       "objective": runner_up["objective"], "objective_error": runner_up["objective_error"]},
         "difference": difference,
         "difference_error": error,
-        "resolved": error.map(|e| difference > 2.0 * e),
+        "resolved": error.map(|e| difference > RESOLVED_SIGMAS * e),
     })
 }
 

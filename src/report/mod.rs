@@ -167,15 +167,10 @@ pub fn read_groups(dir: &Path) -> Result<Vec<RunGroup>, ScoopError> {
     Ok(groups)
 }
 
-/// The energy a scoop took per kg it held (`scoop optimise`'s objective):
-/// `energy_J / M_w_kg`, NaN for an empty bucket.
+/// The energy a scoop took per kg it held (`scoop optimise`'s objective;
+/// infinite for an empty bucket, which the statistics leave out).
 fn energy_per_kg(run: &RunRecord) -> f64 {
-    let m = run.num("M_w_kg");
-    if m > 0.0 {
-        run.num("energy_J") / m
-    } else {
-        f64::NAN
-    }
+    crate::optimise::Objective::EnergyPerMass.value(&run.summary)
 }
 
 /// A column of a run's `timeseries.csv` against `t_s`.
@@ -251,8 +246,8 @@ fn fmt_pm_sci((mean, error): (f64, Option<f64>)) -> String {
 /// Whether `a` is above `b` by more than twice the standard error of the
 /// difference (None without errors on both).
 fn beats(a: (f64, Option<f64>), b: (f64, Option<f64>)) -> Option<bool> {
-    let (ea, eb) = (a.1?, b.1?);
-    Some(a.0 - b.0 > 2.0 * (ea * ea + eb * eb).sqrt())
+    let e = crate::optimise::difference_error(a.1, b.1)?;
+    Some(a.0 - b.0 > crate::optimise::RESOLVED_SIGMAS * e)
 }
 
 /// The group with the largest (`largest`) or smallest mean of `key`, the

@@ -145,18 +145,9 @@ pub fn record_of(
 }
 
 /// The numbers of which a group of replicas gets the mean and its standard
-/// error: those of [`RECORD_NUMBERS`] that a scoop measures (`scoop report`
-/// averages the same).
-pub const GROUP_NUMBERS: [&str; 8] = [
-    "V_w_m3",
-    "full_bucket_rate",
-    "t_w_s",
-    "f_max_N",
-    "full_bucket_rate_per_s",
-    "energy_J",
-    "energy_particles_J",
-    "energy_weight_J",
-];
+/// error: those of [`RECORD_NUMBERS`] that a scoop measures, `V_w_m3` to
+/// `energy_weight_J` (`scoop report` averages the same).
+pub const GROUP_NUMBERS: &[&str] = RECORD_NUMBERS.as_slice().split_at(9).0.split_at(1).1;
 
 /// One record per named run of the sweep, in sweep order: its replicas'
 /// count, how many are done and failed, and for each of [`GROUP_NUMBERS`]
@@ -192,7 +183,7 @@ pub fn group_records(records: &[Value]) -> Vec<Value> {
             g.insert("done".into(), json!(done.len()));
             let failed = runs.iter().filter(|r| r["status"] == "failed").count();
             g.insert("failed".into(), json!(failed));
-            for key in GROUP_NUMBERS {
+            for &key in GROUP_NUMBERS {
                 let values: Vec<f64> = done.iter().filter_map(|r| r[key].as_f64()).collect();
                 let (mean, error) = if values.is_empty() {
                     (None, None)
@@ -288,7 +279,7 @@ fn groups_csv(groups: &[Value]) -> String {
     ]
     .map(String::from)
     .to_vec();
-    for key in GROUP_NUMBERS {
+    for &key in GROUP_NUMBERS {
         columns.push(key.to_string());
         columns.push(format!("{key}_error"));
     }
@@ -415,6 +406,23 @@ pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn groups_average_what_a_scoop_measures() {
+        assert_eq!(
+            GROUP_NUMBERS,
+            [
+                "V_w_m3",
+                "full_bucket_rate",
+                "t_w_s",
+                "f_max_N",
+                "full_bucket_rate_per_s",
+                "energy_J",
+                "energy_particles_J",
+                "energy_weight_J",
+            ]
+        );
+    }
 
     #[test]
     fn csv_fields_are_quoted_when_needed() {

@@ -488,7 +488,8 @@ fn with_replicas(
                 )?;
                 loaded.move_across(y);
                 loaded.source_hash = derived_hash(&run.loaded.source_hash, &loaded.scoop)?;
-                loaded.origin = format!("{}_y{:+.2}mm", run.loaded.origin, 1000.0 * y);
+                // `<sweep file>#<replica name>`, as a run's origin reads
+                loaded.origin = replica_name(&run.loaded.origin, y);
             }
             layer.push(SweepRun {
                 index: 0,
