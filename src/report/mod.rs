@@ -998,6 +998,12 @@ mod tests {
         let md = std::fs::read_to_string(out.join("report.md")).unwrap();
         assert!(md.contains("| one_step | 3 | "), "{md}");
         assert!(md.contains("60.0 ± 5.8"), "zeta's mean and error: {md}");
+
+        // a damaged sweep.json: warned about, every run a row of its own
+        std::fs::write(methods.join("sweep.json"), "{\"records\": [").unwrap();
+        let groups = read_groups(&methods).unwrap();
+        assert_eq!(groups.len(), 13);
+        assert!(groups.iter().all(|g| g.replicas() == 1));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
