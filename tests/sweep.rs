@@ -523,6 +523,26 @@ fn the_shipped_sweeps_parse() {
         let hashes: std::collections::HashSet<&str> = rep.runs.iter().map(|r| r.hash()).collect();
         assert_eq!(hashes.len(), 3 * n);
     }
+    // the same depths with replicas at twice the drive speeds
+    let fast = load_sweep(&root.join("depths_fast_replicas.json")).unwrap();
+    let slow = load_sweep(&root.join("depths_replicas.json")).unwrap();
+    assert_eq!(fast.runs.len(), slow.runs.len());
+    for (f, s) in fast.runs.iter().zip(&slow.runs) {
+        assert_eq!(f.name, s.name);
+        assert_eq!(f.loaded.scoop.trajectory, s.loaded.scoop.trajectory);
+        assert_eq!(f.loaded.section_y(), s.loaded.section_y());
+        let (vf, vs) = (f.loaded.speeds(), s.loaded.speeds());
+        assert!(
+            (vf.forward_m_s - 2.0 * vs.forward_m_s).abs() < 1e-12,
+            "{}",
+            f.name
+        );
+        assert!(
+            (vf.lift_m_s - 2.0 * vs.lift_m_s).abs() < 1e-12,
+            "{}",
+            f.name
+        );
+    }
 }
 
 /// A sweep with `replicas` runs each run with the bucket moved across the
