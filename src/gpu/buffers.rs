@@ -97,9 +97,21 @@ pub fn map_read_after<T: Pod>(
             timeout: None,
         })
         .map_err(|e| ScoopError::Gpu(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| ScoopError::Gpu(e.to_string()))?
-        .map_err(|e| ScoopError::Gpu(format!("buffer map failed: {e}")))?;
+    // The poll returns once the submission is done and its callbacks have
+    // run, so the map has answered unless a later submission still uses
+    // the buffer: a bug that waiting would turn into a hang (or, waiting for
+    // that one too, into another batch's numbers).
+    let mapped = match rx.try_recv() {
+        Ok(r) => r,
+        Err(std::sync::mpsc::TryRecvError::Empty) => {
+            return Err(ScoopError::Gpu(
+                "a readback buffer was not ready when the submission that wrote it had finished: a later submission still uses it (a Scoop bug: please report it)"
+                    .into(),
+            ));
+        }
+        Err(e) => return Err(ScoopError::Gpu(e.to_string())),
+    };
+    mapped.map_err(|e| ScoopError::Gpu(format!("buffer map failed: {e}")))?;
     let out = {
         let view = slice
             .get_mapped_range()
