@@ -201,6 +201,27 @@ fn save_plot(plot: &Plot, path: &Path) -> Result<(), ScoopError> {
     crate::output::write_atomic(path, &png)
 }
 
+/// For a minimum at an end of the depths: how far the energy falls (or
+/// rises) from the first depth to the last, and whether that stands out
+/// from the scatter (empty without replicas).
+fn monotone_evidence(first: &RunGroup, last: &RunGroup) -> String {
+    let (a, b) = (first.stat("energy_J"), last.stat("energy_J"));
+    let Some(error) = crate::optimise::difference_error(a.1, b.1) else {
+        return String::new();
+    };
+    let change = b.0 - a.0;
+    format!(
+        "; from the first depth to the last it {} by {} J, {}",
+        if change < 0.0 { "falls" } else { "rises" },
+        fmt_pm((change.abs(), Some(error)), 1.0, 3),
+        if change.abs() > crate::optimise::RESOLVED_SIGMAS * error {
+            "beyond twice the error"
+        } else {
+            "within twice the error"
+        }
+    )
+}
+
 /// A conclusion of the paper, whether the runs reproduce it, and whether
 /// the replicas' scatter resolves the comparison it rests on (null without
 /// replicas).
@@ -725,9 +746,10 @@ pub fn write_report(
                 fmt_pm(first.stat("energy_J"), 1.0, 3),
                 fmt_pm(last.stat("energy_J"), 1.0, 3),
                 match resolved {
-                    Some(true) => "; both ends above it beyond twice the error",
-                    Some(false) => "; an end within twice the error of it, not resolved",
-                    None => "",
+                    Some(true) => "; both ends above it beyond twice the error".to_string(),
+                    Some(false) => "; an end within twice the error of it, not resolved".to_string(),
+                    None if !interior => monotone_evidence(first, last),
+                    None => String::new(),
                 }
             ),
             resolved,
@@ -960,8 +982,49 @@ mod tests {
         // sd 0.1 over 3: standard error 0.1 / sqrt(3)
         assert!((error.unwrap() - 0.1 / 3f64.sqrt()).abs() < 1e-12);
 
+        // depths falling monotonically, two replicas each: 5.0, 4.0, 3.0 J
+        // +- 0.1, the same mass held (so J/kg falls too)
+        let depths = dir.join("depths");
+        let mut records = Vec::new();
+        for (l, e) in [(0.05, 5.0), (0.07, 4.0), (0.09, 3.0)] {
+            let base = format!("l{:03}", (l * 1000.0) as u32);
+            for (suffix, de) in [("", -0.1), ("_y+4.40mm", 0.1)] {
+                let name = format!("{base}{suffix}");
+                let mut s = m("optimised", 0.5, 0.2, 10.0);
+                s["energy_J"] = json!(e + de);
+                s["M_w_kg"] = json!(1.0);
+                s["capacity_m3"] = json!(5.38e-4);
+                s["trajectory"] = json!({"optimised": {"l_m": l}});
+                fake_run(&depths, &name, s);
+                records.push(json!({"name": name, "replica_of": base, "status": "done"}));
+            }
+        }
+        std::fs::write(
+            depths.join("sweep.json"),
+            json!({"records": records}).to_string(),
+        )
+        .unwrap();
+        let depth_groups = read_groups(&depths).unwrap();
+        assert_eq!(depth_groups.len(), 3);
+
         let out = dir.join("report");
-        let report = write_report(&groups, &[], &TheoryParams::default(), &out).unwrap();
+        let report = write_report(&groups, &depth_groups, &TheoryParams::default(), &out).unwrap();
+        let falls = report["conclusions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["claim"].as_str().unwrap().contains("falls then rises"))
+            .unwrap()
+            .clone();
+        assert_eq!(falls["reproduced"], json!(false));
+        let evidence = falls["evidence"].as_str().unwrap();
+        // a 2.0 J fall; each mean's standard error 0.1, the difference's 0.141
+        assert!(
+            evidence.contains("falls by 2.000 ± 0.141 J, beyond twice the error"),
+            "{evidence}"
+        );
+        assert_eq!(report["least_energy_per_kg"]["l_mm"], json!(90.0));
+        assert_eq!(report["least_energy_per_kg"]["resolved"], json!(true));
         let row = report["table3"]
             .as_array()
             .unwrap()
