@@ -5,17 +5,12 @@ mod common;
 use common::*;
 use std::path::Path;
 
-const PILE: &str = r#"{
+const PILE: &str = concat!(
+    r#"{
   "name": "small_pile",
-  "materials": [
-    {"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25},
-    {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}
-  ],
-  "interactions": [
-    {"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.9, "rolling_friction": 0.15},
-    {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}
-  ],
-  "domain": {"min_m": [0, 0, 0], "max_m": [0.16, 0.05, 0.12]},
+"#,
+    crate::paper_ore_and_steel!(),
+    r#"  "domain": {"min_m": [0, 0, 0], "max_m": [0.16, 0.05, 0.12]},
   "time": {"duration_s": 1.5, "output_interval_s": 0.05},
   "planes": [
     {"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"},
@@ -30,7 +25,8 @@ const PILE: &str = r#"{
   "particles": [{"lattice": {"material": "ore", "region": {"min_m": [0.111, 0.0005, 0.0005], "max_m": [0.1595, 0.0495, 0.11]},
     "radius_m": 0.003, "radius_spread": 0.05, "jitter": 0.4, "seed": 3}}],
   "pile": {"settle_kinetic_energy_j": 1e-8, "settle_after_s": 0.3, "check_interval_s": 0.02}
-}"#;
+}"#
+);
 
 #[test]
 fn a_gate_pile_settles_is_measured_and_restarts_bit_identically() {
@@ -221,17 +217,12 @@ fn the_default_pile_image_and_profile_angles_agree() {
 
 /// A small pile filled, cut at 35 deg and relaxed, for the formation that
 /// is stopped and continued.
-const CUT_PILE: &str = r#"{
+const CUT_PILE: &str = concat!(
+    r#"{
   "name": "small_cut_pile",
-  "materials": [
-    {"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25},
-    {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}
-  ],
-  "interactions": [
-    {"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.9, "rolling_friction": 0.15},
-    {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}
-  ],
-  "domain": {"min_m": [0, 0, 0], "max_m": [0.16, 0.04, 0.1]},
+"#,
+    crate::paper_ore_and_steel!(),
+    r#"  "domain": {"min_m": [0, 0, 0], "max_m": [0.16, 0.04, 0.1]},
   "time": {"duration_s": 0.6, "output_interval_s": 0.05},
   "planes": [
     {"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"},
@@ -244,7 +235,8 @@ const CUT_PILE: &str = r#"{
     "radius_m": 0.003, "radius_spread": 0.05, "jitter": 0.3, "seed": 5}}],
   "pile": {"settle_kinetic_energy_j": 1e-9, "settle_after_s": 0.15, "check_interval_s": 0.02,
     "cut": {"toe_x_m": 0.05, "angle_deg": 35, "relax_max_s": 0.3}}
-}"#;
+}"#
+);
 
 /// A formation killed (SIGKILL) while filling, continued, killed again
 /// while the cut pile relaxes, and continued to the end saves the same

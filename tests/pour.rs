@@ -10,17 +10,12 @@ use std::path::Path;
 /// about 4.0 g a wave) at the back wall of a narrow channel, at 0.12 kg/s:
 /// a wave every 33 ms, each clear of the inlet (10 mm, entering at 0.3 m/s)
 /// within 25 ms.
-const POUR: &str = r#"{
+const POUR: &str = concat!(
+    r#"{
   "name": "small_pour",
-  "materials": [
-    {"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25},
-    {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}
-  ],
-  "interactions": [
-    {"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.9, "rolling_friction": 0.15},
-    {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}
-  ],
-  "domain": {"min_m": [0, 0, 0], "max_m": [0.12, 0.036, 0.12]},
+"#,
+    crate::paper_ore_and_steel!(),
+    r#"  "domain": {"min_m": [0, 0, 0], "max_m": [0.12, 0.036, 0.12]},
   "time": {"duration_s": 2.5, "output_interval_s": 0.05, "dt_s": 1.9e-5},
   "planes": [
     {"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"},
@@ -34,7 +29,8 @@ const POUR: &str = r#"{
     "radius_m": 0.003, "radius_spread": 0.05, "jitter": 0.3, "seed": 5,
     "count": 300, "mass_rate_kg_s": 0.12, "velocity_m_s": [0, 0, -0.3]}}],
   "pile": {"settle_kinetic_energy_j": 1e-8, "settle_after_s": 0.2, "check_interval_s": 0.02}
-}"#;
+}"#
+);
 
 fn loaded() -> scoop::scene::LoadedScene {
     scoop::scene::parse_scene(POUR, "small_pour.json", Path::new(".")).unwrap()

@@ -11,17 +11,12 @@ use scoop::sweep::{RunOutcome, Shard, load_sweep, merge, run_sweep};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-const PILE: &str = r#"{
+const PILE: &str = concat!(
+    r#"{
   "name": "sweep_test_pile",
-  "materials": [
-    {"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25},
-    {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}
-  ],
-  "interactions": [
-    {"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.9, "rolling_friction": 0.15},
-    {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}
-  ],
-  "domain": {"min_m": [-0.2, 0, 0], "max_m": [0.4, 0.2, 0.4]},
+"#,
+    crate::paper_ore_and_steel!(),
+    r#"  "domain": {"min_m": [-0.2, 0, 0], "max_m": [0.4, 0.2, 0.4]},
   "time": {"duration_s": 0.4, "output_interval_s": 0.05},
   "planes": [
     {"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"},
@@ -31,7 +26,8 @@ const PILE: &str = r#"{
   ],
   "particles": [{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}],
   "pile": {"settle_kinetic_energy_j": 1e-7, "settle_after_s": 0.1, "check_interval_s": 0.02}
-}"#;
+}"#
+);
 
 /// A short, fast one-step scoop through the empty space before the spheres;
 /// `lift_m` lifts it (0.5 m leaves the 0.4 m high domain).

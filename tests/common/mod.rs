@@ -309,3 +309,22 @@ pub fn assert_same_results(
     }
     sa
 }
+
+/// The paper's iron ore and the bucket's steel, and their interactions
+/// (the parameters of shared/reference/dem-physics.md), as the
+/// `materials` and `interactions` lines of a test scene (two-space indent,
+/// trailing comma), for `concat!` into the scenes that use them.
+#[macro_export]
+macro_rules! paper_ore_and_steel {
+    () => {
+        r#"  "materials": [
+    {"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25},
+    {"name": "steel", "density_kg_m3": 7850, "shear_modulus_pa": 1e10, "poisson_ratio": 0.3}
+  ],
+  "interactions": [
+    {"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.9, "rolling_friction": 0.15},
+    {"materials": ["ore", "steel"], "restitution": 0.5, "static_friction": 0.4, "rolling_friction": 0.05}
+  ],
+"#
+    };
+}
