@@ -364,10 +364,7 @@ fn two_clumps_collide_and_their_own_components_do_not() {
 #[test]
 fn a_pile_of_clumps_settles_and_reports_its_angle_of_repose() {
     let ctx = context();
-    let scene = include_str!("pour.rs");
-    let start = scene.find("const POUR: &str = r#\"").unwrap() + "const POUR: &str = r#\"".len();
-    let end = start + scene[start..].find("\"#;").unwrap();
-    let mut json: serde_json::Value = serde_json::from_str(&scene[start..end]).unwrap();
+    let mut json: serde_json::Value = serde_json::from_str(SMALL_POUR).unwrap();
     let pour = &mut json["particles"][0]["pour"];
     pour["clump"] = serde_json::json!({"library": "pair"});
     pour["count"] = serde_json::json!(200);

@@ -328,3 +328,30 @@ macro_rules! paper_ore_and_steel {
 "#
     };
 }
+
+/// Spheres of 3 mm poured from a one-layer inlet (3 x 3 sites, 9 spheres,
+/// about 4.0 g a wave) at the back wall of a narrow channel, at 0.12 kg/s:
+/// a wave every 33 ms, each clear of the inlet (10 mm, entering at 0.3 m/s)
+/// within 25 ms. (tests/pour.rs pours it; tests/clumps.rs pours clumps
+/// the same way.)
+pub const SMALL_POUR: &str = concat!(
+    r#"{
+  "name": "small_pour",
+"#,
+    crate::paper_ore_and_steel!(),
+    r#"  "domain": {"min_m": [0, 0, 0], "max_m": [0.12, 0.036, 0.12]},
+  "time": {"duration_s": 2.5, "output_interval_s": 0.05, "dt_s": 1.9e-5},
+  "planes": [
+    {"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"},
+    {"name": "front", "point_m": [0, 0, 0], "normal": [1, 0, 0], "material": "steel"},
+    {"name": "back", "point_m": [0.12, 0, 0], "normal": [-1, 0, 0], "material": "steel"},
+    {"name": "left", "point_m": [0, 0, 0], "normal": [0, 1, 0], "material": "steel"},
+    {"name": "right", "point_m": [0, 0.036, 0], "normal": [0, -1, 0], "material": "steel"}
+  ],
+  "particles": [{"pour": {"material": "ore",
+    "inlet": {"min_m": [0.088, 0.002, 0.1], "max_m": [0.118, 0.034, 0.11]},
+    "radius_m": 0.003, "radius_spread": 0.05, "jitter": 0.3, "seed": 5,
+    "count": 300, "mass_rate_kg_s": 0.12, "velocity_m_s": [0, 0, -0.3]}}],
+  "pile": {"settle_kinetic_energy_j": 1e-8, "settle_after_s": 0.2, "check_interval_s": 0.02}
+}"#
+);
