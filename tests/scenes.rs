@@ -52,8 +52,8 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops),
-        (6, 11),
-        "bed, pile, gate, pour, pour_clumps, paper pile; five scoops twice"
+        (6, 12),
+        "bed, pile, gate, pour, pour_clumps, paper pile; five scoops twice, optimised_fast, keyframes"
     );
 }
 

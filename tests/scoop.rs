@@ -61,66 +61,105 @@ fn num(v: &serde_json::Value, key: &str) -> f64 {
 
 /// A few spheres in the far corner and a bucket driven through empty
 /// space: the drive's energy is the work against the bucket's weight only,
-/// M g (z_com,end - z_com,start), computed from the trajectory.
+/// M g (z_com,end - z_com,start), computed from the trajectory. Once along
+/// the one-step path, once along a path of the user's (keyframes: a heel
+/// rock, a slope run while curling, a lift, a dump forward about the lip),
+/// whose lowering of the bucket at the end counts against the lift.
 #[test]
 fn a_bucket_in_empty_space_costs_only_its_weight() {
     let ctx = context();
     let dir = temp_dir("empty");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}"#;
     write(&dir, "pile.json", &pile_scene(particles, 0.6));
-    let scoop = write(
-        &dir,
-        "scoop.json",
-        r#"{
-  "name": "empty_space",
-  "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
-  "trajectory": {"method": "one_step", "insert_m": 0.05, "tilt_deg": 30, "lift_m": 0.05},
-  "speeds": {"forward_m_s": 0.2, "tilt_rad_s": 2.0, "lift_m_s": 0.2, "ramp_s": 0.03},
-  "pile_geometry": {"toe_x_m": 0.1, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2},
+    let trajectories = [
+        (
+            "one_step",
+            r#"{"method": "one_step", "insert_m": 0.05, "tilt_deg": 30, "lift_m": 0.05}"#,
+        ),
+        (
+            "keyframes",
+            r#"{"method": "keyframes", "phases": [
+                {"name": "insert", "dx_m": 0.03},
+                {"name": "rock", "pivot": "heel", "turn_deg": 20},
+                {"name": "crowd", "dx_m": 0.02, "dz_m": 0.015, "turn_deg": 10},
+                {"name": "lift", "dz_m": 0.05},
+                {"name": "dump", "turn_deg": -40, "speed_m_s": 0.05}
+            ]}"#,
+        ),
+    ];
+    for (k, (method, trajectory)) in trajectories.iter().enumerate() {
+        let scoop = write(
+            &dir,
+            &format!("scoop_{method}.json"),
+            &format!(
+                r#"{{
+  "name": "empty_space_{method}",
+  "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}},
+  "trajectory": {trajectory},
+  "speeds": {{"forward_m_s": 0.2, "tilt_rad_s": 2.0, "lift_m_s": 0.2, "ramp_s": 0.03}},
+  "pile_geometry": {{"toe_x_m": 0.1, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2}},
   "bulk_density_kg_m3": 2100,
   "hold_s": 0.05,
   "output_interval_s": 0.02
-}"#,
-    );
-    let loaded = scoop::scooping::load_scoop_scene(&scoop).unwrap();
-    let out = dir.join("run");
-    // the checkpoint is missing: the run forms the pile first
-    let summary = scoop::scooping::run_scoop(&ctx, &loaded, &out, |_, _| {}, |_| {}).unwrap();
-    assert!(dir.join("pile/pile.ckpt").exists());
-    assert_eq!(summary["pile"]["formation"]["formed_now"], true);
+}}"#
+            ),
+        );
+        let loaded = scoop::scooping::load_scoop_scene(&scoop).unwrap();
+        let out = dir.join(format!("run_{method}"));
+        // the checkpoint is missing at first: the first run forms the pile
+        let summary = scoop::scooping::run_scoop(&ctx, &loaded, &out, |_, _| {}, |_| {}).unwrap();
+        assert!(dir.join("pile/pile.ckpt").exists());
+        assert_eq!(summary["pile"]["formation"]["formed_now"], k == 0);
+        assert_eq!(summary["method"], *method);
 
-    // the analytic work against the weight
-    let b = &loaded.bucket;
-    let com = scoop::scooping::metrics::mesh_centroid(&b.vertices, &b.triangles);
-    let traj = scoop::trajectory::Trajectory::build_with_pivot(
-        &loaded.scoop.trajectory,
-        loaded.scoop.pile_geometry.as_ref().unwrap(),
-        &loaded.speeds(),
-        glam::DVec2::new(0.08, 0.002),
-        b.spec.bottom_length_m,
-        scoop::scooping::run::tilt_pivot(b),
+        // the analytic work against the weight
+        let b = &loaded.bucket;
+        let com = scoop::scooping::metrics::mesh_centroid(&b.vertices, &b.triangles);
+        let traj = scoop::trajectory::Trajectory::build_with_pivot(
+            &loaded.scoop.trajectory,
+            loaded.scoop.pile_geometry.as_ref().unwrap(),
+            &loaded.speeds(),
+            glam::DVec2::new(0.08, 0.002),
+            b.spec.bottom_length_m,
+            scoop::scooping::run::tilt_pivot(b),
+        )
+        .unwrap();
+        let z_com = |t: f64| {
+            let (p, _) = traj.pose_about(glam::DVec2::new(com.x, com.z), t);
+            p.y
+        };
+        let work = b.spec.mass_kg * 9.81 * (z_com(traj.duration_s()) - z_com(0.0));
+        let e_weight = num(&summary, "energy_weight_J");
+        let e_particles = num(&summary, "energy_particles_J");
+        let energy = num(&summary, "energy_J");
+        eprintln!(
+            "empty space, {method}: energy {energy:.6} J = weight {e_weight:.6} J + particles {e_particles:.3e} J; analytic M g dz = {work:.6} J"
+        );
+        assert!(work > 0.5, "the trajectory lifts the bucket ({work} J)");
+        assert!(
+            (e_weight - work).abs() < 2e-3 * work,
+            "{method}: weight work {e_weight} vs {work}"
+        );
+        assert_eq!(e_particles, 0.0, "no particle touches the bucket");
+        assert_eq!(energy, e_weight);
+        assert_eq!(num(&summary, "f_max_N"), 0.0);
+        assert_eq!(summary["held_particles"], 0);
+    }
+    // the keyframes' phases are the summary's, in order, after the approach
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("run_keyframes/summary.json")).unwrap(),
     )
     .unwrap();
-    let z_com = |t: f64| {
-        let (p, _) = traj.pose_about(glam::DVec2::new(com.x, com.z), t);
-        p.y
-    };
-    let work = b.spec.mass_kg * 9.81 * (z_com(traj.duration_s()) - z_com(0.0));
-    let e_weight = num(&summary, "energy_weight_J");
-    let e_particles = num(&summary, "energy_particles_J");
-    let energy = num(&summary, "energy_J");
-    eprintln!(
-        "empty space: energy {energy:.6} J = weight {e_weight:.6} J + particles {e_particles:.3e} J; analytic M g dz = {work:.6} J"
+    let phases: Vec<&str> = summary["trajectory"]["phases"]
+        .as_array()
+        .expect("summary.trajectory.phases")
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        phases,
+        ["approach", "insert", "rock", "crowd", "lift", "dump"]
     );
-    assert!(work > 0.5, "the trajectory lifts the bucket ({work} J)");
-    assert!(
-        (e_weight - work).abs() < 2e-3 * work,
-        "weight work {e_weight} vs {work}"
-    );
-    assert_eq!(e_particles, 0.0, "no particle touches the bucket");
-    assert_eq!(energy, e_weight);
-    assert_eq!(num(&summary, "f_max_N"), 0.0);
-    assert_eq!(summary["held_particles"], 0);
 }
 
 /// A small pile scooped and lifted: once the load has come to rest in the
@@ -349,6 +388,33 @@ fn bad_scoop_scenes_are_refused_with_the_field() {
     assert!(err(missing).contains("$.pile.scene"));
     let unknown_method = r#"{"name": "bad", "pile": {"scene": "pile.json", "checkpoint": "p.ckpt"}, "trajectory": {"method": "shovel"}}"#;
     assert!(err(unknown_method).contains("$.trajectory"));
+    // a path of the user's: the fault at its phase's JSON path
+    let keyed = |phases: &str| {
+        base("").replace(
+            r#"{"method": "one_step"}"#,
+            &format!(r#"{{"method": "keyframes", "phases": [{phases}]}}"#),
+        )
+    };
+    for (phases, path) in [
+        ("", "$.trajectory.phases:"),
+        (
+            r#"{"dx_m": 0.05}, {"name": "hold", "dz_m": 0.1}"#,
+            "$.trajectory.phases[1].name",
+        ),
+        (
+            r#"{"dx_m": 0.05}, {"dz_m": 0.1, "speed_m_s": -1}"#,
+            "$.trajectory.phases[1].speed_m_s",
+        ),
+        (r#"{"dx_m": 0.05}, {}"#, "$.trajectory.phases[1]:"),
+        (
+            r#"{"dz_m": 0.1, "turn_deg": 95}"#,
+            "$.trajectory.phases[0].turn_deg",
+        ),
+    ] {
+        let e = err(&keyed(phases));
+        assert!(e.contains(path), "{phases}: {e}");
+    }
+    assert!(err(&keyed(r#"{"dx_m": 0.05, "tilt": 3}"#)).contains("tilt"));
 }
 
 /// A trajectory that leaves the domain, and a start inside the pile, stop

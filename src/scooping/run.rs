@@ -118,6 +118,13 @@ pub fn tilt_pivot(bucket: &crate::bucket::Bucket) -> DVec2 {
 fn trajectory_error_path(loaded: &LoadedScoop, e: &TrajectoryError) -> String {
     let name = match e {
         TrajectoryError::NonPositive { name, .. } | TrajectoryError::Invalid { name, .. } => *name,
+        TrajectoryError::Phases { .. } => return "$.trajectory.phases".into(),
+        TrajectoryError::Phase { index, field, .. } => {
+            return match field {
+                Some(field) => format!("$.trajectory.phases[{index}].{field}"),
+                None => format!("$.trajectory.phases[{index}]"),
+            };
+        }
         TrajectoryError::StartInsidePile { .. }
         | TrajectoryError::StartBelowFloor { .. }
         | TrajectoryError::StartAboveCrest { .. } => return "$.start".into(),
@@ -169,9 +176,12 @@ pub(crate) fn check_trajectory(loaded: &LoadedScoop) -> Result<(), crate::scene:
         tilt_pivot(&loaded.bucket),
     ) {
         Ok(trajectory) => check_run_length(loaded, &trajectory),
-        Err(e @ (TrajectoryError::NonPositive { .. } | TrajectoryError::Invalid { .. })) => {
-            Err(trajectory_error(loaded, &e))
-        }
+        Err(
+            e @ (TrajectoryError::NonPositive { .. }
+            | TrajectoryError::Invalid { .. }
+            | TrajectoryError::Phases { .. }
+            | TrajectoryError::Phase { .. }),
+        ) => Err(trajectory_error(loaded, &e)),
         Err(e) if s.pile_geometry.is_some() => Err(trajectory_error(loaded, &e)),
         Err(_) => Ok(()),
     }

@@ -261,6 +261,27 @@ fn substitute(
     let mut walked = String::from("$");
     for (i, key) in keys.iter().enumerate() {
         let kind = json_kind(here);
+        // a list's entry by its index (a keyframes trajectory's phases):
+        // it must exist, the last key of the path included
+        if let serde_json::Value::Array(list) = here {
+            let len = list.len();
+            let entry = key
+                .parse::<usize>()
+                .ok()
+                .and_then(|k| list.get_mut(k))
+                .ok_or_else(|| {
+                    format!(
+                        "'{path}' goes through {walked}, a list of {len}: '{key}' is not an index in 0..{len}"
+                    )
+                })?;
+            walked.push_str(&format!("[{key}]"));
+            if i + 1 == keys.len() {
+                *entry = value;
+                return Ok(());
+            }
+            here = entry;
+            continue;
+        }
         let obj = here.as_object_mut().ok_or_else(|| {
             format!("'{path}' goes through {walked}, which is {kind}, not an object")
         })?;
@@ -549,6 +570,24 @@ mod tests {
         let e = substitute(&mut doc, "speeds.forward_m_s", json!(1)).unwrap_err();
         assert!(e.contains("$.speeds"), "{e}");
         assert!(substitute(&mut doc, "a..b", json!(1)).is_err());
+        // through a list by index, never past its end
+        let mut doc = json!({"trajectory": {"phases": [{"dx_m": 0.06}, {"dz_m": 0.1}]}});
+        substitute(&mut doc, "trajectory.phases.1.turn_deg", json!(20)).unwrap();
+        substitute(&mut doc, "trajectory.phases.0.dx_m", json!(0.08)).unwrap();
+        assert_eq!(
+            doc["trajectory"]["phases"],
+            json!([{"dx_m": 0.08}, {"dz_m": 0.1, "turn_deg": 20}])
+        );
+        for bad in [
+            "trajectory.phases.2.dx_m",
+            "trajectory.phases.x.dx_m",
+            "trajectory.phases.-1",
+        ] {
+            let e = substitute(&mut doc, bad, json!(1)).unwrap_err();
+            assert!(e.contains("$.trajectory.phases, a list of 2"), "{bad}: {e}");
+        }
+        let e = substitute(&mut doc, "trajectory.phases.1.turn_deg.x", json!(1)).unwrap_err();
+        assert!(e.contains("$.trajectory.phases[1].turn_deg"), "{e}");
     }
 
     #[test]

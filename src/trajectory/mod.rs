@@ -104,7 +104,26 @@ pub enum TrajectoryError {
         ramp_s: f64,
         cruise_s: f64,
     },
+    /// The `phases` list of a `keyframes` trajectory as a whole.
+    #[error("`phases`: {reason}")]
+    Phases { reason: String },
+    /// One phase of a `keyframes` trajectory (`index` from 0, as in the
+    /// scene's JSON path); `field` is the value at fault, if one is.
+    #[error("phase {index} of the keyframes: {reason}")]
+    Phase {
+        index: usize,
+        field: Option<&'static str>,
+        reason: String,
+    },
 }
+
+/// Most phases one `keyframes` trajectory may have (each is a snapshot and
+/// a keyframe in the summary; more is a path sampled, not scripted).
+pub const MAX_KEYFRAME_PHASES: usize = 200;
+
+/// Largest bucket angle (deg, either way) a `keyframes` trajectory may
+/// reach: beyond it the bucket is upside down.
+pub const MAX_KEYFRAME_ANGLE_DEG: f64 = 90.0;
 
 fn admissible(l_min: Option<f64>, l_max: f64) -> String {
     match l_min {
@@ -245,8 +264,53 @@ fn d_hmax() -> f64 {
     PAPER_H_MAX_M
 }
 
-/// The five methods. Serialised internally tagged: `{"method": "optimised",
-/// "l_m": 0.06}`; every field has a default. Lengths in m, angles in deg.
+/// The bucket point a `keyframes` phase moves on a straight line while the
+/// bucket turns about it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhasePivot {
+    /// The lip (cutting edge): insertions, slope runs, lifts.
+    #[default]
+    Lip,
+    /// The heel (the tilt pivot the other methods use: the bucket rocks on
+    /// it), for tilts of a bucket resting on the floor.
+    Heel,
+}
+
+/// One phase of a `keyframes` trajectory: the pivot moves by (`dx_m`,
+/// `dz_m`) on a straight line while the bucket angle changes by
+/// `turn_deg` (positive tilts back, lip up), both with the ramped profile
+/// of every phase.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseSpec {
+    /// The phase's name in the summary, the snapshots and the logs
+    /// (default `phase1`, `phase2`, ...).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub dx_m: f64,
+    #[serde(default)]
+    pub dz_m: f64,
+    #[serde(default)]
+    pub turn_deg: f64,
+    #[serde(default)]
+    pub pivot: PhasePivot,
+    /// The pivot's cruise speed (default: `speeds.lift_m_s` for a move
+    /// straight up or down, `speeds.forward_m_s` otherwise); a turn runs at
+    /// `speeds.tilt_rad_s`, and a phase that moves and turns takes the
+    /// longer of the two times.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_m_s: Option<f64>,
+}
+
+/// Phase names the run gives meanings of its own (snapshots, `phase_at`).
+const RESERVED_PHASE_NAMES: [&str; 5] = ["start", "approach", "end", "hold", "settled"];
+
+/// The five methods of the paper and `keyframes`, a path of the user's.
+/// Serialised internally tagged: `{"method": "optimised", "l_m": 0.06}`;
+/// every field has a default but `keyframes`' `phases`. Lengths in m,
+/// angles in deg.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TrajectorySpec {
@@ -314,6 +378,9 @@ pub enum TrajectorySpec {
         #[serde(default = "d_tilt")]
         tilt_deg: f64,
     },
+    /// A path of the user's: after the approach to the surface, the phases
+    /// in order, each a straight move of the lip (or heel) with a turn.
+    Keyframes { phases: Vec<PhaseSpec> },
 }
 
 impl TrajectorySpec {
@@ -325,6 +392,7 @@ impl TrajectorySpec {
             Self::Excavation { .. } => "excavation",
             Self::Coordinated { .. } => "coordinated",
             Self::Optimised { .. } => "optimised",
+            Self::Keyframes { .. } => "keyframes",
         }
     }
 }
@@ -674,6 +742,9 @@ impl Trajectory {
                 check_crest(&b, pile)?;
                 optimised = Some(g);
             }
+            TrajectorySpec::Keyframes { ref phases } => {
+                keyframe_phases(&mut b, phases, heel)?;
+            }
         }
         let traj = Self {
             method: spec.method(),
@@ -842,6 +913,116 @@ impl Trajectory {
         }
         r
     }
+}
+
+/// The phases of a `keyframes` trajectory, checked one by one (the first
+/// fault names its phase and field), pushed in order after the approach.
+fn keyframe_phases(
+    b: &mut Builder<'_>,
+    phases: &[PhaseSpec],
+    heel: DVec2,
+) -> Result<(), TrajectoryError> {
+    if phases.is_empty() {
+        return Err(TrajectoryError::Phases {
+            reason: "a keyframes trajectory needs at least one phase".into(),
+        });
+    }
+    if phases.len() > MAX_KEYFRAME_PHASES {
+        return Err(TrajectoryError::Phases {
+            reason: format!(
+                "{} phases, at most {MAX_KEYFRAME_PHASES}: script the moves, do not sample a path",
+                phases.len()
+            ),
+        });
+    }
+    let mut names: Vec<String> = Vec::with_capacity(phases.len());
+    let mut angle_deg = 0.0f64;
+    for (index, p) in phases.iter().enumerate() {
+        let fault = |field: Option<&'static str>, reason: String| TrajectoryError::Phase {
+            index,
+            field,
+            reason,
+        };
+        let name = p
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("phase{}", index + 1));
+        let name_ok = !name.is_empty()
+            && name.len() <= 48
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        if !name_ok {
+            return Err(fault(
+                Some("name"),
+                format!(
+                    "name {name:?} must be 1-48 letters, digits, '_' or '-' (it names snapshot files)"
+                ),
+            ));
+        }
+        if RESERVED_PHASE_NAMES.contains(&name.as_str()) {
+            return Err(fault(
+                Some("name"),
+                format!(
+                    "name `{name}` is the run's own (reserved: {RESERVED_PHASE_NAMES:?}); choose another"
+                ),
+            ));
+        }
+        if names.contains(&name) {
+            return Err(fault(
+                Some("name"),
+                format!("name `{name}` is taken by an earlier phase; phase names must differ"),
+            ));
+        }
+        for (field, v) in [("dx_m", p.dx_m), ("dz_m", p.dz_m), ("turn_deg", p.turn_deg)] {
+            if !v.is_finite() {
+                return Err(fault(
+                    Some(field),
+                    format!("`{field}` = {v} must be finite"),
+                ));
+            }
+        }
+        if p.dx_m == 0.0 && p.dz_m == 0.0 && p.turn_deg == 0.0 {
+            return Err(fault(
+                None,
+                format!("phase `{name}` moves nothing: give it `dx_m`, `dz_m` or `turn_deg`"),
+            ));
+        }
+        let speed = match p.speed_m_s {
+            Some(v) if v.is_finite() && v > 0.0 => v,
+            Some(v) => {
+                return Err(fault(
+                    Some("speed_m_s"),
+                    format!("`speed_m_s` = {v} must be positive and finite"),
+                ));
+            }
+            None if p.dx_m == 0.0 && p.dz_m != 0.0 => b.speeds.lift_m_s,
+            None => b.speeds.forward_m_s,
+        };
+        angle_deg += p.turn_deg;
+        if angle_deg.abs() > MAX_KEYFRAME_ANGLE_DEG + 1e-9 {
+            return Err(fault(
+                Some("turn_deg"),
+                format!(
+                    "phase `{name}` turns the bucket to {angle_deg} deg; the bucket angle must stay within \
+                     +-{MAX_KEYFRAME_ANGLE_DEG} deg of level"
+                ),
+            ));
+        }
+        let pivot_b = match p.pivot {
+            PhasePivot::Lip => DVec2::ZERO,
+            PhasePivot::Heel => heel,
+        };
+        b.push(
+            &name,
+            pivot_b,
+            DVec2::new(p.dx_m, p.dz_m),
+            p.turn_deg.to_radians(),
+            speed,
+        )?;
+        names.push(name);
+    }
+    Ok(())
 }
 
 fn check_crest(b: &Builder<'_>, pile: &PileGeometry) -> Result<(), TrajectoryError> {

@@ -458,7 +458,217 @@ fn all_specs() -> Vec<TrajectorySpec> {
         serde_json::from_str(r#"{"method": "excavation"}"#).unwrap(),
         serde_json::from_str(r#"{"method": "coordinated"}"#).unwrap(),
         serde_json::from_str(r#"{"method": "optimised"}"#).unwrap(),
+        dig_and_dump(),
     ]
+}
+
+/// A path of the user's: insert, rock back on the heel, run up the slope
+/// while curling, lift while curling, then dump forward about the lip.
+fn dig_and_dump() -> TrajectorySpec {
+    serde_json::from_str(
+        r#"{"method": "keyframes", "phases": [
+            {"name": "insert", "dx_m": 0.06},
+            {"name": "rock", "pivot": "heel", "turn_deg": 20},
+            {"name": "crowd", "dx_m": 0.04, "dz_m": 0.03, "turn_deg": 10},
+            {"name": "lift", "dz_m": 0.1, "turn_deg": 15},
+            {"name": "dump", "turn_deg": -30, "speed_m_s": 0.05}
+        ]}"#,
+    )
+    .unwrap()
+}
+
+fn phase(name: &str, dx_m: f64, dz_m: f64, turn_deg: f64, pivot: PhasePivot) -> PhaseSpec {
+    PhaseSpec {
+        name: Some(name.into()),
+        dx_m,
+        dz_m,
+        turn_deg,
+        pivot,
+        speed_m_s: None,
+    }
+}
+
+/// The same poses at the same times, bit for bit, and the same keyframes.
+fn assert_same_path(a: &Trajectory, b: &Trajectory) {
+    assert_eq!(a.keyframes(), b.keyframes());
+    assert_eq!(a.phase_times(), b.phase_times());
+    let t_end = a.duration_s();
+    assert_eq!(t_end, b.duration_s());
+    for i in 0..=400 {
+        let t = t_end * i as f64 / 400.0;
+        assert_eq!(a.lip(t), b.lip(t), "lip at {t}");
+        assert_eq!(a.angle(t), b.angle(t), "angle at {t}");
+        assert_eq!(a.lip_velocity(t), b.lip_velocity(t), "lip velocity at {t}");
+        assert_eq!(a.angular_velocity(t), b.angular_velocity(t));
+    }
+}
+
+/// Three of the paper's methods written as keyframes are the same paths,
+/// bit for bit: the keyframes' moves, pivots and default speeds are the
+/// methods' own.
+#[test]
+fn keyframes_reproduce_the_paper_methods() {
+    use PhasePivot::{Heel, Lip};
+    let heel = Heel;
+    let one_step = build(&serde_json::from_str(r#"{"method": "one_step"}"#).unwrap());
+    let keyed = build(&TrajectorySpec::Keyframes {
+        phases: vec![
+            phase("insert", B, 0.0, 0.0, Lip),
+            phase("tilt", 0.0, 0.0, 45.0, heel),
+            phase("lift", 0.0, 0.15, 0.0, Lip),
+        ],
+    });
+    assert_eq!(keyed.method(), "keyframes");
+    assert_same_path(&one_step, &keyed);
+
+    let excavation = build(&serde_json::from_str(r#"{"method": "excavation"}"#).unwrap());
+    let keyed = build(&TrajectorySpec::Keyframes {
+        phases: vec![
+            phase("insert", B / 3.0, 0.0, 0.0, Lip),
+            phase("lift_tilt", 0.0, 0.15, 45.0, Lip),
+        ],
+    });
+    assert_same_path(&excavation, &keyed);
+
+    let coordinated = build(&serde_json::from_str(r#"{"method": "coordinated"}"#).unwrap());
+    let beta = pile().beta_rad();
+    let keyed = build(&TrajectorySpec::Keyframes {
+        phases: vec![
+            phase("insert", B / 3.0, 0.0, 0.0, Lip),
+            phase(
+                "advance_tilt",
+                0.15 * beta.cos(),
+                0.15 * beta.sin(),
+                45.0,
+                Lip,
+            ),
+            phase("lift", 0.0, 0.1, 0.0, Lip),
+        ],
+    });
+    assert_same_path(&coordinated, &keyed);
+}
+
+/// A phase's time: its distance at its speed (the lift speed for a move
+/// straight up or down, the forward speed otherwise, or its own), or its
+/// turn at the tilt rate, whichever is longer, plus the ramp; unnamed
+/// phases are numbered.
+#[test]
+fn keyframe_phases_take_their_speeds() {
+    let s = Speeds {
+        forward_m_s: 0.1,
+        lift_m_s: 0.05,
+        tilt_rad_s: 0.5,
+        ramp_s: 0.02,
+    };
+    let mut fast = phase("fast", 0.02, 0.0, 0.0, PhasePivot::Lip);
+    fast.speed_m_s = Some(0.4);
+    fast.name = None;
+    let spec = TrajectorySpec::Keyframes {
+        phases: vec![
+            phase("forward", 0.03, 0.0, 0.0, PhasePivot::Lip),
+            phase("up", 0.0, 0.04, 0.0, PhasePivot::Lip),
+            phase("slope", 0.03, 0.04, 0.0, PhasePivot::Lip),
+            phase("curl", 0.0, 0.01, 30.0, PhasePivot::Lip),
+            fast,
+        ],
+    };
+    let tr = Trajectory::build(&spec, &pile(), &s, DVec2::new(-0.05, 0.02), B).unwrap();
+    let times = tr.phase_times();
+    let names: Vec<&str> = times.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "approach", "forward", "up", "slope", "curl", "phase5", "end"
+        ]
+    );
+    let took: Vec<f64> = times.windows(2).map(|w| w[1].1 - w[0].1).collect();
+    let want = [
+        (pile().surface_x(0.02) + 0.05) / 0.1,
+        0.03 / 0.1,
+        0.04 / 0.05,
+        0.05 / 0.1,
+        (0.01f64 / 0.05).max(30f64.to_radians() / 0.5),
+        0.02 / 0.4,
+    ];
+    for (k, (t, w)) in took.iter().zip(want).enumerate() {
+        assert!(
+            (t - (w + s.ramp_s)).abs() < 1e-12,
+            "phase {k}: {t} s vs {}",
+            w + s.ramp_s
+        );
+    }
+    // the dump phase of the example turns at the tilt rate (its speed
+    // moves nothing) and ends level with the angle summed over the phases
+    let tr = build(&dig_and_dump());
+    let end = tr.keyframes().last().unwrap();
+    assert!((end.angle_rad - 15f64.to_radians()).abs() < 1e-12);
+    assert_eq!(end.phase, "dump");
+}
+
+#[test]
+fn bad_keyframes_name_the_phase_and_the_field() {
+    use PhasePivot::Lip;
+    let err = |phases: Vec<PhaseSpec>| {
+        Trajectory::build(
+            &TrajectorySpec::Keyframes { phases },
+            &pile(),
+            &speeds(),
+            start(),
+            B,
+        )
+        .unwrap_err()
+    };
+    let field_of = |e: &TrajectoryError| match e {
+        TrajectoryError::Phase { index, field, .. } => (*index, *field),
+        other => panic!("not a phase error: {other}"),
+    };
+    assert!(matches!(err(vec![]), TrajectoryError::Phases { .. }));
+    let many = vec![phase("p", 0.001, 0.0, 0.0, Lip); MAX_KEYFRAME_PHASES + 1];
+    assert!(matches!(err(many), TrajectoryError::Phases { .. }));
+    let ok = phase("insert", 0.05, 0.0, 0.0, Lip);
+    for (bad, field) in [
+        (phase("x", f64::NAN, 0.0, 0.0, Lip), Some("dx_m")),
+        (phase("x", 0.0, f64::INFINITY, 0.0, Lip), Some("dz_m")),
+        (phase("x", 0.0, 0.0, 0.0, Lip), None),
+        (phase("hold", 0.0, 0.01, 0.0, Lip), Some("name")),
+        (phase("../up", 0.0, 0.01, 0.0, Lip), Some("name")),
+        (phase("", 0.0, 0.01, 0.0, Lip), Some("name")),
+        (phase("insert", 0.0, 0.01, 0.0, Lip), Some("name")),
+        (
+            PhaseSpec {
+                speed_m_s: Some(0.0),
+                ..phase("up", 0.0, 0.01, 0.0, Lip)
+            },
+            Some("speed_m_s"),
+        ),
+    ] {
+        let e = err(vec![ok.clone(), bad.clone()]);
+        assert_eq!(field_of(&e), (1, field), "{bad:?}: {e}");
+    }
+    // the bucket angle summed over the phases stays within 90 deg
+    let e = err(vec![
+        phase("up", 0.0, 0.1, 60.0, Lip),
+        phase("more", 0.0, 0.01, 40.0, Lip),
+    ]);
+    assert_eq!(field_of(&e), (1, Some("turn_deg")), "{e}");
+    assert!(e.to_string().contains("100 deg"), "{e}");
+    // tilting back about the lip on the floor drives the heel into it
+    let e = err(vec![ok.clone(), phase("curl", 0.0, 0.0, 30.0, Lip)]);
+    assert!(
+        matches!(&e, TrajectoryError::BelowFloor { point: "heel", phase, .. } if phase == "curl"),
+        "{e}"
+    );
+    // unknown fields and pivots are refused when the scene is read
+    for json in [
+        r#"{"method": "keyframes", "phases": [{"dx": 0.1}]}"#,
+        r#"{"method": "keyframes", "phases": [{"dx_m": 0.1, "pivot": "toe"}]}"#,
+        r#"{"method": "keyframes"}"#,
+    ] {
+        assert!(
+            serde_json::from_str::<TrajectorySpec>(json).is_err(),
+            "{json}"
+        );
+    }
 }
 
 #[test]
