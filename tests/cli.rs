@@ -143,6 +143,7 @@ fn a_file_of_another_kind_is_named_for_what_it_is() {
         vec!["run", depths, "--out", out],
         vec!["check", depths],
         vec!["pile", depths, "--out", out],
+        vec!["preview", depths, "--out", out],
     ] {
         let r = scoop(&args, &[]);
         assert_fails(&r, 1, &["is a sweep file", &sweep_advice, "docs/sweeps.md"]);
@@ -154,6 +155,7 @@ fn a_file_of_another_kind_is_named_for_what_it_is() {
     for args in [
         vec!["sweep", pile, "--out", out],
         vec!["optimise", pile, "--out", out],
+        vec!["preview", pile, "--out", out],
     ] {
         let r = scoop(&args, &[]);
         assert_fails(&r, 1, &["is a plain scene"]);

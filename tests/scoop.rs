@@ -160,6 +160,26 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
         phases,
         ["approach", "insert", "rock", "crowd", "lift", "dump"]
     );
+
+    // the preview of the same scene, into the run's folder: the path the
+    // run took, drawn, and the run's results left alone
+    let loaded = scoop::scooping::load_scoop_scene(&dir.join("scoop_keyframes.json")).unwrap();
+    let run = dir.join("run_keyframes");
+    let doc = scoop::scooping::preview_scoop(&ctx, &loaded, &run, |_, _| {}).unwrap();
+    assert_eq!(doc["method"], "keyframes");
+    assert!(
+        run.join("summary.json").exists(),
+        "the preview keeps the run's summary"
+    );
+    // both read back from their files (so parsed alike, to the last digit)
+    let on_disk: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("path.json")).unwrap()).unwrap();
+    assert_eq!(on_disk["trajectory"], summary["trajectory"]);
+    assert_eq!(on_disk["start_lip_m"], summary["start_lip_m"]);
+    assert_eq!(on_disk["pile"]["geometry"], summary["pile"]["geometry"]);
+    let png = image::open(run.join("preview.png")).unwrap().to_rgba8();
+    let red = png.pixels().filter(|p| p.0 == [200, 40, 40, 255]).count();
+    assert!(red > 100, "the lip's path is drawn ({red} px)");
 }
 
 /// A small pile scooped and lifted: once the load has come to rest in the

@@ -66,6 +66,17 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Draw a scoop scene's bucket path on its pile without running it: DIR/preview.png (the bucket at every keyframe, the lip's path) and DIR/path.json
+    Preview {
+        /// scoop scene file (JSON, see docs/scoop.md)
+        scene: PathBuf,
+        /// folder for the preview (created if missing)
+        #[arg(long)]
+        out: PathBuf,
+        /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
+        #[arg(long, value_parser = parse_adapter)]
+        adapter: Option<AdapterChoice>,
+    },
     /// Load and check a scene without running it
     Check {
         /// scene file (JSON, see docs/scenes.md)
@@ -351,6 +362,11 @@ fn main() {
             adapter,
         } => pile(&scene, &out, adapter),
         Command::Theory { scene, out } => theory(scene.as_deref(), &out),
+        Command::Preview {
+            scene,
+            out,
+            adapter,
+        } => preview_scoop(&scene, &out, adapter),
         Command::Check { scene } => {
             if is_scoop_file(&scene) {
                 check_scoop(&scene)
@@ -563,6 +579,25 @@ fn run_scoop(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result
         num("wall_s"),
         ctx.describe(),
         out.join("summary.json").display()
+    );
+    Ok(())
+}
+
+fn preview_scoop(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {
+    let loaded = scoop::scooping::load_scoop_scene(scene)?;
+    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+    let doc = scoop::scooping::preview_scoop(&ctx, &loaded, out, |_, _| {})?;
+    let phases = doc["trajectory"]["phases"].as_array().map_or(0, Vec::len);
+    println!(
+        "{}: {} phases, {:.3} s, bucket top speed {:.3} m/s, start lip at ({:.4}, {:.4}) m; wrote {} and {}",
+        doc["method"].as_str().unwrap_or("?"),
+        phases,
+        doc["trajectory"]["duration_s"].as_f64().unwrap_or(f64::NAN),
+        doc["bucket_top_speed_m_s"].as_f64().unwrap_or(f64::NAN),
+        doc["start_lip_m"][0].as_f64().unwrap_or(f64::NAN),
+        doc["start_lip_m"][1].as_f64().unwrap_or(f64::NAN),
+        out.join("preview.png").display(),
+        out.join("path.json").display()
     );
     Ok(())
 }

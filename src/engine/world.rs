@@ -118,6 +118,21 @@ pub struct MeshWall {
     pub motion: Box<dyn MeshMotion>,
 }
 
+impl MeshWall {
+    /// The mesh's triangles in the world at time `t` of its motion.
+    pub fn triangles_at(&self, t: f64) -> Vec<[DVec3; 3]> {
+        let pose = self.motion.pose_at(t);
+        self.triangles
+            .iter()
+            .map(|tri| {
+                tri.map(|v| {
+                    pose.to_world(self.vertices.get(v as usize).copied().unwrap_or_default())
+                })
+            })
+            .collect()
+    }
+}
+
 /// A rigid clump of component spheres (see `crate::clump`): its components
 /// are the setup's particles `first .. first + offsets_body.len()`, whose
 /// radii and materials they keep; their positions and velocities follow
@@ -858,14 +873,7 @@ impl World {
     /// Mesh `m`'s triangles in world coordinates at the current time (from
     /// its prescribed motion, on the host).
     pub fn mesh_triangles(&self, m: usize) -> Vec<[DVec3; 3]> {
-        let mesh = &self.meshes[m];
-        let pose = mesh.motion.pose_at(self.time());
-        mesh.triangles
-            .iter()
-            .map(|t| {
-                t.map(|v| pose.to_world(mesh.vertices.get(v as usize).copied().unwrap_or_default()))
-            })
-            .collect()
+        self.meshes[m].triangles_at(self.time())
     }
 
     /// Replace a mesh's prescribed motion from now on.

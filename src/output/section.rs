@@ -2,7 +2,7 @@
 //! by the section plane, as outlines for snapshots.
 
 use super::snapshot::Outline;
-use crate::engine::World;
+use crate::engine::{PlaneWall, World};
 use glam::{DVec2, DVec3};
 
 /// Colour and width of wall outlines.
@@ -49,6 +49,20 @@ fn cut_triangle(t: &[DVec3; 3], y0: f64) -> Option<[DVec2; 2]> {
 
 /// Every wall of the world cut by y = y0, within the window.
 pub fn wall_outlines(world: &World, y0: f64, window: [f64; 4]) -> Vec<Outline> {
+    let meshes: Vec<Vec<[DVec3; 3]>> = (0..world.mesh_names().len())
+        .map(|m| world.mesh_triangles(m))
+        .collect();
+    section_outlines(world.planes(), &meshes, y0, window)
+}
+
+/// These planes and meshes (triangles in the world) cut by y = y0, within
+/// the window.
+pub fn section_outlines(
+    planes: &[PlaneWall],
+    meshes: &[Vec<[DVec3; 3]>],
+    y0: f64,
+    window: [f64; 4],
+) -> Vec<Outline> {
     let mut out = Vec::new();
     let line = |p: [DVec2; 2]| Outline {
         points: vec![p[0].to_array(), p[1].to_array()],
@@ -56,7 +70,7 @@ pub fn wall_outlines(world: &World, y0: f64, window: [f64; 4]) -> Vec<Outline> {
         rgba: WALL_RGBA,
         width_px: WALL_WIDTH_PX,
     };
-    for plane in world.planes() {
+    for plane in planes {
         let n = plane.normal;
         // n . (x, y0, z) = n . p0  ->  n_x x + n_z z = n . p0 - n_y y0
         let c = n.dot(plane.point) - n.y * y0;
@@ -64,11 +78,9 @@ pub fn wall_outlines(world: &World, y0: f64, window: [f64; 4]) -> Vec<Outline> {
             out.push(line(seg));
         }
     }
-    for m in 0..world.mesh_names().len() {
-        for t in world.mesh_triangles(m) {
-            if let Some(seg) = cut_triangle(&t, y0) {
-                out.push(line(seg));
-            }
+    for t in meshes.iter().flatten() {
+        if let Some(seg) = cut_triangle(t, y0) {
+            out.push(line(seg));
         }
     }
     out

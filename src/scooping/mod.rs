@@ -7,7 +7,7 @@ pub mod metrics;
 pub mod run;
 pub mod spec;
 
-pub use run::{ScoopProgress, run_scoop};
+pub use run::{ScoopProgress, preview_scoop, run_scoop};
 pub use spec::{
     LoadedScoop, ScoopScene, derived_hash, is_scoop_scene, load_scoop_scene, parse_scoop_scene,
 };

@@ -11,7 +11,7 @@ use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::output::CsvTable;
 use crate::output::plot::{PALETTE, Plot, Series};
-use crate::output::section::wall_outlines;
+use crate::output::section::{section_outlines, wall_outlines};
 use crate::output::snapshot::{Outline, SectionView, SnapshotRenderer, save_png};
 use crate::pile::{checkpoint, formation, repose};
 use crate::trajectory::{PileGeometry, Trajectory, TrajectoryError};
@@ -696,32 +696,34 @@ fn held_outline(bucket: &crate::bucket::Bucket, pose: &BucketPose) -> Outline {
     }
 }
 
-/// Run the scoop of `loaded`, writing into `out`. Returns the summary.
-pub fn run_scoop(
+/// Where a scoop goes on its pile, found before any step: the pile (formed
+/// first if its checkpoint is missing), the section plane, the pile's
+/// geometry, the start, and the trajectory, checked against the domain.
+struct ScoopPath {
+    formed: serde_json::Value,
+    ckpt: checkpoint::PileCheckpoint,
+    pile_particles: Vec<ParticleState>,
+    /// the bucket's mid-plane and the snapshots' section plane (m)
+    y0: f64,
+    /// the snapshots' slab half-thickness (m)
+    half: f64,
+    floor_z: f64,
+    pile_geometry: PileGeometry,
+    /// whether `pile_geometry` was measured from the checkpoint
+    measured: bool,
+    start: DVec2,
+    speeds: crate::trajectory::Speeds,
+    trajectory: Trajectory,
+}
+
+fn plan_path(
     ctx: &GpuContext,
     loaded: &LoadedScoop,
-    out: &Path,
     on_pile_check: impl FnMut(f64, f64),
-    mut on_progress: impl FnMut(&ScoopProgress),
-) -> Result<serde_json::Value, ScoopError> {
-    let started = Instant::now();
-    let io = |path: &Path| {
-        let path = path.display().to_string();
-        move |source| ScoopError::Io { path, source }
-    };
-    std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
-    // No result of an earlier run in `out` may pass for this one's: a run
-    // stopped part-way leaves no summary (its time series says how far it got).
-    let summary_path = out.join("summary.json");
-    crate::output::check_writable(&[&summary_path, &out.join("timeseries.csv")])?;
-    match std::fs::remove_file(&summary_path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&summary_path)(e)),
-        _ => {}
-    }
+) -> Result<ScoopPath, ScoopError> {
     let s = &loaded.scoop;
     let pile_scene = &loaded.pile.scene;
     let bucket = &loaded.bucket;
-
     let (formed, usable) = ensure_pile(ctx, loaded, on_pile_check)?;
     let ckpt = match usable {
         Some(ckpt) => ckpt,
@@ -767,7 +769,6 @@ pub fn run_scoop(
     )
     .map_err(|e| trajectory_error(loaded, &e))?;
     let duration = trajectory.duration_s();
-    let phases = trajectory.phase_times();
     log::info!(
         "{} trajectory on a pile with toe at x = {:.4} m, slope {:.1} deg, crest {:.3} m ({}): {:.3} s, then {:.2} s hold",
         trajectory.method(),
@@ -779,12 +780,70 @@ pub fn run_scoop(
         s.hold_s
     );
     check_in_domain(bucket, &trajectory, y0, pile_scene)?;
+    Ok(ScoopPath {
+        formed,
+        ckpt,
+        pile_particles,
+        y0,
+        half,
+        floor_z,
+        pile_geometry,
+        measured,
+        start,
+        speeds,
+        trajectory,
+    })
+}
 
-    // the world: the pile scene's walls, the checkpoint's particles, the bucket
-    let mut prepared = crate::setup::prepare(&loaded.pile)?;
-    // The pile's step was checked for its own impacts (a fall through the
-    // domain); the bucket strikes the ore on top of that.
-    let bucket_speed = bucket_top_speed(bucket, &trajectory);
+/// The snapshots' window (x from the domain's ends, z from the floor to a
+/// little over the pile and the bucket's highest point on its path) and
+/// section view.
+fn snapshot_view(
+    loaded: &LoadedScoop,
+    pile_particles: &[ParticleState],
+    trajectory: &Trajectory,
+    y0: f64,
+    half: f64,
+    floor_z: f64,
+) -> ([f64; 4], SectionView) {
+    let dom = &loaded.pile.scene.domain;
+    let duration = trajectory.duration_s();
+    let mut top = pile_particles
+        .iter()
+        .map(|p| p.position.z + p.radius)
+        .fold(floor_z, f64::max);
+    for i in 0..=64 {
+        let tau = duration * i as f64 / 64.0;
+        let lip = trajectory.lip3(tau, y0);
+        for v in loaded.bucket.vertices_world(lip, trajectory.angle(tau)) {
+            top = top.max(v.z);
+        }
+    }
+    let window = [
+        dom.min_m[0],
+        dom.max_m[0],
+        floor_z,
+        (top + 0.05 * (top - floor_z)).min(dom.max_m[2]),
+    ];
+    let view = SectionView::new(
+        y0,
+        half,
+        window,
+        SNAPSHOT_WIDTH_PX,
+        loaded.scoop.snapshot_speed_max_m_s,
+    );
+    (window, view)
+}
+
+/// The pile's step was checked for its own impacts (a fall through the
+/// domain); the bucket strikes the ore on top of that: the step must resolve
+/// impacts at both speeds together. Returns the bucket's top speed.
+fn check_bucket_impacts(
+    loaded: &LoadedScoop,
+    prepared: &mut crate::setup::Prepared,
+    trajectory: &Trajectory,
+) -> Result<f64, ScoopError> {
+    let bucket_speed = bucket_top_speed(&loaded.bucket, trajectory);
     log::debug!("the bucket's fastest point moves at {bucket_speed:.4} m/s");
     prepared
         .recheck_time_step(prepared.impact_speed_m_s + bucket_speed)
@@ -798,6 +857,161 @@ pub fn run_scoop(
             )
             .with_origin(&loaded.origin)
         })?;
+    Ok(bucket_speed)
+}
+
+/// A scoop's path drawn on its pile without running it, to check a path
+/// before spending the run on it: `out/preview.png` (the pile's cross-section
+/// from its checkpoint, the bucket's outline at every keyframe, light to
+/// dark, and the lip's path in red) and `out/path.json` (the trajectory's
+/// phases and keyframes, the start, the pile's geometry, the bucket's top
+/// speed). Forms the pile first if its checkpoint is missing, as a run
+/// would, and refuses what a run would refuse before its first step.
+/// Returns the `path.json` document.
+pub fn preview_scoop(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    out: &Path,
+    on_pile_check: impl FnMut(f64, f64),
+) -> Result<serde_json::Value, ScoopError> {
+    std::fs::create_dir_all(out).map_err(|source| ScoopError::Io {
+        path: out.display().to_string(),
+        source,
+    })?;
+    let png_path = out.join("preview.png");
+    let json_path = out.join("path.json");
+    crate::output::check_writable(&[&png_path, &json_path])?;
+    let bucket = &loaded.bucket;
+    let path = plan_path(ctx, loaded, on_pile_check)?;
+    let trajectory = &path.trajectory;
+    let (window, view) = snapshot_view(
+        loaded,
+        &path.pile_particles,
+        trajectory,
+        path.y0,
+        path.half,
+        path.floor_z,
+    );
+    let mut prepared = crate::setup::prepare(&loaded.pile)?;
+    let bucket_speed = check_bucket_impacts(loaded, &mut prepared, trajectory)?;
+    // the pile scene's walls where they stand at the checkpoint
+    let t_pile = path.ckpt.state.step as f64 * prepared.dt;
+    let meshes: Vec<Vec<[DVec3; 3]>> = prepared
+        .setup
+        .meshes
+        .iter()
+        .map(|m| m.triangles_at(t_pile))
+        .collect();
+    let mut outlines = section_outlines(&prepared.setup.planes, &meshes, path.y0, window);
+    let keyframes = trajectory.keyframes();
+    let last = keyframes.len().saturating_sub(1).max(1) as f64;
+    for (i, kf) in keyframes.iter().enumerate() {
+        let mut o = held_outline(
+            bucket,
+            &BucketPose {
+                lip: trajectory.lip3(kf.t_s, path.y0),
+                angle_rad: kf.angle_rad,
+            },
+        );
+        let grey = (190.0 - 150.0 * i as f64 / last).round() as u8;
+        o.rgba = [grey, grey, grey, 255];
+        outlines.push(o);
+    }
+    let duration = trajectory.duration_s();
+    outlines.push(Outline {
+        points: (0..=256)
+            .map(|i| trajectory.lip(duration * f64::from(i) / 256.0).to_array())
+            .collect(),
+        closed: false,
+        rgba: [200, 40, 40, 255],
+        width_px: 2.0,
+    });
+    let mut renderer = SnapshotRenderer::new(ctx)?;
+    // the pile at rest: no time, no speeds to read
+    renderer.overlays.time_stamp = false;
+    renderer.overlays.colour_bar = false;
+    let snap = renderer.render(ctx, &path.pile_particles, &view, &outlines, 0.0)?;
+    save_png(&snap, &png_path)?;
+    let s = &loaded.scoop;
+    let doc = json!({
+        "scene": s.name,
+        "scene_file": loaded.origin,
+        "scene_hash": loaded.source_hash,
+        "method": trajectory.method(),
+        "trajectory": trajectory.report(),
+        "start_lip_m": [path.start.x, path.start.y],
+        "start_gap_m": path.pile_geometry.toe_x_m - path.start.x,
+        "speeds": path.speeds,
+        "hold_s": s.hold_s,
+        "bucket_top_speed_m_s": bucket_speed,
+        "bucket": {"mid_plane_y_m": path.y0},
+        "pile": {
+            "checkpoint": loaded.checkpoint.display().to_string(),
+            "scene": loaded.pile.origin,
+            "particles": path.pile_particles.len(),
+            "geometry": path.pile_geometry,
+            "geometry_measured": path.measured,
+            "formation": path.formed,
+        },
+        "preview": "preview.png",
+    });
+    crate::output::write_json_atomic(&json_path, &doc)?;
+    log::info!(
+        "{} path: {} phases, {:.3} s; wrote {} and {}",
+        trajectory.method(),
+        keyframes.len().saturating_sub(1),
+        duration,
+        png_path.display(),
+        json_path.display()
+    );
+    Ok(doc)
+}
+
+/// Run the scoop of `loaded`, writing into `out`. Returns the summary.
+pub fn run_scoop(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    out: &Path,
+    on_pile_check: impl FnMut(f64, f64),
+    mut on_progress: impl FnMut(&ScoopProgress),
+) -> Result<serde_json::Value, ScoopError> {
+    let started = Instant::now();
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| ScoopError::Io { path, source }
+    };
+    std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
+    // No result of an earlier run in `out` may pass for this one's: a run
+    // stopped part-way leaves no summary (its time series says how far it got).
+    let summary_path = out.join("summary.json");
+    crate::output::check_writable(&[&summary_path, &out.join("timeseries.csv")])?;
+    match std::fs::remove_file(&summary_path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&summary_path)(e)),
+        _ => {}
+    }
+    let s = &loaded.scoop;
+    let pile_scene = &loaded.pile.scene;
+    let bucket = &loaded.bucket;
+
+    let ScoopPath {
+        formed,
+        ckpt,
+        pile_particles,
+        y0,
+        half,
+        floor_z,
+        pile_geometry,
+        measured,
+        start,
+        speeds,
+        trajectory,
+    } = plan_path(ctx, loaded, on_pile_check)?;
+    let duration = trajectory.duration_s();
+    let phases = trajectory.phase_times();
+
+    // the world: the pile scene's walls, the checkpoint's particles, the bucket
+    let mut prepared = crate::setup::prepare(&loaded.pile)?;
+    check_bucket_impacts(loaded, &mut prepared, &trajectory)?;
     prepared.setup.particles = pile_particles
         .iter()
         .map(|p| Particle {
@@ -898,30 +1112,7 @@ pub fn run_scoop(
     }
 
     // snapshots
-    let dom = &pile_scene.domain;
-    let mut top = pile_particles
-        .iter()
-        .map(|p| p.position.z + p.radius)
-        .fold(floor_z, f64::max);
-    for i in 0..=64 {
-        let pose = pose_at(duration * i as f64 / 64.0);
-        for v in bucket.vertices_world(pose.lip, pose.angle_rad) {
-            top = top.max(v.z);
-        }
-    }
-    let window = [
-        dom.min_m[0],
-        dom.max_m[0],
-        floor_z,
-        (top + 0.05 * (top - floor_z)).min(dom.max_m[2]),
-    ];
-    let view = SectionView::new(
-        y0,
-        half,
-        window,
-        SNAPSHOT_WIDTH_PX,
-        s.snapshot_speed_max_m_s,
-    );
+    let (window, view) = snapshot_view(loaded, &pile_particles, &trajectory, y0, half, floor_z);
     let mut renderer = SnapshotRenderer::new(ctx)?;
     let mut snapshots: Vec<String> = Vec::new();
     let mut render = |world: &World,
