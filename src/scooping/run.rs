@@ -863,7 +863,8 @@ fn check_bucket_impacts(
 /// A scoop's path drawn on its pile without running it, to check a path
 /// before spending the run on it: `out/preview.png` (the pile's cross-section
 /// from its checkpoint, the bucket's outline at every keyframe, light to
-/// dark, and the lip's path in red) and `out/path.json` (the trajectory's
+/// dark, the lip's path in red and the slope it was planned on in blue) and
+/// `out/path.json` (the trajectory's
 /// phases and keyframes, the start, the pile's geometry, the bucket's top
 /// speed). Forms the pile first if its checkpoint is missing, as a run
 /// would, and refuses what a run would refuse before its first step.
@@ -917,6 +918,18 @@ pub fn preview_scoop(
         o.rgba = [grey, grey, grey, 255];
         outlines.push(o);
     }
+    // the slope the path was planned on (the pile's geometry: measured
+    // from the checkpoint unless the scene gives it)
+    let g = &path.pile_geometry;
+    outlines.push(Outline {
+        points: vec![
+            [g.toe_x_m, g.floor_z_m],
+            [g.surface_x(g.crest_z()), g.crest_z()],
+        ],
+        closed: false,
+        rgba: [40, 110, 210, 255],
+        width_px: 1.0,
+    });
     let duration = trajectory.duration_s();
     outlines.push(Outline {
         points: (0..=256)
