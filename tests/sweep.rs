@@ -446,6 +446,25 @@ fn the_shipped_sweeps_parse() {
         let text = std::fs::read_to_string(&run.scene_file).unwrap();
         assert_eq!(run.hash(), scoop::scene::fnv1a64_hex(text.as_bytes()));
     }
+    // a phase of a keyframes path, stepped into by index: the insertion
+    // of scenes/keyframes.json at 40, 60, 80 mm, the other phases as they are
+    let insert = load_sweep(&root.join("keyframes_insert.json")).unwrap();
+    let names: Vec<&str> = insert.runs.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["insert_40mm", "insert_60mm", "insert_80mm"]);
+    let shipped: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("../keyframes.json")).unwrap())
+            .unwrap();
+    let shipped: Vec<scoop::trajectory::PhaseSpec> =
+        serde_json::from_value(shipped["trajectory"]["phases"].clone()).unwrap();
+    for (k, run) in insert.runs.iter().enumerate() {
+        let scoop::trajectory::TrajectorySpec::Keyframes { phases } = &run.loaded.scoop.trajectory
+        else {
+            panic!("{}: not a keyframes path", run.name);
+        };
+        assert!((phases[0].dx_m - (0.04 + 0.02 * k as f64)).abs() < 1e-12);
+        assert_eq!(phases[0].name, shipped[0].name);
+        assert_eq!(phases[1..], shipped[1..]);
+    }
     // the paper-scale sweeps: 30..90 mm on the paper's pile
     let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper/sweeps");
     let depths = load_sweep(&paper.join("depths.json")).unwrap();
