@@ -176,6 +176,14 @@ fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records
         "{}",
         lines[1]
     );
+    // the runs' curves, a colour a run
+    let curves = image::open(out.join("sweep_curves.png"))
+        .expect("sweep_curves.png")
+        .to_rgba8();
+    for (k, colour) in scoop::output::plot::PALETTE.iter().enumerate() {
+        let drawn = curves.pixels().any(|p| p.0 == *colour);
+        assert_eq!(drawn, k < 3, "colour {k} of the palette drawn: {drawn}");
+    }
 
     // again: all three are skipped, nothing runs
     let (again, started, wall) = run_counting(&ctx, &sweep, &out, None);
@@ -237,6 +245,14 @@ fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records
     let alone = merge(&sweep, &b, &[]).unwrap();
     assert_eq!((alone.done, alone.missing), (1, 2));
     assert_eq!(alone.records[0]["status"], "missing");
+    assert!(b.join("sweep_curves.png").exists());
+    // a folder with no run done has no curves, and a stale figure goes
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    std::fs::copy(b.join("sweep_curves.png"), empty.join("sweep_curves.png")).unwrap();
+    let none = merge(&sweep, &empty, &[]).unwrap();
+    assert_eq!(none.missing, 3);
+    assert!(!empty.join("sweep_curves.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -636,6 +652,17 @@ fn a_sweep_with_replicas_moves_the_bucket_and_reports_each_run_as_a_mean() {
             .unwrap()
             .starts_with("lift0,0.05,one_step,,3,3,0,"),
         "{csv}"
+    );
+    // the curves: one line for the group (its first replica), not three
+    let curves = image::open(out.join("sweep_curves.png"))
+        .unwrap()
+        .to_rgba8();
+    let palette = scoop::output::plot::PALETTE;
+    assert!(curves.pixels().any(|p| p.0 == palette[0]));
+    assert!(
+        !curves
+            .pixels()
+            .any(|p| p.0 == palette[1] || p.0 == palette[2])
     );
 
     // resumed: nothing runs again

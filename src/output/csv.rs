@@ -37,6 +37,30 @@ impl CsvTable {
         &self.rows
     }
 
+    /// Column `y` against column `x` of a table written by [`CsvTable::write`]
+    /// (a run's `timeseries.csv`); rows whose fields do not parse are left out.
+    pub fn read_series(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, ScoopError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScoopError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+        let find = |name: &str| {
+            header
+                .iter()
+                .position(|h| *h == name)
+                .ok_or_else(|| ScoopError::Invalid(format!("{}: no column {name}", path.display())))
+        };
+        let (xi, yi) = (find(x)?, find(y)?);
+        Ok(lines
+            .filter_map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                Some((f.get(xi)?.parse().ok()?, f.get(yi)?.parse().ok()?))
+            })
+            .collect())
+    }
+
     /// Adds a row; it must have one value per column.
     pub fn push(&mut self, row: Vec<f64>) -> Result<(), ScoopError> {
         if row.len() != self.header.len() {

@@ -179,6 +179,28 @@ impl Plot {
         Ok(bytes)
     }
 
+    /// These plots one above the other, as PNG bytes (a run's `force.png`).
+    pub fn stacked_png(plots: &[&Plot]) -> Result<Vec<u8>, PlotError> {
+        let images = plots
+            .iter()
+            .map(|p| p.render())
+            .collect::<Result<Vec<_>, _>>()?;
+        let width = images.iter().map(RgbaImage::width).max().unwrap_or(0);
+        let height = images.iter().map(RgbaImage::height).sum();
+        let mut img = RgbaImage::from_pixel(width, height, Rgba([255, 255, 255, 255]));
+        let mut top = 0i64;
+        for part in &images {
+            image::imageops::overlay(&mut img, part, 0, top);
+            top += i64::from(part.height());
+        }
+        let mut bytes = Vec::new();
+        img.write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )?;
+        Ok(bytes)
+    }
+
     pub fn render(&self) -> Result<RgbaImage, PlotError> {
         let (w, h) = (self.width_px, self.height_px);
         if w < MIN_WIDTH_PX || h < MIN_HEIGHT_PX {

@@ -175,23 +175,7 @@ fn energy_per_kg(run: &RunRecord) -> f64 {
 
 /// A column of a run's `timeseries.csv` against `t_s`.
 fn series(run: &RunRecord, column: &str) -> Result<Vec<(f64, f64)>, ScoopError> {
-    let path = run.dir.join("timeseries.csv");
-    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let find = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| ScoopError::Invalid(format!("{}: no column {name}", path.display())))
-    };
-    let (t, c) = (find("t_s")?, find(column)?);
-    Ok(lines
-        .filter_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            Some((f.get(t)?.parse().ok()?, f.get(c)?.parse().ok()?))
-        })
-        .collect())
+    crate::output::CsvTable::read_series(&run.dir.join("timeseries.csv"), "t_s", column)
 }
 
 fn save_plot(plot: &Plot, path: &Path) -> Result<(), ScoopError> {

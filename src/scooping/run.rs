@@ -653,22 +653,7 @@ fn write_force_png(table: &CsvTable, path: &Path, title: &str) -> Result<(), Sco
         series("in_bucket_solid_m3", 1e6),
         PALETTE[4],
     ));
-    let a = top.render().map_err(plot_err)?;
-    let b = bottom.render().map_err(plot_err)?;
-    let mut img = image::RgbaImage::from_pixel(
-        a.width().max(b.width()),
-        a.height() + b.height(),
-        image::Rgba([255, 255, 255, 255]),
-    );
-    image::imageops::overlay(&mut img, &a, 0, 0);
-    image::imageops::overlay(&mut img, &b, 0, i64::from(a.height()));
-    let mut bytes = Vec::new();
-    image::DynamicImage::ImageRgba8(img)
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| ScoopError::Invalid(format!("force.png: {e}")))?;
+    let bytes = Plot::stacked_png(&[&top, &bottom]).map_err(plot_err)?;
     crate::output::write_atomic(path, &bytes)
 }
 

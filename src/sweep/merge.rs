@@ -298,6 +298,82 @@ fn table_csv(columns: &[&str], records: &[Value]) -> String {
     out
 }
 
+/// Most lines `sweep_curves.png` draws: one colour each.
+pub const MAX_CURVES: usize = crate::output::plot::PALETTE.len();
+
+/// `out/sweep_curves.png`: the resistance and the material held against
+/// time, a line a run (for a replica group, its first run done), from the
+/// runs' `timeseries.csv`, so that a sweep's runs can be told apart at a
+/// glance. A run whose time series cannot be read is left out with a
+/// warning. With no run to draw, or more than [`MAX_CURVES`], there is no
+/// figure, and a stale one is removed: it never disagrees with
+/// `sweep.json`. Returns whether it was written.
+fn write_curves(out: &Path, records: &[Value]) -> Result<bool, ScoopError> {
+    use crate::output::plot::{PALETTE, Plot, Series};
+    let path = out.join("sweep_curves.png");
+    let mut groups: Vec<&str> = Vec::new();
+    let mut runs: Vec<(&str, &str)> = Vec::new();
+    for r in records {
+        let (Some(name), Some(group)) = (
+            r["name"].as_str(),
+            r["replica_of"].as_str().or(r["name"].as_str()),
+        ) else {
+            continue;
+        };
+        if r["status"] == "done" && !groups.contains(&group) {
+            groups.push(group);
+            runs.push((group, name));
+        }
+    }
+    let mut resistance = Plot::new("resistance", "t (s)", "resistance (N)");
+    resistance.height_px = 420;
+    let mut held = Plot::new("material in the bucket (bulk)", "t (s)", "volume (cm3)");
+    held.height_px = 360;
+    if runs.len() <= MAX_CURVES {
+        for (k, (group, name)) in runs.iter().enumerate() {
+            let csv = run_dir(out, name).join("timeseries.csv");
+            let read = |column: &str| crate::output::CsvTable::read_series(&csv, "t_s", column);
+            match (read("resistance_N"), read("in_bucket_m3")) {
+                (Ok(f), Ok(v)) => {
+                    resistance.add(Series::new(*group, f, PALETTE[k]));
+                    let v = v.into_iter().map(|(t, m3)| (t, m3 * 1e6)).collect();
+                    held.add(Series::new(*group, v, PALETTE[k]));
+                }
+                (Err(e), _) | (_, Err(e)) => {
+                    log::warn!("sweep_curves.png leaves out run '{name}': {e}");
+                }
+            }
+        }
+    } else {
+        log::info!(
+            "sweep_curves.png: {} runs to draw, more than {MAX_CURVES}; see sweep.csv",
+            runs.len()
+        );
+    }
+    // a figure that cannot be drawn (no run, no finite point) costs the
+    // merge nothing but the figure
+    let drawn = if resistance.series.is_empty() {
+        None
+    } else {
+        Plot::stacked_png(&[&resistance, &held])
+            .map_err(|e| log::warn!("sweep_curves.png is not drawn: {e}"))
+            .ok()
+    };
+    match drawn {
+        Some(bytes) => {
+            crate::output::write_atomic(&path, &bytes)?;
+            Ok(true)
+        }
+        None => match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(ScoopError::Io {
+                path: path.display().to_string(),
+                source: e,
+            }),
+            _ => Ok(false),
+        },
+    }
+}
+
 /// Merges the runs of `sweep` into `out/sweep.json` and `out/sweep.csv`
 /// (both atomic): one record per run in sweep order. A run is looked for in
 /// `out/runs/<name>/` and then in each of `from` (other shards' results
@@ -382,6 +458,7 @@ pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport,
         &out.join("sweep_groups.csv"),
         groups_csv(&groups).as_bytes(),
     )?;
+    write_curves(out, &records)?;
     log::info!(
         "merged sweep '{}' into {}: {done} done, {failed} failed, {missing} missing{}",
         sweep.name,
