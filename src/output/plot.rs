@@ -101,6 +101,15 @@ impl Series {
     }
 }
 
+fn png_bytes(img: &RgbaImage) -> Result<Vec<u8>, PlotError> {
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )?;
+    Ok(bytes)
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plot {
     pub title: String,
@@ -170,13 +179,7 @@ impl Plot {
 
     /// Renders and encodes as PNG bytes (e.g. for `write_atomic`).
     pub fn render_png(&self) -> Result<Vec<u8>, PlotError> {
-        let img = self.render()?;
-        let mut bytes = Vec::new();
-        img.write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )?;
-        Ok(bytes)
+        png_bytes(&self.render()?)
     }
 
     /// These plots one above the other, as PNG bytes (a run's `force.png`).
@@ -193,12 +196,7 @@ impl Plot {
             image::imageops::overlay(&mut img, part, 0, top);
             top += i64::from(part.height());
         }
-        let mut bytes = Vec::new();
-        img.write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )?;
-        Ok(bytes)
+        png_bytes(&img)
     }
 
     pub fn render(&self) -> Result<RgbaImage, PlotError> {
