@@ -302,6 +302,11 @@ pub struct PhaseSpec {
     /// longer of the two times.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed_m_s: Option<f64>,
+    /// The phase's whole time, ramps included, instead of a speed (a path
+    /// timed as it was recorded): the move and the turn then take exactly
+    /// this long.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration_s: Option<f64>,
 }
 
 /// Phase names the run gives meanings of its own (snapshots, `phase_at`).
@@ -486,6 +491,18 @@ impl<'a> Builder<'a> {
         speed: f64,
     ) -> Result<(), TrajectoryError> {
         let cruise = (dpivot.length() / speed).max(dangle.abs() / self.speeds.tilt_rad_s);
+        self.push_timed(name, pivot_b, dpivot, dangle, cruise)
+    }
+
+    /// The same move in a given cruise time (the phase lasts cruise + ramp).
+    fn push_timed(
+        &mut self,
+        name: &str,
+        pivot_b: DVec2,
+        dpivot: DVec2,
+        dangle: f64,
+        cruise: f64,
+    ) -> Result<(), TrajectoryError> {
         if cruise <= 0.0 {
             return Ok(());
         }
@@ -999,6 +1016,29 @@ fn keyframe_phases(
             None if p.dx_m == 0.0 && p.dz_m != 0.0 => b.speeds.lift_m_s,
             None => b.speeds.forward_m_s,
         };
+        // a given time: the cruise is what the ramp leaves of it, and the
+        // ramp may take at most half (as for every phase)
+        let cruise = match p.duration_s {
+            None => None,
+            Some(_) if p.speed_m_s.is_some() => {
+                return Err(fault(
+                    Some("duration_s"),
+                    format!("phase `{name}` gives both `speed_m_s` and `duration_s`; give one"),
+                ));
+            }
+            Some(d) if d.is_finite() && d >= 2.0 * b.speeds.ramp_s && d > 0.0 => {
+                Some(d - b.speeds.ramp_s)
+            }
+            Some(d) => {
+                return Err(fault(
+                    Some("duration_s"),
+                    format!(
+                        "`duration_s` = {d} must be finite, positive and at least twice `speeds.ramp_s` ({} s)",
+                        b.speeds.ramp_s
+                    ),
+                ));
+            }
+        };
         angle_deg += p.turn_deg;
         if angle_deg.abs() > MAX_KEYFRAME_ANGLE_DEG + 1e-9 {
             return Err(fault(
@@ -1013,13 +1053,11 @@ fn keyframe_phases(
             PhasePivot::Lip => DVec2::ZERO,
             PhasePivot::Heel => heel,
         };
-        b.push(
-            &name,
-            pivot_b,
-            DVec2::new(p.dx_m, p.dz_m),
-            p.turn_deg.to_radians(),
-            speed,
-        )?;
+        let (dpivot, dangle) = (DVec2::new(p.dx_m, p.dz_m), p.turn_deg.to_radians());
+        match cruise {
+            Some(cruise) => b.push_timed(&name, pivot_b, dpivot, dangle, cruise)?,
+            None => b.push(&name, pivot_b, dpivot, dangle, speed)?,
+        }
         names.push(name);
     }
     Ok(())

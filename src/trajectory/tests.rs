@@ -485,6 +485,7 @@ fn phase(name: &str, dx_m: f64, dz_m: f64, turn_deg: f64, pivot: PhasePivot) -> 
         turn_deg,
         pivot,
         speed_m_s: None,
+        duration_s: None,
     }
 }
 
@@ -597,6 +598,53 @@ fn keyframe_phases_take_their_speeds() {
             w + s.ramp_s
         );
     }
+    // timed phases take exactly their time, ramps included, however fast
+    // that drives the bucket; without ramps a path is a polyline in time
+    let timed = |d: f64| PhaseSpec {
+        duration_s: Some(d),
+        ..phase("timed", 0.05, 0.02, 10.0, PhasePivot::Lip)
+    };
+    let tr = Trajectory::build(
+        &TrajectorySpec::Keyframes {
+            phases: vec![timed(0.25)],
+        },
+        &pile(),
+        &s,
+        DVec2::new(-0.05, 0.02),
+        B,
+    )
+    .unwrap();
+    let k = tr.keyframes();
+    assert!((k[2].t_s - k[1].t_s - 0.25).abs() < 1e-12);
+    let flat = Speeds { ramp_s: 0.0, ..s };
+    let tr = Trajectory::build(
+        &TrajectorySpec::Keyframes {
+            phases: vec![
+                timed(0.1),
+                PhaseSpec {
+                    name: Some("next".into()),
+                    ..timed(0.3)
+                },
+            ],
+        },
+        &pile(),
+        &flat,
+        DVec2::new(-0.05, 0.02),
+        B,
+    )
+    .unwrap();
+    let k = tr.keyframes();
+    assert!((k[2].t_s - k[1].t_s - 0.1).abs() < 1e-12);
+    assert!((k[3].t_s - k[2].t_s - 0.3).abs() < 1e-12);
+    // constant speed within a phase: 0.05 m in 0.1 s, then in 0.3 s
+    let mid = 0.5 * (k[1].t_s + k[2].t_s);
+    assert!(
+        (tr.lip_velocity(mid).x - 0.5).abs() < 1e-9,
+        "{:?}",
+        tr.lip_velocity(mid)
+    );
+    let mid = 0.5 * (k[2].t_s + k[3].t_s);
+    assert!((tr.lip_velocity(mid).x - 0.05 / 0.3).abs() < 1e-9);
     // the dump phase of the example turns at the tilt rate (its speed
     // moves nothing) and ends level with the angle summed over the phases
     let tr = build(&dig_and_dump());
@@ -640,6 +688,28 @@ fn bad_keyframes_name_the_phase_and_the_field() {
                 ..phase("up", 0.0, 0.01, 0.0, Lip)
             },
             Some("speed_m_s"),
+        ),
+        (
+            PhaseSpec {
+                duration_s: Some(0.06),
+                ..phase("up", 0.0, 0.01, 0.0, Lip)
+            },
+            Some("duration_s"),
+        ),
+        (
+            PhaseSpec {
+                duration_s: Some(f64::INFINITY),
+                ..phase("up", 0.0, 0.01, 0.0, Lip)
+            },
+            Some("duration_s"),
+        ),
+        (
+            PhaseSpec {
+                duration_s: Some(1.0),
+                speed_m_s: Some(0.1),
+                ..phase("up", 0.0, 0.01, 0.0, Lip)
+            },
+            Some("duration_s"),
         ),
     ] {
         let e = err(vec![ok.clone(), bad.clone()]);
