@@ -845,10 +845,13 @@ fn check_bucket_impacts(
     Ok(bucket_speed)
 }
 
+/// Most bucket poses a preview draws (about: every n-th keyframe, and the last).
+const PREVIEW_POSES: usize = 12;
+
 /// A scoop's path drawn on its pile without running it, to check a path
 /// before spending the run on it: `out/preview.png` (the pile's cross-section
-/// from its checkpoint, the bucket's outline at every keyframe, light to
-/// dark, the lip's path in red and the slope it was planned on in blue) and
+/// from its checkpoint, the bucket's outline at every keyframe (at most
+/// about [`PREVIEW_POSES`]), light to dark, the lip's path in red and the slope it was planned on in blue) and
 /// `out/path.json` (the trajectory's
 /// phases and keyframes, the start, the pile's geometry, the bucket's top
 /// speed). Forms the pile first if its checkpoint is missing, as a run
@@ -891,7 +894,12 @@ pub fn preview_scoop(
     let mut outlines = section_outlines(&prepared.setup.planes, &meshes, path.y0, window);
     let keyframes = trajectory.keyframes();
     let last = keyframes.len().saturating_sub(1).max(1) as f64;
+    // a path of many phases (a recorded one) shows every n-th pose, and its last
+    let every = keyframes.len().div_ceil(PREVIEW_POSES).max(1);
     for (i, kf) in keyframes.iter().enumerate() {
+        if i % every != 0 && i + 1 != keyframes.len() {
+            continue;
+        }
         let mut o = held_outline(
             bucket,
             &BucketPose {
