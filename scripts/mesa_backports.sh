@@ -3,11 +3,10 @@
 # driver (lavapipe of Mesa 25 from bookworm-backports, built on the same LLVM
 # 15 as Debian 12's own Mesa 22.3) into a private folder, without touching
 # the system's packages or apt sources, and print the environment that
-# selects it. Scoop runs 1.3-1.9 times faster on it, with the same results
-# (docs/performance.md). Run it once, then either
+# selects it. Scoop runs 1.3-2.4 times faster on it (docs/performance.md).
+# scripts/setup.sh uses it by default where there is no GPU; by hand:
 #
 #   eval "$(bash scripts/mesa_backports.sh)"       # this shell
-#   SCOOP_MESA=backports bash scripts/run.sh ...   # scripts/setup.sh does it
 #
 # The folder is $SCOOP_MESA_DIR (default ~/.cache/scoop/mesa-backports). The
 # variables select this driver alone: do not use them where a GPU should be
@@ -33,6 +32,9 @@ if [ ! -e "$icd" ]; then
         libdrm-amdgpu1/bookworm-backports >&2)
     for f in "$work/debs"/*.deb; do dpkg -x "$f" "$dir/root"; done
     [ -e "$lib/libvulkan_lvp.so" ] || { echo "mesa_backports: no libvulkan_lvp.so in the packages" >&2; exit 1; }
+    # its other libraries (LLVM 15, zstd, ...) come from the system's Mesa
+    missing="$(LD_LIBRARY_PATH="$lib" ldd "$lib/libvulkan_lvp.so" 2>&1 | grep 'not found' || true)"
+    [ -z "$missing" ] || { echo "mesa_backports: the driver needs libraries this system lacks (install mesa-vulkan-drivers): $missing" >&2; exit 1; }
     # the package's manifest, with the library's full path
     sed "s|\"libvulkan_lvp.so\"|\"$lib/libvulkan_lvp.so\"|" \
         "$dir/root/usr/share/vulkan/icd.d/lvp_icd.json" >"$icd"

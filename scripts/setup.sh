@@ -65,16 +65,51 @@ _scoop_setup() {
         mkdir -p -m 0700 "$XDG_RUNTIME_DIR"
     fi
 
-    # Opt-in, no GPU: the newer lavapipe of bookworm-backports, fetched into a
-    # private folder (scripts/mesa_backports.sh), 1.3-1.9 times faster.
-    if [ "${SCOOP_MESA:-}" = "backports" ]; then
-        local env_lines
-        env_lines="$(bash "$(dirname "${BASH_SOURCE[0]}")/mesa_backports.sh")" ||
-            _scoop_die "SCOOP_MESA=backports: fetching the backports lavapipe failed (see above); unset SCOOP_MESA to use the system's driver"
+    _scoop_choose_mesa
+}
+
+_scoop_gpu_present() {
+    # A GPU the kernel exposes: NVIDIA's device node or a DRM render node.
+    local f
+    for f in /dev/nvidia0 /dev/dri/renderD*; do
+        [ -e "$f" ] && return 0
+    done
+    return 1
+}
+
+_scoop_choose_mesa() {
+    # Without a GPU the software driver runs everything: by default the newer
+    # lavapipe of bookworm-backports (Mesa 25), fetched once into a private
+    # folder by scripts/mesa_backports.sh (nothing installed system-wide),
+    # 1.3-2.4 times faster than Debian 12's Mesa 22.3 on the same cores
+    # (docs/performance.md). SCOOP_MESA=system keeps the system's driver;
+    # SCOOP_MESA=backports insists on the newer one, GPU or not.
+    local choice="${SCOOP_MESA:-auto}" env_lines
+    case "$choice" in
+        auto | backports | system) ;;
+        *) _scoop_die "SCOOP_MESA=$choice: the choices are 'backports' (the default without a GPU) and 'system' (the system's Vulkan driver); or leave it unset" ;;
+    esac
+    if [ "$choice" = "system" ]; then
+        echo "setup: SCOOP_MESA=system: using the system's Vulkan driver" >&2
+        return 0
+    fi
+    if [ "$choice" = "auto" ]; then
+        if [ -n "${VK_DRIVER_FILES:-}${VK_ICD_FILENAMES:-}" ]; then
+            echo "setup: VK_DRIVER_FILES or VK_ICD_FILENAMES is set: using the Vulkan driver it names" >&2
+            return 0
+        fi
+        if _scoop_gpu_present; then
+            echo "setup: a GPU is present: using the system's Vulkan drivers" >&2
+            return 0
+        fi
+    fi
+    if env_lines="$(bash "$(dirname "${BASH_SOURCE[0]}")/mesa_backports.sh")"; then
         eval "$env_lines"
-        echo "setup: using the backports lavapipe ($VK_DRIVER_FILES)" >&2
-    elif [ -n "${SCOOP_MESA:-}" ]; then
-        _scoop_die "SCOOP_MESA=$SCOOP_MESA: the only choice is 'backports' (or leave it unset for the system's driver)"
+        echo "setup: no GPU: using the backports lavapipe, Mesa 25 ($VK_DRIVER_FILES; SCOOP_MESA=system for the system's driver)" >&2
+    elif [ "$choice" = "backports" ]; then
+        _scoop_die "SCOOP_MESA=backports: fetching the backports lavapipe failed (see above); unset SCOOP_MESA to fall back to the system's driver"
+    else
+        echo "setup: the backports lavapipe could not be had (see above): falling back to the system's software driver (Mesa 22.3, about half as fast)" >&2
     fi
 }
 

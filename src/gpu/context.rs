@@ -104,11 +104,26 @@ pub fn instance(flags: wgpu::InstanceFlags) -> Result<wgpu::Instance, ScoopError
 fn describe_all(adapters: &[wgpu::Adapter]) -> Vec<String> {
     adapters
         .iter()
-        .map(|a| {
-            let i = a.get_info();
-            format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
-        })
+        .map(|a| describe_info(&a.get_info()))
         .collect()
+}
+
+/// "name (backend, type, driver version)"; the driver part only where the
+/// driver reports one.
+fn describe_info(i: &wgpu::AdapterInfo) -> String {
+    let driver = [i.driver.trim(), i.driver_info.trim()]
+        .into_iter()
+        .filter(|s| !s.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ");
+    if driver.is_empty() {
+        format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+    } else {
+        format!(
+            "{} ({:?}, {:?}, {driver})",
+            i.name, i.backend, i.device_type
+        )
+    }
 }
 
 /// What to do when no adapter was chosen: `seen` the adapters found,
@@ -290,12 +305,11 @@ impl GpuContext {
         })
     }
 
-    /// "name (backend, type)", for logs and result files.
+    /// "name (backend, type, driver)", for logs and result files. The driver
+    /// matters on a CPU adapter: Debian 12's lavapipe and bookworm-backports'
+    /// share the name (both on LLVM 15) but not the speed.
     pub fn describe(&self) -> String {
-        format!(
-            "{} ({:?}, {:?})",
-            self.info.name, self.info.backend, self.info.device_type
-        )
+        describe_info(&self.info)
     }
 
     /// Whether this is a software (CPU) adapter.
