@@ -73,6 +73,12 @@ pub enum ScoopError {
          coarser mesh (triangles larger than the particles) or a smaller neighbour.skin_fraction"
     )]
     WallCandidateOverflow { seen: u32, capacity: u32 },
+    /// An output path where a file exists that no Scoop command wrote.
+    #[error(
+        "refusing to write over '{path}': the file exists and no Scoop command wrote it (it is not listed in \
+         {ledger}); move it away, or give another output folder"
+    )]
+    NotOurs { path: String, ledger: String },
     /// A pile checkpoint that cannot serve this scene (another scene's, or
     /// formed with other physics); the message names the file and the fix.
     #[error("{0}")]

@@ -248,11 +248,12 @@ fn zero_or_inverted_options_exit_with_status_2_before_anything_runs() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// `scoop check` of a scoop scene says what `scoop run` will do with its
+/// `scoop check` of a scoop scene fails where `scoop run` would refuse its
 /// pile checkpoint: a file that is there but damaged (not a state file) is
-/// "present but unusable", with the reason, not "present".
+/// an error naming it, the reason and the command that forms the pile, and
+/// the file is left as it is.
 #[test]
-fn check_says_whether_a_present_checkpoint_is_usable() {
+fn check_refuses_a_present_checkpoint_that_is_unusable() {
     let dir = temp_dir("ckpt");
     // the shipped optimised scoop, its pile scene by absolute path
     let mut doc: serde_json::Value =
@@ -264,11 +265,19 @@ fn check_says_whether_a_present_checkpoint_is_usable() {
     std::fs::write(dir.join("o.json"), scene).unwrap();
     std::fs::write(dir.join("bad.ckpt"), b"not a state file at all").unwrap();
     let out = scoop(&["check", dir.join("o.json").to_str().unwrap()], &[]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout.contains("present but unusable") && stdout.contains("not a Scoop state file"),
-        "{stdout}"
+    assert_fails(
+        &out,
+        1,
+        &[
+            "bad.ckpt",
+            "not a Scoop state file",
+            "scoop pile",
+            "scenes/pile.json",
+        ],
+    );
+    assert_eq!(
+        std::fs::read(dir.join("bad.ckpt")).unwrap(),
+        b"not a state file at all"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -165,7 +165,7 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
     // run took, drawn, and the run's results left alone
     let loaded = scoop::scooping::load_scoop_scene(&dir.join("scoop_keyframes.json")).unwrap();
     let run = dir.join("run_keyframes");
-    let doc = scoop::scooping::preview_scoop(&ctx, &loaded, &run, |_, _| {}).unwrap();
+    let doc = scoop::scooping::preview_scoop(&ctx, &loaded, &run, false, |_, _| {}).unwrap();
     assert_eq!(doc["method"], "keyframes");
     assert!(
         run.join("summary.json").exists(),

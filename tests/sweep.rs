@@ -246,13 +246,21 @@ fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records
     assert_eq!((alone.done, alone.missing), (1, 2));
     assert_eq!(alone.records[0]["status"], "missing");
     assert!(b.join("sweep_curves.png").exists());
-    // a folder with no run done has no curves, and a stale figure goes
+    // a folder with no run done has no curves: a stale figure of Scoop's
+    // goes, a file of that name that Scoop did not write stays
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    std::fs::copy(b.join("sweep_curves.png"), empty.join("sweep_curves.png")).unwrap();
+    let stale = empty.join("sweep_curves.png");
+    std::fs::copy(b.join("sweep_curves.png"), &stale).unwrap();
     let none = merge(&sweep, &empty, &[]).unwrap();
     assert_eq!(none.missing, 3);
-    assert!(!empty.join("sweep_curves.png").exists());
+    assert!(stale.exists(), "not Scoop's: left alone");
+    // as an earlier merge into this folder would have written it
+    std::fs::remove_file(&stale).unwrap();
+    scoop::output::write_atomic(&stale, &std::fs::read(b.join("sweep_curves.png")).unwrap())
+        .unwrap();
+    merge(&sweep, &empty, &[]).unwrap();
+    assert!(!stale.exists(), "Scoop's stale figure removed");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

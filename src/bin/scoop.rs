@@ -73,6 +73,10 @@ enum Command {
         /// folder for the preview (created if missing)
         #[arg(long)]
         out: PathBuf,
+        /// form the pile first where its checkpoint is missing (minutes); without it a missing
+        /// checkpoint is an error
+        #[arg(long)]
+        form_pile: bool,
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
@@ -365,8 +369,9 @@ fn main() {
         Command::Preview {
             scene,
             out,
+            form_pile,
             adapter,
-        } => preview_scoop(&scene, &out, adapter),
+        } => preview_scoop(&scene, &out, form_pile, adapter),
         Command::Check { scene } => {
             if is_scoop_file(&scene) {
                 check_scoop(&scene)
@@ -503,18 +508,44 @@ fn check_scoop(path: &Path) -> Result<()> {
         loaded.bucket.spec.mass_kg,
         s.bucket_material
     );
-    println!(
-        "pile scene {} (hash {}); checkpoint {} ({})",
-        loaded.pile.origin,
-        loaded.pile.source_hash,
-        loaded.checkpoint.display(),
-        checkpoint_status(&loaded)
-    );
     let speeds = loaded.speeds();
     println!(
         "speeds: forward {} m/s, tilt {:.4} rad/s, lift {} m/s, ramps {} s; hold {} s after the trajectory",
         speeds.forward_m_s, speeds.tilt_rad_s, speeds.lift_m_s, speeds.ramp_s, s.hold_s
     );
+    // what `scoop run` would refuse before its first step is an error here too
+    let path = scoop::scooping::check_scoop_path(&loaded)?;
+    match &path {
+        None => println!(
+            "pile scene {} (hash {}); checkpoint {} missing: `scoop run` forms the pile first (into {}), \
+             and checks the path on it then",
+            loaded.pile.origin,
+            loaded.pile.source_hash,
+            loaded.checkpoint.display(),
+            scoop::scooping::formation_dir(&loaded.checkpoint).display()
+        ),
+        Some(p) => {
+            println!(
+                "pile scene {} (hash {}); checkpoint {}: {} particles at t = {:.4} s",
+                loaded.pile.origin,
+                loaded.pile.source_hash,
+                loaded.checkpoint.display(),
+                p.pile_particles,
+                p.pile_time_s
+            );
+            let g = &p.pile_geometry;
+            println!(
+                "path on it: {} phases, {:.3} s; pile toe at x = {:.4} m, slope {:.1} deg, crest {:.3} m; \
+                 bucket top speed {:.3} m/s",
+                p.phases,
+                p.duration_s,
+                g.toe_x_m,
+                g.repose_deg,
+                g.crest_height_m,
+                p.bucket_top_speed_m_s
+            );
+        }
+    }
     println!("ok");
     Ok(())
 }
@@ -583,10 +614,27 @@ fn run_scoop(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result
     Ok(())
 }
 
-fn preview_scoop(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {
+fn preview_scoop(
+    scene: &Path,
+    out: &Path,
+    form_pile: bool,
+    adapter: Option<AdapterChoice>,
+) -> Result<()> {
     let loaded = scoop::scooping::load_scoop_scene(scene)?;
+    if !form_pile {
+        // before any adapter: a missing or unusable checkpoint is refused
+        scoop::scooping::check_scoop_path(&loaded)?.ok_or_else(|| {
+            anyhow::anyhow!(
+                "no pile checkpoint at {}: form it first (`scoop pile {} --out DIR`, with pile.checkpoint set to \
+                 DIR/{}; or `scoop run` of this scene), or pass --form-pile to form it now (minutes)",
+                loaded.checkpoint.display(),
+                loaded.pile.origin,
+                loaded.pile.scene.pile.checkpoint
+            )
+        })?;
+    }
     let ctx = GpuContext::new(choose_adapter(adapter)?)?;
-    let doc = scoop::scooping::preview_scoop(&ctx, &loaded, out, |_, _| {})?;
+    let doc = scoop::scooping::preview_scoop(&ctx, &loaded, out, form_pile, |_, _| {})?;
     let phases = doc["trajectory"]["phases"].as_array().map_or(0, Vec::len);
     println!(
         "{}: {} phases, {:.3} s, bucket top speed {:.3} m/s, start lip at ({:.4}, {:.4}) m; wrote {} and {}",
@@ -1109,13 +1157,7 @@ fn run(
     }
     // No result of an earlier run in DIR may pass for this one's.
     table.write(&csv_path)?;
-    match std::fs::remove_file(&summary_path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            return Err(anyhow::Error::new(e)
-                .context(format!("cannot remove the old {}", summary_path.display())));
-        }
-        _ => {}
-    }
+    scoop::output::ownership::remove_ours(&summary_path)?;
     let save_every = scoop::pile::build::autosave_every();
     let mut last_save = Instant::now();
     log::info!(
@@ -1858,20 +1900,4 @@ fn optimise_command(
         );
     }
     Ok(())
-}
-
-/// What `scoop run` will do with a scoop scene's pile checkpoint: load it,
-/// or form the pile first (missing, damaged, of another scene or format).
-fn checkpoint_status(loaded: &scoop::scooping::LoadedScoop) -> String {
-    if !loaded.checkpoint.exists() {
-        return "missing: `scoop run` forms the pile first".into();
-    }
-    match scoop::pile::checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash)) {
-        Ok(c) => format!(
-            "present, {} particles at t = {:.4} s",
-            c.state.particles().map_or(0, |p| p.len()),
-            c.time_s
-        ),
-        Err(e) => format!("present but unusable ({e}): `scoop run` forms the pile again"),
-    }
 }

@@ -5,6 +5,7 @@
 
 mod csv;
 mod font;
+pub mod ownership;
 pub mod plot;
 pub mod section;
 pub mod snapshot;
@@ -25,8 +26,10 @@ fn io_error(path: &Path, source: std::io::Error) -> ScoopError {
 }
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder,
-/// fsync, rename). The folder must exist.
+/// fsync, rename). The folder must exist. Never over a file that Scoop did
+/// not write ([`ownership`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ScoopError> {
+    ownership::claim(path)?;
     let name = path.file_name().ok_or_else(|| {
         ScoopError::Invalid(format!(
             "'{}' is not a file path (it has no file name)",
@@ -62,16 +65,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ScoopError> {
 
 /// Before long work whose results go to `files`: each can be written, so a
 /// run does not find out at its end (a path that is a folder, a read-only
-/// folder) and lose what it computed. Writes and removes a probe file in
-/// each file's folder.
+/// folder, a file there that Scoop did not write) and lose what it
+/// computed. Writes and removes a probe file in each file's folder.
 pub fn check_writable(files: &[&Path]) -> Result<(), ScoopError> {
+    ownership::check_free(files)?;
     for path in files {
-        if path.is_dir() {
-            return Err(ScoopError::Invalid(format!(
-                "'{}' is a folder, where a result file is to be written: remove or rename it",
-                path.display()
-            )));
-        }
         let dir = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
@@ -121,11 +119,18 @@ mod tests {
         write_atomic(&path, b"first").unwrap();
         write_atomic(&path, b"second").unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"second");
-        let names: Vec<_> = std::fs::read_dir(&dir)
+        let mut names: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()
             .map(|e| e.unwrap().file_name())
             .collect();
-        assert_eq!(names, vec![std::ffi::OsString::from("a.txt")]);
+        names.sort();
+        assert_eq!(
+            names,
+            vec![
+                std::ffi::OsString::from(ownership::LEDGER),
+                std::ffi::OsString::from("a.txt")
+            ]
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

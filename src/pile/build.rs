@@ -192,30 +192,59 @@ fn relax_after_cut(
     })
 }
 
-/// Form the pile, write DIR/<checkpoint> and DIR/pile.json. `on_check(t, ke)`
-/// reports progress at each settling check. Every `SCOOP_AUTOSAVE_S` of wall
-/// time (default [`AUTOSAVE_S`]) the formation's progress is saved to
-/// [`partial_path`]; a formation of the same scene into the same folder
-/// continues from it, bit for bit as if it had not stopped.
+/// `scoop pile`: form the pile into `out`, its checkpoint too
+/// ([`checkpoint_in`]); see [`form_pile_to`].
 pub fn form_pile(
     ctx: &GpuContext,
     loaded: &LoadedScene,
     out: &Path,
+    on_check: impl FnMut(f64, f64),
+) -> Result<PileReport, ScoopError> {
+    form_pile_to(ctx, loaded, out, &checkpoint_in(loaded, out), on_check)
+}
+
+/// Form the pile, write `checkpoint` and DIR/pile.json, pile.png,
+/// repose.png. `scoop pile` writes the checkpoint into DIR too
+/// ([`checkpoint_in`]); a scoop into its own path. `on_check(t, ke)`
+/// reports progress at each settling check. Every `SCOOP_AUTOSAVE_S` of wall
+/// time (default [`AUTOSAVE_S`]) the formation's progress is saved to
+/// [`partial_path`]; a formation of the same scene into the same folder
+/// continues from it, bit for bit as if it had not stopped.
+pub fn form_pile_to(
+    ctx: &GpuContext,
+    loaded: &LoadedScene,
+    out: &Path,
+    checkpoint: &Path,
     mut on_check: impl FnMut(f64, f64),
 ) -> Result<PileReport, ScoopError> {
     let started = std::time::Instant::now();
-    std::fs::create_dir_all(out).map_err(|source| ScoopError::Io {
-        path: out.display().to_string(),
-        source,
-    })?;
-    // the files this writes once the pile has settled (minutes later)
     let s = &loaded.scene;
-    crate::output::check_writable(&[
-        &out.join(&s.pile.checkpoint),
+    // the files this writes once the pile has settled (minutes later):
+    // never the scene itself, nor a file Scoop did not write
+    let partial = partial_path(loaded, out);
+    let outputs = [
+        checkpoint,
         &out.join("pile.json"),
         &out.join("pile.png"),
         &out.join("repose.png"),
-    ])?;
+        &out.join("pile_particles.vtk"),
+        &out.join("pile_walls.vtk"),
+        &partial,
+    ];
+    crate::output::ownership::refuse_inputs(
+        &outputs,
+        &[("pile scene", Path::new(&loaded.origin))],
+    )?;
+    crate::output::ownership::check_free(&outputs)?;
+    for dir in [out, checkpoint.parent().unwrap_or(Path::new("."))] {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|source| ScoopError::Io {
+                path: dir.display().to_string(),
+                source,
+            })?;
+        }
+    }
+    crate::output::check_writable(&outputs)?;
     let prepared = crate::setup::prepare(loaded)?;
     let dt = prepared.dt;
     let criterion = SettleCriterion {
@@ -225,7 +254,6 @@ pub fn form_pile(
         check_steps: ((s.pile.check_interval_s / dt).round() as u64).max(1),
     };
     // A long formation saves its progress as it goes, and continues from it.
-    let partial = partial_path(loaded, out);
     let resumed = load_partial(&partial, loaded);
     if let Some(p) = &resumed {
         log::info!(
@@ -417,8 +445,7 @@ pub fn form_pile(
             &mut on_check,
         )?;
     }
-    let checkpoint = out.join(&s.pile.checkpoint);
-    checkpoint::save(&checkpoint, &world, loaded)?;
+    checkpoint::save(checkpoint, &world, loaded)?;
     checkpoint::remove_progress(&partial);
 
     let (y0, half) = section(loaded);
@@ -498,7 +525,12 @@ pub fn form_pile(
         angle_profile_deg: angle_profile,
         angle_image_deg: angle_image,
         bulk_density_kg_m3: density.map(|d| d.0),
-        checkpoint,
+        checkpoint: checkpoint.to_path_buf(),
         summary,
     })
+}
+
+/// Where `scoop pile` writes the checkpoint of `loaded`: DIR/<pile.checkpoint>.
+pub fn checkpoint_in(loaded: &LoadedScene, out: &Path) -> PathBuf {
+    out.join(&loaded.scene.pile.checkpoint)
 }

@@ -132,13 +132,7 @@ pub fn load_progress<T>(
 /// The run a progress file was saved for has finished: remove the file (a
 /// warning, not an error, where it cannot be: the results are written).
 pub fn remove_progress(path: &Path) {
-    match std::fs::remove_file(path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            log::warn!(
-                "{}: could not remove the saved progress ({e})",
-                path.display()
-            )
-        }
-        _ => {}
+    if let Err(e) = crate::output::ownership::remove_ours(path) {
+        log::warn!("could not remove the saved progress: {e}");
     }
 }

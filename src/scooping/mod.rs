@@ -7,7 +7,10 @@ pub mod metrics;
 pub mod run;
 pub mod spec;
 
-pub use run::{ScoopProgress, preview_scoop, run_scoop};
+pub use run::{
+    PathCheck, ScoopProgress, check_scoop_path, formation_dir, preview_scoop, run_scoop,
+    usable_checkpoint,
+};
 pub use spec::{
     LoadedScoop, ScoopScene, derived_hash, is_scoop_scene, load_scoop_scene, parse_scoop_scene,
 };

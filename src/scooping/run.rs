@@ -18,7 +18,7 @@ use crate::trajectory::{PileGeometry, Trajectory, TrajectoryError};
 use glam::{DVec2, DVec3};
 use serde_json::json;
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Width of the scoop snapshots, px.
@@ -552,66 +552,109 @@ fn phase_at(phases: &[(String, f64)], tau: f64) -> &str {
     name
 }
 
-/// Form the pile into the checkpoint's folder if the checkpoint is missing
-/// (or stale); returns `{"formed_now": bool, ...}`.
+/// Form the pile if its checkpoint is missing; returns `{"formed_now":
+/// bool, ...}`. A checkpoint that is there but cannot serve this scoop is
+/// refused ([`usable_checkpoint`]), never formed over.
 pub fn ensure_checkpoint(
     ctx: &GpuContext,
     loaded: &LoadedScoop,
     on_pile_check: impl FnMut(f64, f64),
 ) -> Result<serde_json::Value, ScoopError> {
-    Ok(ensure_pile(ctx, loaded, on_pile_check)?.0)
+    Ok(obtain_pile(ctx, loaded, true, on_pile_check)?.0)
 }
 
-/// [`ensure_checkpoint`], with the checkpoint it read when one was usable
-/// (a large pile's file is not read and checksummed twice).
-fn ensure_pile(
-    ctx: &GpuContext,
-    loaded: &LoadedScoop,
-    on_pile_check: impl FnMut(f64, f64),
-) -> Result<(serde_json::Value, Option<checkpoint::PileCheckpoint>), ScoopError> {
-    let dir = loaded
-        .checkpoint
+/// The folder where a pile formed for a scoop writes its report, its
+/// pictures and its progress: one of its own beside the checkpoint
+/// (`<checkpoint stem>_formation/`), so that nothing there (a pile scene
+/// copied beside its checkpoint, another pile's files) is written over.
+pub fn formation_dir(checkpoint: &Path) -> PathBuf {
+    let parent = checkpoint
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    if loaded.checkpoint.exists() && !loaded.checkpoint.is_dir() {
-        // A checkpoint of an older Scoop or of an edited pile scene is stale:
-        // the pile is formed again (the scoop scene names the pile to use).
-        // A usable one is only read: it may sit where this process cannot
-        // write (a pile shared by many sweeps).
-        match checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash)) {
-            Ok(usable) => return Ok((json!({"formed_now": false}), Some(usable))),
-            Err(e) => log::warn!("{e}: forming the pile again"),
-        }
+    let stem = checkpoint
+        .file_stem()
+        .map_or("pile".into(), |s| s.to_string_lossy().into_owned());
+    parent.join(format!("{stem}_formation"))
+}
+
+/// The scoop's pile checkpoint, read and checked; `None` where there is no
+/// file. A file that is there and cannot serve this scoop (not a
+/// checkpoint, damaged, of another pile scene or another physics, a folder)
+/// is an error that says what it is and how to form the right one: Scoop
+/// never forms a pile over it.
+pub fn usable_checkpoint(
+    loaded: &LoadedScoop,
+) -> Result<Option<checkpoint::PileCheckpoint>, ScoopError> {
+    let path = &loaded.checkpoint;
+    if path.symlink_metadata().is_err() {
+        return Ok(None);
     }
-    // forming a pile takes minutes: the checkpoint must be writable first
-    std::fs::create_dir_all(dir).map_err(|source| ScoopError::Io {
-        path: dir.display().to_string(),
-        source,
-    })?;
-    crate::output::check_writable(&[&loaded.checkpoint])?;
+    let form = format!(
+        "form it with `scoop pile {} --out DIR` and set pile.checkpoint to DIR/{}, or move {} away and \
+         run again to form the pile there",
+        loaded.pile.origin,
+        loaded.pile.scene.pile.checkpoint,
+        path.display()
+    );
+    if path.is_dir() {
+        return Err(ScoopError::StaleCheckpoint(format!(
+            "the pile checkpoint {} is a folder, not a checkpoint file: {form}",
+            path.display()
+        )));
+    }
+    checkpoint::load(path, Some(&loaded.pile.source_hash))
+        .map(Some)
+        .map_err(|e| {
+            ScoopError::StaleCheckpoint(format!("{e}. Scoop does not form a pile over it: {form}"))
+        })
+}
+
+/// The pile a scoop starts from: its checkpoint when there is one (refused
+/// when unusable), else, with `form`, formed now into the checkpoint's path
+/// (its report in [`formation_dir`]); without `form` a missing checkpoint is
+/// an error naming the command that forms it. Returns what was formed (as
+/// in [`ensure_checkpoint`]) and the checkpoint.
+fn obtain_pile(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    form: bool,
+    on_pile_check: impl FnMut(f64, f64),
+) -> Result<(serde_json::Value, checkpoint::PileCheckpoint), ScoopError> {
+    if let Some(usable) = usable_checkpoint(loaded)? {
+        return Ok((json!({"formed_now": false}), usable));
+    }
+    let dir = formation_dir(&loaded.checkpoint);
+    if !form {
+        return Err(ScoopError::StaleCheckpoint(format!(
+            "no pile checkpoint at {}: form it first (`scoop pile {} --out DIR`, with pile.checkpoint set to \
+             DIR/{}; or `scoop run` of this scene, which forms it there), or pass --form-pile",
+            loaded.checkpoint.display(),
+            loaded.pile.origin,
+            loaded.pile.scene.pile.checkpoint
+        )));
+    }
     log::info!(
-        "no usable pile checkpoint at {}: forming the pile of {} first (into {})",
+        "no pile checkpoint at {}: forming the pile of {} first (its report into {})",
         loaded.checkpoint.display(),
         loaded.pile.origin,
         dir.display()
     );
-    let report = crate::pile::build::form_pile(ctx, &loaded.pile, dir, on_pile_check)?;
+    let report = crate::pile::build::form_pile_to(
+        ctx,
+        &loaded.pile,
+        &dir,
+        &loaded.checkpoint,
+        on_pile_check,
+    )?;
     if !report.formation.settled {
         log::warn!(
             "the pile did not settle (mean kinetic energy {:.3e} J per particle); the scoop starts from the state reached",
             report.formation.mean_kinetic_energy_j
         );
     }
-    if report.checkpoint != loaded.checkpoint {
-        std::fs::rename(&report.checkpoint, &loaded.checkpoint).map_err(|source| {
-            ScoopError::Io {
-                path: loaded.checkpoint.display().to_string(),
-                source,
-            }
-        })?;
-    }
-    Ok((json!({"formed_now": true, "pile": report.summary}), None))
+    let formed = checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash))?;
+    Ok((json!({"formed_now": true, "pile": report.summary}), formed))
 }
 
 fn write_force_png(table: &CsvTable, path: &Path, title: &str) -> Result<(), ScoopError> {
@@ -701,19 +744,16 @@ struct ScoopPath {
     trajectory: Trajectory,
 }
 
+/// The path of `loaded` on the pile of `ckpt` (`formed`: what
+/// [`obtain_pile`] formed), checked against the domain; no simulation.
 fn plan_path(
-    ctx: &GpuContext,
     loaded: &LoadedScoop,
-    on_pile_check: impl FnMut(f64, f64),
+    formed: serde_json::Value,
+    ckpt: checkpoint::PileCheckpoint,
 ) -> Result<ScoopPath, ScoopError> {
     let s = &loaded.scoop;
     let pile_scene = &loaded.pile.scene;
     let bucket = &loaded.bucket;
-    let (formed, usable) = ensure_pile(ctx, loaded, on_pile_check)?;
-    let ckpt = match usable {
-        Some(ckpt) => ckpt,
-        None => checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash))?,
-    };
     let pile_particles = ckpt.state.particles()?;
 
     // the section plane and the bucket's mid-plane
@@ -845,6 +885,43 @@ fn check_bucket_impacts(
     Ok(bucket_speed)
 }
 
+/// What `scoop check` learns of a scoop's path on its pile without any
+/// simulation.
+#[derive(Debug, Clone)]
+pub struct PathCheck {
+    pub method: String,
+    pub phases: usize,
+    pub duration_s: f64,
+    pub pile_particles: usize,
+    pub pile_time_s: f64,
+    pub pile_geometry: PileGeometry,
+    pub bucket_top_speed_m_s: f64,
+}
+
+/// Every check of a run that needs no simulation, against the pile of the
+/// checkpoint: the checkpoint is this pile scene's, and the path (start,
+/// trajectory, domain, floor, the time step against the bucket's speed) is
+/// one the run would take. `None` where the checkpoint is missing (a run
+/// forms the pile, and the path is checked then).
+pub fn check_scoop_path(loaded: &LoadedScoop) -> Result<Option<PathCheck>, ScoopError> {
+    let Some(ckpt) = usable_checkpoint(loaded)? else {
+        return Ok(None);
+    };
+    let pile_time_s = ckpt.time_s;
+    let path = plan_path(loaded, json!({"formed_now": false}), ckpt)?;
+    let mut prepared = crate::setup::prepare(&loaded.pile)?;
+    let bucket_top_speed_m_s = check_bucket_impacts(loaded, &mut prepared, &path.trajectory)?;
+    Ok(Some(PathCheck {
+        method: path.trajectory.method().to_string(),
+        phases: path.trajectory.keyframes().len().saturating_sub(1),
+        duration_s: path.trajectory.duration_s(),
+        pile_particles: path.pile_particles.len(),
+        pile_time_s,
+        pile_geometry: path.pile_geometry,
+        bucket_top_speed_m_s,
+    }))
+}
+
 /// Most bucket poses a preview draws (about: every n-th keyframe, and the last).
 const PREVIEW_POSES: usize = 12;
 
@@ -854,24 +931,28 @@ const PREVIEW_POSES: usize = 12;
 /// about [`PREVIEW_POSES`]), light to dark, the lip's path in red and the slope it was planned on in blue) and
 /// `out/path.json` (the trajectory's
 /// phases and keyframes, the start, the pile's geometry, the bucket's top
-/// speed). Forms the pile first if its checkpoint is missing, as a run
-/// would, and refuses what a run would refuse before its first step.
+/// speed). A missing checkpoint is an error unless `form_pile`, when the
+/// pile is formed first as a run would; refuses what a run would refuse
+/// before its first step, and then writes nothing.
 /// Returns the `path.json` document.
 pub fn preview_scoop(
     ctx: &GpuContext,
     loaded: &LoadedScoop,
     out: &Path,
+    form_pile: bool,
     on_pile_check: impl FnMut(f64, f64),
 ) -> Result<serde_json::Value, ScoopError> {
+    let png_path = out.join("preview.png");
+    let json_path = out.join("path.json");
+    crate::output::ownership::check_free(&[&png_path, &json_path])?;
+    let (formed, ckpt) = obtain_pile(ctx, loaded, form_pile, on_pile_check)?;
+    let path = plan_path(loaded, formed, ckpt)?;
     std::fs::create_dir_all(out).map_err(|source| ScoopError::Io {
         path: out.display().to_string(),
         source,
     })?;
-    let png_path = out.join("preview.png");
-    let json_path = out.join("path.json");
     crate::output::check_writable(&[&png_path, &json_path])?;
     let bucket = &loaded.bucket;
-    let path = plan_path(ctx, loaded, on_pile_check)?;
     let trajectory = &path.trajectory;
     let (window, view) = snapshot_view(
         loaded,
@@ -991,10 +1072,7 @@ pub fn run_scoop(
     // stopped part-way leaves no summary (its time series says how far it got).
     let summary_path = out.join("summary.json");
     crate::output::check_writable(&[&summary_path, &out.join("timeseries.csv")])?;
-    match std::fs::remove_file(&summary_path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&summary_path)(e)),
-        _ => {}
-    }
+    crate::output::ownership::remove_ours(&summary_path)?;
     let s = &loaded.scoop;
     let pile_scene = &loaded.pile.scene;
     let bucket = &loaded.bucket;
@@ -1011,7 +1089,10 @@ pub fn run_scoop(
         start,
         speeds,
         trajectory,
-    } = plan_path(ctx, loaded, on_pile_check)?;
+    } = {
+        let (formed, ckpt) = obtain_pile(ctx, loaded, true, on_pile_check)?;
+        plan_path(loaded, formed, ckpt)?
+    };
     let duration = trajectory.duration_s();
     let phases = trajectory.phase_times();
 

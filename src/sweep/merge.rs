@@ -219,7 +219,11 @@ fn copy_run(from: &Path, to: &Path) -> Result<(), ScoopError> {
             let kind = entry.file_type().map_err(io(&src))?;
             if kind.is_dir() {
                 copy_tree(&src, &dst, false)?;
-            } else if kind.is_file() && !(top && (name == "summary.json" || name == "error.json")) {
+            } else if kind.is_file()
+                && name != crate::output::ownership::LEDGER
+                && !(top && (name == "summary.json" || name == "error.json"))
+            {
+                crate::output::ownership::claim(&dst)?;
                 std::fs::copy(&src, &dst).map_err(io(&dst))?;
             }
         }
@@ -228,12 +232,7 @@ fn copy_run(from: &Path, to: &Path) -> Result<(), ScoopError> {
     copy_tree(from, to, true)?;
     if from.join("summary.json").exists() {
         // a finished run: an error of an earlier try here no longer applies
-        match std::fs::remove_file(to.join("error.json")) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(io(&to.join("error.json"))(e));
-            }
-            _ => {}
-        }
+        crate::output::ownership::remove_ours(&to.join("error.json"))?;
     }
     for name in ["error.json", "summary.json"] {
         let src = from.join(name);
@@ -364,13 +363,7 @@ fn write_curves(out: &Path, records: &[Value]) -> Result<bool, ScoopError> {
             crate::output::write_atomic(&path, &bytes)?;
             Ok(true)
         }
-        None => match std::fs::remove_file(&path) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(ScoopError::Io {
-                path: path.display().to_string(),
-                source: e,
-            }),
-            _ => Ok(false),
-        },
+        None => crate::output::ownership::remove_ours(&path).map(|_| false),
     }
 }
 

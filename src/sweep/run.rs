@@ -265,12 +265,7 @@ pub fn run_sweep(
         }
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let error_path = dir.join("error.json");
-        match std::fs::remove_file(&error_path) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(io(&error_path)(e));
-            }
-            _ => {}
-        }
+        crate::output::ownership::remove_ours(&error_path)?;
         log::info!(
             "run {} ({}/{}) into {}",
             run.name,
