@@ -559,11 +559,12 @@ fn unwritable_results_are_refused_before_the_work_and_old_summaries_go() {
     .unwrap();
     let out = dir.join("run");
     std::fs::create_dir_all(&out).unwrap();
-    write(
-        &out,
-        "summary.json",
-        r#"{"status": "completed", "steps": 12377}"#,
-    );
+    // an earlier run's summary, as Scoop wrote it
+    scoop::output::write_atomic(
+        &out.join("summary.json"),
+        br#"{"status": "completed", "steps": 12377}"#,
+    )
+    .unwrap();
     let started = std::time::Instant::now();
     let e = scoop::scooping::run_scoop(&ctx, &scene, &out, |_, _| {}, |_| {})
         .expect_err("refused")
