@@ -516,7 +516,7 @@ pub fn run_bench(
     // then says exactly how many fit.
     let limit = ctx.limits.max_storage_buffer_binding_size;
     if 16 * u64::from(particles) > limit {
-        return Err(ScoopError::SceneTooLarge {
+        return Err(dem::EngineError::SceneTooLarge {
             adapter: ctx.info.name.clone(),
             buffer: "pos".into(),
             bytes: 16 * u64::from(particles),
@@ -525,7 +525,8 @@ pub fn run_bench(
                 "use at most {} particles on this adapter, or a larger GPU",
                 limit / 16
             ),
-        });
+        }
+        .into());
     }
     let mut setup = match &case.clump {
         Some(shape) => clump_bed_setup(particles, 1, shape, case.height)?,

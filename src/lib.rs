@@ -2,18 +2,16 @@
 //! trajectory of an underground LHD loader.
 //!
 //! Layers, in the direction data flows: `scene` (JSON in) -> `setup`
-//! (scene to engine input) -> `engine` (the World on the GPU, through
-//! `gpu`) with `physics` (contact law, time step) beside it.
+//! (scene to engine input) -> the engine crate `dem` (the World on the GPU,
+//! through `gpu`, with `physics` and `clump` beside it; re-exported here
+//! under their own names) -> the study (`pile`, `scooping`, `sweep`,
+//! `optimise`, `report`, `output`).
 
 pub mod bench;
 pub mod bucket;
-pub mod clump;
-pub mod engine;
 pub mod error;
-pub mod gpu;
 pub mod optimise;
 pub mod output;
-pub mod physics;
 pub mod pile;
 pub mod report;
 pub mod scene;
@@ -23,4 +21,7 @@ pub mod sweep;
 pub mod theory;
 pub mod trajectory;
 
+/// The engine crate, whole.
+pub use dem;
+pub use dem::{clump, engine, gpu, physics};
 pub use error::ScoopError;

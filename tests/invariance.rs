@@ -96,7 +96,7 @@ fn a_particle_leaving_the_domain_stops_the_run_with_a_diagnosis() {
         text.contains("particle 0") && text.contains("left the domain"),
         "{text}"
     );
-    let scoop::ScoopError::Diverged(d) = err else {
+    let scoop::dem::EngineError::Diverged(d) = err else {
         panic!("expected a divergence, got {text}")
     };
     // 0.01 m at 2 m/s with dt 2e-5: step 250

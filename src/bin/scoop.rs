@@ -225,7 +225,8 @@ fn parse_rolling(s: &str) -> Result<scoop::engine::RollingModel, String> {
 }
 
 fn parse_adapter(s: &str) -> Result<AdapterChoice, String> {
-    s.parse().map_err(|e: ScoopError| e.to_string())
+    s.parse()
+        .map_err(|e: scoop::dem::EngineError| e.to_string())
 }
 
 /// A whole number of at least `MIN`.
@@ -1267,7 +1268,7 @@ fn run(
     let status = match &failure {
         None => "completed",
         Some(e) => match e.downcast_ref::<ScoopError>() {
-            Some(ScoopError::Diverged(_)) => "diverged",
+            Some(ScoopError::Engine(scoop::dem::EngineError::Diverged(_))) => "diverged",
             _ => "failed",
         },
     };

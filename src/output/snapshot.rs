@@ -492,7 +492,7 @@ pub struct SnapshotRenderer {
 }
 
 fn gpu_error(what: &str, e: wgpu::Error) -> ScoopError {
-    ScoopError::Gpu(format!("snapshot {what}: {e}"))
+    ScoopError::Engine(dem::EngineError::Gpu(format!("snapshot {what}: {e}")))
 }
 
 /// Runs `f` inside validation and out-of-memory error scopes, returning
@@ -849,8 +849,11 @@ impl SnapshotRenderer {
         for line in data.chunks_exact(row) {
             pixels.extend_from_slice(&line[..w * 4]);
         }
-        RgbaImage::from_raw(target.width, target.height, pixels)
-            .ok_or_else(|| ScoopError::Gpu("snapshot readback has the wrong size".into()))
+        RgbaImage::from_raw(target.width, target.height, pixels).ok_or_else(|| {
+            ScoopError::Engine(dem::EngineError::Gpu(
+                "snapshot readback has the wrong size".into(),
+            ))
+        })
     }
 }
 

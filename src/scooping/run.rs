@@ -1259,7 +1259,7 @@ pub fn run_scoop(
                 Ok(a) => a,
                 Err(e) => {
                     table.write(&csv_path)?;
-                    return Err(e);
+                    return Err(e.into());
                 }
             };
             for (k, w) in adv.wrenches[bucket_mesh].iter().enumerate() {

@@ -104,7 +104,7 @@ impl Bed {
         self.try_world(ctx).expect("world")
     }
 
-    pub fn try_world(self, ctx: &GpuContext) -> Result<World, scoop::ScoopError> {
+    pub fn try_world(self, ctx: &GpuContext) -> Result<World, scoop::dem::EngineError> {
         let (materials, pairs) = materials(self.ore_ore, self.ore_steel, self.ore_side);
         let r_max = self.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
         World::new(

@@ -1,7 +1,7 @@
 //! Choosing and checking the time step (section 3 of the physics reference).
 
 use super::material::{ContactParams, Material, hertz_impact, rayleigh_time, sphere_mass};
-use crate::error::ScoopError;
+use crate::error::EngineError;
 
 /// Fewest time steps a Hertz contact must span; below this the step is refused.
 pub const MIN_STEPS_PER_CONTACT: f64 = 10.0;
@@ -31,7 +31,7 @@ pub fn min_rayleigh_time(check: &StepCheck) -> f64 {
 /// Refuse a step that is above the Rayleigh time or too coarse for the
 /// shortest contact at the expected impact speed, and warn where it resolves
 /// that contact in fewer than [`GOOD_STEPS_PER_CONTACT`] steps.
-pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
+pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), EngineError> {
     let shortest = refuse_time_step(dt, check)?;
     if shortest.is_finite() && shortest / dt < GOOD_STEPS_PER_CONTACT {
         log::warn!(
@@ -48,7 +48,7 @@ pub fn check_time_step(dt: f64, check: &StepCheck) -> Result<(), ScoopError> {
 /// [`check_time_step`]'s refusals alone, without the warning (for a second
 /// check of a step already checked, at a higher impact speed): the
 /// duration of the shortest contact, s (infinite where no pair touches).
-pub fn refuse_time_step(dt: f64, check: &StepCheck) -> Result<f64, ScoopError> {
+pub fn refuse_time_step(dt: f64, check: &StepCheck) -> Result<f64, EngineError> {
     let t_r = min_rayleigh_time(check);
     let n = check.materials.len();
     let mut shortest = f64::INFINITY;
@@ -78,7 +78,7 @@ pub fn refuse_time_step(dt: f64, check: &StepCheck) -> Result<f64, ScoopError> {
     }
     let suggested = (0.15 * t_r).min(shortest / GOOD_STEPS_PER_CONTACT);
     if dt.is_nan() || dt <= 0.0 || dt.is_infinite() {
-        return Err(ScoopError::TimeStep {
+        return Err(EngineError::TimeStep {
             dt_s: dt,
             reason: "the step must be positive".into(),
             suggested_s: suggested,
@@ -86,7 +86,7 @@ pub fn refuse_time_step(dt: f64, check: &StepCheck) -> Result<f64, ScoopError> {
         });
     }
     if dt > t_r {
-        return Err(ScoopError::TimeStep {
+        return Err(EngineError::TimeStep {
             dt_s: dt,
             reason: format!("it exceeds the Rayleigh time {t_r:.3e} s of the smallest particle"),
             suggested_s: suggested,
@@ -94,7 +94,7 @@ pub fn refuse_time_step(dt: f64, check: &StepCheck) -> Result<f64, ScoopError> {
         });
     }
     if shortest.is_finite() && shortest / dt < MIN_STEPS_PER_CONTACT {
-        return Err(ScoopError::TimeStep {
+        return Err(EngineError::TimeStep {
             dt_s: dt,
             reason: format!(
                 "a contact at {:.2} m/s lasts {shortest:.3e} s, only {:.1} steps (at least {MIN_STEPS_PER_CONTACT} needed)",

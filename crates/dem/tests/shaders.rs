@@ -2,10 +2,10 @@
 //! with naga, every WGSL file is registered, and the host mirrors of the GPU
 //! structs have the WGSL layout.
 
-use scoop::gpu::shaders::{
+use dem::gpu::shaders::{
     KERNELS, RENDER, SHARED, compose, compose_render, validate, validate_render,
 };
-use scoop::gpu::types::*;
+use dem::gpu::types::*;
 
 #[test]
 fn every_kernel_validates_with_naga() {

@@ -4,7 +4,7 @@
 use super::buffers::{storage_zeroed, uniform_init};
 use super::kernel::Kernels;
 use super::types::{SCAN_WG, ScanParams, dispatch_dims};
-use crate::error::ScoopError;
+use crate::error::EngineError;
 
 pub struct PrefixScan {
     /// element count of each level; level 0 is the scanned buffer itself
@@ -21,7 +21,7 @@ impl PrefixScan {
         kernels: &Kernels,
         data: &wgpu::Buffer,
         count: u32,
-    ) -> Result<Self, ScoopError> {
+    ) -> Result<Self, EngineError> {
         let mut counts = vec![count.max(1)];
         loop {
             let next = counts.last().copied().unwrap_or(1).div_ceil(SCAN_WG);
@@ -115,7 +115,7 @@ pub fn scan_exclusive(
     ctx: &super::GpuContext,
     kernels: &Kernels,
     values: &[u32],
-) -> Result<Vec<u32>, ScoopError> {
+) -> Result<Vec<u32>, EngineError> {
     let data = super::buffers::storage_init(
         &ctx.device,
         "scoop.scan_test",

@@ -1,7 +1,7 @@
 //! Adapter choice and device creation, kept apart from device use so that
 //! tests and tools can each open their own device.
 
-use crate::error::ScoopError;
+use crate::error::EngineError;
 use std::str::FromStr;
 
 /// Which adapter to run on. `SCOOP_ADAPTER` sets it from the environment;
@@ -20,13 +20,13 @@ pub enum AdapterChoice {
 }
 
 impl FromStr for AdapterChoice {
-    type Err = ScoopError;
+    type Err = EngineError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim().to_ascii_lowercase().as_str() {
             "auto" | "" => Ok(Self::Auto),
             "hardware" | "gpu" => Ok(Self::Hardware),
             "software" | "cpu" => Ok(Self::Software),
-            other => Err(ScoopError::Invalid(format!(
+            other => Err(EngineError::Invalid(format!(
                 "adapter '{other}': expected auto, hardware or software"
             ))),
         }
@@ -46,7 +46,7 @@ impl std::fmt::Display for AdapterChoice {
 
 impl AdapterChoice {
     /// `SCOOP_ADAPTER`, or `Auto`.
-    pub fn from_env() -> Result<Self, ScoopError> {
+    pub fn from_env() -> Result<Self, EngineError> {
         match std::env::var("SCOOP_ADAPTER") {
             Ok(v) => v.parse(),
             Err(_) => Ok(Self::Auto),
@@ -59,7 +59,7 @@ pub const BUILT_BACKENDS: wgpu::Backends = wgpu::Backends::VULKAN.union(wgpu::Ba
 
 /// The backends a `WGPU_BACKEND` value names (comma-separated, as wgpu reads
 /// it); a name wgpu does not know is an error naming it.
-pub fn parse_backends(value: &str) -> Result<wgpu::Backends, ScoopError> {
+pub fn parse_backends(value: &str) -> Result<wgpu::Backends, EngineError> {
     let mut backends = wgpu::Backends::empty();
     for name in value.split(',') {
         backends |= match name.trim().to_lowercase().as_str() {
@@ -70,7 +70,7 @@ pub fn parse_backends(value: &str) -> Result<wgpu::Backends, ScoopError> {
             "webgpu" => wgpu::Backends::BROWSER_WEBGPU,
             "noop" => wgpu::Backends::NOOP,
             other => {
-                return Err(ScoopError::UnknownBackend {
+                return Err(EngineError::UnknownBackend {
                     value: value.into(),
                     name: other.into(),
                 });
@@ -81,7 +81,7 @@ pub fn parse_backends(value: &str) -> Result<wgpu::Backends, ScoopError> {
 }
 
 /// The backends to search: `WGPU_BACKEND`'s when it is set, else Vulkan and GL.
-fn backends_from_env() -> Result<wgpu::Backends, ScoopError> {
+fn backends_from_env() -> Result<wgpu::Backends, EngineError> {
     match std::env::var("WGPU_BACKEND") {
         Ok(v) => parse_backends(&v),
         Err(_) => Ok(BUILT_BACKENDS),
@@ -90,7 +90,7 @@ fn backends_from_env() -> Result<wgpu::Backends, ScoopError> {
 
 /// A wgpu instance on the backends `WGPU_BACKEND` (else Vulkan and GL)
 /// names, with wgpu's other environment settings applied.
-pub fn instance(flags: wgpu::InstanceFlags) -> Result<wgpu::Instance, ScoopError> {
+pub fn instance(flags: wgpu::InstanceFlags) -> Result<wgpu::Instance, EngineError> {
     // before wgpu reads it (and only warns of a name it does not know)
     let backends = backends_from_env()?;
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
@@ -176,7 +176,7 @@ pub fn no_adapter_advice(
 
 /// The error for no adapter of the kind `wanted` among `adapters`, with
 /// the advice of [`no_adapter_advice`] for this environment.
-pub fn no_adapter_error(wanted: &str, adapters: &[wgpu::Adapter]) -> ScoopError {
+pub fn no_adapter_error(wanted: &str, adapters: &[wgpu::Adapter]) -> EngineError {
     let seen = describe_all(adapters);
     let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
     let name_filter = std::env::var("WGPU_ADAPTER_NAME").ok();
@@ -189,7 +189,7 @@ pub fn no_adapter_error(wanted: &str, adapters: &[wgpu::Adapter]) -> ScoopError 
             instance.enumerate_adapters(wgpu::Backends::all()),
         ))
     });
-    ScoopError::NoAdapter {
+    EngineError::NoAdapter {
         wanted: wanted.into(),
         seen: if seen.is_empty() {
             "none".into()
@@ -211,7 +211,7 @@ pub struct GpuContext {
 
 impl GpuContext {
     /// Open a device on the chosen adapter. Logs the adapter's name, backend and type.
-    pub fn new(choice: AdapterChoice) -> Result<Self, ScoopError> {
+    pub fn new(choice: AdapterChoice) -> Result<Self, EngineError> {
         // Our indirect dispatch sizes are written by our own kernel from sizes the
         // host computed, so wgpu's per-call indirect validation (which costs more
         // than a step's worth of small dispatches on a CPU adapter) is left off
@@ -276,7 +276,7 @@ impl GpuContext {
         let available = adapter.limits();
         let needed_storage = 16u32;
         if available.max_storage_buffers_per_shader_stage < needed_storage {
-            return Err(ScoopError::MissingLimits {
+            return Err(EngineError::MissingLimits {
                 adapter: info.name.clone(),
                 what: "storage buffers per shader stage".into(),
                 needed: needed_storage.into(),
@@ -291,7 +291,7 @@ impl GpuContext {
             memory_hints: wgpu::MemoryHints::Performance,
             ..Default::default()
         }))
-        .map_err(|e| ScoopError::Device {
+        .map_err(|e| EngineError::Device {
             adapter: info.name.clone(),
             message: e.to_string(),
         })?;
@@ -318,11 +318,11 @@ impl GpuContext {
     }
 
     /// Block until the GPU has finished all submitted work.
-    pub fn wait_idle(&self) -> Result<(), ScoopError> {
+    pub fn wait_idle(&self) -> Result<(), EngineError> {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
-            .map_err(|e| ScoopError::Gpu(e.to_string()))
+            .map_err(|e| EngineError::Gpu(e.to_string()))
     }
 }
 

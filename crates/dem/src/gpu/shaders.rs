@@ -2,7 +2,7 @@
 //! pastes `shaders/shared/name.wgsl` once (imports are followed recursively,
 //! each file at most once). Nothing else is substituted.
 
-use crate::error::ScoopError;
+use crate::error::EngineError;
 
 macro_rules! wgsl {
     ($($name:literal => $path:literal),* $(,)?) => {
@@ -53,20 +53,20 @@ pub const RENDER: &[(&str, &str)] = wgsl! {
 };
 
 /// The source of kernel `name` with its imports resolved.
-pub fn compose(name: &str) -> Result<String, ScoopError> {
+pub fn compose(name: &str) -> Result<String, EngineError> {
     compose_from(KERNELS, "kernel", name)
 }
 
 /// The source of render shader `name` with its imports resolved.
-pub fn compose_render(name: &str) -> Result<String, ScoopError> {
+pub fn compose_render(name: &str) -> Result<String, EngineError> {
     compose_from(RENDER, "render shader", name)
 }
 
-fn compose_from(table: &[(&str, &str)], what: &str, name: &str) -> Result<String, ScoopError> {
+fn compose_from(table: &[(&str, &str)], what: &str, name: &str) -> Result<String, EngineError> {
     let (_, src) = table
         .iter()
         .find(|(n, _)| *n == name)
-        .ok_or_else(|| ScoopError::Shader {
+        .ok_or_else(|| EngineError::Shader {
             name: name.into(),
             message: format!("no such {what}"),
         })?;
@@ -81,7 +81,7 @@ fn expand(
     src: &str,
     seen: &mut Vec<String>,
     out: &mut String,
-) -> Result<(), ScoopError> {
+) -> Result<(), EngineError> {
     for line in src.lines() {
         if let Some(rest) = line.trim_start().strip_prefix("#import") {
             let import = rest.trim();
@@ -92,7 +92,7 @@ fn expand(
                 SHARED
                     .iter()
                     .find(|(n, _)| *n == import)
-                    .ok_or_else(|| ScoopError::Shader {
+                    .ok_or_else(|| EngineError::Shader {
                         name: from.into(),
                         message: format!("#import {import}: no shaders/shared/{import}.wgsl"),
                     })?;
@@ -107,12 +107,12 @@ fn expand(
 }
 
 /// Parse and validate a kernel with naga (no adapter needed).
-pub fn validate(name: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), ScoopError> {
+pub fn validate(name: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), EngineError> {
     validate_source(name, &compose(name)?, &format!("shaders/{name}.wgsl"))
 }
 
 /// Parse and validate a render shader with naga (no adapter needed).
-pub fn validate_render(name: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), ScoopError> {
+pub fn validate_render(name: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), EngineError> {
     validate_source(
         name,
         &compose_render(name)?,
@@ -124,8 +124,8 @@ fn validate_source(
     name: &str,
     source: &str,
     path: &str,
-) -> Result<(naga::Module, naga::valid::ModuleInfo), ScoopError> {
-    let module = naga::front::wgsl::parse_str(source).map_err(|e| ScoopError::Shader {
+) -> Result<(naga::Module, naga::valid::ModuleInfo), EngineError> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| EngineError::Shader {
         name: name.into(),
         message: e.emit_to_string_with_path(source, path),
     })?;
@@ -134,7 +134,7 @@ fn validate_source(
         naga::valid::Capabilities::all(),
     )
     .validate(&module)
-    .map_err(|e| ScoopError::Shader {
+    .map_err(|e| EngineError::Shader {
         name: name.into(),
         message: e.emit_to_string_with_path(source, path),
     })?;
@@ -159,7 +159,7 @@ pub struct Binding {
 }
 
 /// The bindings a kernel declares, in binding order.
-pub fn reflect_bindings(name: &str, module: &naga::Module) -> Result<Vec<Binding>, ScoopError> {
+pub fn reflect_bindings(name: &str, module: &naga::Module) -> Result<Vec<Binding>, EngineError> {
     let mut out = Vec::new();
     for (_, var) in module.global_variables.iter() {
         let Some(rb) = &var.binding else { continue };
@@ -173,14 +173,14 @@ pub fn reflect_bindings(name: &str, module: &naga::Module) -> Result<Vec<Binding
                 }
             }
             other => {
-                return Err(ScoopError::Shader {
+                return Err(EngineError::Shader {
                     name: name.into(),
                     message: format!("unsupported binding space {other:?}"),
                 });
             }
         };
         if rb.group != 0 {
-            return Err(ScoopError::Shader {
+            return Err(EngineError::Shader {
                 name: name.into(),
                 message: "only @group(0) is used".into(),
             });

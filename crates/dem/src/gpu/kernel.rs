@@ -3,7 +3,7 @@
 //! by the names the WGSL gives its globals.
 
 use super::shaders::{self, Binding, BindingKind};
-use crate::error::ScoopError;
+use crate::error::EngineError;
 
 /// One compiled kernel (entry point `main`) with its reflected bindings.
 pub struct Kernel {
@@ -21,7 +21,7 @@ impl Kernel {
         device: &wgpu::Device,
         name: &'static str,
         constants: &[(&str, f64)],
-    ) -> Result<Self, ScoopError> {
+    ) -> Result<Self, EngineError> {
         let (module, _) = shaders::validate(name)?;
         let declared: Vec<(String, f64)> = module
             .overrides
@@ -98,10 +98,10 @@ impl Kernel {
         &self,
         device: &wgpu::Device,
         lookup: impl Fn(&str) -> Option<&'a wgpu::Buffer>,
-    ) -> Result<wgpu::BindGroup, ScoopError> {
+    ) -> Result<wgpu::BindGroup, EngineError> {
         let mut entries = Vec::with_capacity(self.bindings.len());
         for b in &self.bindings {
-            let buffer = lookup(&b.name).ok_or_else(|| ScoopError::Binding {
+            let buffer = lookup(&b.name).ok_or_else(|| EngineError::Binding {
                 kernel: self.name.into(),
                 name: b.name.clone(),
             })?;
@@ -125,7 +125,7 @@ pub struct Kernels {
 
 impl Kernels {
     /// Compile every kernel, specialised by `constants` (see [`Kernel::new`]).
-    pub fn new(device: &wgpu::Device, constants: &[(&str, f64)]) -> Result<Self, ScoopError> {
+    pub fn new(device: &wgpu::Device, constants: &[(&str, f64)]) -> Result<Self, EngineError> {
         let list = shaders::KERNELS
             .iter()
             .map(|(n, _)| Kernel::new(device, n, constants))

@@ -1,6 +1,6 @@
 //! Buffer creation and blocking readback.
 
-use crate::error::ScoopError;
+use crate::error::EngineError;
 use bytemuck::Pod;
 use wgpu::util::DeviceExt;
 
@@ -49,7 +49,7 @@ pub fn read_back<T: Pod>(
     queue: &wgpu::Queue,
     src: &wgpu::Buffer,
     count: usize,
-) -> Result<Vec<T>, ScoopError> {
+) -> Result<Vec<T>, EngineError> {
     let bytes = (count * std::mem::size_of::<T>()) as u64;
     if bytes == 0 {
         return Ok(Vec::new());
@@ -73,7 +73,7 @@ pub fn map_read<T: Pod>(
     device: &wgpu::Device,
     staging: &wgpu::Buffer,
     bytes: u64,
-) -> Result<Vec<T>, ScoopError> {
+) -> Result<Vec<T>, EngineError> {
     map_read_after(device, staging, bytes, None)
 }
 
@@ -85,7 +85,7 @@ pub fn map_read_after<T: Pod>(
     staging: &wgpu::Buffer,
     bytes: u64,
     submission: Option<wgpu::SubmissionIndex>,
-) -> Result<Vec<T>, ScoopError> {
+) -> Result<Vec<T>, EngineError> {
     let slice = staging.slice(..bytes.next_multiple_of(4));
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -96,7 +96,7 @@ pub fn map_read_after<T: Pod>(
             submission_index: submission,
             timeout: None,
         })
-        .map_err(|e| ScoopError::Gpu(e.to_string()))?;
+        .map_err(|e| EngineError::Gpu(e.to_string()))?;
     // The poll returns once the submission is done and its callbacks have
     // run, so the map has answered unless a later submission still uses
     // the buffer: a bug that waiting would turn into a hang (or, waiting for
@@ -104,18 +104,18 @@ pub fn map_read_after<T: Pod>(
     let mapped = match rx.try_recv() {
         Ok(r) => r,
         Err(std::sync::mpsc::TryRecvError::Empty) => {
-            return Err(ScoopError::Gpu(
+            return Err(EngineError::Gpu(
                 "a readback buffer was not ready when the submission that wrote it had finished: a later submission still uses it (a Scoop bug: please report it)"
                     .into(),
             ));
         }
-        Err(e) => return Err(ScoopError::Gpu(e.to_string())),
+        Err(e) => return Err(EngineError::Gpu(e.to_string())),
     };
-    mapped.map_err(|e| ScoopError::Gpu(format!("buffer map failed: {e}")))?;
+    mapped.map_err(|e| EngineError::Gpu(format!("buffer map failed: {e}")))?;
     let out = {
         let view = slice
             .get_mapped_range()
-            .map_err(|e| ScoopError::Gpu(format!("{e:?}")))?;
+            .map_err(|e| EngineError::Gpu(format!("{e:?}")))?;
         bytemuck::pod_collect_to_vec::<u8, T>(&view[..bytes as usize])
     };
     staging.unmap();

@@ -1,0 +1,24 @@
+//! The DEM engine: particles stepped against planes and meshes with
+//! prescribed motion, with the wrench on each mesh read back. It knows
+//! nothing of buckets or papers.
+//!
+//! The `World` by concern: what it is built from (`setup`), the world and
+//! its buffers (`world`), the step encoder (`step`), batches of steps and
+//! their readback (`batch`), its state in bytes (`state`), and reading it
+//! back (`inspect`).
+
+mod batch;
+pub mod diagnosis;
+mod inspect;
+pub mod motion;
+mod setup;
+mod state;
+mod step;
+mod world;
+
+pub use batch::{Advance, MAX_ADVANCE_STEPS, MAX_BATCH, Wrench, overlap_batches};
+pub use diagnosis::{Diagnosis, Failure};
+pub use motion::{Fixed, Linear, MeshMotion, RigidPose};
+pub use setup::{ClumpSetup, MeshWall, NO_CLUMP, Particle, PlaneWall, RollingModel, WorldSetup};
+pub use state::{EngineState, ParticleState, STATE_FORMAT};
+pub use world::{Stats, World};

@@ -1,0 +1,294 @@
+//! What a world is built from: the particles, planes and meshes, the
+//! clumps and the release schedule, as the caller gives them.
+
+use super::motion::MeshMotion;
+use super::world::*;
+use crate::error::EngineError;
+use crate::physics::ContactParams;
+use glam::DVec3;
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RollingModel {
+    /// Constant directional torque (type A) against the spin relative to
+    /// the contact partner, as dem-physics.md states EDEM's standard model
+    #[default]
+    ConstantTorque,
+    /// the same torque against each particle's own spin (Scoop before
+    /// 2026-12-17, and a literal reading of EDEM's manual)
+    ConstantTorqueOwnSpin,
+    /// elastic-plastic spring-dashpot (type C)
+    Epsd,
+}
+
+impl RollingModel {
+    /// Every model, by the name a scene's `rolling_model` gives it.
+    pub const NAMED: [(&'static str, RollingModel); 3] = [
+        ("constant_torque", RollingModel::ConstantTorque),
+        (
+            "constant_torque_own_spin",
+            RollingModel::ConstantTorqueOwnSpin,
+        ),
+        ("epsd", RollingModel::Epsd),
+    ];
+
+    /// The name a scene gives the model.
+    pub fn name(self) -> &'static str {
+        Self::NAMED
+            .iter()
+            .find(|(_, m)| *m == self)
+            .map_or("constant_torque", |(n, _)| *n)
+    }
+
+    /// The model a scene's name stands for.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::NAMED
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, m)| *m)
+    }
+
+    /// The model's code in a saved state (`SimParams::grid_dims[3]`). Codes
+    /// 0 and 1 are those older states carry: their constant torque braked
+    /// each particle's own spin.
+    pub fn code(self) -> u32 {
+        match self {
+            RollingModel::ConstantTorqueOwnSpin => 0,
+            RollingModel::Epsd => 1,
+            RollingModel::ConstantTorque => 2,
+        }
+    }
+
+    /// vec4s of load per particle (shaders/shared/rolling_load.wgsl): force
+    /// and torque, and the partners' spins a relative brake is taken against.
+    pub fn load_vec4s(self) -> u32 {
+        match self {
+            RollingModel::ConstantTorque => 3,
+            _ => 2,
+        }
+    }
+
+    /// History vec4s per contact: the tangential spring, and the EPSD moment.
+    pub fn history_width(self) -> u32 {
+        match self {
+            RollingModel::Epsd => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// One sphere at the start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Particle {
+    pub position: DVec3,
+    pub velocity: DVec3,
+    pub angular_velocity: DVec3,
+    pub radius: f64,
+    pub material: u32,
+}
+
+/// An infinite plane wall; particles live on the side the normal points to.
+#[derive(Clone, Copy, Debug)]
+pub struct PlaneWall {
+    pub point: DVec3,
+    pub normal: DVec3,
+    pub material: u32,
+}
+
+/// A triangle-mesh wall with prescribed motion.
+pub struct MeshWall {
+    pub name: String,
+    pub material: u32,
+    /// vertices in the mesh's own frame
+    pub vertices: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
+    /// torque reference point, in the mesh's frame
+    pub torque_reference: DVec3,
+    pub motion: Box<dyn MeshMotion>,
+}
+
+impl MeshWall {
+    /// The mesh's triangles in the world at time `t` of its motion.
+    pub fn triangles_at(&self, t: f64) -> Vec<[DVec3; 3]> {
+        let pose = self.motion.pose_at(t);
+        self.triangles
+            .iter()
+            .map(|tri| {
+                tri.map(|v| {
+                    pose.to_world(self.vertices.get(v as usize).copied().unwrap_or_default())
+                })
+            })
+            .collect()
+    }
+}
+
+/// A rigid clump of component spheres (see `crate::clump`): its components
+/// are the setup's particles `first .. first + offsets_body.len()`, whose
+/// radii and materials they keep; their positions and velocities follow
+/// from the clump's pose.
+#[derive(Clone, Debug)]
+pub struct ClumpSetup {
+    pub first: u32,
+    /// component centres in the body (principal, centred) frame, m
+    pub offsets_body: Vec<DVec3>,
+    pub mass: f64,
+    /// principal moments of inertia, kg m²
+    pub principal_moments: DVec3,
+    pub state: crate::clump::RigidState,
+}
+
+/// Everything the engine needs to build a world (the caller builds it: Scoop
+/// from its scene files).
+pub struct WorldSetup {
+    pub materials: Vec<crate::physics::Material>,
+    /// n x n, row-major
+    pub pairs: Vec<ContactParams>,
+    pub particles: Vec<Particle>,
+    /// When each particle enters, s (non-decreasing); empty: all at t = 0.
+    /// Particles still to come do not exist for the kernels: they wait at
+    /// the end of the particle arrays, past `SimParams::n_particles`.
+    pub release_s: Vec<f64>,
+    /// Rigid clumps made of some of the particles (empty: all are spheres).
+    pub clumps: Vec<ClumpSetup>,
+    pub planes: Vec<PlaneWall>,
+    pub meshes: Vec<MeshWall>,
+    pub gravity: DVec3,
+    pub dt: f64,
+    pub domain_min: DVec3,
+    pub domain_max: DVec3,
+    /// absolute skin distance, m
+    pub skin: f64,
+    pub max_neighbours: u32,
+    pub rolling: RollingModel,
+    /// speed above which a particle is a runaway, m/s
+    pub runaway_speed: f64,
+}
+
+/// `ident.z` of a free sphere (`NO_CLUMP` in `shaders/shared/types.wgsl`).
+pub const NO_CLUMP: u32 = u32::MAX;
+
+/// The clumps' GPU tables, and their components' initial state written
+/// into the particle arrays.
+pub(super) struct ClumpTables {
+    pub(super) count: u32,
+    pub(super) info: Vec<[u32; 4]>,
+    pub(super) mass: Vec<[f32; 4]>,
+    pub(super) body_offset: Vec<[f32; 4]>,
+    pub(super) position: Vec<[f32; 4]>,
+    pub(super) velocity: Vec<[f32; 4]>,
+    pub(super) orientation: Vec<[f32; 4]>,
+    /// angular momentum in the body frame (what the kernel keeps)
+    pub(super) momentum_body: Vec<[f32; 4]>,
+    pub(super) slot_of: Vec<u32>,
+}
+
+impl ClumpTables {
+    pub(super) fn new(
+        clumps: &[ClumpSetup],
+        particles: &[Particle],
+        pos: &mut [[f32; 4]],
+        vel: &mut [[f32; 4]],
+        omega: &mut [[f32; 4]],
+        ident: &mut [[u32; 4]],
+    ) -> Result<Self, EngineError> {
+        let n = particles.len();
+        // the GPU tables need one element even without clumps
+        let mut t = Self {
+            count: clumps.len() as u32,
+            info: vec![[0; 4]; clumps.len().max(1)],
+            mass: vec![[1.0; 4]; clumps.len().max(1)],
+            body_offset: vec![[0.0; 4]; n],
+            position: vec![[0.0; 4]; clumps.len().max(1)],
+            velocity: vec![[0.0; 4]; clumps.len().max(1)],
+            orientation: vec![[0.0, 0.0, 0.0, 1.0]; clumps.len().max(1)],
+            momentum_body: vec![[0.0; 4]; clumps.len().max(1)],
+            slot_of: (0..n as u32).collect(),
+        };
+        let mut next_free = 0usize;
+        for (c, clump) in clumps.iter().enumerate() {
+            let first = clump.first as usize;
+            let count = clump.offsets_body.len();
+            let bad = |why: String| EngineError::Invalid(format!("clump {c}: {why}"));
+            if count == 0 || first < next_free || first + count > n {
+                return Err(bad(format!(
+                    "components {first}..{} must be particles of the setup ({n}), after those of the clump before, and at least one",
+                    first + count
+                )));
+            }
+            next_free = first + count;
+            let i = clump.principal_moments;
+            if !(clump.mass.is_finite()
+                && clump.mass > 0.0
+                && i.is_finite()
+                && i.min_element() > 0.0)
+            {
+                return Err(bad(format!(
+                    "mass {} kg and principal moments {i} kg m2 must be finite and > 0",
+                    clump.mass
+                )));
+            }
+            let s = &clump.state;
+            let q = s.orientation.normalize();
+            let w_world = q * s.angular_velocity_body;
+            t.info[c] = [first as u32, count as u32, 0, 0];
+            t.mass[c] = [i.x as f32, i.y as f32, i.z as f32, clump.mass as f32];
+            t.position[c] = f4(s.position, 0.0);
+            t.velocity[c] = f4(s.velocity, 0.0);
+            t.orientation[c] = [q.x as f32, q.y as f32, q.z as f32, q.w as f32];
+            t.momentum_body[c] = f4(i * s.angular_velocity_body, 0.0);
+            // mass shares by component volume (overlaps shared out pro rata)
+            let volume: f64 = particles[first..first + count]
+                .iter()
+                .map(|p| p.radius.powi(3))
+                .sum();
+            for (k, offset) in clump.offsets_body.iter().enumerate() {
+                let p = &particles[first + k];
+                let arm = q * *offset;
+                let share = p.radius.powi(3) / volume;
+                let m = clump.mass * share;
+                t.body_offset[first + k] = f4(*offset, 0.0);
+                pos[first + k] = f4(s.position + arm, p.radius as f32);
+                vel[first + k] = f4(s.velocity + w_world.cross(arm), (1.0 / clump.mass) as f32);
+                omega[first + k] = f4(w_world, (1.0 / (0.4 * m * p.radius * p.radius)) as f32);
+                ident[first + k][2] = c as u32;
+                ident[first + k][3] = (share as f32).to_bits();
+            }
+        }
+        Ok(t)
+    }
+}
+
+/// The release schedule: (step, particles there from that step on), one
+/// entry per distinct release step. A particle enters at the first step at
+/// or after its release time.
+pub(super) fn release_schedule(
+    release_s: &[f64],
+    n: u32,
+    dt: f64,
+) -> Result<Vec<(u64, u32)>, EngineError> {
+    if release_s.is_empty() {
+        return Ok(vec![(0, n)]);
+    }
+    if release_s.len() != n as usize {
+        return Err(EngineError::Invalid(format!(
+            "{} release times for {n} particles",
+            release_s.len()
+        )));
+    }
+    let mut out: Vec<(u64, u32)> = Vec::new();
+    let mut last = 0.0f64;
+    for (i, &t) in release_s.iter().enumerate() {
+        if !(t.is_finite() && t >= last) {
+            return Err(EngineError::Invalid(format!(
+                "particle {i}: release time {t} s; release times must be finite, >= 0 and in the particles' order"
+            )));
+        }
+        last = t;
+        // A whisker of tolerance so that t = k dt lands on step k.
+        let step = (t / dt - 1e-9).ceil().max(0.0) as u64;
+        match out.last_mut() {
+            Some((s, count)) if *s == step => *count = i as u32 + 1,
+            _ => out.push((step, i as u32 + 1)),
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,717 @@
+//! The particle world on the GPU: its buffers, kernels and cached bind
+//! groups, built once from a [`WorldSetup`], and what it tells of itself.
+
+use super::motion::MeshMotion;
+use super::{batch::*, setup::*, state::*};
+use crate::error::EngineError;
+use crate::gpu::GpuContext;
+use crate::gpu::buffers::{storage_init, storage_zeroed, uniform_init};
+use crate::gpu::kernel::Kernels;
+use crate::gpu::scan::PrefixScan;
+use crate::gpu::types::*;
+use glam::DVec3;
+use std::collections::HashMap;
+
+/// Counters of the engine, read back at each batch.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Stats {
+    pub steps: u64,
+    pub rebuilds: u32,
+    pub max_neighbours_seen: u32,
+    pub max_wall_candidates_seen: u32,
+    /// The most pair contacts one particle held at once, when more than
+    /// `CONTACT_SLOTS` (0 otherwise): contacts beyond the slots were
+    /// evaluated without tangential history (still with their normal force).
+    pub contact_slot_overflow: u32,
+    /// More than `MESH_SHARES` when some particle touched more meshes than
+    /// that at once (`MESH_SHARES` plus the contacts left out; 0 otherwise):
+    /// the mesh wrenches then miss the reaction on the meshes beyond them.
+    pub mesh_share_overflow: u32,
+    /// The most wall contacts one particle held at once, when more than
+    /// `WALL_SLOTS` (0 otherwise): those beyond were evaluated without
+    /// tangential history (still with their normal force).
+    pub wall_slot_overflow: u32,
+}
+
+pub struct World {
+    pub(super) device: wgpu::Device,
+    pub(super) queue: wgpu::Queue,
+    pub(super) adapter: String,
+    pub(super) kernels: Kernels,
+    pub(super) params: SimParams,
+    pub(super) buffers: HashMap<&'static str, wgpu::Buffer>,
+    pub(super) bind_groups: HashMap<&'static str, wgpu::BindGroup>,
+    pub(super) scan: PrefixScan,
+    /// Readback buffers of the control block and the mesh wrenches, used
+    /// in turn by successive batches.
+    pub(super) staging: [wgpu::Buffer; 2],
+    /// Whether `advance` submits a batch before reading the one before back
+    /// ([`overlap_batches`]).
+    pub(super) overlap_batches: bool,
+    pub(super) meshes: Vec<MeshWall>,
+    pub(super) planes: Vec<PlaneWall>,
+    /// particles the buffers hold, released or not
+    pub(super) n_particles: u32,
+    /// (step, particles there from that step on), increasing in both
+    pub(super) releases: Vec<(u64, u32)>,
+    pub(super) n_clumps: u32,
+    pub(super) dt: f64,
+    pub(super) step: u64,
+    pub(super) stats: Stats,
+    pub(super) runaway_speed: f64,
+    pub(super) gpu_bytes: u64,
+}
+
+pub(super) fn f4(v: DVec3, w: f32) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, w]
+}
+
+impl World {
+    pub fn new(ctx: &GpuContext, setup: WorldSetup) -> Result<Self, EngineError> {
+        let device = ctx.device.clone();
+        let n = check_setup(&setup)?;
+        let releases = release_schedule(&setup.release_s, n, setup.dt)?;
+        let active = releases
+            .iter()
+            .take_while(|(step, _)| *step == 0)
+            .map(|(_, count)| *count)
+            .last()
+            .unwrap_or(0);
+        let (cell, dims, n_cells) = grid_of(&setup, n);
+        let n_tri: usize = setup.meshes.iter().map(|m| m.triangles.len()).sum();
+        let params = sim_params(&setup, active, cell, dims, n_cells, n_tri);
+        let (particles, clumps) = particle_arrays(&setup)?;
+        let walls = WallArrays::new(&setup, n_tri)?;
+        let batch_poses = u64::from(MAX_BATCH) * setup.meshes.len().max(1) as u64;
+        let (sizes, split_history) = scratch_sizes(ctx, &setup, n, n_cells, n_tri)?;
+        let mut buffers = create_buffers(&device, &params, &walls, &particles, &clumps, &sizes);
+        let kernels = build_kernels(ctx, &setup, &params, split_history)?;
+        let scan = PrefixScan::new(&device, &kernels, &buffers["cell_start"], n_cells)?;
+        insert_dispatch_args(&device, &mut buffers, &scan, n, n_cells, n_tri);
+
+        let gpu_bytes = buffers.values().map(|b| b.size()).sum::<u64>();
+        let mut bind_groups = HashMap::new();
+        for (name, _) in crate::gpu::shaders::KERNELS {
+            if name.starts_with("scan_") {
+                continue;
+            }
+            let bg = kernels.get(name).bind(&device, |b| buffers.get(b))?;
+            bind_groups.insert(*name, bg);
+        }
+        // two, so that one batch's readback can land while the host reads
+        // the one before (World::advance)
+        let staging = ["scoop.staging.0", "scoop.staging.1"].map(|label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: (std::mem::size_of::<Control>() as u64 + 32 * batch_poses)
+                    .next_multiple_of(16),
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        });
+        if active < n {
+            log::info!(
+                "world: {active} particles at the start, {} more to be released",
+                n - active
+            );
+        }
+        log::info!(
+            "world: {n} particles, {} planes, {} meshes ({n_tri} triangles), grid {}x{}x{} cells of {:.2} mm, \
+             dt {:.3e} s, {:.1} MiB on {}",
+            setup.planes.len(),
+            setup.meshes.len(),
+            params.grid_dims[0],
+            params.grid_dims[1],
+            params.grid_dims[2],
+            cell * 1e3,
+            setup.dt,
+            gpu_bytes as f64 / (1u64 << 20) as f64,
+            ctx.info.name
+        );
+        Ok(Self {
+            device,
+            queue: ctx.queue.clone(),
+            adapter: ctx.info.name.clone(),
+            kernels,
+            params,
+            buffers,
+            bind_groups,
+            scan,
+            staging,
+            overlap_batches: overlap_batches(&ctx.info),
+            meshes: setup.meshes,
+            planes: setup.planes,
+            n_particles: n,
+            releases,
+            n_clumps: clumps.count,
+            dt: setup.dt,
+            step: 0,
+            stats: Stats::default(),
+            runaway_speed: setup.runaway_speed,
+            gpu_bytes,
+        })
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    /// Whether [`World::advance`] overlaps batches (default:
+    /// [`overlap_batches`] of the adapter); the results do not depend on it.
+    pub fn set_overlap_batches(&mut self, overlap: bool) {
+        self.overlap_batches = overlap;
+    }
+
+    /// Whether [`World::advance`] overlaps batches.
+    pub fn overlaps_batches(&self) -> bool {
+        self.overlap_batches
+    }
+
+    pub fn steps_done(&self) -> u64 {
+        self.step
+    }
+
+    /// Particles the world holds, released or still to come.
+    pub fn n_particles(&self) -> u32 {
+        self.n_particles
+    }
+
+    /// Clumps in the world.
+    pub fn n_clumps(&self) -> u32 {
+        self.n_clumps
+    }
+
+    /// Particles released so far (all but those of a pour still to come).
+    pub fn n_released(&self) -> u32 {
+        self.params.n_particles
+    }
+
+    /// Whether every particle has entered.
+    pub fn all_released(&self) -> bool {
+        self.params.n_particles == self.n_particles
+    }
+
+    /// Time the last particles enter, s (0 when all are there from the start).
+    pub fn last_release_s(&self) -> f64 {
+        self.releases
+            .last()
+            .map_or(0.0, |(step, _)| *step as f64 * self.dt)
+    }
+
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// Bytes of GPU memory held by the world's buffers.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.gpu_bytes
+    }
+
+    pub fn adapter(&self) -> &str {
+        &self.adapter
+    }
+
+    pub fn mesh_names(&self) -> Vec<String> {
+        self.meshes.iter().map(|m| m.name.clone()).collect()
+    }
+
+    /// The plane walls.
+    pub fn planes(&self) -> &[PlaneWall] {
+        &self.planes
+    }
+
+    /// Mesh `m`'s triangles in world coordinates at the current time (from
+    /// its prescribed motion, on the host).
+    pub fn mesh_triangles(&self, m: usize) -> Vec<[DVec3; 3]> {
+        self.meshes[m].triangles_at(self.time())
+    }
+
+    /// Replace a mesh's prescribed motion from now on.
+    pub fn set_motion(&mut self, mesh: usize, motion: Box<dyn MeshMotion>) {
+        self.meshes[mesh].motion = motion;
+    }
+}
+
+/// The setup is one the engine can build: particles there, within the
+/// limits of the GPU structs, the pair table the materials' square, every
+/// particle's material and radius valid. Returns the particle count.
+fn check_setup(setup: &WorldSetup) -> Result<u32, EngineError> {
+    let n = setup.particles.len();
+    if n == 0 {
+        return Err(EngineError::Invalid("the scene has no particles".into()));
+    }
+    if n > INDEX_MASK as usize {
+        return Err(EngineError::Invalid(format!(
+            "{n} particles: at most {INDEX_MASK} are supported (27 bits of a neighbour-list entry)"
+        )));
+    }
+    if setup.planes.len() > MAX_PLANES as usize {
+        return Err(EngineError::Invalid(format!(
+            "{} planes: at most {MAX_PLANES} are supported; use a mesh for the others",
+            setup.planes.len()
+        )));
+    }
+    if setup.meshes.len() > MAX_MESHES as usize {
+        return Err(EngineError::Invalid(format!(
+            "{} meshes: at most {MAX_MESHES} are supported; merge some meshes",
+            setup.meshes.len()
+        )));
+    }
+    let n_mat = setup.materials.len();
+    if setup.pairs.len() != n_mat * n_mat {
+        return Err(EngineError::Invalid(
+            "pair table size does not match the materials".into(),
+        ));
+    }
+    for (i, p) in setup.particles.iter().enumerate() {
+        if p.material as usize >= n_mat || p.radius.is_nan() || p.radius <= 0.0 {
+            return Err(EngineError::Invalid(format!(
+                "particle {i}: bad material or radius"
+            )));
+        }
+    }
+    Ok(n as u32)
+}
+
+/// The neighbour grid: cells at least one interaction range wide,
+/// coarsened if the domain would need far more cells than particles.
+/// Returns the cell size, the cells along each axis and their count.
+fn grid_of(setup: &WorldSetup, n: u32) -> (f64, DVec3, u32) {
+    let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+    let extent = setup.domain_max - setup.domain_min;
+    let mut cell = 2.0 * r_max + setup.skin;
+    let cap = (8.0 * n as f64).max(65_536.0);
+    while (extent / cell).ceil().max(DVec3::ONE).element_product() > cap {
+        cell *= 1.25;
+    }
+    let dims = (extent / cell).ceil().max(DVec3::ONE);
+    let n_cells = dims.element_product() as u32;
+    (cell, dims, n_cells)
+}
+
+/// The uniform parameters every kernel reads.
+fn sim_params(
+    setup: &WorldSetup,
+    active: u32,
+    cell: f64,
+    dims: DVec3,
+    n_cells: u32,
+    n_tri: usize,
+) -> SimParams {
+    let n_mat = setup.materials.len();
+    let history_width = setup.rolling.history_width();
+    let k = setup.max_neighbours;
+    SimParams {
+        n_particles: active,
+        n_cells,
+        n_planes: setup.planes.len() as u32,
+        n_meshes: setup.meshes.len() as u32,
+        n_triangles: n_tri as u32,
+        n_materials: n_mat as u32,
+        max_neighbours: k,
+        history_width,
+        grid_dims: [
+            dims.x as u32,
+            dims.y as u32,
+            dims.z as u32,
+            setup.rolling.code(),
+        ],
+        grid_origin: f4(setup.domain_min, cell as f32),
+        gravity_dt: f4(setup.gravity, setup.dt as f32),
+        domain_min: f4(setup.domain_min, setup.skin as f32),
+        domain_max: f4(setup.domain_max, setup.runaway_speed as f32),
+        clumps: [
+            setup.clumps.len() as u32,
+            u32::from(
+                setup
+                    .particles
+                    .iter()
+                    .all(|p| p.material == setup.particles[0].material),
+            ),
+            0,
+            0,
+        ],
+    }
+}
+
+/// The particles' state as the GPU holds it, in the given order (the
+/// first step sorts it).
+struct ParticleArrays {
+    pos: Vec<[f32; 4]>,
+    vel: Vec<[f32; 4]>,
+    omega: Vec<[f32; 4]>,
+    ident: Vec<[u32; 4]>,
+}
+
+/// The particles' arrays and the clumps' tables (which rewrite their
+/// components' entries).
+fn particle_arrays(setup: &WorldSetup) -> Result<(ParticleArrays, ClumpTables), EngineError> {
+    let n = setup.particles.len();
+    // Particle state, in the given order (the first step sorts it).
+    // ident: original id, material, clump (NO_CLUMP for a sphere), and a
+    // component's share of its clump's mass (f32 bits) for the readback.
+    let mut pos = Vec::with_capacity(n);
+    let mut vel = Vec::with_capacity(n);
+    let mut omega = Vec::with_capacity(n);
+    let mut ident = Vec::with_capacity(n);
+    for (i, p) in setup.particles.iter().enumerate() {
+        let density = setup.materials[p.material as usize].density;
+        let mass = crate::physics::material::sphere_mass(p.radius, density);
+        let inertia = 0.4 * mass * p.radius * p.radius;
+        pos.push(f4(p.position, p.radius as f32));
+        vel.push(f4(p.velocity, (1.0 / mass) as f32));
+        omega.push(f4(p.angular_velocity, (1.0 / inertia) as f32));
+        ident.push([i as u32, p.material, NO_CLUMP, 0]);
+    }
+    let clumps = ClumpTables::new(
+        &setup.clumps,
+        &setup.particles,
+        &mut pos,
+        &mut vel,
+        &mut omega,
+        &mut ident,
+    )?;
+    Ok((
+        ParticleArrays {
+            pos,
+            vel,
+            omega,
+            ident,
+        },
+        clumps,
+    ))
+}
+
+/// The pair table, the planes and the meshes' triangles as the GPU holds
+/// them.
+struct WallArrays {
+    pairs: Vec<PairParams>,
+    planes: Vec<Plane>,
+    mesh_info: Vec<MeshInfo>,
+    tri_local: Vec<[f32; 4]>,
+    tri_mesh: Vec<u32>,
+    tri_world_init: Vec<[f32; 4]>,
+}
+
+impl WallArrays {
+    fn new(setup: &WorldSetup, n_tri: usize) -> Result<Self, EngineError> {
+        let pairs: Vec<PairParams> = setup.pairs.iter().map(|p| p.to_gpu()).collect();
+        let planes: Vec<Plane> = setup
+            .planes
+            .iter()
+            .map(|p| Plane {
+                point: f4(p.point, 0.0),
+                normal: f4(p.normal.normalize(), 0.0),
+                material: p.material,
+                ..Default::default()
+            })
+            .collect();
+        let mut mesh_info = Vec::new();
+        let mut tri_local = Vec::with_capacity(3 * n_tri);
+        let mut tri_mesh = Vec::with_capacity(n_tri);
+        let mut first = 0u32;
+        for (m, mesh) in setup.meshes.iter().enumerate() {
+            mesh_info.push(MeshInfo {
+                material: mesh.material,
+                first_triangle: first,
+                n_triangles: mesh.triangles.len() as u32,
+                pad0: 0,
+                torque_reference: f4(mesh.torque_reference, 0.0),
+            });
+            for t in &mesh.triangles {
+                for &v in t {
+                    let vertex = mesh.vertices.get(v as usize).ok_or_else(|| {
+                        EngineError::Invalid(format!(
+                            "mesh '{}': vertex index {v} out of range",
+                            mesh.name
+                        ))
+                    })?;
+                    tri_local.push(f4(*vertex, 0.0));
+                }
+                tri_mesh.push(m as u32);
+            }
+            first += mesh.triangles.len() as u32;
+        }
+        // World triangles carry their mesh index in w of the first vertex.
+        let tri_world_init: Vec<[f32; 4]> = tri_local
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let w = if i % 3 == 0 {
+                    f32::from_bits(tri_mesh[i / 3])
+                } else {
+                    0.0
+                };
+                [v[0], v[1], v[2], w]
+            })
+            .collect();
+
+        Ok(Self {
+            pairs,
+            planes,
+            mesh_info,
+            tri_local,
+            tri_mesh,
+            tri_world_init,
+        })
+    }
+}
+
+/// Buffers by name and size in bytes.
+type BufferSizes = Vec<(&'static str, u64)>;
+
+/// The sizes of the buffers the kernels fill (zeroed at the start), and
+/// whether the pair histories are split in two halves; refused where one
+/// would outgrow a binding of this adapter, with what to change.
+fn scratch_sizes(
+    ctx: &GpuContext,
+    setup: &WorldSetup,
+    n: u32,
+    n_cells: u32,
+    n_tri: usize,
+) -> Result<(BufferSizes, bool), EngineError> {
+    let history_width = setup.rolling.history_width();
+    let k = setup.max_neighbours;
+    let p_groups = n.div_ceil(WG);
+    let nu = n as u64;
+    let ku = u64::from(k);
+    let hw = u64::from(history_width);
+    let batch_poses = u64::from(MAX_BATCH) * setup.meshes.len().max(1) as u64;
+    let limit = ctx.limits.max_storage_buffer_binding_size;
+    let pair_table = pair_history_bytes(n as usize, history_width);
+    let split_history = pair_table > limit;
+    let sizes: Vec<(&'static str, u64)> = vec![
+        ("ref_pos", 16 * nu),
+        ("load", 16 * u64::from(setup.rolling.load_vec4s()) * nu),
+        ("pos_scratch", 16 * nu),
+        ("vel_scratch", 16 * nu),
+        ("omega_scratch", 16 * nu),
+        ("ident_scratch", 16 * nu),
+        ("particle_cell", 4 * nu),
+        ("sorted_old", 4 * nu),
+        ("cell_start", 4 * u64::from(n_cells)),
+        ("cell_fill", 4 * u64::from(n_cells)),
+        ("nbr_list", 4 * nu * (ku + 1)),
+        // histories by original id, only for touching pairs and walls;
+        // the pairs' in two halves where one table outgrows a binding
+        // (shaders/shared/pair_history.wgsl)
+        (
+            "contact_hist",
+            pair_table / if split_history { 2 } else { 1 },
+        ),
+        (
+            "contact_hist_hi",
+            if split_history { pair_table / 2 } else { 16 },
+        ),
+        ("wall_cand", 4 * nu * u64::from(MAX_WALL_CANDIDATES + 1)),
+        ("wall_hist", 16 * nu * u64::from(WALL_SLOTS) * hw),
+        ("slot_mask", 8 * nu),
+        ("tri_ref", 16 * 3 * n_tri as u64),
+        ("mesh_pose", 80 * batch_poses),
+        (
+            "wrench_partial",
+            32 * u64::from(p_groups) * setup.meshes.len().max(1) as u64,
+        ),
+        ("wrench_series", 32 * batch_poses),
+        // per particle: near a wall? and the list of those that are
+        ("wall_flag", 4 * nu),
+        ("wall_particles", 4 * nu),
+    ];
+    for (name, bytes) in sizes
+        .iter()
+        .chain([("pos", 16 * nu), ("vel", 16 * nu)].iter())
+    {
+        if *bytes > limit {
+            // Every buffer that can outgrow a binding grows with the particles.
+            let fit = limit / (*bytes / nu).max(1);
+            let advice = if *name == "nbr_list" {
+                format!(
+                    "use a smaller neighbour.max_neighbours ({k} now) or fewer particles \
+                     (at most {fit} fit at this max_neighbours), or a larger GPU"
+                )
+            } else {
+                format!("use at most {fit} particles on this adapter, or a larger GPU")
+            };
+            return Err(EngineError::SceneTooLarge {
+                adapter: ctx.info.name.clone(),
+                buffer: (*name).into(),
+                bytes: *bytes,
+                limit,
+                advice,
+            });
+        }
+    }
+
+    Ok((sizes, split_history))
+}
+
+/// Every buffer the world starts with: the parameters, the control block,
+/// walls, particles, clumps, and the zeroed scratch of `sizes`.
+fn create_buffers(
+    device: &wgpu::Device,
+    params: &SimParams,
+    walls: &WallArrays,
+    particles: &ParticleArrays,
+    clumps: &ClumpTables,
+    sizes: &[(&'static str, u64)],
+) -> HashMap<&'static str, wgpu::Buffer> {
+    let mut buffers: HashMap<&'static str, wgpu::Buffer> = HashMap::new();
+    let none = wgpu::BufferUsages::empty();
+    buffers.insert("params", uniform_init(device, "scoop.params", params));
+    let control = Control {
+        force_rebuild: 1,
+        error_particle: u32::MAX,
+        error_step: u32::MAX,
+        ..Default::default()
+    };
+    buffers.insert(
+        "control",
+        storage_init(device, "scoop.control", &[control], none),
+    );
+    buffers.insert(
+        "pairs",
+        storage_init(device, "scoop.pairs", &walls.pairs, none),
+    );
+    buffers.insert(
+        "planes",
+        storage_init(device, "scoop.planes", &walls.planes, none),
+    );
+    buffers.insert(
+        "meshes",
+        storage_init(device, "scoop.meshes", &walls.mesh_info, none),
+    );
+    buffers.insert(
+        "tri_local",
+        storage_init(device, "scoop.tri_local", &walls.tri_local, none),
+    );
+    buffers.insert(
+        "tri_mesh",
+        storage_init(device, "scoop.tri_mesh", &walls.tri_mesh, none),
+    );
+    buffers.insert(
+        "tri_world",
+        storage_init(device, "scoop.tri_world", &walls.tri_world_init, none),
+    );
+    buffers.insert(
+        "pos",
+        storage_init(device, "scoop.pos", &particles.pos, none),
+    );
+    buffers.insert(
+        "vel",
+        storage_init(device, "scoop.vel", &particles.vel, none),
+    );
+    buffers.insert(
+        "omega",
+        storage_init(device, "scoop.omega", &particles.omega, none),
+    );
+    buffers.insert(
+        "ident",
+        storage_init(device, "scoop.ident", &particles.ident, none),
+    );
+    for (name, data) in [
+        (
+            "clump_info",
+            bytemuck::cast_slice::<[u32; 4], u8>(&clumps.info),
+        ),
+        ("clump_mass", bytemuck::cast_slice(&clumps.mass)),
+        ("body_offset", bytemuck::cast_slice(&clumps.body_offset)),
+        ("clump_pos", bytemuck::cast_slice(&clumps.position)),
+        ("clump_vel", bytemuck::cast_slice(&clumps.velocity)),
+        ("clump_quat", bytemuck::cast_slice(&clumps.orientation)),
+        (
+            "clump_momentum",
+            bytemuck::cast_slice(&clumps.momentum_body),
+        ),
+        ("slot_of", bytemuck::cast_slice(&clumps.slot_of)),
+    ] {
+        buffers.insert(name, storage_init(device, name, data, none));
+    }
+    for (name, bytes) in sizes {
+        buffers.insert(name, storage_zeroed(device, name, *bytes));
+    }
+    buffers
+}
+
+/// The kernels, with the choices resolved when the pipelines are built.
+fn build_kernels(
+    ctx: &GpuContext,
+    setup: &WorldSetup,
+    params: &SimParams,
+    split_history: bool,
+) -> Result<Kernels, EngineError> {
+    // Branches on these are resolved when the pipelines are built, so a
+    // CPU adapter never runs the other model's code under a lane mask;
+    // and one workgroup size is chosen per kind of adapter.
+    Kernels::new(
+        &ctx.device,
+        &[
+            (
+                "EPSD",
+                f64::from(u8::from(setup.rolling == RollingModel::Epsd)),
+            ),
+            (
+                "RELATIVE_SPIN",
+                f64::from(u8::from(setup.rolling == RollingModel::ConstantTorque)),
+            ),
+            ("SINGLE_MATERIAL", f64::from(params.clumps[1])),
+            // step_begin's threads (see its header)
+            ("BEGIN_WG", if ctx.is_software() { 64.0 } else { 256.0 }),
+            ("SPLIT_HISTORY", f64::from(u8::from(split_history))),
+        ],
+    )
+}
+
+/// The indirect arguments of the neighbour-list rebuild and of
+/// wall_forces.
+fn insert_dispatch_args(
+    device: &wgpu::Device,
+    buffers: &mut HashMap<&'static str, wgpu::Buffer>,
+    scan: &PrefixScan,
+    n: u32,
+    n_cells: u32,
+    n_tri: usize,
+) {
+    let none = wgpu::BufferUsages::empty();
+    let p_groups = n.div_ceil(WG);
+    // Full sizes of every rebuild dispatch, by slot; step_begin copies
+    // them (or zeros) into the indirect arguments each step.
+    let mut args_full: Vec<u32> = Vec::new();
+    for groups in [
+        p_groups,
+        n_cells.div_ceil(WG),
+        (n_tri as u32).div_ceil(WG),
+        1,
+    ] {
+        args_full.extend(dispatch_dims(groups));
+    }
+    for groups in scan.level_groups() {
+        args_full.extend(dispatch_dims(groups));
+    }
+    buffers.insert(
+        "rebuild_args_full",
+        storage_init(device, "scoop.rebuild_args_full", &args_full, none),
+    );
+    buffers.insert(
+        "rebuild_args",
+        storage_init(
+            device,
+            "scoop.rebuild_args",
+            &vec![0u32; args_full.len()],
+            wgpu::BufferUsages::INDIRECT,
+        ),
+    );
+    // wall_forces' dispatch, written by wall_list at each list build
+    buffers.insert(
+        "wall_args",
+        storage_init(
+            device,
+            "scoop.wall_args",
+            &[0u32; 4],
+            wgpu::BufferUsages::INDIRECT,
+        ),
+    );
+}
