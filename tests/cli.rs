@@ -281,3 +281,72 @@ fn check_refuses_a_present_checkpoint_that_is_unusable() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `scripts/setup.sh` without a GPU: the backports lavapipe where it can be
+/// had, and where its fetch fails (here: a cache folder that cannot be
+/// made) one line saying so and the system's driver; a bad `SCOOP_MESA` is
+/// an error naming the choices; `SCOOP_MESA=system` keeps the system's.
+#[test]
+fn setup_falls_back_to_the_system_driver_when_the_backports_one_cannot_be_had() {
+    if Path::new("/dev/nvidia0").exists()
+        || std::fs::read_dir("/dev/dri").is_ok_and(|d| {
+            d.flatten()
+                .any(|e| e.file_name().to_string_lossy().starts_with("renderD"))
+        })
+    {
+        eprintln!("a GPU is present: setup leaves its drivers alone, nothing to check here");
+        return;
+    }
+    let setup = |env: &[(&str, &str)]| {
+        let mut c = std::process::Command::new("bash");
+        c.arg("-c")
+            .arg(format!(
+                "source '{}' && echo \"VK=${{VK_DRIVER_FILES:-}}\"",
+                repo("scripts/setup.sh").display()
+            ))
+            .env_remove("VK_DRIVER_FILES")
+            .env_remove("VK_ICD_FILENAMES")
+            .env_remove("SCOOP_MESA");
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        c.output().unwrap()
+    };
+    let out = setup(&[("SCOOP_MESA_DIR", "/dev/null/cannot-be-made")]);
+    let err = stderr(&out);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("falling back to the system's software driver"),
+        "{err}"
+    );
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("VK=\n"),
+        "no driver file chosen: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let out = setup(&[("SCOOP_MESA", "system")]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("SCOOP_MESA=system"),
+        "{}",
+        stderr(&out)
+    );
+    let out = setup(&[("SCOOP_MESA", "mesa25")]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("'backports'") && stderr(&out).contains("'system'"),
+        "{}",
+        stderr(&out)
+    );
+    // insisting on the newer driver where it cannot be had is an error
+    let out = setup(&[
+        ("SCOOP_MESA", "backports"),
+        ("SCOOP_MESA_DIR", "/dev/null/cannot-be-made"),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("SCOOP_MESA=backports"),
+        "{}",
+        stderr(&out)
+    );
+}
