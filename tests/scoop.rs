@@ -143,6 +143,11 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
         assert_eq!(e_particles, 0.0, "no particle touches the bucket");
         assert_eq!(energy, e_weight);
         assert_eq!(num(&summary, "f_max_N"), 0.0);
+        // the paper's readings of the same: nothing resists, nothing held
+        assert_eq!(num(&summary, "f_max_sampled_N"), 0.0);
+        assert_eq!(num(&summary, "energy_path_J"), 0.0);
+        assert_eq!(num(&summary, "energy_paper_J"), e_weight);
+        assert_eq!(num(&summary, "full_bucket_rate_struck"), 0.0);
         assert_eq!(summary["held_particles"], 0);
     }
     // the keyframes' phases are the summary's, in order, after the approach
@@ -365,9 +370,26 @@ fn a_lifted_load_weighs_on_the_bucket_and_the_outputs_are_complete() {
         "f_max {f_max} outside [{inside}, {reaching}]"
     );
     let v_w = num(&summary, "V_w_m3");
+    let v0 = loaded.bucket.struck_capacity_m3();
+    assert!((num(&summary, "full_bucket_rate") - v_w / v0).abs() < 1e-12);
+    // the paper's readings beside Scoop's: a 0.01 s mean cannot exceed the
+    // per-step peak; the struck fill is the fill less the heap; the
+    // particles' own volume is less than their bulk volume
+    let sampled = num(&summary, "f_max_sampled_N");
+    assert!(sampled > 0.0 && sampled <= f_max, "{sampled} vs {f_max}");
+    assert_eq!(num(&summary, "f_max_sample_interval_s"), 0.01);
+    let struck = num(&summary, "full_bucket_rate_struck");
+    assert!(struck > 0.0 && struck <= num(&summary, "full_bucket_rate"));
+    assert!((struck - num(&summary, "V_w_struck_m3") / v0).abs() < 1e-12);
+    let solid = num(&summary, "full_bucket_rate_solid");
+    assert!((solid - num(&summary, "V_w_solid_m3") / v0).abs() < 1e-12);
+    assert!(solid < num(&summary, "full_bucket_rate"));
     assert!(
-        (num(&summary, "full_bucket_rate") - v_w / loaded.bucket.struck_capacity_m3()).abs()
-            < 1e-12
+        (num(&summary, "energy_paper_J")
+            - num(&summary, "energy_path_J")
+            - num(&summary, "energy_weight_J"))
+        .abs()
+            < 1e-9
     );
 }
 

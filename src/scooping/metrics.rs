@@ -84,12 +84,106 @@ pub struct Load {
     pub solid_m3: f64,
     /// split into the struck volume and the heap
     pub heap_particles: usize,
+    /// the mass of the particles inside the struck volume (the heap's left out)
+    pub struck_mass_kg: f64,
 }
 
 impl Load {
     /// The bulk volume of the load at the pile's bulk density (the paper's V_w).
     pub fn bulk_m3(&self, bulk_density_kg_m3: f64) -> f64 {
         self.mass_kg / bulk_density_kg_m3
+    }
+
+    /// The bulk volume of the part of the load inside the struck volume.
+    pub fn struck_bulk_m3(&self, bulk_density_kg_m3: f64) -> f64 {
+        self.struck_mass_kg / bulk_density_kg_m3
+    }
+}
+
+/// The peak of a signal's means over consecutive windows of `interval_s`
+/// from tau = 0: a force as a post-processor reads it from results saved
+/// every `interval_s` (EDEM Analyst's saved steps, 0.01 s or coarser),
+/// beside the peak of every step. Fed one sample a step, in time order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WindowedPeak {
+    pub interval_s: f64,
+    /// the open window's index, its sum and sample count
+    window: i64,
+    sum: f64,
+    count: u64,
+    /// the largest mean of a closed window, and that window's middle (s)
+    peak: f64,
+    peak_at_s: f64,
+}
+
+impl WindowedPeak {
+    pub fn new(interval_s: f64) -> Self {
+        Self {
+            interval_s,
+            window: i64::MIN,
+            sum: 0.0,
+            count: 0,
+            peak: f64::NEG_INFINITY,
+            peak_at_s: f64::NAN,
+        }
+    }
+
+    /// One sample of the signal at `tau` (s).
+    pub fn push(&mut self, tau: f64, value: f64) {
+        let w = (tau / self.interval_s).floor() as i64;
+        if w != self.window {
+            self.close();
+            self.window = w;
+        }
+        self.sum += value;
+        self.count += 1;
+    }
+
+    fn close(&mut self) {
+        if self.count > 0 {
+            let mean = self.sum / self.count as f64;
+            if mean > self.peak {
+                self.peak = mean;
+                self.peak_at_s = (self.window as f64 + 0.5) * self.interval_s;
+            }
+        }
+        self.sum = 0.0;
+        self.count = 0;
+    }
+
+    /// The peak window mean and the window's middle, the open window
+    /// counted; None before any sample.
+    pub fn peak(&self) -> Option<(f64, f64)> {
+        let mut all = *self;
+        all.close();
+        all.peak_at_s
+            .is_finite()
+            .then_some((all.peak, all.peak_at_s))
+    }
+
+    /// Every field as bits, for a run's saved progress.
+    pub fn to_bits(&self) -> [u64; 7] {
+        [
+            self.interval_s.to_bits(),
+            self.window as u64,
+            self.sum.to_bits(),
+            self.count,
+            self.peak.to_bits(),
+            self.peak_at_s.to_bits(),
+            0,
+        ]
+    }
+
+    pub fn from_bits(b: &[u64]) -> Option<Self> {
+        let b: &[u64; 7] = b.try_into().ok()?;
+        Some(Self {
+            interval_s: f64::from_bits(b[0]),
+            window: b[1] as i64,
+            sum: f64::from_bits(b[2]),
+            count: b[3],
+            peak: f64::from_bits(b[4]),
+            peak_at_s: f64::from_bits(b[5]),
+        })
     }
 }
 
@@ -103,7 +197,9 @@ pub fn load(bucket: &Bucket, pose: &BucketPose, particles: &[ParticleState]) -> 
             l.particles += 1;
             l.mass_kg += p.mass;
             l.solid_m3 += 4.0 / 3.0 * std::f64::consts::PI * p.radius.powi(3);
-            if !struck {
+            if struck {
+                l.struck_mass_kg += p.mass;
+            } else {
                 l.heap_particles += 1;
             }
         }
@@ -299,6 +395,54 @@ mod tests {
         let v = 4.0 / 3.0 * std::f64::consts::PI * 0.005f64.powi(3);
         assert!((l.solid_m3 - v).abs() < 1e-18);
         assert!((l.bulk_m3(2000.0) - 1.0e-6).abs() < 1e-18);
+        assert_eq!(l.struck_mass_kg, l.mass_kg, "inside the struck volume");
+        // a particle in the heap counts in the load, not in the struck part
+        let (a, u, n, len) = strike_line(&b).unwrap();
+        let q = a + u * (0.5 * len) + n * (0.25 * HEAP_SLOPE * 0.5 * len);
+        let heap = Bucket::to_world(DVec3::new(q.x, 0.0, q.y), pose.lip, pose.angle_rad);
+        let l = load(&b, &pose, &[particle(0, inside), particle(1, heap)]);
+        assert_eq!((l.particles, l.heap_particles), (2, 1));
+        assert!((l.mass_kg - 4.0e-3).abs() < 1e-15);
+        assert!((l.struck_mass_kg - 2.0e-3).abs() < 1e-15);
+        assert!((l.struck_bulk_m3(2000.0) - 1.0e-6).abs() < 1e-18);
+    }
+
+    /// A triangular pulse of height A and half-width h inside one window of
+    /// length T reads as the window mean A h / T; a constant reads as itself;
+    /// a step's peak is the signal's.
+    #[test]
+    fn the_windowed_peak_is_the_largest_window_mean() {
+        let (a, h, t, dt) = (30.0, 0.004, 0.01, 1e-6);
+        let mut w = WindowedPeak::new(t);
+        assert_eq!(w.peak(), None);
+        let steps = (0.05 / dt) as usize;
+        let mut step_peak: f64 = 0.0;
+        for i in 0..steps {
+            let tau = (i as f64 + 0.5) * dt;
+            let f = 2.0 + (a * (1.0 - (tau - 0.025).abs() / h)).max(0.0);
+            step_peak = step_peak.max(f);
+            w.push(tau, f);
+        }
+        let (peak, at) = w.peak().unwrap();
+        let expected = 2.0 + a * h / t;
+        assert!(
+            (peak - expected).abs() < 1e-3 * expected,
+            "{peak} vs {expected}"
+        );
+        assert!((at - 0.025).abs() < 1e-12, "{at}");
+        assert!((step_peak - 32.0).abs() < 1e-2, "{step_peak}");
+        // saved and restored, it goes on the same
+        let mut again = WindowedPeak::from_bits(&w.to_bits()).unwrap();
+        w.push(0.0501, 100.0);
+        again.push(0.0501, 100.0);
+        assert_eq!(w.peak(), again.peak());
+        assert_eq!(w.peak().unwrap(), (100.0, 0.055));
+        // a constant
+        let mut c = WindowedPeak::new(t);
+        for i in 0..1000 {
+            c.push(i as f64 * 1e-4, 7.5);
+        }
+        assert!((c.peak().unwrap().0 - 7.5).abs() < 1e-12);
     }
 
     #[test]

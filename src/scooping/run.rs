@@ -341,7 +341,6 @@ fn clear_start(
 }
 
 /// Per-step accumulation of the wrench, power and energy.
-#[derive(Default)]
 struct Accumulator {
     energy_particles: f64,
     energy_weight: f64,
@@ -358,6 +357,37 @@ struct Accumulator {
     force_max: f64,
     /// direction of the lip's last motion
     direction: DVec3,
+    /// the resistance's means over [`SAMPLE_INTERVAL_S`] windows, over the
+    /// working time (the peak a post-processor of saved steps reads)
+    sampled: metrics::WindowedPeak,
+    /// the resistance integrated along the lip's path (J)
+    energy_path: f64,
+}
+
+/// The interval of the saved steps EDEM Analyst reads forces from (s): the
+/// paper's f_max is read this way, so `f_max_sampled_N` is the peak of the
+/// resistance's means over windows this long.
+pub const SAMPLE_INTERVAL_S: f64 = 0.01;
+
+impl Default for Accumulator {
+    fn default() -> Self {
+        Self {
+            energy_particles: 0.0,
+            energy_weight: 0.0,
+            steps: 0,
+            force: DVec3::ZERO,
+            torque: DVec3::ZERO,
+            resistance: 0.0,
+            resistance_peak: f64::MIN,
+            power: 0.0,
+            f_max: 0.0,
+            f_max_at: 0.0,
+            force_max: 0.0,
+            direction: DVec3::ZERO,
+            sampled: metrics::WindowedPeak::new(SAMPLE_INTERVAL_S),
+            energy_path: 0.0,
+        }
+    }
 }
 
 impl Accumulator {
@@ -403,11 +433,13 @@ impl Accumulator {
         }
         let mut bits: Vec<u64> = v.iter().map(|x| x.to_bits()).collect();
         bits.push(self.steps);
+        bits.push(self.energy_path.to_bits());
+        bits.extend(self.sampled.to_bits());
         bits
     }
 
     fn from_bits(bits: &[u64]) -> Option<Self> {
-        if bits.len() != 18 {
+        if bits.len() != 26 {
             return None;
         }
         let f = |i: usize| f64::from_bits(bits[i]);
@@ -425,6 +457,8 @@ impl Accumulator {
             torque: v(11),
             direction: v(14),
             steps: bits[17],
+            energy_path: f(18),
+            sampled: metrics::WindowedPeak::from_bits(&bits[19..26])?,
         })
     }
 }
@@ -1229,10 +1263,7 @@ pub fn run_scoop(
     let t_w = duration - work_start;
 
     let mut table = CsvTable::new(COLUMNS.iter().map(|c| c.to_string()).collect());
-    let mut acc = Accumulator {
-        resistance_peak: f64::MIN,
-        ..Default::default()
-    };
+    let mut acc = Accumulator::default();
     let mut load_now = Load::default();
     let csv_path = out.join("timeseries.csv");
     let mut done = 0u64;
@@ -1273,6 +1304,7 @@ pub fn run_scoop(
                 let res = metrics::resistance(w.force, acc.direction);
                 acc.energy_particles += p_particles * dt;
                 acc.energy_weight += p_weight * dt;
+                acc.energy_path += res * r.lip_velocity.length() * dt;
                 acc.steps += 1;
                 acc.force += w.force;
                 acc.torque += w.torque;
@@ -1280,6 +1312,7 @@ pub fn run_scoop(
                 acc.resistance_peak = acc.resistance_peak.max(res);
                 acc.power += p_particles + p_weight;
                 if tau >= work_start && tau <= duration {
+                    acc.sampled.push(tau - work_start, res);
                     if res > acc.f_max {
                         acc.f_max = res;
                         acc.f_max_at = tau;
@@ -1350,12 +1383,14 @@ pub fn run_scoop(
     write_force_png(&table, &out.join("force.png"), trajectory.method())?;
 
     let v_w = load_now.bulk_m3(bulk_density);
+    let v_w_struck = load_now.struck_bulk_m3(bulk_density);
+    let sampled = acc.sampled.peak();
     let zeta = v_w / capacity;
     let energy = acc.energy_particles + acc.energy_weight;
     let paper = paper_table3(trajectory.method()).map(|p| {
         json!({"V_w_m3": p[0], "full_bucket_rate": p[1], "t_w_s": p[2], "f_max_N": p[3], "full_bucket_rate_per_s": p[4]})
     });
-    let summary = json!({
+    let mut summary = json!({
         "scene": s.name,
         "scene_file": loaded.origin,
         "scene_hash": loaded.source_hash,
@@ -1399,6 +1434,20 @@ pub fn run_scoop(
         "snapshots": snapshots,
         "paper_table3": paper,
     });
+    // the paper's readings of the same measures beside Scoop's (docs/scoop.md)
+    let readings = json!({
+        "f_max_sampled_N": sampled.map(|s| s.0),
+        "f_max_sampled_at_s": sampled.map(|s| s.1 + work_start),
+        "f_max_sample_interval_s": SAMPLE_INTERVAL_S,
+        "energy_paper_J": acc.energy_path + acc.energy_weight,
+        "energy_path_J": acc.energy_path,
+        "V_w_struck_m3": v_w_struck,
+        "full_bucket_rate_struck": v_w_struck / capacity,
+        "full_bucket_rate_solid": load_now.solid_m3 / capacity,
+    });
+    if let (Some(all), serde_json::Value::Object(more)) = (summary.as_object_mut(), readings) {
+        all.extend(more);
+    }
     crate::output::write_json_atomic(&summary_path, &summary)?;
     checkpoint::remove_progress(&partial_path);
     log::info!(
