@@ -4,6 +4,7 @@
 //! writes them ([`run`]).
 
 pub mod metrics;
+pub mod plough;
 pub mod run;
 pub mod spec;
 

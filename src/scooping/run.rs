@@ -4,6 +4,7 @@
 //! snapshots written as the run goes.
 
 use super::metrics::{self, BucketPose, BucketRates, Load};
+use super::plough::{PLOUGH_WARN_M2, PathGeometry, PileSection, Plough, plough};
 use super::spec::LoadedScoop;
 use super::{TrajectoryMotion, bucket_wall};
 use crate::engine::{MeshMotion, Particle, ParticleState, World};
@@ -776,6 +777,86 @@ struct ScoopPath {
     start: DVec2,
     speeds: crate::trajectory::Speeds,
     trajectory: Trajectory,
+    /// the uncut pile the bucket's plates drive through along the path
+    plough: Plough,
+}
+
+/// The bucket on its trajectory in the section plane, for the plough check.
+struct BucketOnPath<'a> {
+    bucket: &'a crate::bucket::Bucket,
+    trajectory: &'a Trajectory,
+}
+
+impl PathGeometry for BucketOnPath<'_> {
+    fn profile_at(&self, t: f64) -> Vec<DVec2> {
+        let (lip, angle) = (self.trajectory.lip3(t, 0.0), self.trajectory.angle(t));
+        self.bucket
+            .profile
+            .points
+            .iter()
+            .map(|q| {
+                let w = crate::bucket::Bucket::to_world(DVec3::new(q.x, 0.0, q.y), lip, angle);
+                DVec2::new(w.x, w.z)
+            })
+            .collect()
+    }
+    fn lip_at(&self, t: f64) -> DVec2 {
+        self.trajectory.lip(t)
+    }
+}
+
+/// Cells of the plough check's raster (m): 0.5 mm, a hundredth of a cm2
+/// each.
+const PLOUGH_CELL_M: f64 = 5e-4;
+
+/// The plough check of `trajectory` on the pile's cross-section before the
+/// run: the tops of the spheres within the bucket's width about its
+/// mid-plane `y0`, in bins of half the largest radius.
+fn plough_check(
+    loaded: &LoadedScoop,
+    pile_particles: &[ParticleState],
+    y0: f64,
+    floor_z: f64,
+    trajectory: &Trajectory,
+) -> Plough {
+    let spheres: Vec<(f64, f64, f64, f64)> = pile_particles
+        .iter()
+        .map(|p| (p.position.x, p.position.y, p.position.z, p.radius))
+        .collect();
+    let surface = repose::surface_profile(
+        &spheres,
+        y0,
+        0.5 * loaded.bucket.spec.inner_width_m,
+        0.5 * loaded.pile.scene.max_radius(),
+    );
+    path_plough(loaded, &PileSection { surface, floor_z }, trajectory)
+}
+
+/// The plough check of `trajectory` on the pile's cross-section `section`.
+fn path_plough(loaded: &LoadedScoop, section: &PileSection, trajectory: &Trajectory) -> Plough {
+    let duration = trajectory.duration_s();
+    let top = bucket_top_speed(&loaded.bucket, trajectory);
+    // a sample per cell the fastest point moves, at least 400
+    let samples = ((duration * top / PLOUGH_CELL_M).ceil() as usize).clamp(400, 200_000);
+    let phases: Vec<(String, f64)> = trajectory
+        .phase_times()
+        .into_iter()
+        .filter(|(p, _)| p != "end")
+        .collect();
+    let path = BucketOnPath {
+        bucket: &loaded.bucket,
+        trajectory,
+    };
+    let p = plough(section, &path, &phases, duration, samples, PLOUGH_CELL_M);
+    if p.area_m2 > PLOUGH_WARN_M2 {
+        log::warn!(
+            "the bucket's plates drive through {:.2} cm2 of ore the lip has not cut (most in phase {}): \
+             the path ploughs (a heel below the lip's cut); docs/trajectories.md",
+            p.area_m2 * 1e4,
+            p.worst_phase.as_deref().unwrap_or("?")
+        );
+    }
+    p
 }
 
 /// The path of `loaded` on the pile of `ckpt` (`formed`: what
@@ -839,6 +920,7 @@ fn plan_path(
         s.hold_s
     );
     check_in_domain(bucket, &trajectory, y0, pile_scene)?;
+    let plough = plough_check(loaded, &pile_particles, y0, floor_z, &trajectory);
     Ok(ScoopPath {
         formed,
         ckpt,
@@ -851,6 +933,7 @@ fn plan_path(
         start,
         speeds,
         trajectory,
+        plough,
     })
 }
 
@@ -930,6 +1013,7 @@ pub struct PathCheck {
     pub pile_time_s: f64,
     pub pile_geometry: PileGeometry,
     pub bucket_top_speed_m_s: f64,
+    pub plough: Plough,
 }
 
 /// Every check of a run that needs no simulation, against the pile of the
@@ -953,6 +1037,7 @@ pub fn check_scoop_path(loaded: &LoadedScoop) -> Result<Option<PathCheck>, Scoop
         pile_time_s,
         pile_geometry: path.pile_geometry,
         bucket_top_speed_m_s,
+        plough: path.plough,
     }))
 }
 
@@ -1062,6 +1147,8 @@ pub fn preview_scoop(
         "trajectory": trajectory.report(),
         "start_lip_m": [path.start.x, path.start.y],
         "start_gap_m": path.pile_geometry.toe_x_m - path.start.x,
+        "plough_area_m2": path.plough.area_m2,
+        "plough": path.plough,
         "speeds": path.speeds,
         "hold_s": s.hold_s,
         "bucket_top_speed_m_s": bucket_speed,
@@ -1123,6 +1210,7 @@ pub fn run_scoop(
         start,
         speeds,
         trajectory,
+        plough,
     } = {
         let (formed, ckpt) = obtain_pile(ctx, loaded, true, on_pile_check)?;
         plan_path(loaded, formed, ckpt)?
@@ -1280,7 +1368,7 @@ pub fn run_scoop(
         snapshots = p.snapshots;
         wall_before = p.wall_s;
     }
-    let every_save = crate::pile::build::autosave_every();
+    let every_save = crate::pile::build::autosave_every()?;
     let mut last_save = Instant::now();
     let capacity = bucket.struck_capacity_m3();
     for (&step, ev) in events.range(first_event..) {
@@ -1434,8 +1522,11 @@ pub fn run_scoop(
         "snapshots": snapshots,
         "paper_table3": paper,
     });
-    // the paper's readings of the same measures beside Scoop's (docs/scoop.md)
+    // the paper's readings of the same measures beside Scoop's (docs/scoop.md),
+    // and what the path ploughs
     let readings = json!({
+        "plough_area_m2": plough.area_m2,
+        "plough": plough,
         "f_max_sampled_N": sampled.map(|s| s.0),
         "f_max_sampled_at_s": sampled.map(|s| s.1 + work_start),
         "f_max_sample_interval_s": SAMPLE_INTERVAL_S,
@@ -1550,5 +1641,58 @@ mod tests {
             })
             .collect();
         assert!(measure_pile(&mirrored, 0.044, 0.006, 0.0, r).is_err());
+    }
+
+    /// The shipped scoop scenes' paths on the analytic outline of the default
+    /// pile (toe, angle of repose and crest as measured on it): the
+    /// one-step, excavation and optimised paths plough less than 0.5 cm2;
+    /// the coordinated one, curling about the lip held on the slope line,
+    /// drives its heel through several cm2 of uncut ore.
+    #[test]
+    fn the_default_paths_plough_what_their_pivots_make_them() {
+        let geometry = PileGeometry {
+            toe_x_m: 0.1928,
+            floor_z_m: 0.0,
+            repose_deg: 36.2,
+            crest_height_m: 0.1336,
+        };
+        let tan = geometry.repose_deg.to_radians().tan();
+        let crest_x = geometry.toe_x_m + geometry.crest_height_m / tan;
+        let section = PileSection {
+            surface: vec![
+                (geometry.toe_x_m, 0.0),
+                (crest_x, geometry.crest_height_m),
+                (0.5, geometry.crest_height_m),
+            ],
+            floor_z: 0.0,
+        };
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+        let area = |name: &str| {
+            let loaded = crate::scooping::load_scoop_scene(&root.join(name)).unwrap();
+            let s = &loaded.scoop;
+            let start = DVec2::new(
+                geometry.toe_x_m - s.start.gap_m,
+                geometry.floor_z_m + s.start.height_m,
+            );
+            let trajectory = Trajectory::build_with_pivot(
+                &s.trajectory,
+                &geometry,
+                &loaded.speeds(),
+                start,
+                loaded.bucket.spec.bottom_length_m,
+                tilt_pivot(&loaded.bucket),
+            )
+            .unwrap();
+            let p = path_plough(&loaded, &section, &trajectory);
+            eprintln!("{name}: {:.3} cm2 ({:?})", p.area_m2 * 1e4, p.worst_phase);
+            p
+        };
+        for name in ["one_step.json", "excavation.json", "optimised.json"] {
+            let p = area(name);
+            assert!(p.area_m2 < 0.5e-4, "{name}: {p:?}");
+        }
+        let p = area("coordinated.json");
+        assert!(p.area_m2 > 5e-4, "{p:?}");
+        assert_eq!(p.worst_phase.as_deref(), Some("advance_tilt"));
     }
 }
