@@ -238,6 +238,10 @@ fn zero_or_inverted_options_exit_with_status_2_before_anything_runs() {
         ),
         (vec!["bench", "--clump", "no_such_shape"], "--clump"),
         (vec!["bench", "--particles", "0"], "--particles"),
+        (
+            vec!["bench-export", "--particles", "4294967295", "--out", out],
+            "--particles",
+        ),
     ] {
         let r = scoop(&args, &[]);
         assert_fails(&r, 2, &[flag]);
@@ -349,4 +353,69 @@ fn setup_falls_back_to_the_system_driver_when_the_backports_one_cannot_be_had() 
         "{}",
         stderr(&out)
     );
+}
+
+/// A bad `SCOOP_AUTOSAVE_S` is an error naming it before any work.
+#[test]
+fn a_bad_autosave_interval_is_an_error_before_any_work() {
+    let dir = temp_dir("autosave");
+    let out = dir.join("out");
+    let scene = repo("scenes/pile.json");
+    for bad in ["abc", "-5", "inf"] {
+        let r = scoop(
+            &[
+                "pile",
+                scene.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            &[("SCOOP_AUTOSAVE_S", bad)],
+        );
+        assert_fails(
+            &r,
+            1,
+            &["SCOOP_AUTOSAVE_S", &format!("'{bad}'"), "unset it"],
+        );
+        assert!(!out.exists(), "{bad}: the refusal left {}", out.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A JSON syntax error in a scoop scene or a sweep file is reported at its
+/// line and column, not as the first field a plain scene does not know.
+#[test]
+fn a_syntax_error_is_named_at_its_line() {
+    let dir = temp_dir("syntax");
+    let text = std::fs::read_to_string(repo("scenes/optimised.json")).unwrap();
+    let broken = text.trim_end().trim_end_matches('}').to_string() + ",\n}\n";
+    let lines = broken.lines().count();
+    let scoop_file = dir.join("scoop.json");
+    std::fs::write(&scoop_file, &broken).unwrap();
+    let sweep = std::fs::read_to_string(repo("scenes/sweeps/depths.json")).unwrap();
+    let sweep_file = dir.join("sweep.json");
+    std::fs::write(&sweep_file, format!("{} x", sweep.trim_end())).unwrap();
+    let out = dir.join("out");
+    let (s, w, o) = (
+        scoop_file.to_str().unwrap(),
+        sweep_file.to_str().unwrap(),
+        out.to_str().unwrap(),
+    );
+    let at = format!("trailing comma at line {lines} column 1");
+    for args in [
+        vec!["check", s],
+        vec!["run", s, "--out", o],
+        vec!["preview", s, "--out", o],
+    ] {
+        let r = scoop(&args, &[]);
+        assert_fails(&r, 1, &["scoop.json: $: the file is not valid JSON", &at]);
+        assert!(!stderr(&r).contains("unknown field"), "{}", stderr(&r));
+    }
+    let r = scoop(&["sweep", w, "--out", o], &[]);
+    assert_fails(
+        &r,
+        1,
+        &["sweep.json: $: the file is not valid JSON: trailing characters"],
+    );
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -182,6 +182,21 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
     assert_eq!(on_disk["trajectory"], summary["trajectory"]);
     assert_eq!(on_disk["start_lip_m"], summary["start_lip_m"]);
     assert_eq!(on_disk["pile"]["geometry"], summary["pile"]["geometry"]);
+    // the plough check of the same path on the same pile: the run's
+    assert_eq!(on_disk["plough"], summary["plough"]);
+    let plough: scoop::scooping::plough::Plough =
+        serde_json::from_value(on_disk["plough"].clone()).unwrap();
+    assert_eq!(on_disk["plough_area_m2"], summary["plough_area_m2"]);
+    assert!(
+        plough.area_m2 >= 0.0 && plough.area_m2.is_finite(),
+        "{plough:?}"
+    );
+    let phases_checked: Vec<&str> = plough
+        .by_phase_m2
+        .iter()
+        .map(|p| p.phase.as_str())
+        .collect();
+    assert_eq!(phases_checked, phases);
     let png = image::open(run.join("preview.png")).unwrap().to_rgba8();
     let red = png.pixels().filter(|p| p.0 == [200, 40, 40, 255]).count();
     assert!(red > 100, "the lip's path is drawn ({red} px)");
@@ -457,6 +472,18 @@ fn bad_scoop_scenes_are_refused_with_the_field() {
         assert!(e.contains(path), "{phases}: {e}");
     }
     assert!(err(&keyed(r#"{"dx_m": 0.05, "tilt": 3}"#)).contains("tilt"));
+    // an output interval below the pile's time step
+    let e = err(&base(r#", "output_interval_s": 1e-9"#));
+    assert!(
+        e.contains("$.output_interval_s: 1e-9 s is below the pile scene's time step"),
+        "{e}"
+    );
+    // a syntax error after the first field: named at its line, not as the
+    // first field a plain scene does not know
+    let whole = base("");
+    let e = err(&format!("{},\n}}", &whole[..whole.len() - 1]));
+    assert!(e.contains("trailing comma at line 2"), "{e}");
+    assert!(!e.contains("unknown field"), "{e}");
 }
 
 /// A trajectory that leaves the domain, and a start inside the pile, stop

@@ -117,8 +117,9 @@ enum Command {
     },
     /// Write the benchmark bed as LIGGGHTS input (DIR/bed.data, DIR/params.in) for benches/liggghts/in.bed
     BenchExport {
-        /// particle count
-        #[arg(long, default_value_t = 30000, value_parser = clap::value_parser!(u32).range(1..))]
+        /// particle count (at most 100 million, as a scene)
+        #[arg(long, default_value_t = 30000,
+              value_parser = clap::value_parser!(u32).range(1..=scoop::scene::MAX_PARTICLES as i64))]
         particles: u32,
         /// the bed in this many lattice layers (as `scoop bench --layers`)
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
@@ -342,6 +343,11 @@ fn main() {
             .error(clap::error::ErrorKind::ValueValidation, message)
             .exit();
     }
+    // a bad environment variable is an error before any work
+    if let Err(e) = scoop::pile::build::autosave_every() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
     let result = match cli.command {
         Command::Run {
             scene,
@@ -545,6 +551,14 @@ fn check_scoop(path: &Path) -> Result<()> {
                 g.crest_height_m,
                 p.bucket_top_speed_m_s
             );
+            println!(
+                "plough check: the plates drive through {:.2} cm2 of ore the lip has not cut{}",
+                p.plough.area_m2 * 1e4,
+                p.plough
+                    .worst_phase
+                    .as_ref()
+                    .map_or(String::new(), |w| format!(" (most in phase {w})"))
+            );
         }
     }
     println!("ok");
@@ -638,13 +652,14 @@ fn preview_scoop(
     let doc = scoop::scooping::preview_scoop(&ctx, &loaded, out, form_pile, |_, _| {})?;
     let phases = doc["trajectory"]["phases"].as_array().map_or(0, Vec::len);
     println!(
-        "{}: {} phases, {:.3} s, bucket top speed {:.3} m/s, start lip at ({:.4}, {:.4}) m; wrote {} and {}",
+        "{}: {} phases, {:.3} s, bucket top speed {:.3} m/s, start lip at ({:.4}, {:.4}) m, ploughs {:.2} cm2; wrote {} and {}",
         doc["method"].as_str().unwrap_or("?"),
         phases,
         doc["trajectory"]["duration_s"].as_f64().unwrap_or(f64::NAN),
         doc["bucket_top_speed_m_s"].as_f64().unwrap_or(f64::NAN),
         doc["start_lip_m"][0].as_f64().unwrap_or(f64::NAN),
         doc["start_lip_m"][1].as_f64().unwrap_or(f64::NAN),
+        doc["plough_area_m2"].as_f64().unwrap_or(f64::NAN) * 1e4,
         out.join("preview.png").display(),
         out.join("path.json").display()
     );
@@ -1159,7 +1174,7 @@ fn run(
     // No result of an earlier run in DIR may pass for this one's.
     table.write(&csv_path)?;
     scoop::output::ownership::remove_ours(&summary_path)?;
-    let save_every = scoop::pile::build::autosave_every();
+    let save_every = scoop::pile::build::autosave_every()?;
     let mut last_save = Instant::now();
     log::info!(
         "running {} ({} particles, {} steps of {:.3e} s, output every {} steps) into {}",

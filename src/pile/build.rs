@@ -37,13 +37,20 @@ pub struct PileReport {
 /// `SCOOP_AUTOSAVE_S` says otherwise (0: at every check).
 pub const AUTOSAVE_S: f64 = 60.0;
 
-pub fn autosave_every() -> std::time::Duration {
-    let s = std::env::var("SCOOP_AUTOSAVE_S")
-        .ok()
-        .and_then(|v| v.trim().parse::<f64>().ok())
-        .filter(|s| s.is_finite() && *s >= 0.0)
-        .unwrap_or(AUTOSAVE_S);
-    std::time::Duration::from_secs_f64(s)
+pub fn autosave_every() -> Result<std::time::Duration, ScoopError> {
+    let Ok(v) = std::env::var("SCOOP_AUTOSAVE_S") else {
+        return Ok(std::time::Duration::from_secs_f64(AUTOSAVE_S));
+    };
+    match v.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && (0.0..=1e9).contains(&s) => {
+            Ok(std::time::Duration::from_secs_f64(s))
+        }
+        _ => Err(ScoopError::Invalid(format!(
+            "SCOOP_AUTOSAVE_S = '{v}' is not a number of seconds >= 0: it is the wall time \
+             between saves of a long run's progress (default {AUTOSAVE_S} s, 0: at every check); \
+             set it to e.g. 60 or unset it"
+        ))),
+    }
 }
 
 /// The progress file of a formation under way: `<checkpoint>.partial`
@@ -263,7 +270,7 @@ pub fn form_pile_to(
             p.state.step as f64 * p.state.dt
         );
     }
-    let every = autosave_every();
+    let every = autosave_every()?;
     let mut world;
     let mut formation;
     let (pour_summary, mut cut_summary);

@@ -118,6 +118,66 @@ pub(crate) fn wrong_kind_error(json: &str, origin: &str, wanted: FileKind) -> Op
         .map(|m| SceneError::parse("$", format!("this file {m}")).with_origin(origin))
 }
 
+/// The text of a Scoop JSON file as a whole, before any field is read: a
+/// JSON object, or a parse error at `$` saying what is wrong and where.
+/// The typed parsers read field by field and would stop at the first field
+/// of another kind of file (a scoop scene read as a plain scene) before
+/// they reach a syntax error further on; this names the syntax error
+/// itself, at its line and column.
+pub(crate) fn check_json_document(
+    json: &str,
+    origin: &str,
+    kind: FileKind,
+) -> Result<(), SceneError> {
+    let fail = |m: String| Err(SceneError::parse("$", m).with_origin(origin));
+    if json.starts_with('\u{feff}') {
+        return fail(
+            "the file starts with a UTF-8 byte order mark (U+FEFF), which JSON does not allow; \
+             save it as UTF-8 without a byte order mark"
+                .into(),
+        );
+    }
+    match serde_json::from_str::<Value>(json) {
+        Ok(Value::Object(_)) => Ok(()),
+        Ok(v) => fail(format!(
+            "the file holds a JSON {}, not an object: {} is a JSON object {{\"name\": ..., ...}} \
+             (see {})",
+            match v {
+                Value::Array(_) => "array",
+                Value::String(_) => "string",
+                Value::Number(_) => "number",
+                Value::Bool(_) => "boolean",
+                _ => "null",
+            },
+            kind.name(),
+            kind.doc()
+        )),
+        Err(e) => fail(syntax_message(&e)),
+    }
+}
+
+/// What a syntax error of serde_json means, with its line and column.
+fn syntax_message(e: &serde_json::Error) -> String {
+    let at = format!("line {} column {}", e.line(), e.column());
+    let text = e.to_string();
+    if e.classify() == serde_json::error::Category::Eof {
+        format!("the JSON ends too early at {at} (an unclosed bracket, brace or string?)")
+    } else if text.starts_with("recursion limit exceeded") {
+        format!(
+            "the JSON nests deeper than 128 levels at {at}; no Scoop file nests so deep (a \
+             bracket opened again and again?)"
+        )
+    } else if text.starts_with("number out of range") {
+        format!(
+            "a number at {at} is beyond the range of a 64-bit float (about 1.8e308); write a \
+             finite number"
+        )
+    } else {
+        let what = text.split(" at line ").next().unwrap_or(&text);
+        format!("the file is not valid JSON: {what} at {at}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -166,5 +226,50 @@ mod tests {
 
         assert!(wrong_kind("{bad", "x.json", FileKind::Scene).is_none());
         assert!(wrong_kind(r#"{"name": "x"}"#, "x.json", FileKind::Scene).is_none());
+    }
+
+    #[test]
+    fn a_syntax_error_is_named_at_its_line_and_column_before_any_field() {
+        let msg = |json: &str| {
+            check_json_document(json, "s.json", FileKind::Scoop)
+                .unwrap_err()
+                .to_string()
+        };
+        // a scoop scene's first field would be unknown to a plain scene: the
+        // syntax error further on is what is reported
+        let e = msg("{\"pile\": {\"scene\": \"p.json\"},\n \"trajectory\": {},\n}");
+        assert!(
+            e.starts_with(
+                "s.json: $: the file is not valid JSON: trailing comma at line 3 column 1"
+            ),
+            "{e}"
+        );
+        let e = msg("{\"a\": 1\n \"b\": 2}");
+        assert!(
+            e.contains("not valid JSON: expected `,` or `}` at line 2 column 2"),
+            "{e}"
+        );
+        let e = msg("{\"a\": 1} x");
+        assert!(e.contains("trailing characters at line 1 column 10"), "{e}");
+        let e = msg("{\"a\": 1e400}");
+        assert!(e.contains("beyond the range of a 64-bit float"), "{e}");
+        assert!(e.contains("line 1 column"), "{e}");
+        let e = msg("{\"a\": [");
+        assert!(e.contains("ends too early"), "{e}");
+        let deep = format!("{{\"a\": {}{}}}", "[".repeat(200), "]".repeat(200));
+        let e = msg(&deep);
+        assert!(
+            e.starts_with("s.json: $: the JSON nests deeper than 128 levels"),
+            "{e}"
+        );
+        let e = msg("\u{feff}{\"a\": 1}");
+        assert!(e.contains("byte order mark"), "{e}");
+        let e = msg("[1, 2]");
+        assert!(
+            e.contains("holds a JSON array, not an object: a scoop scene is a JSON object"),
+            "{e}"
+        );
+        assert!(e.contains("docs/scoop.md"), "{e}");
+        assert!(check_json_document("{\"a\": 1}", "s.json", FileKind::Scoop).is_ok());
     }
 }

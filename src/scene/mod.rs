@@ -24,8 +24,8 @@ mod validate;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-pub(crate) use kind::wrong_kind_error;
 pub use kind::{FileKind, wrong_kind};
+pub(crate) use kind::{check_json_document, wrong_kind_error};
 pub use mesh::{TriMesh, build_mesh};
 pub use particles::{
     ClumpInit, Generated, MAX_PARTICLES, ParticleInit, generate, generate_particles,
@@ -195,6 +195,7 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, SceneError> {
 /// name); `base_dir` is the folder relative paths are resolved against.
 pub fn parse_scene(json: &str, origin: &str, base_dir: &Path) -> Result<LoadedScene, SceneError> {
     let source_hash = fnv1a64_hex(json.as_bytes());
+    check_json_document(json, origin, FileKind::Scene)?;
     let mut de = serde_json::Deserializer::from_str(json);
     let scene: Scene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         if let Some(wrong) = wrong_kind_error(json, origin, FileKind::Scene) {

@@ -899,7 +899,10 @@ fn a_lattice_mass_caps_the_fill() {
 fn syntax_errors() {
     let e = parse_scene("{\"name\": \"x\",", "s.json", Path::new(".")).unwrap_err();
     assert_eq!(e.kind, SceneErrorKind::Parse);
-    assert!(e.message.contains("EOF"), "{e}");
+    assert!(
+        e.message.contains("ends too early at line 1 column 13"),
+        "{e}"
+    );
     let text = format!("{} 3", base());
     let e = parse_scene(&text, "s.json", Path::new(".")).unwrap_err();
     assert_eq!(e.path, "$");
@@ -1075,4 +1078,37 @@ fn docs_examples_parse() {
         .map(|m| build_mesh(&m.geometry, &dir, "$").unwrap())
         .collect();
     assert_eq!(meshes.iter().map(|m| m.triangles.len()).sum::<usize>(), 4);
+}
+
+#[test]
+fn an_output_interval_below_the_time_step_is_refused() {
+    let mut v = base();
+    edit(&mut v, "/time/dt_s", Some(json!(1e-4)));
+    edit(&mut v, "/time/output_interval_s", Some(json!(1e-5)));
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.path, "$.time.output_interval_s", "{e}");
+    assert!(
+        e.message
+            .contains("below the time step (1.0000e-4 s, $.time.dt_s)"),
+        "{e}"
+    );
+    edit(&mut v, "/time/output_interval_s", Some(json!(1e-4)));
+    parse(&v).unwrap();
+    // the step from the Rayleigh time is checked too
+    edit(&mut v, "/time/dt_s", None);
+    edit(&mut v, "/time/output_interval_s", Some(json!(1e-9)));
+    let e = parse(&v).unwrap_err();
+    assert_eq!(e.path, "$.time.output_interval_s", "{e}");
+    assert!(e.message.contains("from $.time.rayleigh_fraction"), "{e}");
+}
+
+#[test]
+fn a_syntax_error_is_reported_at_its_line_not_as_a_field() {
+    let text = "{\"name\": \"x\",\n \"materials\": [],\n}";
+    let e = parse_scene(text, "t.json", Path::new(".")).unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::Parse);
+    assert!(
+        e.to_string().contains("trailing comma at line 3 column 1"),
+        "{e}"
+    );
 }

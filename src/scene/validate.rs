@@ -142,8 +142,30 @@ pub(crate) fn validate(scene: &Scene, base_dir: &Path) -> R {
     neighbour(scene)?;
     pile(scene)?;
     coverage(scene)?;
+    output_interval(scene)?;
     warnings(scene);
     Ok(())
+}
+
+/// An output interval below the time step would write (and sync) the
+/// output every step; the step is known once the particles are.
+fn output_interval(scene: &Scene) -> R {
+    let every = scene.time.output_interval_s;
+    match scene.time_step_s() {
+        Some(dt) if every < dt => Err(bad(
+            "$.time.output_interval_s",
+            format!(
+                "output_interval_s = {every:e} s is below the time step ({dt:.4e} s{}); give at \
+                 least one time step",
+                if scene.time.dt_s.is_some() {
+                    ", $.time.dt_s"
+                } else {
+                    ", from $.time.rayleigh_fraction"
+                }
+            ),
+        )),
+        _ => Ok(()),
+    }
 }
 
 fn materials(scene: &Scene) -> R {

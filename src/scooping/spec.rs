@@ -188,6 +188,7 @@ pub fn load_scoop_scene(path: &Path) -> Result<LoadedScoop, SceneError> {
 
 /// Parse and check scoop-scene JSON; relative paths resolve against `base`.
 pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<LoadedScoop, SceneError> {
+    crate::scene::check_json_document(json, origin, FileKind::Scoop)?;
     let mut de = serde_json::Deserializer::from_str(json);
     let scoop: ScoopScene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         if let Some(wrong) = crate::scene::wrong_kind_error(json, origin, FileKind::Scoop) {
@@ -243,6 +244,22 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
             ),
         )
     })?;
+    // an output interval below the time step would write (and sync) the
+    // time series every step
+    let every = scoop.output_interval_s;
+    if let Some(dt) = pile.scene.time_step_s()
+        && every < dt
+    {
+        return Err(invalid(
+            origin,
+            "$.output_interval_s",
+            format!(
+                "{every:e} s is below the pile scene's time step ({dt:.4e} s); give at least one \
+                 time step (the time series has a row per output interval: 0.01 s is the paper's \
+                 sampling)"
+            ),
+        ));
+    }
     if pile.scene.material_index(&scoop.bucket_material).is_none() {
         return Err(invalid(
             origin,

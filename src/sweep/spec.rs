@@ -325,6 +325,7 @@ fn not_a_scoop(text: &str, file: &Path, origin: &str, at: &str) -> Result<(), Sc
 /// Parses sweep JSON; scene paths resolve against `base` (the sweep file's
 /// folder). Every run's scene is parsed (the pile scenes too), nothing runs.
 pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, ScoopError> {
+    crate::scene::check_json_document(json, origin, FileKind::Sweep)?;
     let mut de = serde_json::Deserializer::from_str(json);
     let file: SweepFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         if let Some(wrong) = crate::scene::wrong_kind_error(json, origin, FileKind::Sweep) {
