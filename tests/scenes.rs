@@ -20,13 +20,13 @@ const BASE: &str = r#"{
       {"position_m": [0.0065, 0, 0], "radius_m": 0.003, "velocity_m_s": [-1, 0, 0]}]}}]
 }"#;
 
-/// Every shipped scene (scenes/ and scenes/paper/) loads: plain scenes
+/// Every shipped scene (scenes/, scenes/paper/ and scenes/variants/) loads: plain scenes
 /// prepare a world, scoop scenes parse with their pile scene and bucket.
 #[test]
 fn the_shipped_scenes_prepare() {
     let mut plain = 0;
     let mut scoops = 0;
-    for dir in ["scenes", "scenes/paper"] {
+    for dir in ["scenes", "scenes/paper", "scenes/variants"] {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();
@@ -52,8 +52,8 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops),
-        (6, 12),
-        "bed, pile, gate, pour, pour_clumps, paper pile; five scoops twice, optimised_fast, keyframes"
+        (6, 16),
+        "bed, pile, gate, pour, pour_clumps, paper pile; five scoops twice, optimised_fast, keyframes, four former paths"
     );
 }
 

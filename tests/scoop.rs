@@ -115,13 +115,13 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
         // the analytic work against the weight
         let b = &loaded.bucket;
         let com = scoop::scooping::metrics::mesh_centroid(&b.vertices, &b.triangles);
-        let traj = scoop::trajectory::Trajectory::build_with_pivot(
+        let traj = scoop::trajectory::Trajectory::build_with_pivots(
             &loaded.scoop.trajectory,
             loaded.scoop.pile_geometry.as_ref().unwrap(),
             &loaded.speeds(),
             glam::DVec2::new(0.08, 0.002),
             b.spec.bottom_length_m,
-            scoop::scooping::run::tilt_pivot(b),
+            scoop::scooping::run::bucket_pivots(b),
         )
         .unwrap();
         let z_com = |t: f64| {

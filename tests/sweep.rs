@@ -503,6 +503,17 @@ fn the_shipped_sweeps_parse() {
         load_sweep(&paper.join("methods.json")).unwrap().runs.len(),
         5
     );
+    // the former paths share the default pile
+    let variants = load_sweep(&root.join("variants.json")).unwrap();
+    assert_eq!(variants.runs.len(), 4);
+    for r in &variants.runs {
+        assert!(
+            r.loaded.checkpoint.ends_with("out/pile/pile.ckpt"),
+            "{}: {}",
+            r.name,
+            r.loaded.checkpoint.display()
+        );
+    }
     // shards of the depths sweep partition it
     let shard = |i| -> Vec<usize> {
         depths

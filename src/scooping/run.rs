@@ -15,7 +15,7 @@ use crate::output::plot::{PALETTE, Plot, Series};
 use crate::output::section::{section_outlines, wall_outlines};
 use crate::output::snapshot::{Outline, SectionView, SnapshotRenderer, save_png};
 use crate::pile::{checkpoint, formation, repose};
-use crate::trajectory::{PileGeometry, Trajectory, TrajectoryError};
+use crate::trajectory::{BucketPivots, PileGeometry, Trajectory, TrajectoryError};
 use glam::{DVec2, DVec3};
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -107,10 +107,14 @@ pub fn measure_pile(
     })
 }
 
-/// The point the bucket tilts about: the centre of its heel arc (the
-/// bucket rocks on its heel without the arc dipping under the lip's height).
-pub fn tilt_pivot(bucket: &crate::bucket::Bucket) -> DVec2 {
-    DVec2::new(-bucket.spec.bottom_length_m, bucket.spec.heel_radius_m)
+/// The points the bucket turns about: the centre of its heel arc (the
+/// bucket rocks on its heel without the arc dipping under the lip's
+/// height) and its hinge.
+pub fn bucket_pivots(bucket: &crate::bucket::Bucket) -> BucketPivots {
+    BucketPivots {
+        heel: DVec2::new(-bucket.spec.bottom_length_m, bucket.spec.heel_radius_m),
+        hinge: DVec2::new(bucket.hinge.x, bucket.hinge.z),
+    }
 }
 
 /// The JSON path in the scoop scene of the value a trajectory error is
@@ -141,7 +145,7 @@ fn trajectory_error_path(loaded: &LoadedScoop, e: &TrajectoryError) -> String {
         format!("$.speeds.{field}")
     } else if name.starts_with("start_lip") {
         "$.start".into()
-    } else if name.starts_with("tilt_pivot") || name == "bottom_length_m" {
+    } else if name.starts_with("heel.") || name.starts_with("hinge.") || name == "bottom_length_m" {
         "$.bucket".into()
     } else {
         format!("$.trajectory.{name}")
@@ -168,13 +172,13 @@ pub(crate) fn check_trajectory(loaded: &LoadedScoop) -> Result<(), crate::scene:
         geometry.toe_x_m - s.start.gap_m,
         geometry.floor_z_m + s.start.height_m,
     );
-    match Trajectory::build_with_pivot(
+    match Trajectory::build_with_pivots(
         &s.trajectory,
         &geometry,
         &loaded.speeds(),
         start,
         loaded.bucket.spec.bottom_length_m,
-        tilt_pivot(&loaded.bucket),
+        bucket_pivots(&loaded.bucket),
     ) {
         Ok(trajectory) => check_run_length(loaded, &trajectory),
         Err(
@@ -899,13 +903,13 @@ fn plan_path(
         pile_scene.domain.min_m[0],
     )?;
     let speeds = loaded.speeds();
-    let trajectory = Trajectory::build_with_pivot(
+    let trajectory = Trajectory::build_with_pivots(
         &s.trajectory,
         &pile_geometry,
         &speeds,
         start,
         bucket.spec.bottom_length_m,
-        tilt_pivot(bucket),
+        bucket_pivots(bucket),
     )
     .map_err(|e| trajectory_error(loaded, &e))?;
     let duration = trajectory.duration_s();
@@ -1645,9 +1649,10 @@ mod tests {
 
     /// The shipped scoop scenes' paths on the analytic outline of the default
     /// pile (toe, angle of repose and crest as measured on it): the
-    /// one-step, excavation and optimised paths plough less than 0.5 cm2;
-    /// the coordinated one, curling about the lip held on the slope line,
-    /// drives its heel through several cm2 of uncut ore.
+    /// one-step, excavation, coordinated and optimised paths plough less
+    /// than 0.5 cm2; the former coordinated one, curling to 45 deg about the
+    /// lip held on the slope line, drives its heel through several cm2 of
+    /// uncut ore.
     #[test]
     fn the_default_paths_plough_what_their_pivots_make_them() {
         let geometry = PileGeometry {
@@ -1674,24 +1679,29 @@ mod tests {
                 geometry.toe_x_m - s.start.gap_m,
                 geometry.floor_z_m + s.start.height_m,
             );
-            let trajectory = Trajectory::build_with_pivot(
+            let trajectory = Trajectory::build_with_pivots(
                 &s.trajectory,
                 &geometry,
                 &loaded.speeds(),
                 start,
                 loaded.bucket.spec.bottom_length_m,
-                tilt_pivot(&loaded.bucket),
+                bucket_pivots(&loaded.bucket),
             )
             .unwrap();
             let p = path_plough(&loaded, &section, &trajectory);
             eprintln!("{name}: {:.3} cm2 ({:?})", p.area_m2 * 1e4, p.worst_phase);
             p
         };
-        for name in ["one_step.json", "excavation.json", "optimised.json"] {
+        for name in [
+            "one_step.json",
+            "excavation.json",
+            "coordinated.json",
+            "optimised.json",
+        ] {
             let p = area(name);
             assert!(p.area_m2 < 0.5e-4, "{name}: {p:?}");
         }
-        let p = area("coordinated.json");
+        let p = area("variants/coordinated_full_curl.json");
         assert!(p.area_m2 > 5e-4, "{p:?}");
         assert_eq!(p.worst_phase.as_deref(), Some("advance_tilt"));
     }

@@ -263,6 +263,21 @@ fn d_dw() -> f64 {
 fn d_hmax() -> f64 {
     PAPER_H_MAX_M
 }
+fn d_heel() -> PhasePivot {
+    PhasePivot::Heel
+}
+fn is_heel(p: &PhasePivot) -> bool {
+    *p == PhasePivot::Heel
+}
+fn is_lip(p: &PhasePivot) -> bool {
+    *p == PhasePivot::Lip
+}
+fn d_hinge() -> PhasePivot {
+    PhasePivot::Hinge
+}
+fn is_hinge(p: &PhasePivot) -> bool {
+    *p == PhasePivot::Hinge
+}
 
 /// The bucket point a `keyframes` phase moves on a straight line while the
 /// bucket turns about it.
@@ -275,6 +290,55 @@ pub enum PhasePivot {
     /// The heel (the tilt pivot the other methods use: the bucket rocks on
     /// it), for tilts of a bucket resting on the floor.
     Heel,
+    /// The bucket's hinge (the pin it turns on at the end of the boom,
+    /// `bucket.hinge_m`): the loader curls the bucket about it.
+    Hinge,
+}
+
+impl PhasePivot {
+    /// "lip", "heel", "hinge".
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Lip => "lip",
+            Self::Heel => "heel",
+            Self::Hinge => "hinge",
+        }
+    }
+}
+
+/// The bucket-frame points a trajectory turns the bucket about (the lip is
+/// the origin): the heel a bucket rocks on, and the hinge it is curled
+/// about.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BucketPivots {
+    /// The heel's pivot: for a heel arc its centre `(-bottom_length,
+    /// heel_radius)`, which keeps the arc at the lip's height while the
+    /// bucket tilts on it (about the tangent point the arc would dip up to
+    /// `heel_radius (1 - cos tilt)` below it).
+    pub heel: DVec2,
+    /// The hinge pin `(hinge_m[0], hinge_m[1])`.
+    pub hinge: DVec2,
+}
+
+impl BucketPivots {
+    /// For a bucket known only by its bottom length: the heel's tangent
+    /// point, and the hinge where the default bucket has it for its bottom
+    /// (0.125 m behind and 0.035 m above the lip for a 0.09 m bottom), scaled.
+    pub fn of_bottom(bottom_length_m: f64) -> Self {
+        Self {
+            heel: DVec2::new(-bottom_length_m, 0.0),
+            hinge: DVec2::new(-0.125, 0.035) * (bottom_length_m / 0.09),
+        }
+    }
+
+    /// The bucket-frame point of `pivot`.
+    pub fn point(&self, pivot: PhasePivot) -> DVec2 {
+        match pivot {
+            PhasePivot::Lip => DVec2::ZERO,
+            PhasePivot::Heel => self.heel,
+            PhasePivot::Hinge => self.hinge,
+        }
+    }
 }
 
 /// One phase of a `keyframes` trajectory: the pivot moves by (`dx_m`,
@@ -319,7 +383,8 @@ const RESERVED_PHASE_NAMES: [&str; 5] = ["start", "approach", "end", "hold", "se
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TrajectorySpec {
-    /// Insert horizontally, stop, tilt back about the heel, lift.
+    /// Insert horizontally, stop, flip the bucket about its hinge (or
+    /// `pivot`), lift.
     OneStep {
         /// Insertion depth past the surface (default: bottom length).
         #[serde(default)]
@@ -328,10 +393,13 @@ pub enum TrajectorySpec {
         tilt_deg: f64,
         #[serde(default = "d_lift")]
         lift_m: f64,
+        /// The point the tilt turns about (default hinge: the paper's "the
+        /// bucket is flipped").
+        #[serde(default = "d_hinge", skip_serializing_if = "is_hinge")]
+        pivot: PhasePivot,
     },
     /// `steps` times: insert, tilt up about the heel, tilt back to 0 about
-    /// the lip (the bucket climbs by the lip's rise each step); then tilt and
-    /// lift.
+    /// the heel (or `return_pivot`); then tilt and lift.
     StepByStep {
         /// Insertion per step (default: bottom length / 3).
         #[serde(default)]
@@ -344,6 +412,17 @@ pub enum TrajectorySpec {
         final_tilt_deg: f64,
         #[serde(default = "d_lift")]
         lift_m: f64,
+        /// The point each step tilts up about (default heel), and the
+        /// final tilt too.
+        #[serde(default = "d_heel", skip_serializing_if = "is_heel")]
+        pivot: PhasePivot,
+        /// The point each step tilts back about (default: `pivot`, so the
+        /// bucket comes back to the floor and re-inserts at floor level,
+        /// the paper's "raised by a certain angle and next rotated back to
+        /// horizontal direction"; `lip` makes it climb by the lip's rise
+        /// each step).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        return_pivot: Option<PhasePivot>,
     },
     /// Insert about a third of the bottom, then lift and tilt together.
     Excavation {
@@ -354,6 +433,11 @@ pub enum TrajectorySpec {
         tilt_deg: f64,
         #[serde(default = "d_lift")]
         lift_m: f64,
+        /// The point that rises by `lift_m` while the bucket turns about
+        /// it (default hinge: the arm lifts the hinge while the bucket is
+        /// curled about it).
+        #[serde(default = "d_hinge", skip_serializing_if = "is_hinge")]
+        pivot: PhasePivot,
     },
     /// Short insertion, then advance parallel to the slope while tilting,
     /// then lift.
@@ -368,6 +452,17 @@ pub enum TrajectorySpec {
         tilt_deg: f64,
         #[serde(default = "d_coord_lift")]
         lift_m: f64,
+        /// The point that runs along the slope while the bucket turns
+        /// about it (default lip).
+        #[serde(default, skip_serializing_if = "is_lip")]
+        pivot: PhasePivot,
+        /// The curl made while advancing along the slope (deg, at most
+        /// `tilt_deg`); the rest is made in the lift. Default: the slope's
+        /// angle, so the bottom ends parallel to the slope with the heel on
+        /// the lip's cut (a curl past it about a lip on the slope line
+        /// drives the heel below the cut, into uncut ore).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        advance_tilt_deg: Option<f64>,
     },
     /// Paper Section 4.1: insert `l`, run `L` along beta, tilt and lift `h`.
     Optimised {
@@ -382,6 +477,10 @@ pub enum TrajectorySpec {
         /// Bucket angle reached at the end of phase 3.
         #[serde(default = "d_tilt")]
         tilt_deg: f64,
+        /// The point that rises by h in phase 3 while the bucket turns
+        /// about it (default lip).
+        #[serde(default, skip_serializing_if = "is_lip")]
+        pivot: PhasePivot,
     },
     /// A path of the user's: after the approach to the surface, the phases
     /// in order, each a straight move of the lip (or heel) with a turn.
@@ -546,9 +645,20 @@ impl<'a> Builder<'a> {
     }
     /// Lip moves up by `dz` at the lift speed while turning by `dangle`.
     fn lift(&mut self, name: &str, dz: f64, dangle: f64) -> Result<(), TrajectoryError> {
+        self.lift_about(name, DVec2::ZERO, dz, dangle)
+    }
+    /// The bucket-frame point `pivot_b` moves up by `dz` at the lift speed
+    /// while the bucket turns about it by `dangle`.
+    fn lift_about(
+        &mut self,
+        name: &str,
+        pivot_b: DVec2,
+        dz: f64,
+        dangle: f64,
+    ) -> Result<(), TrajectoryError> {
         self.push(
             name,
-            DVec2::ZERO,
+            pivot_b,
             DVec2::new(0.0, dz),
             dangle,
             self.speeds.lift_m_s,
@@ -614,28 +724,25 @@ impl Trajectory {
         start_lip: DVec2,
         bottom_length_m: f64,
     ) -> Result<Self, TrajectoryError> {
-        Self::build_with_pivot(
+        Self::build_with_pivots(
             spec,
             pile,
             speeds,
             start_lip,
             bottom_length_m,
-            DVec2::new(-bottom_length_m, 0.0),
+            BucketPivots::of_bottom(bottom_length_m),
         )
     }
 
-    /// As [`Trajectory::build`], with the pure tilts about the bucket-frame
-    /// point `tilt_pivot` instead of the heel's tangent point: for a bucket
-    /// with a heel arc, its centre `(-bottom_length, heel_radius)` keeps
-    /// the arc at the lip's height while tilting (about the tangent point
-    /// the arc would dip up to `heel_radius (1 - cos tilt)` below it).
-    pub fn build_with_pivot(
+    /// As [`Trajectory::build`], with the bucket's own heel and hinge
+    /// (bucket frame) to turn about.
+    pub fn build_with_pivots(
         spec: &TrajectorySpec,
         pile: &PileGeometry,
         speeds: &Speeds,
         start_lip: DVec2,
         bottom_length_m: f64,
-        tilt_pivot: DVec2,
+        pivots: BucketPivots,
     ) -> Result<Self, TrajectoryError> {
         pile.validate()?;
         speeds.validate()?;
@@ -663,9 +770,11 @@ impl Trajectory {
             });
         }
         let beta = pile.beta_rad();
-        finite("tilt_pivot.x", tilt_pivot.x)?;
-        finite("tilt_pivot.z", tilt_pivot.y)?;
-        let heel = tilt_pivot;
+        finite("heel.x", pivots.heel.x)?;
+        finite("heel.z", pivots.heel.y)?;
+        finite("hinge.x", pivots.hinge.x)?;
+        finite("hinge.z", pivots.hinge.y)?;
+        let at = |p: PhasePivot| pivots.point(p);
         let mut b = Builder::new(speeds, start_lip);
         // Approach: horizontally up to the surface (point A), if not there.
         b.forward("approach", DVec2::new(surface_x - start_lip.x, 0.0), 0.0)?;
@@ -675,12 +784,13 @@ impl Trajectory {
                 insert_m,
                 tilt_deg,
                 lift_m,
+                pivot,
             } => {
                 let insert = positive("insert_m", insert_m.unwrap_or(bottom_length_m))?;
                 let tilt = tilt_angle("tilt_deg", tilt_deg)?;
                 let lift = positive("lift_m", lift_m)?;
                 b.forward("insert", DVec2::new(insert, 0.0), 0.0)?;
-                b.tilt("tilt", heel, tilt)?;
+                b.tilt("tilt", at(pivot), tilt)?;
                 b.lift("lift", lift, 0.0)?;
             }
             TrajectorySpec::StepByStep {
@@ -689,6 +799,8 @@ impl Trajectory {
                 steps,
                 final_tilt_deg,
                 lift_m,
+                pivot,
+                return_pivot,
             } => {
                 let insert = positive(
                     "step_insert_m",
@@ -698,46 +810,72 @@ impl Trajectory {
                 positive("steps", steps as f64)?;
                 let tilt = tilt_angle("final_tilt_deg", final_tilt_deg)?;
                 let lift = positive("lift_m", lift_m)?;
-                // "step-by-step inserting and lifting": tilt up about the
-                // heel, back to horizontal about the lip, so every step
-                // leaves the bucket higher by the lip's rise. (Tilting back
-                // about the heel would bring the bottom back down onto the
-                // ore that ran under the raised lip and crush it against the
-                // floor: a rigid prescribed bucket then reads tens of kN.)
+                // "raised by a certain angle and next rotated back to
+                // horizontal direction, finally repeat": tilt up about
+                // `pivot`, back about `return_pivot` (the same point: the
+                // bottom comes back down onto the ore that ran under the
+                // raised lip and squeezes it; the lip: every step leaves
+                // the bucket higher by the lip's rise).
                 for i in 1..=steps {
                     b.forward(&format!("step{i}_insert"), DVec2::new(insert, 0.0), 0.0)?;
-                    b.tilt(&format!("step{i}_tilt_up"), heel, step_tilt)?;
-                    b.tilt(&format!("step{i}_tilt_back"), DVec2::ZERO, -step_tilt)?;
+                    b.tilt(&format!("step{i}_tilt_up"), at(pivot), step_tilt)?;
+                    b.tilt(
+                        &format!("step{i}_tilt_back"),
+                        at(return_pivot.unwrap_or(pivot)),
+                        -step_tilt,
+                    )?;
                 }
-                b.tilt("tilt", heel, tilt)?;
+                b.tilt("tilt", at(pivot), tilt)?;
                 b.lift("lift", lift, 0.0)?;
             }
             TrajectorySpec::Excavation {
                 insert_m,
                 tilt_deg,
                 lift_m,
+                pivot,
             } => {
                 let insert = positive("insert_m", insert_m.unwrap_or(bottom_length_m / 3.0))?;
                 let tilt = tilt_angle("tilt_deg", tilt_deg)?;
                 let lift = positive("lift_m", lift_m)?;
                 b.forward("insert", DVec2::new(insert, 0.0), 0.0)?;
-                b.lift("lift_tilt", lift, tilt)?;
+                b.lift_about("lift_tilt", at(pivot), lift, tilt)?;
             }
             TrajectorySpec::Coordinated {
                 insert_m,
                 advance_m,
                 tilt_deg,
                 lift_m,
+                pivot,
+                advance_tilt_deg,
             } => {
                 let insert = positive("insert_m", insert_m.unwrap_or(bottom_length_m / 3.0))?;
                 let advance = positive("advance_m", advance_m)?;
                 let tilt = tilt_angle("tilt_deg", tilt_deg)?;
                 let lift = positive("lift_m", lift_m)?;
+                let advance_tilt = match advance_tilt_deg {
+                    None => beta.min(tilt),
+                    Some(a) if a.is_finite() && (0.0..=tilt_deg).contains(&a) => a.to_radians(),
+                    Some(a) => {
+                        return Err(TrajectoryError::Invalid {
+                            name: "advance_tilt_deg",
+                            value: a,
+                            reason: format!(
+                                "the curl while advancing must lie in 0..={tilt_deg} (tilt_deg)"
+                            ),
+                        });
+                    }
+                };
                 b.forward("insert", DVec2::new(insert, 0.0), 0.0)?;
                 let dir = DVec2::new(beta.cos(), beta.sin());
-                b.forward("advance_tilt", advance * dir, tilt)?;
+                b.push(
+                    "advance_tilt",
+                    at(pivot),
+                    advance * dir,
+                    advance_tilt,
+                    b.speeds.forward_m_s,
+                )?;
                 check_crest(&b, pile)?;
-                b.lift("lift", lift, 0.0)?;
+                b.lift("lift", lift, tilt - advance_tilt)?;
             }
             TrajectorySpec::Optimised {
                 l_m,
@@ -745,6 +883,7 @@ impl Trajectory {
                 width_m,
                 h_max_m,
                 tilt_deg,
+                pivot,
             } => {
                 positive("l_m", l_m)?;
                 positive("capacity_m3", capacity_m3)?;
@@ -755,12 +894,12 @@ impl Trajectory {
                 b.forward("phase1_insert", DVec2::new(g.l_m, 0.0), 0.0)?;
                 let dir = DVec2::new(beta.cos(), beta.sin());
                 b.forward("phase2_slope", g.big_l_m * dir, 0.0)?;
-                b.lift("phase3_tilt_lift", g.h_m, tilt)?;
+                b.lift_about("phase3_tilt_lift", at(pivot), g.h_m, tilt)?;
                 check_crest(&b, pile)?;
                 optimised = Some(g);
             }
             TrajectorySpec::Keyframes { ref phases } => {
-                keyframe_phases(&mut b, phases, heel)?;
+                keyframe_phases(&mut b, phases, &pivots)?;
             }
         }
         let traj = Self {
@@ -937,7 +1076,7 @@ impl Trajectory {
 fn keyframe_phases(
     b: &mut Builder<'_>,
     phases: &[PhaseSpec],
-    heel: DVec2,
+    pivots: &BucketPivots,
 ) -> Result<(), TrajectoryError> {
     if phases.is_empty() {
         return Err(TrajectoryError::Phases {
@@ -1049,10 +1188,7 @@ fn keyframe_phases(
                 ),
             ));
         }
-        let pivot_b = match p.pivot {
-            PhasePivot::Lip => DVec2::ZERO,
-            PhasePivot::Heel => heel,
-        };
+        let pivot_b = pivots.point(p.pivot);
         let (dpivot, dangle) = (DVec2::new(p.dx_m, p.dz_m), p.turn_deg.to_radians());
         match cruise {
             Some(cruise) => b.push_timed(&name, pivot_b, dpivot, dangle, cruise)?,

@@ -75,6 +75,7 @@ fn one_step_keyframes() {
         insert_m: None,
         tilt_deg: 45.0,
         lift_m: 0.15,
+        pivot: PhasePivot::Heel,
     });
     let s = speeds();
     let t45 = 45f64.to_radians();
@@ -112,6 +113,8 @@ fn step_by_step_keyframes() {
         steps: 2,
         final_tilt_deg: 40.0,
         lift_m: 0.1,
+        pivot: PhasePivot::Heel,
+        return_pivot: Some(PhasePivot::Lip),
     });
     let s = speeds();
     let a = 15f64.to_radians();
@@ -175,6 +178,7 @@ fn excavation_keyframes() {
         insert_m: None,
         tilt_deg: 45.0,
         lift_m: 0.15,
+        pivot: PhasePivot::Lip,
     });
     let s = speeds();
     let t45 = 45f64.to_radians();
@@ -203,6 +207,8 @@ fn coordinated_keyframes() {
         advance_m: 0.12,
         tilt_deg: 40.0,
         lift_m: 0.08,
+        pivot: PhasePivot::Lip,
+        advance_tilt_deg: Some(40.0),
     });
     let s = speeds();
     let t50 = 40f64.to_radians();
@@ -245,6 +251,7 @@ fn optimised_spec(l: f64) -> TrajectorySpec {
         width_m: PAPER_WIDTH_M,
         h_max_m: PAPER_H_MAX_M,
         tilt_deg: 45.0,
+        pivot: PhasePivot::Lip,
     }
 }
 
@@ -415,6 +422,7 @@ fn bad_parameters_refused() {
             insert_m: Some(-0.01),
             tilt_deg: 45.0,
             lift_m: 0.1,
+            pivot: PhasePivot::Heel,
         },
         &pile(),
         &speeds(),
@@ -438,6 +446,7 @@ fn bad_parameters_refused() {
             insert_m: None,
             tilt_deg: 60.0,
             lift_m: 0.01,
+            pivot: PhasePivot::Lip,
         },
         &pile(),
         &speeds(),
@@ -509,13 +518,12 @@ fn assert_same_path(a: &Trajectory, b: &Trajectory) {
 /// methods' own.
 #[test]
 fn keyframes_reproduce_the_paper_methods() {
-    use PhasePivot::{Heel, Lip};
-    let heel = Heel;
+    use PhasePivot::{Heel, Hinge, Lip};
     let one_step = build(&serde_json::from_str(r#"{"method": "one_step"}"#).unwrap());
     let keyed = build(&TrajectorySpec::Keyframes {
         phases: vec![
             phase("insert", B, 0.0, 0.0, Lip),
-            phase("tilt", 0.0, 0.0, 45.0, heel),
+            phase("tilt", 0.0, 0.0, 45.0, Hinge),
             phase("lift", 0.0, 0.15, 0.0, Lip),
         ],
     });
@@ -526,10 +534,21 @@ fn keyframes_reproduce_the_paper_methods() {
     let keyed = build(&TrajectorySpec::Keyframes {
         phases: vec![
             phase("insert", B / 3.0, 0.0, 0.0, Lip),
-            phase("lift_tilt", 0.0, 0.15, 45.0, Lip),
+            phase("lift_tilt", 0.0, 0.15, 45.0, Hinge),
         ],
     });
     assert_same_path(&excavation, &keyed);
+    // the former one-step, about the heel
+    let on_heel =
+        build(&serde_json::from_str(r#"{"method": "one_step", "pivot": "heel"}"#).unwrap());
+    let keyed = build(&TrajectorySpec::Keyframes {
+        phases: vec![
+            phase("insert", B, 0.0, 0.0, Lip),
+            phase("tilt", 0.0, 0.0, 45.0, Heel),
+            phase("lift", 0.0, 0.15, 0.0, Lip),
+        ],
+    });
+    assert_same_path(&on_heel, &keyed);
 
     let coordinated = build(&serde_json::from_str(r#"{"method": "coordinated"}"#).unwrap());
     let beta = pile().beta_rad();
@@ -540,10 +559,10 @@ fn keyframes_reproduce_the_paper_methods() {
                 "advance_tilt",
                 0.15 * beta.cos(),
                 0.15 * beta.sin(),
-                45.0,
+                beta.to_degrees(),
                 Lip,
             ),
-            phase("lift", 0.0, 0.1, 0.0, Lip),
+            phase("lift", 0.0, 0.1, 45.0 - beta.to_degrees(), Lip),
         ],
     });
     assert_same_path(&coordinated, &keyed);
@@ -750,7 +769,10 @@ fn velocities_match_finite_differences_and_are_continuous() {
         // Largest possible acceleration: the cosine ramp's peak slope
         // (pi / 2) v_max / r, with v_max the largest lip speed (the tilt's
         // lip speed about the heel is tilt_rad_s * B).
-        let v_max = s.forward_m_s.max(s.lift_m_s).max(s.tilt_rad_s * B) * 1.5;
+        // the pivot's speed and the turn about it, the hinge the farthest
+        // pivot from the lip
+        let lever = BucketPivots::of_bottom(B).hinge.length().max(B);
+        let v_max = (s.forward_m_s.max(s.lift_m_s) + s.tilt_rad_s * lever) * 1.5;
         let a_max = std::f64::consts::FRAC_PI_2 * v_max / s.ramp_s;
         let w_max = std::f64::consts::FRAC_PI_2 * s.tilt_rad_s / s.ramp_s;
         let n = 20000;
@@ -843,5 +865,187 @@ fn spec_serde_and_report() {
         "swept_volume_m3",
     ] {
         assert!(r["optimised"][key].is_number(), "{key}");
+    }
+}
+
+/// A tilt about the hinge keeps the hinge where it is and carries the lip
+/// on its arc about it: with the hinge `h` (bucket frame), after the insert
+/// the hinge is at `lip + h`, and at angle a the lip is `hinge_w - rot(a, h)`.
+#[test]
+fn a_tilt_about_the_hinge_keeps_the_hinge_fixed() {
+    let pivots = BucketPivots::of_bottom(B);
+    assert!(close(pivots.hinge, DVec2::new(-0.125, 0.035), 1e-15));
+    let spec = TrajectorySpec::OneStep {
+        insert_m: None,
+        tilt_deg: 45.0,
+        lift_m: 0.15,
+        pivot: PhasePivot::Hinge,
+    };
+    let tr = build(&spec);
+    let s = speeds();
+    let t45 = 45f64.to_radians();
+    let (p0, pa, pb) = (start(), DVec2::ZERO, DVec2::new(B, 0.0));
+    let hinge_w = pb + pivots.hinge;
+    let about_hinge = |a: f64| hinge_w - rot(a, pivots.hinge);
+    let pc = about_hinge(t45);
+    let pd = pc + DVec2::new(0.0, 0.15);
+    check(
+        &tr,
+        &[(p0, 0.0), (pa, 0.0), (pb, 0.0), (pc, t45), (pd, t45)],
+        &[
+            ((p0 + pa) / 2.0, 0.0),
+            ((pa + pb) / 2.0, 0.0),
+            (about_hinge(t45 / 2.0), t45 / 2.0),
+            ((pc + pd) / 2.0, t45),
+        ],
+        &[
+            dur(0.05 / s.forward_m_s),
+            dur(B / s.forward_m_s),
+            dur(t45 / s.tilt_rad_s),
+            dur(0.15 / s.lift_m_s),
+        ],
+    );
+    // the closed form of the default bucket: the lip rises 99 mm and moves
+    // 12 mm back at 45 deg
+    let c = 0.5f64.sqrt();
+    let expected = DVec2::new(
+        B - 0.125 + 0.125 * c + 0.035 * c,
+        0.035 + 0.125 * c - 0.035 * c,
+    );
+    assert!(close(pc, expected, 1e-12), "{pc:?} vs {expected:?}");
+    assert!((pc.y - 0.0986).abs() < 1e-4 && (pb.x - pc.x - 0.0119).abs() < 1e-4);
+    // the hinge stays put through the tilt
+    let kf = tr.keyframes();
+    for i in 0..=20 {
+        let t = kf[2].t_s + (kf[3].t_s - kf[2].t_s) * i as f64 / 20.0;
+        assert!(close(tr.pose_about(pivots.hinge, t).0, hinge_w, 1e-12));
+    }
+}
+
+/// Combined moves about the hinge: the hinge runs on the move's line (up
+/// by h in the optimised phase 3, along the slope in the coordinated
+/// advance) while the bucket turns about it; a keyframes phase about the
+/// hinge is the same path.
+#[test]
+fn combined_moves_about_the_hinge_carry_the_hinge_on_the_line() {
+    let pivots = BucketPivots::of_bottom(B);
+    let t45 = 45f64.to_radians();
+    let spec = TrajectorySpec::Optimised {
+        l_m: 0.06,
+        capacity_m3: PAPER_CAPACITY_M3,
+        width_m: PAPER_WIDTH_M,
+        h_max_m: PAPER_H_MAX_M,
+        tilt_deg: 45.0,
+        pivot: PhasePivot::Hinge,
+    };
+    let tr = build(&spec);
+    let g = *tr.optimised_geometry().unwrap();
+    let kf = tr.keyframes();
+    let (k2, k3) = (&kf[3], &kf[4]);
+    assert_eq!(k3.phase, "phase3_tilt_lift");
+    let h0 = k2.lip + rot(0.0, pivots.hinge);
+    let h1 = k3.lip + rot(t45, pivots.hinge);
+    assert!(
+        close(h1 - h0, DVec2::new(0.0, g.h_m), 1e-12),
+        "{:?}",
+        h1 - h0
+    );
+    for i in 0..=20 {
+        let t = k2.t_s + (k3.t_s - k2.t_s) * i as f64 / 20.0;
+        let h = tr.pose_about(pivots.hinge, t).0;
+        assert!(
+            (h.x - h0.x).abs() < 1e-12,
+            "the hinge rises on a vertical line"
+        );
+    }
+    // the same phase written as keyframes about the hinge
+    let keyed = TrajectorySpec::Keyframes {
+        phases: vec![
+            phase("phase1_insert", g.l_m, 0.0, 0.0, PhasePivot::Lip),
+            phase(
+                "phase2_slope",
+                g.big_l_m * pile().beta_rad().cos(),
+                g.big_l_m * pile().beta_rad().sin(),
+                0.0,
+                PhasePivot::Lip,
+            ),
+            PhaseSpec {
+                speed_m_s: Some(speeds().lift_m_s),
+                ..phase("phase3_tilt_lift", 0.0, g.h_m, 45.0, PhasePivot::Hinge)
+            },
+        ],
+    };
+    let kt = build(&keyed);
+    for (a, b) in tr.keyframes().iter().zip(kt.keyframes()) {
+        assert!(close(a.lip, b.lip, 1e-12) && (a.angle_rad - b.angle_rad).abs() < 1e-12);
+    }
+    // the coordinated advance about the hinge
+    let spec = TrajectorySpec::Coordinated {
+        insert_m: None,
+        advance_m: 0.1,
+        tilt_deg: 45.0,
+        lift_m: 0.05,
+        pivot: PhasePivot::Hinge,
+        advance_tilt_deg: Some(45.0),
+    };
+    let tr = build(&spec);
+    let kf = tr.keyframes();
+    let i = kf.iter().position(|k| k.phase == "advance_tilt").unwrap();
+    let d = (kf[i].lip + rot(kf[i].angle_rad, pivots.hinge))
+        - (kf[i - 1].lip + rot(kf[i - 1].angle_rad, pivots.hinge));
+    let beta = pile().beta_rad();
+    assert!(
+        close(d, 0.1 * DVec2::new(beta.cos(), beta.sin()), 1e-12),
+        "{d:?}"
+    );
+    // and the pivots serialise by name, the old defaults left out
+    let v = serde_json::to_value(&spec).unwrap();
+    assert_eq!(v["pivot"], "hinge");
+    let plain: TrajectorySpec = serde_json::from_str(r#"{"method": "one_step"}"#).unwrap();
+    assert!(matches!(
+        plain,
+        TrajectorySpec::OneStep {
+            pivot: PhasePivot::Hinge,
+            ..
+        }
+    ));
+    assert!(serde_json::to_value(&plain).unwrap().get("pivot").is_none());
+    let back: TrajectorySpec =
+        serde_json::from_str(r#"{"method": "step_by_step", "return_pivot": "heel"}"#).unwrap();
+    assert!(matches!(
+        back,
+        TrajectorySpec::StepByStep {
+            pivot: PhasePivot::Heel,
+            return_pivot: Some(PhasePivot::Heel),
+            ..
+        }
+    ));
+}
+
+/// Step-by-step by default tilts back about the pivot it rose on: the
+/// bucket comes back to the floor each step and the next insert starts
+/// there, `step_insert` further in.
+#[test]
+fn step_by_step_returns_to_the_floor_about_its_own_pivot() {
+    let tr = build(
+        &serde_json::from_str(r#"{"method": "step_by_step", "step_insert_m": 0.03, "steps": 3}"#)
+            .unwrap(),
+    );
+    let a = 15f64.to_radians();
+    let kf = tr.keyframes();
+    for i in 1..=3 {
+        let name = |what: &str| format!("step{i}_{what}");
+        let at = |what: &str| kf.iter().find(|k| k.phase == name(what)).unwrap();
+        let inserted = DVec2::new(0.03 * i as f64, 0.0);
+        assert!(close(at("insert").lip, inserted, 1e-12), "step {i}");
+        // up about the heel fixed at the lip's point B behind
+        assert!(close(
+            at("tilt_up").lip,
+            about_heel(inserted - DVec2::new(B, 0.0), a),
+            1e-12
+        ));
+        // and back down to the same place
+        assert!(close(at("tilt_back").lip, inserted, 1e-12), "step {i}");
+        assert_eq!(at("tilt_back").angle_rad, 0.0);
     }
 }
