@@ -255,7 +255,7 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
             format!(
                 "{} s at a time step of {dt:.3e} s ({dt_path}) is {steps_f:.3e} steps, more than the {MAX_STEPS:.0e} \
                  one run may take; shorten the duration, or check the materials and radii that set the step",
-                s.time.duration_s
+                crate::scene::show_number(s.time.duration_s)
             ),
         )
         .with_origin(&loaded.origin)

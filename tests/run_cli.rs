@@ -154,3 +154,41 @@ fn a_plain_run_killed_part_way_continues_to_the_uninterrupted_results() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--vtk` with a file where DIR/vtk would go is refused before the first
+/// step, as `--snapshots` is: no time series, no summary, the file left as
+/// it was.
+#[test]
+fn a_vtk_folder_that_cannot_be_made_is_refused_before_any_step() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let dir = std::env::temp_dir().join(format!("scoop_run_cli_vtk_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("vtk"), "a file of the user's").unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bed.json");
+    let result = std::process::Command::new(exe)
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--vtk",
+        ])
+        .env("LP_NUM_THREADS", "1")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("cannot create the VTK folder") && err.contains("--vtk"),
+        "{err}"
+    );
+    assert!(!out.join("timeseries.csv").exists());
+    assert!(!out.join("summary.json").exists());
+    assert_eq!(
+        std::fs::read_to_string(out.join("vtk")).unwrap(),
+        "a file of the user's"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -823,10 +823,18 @@ impl IntervalFiles {
         } else {
             None
         };
-        Ok(Self {
-            vtk: vtk.then(|| out.join("vtk")),
-            snapshots,
-        })
+        // the VTK folder too is made before the first step: a file in its
+        // place is refused before any work, as --snapshots' folder is
+        let vtk = vtk.then(|| out.join("vtk"));
+        if let Some(dir) = &vtk {
+            std::fs::create_dir_all(dir).with_context(|| {
+                format!(
+                    "cannot create the VTK folder {} (--vtk); move what is there or choose another --out",
+                    dir.display()
+                )
+            })?;
+        }
+        Ok(Self { vtk, snapshots })
     }
 
     fn write(
@@ -1109,6 +1117,9 @@ fn run(
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create the output folder '{}'", out.display()))?;
     let ctx = GpuContext::new(choice)?;
+    // the folders of --vtk and --snapshots before the world and the
+    // time series: a refusal leaves no results behind
+    let mut files = IntervalFiles::new(&ctx, &loaded, out, vtk, snapshots)?;
     let n_particles = prepared.setup.particles.len();
     let t_build = Instant::now();
     let mut world = World::new(&ctx, prepared.setup)?;
@@ -1185,7 +1196,6 @@ fn run(
         prepared.output_steps,
         out.display()
     );
-    let mut files = IntervalFiles::new(&ctx, &loaded, out, vtk, snapshots)?;
     let mut reporter = Reporter::new(prepared.steps);
     let t0 = Instant::now();
     let mut failure: Option<anyhow::Error> = None;

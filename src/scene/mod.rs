@@ -168,6 +168,18 @@ pub fn fnv1a64_hex(bytes: &[u8]) -> String {
     format!("{h:016x}")
 }
 
+/// A number from the user's file as a message shows it: as written for
+/// everyday magnitudes, in exponent form beyond them (`1e300`, not a
+/// 301-digit number).
+pub fn show_number(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e7).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// Reads, parses and validates a scene file. Relative paths inside it are
 /// resolved against the file's folder.
 pub fn load_scene(path: &Path) -> Result<LoadedScene, SceneError> {

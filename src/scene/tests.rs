@@ -1112,3 +1112,20 @@ fn a_syntax_error_is_reported_at_its_line_not_as_a_field() {
         "{e}"
     );
 }
+
+#[test]
+fn huge_numbers_are_shown_in_exponent_form() {
+    assert_eq!(show_number(1e300), "1e300");
+    assert_eq!(show_number(-2.5e-9), "-2.5e-9");
+    assert_eq!(show_number(0.05), "0.05");
+    assert_eq!(show_number(0.0), "0");
+    let mut v = base();
+    edit(&mut v, "/time/duration_s", Some(json!(1e300)));
+    let loaded = parse(&v).unwrap();
+    let e = crate::setup::prepare(&loaded)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("1e300 s at a time step"), "{e}");
+    assert!(e.len() < 400, "{e}");
+}

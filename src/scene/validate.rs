@@ -46,7 +46,10 @@ fn check_positive(path: &str, x: f64, what: &str) -> R {
     } else {
         Err(bad(
             path,
-            format!("{what} must be a finite number > 0, got {x}"),
+            format!(
+                "{what} must be a finite number > 0, got {}",
+                super::show_number(x)
+            ),
         ))
     }
 }
@@ -282,7 +285,8 @@ fn time(scene: &Scene) -> R {
             "$.time.output_interval_s",
             format!(
                 "output_interval_s ({}) must not exceed duration_s ({}); shorten the interval",
-                t.output_interval_s, t.duration_s
+                super::show_number(t.output_interval_s),
+                super::show_number(t.duration_s)
             ),
         ));
     }
