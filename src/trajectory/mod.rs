@@ -399,7 +399,7 @@ pub enum TrajectorySpec {
         pivot: PhasePivot,
     },
     /// `steps` times: insert, tilt up about the heel, tilt back to 0 about
-    /// the heel (or `return_pivot`); then tilt and lift.
+    /// the lip (or `return_pivot`); then tilt and lift.
     StepByStep {
         /// Insertion per step (default: bottom length / 3).
         #[serde(default)]
@@ -416,13 +416,14 @@ pub enum TrajectorySpec {
         /// final tilt too.
         #[serde(default = "d_heel", skip_serializing_if = "is_heel")]
         pivot: PhasePivot,
-        /// The point each step tilts back about (default: `pivot`, so the
-        /// bucket comes back to the floor and re-inserts at floor level,
-        /// the paper's "raised by a certain angle and next rotated back to
-        /// horizontal direction"; `lip` makes it climb by the lip's rise
-        /// each step).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        return_pivot: Option<PhasePivot>,
+        /// The point each step tilts back about (default lip: the bucket
+        /// climbs by the lip's rise each step). `heel` with the heel as
+        /// `pivot` brings the bottom back down to the floor, the paper's
+        /// "rotated back to horizontal direction" read literally; a rigid
+        /// prescribed bucket then crushes the ore that ran under the raised
+        /// lip against the floor (docs/trajectories.md).
+        #[serde(default, skip_serializing_if = "is_lip")]
+        return_pivot: PhasePivot,
     },
     /// Insert about a third of the bottom, then lift and tilt together.
     Excavation {
@@ -812,18 +813,15 @@ impl Trajectory {
                 let lift = positive("lift_m", lift_m)?;
                 // "raised by a certain angle and next rotated back to
                 // horizontal direction, finally repeat": tilt up about
-                // `pivot`, back about `return_pivot` (the same point: the
+                // `pivot`, back about `return_pivot` (the lip: every step
+                // leaves the bucket higher by the lip's rise; the heel: the
                 // bottom comes back down onto the ore that ran under the
-                // raised lip and squeezes it; the lip: every step leaves
-                // the bucket higher by the lip's rise).
+                // raised lip, which a rigid prescribed bucket crushes
+                // against the floor).
                 for i in 1..=steps {
                     b.forward(&format!("step{i}_insert"), DVec2::new(insert, 0.0), 0.0)?;
                     b.tilt(&format!("step{i}_tilt_up"), at(pivot), step_tilt)?;
-                    b.tilt(
-                        &format!("step{i}_tilt_back"),
-                        at(return_pivot.unwrap_or(pivot)),
-                        -step_tilt,
-                    )?;
+                    b.tilt(&format!("step{i}_tilt_back"), at(return_pivot), -step_tilt)?;
                 }
                 b.tilt("tilt", at(pivot), tilt)?;
                 b.lift("lift", lift, 0.0)?;

@@ -114,7 +114,7 @@ fn step_by_step_keyframes() {
         final_tilt_deg: 40.0,
         lift_m: 0.1,
         pivot: PhasePivot::Heel,
-        return_pivot: Some(PhasePivot::Lip),
+        return_pivot: PhasePivot::Lip,
     });
     let s = speeds();
     let a = 15f64.to_radians();
@@ -1016,20 +1016,22 @@ fn combined_moves_about_the_hinge_carry_the_hinge_on_the_line() {
         back,
         TrajectorySpec::StepByStep {
             pivot: PhasePivot::Heel,
-            return_pivot: Some(PhasePivot::Heel),
+            return_pivot: PhasePivot::Heel,
             ..
         }
     ));
 }
 
-/// Step-by-step by default tilts back about the pivot it rose on: the
-/// bucket comes back to the floor each step and the next insert starts
-/// there, `step_insert` further in.
+/// Step-by-step tilting back about the pivot it rose on: the bucket comes
+/// back to the floor each step and the next insert starts there,
+/// `step_insert` further in.
 #[test]
 fn step_by_step_returns_to_the_floor_about_its_own_pivot() {
     let tr = build(
-        &serde_json::from_str(r#"{"method": "step_by_step", "step_insert_m": 0.03, "steps": 3}"#)
-            .unwrap(),
+        &serde_json::from_str(
+            r#"{"method": "step_by_step", "step_insert_m": 0.03, "steps": 3, "return_pivot": "heel"}"#,
+        )
+        .unwrap(),
     );
     let a = 15f64.to_radians();
     let kf = tr.keyframes();
