@@ -371,6 +371,23 @@ pub struct PhaseSpec {
     /// this long.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration_s: Option<f64>,
+    /// Instead of a straight move, the pivot (the hinge, which the boom
+    /// carries) swings on the boom's arc about its pin.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boom: Option<BoomSpec>,
+}
+
+/// A boom's swing: the loader's arm turns about its pin and carries the
+/// bucket's hinge on an arc.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoomSpec {
+    /// The boom's pin from the pivot at the phase's start (m, x into the
+    /// pile, z up): behind and above the hinge on a loader.
+    pub pin_m: [f64; 2],
+    /// The boom's turn (deg, counter-clockwise: positive raises a pivot in
+    /// front of the pin).
+    pub turn_deg: f64,
 }
 
 /// Phase names the run gives meanings of its own (snapshots, `phase_at`).
@@ -439,6 +456,12 @@ pub enum TrajectorySpec {
         /// curled about it).
         #[serde(default = "d_hinge", skip_serializing_if = "is_hinge")]
         pivot: PhasePivot,
+        /// The boom's pin from `pivot` at the end of the insert (m, x into
+        /// the pile, z up; behind it, x < 0): given, the pivot rises by
+        /// `lift_m` on the boom's arc about the pin ("the arm is swung and
+        /// the bucket is flipped") instead of on a vertical line.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        boom_pin_m: Option<[f64; 2]>,
     },
     /// Short insertion, then advance parallel to the slope while tilting,
     /// then lift.
@@ -524,6 +547,16 @@ struct Segment {
     pivot1: DVec2,
     angle0: f64,
     angle1: f64,
+    /// The pivot on a boom's arc instead of a line.
+    arc: Option<BoomArc>,
+}
+
+/// A boom's arc: the pivot turns by `sweep` (rad, counter-clockwise) about
+/// the boom's pin `pin` (world).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BoomArc {
+    pin: DVec2,
+    sweep: f64,
 }
 
 /// Rotation by `theta` counter-clockwise in the x-z plane.
@@ -546,11 +579,26 @@ impl Segment {
         let tl = t - self.t0;
         let s = self.profile.s(tl);
         let sd = self.profile.ds_dt(tl);
-        let dp = self.pivot1 - self.pivot0;
         let da = self.angle1 - self.angle0;
         let angle = self.angle0 + s * da;
-        let lip = self.pivot0 + s * dp - rot(angle, self.pivot_b);
-        let lip_v = sd * (dp - da * drot(angle, self.pivot_b));
+        // (the straight move's expressions as they always were, so that its
+        // paths stay the same to the last bit)
+        let (lip, lip_v) = match self.arc {
+            None => {
+                let dp = self.pivot1 - self.pivot0;
+                (
+                    self.pivot0 + s * dp - rot(angle, self.pivot_b),
+                    sd * (dp - da * drot(angle, self.pivot_b)),
+                )
+            }
+            Some(BoomArc { pin, sweep }) => {
+                let r0 = self.pivot0 - pin;
+                (
+                    pin + rot(s * sweep, r0) - rot(angle, self.pivot_b),
+                    sd * (sweep * drot(s * sweep, r0) - da * drot(angle, self.pivot_b)),
+                )
+            }
+        };
         (lip, angle, lip_v, sd * da)
     }
 }
@@ -594,6 +642,40 @@ impl<'a> Builder<'a> {
         self.push_timed(name, pivot_b, dpivot, dangle, cruise)
     }
 
+    /// Swing `pivot_b` on a boom's arc about the pin at `pin_rel` from it
+    /// (world axes) by `sweep` (rad, counter-clockwise) at `speed` along
+    /// the arc while turning by `dangle`.
+    fn swing(
+        &mut self,
+        name: &str,
+        pivot_b: DVec2,
+        pin_rel: DVec2,
+        sweep: f64,
+        dangle: f64,
+        speed: f64,
+    ) -> Result<(), TrajectoryError> {
+        let arc_length = sweep.abs() * pin_rel.length();
+        let cruise = (arc_length / speed).max(dangle.abs() / self.speeds.tilt_rad_s);
+        self.swing_timed(name, pivot_b, pin_rel, sweep, dangle, cruise)
+    }
+
+    /// The same swing in a given cruise time.
+    fn swing_timed(
+        &mut self,
+        name: &str,
+        pivot_b: DVec2,
+        pin_rel: DVec2,
+        sweep: f64,
+        dangle: f64,
+        cruise: f64,
+    ) -> Result<(), TrajectoryError> {
+        let pin = self.lip + rot(self.angle, pivot_b) + pin_rel;
+        let arc = BoomArc { pin, sweep };
+        let end = pin + rot(sweep, -pin_rel);
+        let start = pin - pin_rel;
+        self.push_segment(name, pivot_b, end - start, dangle, cruise, Some(arc))
+    }
+
     /// The same move in a given cruise time (the phase lasts cruise + ramp).
     fn push_timed(
         &mut self,
@@ -602,6 +684,20 @@ impl<'a> Builder<'a> {
         dpivot: DVec2,
         dangle: f64,
         cruise: f64,
+    ) -> Result<(), TrajectoryError> {
+        self.push_segment(name, pivot_b, dpivot, dangle, cruise, None)
+    }
+
+    /// A phase: `pivot_b` moves by `dpivot` (on a line, or on `arc`) while
+    /// the bucket turns by `dangle`, in `cruise` s plus the ramp.
+    fn push_segment(
+        &mut self,
+        name: &str,
+        pivot_b: DVec2,
+        dpivot: DVec2,
+        dangle: f64,
+        cruise: f64,
+        arc: Option<BoomArc>,
     ) -> Result<(), TrajectoryError> {
         if cruise <= 0.0 {
             return Ok(());
@@ -626,6 +722,7 @@ impl<'a> Builder<'a> {
             pivot1: pivot0 + dpivot,
             angle0: self.angle,
             angle1: self.angle + dangle,
+            arc,
         };
         self.t = seg.t1();
         self.angle = seg.angle1;
@@ -831,12 +928,21 @@ impl Trajectory {
                 tilt_deg,
                 lift_m,
                 pivot,
+                boom_pin_m,
             } => {
                 let insert = positive("insert_m", insert_m.unwrap_or(bottom_length_m / 3.0))?;
                 let tilt = tilt_angle("tilt_deg", tilt_deg)?;
                 let lift = positive("lift_m", lift_m)?;
                 b.forward("insert", DVec2::new(insert, 0.0), 0.0)?;
-                b.lift_about("lift_tilt", at(pivot), lift, tilt)?;
+                match boom_pin_m {
+                    None => b.lift_about("lift_tilt", at(pivot), lift, tilt)?,
+                    Some(pin) => {
+                        let pin_rel = DVec2::from_array(pin);
+                        let sweep = boom_sweep_for_lift(pin_rel, lift)?;
+                        let speed = b.speeds.lift_m_s;
+                        b.swing("lift_tilt", at(pivot), pin_rel, sweep, tilt, speed)?;
+                    }
+                }
             }
             TrajectorySpec::Coordinated {
                 insert_m,
@@ -1136,7 +1242,36 @@ fn keyframe_phases(
                 ));
             }
         }
-        if p.dx_m == 0.0 && p.dz_m == 0.0 && p.turn_deg == 0.0 {
+        if let Some(boom) = &p.boom {
+            if p.dx_m != 0.0 || p.dz_m != 0.0 {
+                return Err(fault(
+                    Some("boom"),
+                    format!(
+                        "phase `{name}` swings its pivot on the boom's arc: give it no `dx_m` or `dz_m`"
+                    ),
+                ));
+            }
+            let pin = DVec2::from_array(boom.pin_m);
+            if !(pin.is_finite() && pin.length() > 1e-6) {
+                return Err(fault(
+                    Some("boom"),
+                    format!(
+                        "`boom.pin_m` = {:?} must be finite and away from the pivot",
+                        boom.pin_m
+                    ),
+                ));
+            }
+            if !(boom.turn_deg.is_finite() && boom.turn_deg != 0.0 && boom.turn_deg.abs() <= 180.0)
+            {
+                return Err(fault(
+                    Some("boom"),
+                    format!(
+                        "`boom.turn_deg` = {} must be finite, not 0, and within +-180",
+                        boom.turn_deg
+                    ),
+                ));
+            }
+        } else if p.dx_m == 0.0 && p.dz_m == 0.0 && p.turn_deg == 0.0 {
             return Err(fault(
                 None,
                 format!("phase `{name}` moves nothing: give it `dx_m`, `dz_m` or `turn_deg`"),
@@ -1150,7 +1285,7 @@ fn keyframe_phases(
                     format!("`speed_m_s` = {v} must be positive and finite"),
                 ));
             }
-            None if p.dx_m == 0.0 && p.dz_m != 0.0 => b.speeds.lift_m_s,
+            None if p.boom.is_some() || (p.dx_m == 0.0 && p.dz_m != 0.0) => b.speeds.lift_m_s,
             None => b.speeds.forward_m_s,
         };
         // a given time: the cruise is what the ramp leaves of it, and the
@@ -1188,13 +1323,49 @@ fn keyframe_phases(
         }
         let pivot_b = pivots.point(p.pivot);
         let (dpivot, dangle) = (DVec2::new(p.dx_m, p.dz_m), p.turn_deg.to_radians());
-        match cruise {
-            Some(cruise) => b.push_timed(&name, pivot_b, dpivot, dangle, cruise)?,
-            None => b.push(&name, pivot_b, dpivot, dangle, speed)?,
+        match (p.boom, cruise) {
+            (None, Some(cruise)) => b.push_timed(&name, pivot_b, dpivot, dangle, cruise)?,
+            (None, None) => b.push(&name, pivot_b, dpivot, dangle, speed)?,
+            (Some(boom), cruise) => {
+                let (pin, sweep) = (DVec2::from_array(boom.pin_m), boom.turn_deg.to_radians());
+                match cruise {
+                    Some(cruise) => b.swing_timed(&name, pivot_b, pin, sweep, dangle, cruise)?,
+                    None => b.swing(&name, pivot_b, pin, sweep, dangle, speed)?,
+                }
+            }
         }
         names.push(name);
     }
     Ok(())
+}
+
+/// The boom's turn (rad, counter-clockwise) that raises a pivot at
+/// `-pin_rel` from the pin by `lift`: with `r0 = -pin_rel` at angle `alpha`,
+/// `|r0| sin(phi + alpha) = lift + r0.z`.
+fn boom_sweep_for_lift(pin_rel: DVec2, lift: f64) -> Result<f64, TrajectoryError> {
+    let r0 = -pin_rel;
+    let bad = |reason: String| TrajectoryError::Invalid {
+        name: "boom_pin_m",
+        value: pin_rel.x,
+        reason,
+    };
+    if !(r0.x.is_finite() && r0.y.is_finite()) {
+        return Err(bad("must be finite".into()));
+    }
+    if r0.x <= 0.0 {
+        return Err(bad(
+            "the boom's pin must lie behind the hinge (x < 0), where a loader's is".into(),
+        ));
+    }
+    let radius = r0.length();
+    let sin = (lift + r0.y) / radius;
+    if sin > 1.0 {
+        return Err(bad(format!(
+            "a boom of {radius:.3} m about this pin cannot raise the hinge by {lift} m (at most {:.3} m)",
+            radius - r0.y
+        )));
+    }
+    Ok(sin.asin() - r0.y.atan2(r0.x))
 }
 
 fn check_crest(b: &Builder<'_>, pile: &PileGeometry) -> Result<(), TrajectoryError> {

@@ -179,6 +179,7 @@ fn excavation_keyframes() {
         tilt_deg: 45.0,
         lift_m: 0.15,
         pivot: PhasePivot::Lip,
+        boom_pin_m: None,
     });
     let s = speeds();
     let t45 = 45f64.to_radians();
@@ -447,6 +448,7 @@ fn bad_parameters_refused() {
             tilt_deg: 60.0,
             lift_m: 0.01,
             pivot: PhasePivot::Lip,
+            boom_pin_m: None,
         },
         &pile(),
         &speeds(),
@@ -465,6 +467,7 @@ fn all_specs() -> Vec<TrajectorySpec> {
         serde_json::from_str(r#"{"method": "one_step"}"#).unwrap(),
         serde_json::from_str(r#"{"method": "step_by_step"}"#).unwrap(),
         serde_json::from_str(r#"{"method": "excavation"}"#).unwrap(),
+        serde_json::from_str(r#"{"method": "excavation", "boom_pin_m": [-0.4, 0.15]}"#).unwrap(),
         serde_json::from_str(r#"{"method": "coordinated"}"#).unwrap(),
         serde_json::from_str(r#"{"method": "optimised"}"#).unwrap(),
         dig_and_dump(),
@@ -495,6 +498,7 @@ fn phase(name: &str, dx_m: f64, dz_m: f64, turn_deg: f64, pivot: PhasePivot) -> 
         pivot,
         speed_m_s: None,
         duration_s: None,
+        boom: None,
     }
 }
 
@@ -1050,4 +1054,105 @@ fn step_by_step_returns_to_the_floor_about_its_own_pivot() {
         assert!(close(at("tilt_back").lip, inserted, 1e-12), "step {i}");
         assert_eq!(at("tilt_back").angle_rad, 0.0);
     }
+}
+
+/// A boom swing: the hinge runs on the arc about the boom's pin (its
+/// distance from the pin fixed, its end `pin + rot(sweep, r0)`) while the
+/// bucket curls about it; an excavation with `boom_pin_m` raises the hinge
+/// by exactly `lift_m` on that arc.
+#[test]
+fn a_boom_swing_carries_the_hinge_on_its_arc() {
+    let pivots = BucketPivots::of_bottom(B);
+    let pin_rel = DVec2::new(-0.4, 0.15);
+    let spec = TrajectorySpec::Keyframes {
+        phases: vec![
+            phase("insert", 0.03, 0.0, 0.0, PhasePivot::Lip),
+            PhaseSpec {
+                boom: Some(BoomSpec {
+                    pin_m: pin_rel.to_array(),
+                    turn_deg: 20.0,
+                }),
+                ..phase("swing", 0.0, 0.0, 45.0, PhasePivot::Hinge)
+            },
+        ],
+    };
+    let tr = build(&spec);
+    let kf = tr.keyframes();
+    let (k0, k1) = (&kf[2], &kf[3]);
+    let hinge0 = k0.lip + rot(k0.angle_rad, pivots.hinge);
+    let pin = hinge0 + pin_rel;
+    let sweep = 20f64.to_radians();
+    let expected_end = pin + rot(sweep, -pin_rel);
+    let hinge1 = k1.lip + rot(k1.angle_rad, pivots.hinge);
+    assert!(
+        close(hinge1, expected_end, 1e-12),
+        "{hinge1:?} vs {expected_end:?}"
+    );
+    assert!((k1.angle_rad - 45f64.to_radians()).abs() < 1e-12);
+    let s = speeds();
+    let arc = sweep * pin_rel.length();
+    let cruise = (arc / s.lift_m_s).max(45f64.to_radians() / s.tilt_rad_s);
+    assert!((k1.t_s - k0.t_s - dur(cruise)).abs() < 1e-12);
+    for i in 0..=40 {
+        let t = k0.t_s + (k1.t_s - k0.t_s) * i as f64 / 40.0;
+        let h = tr.pose_about(pivots.hinge, t).0;
+        assert!(
+            ((h - pin).length() - pin_rel.length()).abs() < 1e-12,
+            "on the arc at {t}"
+        );
+        // the velocity is the arc's: finite differences agree
+        let e = 1e-6;
+        let (ta, tb) = ((t - e).max(0.0), (t + e).min(tr.duration_s()));
+        let fd = (tr.lip(tb) - tr.lip(ta)) / (tb - ta);
+        assert!((fd - tr.lip_velocity(t)).length() < 1e-6, "{t}");
+    }
+    // excavation on the boom: the hinge rises by lift_m on the arc
+    let exc = TrajectorySpec::Excavation {
+        insert_m: None,
+        tilt_deg: 45.0,
+        lift_m: 0.15,
+        pivot: PhasePivot::Hinge,
+        boom_pin_m: Some([-0.4, 0.15]),
+    };
+    let tr = build(&exc);
+    let kf = tr.keyframes();
+    let (a, b) = (&kf[kf.len() - 2], &kf[kf.len() - 1]);
+    let (ha, hb) = (
+        a.lip + rot(a.angle_rad, pivots.hinge),
+        b.lip + rot(b.angle_rad, pivots.hinge),
+    );
+    assert!((hb.y - ha.y - 0.15).abs() < 1e-12, "{}", hb.y - ha.y);
+    assert!(((hb - (ha + pin_rel)).length() - pin_rel.length()).abs() < 1e-12);
+    // unlike a vertical lift, the arc moves the hinge along x too
+    assert!((hb.x - ha.x).abs() > 1e-3, "{}", hb.x - ha.x);
+    // a boom that cannot reach, a pin in front, a boom phase that also moves
+    let reach = TrajectorySpec::Excavation {
+        insert_m: None,
+        tilt_deg: 45.0,
+        lift_m: 0.9,
+        pivot: PhasePivot::Hinge,
+        boom_pin_m: Some([-0.4, 0.15]),
+    };
+    let e = Trajectory::build(&reach, &pile(), &speeds(), start(), B).unwrap_err();
+    assert!(e.to_string().contains("cannot raise the hinge"), "{e}");
+    let front = TrajectorySpec::Excavation {
+        insert_m: None,
+        tilt_deg: 45.0,
+        lift_m: 0.1,
+        pivot: PhasePivot::Hinge,
+        boom_pin_m: Some([0.4, 0.15]),
+    };
+    let e = Trajectory::build(&front, &pile(), &speeds(), start(), B).unwrap_err();
+    assert!(e.to_string().contains("behind the hinge"), "{e}");
+    let both = TrajectorySpec::Keyframes {
+        phases: vec![PhaseSpec {
+            boom: Some(BoomSpec {
+                pin_m: [-0.4, 0.15],
+                turn_deg: 10.0,
+            }),
+            ..phase("swing", 0.02, 0.0, 0.0, PhasePivot::Hinge)
+        }],
+    };
+    let e = Trajectory::build(&both, &pile(), &speeds(), start(), B).unwrap_err();
+    assert!(e.to_string().contains("boom"), "{e}");
 }
