@@ -158,6 +158,27 @@ fn trajectory_error(loaded: &LoadedScoop, e: &TrajectoryError) -> crate::scene::
         .with_origin(&loaded.origin)
 }
 
+/// The scene's trajectory on a pile of `geometry`, the lip starting
+/// `start.gap_m` in front of the toe at `start.height_m`.
+fn trajectory_on(
+    loaded: &LoadedScoop,
+    geometry: &PileGeometry,
+) -> Result<Trajectory, TrajectoryError> {
+    let s = &loaded.scoop;
+    let start = DVec2::new(
+        geometry.toe_x_m - s.start.gap_m,
+        geometry.floor_z_m + s.start.height_m,
+    );
+    Trajectory::build_with_pivots(
+        &s.trajectory,
+        geometry,
+        &loaded.speeds(),
+        start,
+        loaded.bucket.spec.bottom_length_m,
+        bucket_pivots(&loaded.bucket),
+    )
+}
+
 /// The trajectory's own values (angles, lengths, speeds) checked when the
 /// scene is loaded, so that `scoop check` and a sweep refuse what a run
 /// would, before anything runs: the path is built on the scene's
@@ -166,20 +187,8 @@ fn trajectory_error(loaded: &LoadedScoop, e: &TrajectoryError) -> crate::scene::
 /// and only errors of the values themselves count (not those of where the
 /// pile lies, which the run decides).
 pub(crate) fn check_trajectory(loaded: &LoadedScoop) -> Result<(), crate::scene::SceneError> {
-    let s = &loaded.scoop;
-    let geometry = s.pile_geometry.unwrap_or_default();
-    let start = DVec2::new(
-        geometry.toe_x_m - s.start.gap_m,
-        geometry.floor_z_m + s.start.height_m,
-    );
-    match Trajectory::build_with_pivots(
-        &s.trajectory,
-        &geometry,
-        &loaded.speeds(),
-        start,
-        loaded.bucket.spec.bottom_length_m,
-        bucket_pivots(&loaded.bucket),
-    ) {
+    let geometry = loaded.scoop.pile_geometry.unwrap_or_default();
+    match trajectory_on(loaded, &geometry) {
         Ok(trajectory) => check_run_length(loaded, &trajectory),
         Err(
             e @ (TrajectoryError::NonPositive { .. }
@@ -187,7 +196,7 @@ pub(crate) fn check_trajectory(loaded: &LoadedScoop) -> Result<(), crate::scene:
             | TrajectoryError::Phases { .. }
             | TrajectoryError::Phase { .. }),
         ) => Err(trajectory_error(loaded, &e)),
-        Err(e) if s.pile_geometry.is_some() => Err(trajectory_error(loaded, &e)),
+        Err(e) if loaded.scoop.pile_geometry.is_some() => Err(trajectory_error(loaded, &e)),
         Err(_) => Ok(()),
     }
 }
@@ -1674,20 +1683,7 @@ mod tests {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
         let area = |name: &str| {
             let loaded = crate::scooping::load_scoop_scene(&root.join(name)).unwrap();
-            let s = &loaded.scoop;
-            let start = DVec2::new(
-                geometry.toe_x_m - s.start.gap_m,
-                geometry.floor_z_m + s.start.height_m,
-            );
-            let trajectory = Trajectory::build_with_pivots(
-                &s.trajectory,
-                &geometry,
-                &loaded.speeds(),
-                start,
-                loaded.bucket.spec.bottom_length_m,
-                bucket_pivots(&loaded.bucket),
-            )
-            .unwrap();
+            let trajectory = trajectory_on(&loaded, &geometry).unwrap();
             let p = path_plough(&loaded, &section, &trajectory);
             eprintln!("{name}: {:.3} cm2 ({:?})", p.area_m2 * 1e4, p.worst_phase);
             p
