@@ -114,17 +114,30 @@ fn adapter_filters_that_exclude_every_adapter_say_so() {
     assert_fails(&r, 1, &["WGPU_BACKEND=foo", "unknown backend 'foo'"]);
 
     let dir = temp_dir("backend");
+    let out = dir.join("run");
     let r = scoop(
         &[
             "run",
             repo("scenes/bed.json").to_str().unwrap(),
             "--out",
-            dir.to_str().unwrap(),
+            out.to_str().unwrap(),
         ],
         &[("WGPU_BACKEND", "metal")],
     );
     assert_fails(&r, 1, &["WGPU_BACKEND=metal", "Unset WGPU_BACKEND"]);
     assert!(!stderr(&r).contains("apt-get"), "{}", stderr(&r));
+    // an adapter that cannot be had: refused before the output folder is made
+    let r = scoop(
+        &[
+            "run",
+            repo("scenes/bed.json").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[("WGPU_ADAPTER_NAME", "no-such-gpu-x")],
+    );
+    assert_fails(&r, 1, &["WGPU_ADAPTER_NAME=no-such-gpu-x"]);
+    assert!(!out.exists(), "the refusal left {}", out.display());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

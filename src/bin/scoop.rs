@@ -1114,9 +1114,10 @@ fn run(
 ) -> Result<()> {
     let (loaded, prepared) = load(scene)?;
     let choice = choose_adapter(adapter)?;
+    // the adapter first: a refusal there leaves no folder behind
+    let ctx = GpuContext::new(choice)?;
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create the output folder '{}'", out.display()))?;
-    let ctx = GpuContext::new(choice)?;
     // the folders of --vtk and --snapshots before the world and the
     // time series: a refusal leaves no results behind
     let mut files = IntervalFiles::new(&ctx, &loaded, out, vtk, snapshots)?;
