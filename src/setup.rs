@@ -295,5 +295,6 @@ pub fn engine_rolling(model: crate::scene::RollingModel) -> RollingModel {
         crate::scene::RollingModel::ConstantTorque => RollingModel::ConstantTorque,
         crate::scene::RollingModel::ConstantTorqueOwnSpin => RollingModel::ConstantTorqueOwnSpin,
         crate::scene::RollingModel::Epsd => RollingModel::Epsd,
+        crate::scene::RollingModel::Cdt => RollingModel::Cdt,
     }
 }

@@ -439,7 +439,9 @@ fn the_pair_kernel_matches_its_f64_twin_for_one_step() {
 /// at the end of the contact, and the lever is R - overlap/2). Relative (`constant_torque`): A slows by
 /// that, B spins up by as much, their sum stays 80 (1e-5: one couple, two
 /// opposite torques). Own spin (`constant_torque_own_spin`): A slows by the
-/// same, B stays at rest.
+/// same, B stays at rest. LIGGGHTS' `cdt` takes the torque's part along the
+/// normal away, and this spin is all along it (a torsion, not a rolling):
+/// both spins stay as they were, to the bit.
 #[test]
 fn rolling_friction_brakes_the_spin_relative_to_the_partner() {
     let ctx = context();
@@ -448,6 +450,7 @@ fn rolling_friction_brakes_the_spin_relative_to_the_partner() {
     for model in [
         RollingModel::ConstantTorque,
         RollingModel::ConstantTorqueOwnSpin,
+        RollingModel::Cdt,
     ] {
         let mut a = sphere(DVec3::new(-1.05 * R, 0.0, 0.0), DVec3::new(v, 0.0, 0.0), R);
         a.angular_velocity = DVec3::new(w0, 0.0, 0.0);
@@ -474,6 +477,10 @@ fn rolling_friction_brakes_the_spin_relative_to_the_partner() {
             s[0].velocity.x,
             s[1].velocity.x
         );
+        if model == RollingModel::Cdt {
+            assert_eq!((wa, wb), (w0, 0.0), "cdt braked a torsion");
+            continue;
+        }
         assert!(
             ((w0 - wa) - dw).abs() < 0.05 * dw,
             "{model:?}: A slowed by {} against {dw}",
@@ -505,7 +512,9 @@ fn rolling_friction_brakes_the_spin_relative_to_the_partner() {
 /// stays 5 rad/s (1e-4) for 50 ms. Against its own spin
 /// (`constant_torque_own_spin`) it is braked at mu_r m g R / I = mu_r g /
 /// (0.4 R) = 408.75 rad/s^2: 2.956 rad/s after 5 ms (2%), though it turns
-/// with the table beneath it.
+/// with the table beneath it. LIGGGHTS' `cdt` brakes a particle's own spin
+/// against a wall, but this spin is about the wall's normal (a torsion), so
+/// it too leaves it at 5 rad/s.
 #[test]
 fn a_sphere_turning_with_a_turntable_is_not_braked() {
     let ctx = context();
@@ -513,6 +522,7 @@ fn a_sphere_turning_with_a_turntable_is_not_braked() {
     for model in [
         RollingModel::ConstantTorque,
         RollingModel::ConstantTorqueOwnSpin,
+        RollingModel::Cdt,
     ] {
         let z = R - static_overlap(R, &STEEL, G);
         let mut p = sphere(DVec3::new(0.0, 0.0, z), DVec3::ZERO, R);
@@ -527,7 +537,7 @@ fn a_sphere_turning_with_a_turntable_is_not_braked() {
             s.angular_velocity.z
         );
         match model {
-            RollingModel::ConstantTorque => {
+            RollingModel::ConstantTorque | RollingModel::Cdt => {
                 for w in [w5, s.angular_velocity.z] {
                     assert!((w - omega).abs() < 1e-4 * omega, "braked to {w}");
                 }

@@ -248,6 +248,84 @@ fn rolling_resistance_epsd() {
     );
 }
 
+/// LIGGGHTS' cdt against a plane: the torque mu_r F_n (R - overlap/2)
+/// decelerates a rolling sphere at 5/7 mu_r g (3%), as the other models do.
+#[test]
+fn rolling_resistance_cdt() {
+    let a = rolling_deceleration(RollingModel::Cdt);
+    let expected = 5.0 / 7.0 * 0.05 * 9.81;
+    eprintln!("rolling cdt: decel {a:.5} (theory {expected:.5})");
+    assert!(
+        (a - expected).abs() / expected < 0.03,
+        "deceleration {a} vs {expected}"
+    );
+}
+
+/// Two equal spheres pressed into each other along x (gravity off, at rest)
+/// and turning about z at +-w, so that their surfaces roll on each other
+/// without slipping: no tangential force, only the rolling torque. After
+/// one step each spin has changed by torque dt / I, with LIGGGHTS' cdt
+/// torque mu_r F_n R_eff (R_eff = R/2; F_n the Hertz spring force at the
+/// overlap) against the relative spin, whatever w is (1e-3 at 10 and at
+/// 100 rad/s); `constant_torque` at half the coefficient gives the same
+/// torque but for its lever, R - overlap/2 for R (1e-3 to that), the
+/// equivalence the LIGGGHTS comparison uses.
+#[test]
+fn cdt_torque_between_two_rolling_spheres_equals_the_closed_form() {
+    let ctx = context();
+    let overlap: f64 = 2e-5;
+    let e_star = effective_youngs(&ORE, &ORE);
+    let r_eff = R / 2.0;
+    let f_n = 4.0 / 3.0 * e_star * r_eff.sqrt() * overlap.powf(1.5);
+    let inertia = 0.4 * sphere_mass(R, ORE.density) * R * R;
+    let dt = 1e-6;
+    let spin_change = |model: RollingModel, mu_r: f64, w: f64| {
+        let x = R - overlap / 2.0;
+        let mut a = sphere(DVec3::new(-x, 0.0, 0.0), DVec3::ZERO, R);
+        a.angular_velocity = DVec3::new(0.0, 0.0, w);
+        let mut b = sphere(DVec3::new(x, 0.0, 0.0), DVec3::ZERO, R);
+        b.angular_velocity = DVec3::new(0.0, 0.0, -w);
+        let mut bed = Bed::new(vec![a, b]);
+        bed.gravity = DVec3::ZERO;
+        bed.ore_ore = interaction(0.5, 0.5, mu_r);
+        bed.rolling = model;
+        bed.dt = dt;
+        bed.domain = (DVec3::splat(-0.05), DVec3::splat(0.05));
+        let mut world = bed.world(&ctx);
+        world.advance(1).unwrap();
+        let s = world.read_particles().unwrap();
+        (
+            s[0].angular_velocity - a.angular_velocity,
+            s[1].angular_velocity - b.angular_velocity,
+        )
+    };
+    let mu_r = 0.3;
+    let expected = mu_r * f_n * r_eff * dt / inertia;
+    for w in [10.0, 100.0] {
+        let (da, db) = spin_change(RollingModel::Cdt, mu_r, w);
+        eprintln!("cdt at {w} rad/s: spin changes {da:?} / {db:?}, closed form -+{expected:.5e}");
+        assert!(
+            (da.z + expected).abs() < 1e-3 * expected,
+            "A: {da:?} against -{expected}"
+        );
+        assert!(
+            (db.z - expected).abs() < 1e-3 * expected,
+            "B: {db:?} against {expected}"
+        );
+        for d in [da, db] {
+            assert!(
+                d.x.abs() + d.y.abs() < 1e-6 * expected,
+                "off the spin axis: {d:?}"
+            );
+        }
+        let (ca, cb) = spin_change(RollingModel::ConstantTorque, mu_r / 2.0, w);
+        eprintln!("constant_torque at {}: {ca:?} / {cb:?}", mu_r / 2.0);
+        let ct = expected * (1.0 - overlap / (2.0 * R));
+        assert!((ca.z + ct).abs() < 1e-3 * ct, "{ca:?} against -{ct}");
+        assert!((cb.z - ct).abs() < 1e-3 * ct, "{cb:?} against {ct}");
+    }
+}
+
 /// Case 5: an isolated cluster of colliding spheres (gravity off) keeps its
 /// total momentum to round-off (1e-5 of the sum of |m v|) and never gains
 /// kinetic energy.

@@ -209,6 +209,9 @@ pub enum RollingModel {
     ConstantTorqueOwnSpin,
     /// Elastic-plastic spring-dashpot (model C of Ai et al. 2011).
     Epsd,
+    /// LIGGGHTS' `rolling_friction cdt`: per contact, `mu_r F_n R_eff`
+    /// along that contact's relative spin.
+    Cdt,
 }
 
 /// Axis-aligned box given by two corners, in m.

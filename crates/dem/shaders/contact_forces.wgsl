@@ -157,6 +157,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                     if (has_slot) {
                         pair_hist_store(orig_i, slot, 1u, vec4<f32>(rolling, 0.0));
                     }
+                } else if (CDT) {
+                    // the elastic part of the normal force, 2/3 S_n delta, as LIGGGHTS' kn deltan
+                    torque += rolling_cdt(pp.rolling_friction, (2.0 / 3.0) * c.normal_stiffness * overlap, r_eff, n,
+                                          wi.xyz - wj.xyz);
                 } else {
                     let b = rolling_constant_torque(pp.rolling_friction, c.normal_force, length(lever_i));
                     braking += b;

@@ -260,6 +260,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                     if (kept) {
                         wall_hist[wbase + slot * hw + 1u] = vec4<f32>(rolling, 0.0);
                     }
+                } else if (CDT) {
+                    // LIGGGHTS' wall cdt: the particle's own spin (not relative
+                    // to a turning mesh), the lever R - overlap/2
+                    let overlap = pi.w - w.distance;
+                    rolling = rolling_cdt(pp.rolling_friction, (2.0 / 3.0) * cf.normal_stiffness * overlap,
+                                          pi.w - 0.5 * overlap, w.normal, wi.xyz);
+                    torque += rolling;
                 } else {
                     let b = rolling_constant_torque(pp.rolling_friction, cf.normal_force, w.distance);
                     braking += b;

@@ -95,6 +95,21 @@ fn rolling_epsd(
     return m;
 }
 
+// LIGGGHTS 3.8's constant directional torque (`rolling_friction cdt`): per
+// contact, mu_r times the elastic normal force times the lever, along that
+// contact's own spin relative to the partner, less its torsional part (so a
+// spin partly about the normal is braked by less than the full torque). The
+// torque on i; applied as it is, without a cap at the spin's stopping, as
+// LIGGGHTS applies it.
+fn rolling_cdt(mu_r: f32, elastic_normal_force: f32, lever: f32, n: vec3<f32>, omega_rel: vec3<f32>) -> vec3<f32> {
+    let w = length(omega_rel);
+    if (w > 0.0) {
+        let t = omega_rel * (mu_r * max(elastic_normal_force, 0.0) * lever / w);
+        return dot(t, n) * n - t;
+    }
+    return vec3<f32>(0.0);
+}
+
 // Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision
 // Detection, 5.1.5). Works for any triangle orientation (two-sided walls).
 fn closest_point_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {

@@ -18,6 +18,10 @@
 // it is the own-spin model exactly. Without RELATIVE_SPIN (the model
 // `constant_torque_own_spin`, and EPSD) the third vec4 is not there.
 override RELATIVE_SPIN: bool = false;
+// CDT (LIGGGHTS' cdt, set with the pipelines too): each contact adds its
+// rolling torque to the torque (contact_law.wgsl's rolling_cdt), and B stays
+// zero, so the integrators brake nothing of their own.
+override CDT: bool = false;
 
 fn load_base(i: u32) -> u32 {
     return select(2u, 3u, RELATIVE_SPIN) * i;

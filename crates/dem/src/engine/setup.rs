@@ -18,17 +18,23 @@ pub enum RollingModel {
     ConstantTorqueOwnSpin,
     /// elastic-plastic spring-dashpot (type C)
     Epsd,
+    /// LIGGGHTS 3.8's `rolling_friction cdt`: each contact's torque
+    /// `mu_r F_n,elastic R_eff` along that contact's own relative spin (its
+    /// torsional part removed); against a wall, the particle's own spin and
+    /// the lever `R - overlap/2`. Applied as a torque, not a capped brake.
+    Cdt,
 }
 
 impl RollingModel {
     /// Every model, by the name a scene's `rolling_model` gives it.
-    pub const NAMED: [(&'static str, RollingModel); 3] = [
+    pub const NAMED: [(&'static str, RollingModel); 4] = [
         ("constant_torque", RollingModel::ConstantTorque),
         (
             "constant_torque_own_spin",
             RollingModel::ConstantTorqueOwnSpin,
         ),
         ("epsd", RollingModel::Epsd),
+        ("cdt", RollingModel::Cdt),
     ];
 
     /// The name a scene gives the model.
@@ -55,6 +61,7 @@ impl RollingModel {
             RollingModel::ConstantTorqueOwnSpin => 0,
             RollingModel::Epsd => 1,
             RollingModel::ConstantTorque => 2,
+            RollingModel::Cdt => 3,
         }
     }
 

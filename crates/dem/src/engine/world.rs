@@ -657,6 +657,10 @@ fn build_kernels(
                 "RELATIVE_SPIN",
                 f64::from(u8::from(setup.rolling == RollingModel::ConstantTorque)),
             ),
+            (
+                "CDT",
+                f64::from(u8::from(setup.rolling == RollingModel::Cdt)),
+            ),
             ("SINGLE_MATERIAL", f64::from(params.clumps[1])),
             // step_begin's threads (see its header)
             ("BEGIN_WG", if ctx.is_software() { 64.0 } else { 256.0 }),

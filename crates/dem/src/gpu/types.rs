@@ -63,7 +63,7 @@ pub struct SimParams {
     pub n_materials: u32,
     pub max_neighbours: u32,
     pub history_width: u32,
-    /// nx, ny, nz, rolling model (`RollingModel::code`: 0 own-spin constant torque, 1 EPSD, 2 constant torque)
+    /// nx, ny, nz, rolling model (`RollingModel::code`: 0 own-spin constant torque, 1 EPSD, 2 constant torque, 3 cdt)
     pub grid_dims: [u32; 4],
     /// grid origin, cell size
     pub grid_origin: [f32; 4],

@@ -82,6 +82,26 @@ pub fn rolling_epsd(
     m
 }
 
+/// LIGGGHTS 3.8's constant directional torque (`rolling_friction cdt`), the
+/// torque on i: `mu_r F_n lever` along the contact's spin relative to the
+/// partner, less its part along the normal `n`. `elastic_normal_force` is
+/// the Hertz spring's part alone (LIGGGHTS' `kn deltan`); the lever is the
+/// effective radius for a pair, `R - overlap/2` against a wall.
+pub fn rolling_cdt(
+    mu_r: f64,
+    elastic_normal_force: f64,
+    lever: f64,
+    n: DVec3,
+    omega_rel: DVec3,
+) -> DVec3 {
+    let w = omega_rel.length();
+    if w > 0.0 {
+        let t = omega_rel * (mu_r * elastic_normal_force.max(0.0) * lever / w);
+        return t.dot(n) * n - t;
+    }
+    DVec3::ZERO
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,5 +220,41 @@ mod tests {
         let b = hertz_mindlin(&pp, -n, 2e-5, 0.0015, 1e-3, -v, -h, 1e-5);
         assert_eq!(a.force, -b.force);
         assert_eq!(a.tangential, -b.tangential);
+    }
+
+    /// cdt's closed forms: a pure rolling spin gets the full torque against
+    /// it; a pure torsion (spin about the normal) none; a mixed spin the
+    /// full torque scaled by the rolling part's share of the spin, in the
+    /// tangent plane; no spin, no torque; the partner's evaluation (n and
+    /// the relative spin reversed) the opposite torque.
+    #[test]
+    fn cdt_torque_closed_forms() {
+        let (mu_r, f_n, lever) = (0.3, 2.0, 0.003);
+        let full = mu_r * f_n * lever;
+        let n = DVec3::Z;
+        let t = rolling_cdt(mu_r, f_n, lever, n, DVec3::new(5.0, 0.0, 0.0));
+        assert!((t - DVec3::new(-full, 0.0, 0.0)).length() < 1e-15);
+        // independent of the spin's magnitude
+        let t_slow = rolling_cdt(mu_r, f_n, lever, n, DVec3::new(1e-3, 0.0, 0.0));
+        assert!((t_slow - t).length() < 1e-15);
+        assert_eq!(
+            rolling_cdt(mu_r, f_n, lever, n, DVec3::new(0.0, 0.0, 7.0)),
+            DVec3::ZERO
+        );
+        let mixed = rolling_cdt(mu_r, f_n, lever, n, DVec3::new(3.0, 0.0, 4.0));
+        assert!((mixed - DVec3::new(-0.6 * full, 0.0, 0.0)).length() < 1e-15);
+        assert!(mixed.dot(n).abs() < 1e-18);
+        assert_eq!(rolling_cdt(mu_r, f_n, lever, n, DVec3::ZERO), DVec3::ZERO);
+        // a tension (negative spring force) gives no torque
+        assert_eq!(rolling_cdt(mu_r, -1.0, lever, n, DVec3::X), DVec3::ZERO);
+        let n = DVec3::new(0.3, -0.4, 0.866).normalize();
+        let w = DVec3::new(2.0, -1.0, 0.5);
+        let a = rolling_cdt(mu_r, f_n, lever, n, w);
+        let b = rolling_cdt(mu_r, f_n, lever, -n, -w);
+        assert_eq!(a, -b);
+        // against the rolling part of the spin, of magnitude full * |w_t| / |w|
+        let w_t = w - w.dot(n) * n;
+        assert!((a.length() - full * w_t.length() / w.length()).abs() < 1e-15);
+        assert!((a.normalize() + w_t.normalize()).length() < 1e-12);
     }
 }
