@@ -20,13 +20,78 @@ const BASE: &str = r#"{
       {"position_m": [0.0065, 0, 0], "radius_m": 0.003, "velocity_m_s": [-1, 0, 0]}]}}]
 }"#;
 
+/// The rolling-model piles (scenes/rolling/) are the default pile with
+/// their rolling model (or, for `none`, the rolling coefficients) changed
+/// and nothing else: the sensitivity sweeps compare models, not piles.
+#[test]
+fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let strip = |mut v: serde_json::Value| {
+        let o = v.as_object_mut().unwrap();
+        for key in ["name", "description", "rolling_model"] {
+            o.remove(key);
+        }
+        for it in o["interactions"].as_array_mut().unwrap() {
+            it.as_object_mut().unwrap().remove("rolling_friction");
+        }
+        v
+    };
+    let base = read(&root.join("pile.json"));
+    let mut seen = 0;
+    for (name, model, coefficients) in [
+        ("none", "constant_torque", [0.0, 0.0]),
+        (
+            "constant_torque_own_spin",
+            "constant_torque_own_spin",
+            [0.15, 0.05],
+        ),
+        ("epsd", "epsd", [0.15, 0.05]),
+        ("cdt", "cdt", [0.15, 0.05]),
+    ] {
+        let pile = read(&root.join(format!("rolling/pile_{name}.json")));
+        assert_eq!(pile["rolling_model"], model, "{name}");
+        let mu: Vec<f64> = pile["interactions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|i| i["rolling_friction"].as_f64().unwrap())
+            .collect();
+        assert_eq!(mu, coefficients, "{name}");
+        assert_eq!(
+            strip(pile),
+            strip(base.clone()),
+            "{name}: differs from pile.json"
+        );
+        seen += 1;
+    }
+    assert_eq!(
+        seen,
+        std::fs::read_dir(root.join("rolling")).unwrap().count()
+    );
+    let mu: Vec<f64> = base["interactions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["rolling_friction"].as_f64().unwrap())
+        .collect();
+    assert_eq!(mu, [0.15, 0.05]);
+}
+
 /// Every shipped scene (scenes/, scenes/paper/ and scenes/variants/) loads: plain scenes
 /// prepare a world, scoop scenes parse with their pile scene and bucket.
 #[test]
 fn the_shipped_scenes_prepare() {
     let mut plain = 0;
     let mut scoops = 0;
-    for dir in ["scenes", "scenes/paper", "scenes/variants"] {
+    for dir in [
+        "scenes",
+        "scenes/paper",
+        "scenes/variants",
+        "scenes/rolling",
+    ] {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();
@@ -52,8 +117,8 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops),
-        (6, 16),
-        "bed, pile, gate, pour, pour_clumps, paper pile; five scoops twice, optimised_fast, keyframes, four former paths"
+        (10, 16),
+        "bed, pile, gate, pour, pour_clumps, paper pile, four rolling-model piles; five scoops twice, optimised_fast, keyframes, four former paths"
     );
 }
 

@@ -383,6 +383,23 @@ fn bad_sweep_files_are_refused_with_the_json_path() {
             r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "trajectory.tilt_deg", "values": [5, 400], "name": "t{index}"}]}"#,
             vec!["#t1", "$.trajectory.tilt_deg", "400"],
         ),
+        (
+            r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "hold_s", "values": [0.1, 0.2], "labels": ["a"], "name": "h{label}"}]}"#,
+            vec!["$.vary[0].labels", "1 labels for 2 values"],
+        ),
+        (
+            r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "hold_s", "values": [0.1], "name": "h{label}"}]}"#,
+            vec!["$.vary[0].name", "{label} needs `labels`"],
+        ),
+        (
+            r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "hold_s", "values": [0.1], "set": {"hold_s.x": 1}, "name": "h{index}"}]}"#,
+            vec!["$.vary[0].set.hold_s.x", "not an object"],
+        ),
+        (
+            // a fixed change is checked by the scene's parser like a value
+            r#"{"name": "s", "vary": [{"scene": "scoop.json", "path": "hold_s", "values": [0.1], "set": {"output_interval_s": -1}, "name": "h{index}"}]}"#,
+            vec!["#h0", "$.output_interval_s"],
+        ),
         (r#"{"name": "s"}"#, vec!["no runs"]),
         (
             r#"{"name": "s", "replicas": 0, "runs": [{"name": "a", "scene": "scoop.json"}]}"#,
@@ -488,6 +505,58 @@ fn the_shipped_sweeps_parse() {
         assert!((phases[0].dx_m - (0.04 + 0.02 * k as f64)).abs() < 1e-12);
         assert_eq!(phases[0].name, shipped[0].name);
         assert_eq!(phases[1..], shipped[1..]);
+    }
+    // the rolling-model sweeps: each method (or depth) on each model's pile,
+    // named by the labels; the piles differ in their rolling model alone
+    let models = [
+        "none",
+        "constant_torque",
+        "constant_torque_own_spin",
+        "epsd",
+        "cdt",
+    ];
+    let rolling = load_sweep(&root.join("rolling_methods.json")).unwrap();
+    assert_eq!(rolling.runs.len(), 25);
+    for (k, run) in rolling.runs.iter().enumerate() {
+        let (method, model) = (expected[k / 5], models[k % 5]);
+        assert_eq!(run.name, format!("{method}_{model}"));
+        assert_eq!(run.loaded.scoop.trajectory.method(), method);
+        let pile_model = serde_json::to_value(run.loaded.pile.scene.rolling_model).unwrap();
+        let rolling_friction = run.loaded.pile.scene.interactions[0].rolling_friction;
+        if model == "none" {
+            assert_eq!(
+                (pile_model.as_str(), rolling_friction),
+                (Some("constant_torque"), 0.0)
+            );
+        } else {
+            assert_eq!((pile_model.as_str(), rolling_friction), (Some(model), 0.15));
+        }
+        let ckpt = if model == "constant_torque" {
+            "out/pile/pile.ckpt".to_string()
+        } else {
+            format!("out/rolling/pile_{model}.ckpt")
+        };
+        assert!(
+            run.loaded.checkpoint.ends_with(&ckpt),
+            "{}",
+            run.loaded.checkpoint.display()
+        );
+    }
+    let replicas = load_sweep(&root.join("rolling_methods_replicas.json")).unwrap();
+    assert_eq!(replicas.runs.len(), 75);
+    let depths_by_model = load_sweep(&root.join("rolling_depths.json")).unwrap();
+    assert_eq!(depths_by_model.runs.len(), 25);
+    for (k, run) in depths_by_model.runs.iter().enumerate() {
+        let model = models[k / 5];
+        assert_eq!(run.name, format!("l_{}mm_{model}", 50 + 10 * (k % 5)));
+        let pile_model = serde_json::to_value(run.loaded.pile.scene.rolling_model).unwrap();
+        let expected_model = if model == "none" {
+            "constant_torque"
+        } else {
+            model
+        };
+        assert_eq!(pile_model.as_str(), Some(expected_model), "{}", run.name);
+        assert_eq!(run.loaded.scoop.name, "optimised");
     }
     // the paper-scale sweeps: 30..90 mm on the paper's pile
     let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper/sweeps");

@@ -34,13 +34,21 @@ struct RunEntry {
 }
 
 /// Generated runs: `values` substituted at the dot `path` of `scene`'s JSON,
-/// named by the template `name` (`{value}`, `{value_mm}`, `{index}`).
+/// named by the template `name` (`{value}`, `{value_mm}`, `{index}`, and
+/// `{label}` from `labels`, one a value, for values that are no names:
+/// objects, paths).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct VaryEntry {
     scene: String,
     path: String,
     values: Vec<serde_json::Value>,
+    #[serde(default)]
+    labels: Option<Vec<String>>,
+    /// Fixed changes made to the scene before each value is put in: dot
+    /// paths and their values (another pile for a whole depth sweep, say).
+    #[serde(default)]
+    set: std::collections::BTreeMap<String, serde_json::Value>,
     name: String,
 }
 
@@ -225,8 +233,19 @@ fn value_text(value: &serde_json::Value) -> String {
 }
 
 /// Expands a run-name template.
-fn expand_name(template: &str, value: &serde_json::Value, index: usize) -> Result<String, String> {
+fn expand_name(
+    template: &str,
+    value: &serde_json::Value,
+    index: usize,
+    label: Option<&str>,
+) -> Result<String, String> {
     let mut name = template.replace("{index}", &index.to_string());
+    if name.contains("{label}") {
+        let label = label.ok_or_else(|| {
+            "{label} needs `labels`, one a value (e.g. \"labels\": [\"cdt\", \"epsd\"])".to_string()
+        })?;
+        name = name.replace("{label}", label);
+    }
     if name.contains("{value_mm}") {
         let x = value
             .as_f64()
@@ -237,7 +256,7 @@ fn expand_name(template: &str, value: &serde_json::Value, index: usize) -> Resul
     name = name.replace("{value}", &value_text(value));
     if let Some(open) = name.find('{') {
         return Err(format!(
-            "the name template '{template}' has an unknown placeholder at '{}'; use {{value}}, {{value_mm}} or {{index}}",
+            "the name template '{template}' has an unknown placeholder at '{}'; use {{value}}, {{value_mm}}, {{index}} or {{label}}",
             &name[open..]
         ));
     }
@@ -421,8 +440,27 @@ pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, Scoop
             )
         })?;
         not_a_scoop(&text, &scene_file, origin, &format!("{at}.scene"))?;
+        let mut doc = doc;
+        for (path, value) in &entry.set {
+            substitute(&mut doc, path, value.clone())
+                .map_err(|m| invalid(origin, &format!("{at}.set.{path}"), m))?;
+        }
+        if let Some(labels) = &entry.labels
+            && labels.len() != entry.values.len()
+        {
+            return Err(invalid(
+                origin,
+                &format!("{at}.labels"),
+                format!(
+                    "{} labels for {} values; give one label a value, in the same order",
+                    labels.len(),
+                    entry.values.len()
+                ),
+            ));
+        }
         for (j, value) in entry.values.iter().enumerate() {
-            let name = expand_name(&entry.name, value, j)
+            let label = entry.labels.as_ref().map(|l| l[j].as_str());
+            let name = expand_name(&entry.name, value, j, label)
                 .map_err(|m| invalid(origin, &format!("{at}.name"), m))?;
             check_name(&name, &format!("{at}.values[{j}]"))?;
             let mut scene = doc.clone();
@@ -541,19 +579,31 @@ mod tests {
     #[test]
     fn names_expand_and_bad_templates_are_refused() {
         assert_eq!(
-            expand_name("l_{value_mm}mm", &json!(0.03), 0).unwrap(),
+            expand_name("l_{value_mm}mm", &json!(0.03), 0, None).unwrap(),
             "l_30mm"
         );
         assert_eq!(
-            expand_name("v{index}_{value}", &json!(2.5), 3).unwrap(),
+            expand_name("v{index}_{value}", &json!(2.5), 3, None).unwrap(),
             "v3_2.5"
         );
         assert_eq!(
-            expand_name("m_{value}", &json!("fast"), 0).unwrap(),
+            expand_name("m_{value}", &json!("fast"), 0, None).unwrap(),
             "m_fast"
         );
-        assert!(expand_name("x_{value_mm}", &json!("a"), 0).is_err());
-        assert!(expand_name("x_{nope}", &json!(1), 0).is_err());
+        assert!(expand_name("x_{value_mm}", &json!("a"), 0, None).is_err());
+        assert!(expand_name("x_{nope}", &json!(1), 0, None).is_err());
+        assert_eq!(
+            expand_name(
+                "one_step_{label}",
+                &json!({"scene": "a/b.json"}),
+                1,
+                Some("cdt")
+            )
+            .unwrap(),
+            "one_step_cdt"
+        );
+        let without = expand_name("x_{label}", &json!(1), 0, None).unwrap_err();
+        assert!(without.contains("labels"), "{without}");
         assert!(name_problem("a/b").is_some());
         assert!(name_problem("..").is_some());
         assert!(name_problem("").is_some());
