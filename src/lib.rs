@@ -9,6 +9,7 @@
 
 pub mod bench;
 pub mod bucket;
+pub mod calibrate;
 pub mod error;
 pub mod optimise;
 pub mod output;

@@ -199,6 +199,44 @@ enum Command {
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
     },
+    /// Find the friction coefficient at which small test piles of a pile scene's material stand at a target angle of repose (the paper's image method); writes DIR/calibration.json and DIR/calibration.png (finished piles are reused)
+    Calibrate {
+        /// a pile scene: its first particle group's material and sizes, its interactions, rolling model and time step
+        scene: PathBuf,
+        /// folder for the test piles (DIR/trials/) and the results
+        #[arg(long)]
+        out: PathBuf,
+        /// the angle of repose to reach, deg (the paper's ore: 36.9)
+        #[arg(long, value_parser = repose_angle)]
+        target_repose_deg: f64,
+        /// how the test piles are formed: pour (from an inlet at a back wall) or gate (a column released by lifting a gate)
+        #[arg(long, default_value = "pour", value_parser = parse_test_method)]
+        method: scoop::calibrate::TestMethod,
+        /// the coefficient searched, of the material with itself: rolling_friction or static_friction
+        #[arg(long, default_value = "rolling_friction", value_parser = parse_parameter)]
+        parameter: scoop::calibrate::Parameter,
+        /// the range searched, LOW,HIGH (default 0,0.5 for rolling friction, 0.2,1.2 for static)
+        #[arg(long, value_delimiter = ',')]
+        range: Option<Vec<f64>>,
+        /// stop when a trial's mean angle is this close to the target, deg
+        #[arg(long, default_value_t = 1.0, value_parser = positive)]
+        tolerance_deg: f64,
+        /// stop when the bracket of the coefficient is this narrow
+        #[arg(long, default_value_t = 0.01, value_parser = positive)]
+        resolution: f64,
+        /// test piles a trial, each with its own random seed; the angle is their mean (1 to 9)
+        #[arg(long, default_value_t = 2, value_parser = replica_count)]
+        seeds: usize,
+        /// most trials, the range's two ends included
+        #[arg(long, default_value_t = 8, value_parser = at_least::<2>)]
+        max_trials: usize,
+        /// particles in each test pile
+        #[arg(long, default_value_t = 1200, value_parser = test_pile_particles)]
+        particles: u64,
+        /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
+        #[arg(long, value_parser = parse_adapter)]
+        adapter: Option<AdapterChoice>,
+    },
     /// Merge a sweep's runs (from DIR and the --from folders of other shards) into DIR/sweep.json and DIR/sweep.csv
     Merge {
         /// sweep file (JSON, see docs/sweeps.md)
@@ -250,6 +288,41 @@ fn replica_count(s: &str) -> Result<usize, String> {
     }
 }
 
+/// `--target-repose-deg`: an angle strictly between 0 and 90 deg.
+fn repose_angle(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(a) if a > 0.0 && a < 90.0 => Ok(a),
+        Ok(a) => Err(format!("{a}: give an angle of repose between 0 and 90 deg, e.g. 36.9")),
+        Err(e) => Err(format!("{e}: give an angle in degrees, e.g. 36.9")),
+    }
+}
+
+fn parse_test_method(s: &str) -> Result<scoop::calibrate::TestMethod, String> {
+    match s {
+        "pour" => Ok(scoop::calibrate::TestMethod::Pour),
+        "gate" => Ok(scoop::calibrate::TestMethod::Gate),
+        _ => Err(format!("'{s}': give pour or gate")),
+    }
+}
+
+fn parse_parameter(s: &str) -> Result<scoop::calibrate::Parameter, String> {
+    match s {
+        "rolling_friction" => Ok(scoop::calibrate::Parameter::RollingFriction),
+        "static_friction" => Ok(scoop::calibrate::Parameter::StaticFriction),
+        _ => Err(format!("'{s}': give rolling_friction or static_friction")),
+    }
+}
+
+/// `--particles` of a test pile: enough for a face the image method can
+/// fit, few enough to stay a small test.
+fn test_pile_particles(s: &str) -> Result<u64, String> {
+    match s.trim().parse::<u64>() {
+        Ok(n) if (100..=1_000_000).contains(&n) => Ok(n),
+        Ok(n) => Err(format!("{n}: give 100 to 1000000 particles a test pile (default 1200)")),
+        Err(e) => Err(format!("{e}: give a whole number of particles, e.g. 1200")),
+    }
+}
+
 /// A finite number above 0.
 fn positive(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
@@ -296,6 +369,20 @@ fn check_options(command: &Command) -> Result<(), (&'static str, String)> {
                 range("--speed", "m/s", v).map_err(|m| ("optimise", m))?;
             }
         }
+        Command::Calibrate {
+            range: Some(v), ..
+        } => match v.as_slice() {
+            [lo, hi] if lo.is_finite() && hi.is_finite() && *lo >= 0.0 && hi > lo => {}
+            _ => {
+                return Err((
+                    "calibrate",
+                    format!(
+                        "--range {}: give LOW,HIGH with 0 <= LOW < HIGH, e.g. 0,0.5",
+                        v.iter().map(f64::to_string).collect::<Vec<_>>().join(",")
+                    ),
+                ));
+            }
+        },
         Command::Sweep { shard, jobs, .. } if shard.is_some() && *jobs > 1 => {
             return Err((
                 "sweep",
@@ -453,6 +540,35 @@ fn main() {
             min_fill,
             (speed.as_deref(), speed_tol, rounds),
             (max_evals, replicas),
+            adapter,
+        ),
+        Command::Calibrate {
+            scene,
+            out,
+            target_repose_deg,
+            method,
+            parameter,
+            range,
+            tolerance_deg,
+            resolution,
+            seeds,
+            max_trials,
+            particles,
+            adapter,
+        } => calibrate_command(
+            &scene,
+            &out,
+            scoop::calibrate::CalibrationOptions {
+                method,
+                parameter,
+                target_deg: target_repose_deg,
+                tolerance_deg,
+                range: range.map_or(parameter.default_range(), |v| (v[0], v[1])),
+                resolution,
+                seeds,
+                max_trials,
+                particles,
+            },
             adapter,
         ),
     };
@@ -1924,6 +2040,56 @@ fn optimise_command(
             } else {
                 "NOT resolved from it (within twice the error: more replicas, or finer particles)"
             }
+        );
+    }
+    Ok(())
+}
+
+fn calibrate_command(
+    scene: &Path,
+    out: &Path,
+    options: scoop::calibrate::CalibrationOptions,
+    adapter: Option<AdapterChoice>,
+) -> Result<()> {
+    let loaded = scoop::scene::load_scene(scene)?;
+    // every test scene the search can make is checked before the adapter
+    // (built and prepared: the time step is checked against the test's fall)
+    for value in [options.range.0, options.range.1] {
+        let test = scoop::calibrate::test_scene(&loaded, &options, value, 1)?;
+        scoop::setup::prepare(&test)?;
+    }
+    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create the folder '{}'", out.display()))?;
+    let record = scoop::calibrate::calibrate(&ctx, &loaded, &options, out, |value, seed| {
+        log::info!(
+            "test pile: {} = {value:.4}, seed {seed}",
+            options.parameter.name()
+        );
+    })?;
+    let r = record.result.as_ref().expect("a finished calibration has a result");
+    println!(
+        "{}: {} = {:.4} gives {:.2}{} deg (target {:.1} +- {:.1}){}; {}; {} trials; wrote {}",
+        if r.converged { "calibrated" } else { "NOT calibrated" },
+        options.parameter.name(),
+        r.chosen.value,
+        r.chosen.mean_deg,
+        r.chosen
+            .sem_deg
+            .map_or(String::new(), |e| format!(" +- {e:.2}")),
+        options.target_deg,
+        options.tolerance_deg,
+        r.interpolated_value
+            .map_or(String::new(), |x| format!(", interpolated {x:.4}")),
+        r.reason,
+        record.trials.len(),
+        out.join("calibration.json").display()
+    );
+    if !r.converged {
+        anyhow::bail!(
+            "the calibration did not reach the target within the tolerance ({}); what it found is in {}",
+            r.reason,
+            out.join("calibration.json").display()
         );
     }
     Ok(())
