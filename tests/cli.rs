@@ -250,6 +250,69 @@ fn zero_or_inverted_options_exit_with_status_2_before_anything_runs() {
             "--shard",
         ),
         (vec!["bench", "--clump", "no_such_shape"], "--clump"),
+        (
+            vec![
+                "calibrate",
+                scene,
+                "--out",
+                out,
+                "--target-repose-deg",
+                "95",
+            ],
+            "between 0 and 90",
+        ),
+        (
+            vec![
+                "calibrate",
+                scene,
+                "--out",
+                out,
+                "--target-repose-deg",
+                "36.9",
+                "--range",
+                "0.5,0.1",
+            ],
+            "--range 0.5,0.1",
+        ),
+        (
+            vec![
+                "calibrate",
+                scene,
+                "--out",
+                out,
+                "--target-repose-deg",
+                "36.9",
+                "--method",
+                "drum",
+            ],
+            "pour or gate",
+        ),
+        (
+            vec![
+                "calibrate",
+                scene,
+                "--out",
+                out,
+                "--target-repose-deg",
+                "36.9",
+                "--parameter",
+                "restitution",
+            ],
+            "rolling_friction or static_friction",
+        ),
+        (
+            vec![
+                "calibrate",
+                scene,
+                "--out",
+                out,
+                "--target-repose-deg",
+                "36.9",
+                "--particles",
+                "10",
+            ],
+            "100 to 1000000",
+        ),
         (vec!["bench", "--particles", "0"], "--particles"),
         (
             vec!["bench-export", "--particles", "4294967295", "--out", out],
@@ -429,6 +492,34 @@ fn a_syntax_error_is_named_at_its_line() {
         1,
         &["sweep.json: $: the file is not valid JSON: trailing characters"],
     );
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `scoop calibrate` of a scene it cannot take a material from is refused
+/// naming the field, before the adapter and without making the folder.
+#[test]
+fn calibrate_refuses_a_scene_without_the_materials_own_interaction() {
+    let dir = temp_dir("calibrate");
+    let pile: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(repo("scenes/pile.json")).unwrap()).unwrap();
+    let mut bad = pile.clone();
+    bad["interactions"].as_array_mut().unwrap().remove(0);
+    let scene = dir.join("no_pair.json");
+    std::fs::write(&scene, serde_json::to_string(&bad).unwrap()).unwrap();
+    let out = dir.join("cal");
+    let r = scoop(
+        &[
+            "calibrate",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--target-repose-deg",
+            "36.9",
+        ],
+        &[("SCOOP_ADAPTER", "hardware")],
+    );
+    assert_fails(&r, 1, &["$.interactions", "'ore' and 'ore'"]);
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -292,7 +292,9 @@ fn replica_count(s: &str) -> Result<usize, String> {
 fn repose_angle(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(a) if a > 0.0 && a < 90.0 => Ok(a),
-        Ok(a) => Err(format!("{a}: give an angle of repose between 0 and 90 deg, e.g. 36.9")),
+        Ok(a) => Err(format!(
+            "{a}: give an angle of repose between 0 and 90 deg, e.g. 36.9"
+        )),
         Err(e) => Err(format!("{e}: give an angle in degrees, e.g. 36.9")),
     }
 }
@@ -318,7 +320,9 @@ fn parse_parameter(s: &str) -> Result<scoop::calibrate::Parameter, String> {
 fn test_pile_particles(s: &str) -> Result<u64, String> {
     match s.trim().parse::<u64>() {
         Ok(n) if (100..=1_000_000).contains(&n) => Ok(n),
-        Ok(n) => Err(format!("{n}: give 100 to 1000000 particles a test pile (default 1200)")),
+        Ok(n) => Err(format!(
+            "{n}: give 100 to 1000000 particles a test pile (default 1200)"
+        )),
         Err(e) => Err(format!("{e}: give a whole number of particles, e.g. 1200")),
     }
 }
@@ -369,9 +373,7 @@ fn check_options(command: &Command) -> Result<(), (&'static str, String)> {
                 range("--speed", "m/s", v).map_err(|m| ("optimise", m))?;
             }
         }
-        Command::Calibrate {
-            range: Some(v), ..
-        } => match v.as_slice() {
+        Command::Calibrate { range: Some(v), .. } => match v.as_slice() {
             [lo, hi] if lo.is_finite() && hi.is_finite() && *lo >= 0.0 && hi > lo => {}
             _ => {
                 return Err((
@@ -2067,10 +2069,17 @@ fn calibrate_command(
             options.parameter.name()
         );
     })?;
-    let r = record.result.as_ref().expect("a finished calibration has a result");
+    let r = record
+        .result
+        .as_ref()
+        .expect("a finished calibration has a result");
     println!(
         "{}: {} = {:.4} gives {:.2}{} deg (target {:.1} +- {:.1}){}; {}; {} trials; wrote {}",
-        if r.converged { "calibrated" } else { "NOT calibrated" },
+        if r.converged {
+            "calibrated"
+        } else {
+            "NOT calibrated"
+        },
         options.parameter.name(),
         r.chosen.value,
         r.chosen.mean_deg,
