@@ -163,6 +163,9 @@ enum Command {
         /// folder for the report (created if missing)
         #[arg(long)]
         out: PathBuf,
+        /// only the runs named <run>_LABEL (a sweep with `labels`, e.g. cdt of scenes/sweeps/rolling_methods.json), read as <run>
+        #[arg(long)]
+        label: Option<String>,
     },
     /// Find the insertion depth (and optionally the forward speed) that minimises the simulated energy per kg loaded
     Optimise {
@@ -521,7 +524,14 @@ fn main() {
             depths,
             theory,
             out,
-        } => report_command(&methods, depths.as_deref(), theory.as_deref(), &out),
+            label,
+        } => report_command(
+            &methods,
+            depths.as_deref(),
+            theory.as_deref(),
+            &out,
+            label.as_deref(),
+        ),
         Command::Optimise {
             scene,
             out,
@@ -1931,6 +1941,7 @@ fn report_command(
     depths: Option<&Path>,
     theory: Option<&Path>,
     out: &Path,
+    label: Option<&str>,
 ) -> Result<()> {
     let params = match theory {
         Some(path) => {
@@ -1954,6 +1965,16 @@ fn report_command(
             )
         })?,
         None => Vec::new(),
+    };
+    let (m, d) = match label {
+        Some(label) => (
+            scoop::report::with_label(m, label, methods)?,
+            match depths {
+                Some(p) => scoop::report::with_label(d, label, p)?,
+                None => d,
+            },
+        ),
+        None => (m, d),
     };
     let report = scoop::report::write_report(&m, &d, &params, out)?;
     for c in report["conclusions"].as_array().into_iter().flatten() {

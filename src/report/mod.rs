@@ -167,6 +167,35 @@ pub fn read_groups(dir: &Path) -> Result<Vec<RunGroup>, ScoopError> {
     Ok(groups)
 }
 
+/// The groups of one label of a sweep that names its runs
+/// `<run>_<label>` (`vary[].labels`, e.g. `one_step_cdt` in
+/// scenes/sweeps/rolling_methods.json): those whose name ends with
+/// `_<label>`, named without it, so that a report reads them as a sweep of
+/// their own. An error names the label when no group has it.
+pub fn with_label(
+    groups: Vec<RunGroup>,
+    label: &str,
+    dir: &Path,
+) -> Result<Vec<RunGroup>, ScoopError> {
+    let suffix = format!("_{label}");
+    let kept: Vec<RunGroup> = groups
+        .into_iter()
+        .filter_map(|mut g| {
+            let stem = g.name.strip_suffix(&suffix)?.to_string();
+            g.name = stem;
+            Some(g)
+        })
+        .collect();
+    if kept.is_empty() {
+        return Err(ScoopError::Invalid(format!(
+            "--label {label}: no finished run under '{}' is named <run>{suffix}; give a label of the \
+             sweep's `labels`",
+            dir.join("runs").display()
+        )));
+    }
+    Ok(kept)
+}
+
 /// The energy a scoop took per kg it held (`scoop optimise`'s objective;
 /// infinite for an empty bucket, which the statistics leave out).
 fn energy_per_kg(run: &RunRecord) -> f64 {
@@ -802,6 +831,32 @@ pub fn write_report(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `--label`: the groups of one label, named without it; the other
+    /// labels' groups (one ending in the first label's name included) left
+    /// out; a label no run has is an error naming it.
+    #[test]
+    fn a_label_selects_its_groups_and_strips_itself() {
+        let group = |name: &str| RunGroup {
+            name: name.into(),
+            runs: Vec::new(),
+        };
+        let all = vec![
+            group("one_step_constant_torque"),
+            group("one_step_constant_torque_own_spin"),
+            group("optimised_constant_torque"),
+            group("one_step_cdt"),
+        ];
+        let kept = with_label(all.clone(), "constant_torque", Path::new("d")).unwrap();
+        let names: Vec<&str> = kept.iter().map(|g| g.name.as_str()).collect();
+        assert_eq!(names, ["one_step", "optimised"]);
+        let kept = with_label(all.clone(), "cdt", Path::new("d")).unwrap();
+        assert_eq!(kept.len(), 1);
+        let e = with_label(all, "epsd", Path::new("d"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--label epsd") && e.contains("_epsd"), "{e}");
+    }
 
     fn fake_run(dir: &Path, name: &str, summary: Value) -> RunRecord {
         let d = dir.join("runs").join(name);
