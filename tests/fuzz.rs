@@ -1,5 +1,6 @@
 //! Mutation fuzzing of the parsers of Scoop's input files: the plain-scene,
-//! scoop-scene and sweep parsers and the bucket STL reader. Each case takes
+//! scoop-scene and sweep parsers, the bucket STL reader and the pile
+//! checkpoint reader. Each case takes
 //! a shipped file (or a valid STL), applies a few random mutations (bytes
 //! flipped, ranges cut, repeated or truncated, JSON tokens and extreme
 //! numbers spliced in) and parses the result. Every case must return (no
@@ -9,6 +10,7 @@
 //! A few thousand cases per parser run with the suite; the long run
 //! (`cargo test --release --test fuzz -- --ignored`) takes 10^5 per parser.
 
+mod common;
 use scoop::scene::SplitMix64;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
@@ -224,6 +226,37 @@ fn stl_seeds() -> (Vec<u8>, Vec<u8>) {
     )
 }
 
+fn checkpoint_case(bytes: &[u8], hash: &str) -> Result<(), String> {
+    scoop::pile::checkpoint::parse(bytes, "fuzz.ckpt", Some(hash))
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+/// A pile checkpoint of a few spheres that have touched (so that it holds
+/// contact histories), and its scene's hash.
+fn checkpoint_seed() -> (Vec<u8>, String) {
+    let scene = r#"{"name": "fuzz pile",
+      "materials": [{"name": "ore", "density_kg_m3": 3940, "shear_modulus_pa": 5e7, "poisson_ratio": 0.25}],
+      "interactions": [{"materials": ["ore", "ore"], "restitution": 0.5, "static_friction": 0.5, "rolling_friction": 0.1}],
+      "domain": {"min_m": [0, 0, 0], "max_m": [0.05, 0.05, 0.05]},
+      "time": {"duration_s": 0.01, "output_interval_s": 0.01},
+      "planes": [{"name": "floor", "point_m": [0, 0, 0], "normal": [0, 0, 1], "material": "ore"}],
+      "particles": [{"lattice": {"material": "ore", "region": {"min_m": [0.01, 0.01, 0.0], "max_m": [0.03, 0.03, 0.02]},
+                     "radius_m": 0.003, "count": 12}}]}"#;
+    let loaded = scoop::scene::parse_scene(scene, "fuzz.json", Path::new(".")).unwrap();
+    let ctx = common::context();
+    let mut world =
+        scoop::engine::World::new(&ctx, scoop::setup::prepare(&loaded).unwrap().setup).unwrap();
+    world.advance(200).unwrap();
+    let dir = std::env::temp_dir().join(format!("scoop_fuzz_ckpt_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("pile.ckpt");
+    scoop::pile::checkpoint::save(&path, &world, &loaded).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    (bytes, loaded.source_hash)
+}
+
 fn run_all(cases: usize) {
     let read = |p: &str| std::fs::read(repo(p)).unwrap();
     // each seed parses as it is
@@ -249,6 +282,14 @@ fn run_all(cases: usize) {
         // the mutations reach past the syntax: some parse, most are refused
         assert!(refused > 0, "{name}: no case refused");
     }
+    let (ckpt, hash) = checkpoint_seed();
+    assert!(checkpoint_case(&ckpt, &hash).is_ok());
+    let refused = fuzz("checkpoint", &ckpt, cases, |b| checkpoint_case(b, &hash));
+    eprintln!(
+        "checkpoint ({} bytes): {refused} of {cases} mutations refused",
+        ckpt.len()
+    );
+    assert!(refused > 0, "checkpoint: no case refused");
 }
 
 #[test]

@@ -37,7 +37,18 @@ pub fn load(path: &Path, expected_hash: Option<&str>) -> Result<PileCheckpoint, 
         path: origin.clone(),
         source,
     })?;
-    let (state, extra) = EngineState::from_bytes(&bytes, &origin)?;
+    parse(&bytes, &origin, expected_hash)
+}
+
+/// A checkpoint from its bytes ([`load`] without the file; `origin` names
+/// it in messages).
+pub fn parse(
+    bytes: &[u8],
+    origin: &str,
+    expected_hash: Option<&str>,
+) -> Result<PileCheckpoint, ScoopError> {
+    let origin = origin.to_string();
+    let (state, extra) = EngineState::from_bytes(bytes, &origin)?;
     if extra["kind"] != "pile" {
         return Err(ScoopError::Invalid(format!(
             "{origin}: not a pile checkpoint"
