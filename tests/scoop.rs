@@ -500,14 +500,50 @@ fn impossible_scoops_are_refused_before_running() {
         );
         scoop::scooping::parse_scoop_scene(&s, "refuse.json", &dir).unwrap()
     };
-    // lifts 0.5 m in a 0.4 m high domain
-    let high = scene(
-        r#""trajectory": {"method": "one_step", "lift_m": 0.5}, "pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.2}"#,
+    // lifts 0.5 m in a 0.4 m high domain: refused when the scene is loaded,
+    // before any pile is formed, on the pile its pile_geometry foresees
+    let geometry = r#""pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.2}"#;
+    let e = scoop::scooping::parse_scoop_scene(
+        &format!(
+            r#"{{"name": "refuse", "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}}, "trajectory": {{"method": "one_step", "lift_m": 0.5}}, {geometry}}}"#
+        ),
+        "refuse.json",
+        &dir,
+    )
+    .expect_err("refused at load")
+    .to_string();
+    assert!(
+        e.contains("refuse.json: $.trajectory")
+            && e.contains("leaves the pile's domain")
+            && e.contains("foresees"),
+        "{e}"
     );
+    // within the load-time margin (a pile the run measures may lie a few
+    // centimetres off), the run refuses it on the pile it measured
+    let high = scene(&format!(
+        r#""trajectory": {{"method": "one_step", "lift_m": 0.34}}, {geometry}"#
+    ));
     let e = scoop::scooping::run_scoop(&ctx, &high, &dir.join("a"), |_, _| {}, |_| {})
         .expect_err("refused")
         .to_string();
     assert!(e.contains("leaves the pile's domain"), "{e}");
+    // an insertion through the back wall of the default pile: refused on its
+    // cut (toe, angle, crest) with no checkpoint there, so no pile is formed
+    let through = scoop::scooping::parse_scoop_scene(
+        &format!(
+            r#"{{"name": "through", "pile": {{"scene": "{}", "checkpoint": "none/pile.ckpt"}}, "trajectory": {{"method": "one_step", "insert_m": 0.5}}}}"#,
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/pile.json").display()
+        ),
+        "through.json",
+        &dir,
+    )
+    .expect_err("refused at load")
+    .to_string();
+    assert!(
+        through.contains("leaves the pile's domain") && through.contains("the pile scene's cut"),
+        "{through}"
+    );
+    assert!(!dir.join("none").exists());
     // the pile geometry says the toe is at 0.25 m but the particles start at 0.1 m
     let inside = scene(
         r#""trajectory": {"method": "one_step"}, "pile_geometry": {"toe_x_m": 0.25, "floor_z_m": 0, "repose_deg": 35, "crest_height_m": 0.2}"#,

@@ -189,7 +189,10 @@ fn trajectory_on(
 pub(crate) fn check_trajectory(loaded: &LoadedScoop) -> Result<(), crate::scene::SceneError> {
     let geometry = loaded.scoop.pile_geometry.unwrap_or_default();
     match trajectory_on(loaded, &geometry) {
-        Ok(trajectory) => check_run_length(loaded, &trajectory),
+        Ok(trajectory) => {
+            check_run_length(loaded, &trajectory)?;
+            check_domain_before_the_pile(loaded)
+        }
         Err(
             e @ (TrajectoryError::NonPositive { .. }
             | TrajectoryError::Invalid { .. }
@@ -199,6 +202,85 @@ pub(crate) fn check_trajectory(loaded: &LoadedScoop) -> Result<(), crate::scene:
         Err(e) if loaded.scoop.pile_geometry.is_some() => Err(trajectory_error(loaded, &e)),
         Err(_) => Ok(()),
     }
+}
+
+/// How far past the domain an estimated path may take the bucket before
+/// the scene is refused at load time: the pile a run measures lies within
+/// centimetres of the one its scene foresees (its toe runs out, its slope
+/// relaxes by a degree or two), so only a path that leaves the domain by
+/// more than that is surely one the run would refuse.
+const EARLY_DOMAIN_MARGIN_M: f64 = 0.05;
+
+/// The pile the scene foresees before any is formed: `pile_geometry`, or
+/// the pile scene's cut (toe, angle, crest on the domain's floor); none for
+/// a pile the run must measure (poured, or released from a gate).
+fn foreseen_pile(loaded: &LoadedScoop) -> Option<PileGeometry> {
+    if let Some(g) = loaded.scoop.pile_geometry {
+        return Some(g);
+    }
+    let scene = &loaded.pile.scene;
+    let cut = scene.pile.cut.as_ref()?;
+    Some(PileGeometry {
+        toe_x_m: cut.toe_x_m,
+        floor_z_m: scene.domain.min_m[2],
+        repose_deg: cut.angle_deg,
+        crest_height_m: cut.crest_height_m?,
+    })
+}
+
+/// The bucket kept in the pile's domain on the path over the foreseen pile,
+/// at load time, so that a path through a wall is refused before a pile is
+/// formed for it (minutes) rather than after; the run checks the path on
+/// the pile it measures again, to the millimetre.
+fn check_domain_before_the_pile(loaded: &LoadedScoop) -> Result<(), crate::scene::SceneError> {
+    let Some(geometry) = foreseen_pile(loaded) else {
+        return Ok(());
+    };
+    let Ok(trajectory) = trajectory_on(loaded, &geometry) else {
+        return Ok(());
+    };
+    let scene = &loaded.pile.scene;
+    let (pile_y, _) = crate::pile::build::section(&loaded.pile);
+    let y0 = loaded.scoop.section.y_m.unwrap_or(pile_y);
+    let margin = DVec3::splat(EARLY_DOMAIN_MARGIN_M);
+    let (lo, hi) = (
+        DVec3::from_array(scene.domain.min_m) - margin,
+        DVec3::from_array(scene.domain.max_m) + margin,
+    );
+    let duration = trajectory.duration_s();
+    for i in 0..=128 {
+        let tau = duration * i as f64 / 128.0;
+        let lip = trajectory.lip3(tau, y0);
+        for v in loaded.bucket.vertices_world(lip, trajectory.angle(tau)) {
+            if v.cmplt(lo).any() || v.cmpgt(hi).any() {
+                return Err(crate::scene::SceneError::invalid(
+                    "$.trajectory",
+                    format!(
+                        "the bucket leaves the pile's domain at t = {tau:.3} s (phase {}) on the pile the scene \
+                         foresees ({}: toe at x = {} m, {} deg, crest {} m): a bucket corner reaches ({:.3}, {:.3}, \
+                         {:.3}) m, more than {EARLY_DOMAIN_MARGIN_M} m outside the domain {:?} to {:?} m; shorten \
+                         the trajectory, start closer to the pile or enlarge the pile scene's domain",
+                        phase_at(&trajectory.phase_times(), tau),
+                        if loaded.scoop.pile_geometry.is_some() {
+                            "its pile_geometry"
+                        } else {
+                            "the pile scene's cut"
+                        },
+                        geometry.toe_x_m,
+                        geometry.repose_deg,
+                        geometry.crest_height_m,
+                        v.x,
+                        v.y,
+                        v.z,
+                        scene.domain.min_m,
+                        scene.domain.max_m
+                    ),
+                )
+                .with_origin(&loaded.origin));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Most snapshots one scoop may ask for with `snapshot_every_s`: each is a
