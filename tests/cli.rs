@@ -523,3 +523,93 @@ fn calibrate_refuses_a_scene_without_the_materials_own_interaction() {
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Refusals leave no folder behind: `scoop bench --out DIR/FILE` with an
+/// adapter that cannot be had, and every other command with such an
+/// adapter; and `scoop report` of a folder with no finished run is an error
+/// naming the command that makes them, not an empty report.
+#[test]
+fn refusals_leave_no_output_folder_and_an_empty_report_is_refused() {
+    let dir = temp_dir("no_folders");
+    let at = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let pile = repo("scenes/pile.json");
+    let pile = pile.to_str().unwrap();
+    let one_step = repo("scenes/one_step.json");
+    let one_step = one_step.to_str().unwrap();
+    let sweep = repo("scenes/sweeps/depths.json");
+    let sweep = sweep.to_str().unwrap();
+    let optimised = repo("scenes/optimised.json");
+    let optimised = optimised.to_str().unwrap();
+    let bench_out = format!("{}/x.json", at("bench"));
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec![
+                "bench".into(),
+                "--particles".into(),
+                "100".into(),
+                "--out".into(),
+                bench_out,
+            ],
+            "bench",
+        ),
+        (
+            vec!["pile".into(), pile.into(), "--out".into(), at("pile")],
+            "pile",
+        ),
+        (
+            vec!["run".into(), one_step.into(), "--out".into(), at("run")],
+            "run",
+        ),
+        (
+            vec![
+                "preview".into(),
+                one_step.into(),
+                "--out".into(),
+                at("preview"),
+            ],
+            "preview",
+        ),
+        (
+            vec!["sweep".into(), sweep.into(), "--out".into(), at("sweep")],
+            "sweep",
+        ),
+        (
+            vec![
+                "optimise".into(),
+                optimised.into(),
+                "--out".into(),
+                at("optimise"),
+            ],
+            "optimise",
+        ),
+        (
+            vec![
+                "calibrate".into(),
+                pile.into(),
+                "--target-repose-deg".into(),
+                "36.9".into(),
+                "--out".into(),
+                at("calibrate"),
+            ],
+            "calibrate",
+        ),
+    ];
+    for (args, name) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let r = scoop(&args, &[("SCOOP_ADAPTER", "hardware")]);
+        assert_eq!(r.status.code(), Some(1), "{name}: {}", stderr(&r));
+        assert!(!dir.join(name).exists(), "{name} left its folder behind");
+    }
+    std::fs::create_dir_all(dir.join("empty/runs")).unwrap();
+    let r = scoop(
+        &["report", "--methods", &at("empty"), "--out", &at("report")],
+        &[],
+    );
+    assert_fails(
+        &r,
+        1,
+        &["no finished run", "scoop sweep scenes/sweeps/methods.json"],
+    );
+    assert!(!dir.join("report").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

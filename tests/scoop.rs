@@ -565,6 +565,10 @@ fn impossible_scoops_are_refused_before_running() {
             && e.contains("at least 10 needed"),
         "{e}"
     );
+    // the refusals before the first step took the folders they made with them
+    for refused in ["a", "b", "c"] {
+        assert!(!dir.join(refused).exists(), "{refused} left behind");
+    }
     // the trajectory itself, on the scene's pile geometry: a start above
     // the crest has no slope to insert into; refused when the scene is
     // loaded (so by `scoop check` and a sweep too), at the start's path

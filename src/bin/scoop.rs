@@ -1492,13 +1492,14 @@ fn bench(
     adapter: Option<AdapterChoice>,
     out: Option<&Path>,
 ) -> Result<()> {
+    // the adapter first: one that cannot be had leaves no folder behind
+    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     if let Some(parent) = out.and_then(Path::parent)
         && !parent.as_os_str().is_empty()
     {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("cannot create the folder '{}'", parent.display()))?;
     }
-    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     let mut results = Vec::new();
     for &n in particles {
         let r = run_bench(&ctx, n, case).with_context(|| format!("benchmark of {n} particles"))?;
@@ -1966,6 +1967,14 @@ fn report_command(
         })?,
         None => Vec::new(),
     };
+    if m.is_empty() {
+        anyhow::bail!(
+            "no finished run under '{}' (a run is a folder with a summary.json): run `scoop sweep \
+             scenes/sweeps/methods.json --out {}` first, or give the folder it wrote",
+            methods.join("runs").display(),
+            methods.display()
+        );
+    }
     let (m, d) = match label {
         Some(label) => (
             scoop::report::with_label(m, label, methods)?,

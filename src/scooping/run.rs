@@ -1283,12 +1283,23 @@ pub fn run_scoop(
         let path = path.display().to_string();
         move |source| ScoopError::Io { path, source }
     };
-    std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
+    // The folder is made (and checked) before the pile is formed, which
+    // takes minutes; a refusal before the first step removes it again if
+    // this run made it.
+    let made_here = !out.exists();
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let refused = |e: ScoopError| {
+        if made_here {
+            let _ = std::fs::remove_dir(out);
+        }
+        e
+    };
     // No result of an earlier run in `out` may pass for this one's: a run
     // stopped part-way leaves no summary (its time series says how far it got).
     let summary_path = out.join("summary.json");
-    crate::output::check_writable(&[&summary_path, &out.join("timeseries.csv")])?;
-    crate::output::ownership::remove_ours(&summary_path)?;
+    crate::output::check_writable(&[&summary_path, &out.join("timeseries.csv")])
+        .map_err(refused)?;
+    crate::output::ownership::remove_ours(&summary_path).map_err(refused)?;
     let s = &loaded.scoop;
     let pile_scene = &loaded.pile.scene;
     let bucket = &loaded.bucket;
@@ -1306,16 +1317,16 @@ pub fn run_scoop(
         speeds,
         trajectory,
         plough,
-    } = {
-        let (formed, ckpt) = obtain_pile(ctx, loaded, true, on_pile_check)?;
-        plan_path(loaded, formed, ckpt)?
-    };
+    } = obtain_pile(ctx, loaded, true, on_pile_check)
+        .and_then(|(formed, ckpt)| plan_path(loaded, formed, ckpt))
+        .map_err(refused)?;
     let duration = trajectory.duration_s();
     let phases = trajectory.phase_times();
 
     // the world: the pile scene's walls, the checkpoint's particles, the bucket
-    let mut prepared = crate::setup::prepare(&loaded.pile)?;
-    check_bucket_impacts(loaded, &mut prepared, &trajectory)?;
+    let mut prepared = crate::setup::prepare(&loaded.pile).map_err(refused)?;
+    check_bucket_impacts(loaded, &mut prepared, &trajectory).map_err(refused)?;
+    std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
     prepared.setup.particles = pile_particles
         .iter()
         .map(|p| Particle {
