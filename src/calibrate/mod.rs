@@ -429,16 +429,6 @@ pub fn test_scene(
     )?)
 }
 
-/// What a trial's pile folder records (its `pile.json`), as far as the
-/// calibration reads it back.
-#[derive(Debug, Clone, Deserialize)]
-struct PileRecord {
-    scene_hash: String,
-    settled: bool,
-    angle_of_repose_image_deg: Option<f64>,
-    wall_s: f64,
-}
-
 /// One test pile of a trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TestPile {
@@ -513,9 +503,7 @@ pub fn calibrate(
                 on_pile(value, seed);
                 let test = test_scene(base, options, value, seed)?;
                 let folder = pile_folder(out, options.parameter, value, seed);
-                let earlier = std::fs::read_to_string(folder.join("pile.json"))
-                    .ok()
-                    .and_then(|t| serde_json::from_str::<PileRecord>(&t).ok())
+                let earlier = crate::pile::summary::PileSummary::read(&folder.join("pile.json"))
                     .filter(|r| r.scene_hash == test.source_hash);
                 let pile = match earlier {
                     Some(r) => TestPile {

@@ -3,6 +3,7 @@
 use super::checkpoint;
 use super::formation::{Autosave, Formation, SettleCriterion, bulk_density, settle};
 use super::repose;
+use super::summary::{CutSummary, FillRecord, PileSummary, PourSummary};
 use crate::engine::World;
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
@@ -30,7 +31,7 @@ pub struct PileReport {
     pub angle_image_deg: Option<f64>,
     pub bulk_density_kg_m3: Option<f64>,
     pub checkpoint: PathBuf,
-    pub summary: serde_json::Value,
+    pub summary: PileSummary,
 }
 
 /// Wall time between saves of a formation's progress, s, unless
@@ -65,7 +66,8 @@ pub fn partial_path(loaded: &LoadedScene, out: &Path) -> PathBuf {
 struct Partial {
     state: crate::engine::EngineState,
     phase: String,
-    fill: serde_json::Value,
+    /// none in the fill phase
+    fill: Option<FillRecord>,
 }
 
 fn save_partial(
@@ -73,7 +75,7 @@ fn save_partial(
     world: &World,
     loaded: &LoadedScene,
     phase: &str,
-    fill: &serde_json::Value,
+    fill: Option<&FillRecord>,
 ) -> Result<(), ScoopError> {
     checkpoint::save_progress(
         path,
@@ -95,7 +97,7 @@ fn load_partial(path: &Path, loaded: &LoadedScene) -> Option<Partial> {
             Ok(Partial {
                 state,
                 phase: fields["phase"].as_str().unwrap_or("fill").to_string(),
-                fill: fields["fill"].clone(),
+                fill: serde_json::from_value(fields["fill"].clone()).ok(),
             })
         },
     )
@@ -162,7 +164,7 @@ fn relax_after_cut(
     world: &mut World,
     loaded: &LoadedScene,
     criterion: &SettleCriterion,
-    fill: &serde_json::Value,
+    fill: &FillRecord,
     partial: &Path,
     every: std::time::Duration,
     on_check: &mut impl FnMut(f64, f64),
@@ -173,13 +175,13 @@ fn relax_after_cut(
         .cut
         .as_ref()
         .ok_or_else(|| ScoopError::Invalid("a relaxation without a cut".into()))?;
-    let fill_time = fill["fill_time_s"].as_f64().unwrap_or(0.0);
+    let fill_time = fill.fill_time_s;
     let relax = SettleCriterion {
         after_s: RELAX_MIN_S.min(cut.relax_max_s),
         max_time_s: cut.relax_max_s,
         ..*criterion
     };
-    let mut save = |w: &World| save_partial(partial, w, loaded, "relax", fill);
+    let mut save = |w: &World| save_partial(partial, w, loaded, "relax", Some(fill));
     let mut autosave = Autosave {
         every,
         save: &mut save,
@@ -273,13 +275,16 @@ pub fn form_pile_to(
     let every = autosave_every()?;
     let mut world;
     let mut formation;
-    let (pour_summary, mut cut_summary);
+    let (pour_summary, mut cut_summary): (Option<PourSummary>, Option<CutSummary>);
     match resumed {
-        Some(p) if p.phase == "relax" && s.pile.cut.is_some() => {
+        Some(Partial {
+            state,
+            phase,
+            fill: Some(fill),
+        }) if phase == "relax" && s.pile.cut.is_some() => {
             // the relaxing world: the kept particles, from the saved state
             let mut again = prepared;
-            again.setup.particles = p
-                .state
+            again.setup.particles = state
                 .particles()?
                 .iter()
                 .map(|q| crate::engine::Particle {
@@ -290,17 +295,17 @@ pub fn form_pile_to(
                     material: q.material,
                 })
                 .collect();
-            again.setup.clumps = p.state.clumps()?;
+            again.setup.clumps = state.clumps()?;
             again.setup.release_s = Vec::new();
             world = World::new(ctx, again.setup)?;
-            world.restore_state(&p.state)?;
-            pour_summary = p.fill["pour"].clone();
-            cut_summary = p.fill["cut"].clone();
+            world.restore_state(&state)?;
+            pour_summary = fill.pour.clone();
+            cut_summary = fill.cut.clone();
             formation = relax_after_cut(
                 &mut world,
                 loaded,
                 &criterion,
-                &p.fill,
+                &fill,
                 &partial,
                 every,
                 &mut on_check,
@@ -311,27 +316,22 @@ pub fn form_pile_to(
             if let Some(p) = resumed.filter(|p| p.phase == "fill") {
                 world.restore_state(&p.state)?;
             }
-            let mut save =
-                |w: &World| save_partial(&partial, w, loaded, "fill", &serde_json::Value::Null);
+            let mut save = |w: &World| save_partial(&partial, w, loaded, "fill", None);
             let mut autosave = Autosave {
                 every,
                 save: &mut save,
             };
             formation = settle(&mut world, &criterion, &mut on_check, Some(&mut autosave))?;
-            pour_summary = if world.last_release_s() > 0.0 {
-                serde_json::json!({
-                    "released_particles": world.n_released(),
-                    "all_released": world.all_released(),
-                    "last_release_s": world.last_release_s(),
-                    "mass_kg": formation.particles.iter().map(|p| p.mass).sum::<f64>(),
-                })
-            } else {
-                serde_json::Value::Null
-            };
-            cut_summary = serde_json::Value::Null;
+            pour_summary = (world.last_release_s() > 0.0).then(|| PourSummary {
+                released_particles: world.n_released(),
+                all_released: world.all_released(),
+                last_release_s: world.last_release_s(),
+                mass_kg: formation.particles.iter().map(|p| p.mass).sum::<f64>(),
+            });
+            cut_summary = None;
         }
     }
-    if let (Some(cut), true) = (&s.pile.cut, cut_summary.is_null()) {
+    if let (Some(cut), true) = (&s.pile.cut, cut_summary.is_none()) {
         // Fill then cut: keep the particles under the cut slope and the
         // flat top, and let them settle again in a fresh world (the removed
         // particles' contacts go with them; the kept ones start from rest).
@@ -425,23 +425,26 @@ pub fn form_pile_to(
             kept.len(),
             formation.particles.len()
         );
-        cut_summary = serde_json::json!({
-            "filled_particles": formation.particles.len(),
-            "kept_particles": kept.len(),
-            "fill_settled": formation.settled,
-            "fill_time_s": fill_time,
-            "fill_steps": fill_steps,
-            "toe_x_m": cut.toe_x_m,
-            "angle_deg": cut.angle_deg,
-            "crest_height_m": cut.crest_height_m,
+        cut_summary = Some(CutSummary {
+            filled_particles: formation.particles.len(),
+            kept_particles: kept.len(),
+            fill_settled: formation.settled,
+            fill_time_s: fill_time,
+            fill_steps,
+            toe_x_m: cut.toe_x_m,
+            angle_deg: cut.angle_deg,
+            crest_height_m: cut.crest_height_m,
         });
         again.setup.particles = kept;
         again.setup.clumps = kept_clumps;
         // the kept particles are all there: nothing is still to be poured
         again.setup.release_s = Vec::new();
         world = World::new(ctx, again.setup)?;
-        let fill =
-            serde_json::json!({"pour": pour_summary, "cut": cut_summary, "fill_time_s": fill_time});
+        let fill = FillRecord {
+            pour: pour_summary.clone(),
+            cut: cut_summary.clone(),
+            fill_time_s: fill_time,
+        };
         formation = relax_after_cut(
             &mut world,
             loaded,
@@ -502,30 +505,30 @@ pub fn form_pile_to(
         save_png(drawn, &out.join("repose.png"))?;
     }
     let angle_image = image.map(|(fit, _)| fit.angle_deg);
-    let summary = serde_json::json!({
-        "scene": s.name,
-        "scene_hash": loaded.source_hash,
-        "particles": formation.particles.len(),
-        "settled": formation.settled,
-        "settle_time_s": formation.time_s,
-        "mean_kinetic_energy_J": formation.mean_kinetic_energy_j,
-        "settle_threshold_J": s.pile.settle_kinetic_energy_j,
-        "angle_of_repose_profile_deg": angle_profile,
-        "angle_of_repose_image_deg": angle_image,
-        "bulk_density_kg_m3": density.map(|d| d.0),
-        "bulk_density_region_m": density.map(|d| [d.1.to_array(), d.2.to_array()]),
-        "section_y_m": y0,
-        "section_half_thickness_m": half,
-        "dt_s": dt,
-        "steps": world.steps_done(),
-        "rebuilds": world.stats().rebuilds,
-        "pour": pour_summary,
-        "cut": cut_summary,
-        "checkpoint": checkpoint.display().to_string(),
-        "adapter": ctx.describe(),
-        "wall_s": started.elapsed().as_secs_f64(),
-    });
-    crate::output::write_json_atomic(&out.join("pile.json"), &summary)?;
+    let summary = PileSummary {
+        scene: s.name.clone(),
+        scene_hash: loaded.source_hash.clone(),
+        particles: formation.particles.len(),
+        settled: formation.settled,
+        settle_time_s: formation.time_s,
+        mean_kinetic_energy_j: formation.mean_kinetic_energy_j,
+        settle_threshold_j: s.pile.settle_kinetic_energy_j,
+        angle_of_repose_profile_deg: angle_profile,
+        angle_of_repose_image_deg: angle_image,
+        bulk_density_kg_m3: density.map(|d| d.0),
+        bulk_density_region_m: density.map(|d| [d.1.to_array(), d.2.to_array()]),
+        section_y_m: y0,
+        section_half_thickness_m: half,
+        dt_s: dt,
+        steps: world.steps_done(),
+        rebuilds: world.stats().rebuilds,
+        pour: pour_summary,
+        cut: cut_summary,
+        checkpoint: checkpoint.display().to_string(),
+        adapter: ctx.describe(),
+        wall_s: started.elapsed().as_secs_f64(),
+    };
+    crate::output::write_json_atomic(&out.join("pile.json"), &summary.to_json()?)?;
     Ok(PileReport {
         world,
         formation,

@@ -5,3 +5,4 @@ pub mod build;
 pub mod checkpoint;
 pub mod formation;
 pub mod repose;
+pub mod summary;
