@@ -164,8 +164,11 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// only the runs named <run>_LABEL (a sweep with `labels`, e.g. cdt of scenes/sweeps/rolling_methods.json), read as <run>
-        #[arg(long)]
+        #[arg(long, conflicts_with = "labels")]
         label: Option<String>,
+        /// one report a label into DIR/<label>/, and DIR/sensitivity.{md,json,png}: how Table 3 and the conclusions move from label to label
+        #[arg(long, value_delimiter = ',')]
+        labels: Option<Vec<String>>,
     },
     /// Find the insertion depth (and optionally the forward speed) that minimises the simulated energy per kg loaded
     Optimise {
@@ -525,13 +528,24 @@ fn main() {
             theory,
             out,
             label,
-        } => report_command(
-            &methods,
-            depths.as_deref(),
-            theory.as_deref(),
-            &out,
-            label.as_deref(),
-        ),
+            labels,
+        } => match labels {
+            Some(labels) => sensitivity_command(
+                &methods,
+                depths.as_deref(),
+                theory.as_deref(),
+                &out,
+                &labels,
+            ),
+            None => report_command(
+                &methods,
+                depths.as_deref(),
+                theory.as_deref(),
+                &out,
+                label.as_deref(),
+            )
+            .map(|_| ()),
+        },
         Command::Optimise {
             scene,
             out,
@@ -1943,7 +1957,7 @@ fn report_command(
     theory: Option<&Path>,
     out: &Path,
     label: Option<&str>,
-) -> Result<()> {
+) -> Result<serde_json::Value> {
     let params = match theory {
         Some(path) => {
             let loaded = scoop::scene::load_scene(path)?;
@@ -1999,6 +2013,41 @@ fn report_command(
         );
     }
     println!("wrote {}", out.join("report.md").display());
+    Ok(report)
+}
+
+/// `scoop report --labels`: a report a label, then their comparison.
+fn sensitivity_command(
+    methods: &Path,
+    depths: Option<&Path>,
+    theory: Option<&Path>,
+    out: &Path,
+    labels: &[String],
+) -> Result<()> {
+    if labels.is_empty() || labels.iter().any(|l| l.trim().is_empty()) {
+        anyhow::bail!("--labels needs names, e.g. --labels none,cdt");
+    }
+    let groups = scoop::report::read_groups(methods)?;
+    let mut parts = Vec::new();
+    for label in labels {
+        // a label whose every run failed (no pile it can start on, say) is
+        // a column of dashes, said so, not the end of the comparison
+        if let Err(e) = scoop::report::with_label(groups.clone(), label, methods) {
+            log::warn!("label {label}: {e}; its column stays empty");
+            parts.push(scoop::report::sensitivity::ReportParts {
+                table3: Vec::new(),
+                conclusions: Vec::new(),
+            });
+            continue;
+        }
+        println!("label {label}:");
+        let report = report_command(methods, depths, theory, &out.join(label), Some(label))?;
+        parts.push(scoop::report::sensitivity::ReportParts::from_report(
+            &report,
+        )?);
+    }
+    scoop::report::sensitivity::write_sensitivity(labels, &parts, out)?;
+    println!("wrote {}", out.join("sensitivity.md").display());
     Ok(())
 }
 

@@ -6,6 +6,8 @@
 //! runs reproduce. Inputs are run folders (`<dir>/runs/<name>/summary.json`
 //! and `timeseries.csv`, as `scoop run` and `scoop sweep` write them).
 
+pub mod sensitivity;
+
 use crate::error::ScoopError;
 use crate::output::plot::{PALETTE, Plot, Series};
 use crate::theory::TheoryParams;

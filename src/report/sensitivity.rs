@@ -1,0 +1,268 @@
+//! `scoop report --labels a,b,...`: one report a label of a labelled sweep
+//! (the rolling models of scenes/sweeps/rolling_methods.json, say), and
+//! beside them how each of Table 3's measures and each of the paper's
+//! conclusions moves from label to label: `sensitivity.md`,
+//! `sensitivity.json` and `sensitivity.png`.
+
+use crate::error::ScoopError;
+use crate::output::plot::{PALETTE, Plot, Series};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// A row of a report's Table 3, as far as the comparison reads it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MethodRow {
+    pub method: String,
+    pub replicas: Option<usize>,
+    pub full_bucket_rate: Option<f64>,
+    pub full_bucket_rate_error: Option<f64>,
+    pub full_bucket_rate_per_s: Option<f64>,
+    pub full_bucket_rate_per_s_error: Option<f64>,
+    #[serde(rename = "f_max_N")]
+    pub f_max_n: Option<f64>,
+    #[serde(rename = "f_max_N_error")]
+    pub f_max_n_error: Option<f64>,
+    #[serde(rename = "energy_J")]
+    pub energy_j: Option<f64>,
+    #[serde(rename = "energy_J_error")]
+    pub energy_j_error: Option<f64>,
+}
+
+/// A conclusion of a report, as far as the comparison reads it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Verdict {
+    pub claim: String,
+    pub reproduced: Option<bool>,
+    pub resolved: Option<bool>,
+    pub evidence: String,
+}
+
+/// The parts of a `report.json` the comparison reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReportParts {
+    pub table3: Vec<MethodRow>,
+    pub conclusions: Vec<Verdict>,
+}
+
+impl ReportParts {
+    pub fn from_report(report: &serde_json::Value) -> Result<Self, ScoopError> {
+        serde_json::from_value(report.clone()).map_err(|e| {
+            ScoopError::Invalid(format!("a report without its Table 3 or conclusions: {e}"))
+        })
+    }
+}
+
+/// `sensitivity.json`: each label's Table 3 and conclusions.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sensitivity {
+    pub labels: Vec<String>,
+    pub reports: Vec<ReportParts>,
+}
+
+/// The measures compared: title, unit, value and error of a row.
+type Measure = (&'static str, fn(&MethodRow) -> (Option<f64>, Option<f64>));
+
+const MEASURES: [Measure; 4] = [
+    ("full bucket rate zeta (%)", |r| {
+        (
+            r.full_bucket_rate.map(|v| 100.0 * v),
+            r.full_bucket_rate_error.map(|v| 100.0 * v),
+        )
+    }),
+    ("peak resistance f_max (N)", |r| {
+        (r.f_max_n, r.f_max_n_error)
+    }),
+    ("energy (J)", |r| (r.energy_j, r.energy_j_error)),
+    ("full bucket rate per time zeta_bar (%/s)", |r| {
+        (
+            r.full_bucket_rate_per_s.map(|v| 100.0 * v),
+            r.full_bucket_rate_per_s_error.map(|v| 100.0 * v),
+        )
+    }),
+];
+
+fn cell(v: Option<f64>, e: Option<f64>) -> String {
+    match (v, e) {
+        (Some(v), Some(e)) if v.is_finite() && e.is_finite() => format!("{v:.2} ± {e:.2}"),
+        (Some(v), _) if v.is_finite() => format!("{v:.2}"),
+        _ => "–".into(),
+    }
+}
+
+/// Writes the comparison of `reports` (one a label, in `labels`' order)
+/// into `out`.
+pub fn write_sensitivity(
+    labels: &[String],
+    reports: &[ReportParts],
+    out: &Path,
+) -> Result<Sensitivity, ScoopError> {
+    let mut methods: Vec<String> = Vec::new();
+    for r in reports {
+        for row in &r.table3 {
+            if !methods.contains(&row.method) {
+                methods.push(row.method.clone());
+            }
+        }
+    }
+    let row = |k: usize, method: &str| reports[k].table3.iter().find(|r| r.method == method);
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Table 3 under each label\n\nOne `scoop report --label` a column (its own report in `{}/<label>/`); \
+         mean ± standard error where a run has replicas.\n",
+        out.display()
+    );
+    for (title, measure) in MEASURES {
+        let _ = writeln!(md, "## {title}\n");
+        let _ = writeln!(md, "| method | {} |", labels.join(" | "));
+        let _ = writeln!(md, "| --- |{}", " --- |".repeat(labels.len()));
+        for m in &methods {
+            let cells: Vec<String> = (0..labels.len())
+                .map(|k| {
+                    row(k, m).map_or("–".into(), |r| {
+                        let (v, e) = measure(r);
+                        cell(v, e)
+                    })
+                })
+                .collect();
+            let _ = writeln!(md, "| {m} | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(md);
+    }
+    let _ = writeln!(md, "## The paper's conclusions\n");
+    let _ = writeln!(md, "| conclusion | {} |", labels.join(" | "));
+    let _ = writeln!(md, "| --- |{}", " --- |".repeat(labels.len()));
+    let mut claims: Vec<String> = Vec::new();
+    for r in reports {
+        for c in &r.conclusions {
+            if !claims.contains(&c.claim) {
+                claims.push(c.claim.clone());
+            }
+        }
+    }
+    for claim in &claims {
+        let cells: Vec<&str> = reports
+            .iter()
+            .map(|r| match r.conclusions.iter().find(|c| &c.claim == claim) {
+                Some(Verdict {
+                    reproduced: Some(true),
+                    ..
+                }) => "reproduced",
+                Some(Verdict {
+                    reproduced: Some(false),
+                    ..
+                }) => "not reproduced",
+                _ => "not tested",
+            })
+            .collect();
+        let _ = writeln!(md, "| {claim} | {} |", cells.join(" | "));
+    }
+    crate::output::write_atomic(&out.join("sensitivity.md"), md.as_bytes())?;
+    let record = Sensitivity {
+        labels: labels.to_vec(),
+        reports: reports.to_vec(),
+    };
+    let value = serde_json::to_value(&record)
+        .map_err(|e| ScoopError::Invalid(format!("cannot encode sensitivity.json: {e}")))?;
+    crate::output::write_json_atomic(&out.join("sensitivity.json"), &value)?;
+    // one panel a measure: x is the label's position, one line a method
+    let key: Vec<String> = labels
+        .iter()
+        .enumerate()
+        .map(|(k, l)| format!("{k} {l}"))
+        .collect();
+    let plots: Vec<Plot> = MEASURES
+        .iter()
+        .map(|(title, measure)| {
+            let mut plot = Plot::new(
+                *title,
+                format!("label: {}", key.join(", ")),
+                title.split(" (").next().unwrap_or(title),
+            );
+            plot.x_range = Some((-0.5, labels.len() as f64 - 0.5));
+            for (i, m) in methods.iter().enumerate() {
+                let values: Vec<(f64, (Option<f64>, Option<f64>))> = (0..labels.len())
+                    .filter_map(|k| row(k, m).map(|r| (k as f64, measure(r))))
+                    .collect();
+                let mut s = Series::new(
+                    m.clone(),
+                    values
+                        .iter()
+                        .map(|(x, (v, _))| (*x, v.unwrap_or(f64::NAN)))
+                        .collect(),
+                    PALETTE[i % PALETTE.len()],
+                )
+                .with_errors(values.iter().map(|(_, (_, e))| *e));
+                s.markers = true;
+                plot.add(s);
+            }
+            plot
+        })
+        .collect();
+    let refs: Vec<&Plot> = plots.iter().collect();
+    let png = Plot::stacked_png(&refs)
+        .map_err(|e| ScoopError::Invalid(format!("cannot draw sensitivity.png: {e}")))?;
+    crate::output::write_atomic(&out.join("sensitivity.png"), &png)?;
+    Ok(record)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(method: &str, zeta: f64, f: f64) -> MethodRow {
+        MethodRow {
+            method: method.into(),
+            replicas: Some(1),
+            full_bucket_rate: Some(zeta),
+            full_bucket_rate_error: None,
+            full_bucket_rate_per_s: Some(zeta / 3.0),
+            full_bucket_rate_per_s_error: None,
+            f_max_n: Some(f),
+            f_max_n_error: Some(1.5),
+            energy_j: Some(4.0),
+            energy_j_error: None,
+        }
+    }
+
+    /// The tables hold every label's value for every method (a dash where a
+    /// label lacks one) and every conclusion's verdict; the figure is drawn.
+    #[test]
+    fn the_comparison_tables_every_label() {
+        let dir = std::env::temp_dir().join(format!("scoop_sensitivity_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let verdict = |reproduced| Verdict {
+            claim: "excavation fills least".into(),
+            reproduced,
+            resolved: None,
+            evidence: String::new(),
+        };
+        let reports = vec![
+            ReportParts {
+                table3: vec![row("one_step", 0.6, 30.0), row("excavation", 0.06, 9.0)],
+                conclusions: vec![verdict(Some(true))],
+            },
+            ReportParts {
+                table3: vec![row("one_step", 0.5, 20.0)],
+                conclusions: vec![verdict(Some(false))],
+            },
+        ];
+        let labels = vec!["a".to_string(), "b".to_string()];
+        write_sensitivity(&labels, &reports, &dir).unwrap();
+        let md = std::fs::read_to_string(dir.join("sensitivity.md")).unwrap();
+        assert!(md.contains("| one_step | 60.00 | 50.00 |"), "{md}");
+        assert!(md.contains("| excavation | 6.00 | – |"), "{md}");
+        assert!(
+            md.contains("| one_step | 30.00 ± 1.50 | 20.00 ± 1.50 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| excavation fills least | reproduced | not reproduced |"),
+            "{md}"
+        );
+        assert!(dir.join("sensitivity.png").exists() && dir.join("sensitivity.json").exists());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
