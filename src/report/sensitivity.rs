@@ -60,8 +60,11 @@ pub struct Sensitivity {
     pub reports: Vec<ReportParts>,
 }
 
-/// The measures compared: title, unit, value and error of a row.
-type Measure = (&'static str, fn(&MethodRow) -> (Option<f64>, Option<f64>));
+/// A value and its standard error.
+type WithError = (Option<f64>, Option<f64>);
+
+/// The measures compared: title (with unit), value and error of a row.
+type Measure = (&'static str, fn(&MethodRow) -> WithError);
 
 const MEASURES: [Measure; 4] = [
     ("full bucket rate zeta (%)", |r| {
@@ -182,7 +185,7 @@ pub fn write_sensitivity(
             );
             plot.x_range = Some((-0.5, labels.len() as f64 - 0.5));
             for (i, m) in methods.iter().enumerate() {
-                let values: Vec<(f64, (Option<f64>, Option<f64>))> = (0..labels.len())
+                let values: Vec<(f64, WithError)> = (0..labels.len())
                     .filter_map(|k| row(k, m).map(|r| (k as f64, measure(r))))
                     .collect();
                 let mut s = Series::new(
