@@ -21,8 +21,9 @@ const BASE: &str = r#"{
 }"#;
 
 /// The rolling-model piles (scenes/rolling/) are the default pile with
-/// their rolling model (or, for `none`, the rolling coefficients) changed
-/// and nothing else: the sensitivity sweeps compare models, not piles.
+/// their rolling model (or, for `none`, and `cdt_matched`, the ore's rolling
+/// coefficient) changed and nothing else: the sensitivity sweeps compare
+/// models, not piles.
 #[test]
 fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
@@ -50,6 +51,7 @@ fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
         ),
         ("epsd", "epsd", [0.15, 0.05]),
         ("cdt", "cdt", [0.15, 0.05]),
+        ("cdt_matched", "cdt", [0.30, 0.05]),
     ] {
         let pile = read(&root.join(format!("rolling/pile_{name}.json")));
         assert_eq!(pile["rolling_model"], model, "{name}");
@@ -117,8 +119,8 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops),
-        (10, 16),
-        "bed, pile, gate, pour, pour_clumps, paper pile, four rolling-model piles; five scoops twice, optimised_fast, keyframes, four former paths"
+        (11, 16),
+        "bed, pile, gate, pour, pour_clumps, paper pile, five rolling-model piles; five scoops twice, optimised_fast, keyframes, four former paths"
     );
 }
 

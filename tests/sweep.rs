@@ -514,23 +514,25 @@ fn the_shipped_sweeps_parse() {
         "constant_torque_own_spin",
         "epsd",
         "cdt",
+        "cdt_matched",
     ];
     let rolling = load_sweep(&root.join("rolling_methods.json")).unwrap();
-    assert_eq!(rolling.runs.len(), 25);
+    assert_eq!(rolling.runs.len(), 30);
     for (k, run) in rolling.runs.iter().enumerate() {
-        let (method, model) = (expected[k / 5], models[k % 5]);
+        let (method, model) = (expected[k / 6], models[k % 6]);
         assert_eq!(run.name, format!("{method}_{model}"));
         assert_eq!(run.loaded.scoop.trajectory.method(), method);
         let pile_model = serde_json::to_value(run.loaded.pile.scene.rolling_model).unwrap();
         let rolling_friction = run.loaded.pile.scene.interactions[0].rolling_friction;
-        if model == "none" {
-            assert_eq!(
-                (pile_model.as_str(), rolling_friction),
-                (Some("constant_torque"), 0.0)
-            );
-        } else {
-            assert_eq!((pile_model.as_str(), rolling_friction), (Some(model), 0.15));
-        }
+        let expected_pile = match model {
+            "none" => ("constant_torque", 0.0),
+            "cdt_matched" => ("cdt", 0.30),
+            m => (m, 0.15),
+        };
+        assert_eq!(
+            (pile_model.as_str(), rolling_friction),
+            (Some(expected_pile.0), expected_pile.1)
+        );
         let ckpt = if model == "constant_torque" {
             "out/pile/pile.ckpt".to_string()
         } else {
@@ -543,17 +545,17 @@ fn the_shipped_sweeps_parse() {
         );
     }
     let replicas = load_sweep(&root.join("rolling_methods_replicas.json")).unwrap();
-    assert_eq!(replicas.runs.len(), 75);
+    assert_eq!(replicas.runs.len(), 90);
     let depths_by_model = load_sweep(&root.join("rolling_depths.json")).unwrap();
-    assert_eq!(depths_by_model.runs.len(), 25);
+    assert_eq!(depths_by_model.runs.len(), 30);
     for (k, run) in depths_by_model.runs.iter().enumerate() {
         let model = models[k / 5];
         assert_eq!(run.name, format!("l_{}mm_{model}", 50 + 10 * (k % 5)));
         let pile_model = serde_json::to_value(run.loaded.pile.scene.rolling_model).unwrap();
-        let expected_model = if model == "none" {
-            "constant_torque"
-        } else {
-            model
+        let expected_model = match model {
+            "none" => "constant_torque",
+            "cdt_matched" => "cdt",
+            m => m,
         };
         assert_eq!(pile_model.as_str(), Some(expected_model), "{}", run.name);
         assert_eq!(run.loaded.scoop.name, "optimised");
