@@ -21,8 +21,8 @@ const BASE: &str = r#"{
 }"#;
 
 /// The rolling-model piles (scenes/rolling/) are the default pile with
-/// their rolling model (or, for `none`, and `cdt_matched`, the ore's rolling
-/// coefficient) changed and nothing else: the sensitivity sweeps compare
+/// their rolling model (or, for `none`, `cdt_matched` and
+/// `constant_torque_calibrated`, the ore's rolling coefficient) changed and nothing else: the sensitivity sweeps compare
 /// models, not piles.
 #[test]
 fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
@@ -52,6 +52,7 @@ fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
         ("epsd", "epsd", [0.15, 0.05]),
         ("cdt", "cdt", [0.15, 0.05]),
         ("cdt_matched", "cdt", [0.30, 0.05]),
+        ("constant_torque_calibrated", "constant_torque", [0.28, 0.05]),
     ] {
         let pile = read(&root.join(format!("rolling/pile_{name}.json")));
         assert_eq!(pile["rolling_model"], model, "{name}");
@@ -119,8 +120,8 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops),
-        (11, 16),
-        "bed, pile, gate, pour, pour_clumps, paper pile, five rolling-model piles; five scoops twice, optimised_fast, keyframes, four former paths"
+        (12, 16),
+        "bed, pile, gate, pour, pour_clumps, paper pile, six rolling-model piles; five scoops twice, optimised_fast, keyframes, four former paths"
     );
 }
 
