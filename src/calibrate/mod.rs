@@ -585,12 +585,11 @@ fn figure(record: &Calibration) -> Result<Vec<u8>, ScoopError> {
     let o = &record.options;
     let mut plot = Plot::new(
         format!(
-            "Angle of repose ({} test) against {}",
+            "{} test piles",
             match o.method {
-                TestMethod::Pour => "pour",
-                TestMethod::Gate => "gate",
-            },
-            o.parameter.name()
+                TestMethod::Pour => "Pour",
+                TestMethod::Gate => "Gate",
+            }
         ),
         o.parameter.name(),
         "angle of repose, image method (deg)",
