@@ -67,7 +67,7 @@ type WithError = (Option<f64>, Option<f64>);
 type Measure = (&'static str, fn(&MethodRow) -> WithError);
 
 const MEASURES: [Measure; 4] = [
-    ("full bucket rate zeta (%)", |r| {
+    ("full bucket rate zeta (per cent)", |r| {
         (
             r.full_bucket_rate.map(|v| 100.0 * v),
             r.full_bucket_rate_error.map(|v| 100.0 * v),
@@ -77,7 +77,7 @@ const MEASURES: [Measure; 4] = [
         (r.f_max_n, r.f_max_n_error)
     }),
     ("energy (J)", |r| (r.energy_j, r.energy_j_error)),
-    ("full bucket rate per time zeta_bar (%/s)", |r| {
+    ("full bucket rate per time zeta_bar (per cent/s)", |r| {
         (
             r.full_bucket_rate_per_s.map(|v| 100.0 * v),
             r.full_bucket_rate_per_s_error.map(|v| 100.0 * v),
@@ -161,7 +161,6 @@ pub fn write_sensitivity(
             .collect();
         let _ = writeln!(md, "| {claim} | {} |", cells.join(" | "));
     }
-    crate::output::write_atomic(&out.join("sensitivity.md"), md.as_bytes())?;
     let record = Sensitivity {
         labels: labels.to_vec(),
         reports: reports.to_vec(),
@@ -169,24 +168,33 @@ pub fn write_sensitivity(
     let value = serde_json::to_value(&record)
         .map_err(|e| ScoopError::Invalid(format!("cannot encode sensitivity.json: {e}")))?;
     crate::output::write_json_atomic(&out.join("sensitivity.json"), &value)?;
-    // one panel a measure: x is the label's position, one line a method
-    let key: Vec<String> = labels
-        .iter()
-        .enumerate()
-        .map(|(k, l)| format!("{k} {l}"))
-        .collect();
+    // one panel a measure: x is the label's number (sensitivity.md lists
+    // them), a marker a method and label; no lines, the labels being kinds
+    let _ = writeln!(
+        md,
+        "\nIn sensitivity.png the labels are numbered: {}.",
+        labels
+            .iter()
+            .enumerate()
+            .map(|(k, l)| format!("{k} {l}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    crate::output::write_atomic(&out.join("sensitivity.md"), md.as_bytes())?;
     let plots: Vec<Plot> = MEASURES
         .iter()
         .map(|(title, measure)| {
             let mut plot = Plot::new(
                 *title,
-                format!("label: {}", key.join(", ")),
+                "label (numbered as in sensitivity.md)",
                 title.split(" (").next().unwrap_or(title),
             );
             plot.x_range = Some((-0.5, labels.len() as f64 - 0.5));
             for (i, m) in methods.iter().enumerate() {
+                // a point that is no number after each: markers without lines
                 let values: Vec<(f64, WithError)> = (0..labels.len())
                     .filter_map(|k| row(k, m).map(|r| (k as f64, measure(r))))
+                    .flat_map(|p| [p, (f64::NAN, (None, None))])
                     .collect();
                 let mut s = Series::new(
                     m.clone(),
