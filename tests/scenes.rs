@@ -52,7 +52,11 @@ fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
         ("epsd", "epsd", [0.15, 0.05]),
         ("cdt", "cdt", [0.15, 0.05]),
         ("cdt_matched", "cdt", [0.30, 0.05]),
-        ("constant_torque_calibrated", "constant_torque", [0.28, 0.05]),
+        (
+            "constant_torque_calibrated",
+            "constant_torque",
+            [0.28, 0.05],
+        ),
     ] {
         let pile = read(&root.join(format!("rolling/pile_{name}.json")));
         assert_eq!(pile["rolling_model"], model, "{name}");

@@ -520,7 +520,16 @@ pub fn calibrate(
                             source: e,
                         })?;
                         let started = std::time::Instant::now();
-                        let report = crate::pile::build::form_pile(ctx, &test, &folder, |_, _| {})?;
+                        let report = crate::pile::build::form_pile(ctx, &test, &folder, |_, _| {})
+                            .map_err(|e| {
+                                ScoopError::Invalid(format!(
+                                    "the test pile at {} = {value} (seed {seed}, in '{}') failed: {e}; the \
+                                     trials so far are in calibration.json (a heap that grows into the inlet \
+                                     at a high coefficient: give a narrower --range)",
+                                    options.parameter.name(),
+                                    folder.display()
+                                ))
+                            })?;
                         TestPile {
                             seed,
                             angle_image_deg: report.angle_image_deg.unwrap_or(f64::NAN),
