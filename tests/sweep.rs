@@ -30,7 +30,8 @@ const PILE: &str = concat!(
 );
 
 /// A short, fast one-step scoop through the empty space before the spheres;
-/// `lift_m` lifts it (0.5 m leaves the 0.4 m high domain).
+/// `lift_m` lifts it (0.33 m takes a corner of the bucket out of the 0.4 m
+/// high domain, by less than the load-time check's margin).
 fn scoop_scene(lift_m: f64) -> String {
     format!(
         r#"{{
@@ -270,8 +271,10 @@ fn a_failing_run_is_recorded_and_the_others_go_on() {
     let dir = temp_dir("fail");
     write(&dir, "pile.json", PILE);
     write(&dir, "good.json", &scoop_scene(0.04));
-    // lifts 0.5 m in a 0.4 m high domain
-    write(&dir, "bad.json", &scoop_scene(0.5));
+    // lifts 0.33 m in a 0.4 m high domain: a corner a few cm above it, within
+    // the margin the load-time check leaves (a path farther out is refused
+    // when the sweep is loaded), so the run refuses it
+    write(&dir, "bad.json", &scoop_scene(0.33));
     let path = write(
         &dir,
         "sweep.json",
