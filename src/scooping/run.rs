@@ -242,45 +242,39 @@ fn check_domain_before_the_pile(loaded: &LoadedScoop) -> Result<(), crate::scene
     let scene = &loaded.pile.scene;
     let (pile_y, _) = crate::pile::build::section(&loaded.pile);
     let y0 = loaded.scoop.section.y_m.unwrap_or(pile_y);
-    let margin = DVec3::splat(EARLY_DOMAIN_MARGIN_M);
-    let (lo, hi) = (
-        DVec3::from_array(scene.domain.min_m) - margin,
-        DVec3::from_array(scene.domain.max_m) + margin,
-    );
-    let duration = trajectory.duration_s();
-    for i in 0..=128 {
-        let tau = duration * i as f64 / 128.0;
-        let lip = trajectory.lip3(tau, y0);
-        for v in loaded.bucket.vertices_world(lip, trajectory.angle(tau)) {
-            if v.cmplt(lo).any() || v.cmpgt(hi).any() {
-                return Err(crate::scene::SceneError::invalid(
-                    "$.trajectory",
-                    format!(
-                        "the bucket leaves the pile's domain at t = {tau:.3} s (phase {}) on the pile the scene \
-                         foresees ({}: toe at x = {} m, {} deg, crest {} m): a bucket corner reaches ({:.3}, {:.3}, \
-                         {:.3}) m, more than {EARLY_DOMAIN_MARGIN_M} m outside the domain {:?} to {:?} m; shorten \
-                         the trajectory, start closer to the pile or enlarge the pile scene's domain",
-                        phase_at(&trajectory.phase_times(), tau),
-                        if loaded.scoop.pile_geometry.is_some() {
-                            "its pile_geometry"
-                        } else {
-                            "the pile scene's cut"
-                        },
-                        geometry.toe_x_m,
-                        geometry.repose_deg,
-                        geometry.crest_height_m,
-                        v.x,
-                        v.y,
-                        v.z,
-                        scene.domain.min_m,
-                        scene.domain.max_m
-                    ),
-                )
-                .with_origin(&loaded.origin));
-            }
-        }
-    }
-    Ok(())
+    let Some((tau, v)) = first_exit(
+        &loaded.bucket,
+        &trajectory,
+        y0,
+        scene,
+        EARLY_DOMAIN_MARGIN_M,
+    ) else {
+        return Ok(());
+    };
+    Err(crate::scene::SceneError::invalid(
+        "$.trajectory",
+        format!(
+            "the bucket leaves the pile's domain at t = {tau:.3} s (phase {}) on the pile the scene \
+             foresees ({}: toe at x = {} m, {} deg, crest {} m): a bucket corner reaches ({:.3}, {:.3}, \
+             {:.3}) m, more than {EARLY_DOMAIN_MARGIN_M} m outside the domain {:?} to {:?} m; shorten \
+             the trajectory, start closer to the pile or enlarge the pile scene's domain",
+            phase_at(&trajectory.phase_times(), tau),
+            if loaded.scoop.pile_geometry.is_some() {
+                "its pile_geometry"
+            } else {
+                "the pile scene's cut"
+            },
+            geometry.toe_x_m,
+            geometry.repose_deg,
+            geometry.crest_height_m,
+            v.x,
+            v.y,
+            v.z,
+            scene.domain.min_m,
+            scene.domain.max_m
+        ),
+    )
+    .with_origin(&loaded.origin))
 }
 
 /// Most snapshots one scoop may ask for with `snapshot_every_s`: each is a
@@ -1664,6 +1658,31 @@ pub fn run_scoop(
 /// hair below the lip's height as the bucket tilts about the heel).
 const DOMAIN_TOLERANCE_M: f64 = 1e-3;
 
+/// The first sampled moment at which a bucket vertex lies more than
+/// `margin` outside `scene`'s domain, and that vertex.
+fn first_exit(
+    bucket: &crate::bucket::Bucket,
+    trajectory: &Trajectory,
+    y0: f64,
+    scene: &crate::scene::Scene,
+    margin: f64,
+) -> Option<(f64, DVec3)> {
+    let (lo, hi) = (
+        DVec3::from_array(scene.domain.min_m) - margin,
+        DVec3::from_array(scene.domain.max_m) + margin,
+    );
+    let duration = trajectory.duration_s();
+    (0..=128).find_map(|i| {
+        let tau = duration * i as f64 / 128.0;
+        let lip = trajectory.lip3(tau, y0);
+        bucket
+            .vertices_world(lip, trajectory.angle(tau))
+            .into_iter()
+            .find(|v| v.cmplt(lo).any() || v.cmpgt(hi).any())
+            .map(|v| (tau, v))
+    })
+}
+
 /// Refuse a trajectory that takes the bucket out of the domain.
 fn check_in_domain(
     bucket: &crate::bucket::Bucket,
@@ -1671,31 +1690,20 @@ fn check_in_domain(
     y0: f64,
     scene: &crate::scene::Scene,
 ) -> Result<(), ScoopError> {
-    let (lo, hi) = (
-        DVec3::from_array(scene.domain.min_m),
-        DVec3::from_array(scene.domain.max_m),
-    );
-    let duration = trajectory.duration_s();
-    for i in 0..=128 {
-        let tau = duration * i as f64 / 128.0;
-        let lip = trajectory.lip3(tau, y0);
-        for v in bucket.vertices_world(lip, trajectory.angle(tau)) {
-            if v.cmplt(lo - DOMAIN_TOLERANCE_M).any() || v.cmpgt(hi + DOMAIN_TOLERANCE_M).any() {
-                return Err(ScoopError::Invalid(format!(
-                    "the bucket leaves the pile's domain at t = {tau:.3} s (phase {}): a bucket corner reaches \
-                     ({:.3}, {:.3}, {:.3}) m, the domain is {:?} to {:?} m; enlarge the pile scene's domain, \
-                     shorten the trajectory or start closer to the pile",
-                    phase_at(&trajectory.phase_times(), tau),
-                    v.x,
-                    v.y,
-                    v.z,
-                    scene.domain.min_m,
-                    scene.domain.max_m
-                )));
-            }
-        }
+    match first_exit(bucket, trajectory, y0, scene, DOMAIN_TOLERANCE_M) {
+        Some((tau, v)) => Err(ScoopError::Invalid(format!(
+            "the bucket leaves the pile's domain at t = {tau:.3} s (phase {}): a bucket corner reaches \
+             ({:.3}, {:.3}, {:.3}) m, the domain is {:?} to {:?} m; enlarge the pile scene's domain, \
+             shorten the trajectory or start closer to the pile",
+            phase_at(&trajectory.phase_times(), tau),
+            v.x,
+            v.y,
+            v.z,
+            scene.domain.min_m,
+            scene.domain.max_m
+        ))),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 #[cfg(test)]
