@@ -211,16 +211,6 @@ pub fn bisect_to_target(
     })
 }
 
-/// Mean and standard error of the mean (none from one value).
-pub fn mean_and_sem(values: &[f64]) -> (f64, Option<f64>) {
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    if values.len() < 2 {
-        return (mean, None);
-    }
-    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, Some((var / n).sqrt()))
-}
 
 /// The particles' material and size in a pile scene: its first particle
 /// group's material, mean radius and spread.
@@ -557,7 +547,7 @@ pub fn calibrate(
                 piles.push(pile);
             }
             let angles: Vec<f64> = piles.iter().map(|p| p.angle_image_deg).collect();
-            let (mean_deg, sem_deg) = mean_and_sem(&angles);
+            let (mean_deg, sem_deg) = crate::optimise::mean_and_error(&angles);
             record.trials.push(Trial {
                 value,
                 mean_deg,

@@ -85,13 +85,6 @@ fn bad_search_settings_are_refused() {
     assert!(bisect_to_target(linear(1.0, 0.0), (0.0, f64::NAN), 1.0, 0.1, 0.01, 5).is_err());
 }
 
-#[test]
-fn mean_and_sem_of_a_few_angles() {
-    assert_eq!(mean_and_sem(&[36.0]), (36.0, None));
-    let (m, e) = mean_and_sem(&[35.0, 37.0]);
-    assert_eq!(m, 36.0);
-    assert!((e.unwrap() - 1.0).abs() < 1e-12);
-}
 
 fn default_pile() -> LoadedScene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/pile.json");
