@@ -211,7 +211,6 @@ pub fn bisect_to_target(
     })
 }
 
-
 /// The particles' material and size in a pile scene: its first particle
 /// group's material, mean radius and spread.
 fn particle_kind(scene: &Scene, origin: &str) -> Result<(String, f64, f64), ScoopError> {

@@ -85,7 +85,6 @@ fn bad_search_settings_are_refused() {
     assert!(bisect_to_target(linear(1.0, 0.0), (0.0, f64::NAN), 1.0, 0.1, 0.01, 5).is_err());
 }
 
-
 fn default_pile() -> LoadedScene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/pile.json");
     crate::scene::load_scene(&path).unwrap()
