@@ -22,13 +22,9 @@ shape=()
 # shellcheck source=scripts/setup.sh
 source scripts/setup.sh
 
-if ! command -v liggghts >/dev/null 2>&1 || ! command -v mpirun >/dev/null 2>&1; then
-    sudo=""
-    [ "$(id -u)" -eq 0 ] || sudo="sudo"
-    echo "compare: installing liggghts and openmpi-bin with apt-get" >&2
-    $sudo env DEBIAN_FRONTEND=noninteractive apt-get update -q
-    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -q liggghts openmpi-bin
-fi
+# shellcheck source=benches/liggghts/packages.sh
+source benches/liggghts/packages.sh
+need liggghts:liggghts mpirun:openmpi-bin
 
 cargo build --release --quiet
 mkdir -p "$OUT"

@@ -20,13 +20,9 @@ here=benches/liggghts
 # shellcheck source=scripts/setup.sh
 source scripts/setup.sh
 
-if ! command -v liggghts >/dev/null 2>&1 || ! command -v python3 >/dev/null 2>&1; then
-    sudo=""
-    [ "$(id -u)" -eq 0 ] || sudo="sudo"
-    echo "insertion: installing liggghts and python3 with apt-get" >&2
-    $sudo env DEBIAN_FRONTEND=noninteractive apt-get update -q
-    $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -q liggghts python3
-fi
+# shellcheck source=benches/liggghts/packages.sh
+source benches/liggghts/packages.sh
+need liggghts:liggghts python3:python3
 
 cargo build --release --quiet
 scoop=./target/release/scoop
