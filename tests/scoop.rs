@@ -107,7 +107,17 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
         let loaded = scoop::scooping::load_scoop_scene(&scoop).unwrap();
         let out = dir.join(format!("run_{method}"));
         // the checkpoint is missing at first: the first run forms the pile
-        let summary = scoop::scooping::run_scoop(&ctx, &loaded, &out, |_, _| {}, |_| {}).unwrap();
+        let typed = scoop::scooping::run_scoop(&ctx, &loaded, &out, |_, _| {}, |_| {}).unwrap();
+        // the typed reader reads every field the file holds, as a JSON parser does
+        let read: scoop::scooping::summary::ScoopSummary =
+            scoop::output::read_record(&out.join("summary.json")).unwrap();
+        let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        assert_eq!(
+            serde_json::to_value(&read).unwrap(),
+            serde_json::from_str::<serde_json::Value>(&text).unwrap(),
+            "summary.json reads back as written"
+        );
+        let summary = serde_json::to_value(&typed).unwrap();
         assert!(dir.join("pile/pile.ckpt").exists());
         assert_eq!(summary["pile"]["formation"]["formed_now"], k == 0);
         assert_eq!(summary["method"], *method);
@@ -170,7 +180,10 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
     // run took, drawn, and the run's results left alone
     let loaded = scoop::scooping::load_scoop_scene(&dir.join("scoop_keyframes.json")).unwrap();
     let run = dir.join("run_keyframes");
-    let doc = scoop::scooping::preview_scoop(&ctx, &loaded, &run, false, |_, _| {}).unwrap();
+    let doc = serde_json::to_value(
+        scoop::scooping::preview_scoop(&ctx, &loaded, &run, false, |_, _| {}).unwrap(),
+    )
+    .unwrap();
     assert_eq!(doc["method"], "keyframes");
     assert!(
         run.join("summary.json").exists(),
@@ -230,12 +243,15 @@ fn a_lifted_load_weighs_on_the_bucket_and_the_outputs_are_complete() {
     let loaded = scoop::scooping::load_scoop_scene(&scoop).unwrap();
     let out = dir.join("run");
     let mut last_phase = String::new();
-    let summary = scoop::scooping::run_scoop(
-        &ctx,
-        &loaded,
-        &out,
-        |_, _| {},
-        |p| last_phase = p.phase.to_string(),
+    let summary = serde_json::to_value(
+        scoop::scooping::run_scoop(
+            &ctx,
+            &loaded,
+            &out,
+            |_, _| {},
+            |p| last_phase = p.phase.to_string(),
+        )
+        .unwrap(),
     )
     .unwrap();
     assert_eq!(last_phase, "hold");

@@ -95,6 +95,11 @@ fn records(doc: &serde_json::Value) -> Vec<serde_json::Value> {
     doc["records"].as_array().unwrap().clone()
 }
 
+/// A typed record as the JSON its file holds.
+fn json_of<T: serde::Serialize>(record: &T) -> serde_json::Value {
+    serde_json::to_value(record).unwrap()
+}
+
 /// Runs a sweep counting the runs that reported any progress.
 fn run_counting(
     ctx: &scoop::gpu::GpuContext,
@@ -138,7 +143,7 @@ fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records
     eprintln!("3 runs in {wall:.1} s");
     assert_eq!((first.ran(), first.skipped(), first.failed()), (3, 0, 0));
     assert_eq!(started, 3);
-    let doc = first.merged.clone().unwrap();
+    let doc = json_of(first.merged.as_ref().unwrap());
     let recs = records(&doc);
     assert_eq!(recs.len(), 3);
     for (r, (name, lift)) in recs
@@ -193,7 +198,7 @@ fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records
     assert_eq!(started, 0);
     assert!(wall < 5.0, "a resume that skips everything took {wall} s");
     assert!(matches!(again.outcomes[0].1, RunOutcome::Skipped(_)));
-    assert_eq!(again.merged.as_ref().unwrap(), &doc);
+    assert_eq!(json_of(again.merged.as_ref().unwrap()), doc);
 
     // one value changed: only its run runs again
     let sweep = load_sweep(&lift_sweep(&dir, &[0.03, 0.04, 0.06])).unwrap();
@@ -201,7 +206,7 @@ fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records
     assert_eq!((changed.ran(), changed.skipped()), (1, 2));
     assert_eq!(started, 1);
     assert!(matches!(changed.outcomes[2].1, RunOutcome::Done(_)));
-    let unsharded = records(changed.merged.as_ref().unwrap());
+    let unsharded = records(&json_of(changed.merged.as_ref().unwrap()));
     assert_eq!(unsharded[2]["value"], serde_json::json!(0.06));
     assert_ne!(unsharded[2]["scene_hash"], recs[2]["scene_hash"]);
     assert_eq!(
@@ -227,25 +232,35 @@ fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records
     assert_eq!(merged.copied, 1);
     assert!(a.join("runs/lift1/summary.json").exists());
     assert!(a.join("runs/lift1/timeseries.csv").exists());
-    assert_eq!(comparable(&merged.records), comparable(&unsharded));
+    assert_eq!(
+        comparable(&records(&json_of(&merged.document))),
+        comparable(&unsharded)
+    );
     // and each record is the one read from its run's summary
-    for (r, run) in merged.records.iter().zip(&sweep.runs) {
-        let s: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(a.join("runs").join(&run.name).join("summary.json")).unwrap(),
-        )
-        .unwrap();
+    for (r, run) in merged.document.records.iter().zip(&sweep.runs) {
+        let s: scoop::scooping::summary::ScoopSummary =
+            scoop::output::read_record(&a.join("runs").join(&run.name).join("summary.json"))
+                .unwrap();
         assert_eq!(
             r,
-            &scoop::sweep::record_of(run, scoop::sweep::RunStatus::Done, Some(&s), None)
+            &scoop::sweep::SweepRecord::of(run, scoop::sweep::RunStatus::Done, Some(&s), None)
         );
     }
     let on_disk: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("sweep.json")).unwrap()).unwrap();
-    assert_eq!(on_disk, merged.document);
+    assert_eq!(on_disk, json_of(&merged.document));
+    assert_eq!(
+        json_of(&scoop::sweep::read_sweep_document(&a.join("sweep.json")).unwrap()),
+        on_disk,
+        "sweep.json reads back as written"
+    );
     // a shard merged alone reports the other shard's run missing
     let alone = merge(&sweep, &b, &[]).unwrap();
     assert_eq!((alone.done, alone.missing), (1, 2));
-    assert_eq!(alone.records[0]["status"], "missing");
+    assert_eq!(
+        alone.document.records[0].status,
+        scoop::sweep::RunStatus::Missing
+    );
     assert!(b.join("sweep_curves.png").exists());
     // a folder with no run done has no curves: a stale figure of Scoop's
     // goes, a file of that name that Scoop did not write stays
@@ -300,7 +315,7 @@ fn a_failing_run_is_recorded_and_the_others_go_on() {
     assert_eq!(error["scene_hash"], sweep.runs[0].hash());
     assert!(!out.join("runs/bad/summary.json").exists());
     assert!(out.join("runs/good/summary.json").exists());
-    let recs = records(result.merged.as_ref().unwrap());
+    let recs = records(&json_of(result.merged.as_ref().unwrap()));
     assert_eq!(recs[0]["status"], "failed");
     assert!(recs[0]["error"].as_str().unwrap().contains("leaves"));
     assert_eq!(recs[1]["status"], "done");
@@ -459,20 +474,6 @@ fn the_shipped_sweeps_parse() {
         assert!(run.loaded.pile.origin.ends_with("pile.json"));
         assert!(hashes.insert(run.hash().to_string()));
     }
-    // the merged record takes the optimised trajectory's l_m from the summary
-    let fake = serde_json::json!({"method": "optimised", "V_w_m3": 1e-4, "wall_s": 3.0,
-        "trajectory": {"optimised": {"l_m": 0.05}}});
-    let r = scoop::sweep::record_of(
-        &depths.runs[0],
-        scoop::sweep::RunStatus::Done,
-        Some(&fake),
-        None,
-    );
-    assert_eq!(r["l_m"], serde_json::json!(0.05));
-    assert_eq!(r["V_w_m3"], serde_json::json!(1e-4));
-    assert_eq!(r["value"], serde_json::json!(0.05));
-    assert_eq!(r["status"], "done");
-    assert!(r["energy_J"].is_null() && r["error"].is_null());
     let methods = load_sweep(&root.join("methods.json")).unwrap();
     let expected = [
         "one_step",
@@ -712,27 +713,21 @@ fn a_sweep_with_replicas_moves_the_bucket_and_reports_each_run_as_a_mean() {
     assert!((planes[2] - (0.1 + d / 3.0)).abs() < 1e-12, "{planes:?}");
 
     let merged = merge(&sweep, &out, &[]).unwrap();
-    assert_eq!(merged.document["replicas"], 3);
-    assert_eq!(merged.groups.len(), 1);
-    let g = &merged.groups[0];
-    assert_eq!(
-        (
-            g["name"].as_str(),
-            g["replicas"].as_u64(),
-            g["done"].as_u64()
-        ),
-        (Some("lift0"), Some(3), Some(3))
-    );
+    assert_eq!(merged.document.replicas, 3);
+    assert_eq!(merged.document.groups.len(), 1);
+    let g = &merged.document.groups[0];
+    assert_eq!((g.name.as_str(), g.replicas, g.done), ("lift0", 3, 3));
     let f: Vec<f64> = merged
+        .document
         .records
         .iter()
-        .map(|r| r["f_max_N"].as_f64().unwrap())
+        .map(|r| r.f_max_n.unwrap())
         .collect();
     let (mean, error) = scoop::optimise::mean_and_error(&f);
-    assert_eq!(g["f_max_N"].as_f64(), Some(mean));
-    assert_eq!(g["f_max_N_error"].as_f64(), error);
-    for r in &merged.records {
-        assert_eq!(r["replica_of"], "lift0");
+    assert_eq!(g.f_max_n, Some(mean));
+    assert_eq!(g.f_max_n_error, error);
+    for r in &merged.document.records {
+        assert_eq!(r.replica_of.as_deref(), Some("lift0"));
     }
     let csv = std::fs::read_to_string(out.join("sweep_groups.csv")).unwrap();
     assert!(

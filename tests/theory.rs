@@ -6,7 +6,16 @@ fn theory_json_has_the_promised_keys_and_the_papers_shape() {
     let dir = std::env::temp_dir().join(format!("scoop_theory_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = scoop::theory::TheoryParams::default();
-    scoop::output::theory::write_theory(&p, &dir).unwrap();
+    let record = scoop::output::theory::write_theory(&p, &dir).unwrap();
+    assert!((record.l_opt_mm - 29.5).abs() < 0.1, "{}", record.l_opt_mm);
+    // the typed reader reads every field the file holds, as a JSON parser does
+    let back: scoop::output::theory::TheoryRecord =
+        scoop::output::read_record(&dir.join("theory.json")).unwrap();
+    let text = std::fs::read_to_string(dir.join("theory.json")).unwrap();
+    assert_eq!(
+        serde_json::to_value(&back).unwrap(),
+        serde_json::from_str::<serde_json::Value>(&text).unwrap()
+    );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("theory.json")).unwrap()).unwrap();
     for key in ["omega_deg", "stationary_points_mm", "l_opt_mm", "table"] {

@@ -751,20 +751,19 @@ fn run_scoop(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result
         b.finish();
     }
     let summary = summary?;
-    let num = |k: &str| summary[k].as_f64().unwrap_or(f64::NAN);
     println!(
         "{}: V_w = {:.3e} m3, zeta = {:.1} %, t_w = {:.2} s, f_max = {:.2} N, zeta_bar = {:.2} %/s, energy = {:.3} J; \
          {} particles, {} steps in {:.0} s on {}; wrote {}",
-        summary["method"].as_str().unwrap_or("?"),
-        num("V_w_m3"),
-        100.0 * num("full_bucket_rate"),
-        num("t_w_s"),
-        num("f_max_N"),
-        100.0 * num("full_bucket_rate_per_s"),
-        num("energy_J"),
-        summary["particles"],
-        summary["steps"],
-        num("wall_s"),
+        summary.method,
+        summary.v_w_m3,
+        100.0 * summary.full_bucket_rate,
+        summary.t_w_s,
+        summary.f_max_n,
+        100.0 * summary.full_bucket_rate_per_s,
+        summary.energy_j,
+        summary.particles,
+        summary.steps,
+        summary.wall_s,
         ctx.describe(),
         out.join("summary.json").display()
     );
@@ -792,16 +791,16 @@ fn preview_scoop(
     }
     let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     let doc = scoop::scooping::preview_scoop(&ctx, &loaded, out, form_pile, |_, _| {})?;
-    let phases = doc["trajectory"]["phases"].as_array().map_or(0, Vec::len);
+    let phases = doc.trajectory.phases.len();
     println!(
         "{}: {} phases, {:.3} s, bucket top speed {:.3} m/s, start lip at ({:.4}, {:.4}) m, ploughs {:.2} cm2; wrote {} and {}",
-        doc["method"].as_str().unwrap_or("?"),
+        doc.method,
         phases,
-        doc["trajectory"]["duration_s"].as_f64().unwrap_or(f64::NAN),
-        doc["bucket_top_speed_m_s"].as_f64().unwrap_or(f64::NAN),
-        doc["start_lip_m"][0].as_f64().unwrap_or(f64::NAN),
-        doc["start_lip_m"][1].as_f64().unwrap_or(f64::NAN),
-        doc["plough_area_m2"].as_f64().unwrap_or(f64::NAN) * 1e4,
+        doc.trajectory.duration_s,
+        doc.bucket_top_speed_m_s,
+        doc.start_lip_m[0],
+        doc.start_lip_m[1],
+        doc.plough_area_m2 * 1e4,
         out.join("preview.png").display(),
         out.join("path.json").display()
     );
@@ -1095,6 +1094,17 @@ impl WrenchTally {
     }
 }
 
+/// What a plain run's saved progress holds beside the engine state: the
+/// wrench tally and the time series' rows as f64 bit patterns, the output
+/// intervals done, the wall time so far.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RunProgressFields {
+    tally_bits: Vec<u64>,
+    row_bits: Vec<Vec<u64>>,
+    intervals: u64,
+    wall_s: f64,
+}
+
 /// What one run has done so far, for the summary.
 struct Progress {
     intervals: u64,
@@ -1178,23 +1188,22 @@ fn theory(scene: Option<&Path>, out: &Path) -> Result<()> {
     };
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create the output folder '{}'", out.display()))?;
-    let json = scoop::output::theory::write_theory(&params, out)?;
+    let record = scoop::output::theory::write_theory(&params, out)?;
+    let kind = |k: scoop::theory::StationaryKind| match k {
+        scoop::theory::StationaryKind::Min => "min",
+        scoop::theory::StationaryKind::Max => "max",
+        scoop::theory::StationaryKind::Inflection => "inflection",
+    };
     println!(
         "omega = {:.4} deg; stationary points (mm): {}; l_opt = {:.1} mm (paper: 28.1 and 115.0 mm); wrote {}",
-        json["omega_deg"].as_f64().unwrap_or(f64::NAN),
-        json["stationary_points_mm"]
-            .as_array()
-            .map(|a| a
-                .iter()
-                .map(|s| format!(
-                    "{:.1} ({})",
-                    s["l_mm"].as_f64().unwrap_or(f64::NAN),
-                    s["kind"].as_str().unwrap_or("?")
-                ))
-                .collect::<Vec<_>>()
-                .join(", "))
-            .unwrap_or_default(),
-        json["l_opt_mm"].as_f64().unwrap_or(f64::NAN),
+        record.omega_deg,
+        record
+            .stationary_points_mm
+            .iter()
+            .map(|s| format!("{:.1} ({})", s.l_mm, kind(s.kind)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        record.l_opt_mm,
         out.join("theory.json").display()
     );
     Ok(())
@@ -1294,21 +1303,10 @@ fn run(
         &partial,
         "run_partial",
         &loaded.source_hash,
-        |state, fields| {
-            let bits = |k: &str| -> Result<Vec<u64>, String> {
-                serde_json::from_value(fields[k].clone()).map_err(|e| format!("{k}: {e}"))
-            };
-            let run = WrenchTally::from_bits(&bits("tally_bits")?, n_meshes)
+        |state, fields: RunProgressFields| {
+            let run = WrenchTally::from_bits(&fields.tally_bits, n_meshes)
                 .ok_or("the wrench tally does not fit this scene's meshes")?;
-            let rows: Vec<Vec<u64>> =
-                serde_json::from_value(fields["row_bits"].clone()).map_err(|e| e.to_string())?;
-            Ok((
-                state,
-                run,
-                rows,
-                fields["intervals"].as_u64().unwrap_or(0),
-                fields["wall_s"].as_f64().unwrap_or(0.0),
-            ))
+            Ok((state, run, fields.row_bits, fields.intervals, fields.wall_s))
         },
     );
     if let Some((state, run, rows, intervals, wall_s)) = resumed {
@@ -1402,11 +1400,12 @@ fn run(
                 &world,
                 "run_partial",
                 &loaded.source_hash,
-                json!({
-                    "tally_bits": progress.run.to_bits(), "row_bits": row_bits,
-                    "intervals": progress.intervals,
-                    "wall_s": wall_before + t0.elapsed().as_secs_f64(),
-                }),
+                &RunProgressFields {
+                    tally_bits: progress.run.to_bits(),
+                    row_bits,
+                    intervals: progress.intervals,
+                    wall_s: wall_before + t0.elapsed().as_secs_f64(),
+                },
                 &format!("after {} steps", progress.run.steps),
             )?;
             last_save = Instant::now();
@@ -1591,63 +1590,54 @@ fn sweep_step_bar(multi: &indicatif::MultiProgress, total: u64) -> Reporter {
 }
 
 /// The one-line account of a merged record.
-fn sweep_record_line(r: &serde_json::Value) -> String {
-    let num = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
-    let value = if r["value"].is_null() {
-        String::new()
-    } else {
-        format!(
-            " ({} = {})",
-            r["varied_path"].as_str().unwrap_or("?"),
-            r["value"]
-        )
+fn sweep_record_line(r: &scoop::sweep::SweepRecord) -> String {
+    use scoop::sweep::RunStatus;
+    let num = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    let value = match &r.varied_path {
+        Some(path) if !r.value.is_null() => format!(" ({path} = {})", r.value),
+        _ => String::new(),
     };
-    match r["status"].as_str() {
-        Some("done") => format!(
+    match r.status {
+        RunStatus::Done => format!(
             "{}{value}: {}, V_w = {:.3e} m3, zeta = {:.1} %, t_w = {:.2} s, f_max = {:.2} N, zeta_bar = {:.2} %/s, energy = {:.3} J, {:.0} s",
-            r["name"].as_str().unwrap_or("?"),
-            r["method"].as_str().unwrap_or("?"),
-            num("V_w_m3"),
-            100.0 * num("full_bucket_rate"),
-            num("t_w_s"),
-            num("f_max_N"),
-            100.0 * num("full_bucket_rate_per_s"),
-            num("energy_J"),
-            num("wall_s")
+            r.name,
+            r.method.as_deref().unwrap_or("?"),
+            num(r.v_w_m3),
+            100.0 * num(r.full_bucket_rate),
+            num(r.t_w_s),
+            num(r.f_max_n),
+            100.0 * num(r.full_bucket_rate_per_s),
+            num(r.energy_j),
+            num(r.wall_s)
         ),
-        Some("failed") => format!(
+        RunStatus::Failed => format!(
             "{}{value}: FAILED: {}",
-            r["name"].as_str().unwrap_or("?"),
-            r["error"].as_str().unwrap_or("?")
+            r.name,
+            r.error.as_deref().unwrap_or("?")
         ),
-        _ => format!(
-            "{}{value}: missing (not run yet)",
-            r["name"].as_str().unwrap_or("?")
-        ),
+        RunStatus::Missing => format!("{}{value}: missing (not run yet)", r.name),
     }
 }
 
 /// A named run's replicas: `mean +- standard error` of the key numbers.
-fn sweep_group_line(g: &serde_json::Value) -> String {
-    let pm = |k: &str, scale: f64, digits: usize| match (
-        g[k].as_f64(),
-        g[format!("{k}_error")].as_f64(),
-    ) {
+fn sweep_group_line(g: &scoop::sweep::GroupRecord) -> String {
+    let pm = |m: scoop::sweep::GroupMean, scale: f64, digits: usize| match (m.mean, m.error) {
         (Some(m), Some(e)) => format!("{:.digits$} +- {:.digits$}", scale * m, scale * e),
         (Some(m), None) => format!("{:.digits$}", scale * m),
         _ => "n/a".into(),
     };
+    let [v_w, zeta, t_w, f_max, zeta_bar, energy, ..] = g.measures().map(|(_, m)| m);
     format!(
         "{} ({} of {} replicas done): V_w = {} cm3, zeta = {} %, t_w = {} s, f_max = {} N, zeta_bar = {} %/s, energy = {} J",
-        g["name"].as_str().unwrap_or("?"),
-        g["done"],
-        g["replicas"],
-        pm("V_w_m3", 1e6, 1),
-        pm("full_bucket_rate", 100.0, 1),
-        pm("t_w_s", 1.0, 2),
-        pm("f_max_N", 1.0, 1),
-        pm("full_bucket_rate_per_s", 100.0, 2),
-        pm("energy_J", 1.0, 3),
+        g.name,
+        g.done,
+        g.replicas,
+        pm(v_w, 1e6, 1),
+        pm(zeta, 100.0, 1),
+        pm(t_w, 1.0, 2),
+        pm(f_max, 1.0, 1),
+        pm(zeta_bar, 100.0, 2),
+        pm(energy, 1.0, 3),
     )
 }
 
@@ -1764,10 +1754,11 @@ fn sweep_command(
     let result = result?;
     match &result.merged {
         Some(doc) => {
-            for r in doc["records"].as_array().into_iter().flatten() {
-                let skipped = result.outcomes.iter().any(|(name, o)| {
-                    r["name"].as_str() == Some(name) && matches!(o, RunOutcome::Skipped(_))
-                });
+            for r in &doc.records {
+                let skipped = result
+                    .outcomes
+                    .iter()
+                    .any(|(name, o)| &r.name == name && matches!(o, RunOutcome::Skipped(_)));
                 let mark = if skipped { " [done before]" } else { "" };
                 println!("{}{mark}", sweep_record_line(r));
             }
@@ -1783,7 +1774,7 @@ fn sweep_command(
                     RunOutcome::Done(s) | RunOutcome::Skipped(s) => {
                         let run = sweep.runs.iter().find(|r| &r.name == name);
                         let record = match run {
-                            Some(run) => scoop::sweep::record_of(
+                            Some(run) => scoop::sweep::SweepRecord::of(
                                 run,
                                 scoop::sweep::RunStatus::Done,
                                 Some(s),
@@ -1927,18 +1918,18 @@ fn sweep_jobs_command(
 fn merge_command(path: &Path, out: &Path, from: &[PathBuf]) -> Result<()> {
     let sweep = scoop::sweep::load_sweep(path)?;
     let report = scoop::sweep::merge(&sweep, out, from)?;
-    for r in &report.records {
+    for r in &report.document.records {
         println!("{}", sweep_record_line(r));
     }
     if sweep.replicas > 1 {
         println!("mean +- standard error of the mean over each run's replicas:");
-        for g in &report.groups {
+        for g in &report.document.groups {
             println!("{}", sweep_group_line(g));
         }
     }
     println!(
         "{} runs: {} done, {} failed, {} missing ({} copied in); wrote {} and {}",
-        report.records.len(),
+        report.document.records.len(),
         report.done,
         report.failed,
         report.missing,
@@ -2000,17 +1991,8 @@ fn report_command(
         None => (m, d),
     };
     let report = scoop::report::write_report(&m, &d, &params, out)?;
-    for c in report["conclusions"].as_array().into_iter().flatten() {
-        println!(
-            "{}: {} ({})",
-            c["claim"].as_str().unwrap_or(""),
-            match c["reproduced"].as_bool() {
-                Some(true) => "reproduced",
-                Some(false) => "NOT reproduced",
-                None => "not tested",
-            },
-            c["evidence"].as_str().unwrap_or("")
-        );
+    for c in scoop::report::sensitivity::ReportParts::from_report(&report)?.conclusions {
+        println!("{}: {} ({})", c.claim, c.verdict(), c.evidence);
     }
     println!("wrote {}", out.join("report.md").display());
     Ok(report)
@@ -2091,31 +2073,33 @@ fn optimise_command(
             v.map_or(String::new(), |v| format!(", forward speed {v:.3} m/s"))
         );
     })?;
+    let optimum = result
+        .optimum
+        .as_ref()
+        .ok_or_else(|| anyhow::anyhow!("the search ended without an optimum"))?;
     println!(
         "optimum: l = {:.1} mm{} (objective {:.4}{}) after {} evaluations; the theory's optimum (paper's parameters) is {:.1} mm; wrote {}",
-        1000.0 * result["l_opt_m"].as_f64().unwrap_or(f64::NAN),
-        result["forward_m_s_opt"]
-            .as_f64()
+        1000.0 * optimum.l_opt_m,
+        optimum
+            .forward_m_s_opt
             .map_or(String::new(), |v| format!(", forward speed {v:.3} m/s")),
-        result["objective_opt"].as_f64().unwrap_or(f64::NAN),
-        result["objective_opt_error"]
-            .as_f64()
+        optimum.objective_opt,
+        optimum
+            .objective_opt_error
             .map_or(String::new(), |e| format!(
                 " +- {e:.4} over {replicas} replicas"
             )),
-        result["evaluations"].as_array().map_or(0, |a| a.len()),
-        1000.0 * result["theory_l_opt_m"].as_f64().unwrap_or(f64::NAN),
+        result.evaluations.len(),
+        1000.0 * optimum.theory_l_opt_m.unwrap_or(f64::NAN),
         out.join("optimise.json").display()
     );
-    let r = &result["optimum_resolution"];
-    if let (Some(d), Some(e), Some(resolved)) = (
-        r["difference"].as_f64(),
-        r["difference_error"].as_f64(),
-        r["resolved"].as_bool(),
-    ) {
+    if let Some(r) = &optimum.optimum_resolution
+        && let (Some(e), Some(resolved)) = (r.difference_error, r.resolved)
+    {
         println!(
-            "the runner-up, l = {:.1} mm, is worse by {d:.4} +- {e:.4}: the optimum is {}",
-            1000.0 * r["runner_up"]["l_m"].as_f64().unwrap_or(f64::NAN),
+            "the runner-up, l = {:.1} mm, is worse by {:.4} +- {e:.4}: the optimum is {}",
+            1000.0 * r.runner_up.l_m,
+            r.difference,
             if resolved {
                 "resolved (more than twice the error)"
             } else {

@@ -11,10 +11,15 @@
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::scooping::LoadedScoop;
+use crate::scooping::summary::ScoopSummary;
 use crate::trajectory::TrajectorySpec;
-use serde::Serialize;
-use serde_json::{Value, json};
+use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+mod record;
+pub use record::{
+    BestDepth, EvaluationRecord, OptimiseRecord, Optimum, OptimumResolution, ReplicaRun, RunnerUp,
+};
 
 /// 1 / golden ratio.
 const INV_PHI: f64 = 0.618_033_988_749_894_9;
@@ -158,7 +163,7 @@ pub fn coordinate_descent(
 }
 
 /// What the optimiser minimises.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Objective {
     /// Energy per kilogram of material held at the end (J/kg).
     EnergyPerMass,
@@ -170,15 +175,15 @@ pub enum Objective {
 
 impl Objective {
     /// The objective's value for a run summary.
-    pub fn value(&self, summary: &Value) -> f64 {
-        let e = summary["energy_J"].as_f64().unwrap_or(f64::NAN);
+    pub fn value(&self, summary: &ScoopSummary) -> f64 {
+        let e = summary.energy_j;
         match *self {
             Objective::EnergyPerMass => {
-                let m = summary["M_w_kg"].as_f64().unwrap_or(0.0);
+                let m = summary.m_w_kg;
                 if m > 0.0 { e / m } else { f64::INFINITY }
             }
             Objective::EnergyWithMinFill { min_fill } => {
-                let z = summary["full_bucket_rate"].as_f64().unwrap_or(0.0);
+                let z = summary.full_bucket_rate;
                 if z >= min_fill {
                     e
                 } else {
@@ -190,7 +195,7 @@ impl Objective {
 }
 
 /// The options of [`optimise_scoop`].
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OptimiseOptions {
     pub objective: Objective,
     /// insertion depth range, m
@@ -292,34 +297,39 @@ pub fn replica(
     Ok(v)
 }
 
+/// The objective as a search ranks it: NaN (an objective that could not
+/// be computed, null in the file) as bad as an infinite one.
+fn rank(objective: f64) -> f64 {
+    if objective.is_nan() {
+        f64::INFINITY
+    } else {
+        objective
+    }
+}
+
 /// Whether speed moves the optimum: for every forward speed at which three
 /// or more depths were simulated (the depth line searches of a 2-D search),
 /// the depth with the lowest objective there. Empty for a 1-D search.
-fn best_depth_by_speed(history: &[Value]) -> Vec<Value> {
-    let mut speeds: Vec<f64> = history
-        .iter()
-        .filter_map(|e| e["forward_m_s"].as_f64())
-        .collect();
+fn best_depth_by_speed(history: &[EvaluationRecord]) -> Vec<BestDepth> {
+    let mut speeds: Vec<f64> = history.iter().filter_map(|e| e.forward_m_s).collect();
     speeds.sort_by(f64::total_cmp);
     speeds.dedup();
     speeds
         .into_iter()
         .filter_map(|v| {
-            let line: Vec<&Value> = history
+            let line: Vec<&EvaluationRecord> = history
                 .iter()
-                .filter(|e| e["forward_m_s"].as_f64() == Some(v))
+                .filter(|e| e.forward_m_s == Some(v))
                 .collect();
             let best = line
                 .iter()
-                .filter(|e| e["objective"].as_f64().is_some())
-                .min_by(|a, b| {
-                    let (a, b) = (a["objective"].as_f64(), b["objective"].as_f64());
-                    a.unwrap_or(f64::INFINITY)
-                        .total_cmp(&b.unwrap_or(f64::INFINITY))
-                })?;
-            (line.len() >= 3).then(|| {
-                json!({"forward_m_s": v, "depths_simulated": line.len(),
-                       "l_best_m": best["l_m"], "objective_best": best["objective"]})
+                .filter(|e| e.objective.is_finite())
+                .min_by(|a, b| a.objective.total_cmp(&b.objective))?;
+            (line.len() >= 3).then_some(BestDepth {
+                forward_m_s: v,
+                depths_simulated: line.len(),
+                l_best_m: best.l_m,
+                objective_best: best.objective,
             })
         })
         .collect()
@@ -328,53 +338,55 @@ fn best_depth_by_speed(history: &[Value]) -> Vec<Value> {
 /// Whether the optimum stands out from the scatter: the runner-up (the
 /// next-best evaluation at another depth or speed), the difference of their
 /// objectives and its standard error (from the replicas of both), and
-/// `resolved`: the difference exceeds twice its error. Null with fewer than
-/// two evaluations; `resolved` null without replicas (one run an
+/// `resolved`: the difference exceeds twice its error. None with fewer than
+/// two evaluations; `resolved` None without replicas (one run an
 /// evaluation says nothing of its scatter).
-fn optimum_resolution(history: &[Value], best: &Value) -> Value {
-    let key = |e: &Value| (e["l_m"].as_f64(), e["forward_m_s"].as_f64());
-    let objective = |e: &Value| e["objective"].as_f64().unwrap_or(f64::INFINITY);
-    let Some(runner_up) = history
+fn optimum_resolution(
+    history: &[EvaluationRecord],
+    best: &EvaluationRecord,
+) -> Option<OptimumResolution> {
+    let key = |e: &EvaluationRecord| (e.l_m, e.forward_m_s);
+    let runner_up = history
         .iter()
         .filter(|e| key(e) != key(best))
-        .min_by(|a, b| objective(a).total_cmp(&objective(b)))
-    else {
-        return Value::Null;
-    };
-    let difference = objective(runner_up) - objective(best);
-    let error = difference_error(
-        best["objective_error"].as_f64(),
-        runner_up["objective_error"].as_f64(),
-    );
-    json!({
-        "runner_up": {"l_m": runner_up["l_m"], "forward_m_s": runner_up["forward_m_s"],
-                      "objective": runner_up["objective"], "objective_error": runner_up["objective_error"]},
-        "difference": difference,
-        "difference_error": error,
-        "resolved": error.map(|e| difference > RESOLVED_SIGMAS * e),
+        .min_by(|a, b| rank(a.objective).total_cmp(&rank(b.objective)))?;
+    let difference = rank(runner_up.objective) - rank(best.objective);
+    let error = difference_error(best.objective_error, runner_up.objective_error);
+    Some(OptimumResolution {
+        runner_up: RunnerUp {
+            l_m: runner_up.l_m,
+            forward_m_s: runner_up.forward_m_s,
+            objective: runner_up.objective,
+            objective_error: runner_up.objective_error,
+        },
+        difference,
+        difference_error: error,
+        resolved: error.map(|e| difference > RESOLVED_SIGMAS * e),
     })
 }
 
-/// What `optimise.json` holds during a search (`"finished": false`): the
+/// What `optimise.json` holds during a search (`finished: false`): the
 /// options, every evaluation so far, the best of them, and the best depth at
 /// each speed; the finished search adds the optimum.
-fn search_record(scene: &str, options: &OptimiseOptions, history: &[Value]) -> Value {
+fn search_record(
+    scene: &str,
+    options: &OptimiseOptions,
+    history: &[EvaluationRecord],
+) -> OptimiseRecord {
     let best = history
         .iter()
-        .min_by(|a, b| {
-            let f = |e: &Value| e["objective"].as_f64().unwrap_or(f64::INFINITY);
-            f(a).total_cmp(&f(b))
-        })
+        .min_by(|a, b| rank(a.objective).total_cmp(&rank(b.objective)))
         .cloned();
-    json!({
-        "scene": scene,
-        "finished": false,
-        "objective": options.objective,
-        "options": options,
-        "best_so_far": best,
-        "best_l_by_speed": best_depth_by_speed(history),
-        "evaluations": history,
-    })
+    OptimiseRecord {
+        scene: scene.to_string(),
+        finished: false,
+        objective: options.objective,
+        options: *options,
+        best_so_far: best,
+        best_l_by_speed: best_depth_by_speed(history),
+        evaluations: history.to_vec(),
+        optimum: None,
+    }
 }
 
 fn run_name(l: f64, speed: Option<f64>, scene_speed: f64, y_offset: f64) -> String {
@@ -397,24 +409,20 @@ pub fn optimise_scoop(
     options: &OptimiseOptions,
     out: &Path,
     mut on_evaluation: impl FnMut(usize, f64, Option<f64>),
-) -> Result<Value, ScoopError> {
-    let mut history: Vec<Value> = Vec::new();
+) -> Result<OptimiseRecord, ScoopError> {
+    let mut history: Vec<EvaluationRecord> = Vec::new();
     let offsets = replica_offsets(options.replicas, 2.0 * base.pile.scene.max_radius());
     let mut evaluate = |l: f64, speed: Option<f64>| -> Result<f64, ScoopError> {
         on_evaluation(history.len() + 1, l, speed);
         let mut runs = Vec::new();
-        // (kept apart from the JSON, where an infinite objective is null)
-        let mut values = Vec::new();
         for &y_offset in &offsets {
             let v = replica(base, l, speed, y_offset)?;
             let dir =
                 out.join("runs")
                     .join(run_name(l, speed, base.speeds().forward_m_s, y_offset));
-            let summary_path = dir.join("summary.json");
-            let cached = std::fs::read_to_string(&summary_path)
+            let cached = crate::output::read_record::<ScoopSummary>(&dir.join("summary.json"))
                 .ok()
-                .and_then(|t| serde_json::from_str::<Value>(&t).ok())
-                .filter(|s| s["scene_hash"].as_str() == Some(v.source_hash.as_str()));
+                .filter(|s| s.scene_hash == v.source_hash);
             let (summary, reused) = match cached {
                 Some(s) => (s, true),
                 None => (
@@ -422,48 +430,33 @@ pub fn optimise_scoop(
                     false,
                 ),
             };
-            let value = options.objective.value(&summary);
-            values.push(value);
-            runs.push(json!({
-                "y_offset_m": y_offset, "objective": value, "reused": reused,
-                "energy_J": summary["energy_J"], "M_w_kg": summary["M_w_kg"],
-                "full_bucket_rate": summary["full_bucket_rate"], "run": dir.display().to_string(),
-            }));
+            runs.push(ReplicaRun::of(
+                &summary,
+                options.objective,
+                y_offset,
+                reused,
+                &dir,
+            ));
         }
-        let field =
-            |key: &str| -> Vec<f64> { runs.iter().filter_map(|r| r[key].as_f64()).collect() };
-        let (value, error) = mean_and_error(&values);
-        let mean = |key: &str| {
-            let v = field(key);
-            (v.len() == runs.len()).then(|| mean_and_error(&v).0)
-        };
+        let entry = EvaluationRecord::of(l, speed, runs);
         log::info!(
-            "evaluation {}: l = {:.2} mm{} -> {value:.4}{} ({} of {} read back)",
+            "evaluation {}: l = {:.2} mm{} -> {:.4}{} ({} of {} read back)",
             history.len() + 1,
             1000.0 * l,
             speed.map_or(String::new(), |s| format!(", speed {s:.3} m/s")),
-            error.map_or(String::new(), |e| format!(
+            entry.objective,
+            entry.objective_error.map_or(String::new(), |e| format!(
                 " +- {e:.4} over {} replicas",
-                runs.len()
+                offsets.len()
             )),
-            runs.iter().filter(|r| r["reused"] == true).count(),
-            runs.len()
+            entry.reused_runs,
+            offsets.len()
         );
-        let mut entry = json!({
-            "l_m": l, "forward_m_s": speed, "objective": value, "objective_error": error,
-            "reused": runs.iter().all(|r| r["reused"] == true),
-            "energy_J": mean("energy_J"), "M_w_kg": mean("M_w_kg"),
-            "full_bucket_rate": mean("full_bucket_rate"),
-        });
-        if runs.len() == 1 {
-            entry["run"] = runs[0]["run"].clone();
-        } else {
-            entry["replicas"] = json!(runs);
-        }
+        let value = entry.objective;
         history.push(entry);
         // A search of many scoops can be stopped at any time: what it has
         // found so far is on disk after every evaluation.
-        crate::output::write_json_atomic(
+        crate::output::write_record_atomic(
             &out.join("optimise.json"),
             &search_record(&base.origin, options, &history),
         )?;
@@ -494,38 +487,47 @@ pub fn optimise_scoop(
             (l, Some(v), f, true)
         }
     };
-    // the optimum's evaluation: its standard error over its replicas (null
+    // the optimum's evaluation: its standard error over its replicas (None
     // for one), and whether it stands out from the runner-up
     let best = history
         .iter()
-        .find(|e| e["l_m"].as_f64() == Some(l_best) && e["objective"].as_f64() == Some(f_best))
-        .cloned()
-        .unwrap_or(Value::Null);
-    let best_error = best["objective_error"].clone();
-    let resolution = optimum_resolution(&history, &best);
-    let theory = crate::theory::l_opt(&crate::theory::TheoryParams::default()).ok();
+        .find(|e| e.l_m == l_best && e.objective == f_best);
     let mut result = search_record(&base.origin, options, &history);
-    for (key, value) in [
-        ("finished", json!(true)),
-        ("l_opt_m", json!(l_best)),
-        ("forward_m_s_opt", json!(speed_best)),
-        ("objective_opt", json!(f_best)),
-        ("objective_opt_error", best_error),
-        ("optimum_resolution", resolution),
-        ("replicas", json!(options.replicas)),
-        ("converged", json!(converged)),
-        ("theory_l_opt_m", json!(theory)),
-        ("adapter", json!(ctx.describe())),
-    ] {
-        result[key] = value;
-    }
-    crate::output::write_json_atomic(&out.join("optimise.json"), &result)?;
+    result.finished = true;
+    result.optimum = Some(Optimum {
+        l_opt_m: l_best,
+        forward_m_s_opt: speed_best,
+        objective_opt: f_best,
+        objective_opt_error: best.and_then(|b| b.objective_error),
+        optimum_resolution: best.and_then(|b| optimum_resolution(&history, b)),
+        replicas: options.replicas,
+        converged,
+        theory_l_opt_m: crate::theory::l_opt(&crate::theory::TheoryParams::default()).ok(),
+        adapter: ctx.describe(),
+    });
+    crate::output::write_record_atomic(&out.join("optimise.json"), &result)?;
     Ok(result)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn evaluation(l: f64, v: Option<f64>, f: f64, se: Option<f64>) -> EvaluationRecord {
+        EvaluationRecord {
+            l_m: l,
+            forward_m_s: v,
+            objective: f,
+            objective_error: se,
+            reused: false,
+            energy_j: None,
+            m_w_kg: None,
+            full_bucket_rate: None,
+            run: None,
+            replicas: None,
+            reused_runs: 0,
+        }
+    }
 
     #[test]
     fn golden_section_finds_a_known_minimum() {
@@ -608,7 +610,7 @@ mod tests {
             rounds: 2,
             replicas: 1,
         };
-        let e = |l: f64, v: f64, f: f64| json!({"l_m": l, "forward_m_s": v, "objective": f});
+        let e = |l: f64, v: f64, f: f64| evaluation(l, Some(v), f, None);
         let history = vec![
             e(0.06, 0.1, 4.0),
             e(0.07, 0.1, 3.5),
@@ -617,16 +619,36 @@ mod tests {
             e(0.07, 0.2, 3.6),
         ];
         let r = search_record("s.json", &options, &history);
-        assert_eq!(r["finished"], false);
-        assert_eq!(r["best_so_far"]["objective"], 3.2);
-        assert_eq!(r["best_so_far"]["forward_m_s"], 0.15);
-        assert_eq!(r["evaluations"].as_array().unwrap().len(), 5);
+        assert!(!r.finished);
+        let best = r.best_so_far.as_ref().unwrap();
+        assert_eq!((best.objective, best.forward_m_s), (3.2, Some(0.15)));
+        assert_eq!(r.evaluations.len(), 5);
         // only the 0.1 m/s line has three depths
-        let by_speed = r["best_l_by_speed"].as_array().unwrap();
-        assert_eq!(by_speed.len(), 1);
-        assert_eq!(by_speed[0]["forward_m_s"], 0.1);
-        assert_eq!(by_speed[0]["l_best_m"], 0.07);
-        assert!(search_record("s.json", &options, &[])["best_so_far"].is_null());
+        assert_eq!(r.best_l_by_speed.len(), 1);
+        assert_eq!(r.best_l_by_speed[0].forward_m_s, 0.1);
+        assert_eq!(r.best_l_by_speed[0].l_best_m, 0.07);
+        assert!(search_record("s.json", &options, &[]).best_so_far.is_none());
+        // the file reads back as written; a search under way has no optimum
+        let value = serde_json::to_value(&r).unwrap();
+        assert!(value.get("l_opt_m").is_none() && value["finished"] == false);
+        let back: OptimiseRecord = serde_json::from_value(value).unwrap();
+        assert_eq!(back, r);
+        let mut finished = r.clone();
+        finished.finished = true;
+        finished.optimum = Some(Optimum {
+            l_opt_m: 0.07,
+            forward_m_s_opt: Some(0.15),
+            objective_opt: 3.2,
+            objective_opt_error: None,
+            optimum_resolution: optimum_resolution(&history, &history[3]),
+            replicas: 1,
+            converged: true,
+            theory_l_opt_m: Some(0.028),
+            adapter: "test adapter".into(),
+        });
+        let back: OptimiseRecord =
+            serde_json::from_value(serde_json::to_value(&finished).unwrap()).unwrap();
+        assert_eq!(back, finished);
     }
 
     #[test]
@@ -676,25 +698,25 @@ mod tests {
     /// difference from the runner-up; without replicas that is unknown.
     #[test]
     fn an_optimum_is_resolved_by_more_than_twice_its_error() {
-        let e = |l: f64, f: f64, se: Option<f64>| json!({"l_m": l, "forward_m_s": null, "objective": f, "objective_error": se});
+        let e = |l: f64, f: f64, se: Option<f64>| evaluation(l, None, f, se);
         // 4.0 +- 0.1 against 3.5 +- 0.1: 0.5 > 2 * 0.141
         let h = vec![
             e(0.06, 4.0, Some(0.1)),
             e(0.07, 3.5, Some(0.1)),
             e(0.08, 4.4, Some(0.1)),
         ];
-        let r = optimum_resolution(&h, &h[1]);
-        assert_eq!(r["runner_up"]["l_m"], 0.06);
-        assert!((r["difference"].as_f64().unwrap() - 0.5).abs() < 1e-12);
-        assert!((r["difference_error"].as_f64().unwrap() - 0.02f64.sqrt()).abs() < 1e-12);
-        assert_eq!(r["resolved"], true);
+        let r = optimum_resolution(&h, &h[1]).unwrap();
+        assert_eq!(r.runner_up.l_m, 0.06);
+        assert!((r.difference - 0.5).abs() < 1e-12);
+        assert!((r.difference_error.unwrap() - 0.02f64.sqrt()).abs() < 1e-12);
+        assert_eq!(r.resolved, Some(true));
         // 3.7 +- 0.2 against 3.5 +- 0.1: 0.2 < 2 * 0.224
         let h = vec![e(0.06, 3.7, Some(0.2)), e(0.07, 3.5, Some(0.1))];
-        assert_eq!(optimum_resolution(&h, &h[1])["resolved"], false);
+        assert_eq!(optimum_resolution(&h, &h[1]).unwrap().resolved, Some(false));
         // one run an evaluation: unknown; one evaluation: nothing to compare
         let h = vec![e(0.06, 3.7, None), e(0.07, 3.5, None)];
-        assert!(optimum_resolution(&h, &h[1])["resolved"].is_null());
-        assert!(optimum_resolution(&h[1..], &h[1]).is_null());
+        assert_eq!(optimum_resolution(&h, &h[1]).unwrap().resolved, None);
+        assert!(optimum_resolution(&h[1..], &h[1]).is_none());
     }
 
     #[test]
@@ -708,7 +730,8 @@ mod tests {
 
     #[test]
     fn objectives() {
-        let s = json!({"energy_J": 4.0, "M_w_kg": 2.0, "full_bucket_rate": 0.4});
+        let mut s = crate::scooping::summary::tests::example("optimised");
+        (s.energy_j, s.m_w_kg, s.full_bucket_rate) = (4.0, 2.0, 0.4);
         assert_eq!(Objective::EnergyPerMass.value(&s), 2.0);
         assert_eq!(
             Objective::EnergyWithMinFill { min_fill: 0.3 }.value(&s),
@@ -716,7 +739,8 @@ mod tests {
         );
         let v = Objective::EnergyWithMinFill { min_fill: 0.5 }.value(&s);
         assert!((v - 4.0 * (1.0 + 10.0 * 0.1 / 0.5)).abs() < 1e-12);
-        let empty = json!({"energy_J": 4.0, "M_w_kg": 0.0});
+        let mut empty = s.clone();
+        empty.m_w_kg = 0.0;
         assert!(Objective::EnergyPerMass.value(&empty).is_infinite());
     }
 }

@@ -90,6 +90,34 @@ pub fn write_json_atomic(path: &Path, value: &serde_json::Value) -> Result<(), S
     write_atomic(path, text.as_bytes())
 }
 
+/// Writes a typed record (a summary, a search's record) as pretty-printed
+/// JSON to `path` atomically. Its keys come out sorted, as the result files
+/// always have them, whatever the order of the type's fields.
+pub fn write_record_atomic<T: serde::Serialize>(path: &Path, record: &T) -> Result<(), ScoopError> {
+    let value = serde_json::to_value(record)
+        .map_err(|e| ScoopError::Invalid(format!("cannot encode {}: {e}", path.display())))?;
+    write_json_atomic(path, &value)
+}
+
+/// A typed record read back from `path`; a file that is not one (another
+/// version's, a truncated one) is an error naming the file and the field.
+pub fn read_record<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ScoopError> {
+    let text = std::fs::read_to_string(path).map_err(|e| io_error(path, e))?;
+    serde_json::from_str(&text).map_err(|e| {
+        ScoopError::Invalid(format!(
+            "{}: not the record Scoop writes there ({e}); run it again into a fresh folder",
+            path.display()
+        ))
+    })
+}
+
+/// For `#[serde(deserialize_with)]`: a number, or null (what a NaN or an
+/// infinity is written as) read as NaN.
+pub fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    use serde::Deserialize;
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
 /// A finite f64 as JSON; NaN and infinities (which JSON cannot hold) as null.
 pub fn json_number(x: f64) -> serde_json::Value {
     serde_json::Number::from_f64(x)

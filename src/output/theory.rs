@@ -2,8 +2,10 @@
 
 use crate::error::ScoopError;
 use crate::theory::{
-    TheoryParams, admissible_range, l_opt, omega_eq13, omega_eq14, stationary_points, table,
+    StationaryKind, TableRow, TheoryParams, admissible_range, l_opt, omega_eq13, omega_eq14,
+    stationary_points, table,
 };
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Range searched for stationary points of E_s(l), m.
@@ -26,8 +28,34 @@ pub fn params_from_scene(
     Ok(p)
 }
 
+/// A stationary point of `E_s(l)` as `theory.json` gives it (in mm).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StationaryRecord {
+    pub l_mm: f64,
+    pub kind: StationaryKind,
+    #[serde(rename = "energy_J")]
+    pub energy_j: f64,
+    #[serde(rename = "d2E_dl2_J_per_m2")]
+    pub d2e_dl2_j_per_m2: f64,
+}
+
+/// `theory.json`: the model's angle omega (Eq. 13, and Eq. 14 beside it),
+/// the stationary points of E_s(l) and the paper's, the optimum, the
+/// admissible depths, the table of E_s and the parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TheoryRecord {
+    pub omega_deg: f64,
+    pub omega_eq14_deg: f64,
+    pub stationary_points_mm: Vec<StationaryRecord>,
+    pub paper_stationary_points_mm: [f64; 2],
+    pub l_opt_mm: f64,
+    pub admissible_range_mm: [f64; 2],
+    pub table: Vec<TableRow>,
+    pub params: TheoryParams,
+}
+
 /// Evaluate the model and write DIR/theory.json (and return it).
-pub fn write_theory(p: &TheoryParams, out: &Path) -> Result<serde_json::Value, ScoopError> {
+pub fn write_theory(p: &TheoryParams, out: &Path) -> Result<TheoryRecord, ScoopError> {
     let theory = |e: crate::theory::TheoryError| ScoopError::Invalid(format!("theory: {e}"));
     let omega13 = omega_eq13(p).map_err(theory)?;
     let omega14 = omega_eq14(p);
@@ -36,19 +64,25 @@ pub fn write_theory(p: &TheoryParams, out: &Path) -> Result<serde_json::Value, S
     let best = l_opt(p).map_err(theory)?;
     let ls: Vec<f64> = (1..=30).map(|k| 0.005 * f64::from(k)).collect();
     let rows = table(p, &ls);
-    let json = serde_json::json!({
-        "omega_deg": omega13.to_degrees(),
-        "omega_eq14_deg": omega14.to_degrees(),
-        "stationary_points_mm": stationary.iter().map(|s| serde_json::json!({
-            "l_mm": s.l_m * 1e3, "kind": s.kind, "energy_J": s.energy_j, "d2E_dl2_J_per_m2": s.d2_j_per_m2,
-        })).collect::<Vec<_>>(),
-        "paper_stationary_points_mm": [28.1, 115.0],
-        "l_opt_mm": best * 1e3,
-        "admissible_range_mm": [range.0 * 1e3, range.1 * 1e3],
-        "table": rows,
-        "params": p,
-    });
-    crate::output::write_json_atomic(&out.join("theory.json"), &json)?;
+    let record = TheoryRecord {
+        omega_deg: omega13.to_degrees(),
+        omega_eq14_deg: omega14.to_degrees(),
+        stationary_points_mm: stationary
+            .iter()
+            .map(|s| StationaryRecord {
+                l_mm: s.l_m * 1e3,
+                kind: s.kind,
+                energy_j: s.energy_j,
+                d2e_dl2_j_per_m2: s.d2_j_per_m2,
+            })
+            .collect(),
+        paper_stationary_points_mm: [28.1, 115.0],
+        l_opt_mm: best * 1e3,
+        admissible_range_mm: [range.0 * 1e3, range.1 * 1e3],
+        table: rows.clone(),
+        params: *p,
+    };
+    crate::output::write_record_atomic(&out.join("theory.json"), &record)?;
 
     // theory.png: E_s and its phases against l, over the rows the formulas cover (L > 0)
     let ok: Vec<_> = rows.iter().filter(|r| r.big_l_m > 0.0).collect();
@@ -79,5 +113,5 @@ pub fn write_theory(p: &TheoryParams, out: &Path) -> Result<serde_json::Value, S
         .render_png()
         .map_err(|e| ScoopError::Invalid(format!("theory.png: {e}")))?;
     crate::output::write_atomic(&out.join("theory.png"), &png)?;
-    Ok(json)
+    Ok(record)
 }

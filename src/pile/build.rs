@@ -60,6 +60,15 @@ pub fn partial_path(loaded: &LoadedScene, out: &Path) -> PathBuf {
     out.join(format!("{}.partial", loaded.scene.pile.checkpoint))
 }
 
+/// What a formation's saved progress holds beside the engine state.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct FormationProgress {
+    /// "fill", or "relax" after the cut
+    phase: String,
+    fill: Option<FillRecord>,
+    time_s: f64,
+}
+
 /// A formation stopped part way: the world's state, which phase it was in
 /// ("fill", or "relax" after the cut), and what the fill left for the
 /// summary.
@@ -82,7 +91,11 @@ fn save_partial(
         world,
         "pile_partial",
         &loaded.source_hash,
-        serde_json::json!({"phase": phase, "fill": fill, "time_s": world.time()}),
+        &FormationProgress {
+            phase: phase.to_string(),
+            fill: fill.cloned(),
+            time_s: world.time(),
+        },
         &format!("at t = {:.4} s ({phase})", world.time()),
     )
 }
@@ -93,11 +106,11 @@ fn load_partial(path: &Path, loaded: &LoadedScene) -> Option<Partial> {
         path,
         "pile_partial",
         &loaded.source_hash,
-        |state, fields| {
+        |state, fields: FormationProgress| {
             Ok(Partial {
                 state,
-                phase: fields["phase"].as_str().unwrap_or("fill").to_string(),
-                fill: serde_json::from_value(fields["fill"].clone()).ok(),
+                phase: fields.phase,
+                fill: fields.fill,
             })
         },
     )

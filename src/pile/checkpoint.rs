@@ -5,6 +5,8 @@
 use crate::engine::{EngineState, World};
 use crate::error::ScoopError;
 use crate::scene::LoadedScene;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// What a checkpoint file holds.
@@ -17,17 +19,35 @@ pub struct PileCheckpoint {
     pub time_s: f64,
 }
 
+/// What a pile checkpoint says of itself beside the engine state.
+#[derive(Debug, Serialize, Deserialize)]
+struct PileHeader {
+    /// "pile"
+    kind: String,
+    scene_hash: String,
+    /// the pile scene, as JSON
+    scene: serde_json::Value,
+    time_s: f64,
+    #[serde(default)]
+    adapter: String,
+}
+
+fn encode<T: Serialize>(fields: &T) -> Result<serde_json::Value, ScoopError> {
+    serde_json::to_value(fields)
+        .map_err(|e| ScoopError::Invalid(format!("cannot encode a checkpoint: {e}")))
+}
+
 /// Save the world's state with its scene, atomically.
 pub fn save(path: &Path, world: &World, loaded: &LoadedScene) -> Result<(), ScoopError> {
     let state = world.save_state()?;
-    let extra = serde_json::json!({
-        "kind": "pile",
-        "scene_hash": loaded.source_hash,
-        "scene": serde_json::to_value(&loaded.scene).map_err(|e| ScoopError::Invalid(e.to_string()))?,
-        "time_s": world.time(),
-        "adapter": world.adapter(),
-    });
-    crate::output::write_atomic(path, &state.to_bytes(&extra))
+    let header = PileHeader {
+        kind: "pile".into(),
+        scene_hash: loaded.source_hash.clone(),
+        scene: encode(&loaded.scene)?,
+        time_s: world.time(),
+        adapter: world.adapter().to_string(),
+    };
+    crate::output::write_atomic(path, &state.to_bytes(&encode(&header)?))
 }
 
 /// Load a checkpoint; with `expected_hash`, refuse one formed from another scene.
@@ -49,12 +69,14 @@ pub fn parse(
 ) -> Result<PileCheckpoint, ScoopError> {
     let origin = origin.to_string();
     let (state, extra) = EngineState::from_bytes(bytes, &origin)?;
-    if extra["kind"] != "pile" {
+    let header: PileHeader = serde_json::from_value(extra)
+        .map_err(|e| ScoopError::Invalid(format!("{origin}: not a pile checkpoint ({e})")))?;
+    if header.kind != "pile" {
         return Err(ScoopError::Invalid(format!(
             "{origin}: not a pile checkpoint"
         )));
     }
-    let scene_hash = extra["scene_hash"].as_str().unwrap_or_default().to_string();
+    let scene_hash = header.scene_hash;
     if let Some(expected) = expected_hash
         && expected != scene_hash
     {
@@ -67,9 +89,11 @@ pub fn parse(
     // the pile. A pile of an older Scoop whose `constant_torque` braked each
     // particle's own spin is stale for today's `constant_torque`.
     let formed_with = state.params.grid_dims[3];
-    if let Ok(model) = serde_json::from_value::<crate::scene::RollingModel>(
-        extra["scene"]["rolling_model"].clone(),
-    ) {
+    if let Some(Ok(model)) = header
+        .scene
+        .get("rolling_model")
+        .map(|m| serde_json::from_value::<crate::scene::RollingModel>(m.clone()))
+    {
         let model = crate::setup::engine_rolling(model);
         let expected = model.code();
         if formed_with != expected {
@@ -84,28 +108,47 @@ pub fn parse(
     }
     Ok(PileCheckpoint {
         state,
-        scene: extra["scene"].clone(),
+        scene: header.scene,
         scene_hash,
-        time_s: extra["time_s"].as_f64().unwrap_or(0.0),
+        time_s: header.time_s,
     })
 }
 
-/// The progress of a long run (a pile's formation, a scoop), saved as it
-/// goes so that a stopped run continues: the world's state and the run's
-/// own `fields`, marked with the run's `kind` and `scene_hash`. Written
-/// atomically; logs `what` (where the run stands).
-pub fn save_progress(
+/// What marks a run's saved progress as whose it is.
+#[derive(Serialize, Deserialize)]
+struct ProgressHeader<F> {
+    kind: String,
+    scene_hash: String,
+    #[serde(flatten)]
+    fields: F,
+}
+
+/// Which run a progress file is of, read before its fields.
+#[derive(Deserialize)]
+struct ProgressMark {
+    kind: Option<String>,
+    scene_hash: Option<String>,
+}
+
+/// The progress of a long run (a pile's formation, a scoop, a plain run),
+/// saved as it goes so that a stopped run continues: the world's state and
+/// the run's own `fields`, marked with the run's `kind` and `scene_hash`.
+/// Written atomically; logs `what` (where the run stands).
+pub fn save_progress<F: Serialize>(
     path: &Path,
     world: &World,
     kind: &str,
     scene_hash: &str,
-    mut fields: serde_json::Value,
+    fields: &F,
     what: &str,
 ) -> Result<(), ScoopError> {
     let state = world.save_state()?;
-    fields["kind"] = kind.into();
-    fields["scene_hash"] = scene_hash.into();
-    crate::output::write_atomic(path, &state.to_bytes(&fields))?;
+    let header = ProgressHeader {
+        kind: kind.to_string(),
+        scene_hash: scene_hash.to_string(),
+        fields,
+    };
+    crate::output::write_atomic(path, &state.to_bytes(&encode(&header)?))?;
     log::info!("progress saved {what} to {}", path.display());
     Ok(())
 }
@@ -115,21 +158,26 @@ pub fn save_progress(
 /// where there is no file. A file of another kind, another scene, or one
 /// `accept` refuses or that cannot be read is set aside with a warning:
 /// the run starts from the beginning and overwrites it.
-pub fn load_progress<T>(
+pub fn load_progress<F: DeserializeOwned, T>(
     path: &Path,
     kind: &str,
     scene_hash: &str,
-    accept: impl FnOnce(EngineState, &serde_json::Value) -> Result<T, String>,
+    accept: impl FnOnce(EngineState, F) -> Result<T, String>,
 ) -> Option<T> {
     let bytes = std::fs::read(path).ok()?;
     let origin = path.display().to_string();
     let loaded = EngineState::from_bytes(&bytes, &origin)
         .map_err(|e| format!("unreadable ({e})"))
         .and_then(|(state, fields)| {
-            if fields["kind"] != kind || fields["scene_hash"].as_str() != Some(scene_hash) {
+            let mark: ProgressMark =
+                serde_json::from_value(fields.clone()).map_err(|e| format!("unreadable ({e})"))?;
+            if mark.kind.as_deref() != Some(kind) || mark.scene_hash.as_deref() != Some(scene_hash)
+            {
                 return Err("the progress of another scene's run".into());
             }
-            accept(state, &fields)
+            let fields: F = serde_json::from_value(fields)
+                .map_err(|e| format!("not the progress this version of Scoop saves ({e})"))?;
+            accept(state, fields)
         });
     match loaded {
         Ok(t) => Some(t),

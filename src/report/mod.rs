@@ -8,8 +8,11 @@
 
 pub mod sensitivity;
 
+use sensitivity::Verdict;
+
 use crate::error::ScoopError;
 use crate::output::plot::{PALETTE, Plot, Series};
+use crate::scooping::summary::{Measure, ScoopSummary, measure};
 use crate::theory::TheoryParams;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
@@ -23,19 +26,16 @@ pub const METHODS: [&str; 4] = ["one_step", "step_by_step", "excavation", "coord
 pub struct RunRecord {
     pub name: String,
     pub dir: PathBuf,
-    pub summary: Value,
+    pub summary: ScoopSummary,
 }
 
 impl RunRecord {
-    fn num(&self, key: &str) -> f64 {
-        self.summary[key].as_f64().unwrap_or(f64::NAN)
-    }
     fn method(&self) -> &str {
-        self.summary["method"].as_str().unwrap_or("")
+        &self.summary.method
     }
     /// The optimised trajectory's insertion depth l (m), if this is one.
     pub fn insertion_depth_m(&self) -> Option<f64> {
-        self.summary["trajectory"]["optimised"]["l_m"].as_f64()
+        self.summary.insertion_depth_m()
     }
 }
 
@@ -58,13 +58,7 @@ pub fn read_runs(dir: &Path) -> Result<Vec<RunRecord>, ScoopError> {
         if !summary_path.exists() {
             continue;
         }
-        let text = std::fs::read_to_string(&summary_path).map_err(io(&summary_path))?;
-        let summary: Value = serde_json::from_str(&text).map_err(|err| {
-            ScoopError::Invalid(format!(
-                "{}: not a run summary: {err}",
-                summary_path.display()
-            ))
-        })?;
+        let summary: ScoopSummary = crate::output::read_record(&summary_path)?;
         out.push(RunRecord {
             name: e.file_name().to_string_lossy().into_owned(),
             dir: e.path(),
@@ -102,8 +96,8 @@ impl RunGroup {
     }
     /// The mean of a summary number over the replicas and the standard
     /// error of that mean (None for one replica); NaN where no replica has it.
-    pub fn stat(&self, key: &str) -> (f64, Option<f64>) {
-        self.stat_of(|r| r.num(key))
+    pub fn stat(&self, m: Measure) -> (f64, Option<f64>) {
+        self.stat_of(|r| (m.of)(&r.summary))
     }
     /// [`RunGroup::stat`] of a number derived from each replica's summary.
     pub fn stat_of(&self, value: impl Fn(&RunRecord) -> f64) -> (f64, Option<f64>) {
@@ -118,9 +112,26 @@ impl RunGroup {
         }
         crate::optimise::mean_and_error(&values)
     }
-    fn mean(&self, key: &str) -> f64 {
-        self.stat(key).0
+    fn mean(&self, m: Measure) -> f64 {
+        self.stat(m).0
     }
+}
+
+/// What the report reads of `sweep.json`: which run replicates which.
+#[derive(serde::Deserialize)]
+struct ReplicaNames {
+    records: Vec<ReplicaName>,
+}
+
+#[derive(serde::Deserialize)]
+struct ReplicaName {
+    name: String,
+    replica_of: Option<String>,
+}
+
+fn read_replica_names(path: &Path) -> Result<ReplicaNames, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// The finished runs under `dir/runs/` ([`read_runs`]) in groups of
@@ -133,11 +144,11 @@ pub fn read_groups(dir: &Path) -> Result<Vec<RunGroup>, ScoopError> {
     let sweep_path = dir.join("sweep.json");
     let mut replica_of = std::collections::HashMap::new();
     if sweep_path.exists() {
-        match crate::sweep::read_sweep_json(&sweep_path) {
+        match read_replica_names(&sweep_path) {
             Ok(doc) => {
-                for r in doc["records"].as_array().into_iter().flatten() {
-                    if let (Some(name), Some(of)) = (r["name"].as_str(), r["replica_of"].as_str()) {
-                        replica_of.insert(name.to_string(), of.to_string());
+                for r in doc.records {
+                    if let Some(of) = r.replica_of {
+                        replica_of.insert(r.name, of);
                     }
                 }
             }
@@ -220,7 +231,7 @@ fn save_plot(plot: &Plot, path: &Path) -> Result<(), ScoopError> {
 /// rises) from the first depth to the last, and whether that stands out
 /// from the scatter (empty without replicas).
 fn monotone_evidence(first: &RunGroup, last: &RunGroup) -> String {
-    let (a, b) = (first.stat("energy_J"), last.stat("energy_J"));
+    let (a, b) = (first.stat(measure::ENERGY), last.stat(measure::ENERGY));
     let Some(error) = crate::optimise::difference_error(a.1, b.1) else {
         return String::new();
     };
@@ -245,8 +256,13 @@ fn conclusion(
     reproduced: Option<bool>,
     evidence: String,
     resolved: Option<bool>,
-) -> Value {
-    json!({"claim": claim, "reproduced": reproduced, "evidence": evidence, "resolved": resolved})
+) -> Verdict {
+    Verdict {
+        claim: claim.to_string(),
+        reproduced,
+        resolved,
+        evidence,
+    }
 }
 
 fn fmt(x: f64, digits: usize) -> String {
@@ -292,7 +308,7 @@ fn beats(a: (f64, Option<f64>), b: (f64, Option<f64>)) -> Option<bool> {
 /// resolved).
 fn leader(
     groups: &[&RunGroup],
-    key: &str,
+    key: Measure,
     largest: bool,
     scale: f64,
     digits: usize,
@@ -374,7 +390,7 @@ pub fn write_report(
         .iter()
         .chain(depths)
         .flat_map(|g| &g.runs)
-        .filter_map(|r| r.summary["adapter"].as_str())
+        .map(|r| r.summary.adapter.as_str())
         .collect();
     let scoops = |gs: &[RunGroup]| gs.iter().map(RunGroup::replicas).sum::<usize>();
     let _ = writeln!(
@@ -418,12 +434,12 @@ pub fn write_report(
     let mut methods: Vec<&RunGroup> = methods.iter().collect();
     methods.sort_by_key(|g| order(g));
     let methods = &methods[..];
-    let stats_json = |g: &RunGroup, keys: &[&str]| {
+    let stats_json = |g: &RunGroup, measures: &[Measure]| {
         let mut m = serde_json::Map::new();
-        for key in keys {
-            let (mean, error) = g.stat(key);
-            m.insert(key.to_string(), json!(mean));
-            m.insert(format!("{key}_error"), json!(error));
+        for &measure in measures {
+            let (mean, error) = g.stat(measure);
+            m.insert(measure.key.to_string(), json!(mean));
+            m.insert(format!("{}_error", measure.key), json!(error));
         }
         m
     };
@@ -437,18 +453,18 @@ pub fn write_report(
             md,
             "| {m} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             group.replicas(),
-            fmt_pm_sci(group.stat("V_w_m3")),
-            fmt_pm(group.stat("full_bucket_rate"), 100.0, 1),
-            fmt_pm(group.stat("t_w_s"), 1.0, 2),
-            fmt_pm(group.stat("f_max_N"), 1.0, 1),
-            fmt_pm(group.stat("full_bucket_rate_per_s"), 100.0, 2),
-            fmt_pm(group.stat("energy_J"), 1.0, 3),
+            fmt_pm_sci(group.stat(measure::V_W)),
+            fmt_pm(group.stat(measure::ZETA), 100.0, 1),
+            fmt_pm(group.stat(measure::T_W), 1.0, 2),
+            fmt_pm(group.stat(measure::F_MAX), 1.0, 1),
+            fmt_pm(group.stat(measure::ZETA_PER_S), 100.0, 2),
+            fmt_pm(group.stat(measure::ENERGY), 1.0, 3),
             paper.map_or("-".to_string(), |p| format!("{:.3e}", p[0])),
             paper.map_or("-".to_string(), |p| format!("{:.2}%", 100.0 * p[1])),
             p(2, 1.0, 1),
             p(3, 1.0, 2),
             p(4, 100.0, 2),
-            fmt(group.mean("wall_s"), 0),
+            fmt(group.mean(measure::WALL), 0),
         );
         let mut row = serde_json::Map::new();
         row.insert("run".into(), json!(group.name));
@@ -459,17 +475,14 @@ pub fn write_report(
             json!(group.runs.iter().map(|r| &r.name).collect::<Vec<_>>()),
         );
         // the numbers a sweep's groups average, and the wall time
-        let keys: Vec<&str> = crate::sweep::GROUP_NUMBERS
+        let measures: Vec<Measure> = measure::GROUPED
             .iter()
             .copied()
-            .chain(["wall_s"])
+            .chain([measure::WALL])
             .collect();
-        row.extend(stats_json(group, &keys));
-        row.insert("adapter".into(), group.first().summary["adapter"].clone());
-        row.insert(
-            "particles".into(),
-            group.first().summary["particles"].clone(),
-        );
+        row.extend(stats_json(group, &measures));
+        row.insert("adapter".into(), json!(group.first().summary.adapter));
+        row.insert("particles".into(), json!(group.first().summary.particles));
         row.insert("paper".into(), json!(paper.map(|p| json!({"V_w_m3": p[0], "full_bucket_rate": p[1], "t_w_s": p[2], "f_max_N": p[3], "full_bucket_rate_per_s": p[4]}))));
         table.push(Value::Object(row));
     }
@@ -482,17 +495,10 @@ pub fn write_report(
     let mut snapshot_files = Vec::new();
     for &group in methods {
         let run = group.first();
-        let names: Vec<String> = run.summary["snapshots"]
-            .as_array()
-            .map(|a| {
-                a.iter()
-                    .filter_map(|s| s.as_str().map(str::to_string))
-                    .collect()
-            })
-            .unwrap_or_default();
+        let names = &run.summary.snapshots;
         let mut line = format!("- {}:", run.method());
         for name in names {
-            let from = run.dir.join(&name);
+            let from = run.dir.join(name);
             let file = Path::new(&name)
                 .file_name()
                 .map(|f| f.to_string_lossy().into_owned())
@@ -539,7 +545,7 @@ pub fn write_report(
         }
         save_plot(&fig21, &out.join("fig21_resistance.png"))?;
 
-        sim_beta = depth_sorted[0].first().summary["pile"]["geometry"]["repose_deg"].as_f64();
+        sim_beta = Some(depth_sorted[0].first().summary.pile.geometry.repose_deg);
         let mut at_sim_beta = *theory;
         if let Some(b) = sim_beta {
             at_sim_beta.beta_deg = b;
@@ -557,7 +563,7 @@ pub fn write_report(
                 .collect()
         };
         for g in &depth_sorted {
-            let e = g.stat("energy_J");
+            let e = g.stat(measure::ENERGY);
             if sim_min.is_none_or(|(_, m)| e.0 < m.0) {
                 sim_min = Some((l_mm(g), e));
             }
@@ -575,11 +581,11 @@ pub fn write_report(
             },
             depth_sorted
                 .iter()
-                .map(|g| (l_mm(g), g.mean("energy_J")))
+                .map(|g| (l_mm(g), g.mean(measure::ENERGY)))
                 .collect(),
             PALETTE[0],
         )
-        .with_errors(depth_sorted.iter().map(|g| g.stat("energy_J").1));
+        .with_errors(depth_sorted.iter().map(|g| g.stat(measure::ENERGY).1));
         s.markers = true;
         fig22.add(s);
         fig22.add(Series::new(
@@ -603,18 +609,18 @@ pub fn write_report(
             "V_w (bulk)",
             depth_sorted
                 .iter()
-                .map(|g| (l_mm(g), 1e6 * g.mean("V_w_m3")))
+                .map(|g| (l_mm(g), 1e6 * g.mean(measure::V_W)))
                 .collect(),
             PALETTE[0],
         )
         .with_errors(
             depth_sorted
                 .iter()
-                .map(|g| g.stat("V_w_m3").1.map(|e| 1e6 * e)),
+                .map(|g| g.stat(measure::V_W).1.map(|e| 1e6 * e)),
         );
         s.markers = true;
         fig23.add(s);
-        let cap = depth_sorted[0].first().num("capacity_m3");
+        let cap = depth_sorted[0].first().summary.capacity_m3;
         let mut c = Series::new(
             "capacity V0",
             vec![(1000.0 * lo, 1e6 * cap), (1000.0 * hi, 1e6 * cap)],
@@ -647,14 +653,14 @@ pub fn write_report(
                 "| {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 1000.0 * l,
                 group.replicas(),
-                fmt_pm(group.stat("energy_J"), 1.0, 3),
+                fmt_pm(group.stat(measure::ENERGY), 1.0, 3),
                 fmt_pm(per_kg, 1.0, 3),
                 fmt(e_paper, 3),
                 fmt(e_pile, 3),
-                fmt_pm_sci(group.stat("V_w_m3")),
-                fmt_pm(group.stat("full_bucket_rate"), 100.0, 1),
-                fmt_pm(group.stat("f_max_N"), 1.0, 1),
-                fmt_pm(group.stat("t_w_s"), 1.0, 2)
+                fmt_pm_sci(group.stat(measure::V_W)),
+                fmt_pm(group.stat(measure::ZETA), 100.0, 1),
+                fmt_pm(group.stat(measure::F_MAX), 1.0, 1),
+                fmt_pm(group.stat(measure::T_W), 1.0, 2)
             );
             let mut row = serde_json::Map::new();
             row.insert("run".into(), json!(group.name));
@@ -667,12 +673,12 @@ pub fn write_report(
             row.extend(stats_json(
                 group,
                 &[
-                    "energy_J",
-                    "V_w_m3",
-                    "full_bucket_rate",
-                    "f_max_N",
-                    "t_w_s",
-                    "wall_s",
+                    measure::ENERGY,
+                    measure::V_W,
+                    measure::ZETA,
+                    measure::F_MAX,
+                    measure::T_W,
+                    measure::WALL,
                 ],
             ));
             depth_rows.push(Value::Object(row));
@@ -701,29 +707,28 @@ pub fn write_report(
     let four: Vec<&RunGroup> = METHODS.iter().filter_map(|m| by(m)).collect();
     let mut conclusions = Vec::new();
     if four.len() == 4 {
-        let (best_rate, evidence, resolved) =
-            leader(&four, "full_bucket_rate_per_s", true, 100.0, 2);
+        let (best_rate, evidence, resolved) = leader(&four, measure::ZETA_PER_S, true, 100.0, 2);
         conclusions.push(conclusion(
             "the coordinated method has the highest full bucket rate per unit time",
             Some(best_rate == "coordinated"),
             format!("highest zeta_bar (%/s): {evidence}"),
             resolved,
         ));
-        let (best_fill, evidence, resolved) = leader(&four, "full_bucket_rate", true, 100.0, 1);
+        let (best_fill, evidence, resolved) = leader(&four, measure::ZETA, true, 100.0, 1);
         conclusions.push(conclusion(
             "step-by-step fills the bucket most, coordinated second",
             Some(best_fill == "step_by_step"),
             format!("highest zeta (%): {evidence}"),
             resolved,
         ));
-        let (least, evidence, resolved) = leader(&four, "full_bucket_rate", false, 100.0, 1);
+        let (least, evidence, resolved) = leader(&four, measure::ZETA, false, 100.0, 1);
         conclusions.push(conclusion(
             "excavation fills the bucket least",
             Some(least == "excavation"),
             format!("lowest zeta (%): {evidence}"),
             resolved,
         ));
-        let (peak, evidence, resolved) = leader(&four, "f_max_N", true, 1.0, 1);
+        let (peak, evidence, resolved) = leader(&four, measure::F_MAX, true, 1.0, 1);
         conclusions.push(conclusion(
             "step-by-step meets the highest peak resistance",
             Some(peak == "step_by_step"),
@@ -744,8 +749,8 @@ pub fn write_report(
         let interior = l_min > l_mm(first) && l_min < l_mm(last);
         // resolved: both ends lie above the minimum beyond twice the error
         let resolved = match (
-            beats(first.stat("energy_J"), e_min),
-            beats(last.stat("energy_J"), e_min),
+            beats(first.stat(measure::ENERGY), e_min),
+            beats(last.stat(measure::ENERGY), e_min),
         ) {
             (Some(a), Some(b)) if interior => Some(a && b),
             _ => None,
@@ -758,8 +763,8 @@ pub fn write_report(
                 fmt_pm(e_min, 1.0, 3),
                 l_mm(first),
                 l_mm(last),
-                fmt_pm(first.stat("energy_J"), 1.0, 3),
-                fmt_pm(last.stat("energy_J"), 1.0, 3),
+                fmt_pm(first.stat(measure::ENERGY), 1.0, 3),
+                fmt_pm(last.stat(measure::ENERGY), 1.0, 3),
                 match resolved {
                     Some(true) => "; both ends above it beyond twice the error".to_string(),
                     Some(false) => "; an end within twice the error of it, not resolved".to_string(),
@@ -793,17 +798,7 @@ pub fn write_report(
     }
     let _ = writeln!(md, "\n## The paper's conclusions\n");
     for c in &conclusions {
-        let verdict = match c["reproduced"].as_bool() {
-            Some(true) => "reproduced",
-            Some(false) => "NOT reproduced",
-            None => "not tested",
-        };
-        let _ = writeln!(
-            md,
-            "- {}: **{verdict}** ({}).",
-            c["claim"].as_str().unwrap_or(""),
-            c["evidence"].as_str().unwrap_or("")
-        );
+        let _ = writeln!(md, "- {}: **{}** ({}).", c.claim, c.verdict(), c.evidence);
     }
     let _ = writeln!(
         md,
@@ -833,6 +828,20 @@ pub fn write_report(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scooping::summary::tests::{at_depth, example};
+
+    /// A summary of `method` with these readings (the rest made up).
+    fn summary(method: &str, zeta: f64, t_w: f64, f_max: f64, rate: f64) -> ScoopSummary {
+        let mut s = example(method);
+        s.v_w_m3 = zeta * 5.38e-4;
+        s.full_bucket_rate = zeta;
+        s.t_w_s = t_w;
+        s.f_max_n = f_max;
+        s.full_bucket_rate_per_s = rate;
+        s.energy_j = 2.0;
+        s.wall_s = 1.0;
+        s
+    }
 
     /// `--label`: the groups of one label, named without it; the other
     /// labels' groups (one ending in the first label's name included) left
@@ -860,7 +869,7 @@ mod tests {
         assert!(e.contains("--label epsd") && e.contains("_epsd"), "{e}");
     }
 
-    fn fake_run(dir: &Path, name: &str, summary: Value) -> RunRecord {
+    fn fake_run(dir: &Path, name: &str, summary: ScoopSummary) -> RunRecord {
         let d = dir.join("runs").join(name);
         std::fs::create_dir_all(d.join("snapshots")).unwrap();
         std::fs::write(d.join("snapshots/00_start.png"), b"png").unwrap();
@@ -869,10 +878,8 @@ mod tests {
             "t_s,resistance_N\n0,0\n0.5,3\n1.0,5\n",
         )
         .unwrap();
-        let mut s = summary;
-        s["snapshots"] = json!(["snapshots/00_start.png"]);
-        s["adapter"] = json!("test adapter");
-        std::fs::write(d.join("summary.json"), s.to_string()).unwrap();
+        let s = summary;
+        std::fs::write(d.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
         RunRecord {
             name: name.into(),
             dir: d,
@@ -885,8 +892,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("scoop_report_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let m = |method: &str, zeta: f64, t_w: f64, f_max: f64| {
-            json!({"method": method, "V_w_m3": zeta * 5.38e-4, "full_bucket_rate": zeta, "t_w_s": t_w,
-                   "f_max_N": f_max, "full_bucket_rate_per_s": zeta / t_w, "energy_J": 2.0, "wall_s": 1.0})
+            summary(method, zeta, t_w, f_max, zeta / t_w)
         };
         for (name, s) in [
             ("one_step", m("one_step", 0.36, 2.5, 18.0)),
@@ -898,12 +904,10 @@ mod tests {
         }
         // least energy at 60 mm, least per kg held at 90 mm
         for (l, e, held) in [(0.03, 5.0, 1.0), (0.06, 3.0, 0.5), (0.09, 4.0, 1.0)] {
-            let mut s = m("optimised", 0.5, 2.0, 10.0);
-            s["energy_J"] = json!(e);
-            s["M_w_kg"] = json!(held);
-            s["capacity_m3"] = json!(5.38e-4);
-            s["trajectory"] = json!({"optimised": {"l_m": l}});
-            s["pile"] = json!({"geometry": {"repose_deg": 35.0}});
+            let mut s = at_depth(m("optimised", 0.5, 2.0, 10.0), l);
+            s.energy_j = e;
+            s.m_w_kg = held;
+            s.pile.geometry.repose_deg = 35.0;
             fake_run(
                 &dir.join("depths"),
                 &format!("l{:03}", (l * 1000.0) as u32),
@@ -968,8 +972,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("scoop_report_rep_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let m = |method: &str, zeta: f64, rate: f64, f_max: f64| {
-            json!({"method": method, "V_w_m3": zeta * 5.38e-4, "full_bucket_rate": zeta, "t_w_s": 3.0,
-                   "f_max_N": f_max, "full_bucket_rate_per_s": rate, "energy_J": 2.0, "wall_s": 1.0})
+            summary(method, zeta, 3.0, f_max, rate)
         };
         let methods = dir.join("methods");
         let mut records = Vec::new();
@@ -1018,7 +1021,7 @@ mod tests {
             one_step.runs[0].name, "one_step",
             "the scene's own plane first"
         );
-        let (mean, error) = one_step.stat("full_bucket_rate");
+        let (mean, error) = one_step.stat(measure::ZETA);
         assert!((mean - 0.6).abs() < 1e-12);
         // sd 0.1 over 3: standard error 0.1 / sqrt(3)
         assert!((error.unwrap() - 0.1 / 3f64.sqrt()).abs() < 1e-12);
@@ -1031,11 +1034,9 @@ mod tests {
             let base = format!("l{:03}", (l * 1000.0) as u32);
             for (suffix, de) in [("", -0.1), ("_y+4.40mm", 0.1)] {
                 let name = format!("{base}{suffix}");
-                let mut s = m("optimised", 0.5, 0.2, 10.0);
-                s["energy_J"] = json!(e + de);
-                s["M_w_kg"] = json!(1.0);
-                s["capacity_m3"] = json!(5.38e-4);
-                s["trajectory"] = json!({"optimised": {"l_m": l}});
+                let mut s = at_depth(m("optimised", 0.5, 0.2, 10.0), l);
+                s.energy_j = e + de;
+                s.m_w_kg = 1.0;
                 fake_run(&depths, &name, s);
                 records.push(json!({"name": name, "replica_of": base, "status": "done"}));
             }

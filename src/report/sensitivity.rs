@@ -38,6 +38,17 @@ pub struct Verdict {
     pub evidence: String,
 }
 
+impl Verdict {
+    /// The verdict in words.
+    pub fn verdict(&self) -> &'static str {
+        match self.reproduced {
+            Some(true) => "reproduced",
+            Some(false) => "NOT reproduced",
+            None => "not tested",
+        }
+    }
+}
+
 /// The parts of a `report.json` the comparison reads.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReportParts {

@@ -7,6 +7,7 @@ pub mod metrics;
 pub mod plough;
 pub mod run;
 pub mod spec;
+pub mod summary;
 
 pub use run::{
     PathCheck, ScoopProgress, check_scoop_path, formation_dir, preview_scoop, run_scoop,

@@ -15,9 +15,12 @@ use crate::output::plot::{PALETTE, Plot, Series};
 use crate::output::section::{section_outlines, wall_outlines};
 use crate::output::snapshot::{Outline, SectionView, SnapshotRenderer, save_png};
 use crate::pile::{checkpoint, formation, repose};
+use crate::scooping::summary::{
+    BucketRecord, Formation, PaperRow, PathPreview, PreviewBucket, PreviewPile, ScoopPile,
+    ScoopSummary,
+};
 use crate::trajectory::{BucketPivots, PileGeometry, Trajectory, TrajectoryError};
 use glam::{DVec2, DVec3};
-use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -567,6 +570,20 @@ struct ScoopPartial {
     wall_s: f64,
 }
 
+/// What a scoop's saved progress holds beside the engine state: the pile it
+/// runs on (a hash of its checkpoint), the steps done, the accumulators and
+/// the time series' rows as f64 bit patterns (JSON's decimal floats need not
+/// parse back to the same bits), the snapshots written, the wall time.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ScoopProgressFields {
+    pile: String,
+    done: u64,
+    acc_bits: Vec<u64>,
+    row_bits: Vec<Vec<u64>>,
+    snapshots: Vec<String>,
+    wall_s: f64,
+}
+
 /// The progress file of a scoop under way.
 pub fn scoop_partial_path(out: &Path) -> std::path::PathBuf {
     out.join("scoop.partial")
@@ -601,10 +618,14 @@ fn save_scoop_partial(
         world,
         "scoop_partial",
         &loaded.source_hash,
-        json!({
-            "pile": pile, "done": done, "acc_bits": acc.to_bits(), "row_bits": row_bits,
-            "snapshots": snapshots, "wall_s": wall_s,
-        }),
+        &ScoopProgressFields {
+            pile: pile.to_string(),
+            done,
+            acc_bits: acc.to_bits(),
+            row_bits,
+            snapshots: snapshots.to_vec(),
+            wall_s,
+        },
         &format!("after {done} steps"),
     )
 }
@@ -615,26 +636,21 @@ fn load_scoop_partial(path: &Path, loaded: &LoadedScoop, pile: &str) -> Option<S
         path,
         "scoop_partial",
         &loaded.source_hash,
-        |state, extra| {
-            if extra["pile"].as_str() != Some(pile) {
+        |state, fields: ScoopProgressFields| {
+            if fields.pile != pile {
                 return Err("the progress of a scoop of another pile (formed again since)".into());
             }
-            let field = |k: &str| -> Result<Vec<u64>, String> {
-                serde_json::from_value(extra[k].clone()).map_err(|e| format!("{k}: {e}"))
-            };
-            let row_bits: Vec<Vec<u64>> =
-                serde_json::from_value(extra["row_bits"].clone()).map_err(|e| e.to_string())?;
             Ok(ScoopPartial {
                 state,
-                done: extra["done"].as_u64().ok_or("no step count")?,
-                acc: Accumulator::from_bits(&field("acc_bits")?).ok_or("no accumulators")?,
-                rows: row_bits
+                done: fields.done,
+                acc: Accumulator::from_bits(&fields.acc_bits).ok_or("no accumulators")?,
+                rows: fields
+                    .row_bits
                     .iter()
                     .map(|r| r.iter().map(|&b| f64::from_bits(b)).collect())
                     .collect(),
-                snapshots: serde_json::from_value(extra["snapshots"].clone())
-                    .map_err(|e| e.to_string())?,
-                wall_s: extra["wall_s"].as_f64().unwrap_or(0.0),
+                snapshots: fields.snapshots,
+                wall_s: fields.wall_s,
             })
         },
     )
@@ -676,14 +692,14 @@ fn phase_at(phases: &[(String, f64)], tau: f64) -> &str {
     name
 }
 
-/// Form the pile if its checkpoint is missing; returns `{"formed_now":
-/// bool, ...}`. A checkpoint that is there but cannot serve this scoop is
+/// Form the pile if its checkpoint is missing; returns whether it was
+/// formed now, and its record if so. A checkpoint that is there but cannot serve this scoop is
 /// refused ([`usable_checkpoint`]), never formed over.
 pub fn ensure_checkpoint(
     ctx: &GpuContext,
     loaded: &LoadedScoop,
     on_pile_check: impl FnMut(f64, f64),
-) -> Result<serde_json::Value, ScoopError> {
+) -> Result<Formation, ScoopError> {
     Ok(obtain_pile(ctx, loaded, true, on_pile_check)?.0)
 }
 
@@ -744,9 +760,9 @@ fn obtain_pile(
     loaded: &LoadedScoop,
     form: bool,
     on_pile_check: impl FnMut(f64, f64),
-) -> Result<(serde_json::Value, checkpoint::PileCheckpoint), ScoopError> {
+) -> Result<(Formation, checkpoint::PileCheckpoint), ScoopError> {
     if let Some(usable) = usable_checkpoint(loaded)? {
-        return Ok((json!({"formed_now": false}), usable));
+        return Ok((Formation::reused(), usable));
     }
     let dir = formation_dir(&loaded.checkpoint);
     if !form {
@@ -778,7 +794,13 @@ fn obtain_pile(
         );
     }
     let formed = checkpoint::load(&loaded.checkpoint, Some(&loaded.pile.source_hash))?;
-    Ok((json!({"formed_now": true, "pile": report.summary}), formed))
+    Ok((
+        Formation {
+            formed_now: true,
+            pile: Some(report.summary),
+        },
+        formed,
+    ))
 }
 
 fn write_force_png(table: &CsvTable, path: &Path, title: &str) -> Result<(), ScoopError> {
@@ -852,7 +874,7 @@ fn held_outline(bucket: &crate::bucket::Bucket, pose: &BucketPose) -> Outline {
 /// first if its checkpoint is missing), the section plane, the pile's
 /// geometry, the start, and the trajectory, checked against the domain.
 struct ScoopPath {
-    formed: serde_json::Value,
+    formed: Formation,
     ckpt: checkpoint::PileCheckpoint,
     pile_particles: Vec<ParticleState>,
     /// the bucket's mid-plane and the snapshots' section plane (m)
@@ -952,7 +974,7 @@ fn path_plough(loaded: &LoadedScoop, section: &PileSection, trajectory: &Traject
 /// [`obtain_pile`] formed), checked against the domain; no simulation.
 fn plan_path(
     loaded: &LoadedScoop,
-    formed: serde_json::Value,
+    formed: Formation,
     ckpt: checkpoint::PileCheckpoint,
 ) -> Result<ScoopPath, ScoopError> {
     let s = &loaded.scoop;
@@ -1115,7 +1137,7 @@ pub fn check_scoop_path(loaded: &LoadedScoop) -> Result<Option<PathCheck>, Scoop
         return Ok(None);
     };
     let pile_time_s = ckpt.time_s;
-    let path = plan_path(loaded, json!({"formed_now": false}), ckpt)?;
+    let path = plan_path(loaded, Formation::reused(), ckpt)?;
     let mut prepared = crate::setup::prepare(&loaded.pile)?;
     let bucket_top_speed_m_s = check_bucket_impacts(loaded, &mut prepared, &path.trajectory)?;
     Ok(Some(PathCheck {
@@ -1149,7 +1171,7 @@ pub fn preview_scoop(
     out: &Path,
     form_pile: bool,
     on_pile_check: impl FnMut(f64, f64),
-) -> Result<serde_json::Value, ScoopError> {
+) -> Result<PathPreview, ScoopError> {
     let png_path = out.join("preview.png");
     let json_path = out.join("path.json");
     crate::output::ownership::check_free(&[&png_path, &json_path])?;
@@ -1228,31 +1250,33 @@ pub fn preview_scoop(
     let snap = renderer.render(ctx, &path.pile_particles, &view, &outlines, 0.0)?;
     save_png(&snap, &png_path)?;
     let s = &loaded.scoop;
-    let doc = json!({
-        "scene": s.name,
-        "scene_file": loaded.origin,
-        "scene_hash": loaded.source_hash,
-        "method": trajectory.method(),
-        "trajectory": trajectory.report(),
-        "start_lip_m": [path.start.x, path.start.y],
-        "start_gap_m": path.pile_geometry.toe_x_m - path.start.x,
-        "plough_area_m2": path.plough.area_m2,
-        "plough": path.plough,
-        "speeds": path.speeds,
-        "hold_s": s.hold_s,
-        "bucket_top_speed_m_s": bucket_speed,
-        "bucket": {"mid_plane_y_m": path.y0},
-        "pile": {
-            "checkpoint": loaded.checkpoint.display().to_string(),
-            "scene": loaded.pile.origin,
-            "particles": path.pile_particles.len(),
-            "geometry": path.pile_geometry,
-            "geometry_measured": path.measured,
-            "formation": path.formed,
+    let doc = PathPreview {
+        scene: s.name.clone(),
+        scene_file: loaded.origin.clone(),
+        scene_hash: loaded.source_hash.clone(),
+        method: trajectory.method().to_string(),
+        trajectory: trajectory.report(),
+        start_lip_m: [path.start.x, path.start.y],
+        start_gap_m: path.pile_geometry.toe_x_m - path.start.x,
+        plough_area_m2: path.plough.area_m2,
+        plough: path.plough.clone(),
+        speeds: path.speeds,
+        hold_s: s.hold_s,
+        bucket_top_speed_m_s: bucket_speed,
+        bucket: PreviewBucket {
+            mid_plane_y_m: path.y0,
         },
-        "preview": "preview.png",
-    });
-    crate::output::write_json_atomic(&json_path, &doc)?;
+        pile: PreviewPile {
+            checkpoint: loaded.checkpoint.display().to_string(),
+            scene: loaded.pile.origin.clone(),
+            particles: path.pile_particles.len(),
+            geometry: path.pile_geometry,
+            geometry_measured: path.measured,
+            formation: path.formed.clone(),
+        },
+        preview: "preview.png".into(),
+    };
+    crate::output::write_record_atomic(&json_path, &doc)?;
     log::info!(
         "{} path: {} phases, {:.3} s; wrote {} and {}",
         trajectory.method(),
@@ -1271,7 +1295,7 @@ pub fn run_scoop(
     out: &Path,
     on_pile_check: impl FnMut(f64, f64),
     mut on_progress: impl FnMut(&ScoopProgress),
-) -> Result<serde_json::Value, ScoopError> {
+) -> Result<ScoopSummary, ScoopError> {
     let started = Instant::now();
     let io = |path: &Path| {
         let path = path.display().to_string();
@@ -1575,71 +1599,67 @@ pub fn run_scoop(
     let sampled = acc.sampled.peak();
     let zeta = v_w / capacity;
     let energy = acc.energy_particles + acc.energy_weight;
-    let paper = paper_table3(trajectory.method()).map(|p| {
-        json!({"V_w_m3": p[0], "full_bucket_rate": p[1], "t_w_s": p[2], "f_max_N": p[3], "full_bucket_rate_per_s": p[4]})
-    });
-    let mut summary = json!({
-        "scene": s.name,
-        "scene_file": loaded.origin,
-        "scene_hash": loaded.source_hash,
-        "method": trajectory.method(),
-        "adapter": ctx.describe(),
-        "particles": world.n_particles(),
-        "dt_s": dt,
-        "steps": done,
-        "wall_s": wall_before + started.elapsed().as_secs_f64(),
-        "V_w_m3": v_w,
-        "V_w_solid_m3": load_now.solid_m3,
-        "M_w_kg": load_now.mass_kg,
-        "held_particles": load_now.particles,
-        "held_in_heap_particles": load_now.heap_particles,
-        "capacity_m3": capacity,
-        "bulk_density_kg_m3": bulk_density,
-        "bulk_density_measured": bulk_density_measured,
-        "full_bucket_rate": zeta,
-        "t_w_s": t_w,
-        "full_bucket_rate_per_s": zeta / t_w,
-        "f_max_N": acc.f_max,
-        "f_max_at_s": acc.f_max_at,
-        "force_max_N": acc.force_max,
-        "energy_J": energy,
-        "energy_particles_J": acc.energy_particles,
-        "energy_weight_J": acc.energy_weight,
-        "trajectory_s": duration,
-        "hold_s": s.hold_s,
-        "pile": {
-            "checkpoint": loaded.checkpoint.display().to_string(),
-            "scene": loaded.pile.origin,
-            "geometry": pile_geometry,
-            "geometry_measured": measured,
-            "formation": formed,
+    let summary = ScoopSummary {
+        scene: s.name.clone(),
+        scene_file: loaded.origin.clone(),
+        scene_hash: loaded.source_hash.clone(),
+        method: trajectory.method().to_string(),
+        adapter: ctx.describe(),
+        particles: world.n_particles(),
+        dt_s: dt,
+        steps: done,
+        wall_s: wall_before + started.elapsed().as_secs_f64(),
+        v_w_m3: v_w,
+        v_w_solid_m3: load_now.solid_m3,
+        m_w_kg: load_now.mass_kg,
+        held_particles: load_now.particles,
+        held_in_heap_particles: load_now.heap_particles,
+        capacity_m3: capacity,
+        bulk_density_kg_m3: bulk_density,
+        bulk_density_measured,
+        full_bucket_rate: zeta,
+        t_w_s: t_w,
+        full_bucket_rate_per_s: zeta / t_w,
+        f_max_n: acc.f_max,
+        f_max_at_s: acc.f_max_at,
+        force_max_n: acc.force_max,
+        energy_j: energy,
+        energy_particles_j: acc.energy_particles,
+        energy_weight_j: acc.energy_weight,
+        trajectory_s: duration,
+        hold_s: s.hold_s,
+        pile: ScoopPile {
+            checkpoint: loaded.checkpoint.display().to_string(),
+            scene: loaded.pile.origin.clone(),
+            geometry: pile_geometry,
+            geometry_measured: measured,
+            formation: formed,
         },
-        "speeds": speeds,
-        "start_lip_m": [start.x, start.y],
-        "start_gap_m": pile_geometry.toe_x_m - start.x,
-        "bucket": {"mass_kg": mass, "hinge_m": bucket.hinge.to_array(), "centre_of_mass_m": com3.to_array(), "material": s.bucket_material, "mid_plane_y_m": y0},
-        "trajectory": trajectory.report(),
-        "snapshots": snapshots,
-        "paper_table3": paper,
-    });
-    // the paper's readings of the same measures beside Scoop's (docs/scoop.md),
-    // and what the path ploughs
-    let readings = json!({
-        "plough_area_m2": plough.area_m2,
-        "plough": plough,
-        "f_max_sampled_N": sampled.map(|s| s.0),
-        "f_max_sampled_at_s": sampled.map(|s| s.1 + work_start),
-        "f_max_sample_interval_s": SAMPLE_INTERVAL_S,
-        "energy_paper_J": acc.energy_path + acc.energy_weight,
-        "energy_path_J": acc.energy_path,
-        "V_w_struck_m3": v_w_struck,
-        "full_bucket_rate_struck": v_w_struck / capacity,
-        "full_bucket_rate_solid": load_now.solid_m3 / capacity,
-    });
-    if let (Some(all), serde_json::Value::Object(more)) = (summary.as_object_mut(), readings) {
-        all.extend(more);
-    }
-    crate::output::write_json_atomic(&summary_path, &summary)?;
+        speeds,
+        start_lip_m: [start.x, start.y],
+        start_gap_m: pile_geometry.toe_x_m - start.x,
+        bucket: BucketRecord {
+            mass_kg: mass,
+            hinge_m: bucket.hinge.to_array(),
+            centre_of_mass_m: com3.to_array(),
+            material: s.bucket_material.clone(),
+            mid_plane_y_m: y0,
+        },
+        trajectory: trajectory.report(),
+        snapshots,
+        paper_table3: paper_table3(trajectory.method()).map(PaperRow::from_table3),
+        plough_area_m2: plough.area_m2,
+        plough,
+        f_max_sampled_n: sampled.map(|s| s.0),
+        f_max_sampled_at_s: sampled.map(|s| s.1 + work_start),
+        f_max_sample_interval_s: SAMPLE_INTERVAL_S,
+        energy_paper_j: acc.energy_path + acc.energy_weight,
+        energy_path_j: acc.energy_path,
+        v_w_struck_m3: v_w_struck,
+        full_bucket_rate_struck: v_w_struck / capacity,
+        full_bucket_rate_solid: load_now.solid_m3 / capacity,
+    };
+    crate::output::write_record_atomic(&summary_path, &summary)?;
     checkpoint::remove_progress(&partial_path);
     log::info!(
         "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",

@@ -1,60 +1,21 @@
 //! Merging a sweep's runs (from one results folder or several shards' ones)
 //! into `sweep.json` and `sweep.csv`.
 
+use super::record::{GroupRecord, RunError, RunStatus, SweepDocument, SweepRecord};
 use super::run::run_dir;
-use super::spec::{Sweep, SweepRun};
+use super::spec::Sweep;
 use crate::error::ScoopError;
-use serde_json::{Value, json};
+use crate::scooping::summary::ScoopSummary;
+use serde::Deserialize;
+use serde::de::DeserializeOwned;
+use serde_json::Value;
 use std::path::{Path, PathBuf};
-
-/// The summary numbers (and strings) a merged record carries, in order.
-pub const RECORD_NUMBERS: [&str; 14] = [
-    "method",
-    "V_w_m3",
-    "full_bucket_rate",
-    "t_w_s",
-    "f_max_N",
-    "full_bucket_rate_per_s",
-    "energy_J",
-    "energy_particles_J",
-    "energy_weight_J",
-    "wall_s",
-    "adapter",
-    "particles",
-    "steps",
-    "l_m",
-];
-
-/// A run's state in the merge.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RunStatus {
-    /// Its `summary.json` has the run's scene hash.
-    Done,
-    /// Its `error.json` has the run's scene hash (and no summary does).
-    Failed,
-    /// Neither: not run yet (or run for another version of the sweep).
-    Missing,
-}
-
-impl RunStatus {
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            RunStatus::Done => "done",
-            RunStatus::Failed => "failed",
-            RunStatus::Missing => "missing",
-        }
-    }
-}
 
 /// What [`merge`] wrote.
 pub struct MergeReport {
-    /// `sweep.json`'s content.
-    pub document: Value,
-    /// One record per run, in sweep order (also `document["records"]`).
-    pub records: Vec<Value>,
-    /// One per named run, its replicas' mean and error ([`group_records`];
-    /// also `document["groups"]`).
-    pub groups: Vec<Value>,
+    /// `sweep.json`'s content: one record per run in sweep order, one group
+    /// per named run.
+    pub document: SweepDocument,
     /// Runs copied into the results folder from the other folders.
     pub copied: usize,
     pub done: usize,
@@ -62,25 +23,65 @@ pub struct MergeReport {
     pub missing: usize,
 }
 
-pub(crate) fn read_json(path: &Path) -> Result<Value, String> {
+/// `sweep.json` read back; a file that is not one is an error naming it.
+pub fn read_sweep_document(path: &Path) -> Result<SweepDocument, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The file's JSON if it exists, parses and carries `hash` as `scene_hash`.
-/// A file that does not parse, or has no `scene_hash`, is warned about: its
-/// run counts as not finished.
-fn matching(path: &Path, hash: &str) -> Option<Value> {
+/// The scene hash a run's file carries, read before the rest of it.
+#[derive(Deserialize)]
+struct Hashed {
+    scene_hash: Option<String>,
+}
+
+/// The `scene_hash` of the JSON file at `path` (None: it has none), or why
+/// it cannot be read.
+pub(crate) fn scene_hash_of(path: &Path) -> Result<Option<String>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str::<Hashed>(&text)
+        .map(|h| h.scene_hash)
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The run's file at `path` (its summary or its error) if it exists, reads
+/// as one and carries `hash`. A file that does not, or has no
+/// `scene_hash`, is warned about: its run counts as not finished.
+pub(crate) fn matching<T: DeserializeOwned>(path: &Path, hash: &str) -> Option<T> {
     if !path.exists() {
         return None;
     }
-    match read_json(path) {
-        Ok(v) if v["scene_hash"].as_str() == Some(hash) => Some(v),
-        Ok(v) if v["scene_hash"].is_string() => {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            log::warn!(
+                "cannot read {}: {e}: the run is treated as not finished and `scoop sweep` runs it again",
+                path.display()
+            );
+            return None;
+        }
+    };
+    match serde_json::from_str::<Hashed>(&text) {
+        Ok(Hashed {
+            scene_hash: Some(h),
+        }) if h == hash => match serde_json::from_str::<T>(&text) {
+            Ok(record) => Some(record),
+            Err(e) => {
+                log::warn!(
+                    "{} is not the record this version of Scoop writes ({e}): the run is treated as \
+                     not finished and `scoop sweep` runs it again",
+                    path.display()
+                );
+                None
+            }
+        },
+        Ok(Hashed {
+            scene_hash: Some(_),
+        }) => {
             log::debug!("{} is for another scene hash: ignored", path.display());
             None
         }
-        Ok(_) => {
+        Ok(Hashed { scene_hash: None }) => {
             log::warn!(
                 "{} has no scene_hash (not a file Scoop wrote, or damaged): the run is treated as \
                  not finished and `scoop sweep` runs it again",
@@ -90,113 +91,12 @@ fn matching(path: &Path, hash: &str) -> Option<Value> {
         }
         Err(e) => {
             log::warn!(
-                "cannot read {e}: the run is treated as not finished and `scoop sweep` runs it again"
+                "cannot read {}: {e}: the run is treated as not finished and `scoop sweep` runs it again",
+                path.display()
             );
             None
         }
     }
-}
-
-/// The merged record of `run` with `status`, from its summary (done) or
-/// its error message (failed).
-pub fn record_of(
-    run: &SweepRun,
-    status: RunStatus,
-    summary: Option<&Value>,
-    error: Option<&str>,
-) -> Value {
-    let mut record = serde_json::Map::new();
-    record.insert("name".into(), json!(run.name));
-    record.insert("index".into(), json!(run.index));
-    record.insert("scene".into(), json!(run.scene_file.display().to_string()));
-    record.insert(
-        "varied_path".into(),
-        run.varied.as_ref().map_or(Value::Null, |v| json!(v.path)),
-    );
-    record.insert(
-        "value".into(),
-        run.varied.as_ref().map_or(Value::Null, |v| v.value.clone()),
-    );
-    record.insert("status".into(), json!(status.as_str()));
-    record.insert("scene_hash".into(), json!(run.hash()));
-    for key in RECORD_NUMBERS {
-        let value = match (key, summary) {
-            ("l_m", Some(s)) => s
-                .pointer("/trajectory/optimised/l_m")
-                .cloned()
-                .unwrap_or(Value::Null),
-            (_, Some(s)) => s.get(key).cloned().unwrap_or(Value::Null),
-            (_, None) => Value::Null,
-        };
-        record.insert(key.into(), value);
-    }
-    record.insert("error".into(), error.map_or(Value::Null, |e| json!(e)));
-    record.insert(
-        "replica_of".into(),
-        run.replica.as_ref().map_or(Value::Null, |r| json!(r.of)),
-    );
-    record.insert(
-        "y_offset_m".into(),
-        run.replica
-            .as_ref()
-            .map_or(Value::Null, |r| json!(r.y_offset_m)),
-    );
-    Value::Object(record)
-}
-
-/// The numbers of which a group of replicas gets the mean and its standard
-/// error: those of [`RECORD_NUMBERS`] that a scoop measures, `V_w_m3` to
-/// `energy_weight_J` (`scoop report` averages the same).
-pub const GROUP_NUMBERS: &[&str] = RECORD_NUMBERS.as_slice().split_at(9).0.split_at(1).1;
-
-/// One record per named run of the sweep, in sweep order: its replicas'
-/// count, how many are done and failed, and for each of [`GROUP_NUMBERS`]
-/// the mean over the done replicas and the standard error of that mean
-/// (`<key>_error`, null below two done replicas). Without replicas, one
-/// group per run with its own numbers.
-pub fn group_records(records: &[Value]) -> Vec<Value> {
-    let mut order: Vec<String> = Vec::new();
-    let mut members: std::collections::HashMap<String, Vec<&Value>> = Default::default();
-    for r in records {
-        let of = r["replica_of"]
-            .as_str()
-            .or(r["name"].as_str())
-            .unwrap_or_default()
-            .to_string();
-        if !members.contains_key(&of) {
-            order.push(of.clone());
-        }
-        members.entry(of).or_default().push(r);
-    }
-    order
-        .into_iter()
-        .map(|name| {
-            let runs = &members[&name];
-            let done: Vec<&&Value> = runs.iter().filter(|r| r["status"] == "done").collect();
-            let first = done.first().copied().unwrap_or(&runs[0]);
-            let mut g = serde_json::Map::new();
-            g.insert("name".into(), json!(name));
-            g.insert("value".into(), first["value"].clone());
-            g.insert("method".into(), first["method"].clone());
-            g.insert("l_m".into(), first["l_m"].clone());
-            g.insert("replicas".into(), json!(runs.len()));
-            g.insert("done".into(), json!(done.len()));
-            let failed = runs.iter().filter(|r| r["status"] == "failed").count();
-            g.insert("failed".into(), json!(failed));
-            for &key in GROUP_NUMBERS {
-                let values: Vec<f64> = done.iter().filter_map(|r| r[key].as_f64()).collect();
-                let (mean, error) = if values.is_empty() {
-                    (None, None)
-                } else {
-                    let (m, e) = crate::optimise::mean_and_error(&values);
-                    (Some(m), e)
-                };
-                g.insert(key.into(), json!(mean));
-                g.insert(format!("{key}_error"), json!(error));
-            }
-            Value::Object(g)
-        })
-        .collect()
 }
 
 /// Copies the files of `from` into `to` (made if missing), sub-folders
@@ -259,39 +159,27 @@ fn csv_field(v: &Value) -> String {
     }
 }
 
-const CSV_COLUMNS: [&str; 3] = ["name", "status", "value"];
-
-fn to_csv(records: &[Value]) -> String {
-    let columns: Vec<&str> = CSV_COLUMNS
-        .iter()
-        .copied()
-        .chain(RECORD_NUMBERS)
-        .chain(["error", "replica_of", "y_offset_m"])
-        .collect();
-    table_csv(&columns, records)
+fn to_csv(records: &[SweepRecord]) -> String {
+    table_csv(records.iter().map(|r| r.csv_columns()))
 }
 
 /// `sweep_groups.csv`: a group's fields, each number beside its error.
-fn groups_csv(groups: &[Value]) -> String {
-    let mut columns: Vec<String> = [
-        "name", "value", "method", "l_m", "replicas", "done", "failed",
-    ]
-    .map(String::from)
-    .to_vec();
-    for &key in GROUP_NUMBERS {
-        columns.push(key.to_string());
-        columns.push(format!("{key}_error"));
-    }
-    let columns: Vec<&str> = columns.iter().map(String::as_str).collect();
-    table_csv(&columns, groups)
+fn groups_csv(groups: &[GroupRecord]) -> String {
+    table_csv(groups.iter().map(|g| g.csv_columns()))
 }
 
-fn table_csv(columns: &[&str], records: &[Value]) -> String {
-    let mut out = columns.join(",");
-    out.push('\n');
-    for r in records {
-        let row: Vec<String> = columns.iter().map(|c| csv_field(&r[*c])).collect();
-        out.push_str(&row.join(","));
+/// A table of rows of (column, field); the header is the first row's
+/// columns (every row has the same).
+fn table_csv<K: AsRef<str>>(rows: impl Iterator<Item = Vec<(K, Value)>>) -> String {
+    let mut out = String::new();
+    for (k, row) in rows.enumerate() {
+        if k == 0 {
+            let header: Vec<&str> = row.iter().map(|(c, _)| c.as_ref()).collect();
+            out.push_str(&header.join(","));
+            out.push('\n');
+        }
+        let fields: Vec<String> = row.iter().map(|(_, v)| csv_field(v)).collect();
+        out.push_str(&fields.join(","));
         out.push('\n');
     }
     out
@@ -307,21 +195,16 @@ pub const MAX_CURVES: usize = crate::output::plot::PALETTE.len();
 /// warning. With no run to draw, or more than [`MAX_CURVES`], there is no
 /// figure, and a stale one is removed: it never disagrees with
 /// `sweep.json`. Returns whether it was written.
-fn write_curves(out: &Path, records: &[Value]) -> Result<bool, ScoopError> {
+fn write_curves(out: &Path, records: &[SweepRecord]) -> Result<bool, ScoopError> {
     use crate::output::plot::{PALETTE, Plot, Series};
     let path = out.join("sweep_curves.png");
     let mut groups: Vec<&str> = Vec::new();
     let mut runs: Vec<(&str, &str)> = Vec::new();
     for r in records {
-        let (Some(name), Some(group)) = (
-            r["name"].as_str(),
-            r["replica_of"].as_str().or(r["name"].as_str()),
-        ) else {
-            continue;
-        };
-        if r["status"] == "done" && !groups.contains(&group) {
+        let group = r.group();
+        if r.status == RunStatus::Done && !groups.contains(&group) {
             groups.push(group);
-            runs.push((group, name));
+            runs.push((group, r.name.as_str()));
         }
     }
     let mut resistance = Plot::new("resistance", "t (s)", "resistance (N)");
@@ -398,60 +281,39 @@ pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport,
     for run in &sweep.runs {
         let hash = run.hash();
         let found_done = dirs.iter().enumerate().find_map(|(k, d)| {
-            matching(&run_dir(d, &run.name).join("summary.json"), hash).map(|s| (k, s))
+            matching::<ScoopSummary>(&run_dir(d, &run.name).join("summary.json"), hash)
+                .map(|s| (k, s))
         });
-        let found = found_done
-            .map(|(k, s)| (k, RunStatus::Done, s))
-            .or_else(|| {
-                dirs.iter().enumerate().find_map(|(k, d)| {
-                    matching(&run_dir(d, &run.name).join("error.json"), hash)
-                        .map(|e| (k, RunStatus::Failed, e))
-                })
-            });
-        let record = match found {
-            None => {
-                missing += 1;
-                record_of(run, RunStatus::Missing, None, None)
+        let record = if let Some((k, summary)) = found_done {
+            if k > 0 {
+                copy_run(&run_dir(dirs[k], &run.name), &run_dir(out, &run.name))?;
+                copied += 1;
             }
-            Some((k, status, value)) => {
-                if k > 0 {
-                    copy_run(&run_dir(dirs[k], &run.name), &run_dir(out, &run.name))?;
-                    copied += 1;
-                }
-                match status {
-                    RunStatus::Done => {
-                        done += 1;
-                        record_of(run, status, Some(&value), None)
-                    }
-                    _ => {
-                        failed += 1;
-                        record_of(run, status, None, value["error"].as_str())
-                    }
-                }
+            done += 1;
+            SweepRecord::of(run, RunStatus::Done, Some(&summary), None)
+        } else if let Some((k, error)) = dirs.iter().enumerate().find_map(|(k, d)| {
+            matching::<RunError>(&run_dir(d, &run.name).join("error.json"), hash).map(|e| (k, e))
+        }) {
+            if k > 0 {
+                copy_run(&run_dir(dirs[k], &run.name), &run_dir(out, &run.name))?;
+                copied += 1;
             }
+            failed += 1;
+            SweepRecord::of(run, RunStatus::Failed, None, Some(&error.error))
+        } else {
+            missing += 1;
+            SweepRecord::of(run, RunStatus::Missing, None, None)
         };
         records.push(record);
     }
-    let groups = group_records(&records);
-    let document = json!({
-        "sweep": sweep.name,
-        "description": sweep.description,
-        "sweep_file": sweep.origin,
-        "runs": sweep.runs.len(),
-        "done": done,
-        "failed": failed,
-        "missing": missing,
-        "replicas": sweep.replicas,
-        "records": records,
-        "groups": groups,
-    });
-    crate::output::write_json_atomic(&out.join("sweep.json"), &document)?;
-    crate::output::write_atomic(&out.join("sweep.csv"), to_csv(&records).as_bytes())?;
+    let document = SweepDocument::new(sweep, records);
+    crate::output::write_record_atomic(&out.join("sweep.json"), &document)?;
+    crate::output::write_atomic(&out.join("sweep.csv"), to_csv(&document.records).as_bytes())?;
     crate::output::write_atomic(
         &out.join("sweep_groups.csv"),
-        groups_csv(&groups).as_bytes(),
+        groups_csv(&document.groups).as_bytes(),
     )?;
-    write_curves(out, &records)?;
+    write_curves(out, &document.records)?;
     log::info!(
         "merged sweep '{}' into {}: {done} done, {failed} failed, {missing} missing{}",
         sweep.name,
@@ -464,8 +326,6 @@ pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport,
     );
     Ok(MergeReport {
         document,
-        records,
-        groups,
         copied,
         done,
         failed,
@@ -476,23 +336,7 @@ pub fn merge(sweep: &Sweep, out: &Path, from: &[PathBuf]) -> Result<MergeReport,
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn groups_average_what_a_scoop_measures() {
-        assert_eq!(
-            GROUP_NUMBERS,
-            [
-                "V_w_m3",
-                "full_bucket_rate",
-                "t_w_s",
-                "f_max_N",
-                "full_bucket_rate_per_s",
-                "energy_J",
-                "energy_particles_J",
-                "energy_weight_J",
-            ]
-        );
-    }
+    use serde_json::json;
 
     #[test]
     fn csv_fields_are_quoted_when_needed() {

@@ -11,13 +11,14 @@
 
 pub mod lock;
 mod merge;
+mod record;
 mod run;
 mod spec;
 
 pub use lock::ShardLock;
-pub(crate) use merge::read_json as read_sweep_json;
-pub use merge::{
-    GROUP_NUMBERS, MergeReport, RECORD_NUMBERS, RunStatus, group_records, merge, record_of,
+pub use merge::{MergeReport, merge, read_sweep_document};
+pub use record::{
+    GroupMean, GroupRecord, RunError, RunStatus, SweepDocument, SweepRecord, group_records,
 };
 pub use run::{
     JOBS_PARENT_ENV, RunAction, RunOutcome, RunProgress, RunStart, SweepResult, ensure_piles,

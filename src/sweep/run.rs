@@ -1,12 +1,13 @@
 //! Running a sweep: its runs one after another, resumable.
 
-use super::merge::{merge, read_json};
+use super::merge::{merge, scene_hash_of};
+use super::record::RunError;
 use super::spec::{Shard, Sweep, SweepRun};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::scooping::run::ensure_checkpoint;
+use crate::scooping::summary::ScoopSummary;
 use crate::scooping::{ScoopProgress, run_scoop};
-use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -48,9 +49,9 @@ pub enum RunProgress<'a> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunOutcome {
     /// Ran now; its summary.
-    Done(serde_json::Value),
+    Done(Box<ScoopSummary>),
     /// Done before (same scene hash); its summary from disk.
-    Skipped(serde_json::Value),
+    Skipped(Box<ScoopSummary>),
     /// Failed with this message (also in `runs/<name>/error.json`).
     Failed(String),
 }
@@ -63,7 +64,7 @@ pub struct SweepResult {
     pub outcomes: Vec<(String, RunOutcome)>,
     /// `sweep.json` as written, for an unsharded sweep (a shard merges
     /// nothing: `scoop merge` does, once all shards are done).
-    pub merged: Option<serde_json::Value>,
+    pub merged: Option<super::record::SweepDocument>,
 }
 
 impl SweepResult {
@@ -124,33 +125,38 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ScoopError + '_ {
 }
 
 /// What to do with `run` given its folder.
-fn plan(run: &SweepRun, dir: &Path) -> (RunAction, Option<serde_json::Value>) {
+fn plan(run: &SweepRun, dir: &Path) -> (RunAction, Option<ScoopSummary>) {
     let path = dir.join("summary.json");
     if !path.exists() {
         return (RunAction::Run, None);
     }
-    match read_json(&path) {
-        Ok(summary) => {
-            let Some(hash) = summary["scene_hash"].as_str() else {
-                log::warn!(
-                    "run {}: {} has no scene_hash (not a file Scoop wrote, or damaged): \
-                     treated as not finished, running it again",
-                    run.name,
-                    path.display()
-                );
-                return (RunAction::Run, None);
-            };
-            if hash == run.hash() {
-                (RunAction::Skip, Some(summary))
-            } else {
-                log::warn!(
-                    "run {}: {} is for another scene (hash {hash}, the sweep's is {}): running it again",
-                    run.name,
-                    path.display(),
-                    run.hash()
-                );
-                (RunAction::Rerun, None)
+    match scene_hash_of(&path) {
+        Ok(Some(hash)) if hash == run.hash() => {
+            match crate::output::read_record::<ScoopSummary>(&path) {
+                Ok(summary) => (RunAction::Skip, Some(summary)),
+                Err(e) => {
+                    log::warn!("run {}: {e}: running it again", run.name);
+                    (RunAction::Rerun, None)
+                }
             }
+        }
+        Ok(Some(hash)) => {
+            log::warn!(
+                "run {}: {} is for another scene (hash {hash}, the sweep's is {}): running it again",
+                run.name,
+                path.display(),
+                run.hash()
+            );
+            (RunAction::Rerun, None)
+        }
+        Ok(None) => {
+            log::warn!(
+                "run {}: {} has no scene_hash (not a file Scoop wrote, or damaged): \
+                 treated as not finished, running it again",
+                run.name,
+                path.display()
+            );
+            (RunAction::Run, None)
         }
         Err(e) => {
             log::warn!(
@@ -179,8 +185,8 @@ pub fn ensure_piles(
             continue;
         }
         seen.push(checkpoint);
-        let report = ensure_checkpoint(ctx, &run.loaded, &mut on_pile_check)?;
-        if report["formed_now"] == json!(true) {
+        let formation = ensure_checkpoint(ctx, &run.loaded, &mut on_pile_check)?;
+        if formation.formed_now {
             formed += 1;
         }
     }
@@ -260,7 +266,7 @@ pub fn run_sweep(
                 k + 1,
                 runs.len()
             );
-            outcomes.push((run.name.clone(), RunOutcome::Skipped(summary)));
+            outcomes.push((run.name.clone(), RunOutcome::Skipped(Box::new(summary))));
             continue;
         }
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
@@ -287,18 +293,18 @@ pub fn run_sweep(
             |p| (on_run_progress.borrow_mut())(&RunProgress::Scoop(p)),
         );
         match result {
-            Ok(summary) => outcomes.push((run.name.clone(), RunOutcome::Done(summary))),
+            Ok(summary) => outcomes.push((run.name.clone(), RunOutcome::Done(Box::new(summary)))),
             Err(e) => {
                 let message = e.to_string();
                 log::error!("run {} failed: {message}", run.name);
-                let record = json!({
-                    "run": run.name,
-                    "scene_file": run.loaded.origin,
-                    "scene_hash": run.hash(),
-                    "error": message,
-                    "wall_s": t0.elapsed().as_secs_f64(),
-                });
-                crate::output::write_json_atomic(&error_path, &record)?;
+                let record = RunError {
+                    run: run.name.clone(),
+                    scene_file: run.loaded.origin.clone(),
+                    scene_hash: run.hash().to_string(),
+                    error: message.clone(),
+                    wall_s: t0.elapsed().as_secs_f64(),
+                };
+                crate::output::write_record_atomic(&error_path, &record)?;
                 outcomes.push((run.name.clone(), RunOutcome::Failed(message)));
             }
         }
@@ -357,8 +363,12 @@ mod tests {
         }
         std::fs::write(&summary, r#"{"scene_hash": "another"}"#).unwrap();
         assert_eq!(plan(&run, &dir).0, RunAction::Rerun);
-        let done = json!({"scene_hash": run.hash()});
-        std::fs::write(&summary, done.to_string()).unwrap();
+        // a file of this scene but not the summary this version writes: run again
+        std::fs::write(&summary, format!(r#"{{"scene_hash": "{}"}}"#, run.hash())).unwrap();
+        assert_eq!(plan(&run, &dir), (RunAction::Rerun, None));
+        let mut done = crate::scooping::summary::tests::example("optimised");
+        done.scene_hash = run.hash().to_string();
+        std::fs::write(&summary, serde_json::to_string(&done).unwrap()).unwrap();
         assert_eq!(plan(&run, &dir), (RunAction::Skip, Some(done)));
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -19,15 +19,16 @@
 //! velocity is zero at every keyframe and never jumps.
 
 mod profile;
+mod report;
 pub mod swept;
 #[cfg(test)]
 mod tests;
 
 use glam::{DQuat, DVec2, DVec3};
 use serde::{Deserialize, Serialize};
-use serde_json::json;
 
 use profile::Profile;
+pub use report::{KeyframeRecord, OptimisedRecord, PhaseSpan, TrajectoryReport};
 pub use swept::{OptimisedGeometry, optimised_geometry};
 
 /// The paper's bucket: horizontal bottom length (m).
@@ -1136,42 +1137,6 @@ impl Trajectory {
             .collect();
         v.push(("end".into(), self.duration_s()));
         v
-    }
-
-    /// JSON summary: method, duration, phases, keyframes, inputs, and for
-    /// the optimised method l, L, h, swept volume, h + L sin(beta), H_max.
-    pub fn report(&self) -> serde_json::Value {
-        let phases: Vec<_> = self
-            .segments
-            .iter()
-            .map(|s| json!({"name": s.name, "t_start_s": s.t0, "t_end_s": s.t1()}))
-            .collect();
-        let keyframes: Vec<_> = self
-            .keyframes
-            .iter()
-            .map(|k| {
-                json!({"phase": k.phase, "t_s": k.t_s, "lip_x_m": k.lip.x, "lip_z_m": k.lip.y,
-                       "angle_deg": k.angle_rad.to_degrees()})
-            })
-            .collect();
-        let mut r = json!({
-            "method": self.method,
-            "duration_s": self.duration_s(),
-            "bottom_length_m": self.bottom_length_m,
-            "pile": self.pile,
-            "speeds": self.speeds,
-            "phases": phases,
-            "keyframes": keyframes,
-        });
-        if let Some(g) = &self.optimised {
-            let mut o = serde_json::to_value(g).unwrap_or_default();
-            o["constraint_h_max_ok"] = json!(g.top_height_m <= g.h_max_m * (1.0 + 1e-12));
-            o["constraint_l_sin_beta_eq_h_cos_beta_residual_m"] = json!(
-                g.l_m * g.beta_deg.to_radians().sin() - g.h_m * g.beta_deg.to_radians().cos()
-            );
-            r["optimised"] = o;
-        }
-        r
     }
 }
 

@@ -30,12 +30,12 @@
 //! below: `l >= (H_max - sqrt(H_max^2 - 2 tan(beta) V0 / d_w)) / tan(beta)`.
 //! `L > 0` bounds it from above: `l < sqrt(2 V0 / (d_w tan beta))`.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::TrajectoryError;
 
 /// Geometry of one optimised trajectory, everything in metres / m^2 / m^3.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OptimisedGeometry {
     /// Horizontal insertion depth `l` (phase 1).
     pub l_m: f64,

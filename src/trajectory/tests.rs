@@ -325,7 +325,7 @@ fn optimised_keyframes_and_constraints() {
         }
         assert!((area * PAPER_WIDTH_M / PAPER_CAPACITY_M3 - 1.0).abs() < 1e-9);
         let r = tr.report();
-        assert_eq!(r["optimised"]["constraint_h_max_ok"], true);
+        assert!(r.optimised.unwrap().constraint_h_max_ok);
         println!(
             "l = {:.0} mm: L = {:.2} mm, h = {:.2} mm, h + L sin(beta) = {:.2} mm",
             l * 1e3,
@@ -853,13 +853,13 @@ fn spec_serde_and_report() {
     for spec in all_specs() {
         let tr = build(&spec);
         let r = tr.report();
-        assert_eq!(r["method"], spec.method());
-        assert_eq!(
-            r["keyframes"].as_array().unwrap().len(),
-            tr.keyframes().len()
-        );
+        assert_eq!(r.method, spec.method());
+        assert_eq!(r.keyframes.len(), tr.keyframes().len());
+        let back: crate::trajectory::TrajectoryReport =
+            serde_json::from_value(serde_json::to_value(&r).unwrap()).unwrap();
+        assert_eq!(back, r, "the record reads back as written");
     }
-    let r = build(&optimised_spec(0.06)).report();
+    let r = serde_json::to_value(build(&optimised_spec(0.06)).report()).unwrap();
     for key in [
         "l_m",
         "L_m",
