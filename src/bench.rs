@@ -292,6 +292,14 @@ pub fn liggghts_files(setup: &WorldSetup) -> (String, String) {
     (data, params)
 }
 
+/// `scoop bench --out FILE`: the cases timed so far (rewritten after each).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchFile<'a> {
+    pub scoop_version: &'static str,
+    pub adapter: String,
+    pub results: &'a [BenchResult],
+}
+
 /// One benchmark case.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct BenchResult {

@@ -18,6 +18,7 @@ pub mod report;
 pub mod scene;
 pub mod scooping;
 pub mod setup;
+pub mod simulation;
 pub mod sweep;
 pub mod theory;
 pub mod trajectory;

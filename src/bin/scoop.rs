@@ -3,15 +3,11 @@
 
 use anyhow::{Context as _, Result};
 use clap::{CommandFactory as _, Parser, Subcommand};
-use scoop::ScoopError;
 use scoop::bench::{BedHeight, BenchCase, DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
-use scoop::engine::{Advance, MAX_ADVANCE_STEPS, World, Wrench};
 use scoop::gpu::{AdapterChoice, GpuContext};
-use scoop::output::{CsvTable, json_number, json_vec3, write_atomic, write_json_atomic};
-use serde_json::json;
+use scoop::output::write_atomic;
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 #[derive(Parser)]
 #[command(
@@ -911,208 +907,6 @@ fn check(path: &Path) -> Result<()> {
 
 // ---------------------------------------------------------------- run
 
-/// Mean kinetic energy per particle (translation + rotation, J) and the
-/// largest speed (m/s).
-fn kinetic(particles: &[scoop::engine::ParticleState]) -> (f64, f64) {
-    let mut energy = 0.0;
-    let mut max_speed: f64 = 0.0;
-    for p in particles {
-        let inertia = 0.4 * p.mass * p.radius * p.radius;
-        energy += 0.5 * p.mass * p.velocity.length_squared()
-            + 0.5 * inertia * p.angular_velocity.length_squared();
-        max_speed = max_speed.max(p.velocity.length());
-    }
-    (energy / particles.len().max(1) as f64, max_speed)
-}
-
-/// The per-interval extras of `scoop run`: VTK files and cross-section PNGs.
-struct IntervalFiles {
-    vtk: Option<PathBuf>,
-    snapshots: Option<(
-        PathBuf,
-        scoop::output::snapshot::SnapshotRenderer,
-        scoop::output::snapshot::SectionView,
-    )>,
-}
-
-impl IntervalFiles {
-    fn new(
-        ctx: &GpuContext,
-        loaded: &scoop::scene::LoadedScene,
-        out: &Path,
-        vtk: bool,
-        snapshots: bool,
-    ) -> Result<Self> {
-        let snapshots = if snapshots {
-            let s = &loaded.scene;
-            let (y0, half) = scoop::pile::build::section(loaded);
-            let window = [
-                s.domain.min_m[0],
-                s.domain.max_m[0],
-                s.domain.min_m[2],
-                s.domain.max_m[2],
-            ];
-            let view = scoop::output::snapshot::SectionView::new(y0, half, window, 1000, 1.0);
-            let dir = out.join("snapshots");
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
-            Some((
-                dir,
-                scoop::output::snapshot::SnapshotRenderer::new(ctx)?,
-                view,
-            ))
-        } else {
-            None
-        };
-        // the VTK folder too is made before the first step: a file in its
-        // place is refused before any work, as --snapshots' folder is
-        let vtk = vtk.then(|| out.join("vtk"));
-        if let Some(dir) = &vtk {
-            std::fs::create_dir_all(dir).with_context(|| {
-                format!(
-                    "cannot create the VTK folder {} (--vtk); move what is there or choose another --out",
-                    dir.display()
-                )
-            })?;
-        }
-        Ok(Self { vtk, snapshots })
-    }
-
-    fn write(
-        &mut self,
-        ctx: &GpuContext,
-        world: &World,
-        particles: &[scoop::engine::ParticleState],
-    ) -> Result<()> {
-        let step = world.steps_done();
-        if let Some(dir) = &self.vtk {
-            scoop::output::vtk::write_world_vtk(dir, &format!("step_{step:08}"), particles, world)?;
-        }
-        if let Some((dir, renderer, view)) = &mut self.snapshots {
-            let outlines = scoop::output::section::wall_outlines(world, view.y0, view.window);
-            let shot = renderer.render(ctx, particles, view, &outlines, world.time())?;
-            scoop::output::snapshot::save_png(&shot, &dir.join(format!("t_{step:08}.png")))?;
-        }
-        Ok(())
-    }
-}
-
-fn wrench_columns(name: &str) -> Vec<String> {
-    let mut c = Vec::new();
-    for prefix in ["", "mean_"] {
-        for (q, unit) in [("f", "N"), ("t", "Nm")] {
-            for axis in ["x", "y", "z"] {
-                c.push(format!("{name}_{prefix}{q}{axis}_{unit}"));
-            }
-        }
-    }
-    c.push(format!("{name}_peak_force_N"));
-    c
-}
-
-fn wrench_json(w: &Wrench) -> serde_json::Value {
-    json!({"force_N": json_vec3(w.force), "torque_Nm": json_vec3(w.torque)})
-}
-
-/// Every mesh's wrench over a stretch of steps: the last step's, the sum
-/// (for the mean, which keeps the work) and the peak force.
-struct WrenchTally {
-    steps: u64,
-    last: Vec<Wrench>,
-    sum: Vec<Wrench>,
-    peak_force: Vec<f64>,
-}
-
-impl WrenchTally {
-    fn new(n_meshes: usize) -> Self {
-        Self {
-            steps: 0,
-            last: vec![Wrench::default(); n_meshes],
-            sum: vec![Wrench::default(); n_meshes],
-            peak_force: vec![0.0; n_meshes],
-        }
-    }
-
-    fn add(&mut self, adv: &Advance) {
-        self.steps += adv.steps;
-        for m in 0..self.last.len() {
-            self.last[m] = adv.last(m);
-            let mean = adv.mean(m);
-            let n = adv.steps as f64;
-            self.sum[m].force += mean.force * n;
-            self.sum[m].torque += mean.torque * n;
-            self.peak_force[m] = self.peak_force[m].max(adv.peak_force(m));
-        }
-    }
-
-    fn mean(&self, m: usize) -> Wrench {
-        let n = self.steps.max(1) as f64;
-        Wrench {
-            force: self.sum[m].force / n,
-            torque: self.sum[m].torque / n,
-        }
-    }
-}
-
-impl WrenchTally {
-    /// Every value as bit patterns, for a run's saved progress: the step
-    /// count, then per mesh the last and summed force and torque and the
-    /// peak force.
-    fn to_bits(&self) -> Vec<u64> {
-        let mut bits = vec![self.steps];
-        for m in 0..self.last.len() {
-            let w = [self.last[m], self.sum[m]];
-            for v in w.iter().flat_map(|w| [w.force, w.torque]) {
-                bits.extend(v.to_array().map(f64::to_bits));
-            }
-            bits.push(self.peak_force[m].to_bits());
-        }
-        bits
-    }
-
-    fn from_bits(bits: &[u64], n_meshes: usize) -> Option<Self> {
-        if bits.len() != 1 + 13 * n_meshes {
-            return None;
-        }
-        let f = |i: usize| f64::from_bits(bits[i]);
-        let v = |i: usize| glam::DVec3::new(f(i), f(i + 1), f(i + 2));
-        let mut t = Self::new(n_meshes);
-        t.steps = bits[0];
-        for m in 0..n_meshes {
-            let b = 1 + 13 * m;
-            t.last[m] = Wrench {
-                force: v(b),
-                torque: v(b + 3),
-            };
-            t.sum[m] = Wrench {
-                force: v(b + 6),
-                torque: v(b + 9),
-            };
-            t.peak_force[m] = f(b + 12);
-        }
-        Some(t)
-    }
-}
-
-/// What a plain run's saved progress holds beside the engine state: the
-/// wrench tally and the time series' rows as f64 bit patterns, the output
-/// intervals done, the wall time so far.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct RunProgressFields {
-    tally_bits: Vec<u64>,
-    row_bits: Vec<Vec<u64>>,
-    intervals: u64,
-    wall_s: f64,
-}
-
-/// What one run has done so far, for the summary.
-struct Progress {
-    intervals: u64,
-    run: WrenchTally,
-    kinetic_energy: f64,
-    max_speed: f64,
-}
-
 /// An interval reporter: a progress bar on a terminal, log lines otherwise.
 enum Reporter {
     Bar(indicatif::ProgressBar),
@@ -1267,229 +1061,17 @@ fn run(
     let choice = choose_adapter(adapter)?;
     // the adapter first: a refusal there leaves no folder behind
     let ctx = GpuContext::new(choice)?;
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create the output folder '{}'", out.display()))?;
-    // the folders of --vtk and --snapshots before the world and the
-    // time series: a refusal leaves no results behind
-    let mut files = IntervalFiles::new(&ctx, &loaded, out, vtk, snapshots)?;
-    let n_particles = prepared.setup.particles.len();
-    let t_build = Instant::now();
-    let mut world = World::new(&ctx, prepared.setup)?;
-    let build_s = t_build.elapsed().as_secs_f64();
-    let names = world.mesh_names();
-    let n_meshes = names.len();
-
-    let mut header = vec![
-        "t_s".to_string(),
-        "mean_kinetic_energy_J".to_string(),
-        "max_speed_m_s".to_string(),
-    ];
-    for name in &names {
-        header.extend(wrench_columns(name));
-    }
-    let mut table = CsvTable::new(header);
-    let csv_path = out.join("timeseries.csv");
-    let summary_path = out.join("summary.json");
-    let mut progress = Progress {
-        intervals: 0,
-        run: WrenchTally::new(n_meshes),
-        kinetic_energy: f64::NAN,
-        max_speed: f64::NAN,
-    };
-    // A run stopped part way goes on from the progress it saved.
-    let partial = out.join("run.partial");
-    let mut wall_before = 0.0;
-    let resumed = scoop::pile::checkpoint::load_progress(
-        &partial,
-        "run_partial",
-        &loaded.source_hash,
-        |state, fields: RunProgressFields| {
-            let run = WrenchTally::from_bits(&fields.tally_bits, n_meshes)
-                .ok_or("the wrench tally does not fit this scene's meshes")?;
-            Ok((state, run, fields.row_bits, fields.intervals, fields.wall_s))
-        },
-    );
-    if let Some((state, run, rows, intervals, wall_s)) = resumed {
-        world.restore_state(&state)?;
-        for r in rows {
-            table.push(r.into_iter().map(f64::from_bits).collect())?;
-        }
-        log::info!(
-            "continuing the run saved in {} after {} steps",
-            partial.display(),
-            run.steps
-        );
-        progress.run = run;
-        progress.intervals = intervals;
-        wall_before = wall_s;
-    }
-    // No result of an earlier run in DIR may pass for this one's.
-    table.write(&csv_path)?;
-    scoop::output::ownership::remove_ours(&summary_path)?;
-    let save_every = scoop::pile::build::autosave_every()?;
-    let mut last_save = Instant::now();
-    log::info!(
-        "running {} ({} particles, {} steps of {:.3e} s, output every {} steps) into {}",
-        loaded.scene.name,
-        n_particles,
-        prepared.steps,
-        prepared.dt,
-        prepared.output_steps,
-        out.display()
-    );
     let mut reporter = Reporter::new(prepared.steps);
-    let t0 = Instant::now();
-    let mut failure: Option<anyhow::Error> = None;
-    while progress.run.steps < prepared.steps {
-        let n = prepared
-            .output_steps
-            .min(prepared.steps - progress.run.steps);
-        // An interval in pieces: `advance` keeps every step's wrenches, so a
-        // long interval would hold them all at once.
-        let mut interval = WrenchTally::new(n_meshes);
-        while interval.steps < n {
-            match world.advance((n - interval.steps).min(MAX_ADVANCE_STEPS)) {
-                Ok(adv) => {
-                    interval.add(&adv);
-                    progress.run.add(&adv);
-                }
-                Err(e) => {
-                    failure = Some(e.into());
-                    break;
-                }
-            }
-        }
-        if failure.is_some() {
-            break;
-        }
-        progress.intervals += 1;
-        let particles = match world.read_particles() {
-            Ok(p) => p,
-            Err(e) => {
-                failure = Some(e.into());
-                break;
-            }
-        };
-        let (energy, max_speed) = kinetic(&particles);
-        if let Err(e) = files.write(&ctx, &world, &particles) {
-            failure = Some(e);
-            break;
-        }
-        progress.kinetic_energy = energy;
-        progress.max_speed = max_speed;
-        let mut row = vec![world.time(), energy, max_speed];
-        for m in 0..n_meshes {
-            let last = interval.last[m];
-            let mean = interval.mean(m);
-            for v in [last.force, last.torque, mean.force, mean.torque] {
-                row.extend(v.to_array());
-            }
-            row.push(interval.peak_force[m]);
-        }
-        table.push(row)?;
-        table.write(&csv_path)?;
-        reporter.update(progress.run.steps, world.time(), energy);
-        if progress.run.steps < prepared.steps && last_save.elapsed() >= save_every {
-            let row_bits: Vec<Vec<u64>> = table
-                .rows()
-                .iter()
-                .map(|r| r.iter().map(|x| x.to_bits()).collect())
-                .collect();
-            scoop::pile::checkpoint::save_progress(
-                &partial,
-                &world,
-                "run_partial",
-                &loaded.source_hash,
-                &RunProgressFields {
-                    tally_bits: progress.run.to_bits(),
-                    row_bits,
-                    intervals: progress.intervals,
-                    wall_s: wall_before + t0.elapsed().as_secs_f64(),
-                },
-                &format!("after {} steps", progress.run.steps),
-            )?;
-            last_save = Instant::now();
-        }
-    }
-    reporter.finish();
-    let wall_s = wall_before + t0.elapsed().as_secs_f64();
-    if failure.is_none() {
-        scoop::pile::checkpoint::remove_progress(&partial);
-    }
-    let stats = world.stats();
-    // time at the end of the last interval that finished
-    let done_s = progress.run.steps as f64 * prepared.dt;
-
-    let meshes: Vec<serde_json::Value> = names
-        .iter()
-        .enumerate()
-        .map(|(m, name)| {
-            json!({
-                "name": name,
-                "final": wrench_json(&progress.run.last[m]),
-                "run_mean": wrench_json(&progress.run.mean(m)),
-                "peak_force_N": json_number(progress.run.peak_force[m]),
-            })
-        })
-        .collect();
-    let status = match &failure {
-        None => "completed",
-        Some(e) => match e.downcast_ref::<ScoopError>() {
-            Some(ScoopError::Engine(scoop::dem::EngineError::Diverged(_))) => "diverged",
-            _ => "failed",
-        },
-    };
-    let summary = json!({
-        "scene": loaded.scene.name,
-        "scene_file": scene.display().to_string(),
-        "scene_hash": loaded.source_hash,
-        "scoop_version": env!("CARGO_PKG_VERSION"),
-        "status": status,
-        "error": failure.as_ref().map(render_error),
-        "adapter": ctx.describe(),
-        "backend": format!("{:?}", ctx.info.backend),
-        "device_type": format!("{:?}", ctx.info.device_type),
-        "particles": n_particles,
-        "dt_s": json_number(prepared.dt),
-        "steps": progress.run.steps,
-        "steps_planned": prepared.steps,
-        "output_steps": prepared.output_steps,
-        "intervals": progress.intervals,
-        "simulated_s": json_number(done_s),
-        "setup_s": json_number(build_s),
-        "wall_s": json_number(wall_s),
-        "particle_steps_per_s": json_number(n_particles as f64 * progress.run.steps as f64 / wall_s.max(1e-12)),
-        "rebuilds": stats.rebuilds,
-        "max_neighbours_seen": stats.max_neighbours_seen,
-        "contact_slot_overflow": stats.contact_slot_overflow,
-        "mesh_share_overflow": stats.mesh_share_overflow,
-        "wall_slot_overflow": stats.wall_slot_overflow,
-        "final_mean_kinetic_energy_J": json_number(progress.kinetic_energy),
-        "final_max_speed_m_s": json_number(progress.max_speed),
-        "meshes": meshes,
-        "files": {"timeseries": "timeseries.csv"},
-    });
-    write_json_atomic(&summary_path, &summary)?;
-    if let Some(e) = failure {
-        return Err(e.context(format!(
-            "the run stopped in the output interval after t = {:.6} s ({} of {} steps done); the intervals \
-             that finished are in {} and {}",
-            done_s,
-            progress.run.steps,
-            prepared.steps,
-            csv_path.display(),
-            summary_path.display()
-        )));
-    }
-    log::info!(
-        "done: {} steps in {wall_s:.1} s ({:.3e} particle-steps/s), {} rebuilds, final mean kinetic energy {:.3e} J; wrote {} and {}",
-        progress.run.steps,
-        n_particles as f64 * progress.run.steps as f64 / wall_s.max(1e-12),
-        stats.rebuilds,
-        progress.kinetic_energy,
-        csv_path.display(),
-        summary_path.display()
+    let result = scoop::simulation::run_scene(
+        &ctx,
+        &loaded,
+        prepared,
+        out,
+        scoop::simulation::IntervalExtras { vtk, snapshots },
+        |p| reporter.update(p.done_steps, p.t_s, p.mean_kinetic_energy_j),
     );
+    reporter.finish();
+    result?;
     Ok(())
 }
 
@@ -1521,12 +1103,12 @@ fn bench(
         // The file first: a reader that closes stdout early (`| head -1`)
         // must not cost the case its record.
         if let Some(path) = out {
-            let doc = json!({
-                "scoop_version": env!("CARGO_PKG_VERSION"),
-                "adapter": ctx.describe(),
-                "results": serde_json::to_value(&results)?,
-            });
-            write_json_atomic(path, &doc)?;
+            let doc = scoop::bench::BenchFile {
+                scoop_version: env!("CARGO_PKG_VERSION"),
+                adapter: ctx.describe(),
+                results: &results,
+            };
+            scoop::output::write_record_atomic(path, &doc)?;
         }
         for line in lines.into_iter().flatten() {
             println!("{line}");

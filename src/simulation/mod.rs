@@ -1,0 +1,317 @@
+//! A plain scene's run (`scoop run` of a scene without a bucket): the
+//! world stepped in output intervals, each interval a row of
+//! `timeseries.csv` (time, kinetic energy, every mesh wall's wrench), the
+//! progress saved as it goes, and `summary.json` at the end, also when the
+//! run stopped part way (its status says how).
+
+pub mod files;
+pub mod summary;
+pub mod tally;
+
+pub use files::{IntervalExtras, IntervalFiles};
+pub use summary::{MeshRecord, RunFiles, RunStatus, RunSummary, WrenchRecord};
+pub use tally::{WrenchTally, kinetic};
+
+use crate::engine::{MAX_ADVANCE_STEPS, World};
+use crate::error::ScoopError;
+use crate::gpu::GpuContext;
+use crate::output::CsvTable;
+use crate::scene::LoadedScene;
+use crate::setup::Prepared;
+use std::path::Path;
+use std::time::Instant;
+
+/// Where a run stands after an output interval, for a progress bar.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntervalProgress {
+    pub done_steps: u64,
+    pub total_steps: u64,
+    pub t_s: f64,
+    #[doc = "mean kinetic energy per particle, J"]
+    pub mean_kinetic_energy_j: f64,
+}
+
+/// The columns of a mesh wall's wrench in `timeseries.csv`: the last
+/// step's force and torque, their means over the interval, the peak force.
+pub fn wrench_columns(name: &str) -> Vec<String> {
+    let mut c = Vec::new();
+    for prefix in ["", "mean_"] {
+        for (q, unit) in [("f", "N"), ("t", "Nm")] {
+            for axis in ["x", "y", "z"] {
+                c.push(format!("{name}_{prefix}{q}{axis}_{unit}"));
+            }
+        }
+    }
+    c.push(format!("{name}_peak_force_N"));
+    c
+}
+
+/// What a plain run's saved progress holds beside the engine state: the
+/// wrench tally and the time series' rows as f64 bit patterns, the output
+/// intervals done, the wall time so far.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RunProgressFields {
+    tally_bits: Vec<u64>,
+    row_bits: Vec<Vec<u64>>,
+    intervals: u64,
+    wall_s: f64,
+}
+
+/// What the run has done so far, for the summary.
+struct Progress {
+    intervals: u64,
+    run: WrenchTally,
+    kinetic_energy: f64,
+    max_speed: f64,
+}
+
+/// The progress file of a plain run under way.
+pub fn run_partial_path(out: &Path) -> std::path::PathBuf {
+    out.join("run.partial")
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ScoopError + '_ {
+    move |source| ScoopError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Runs `loaded` (prepared as `prepared`) on `ctx` into `out`: the time
+/// series, the extras, and the summary, which is also written when the run
+/// stops part way (then the result is [`ScoopError::RunStopped`], naming
+/// what was kept). A run of the same scene into the same folder that was
+/// stopped continues from its saved progress.
+pub fn run_scene(
+    ctx: &GpuContext,
+    loaded: &LoadedScene,
+    prepared: Prepared,
+    out: &Path,
+    extras: IntervalExtras,
+    mut on_interval: impl FnMut(&IntervalProgress),
+) -> Result<RunSummary, ScoopError> {
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    // the folders of the extras before the world and the time series: a
+    // refusal leaves no results behind
+    let mut files = IntervalFiles::new(ctx, loaded, out, extras)?;
+    let n_particles = prepared.setup.particles.len();
+    let (dt, total_steps, output_steps) = (prepared.dt, prepared.steps, prepared.output_steps);
+    let t_build = Instant::now();
+    let mut world = World::new(ctx, prepared.setup)?;
+    let build_s = t_build.elapsed().as_secs_f64();
+    let names = world.mesh_names();
+    let n_meshes = names.len();
+
+    let mut header = vec![
+        "t_s".to_string(),
+        "mean_kinetic_energy_J".to_string(),
+        "max_speed_m_s".to_string(),
+    ];
+    for name in &names {
+        header.extend(wrench_columns(name));
+    }
+    let mut table = CsvTable::new(header);
+    let csv_path = out.join("timeseries.csv");
+    let summary_path = out.join("summary.json");
+    let mut progress = Progress {
+        intervals: 0,
+        run: WrenchTally::new(n_meshes),
+        kinetic_energy: f64::NAN,
+        max_speed: f64::NAN,
+    };
+    // A run stopped part way goes on from the progress it saved.
+    let partial = run_partial_path(out);
+    let mut wall_before = 0.0;
+    let resumed = crate::pile::checkpoint::load_progress(
+        &partial,
+        "run_partial",
+        &loaded.source_hash,
+        |state, fields: RunProgressFields| {
+            let run = WrenchTally::from_bits(&fields.tally_bits, n_meshes)
+                .ok_or("the wrench tally does not fit this scene's meshes")?;
+            Ok((state, run, fields.row_bits, fields.intervals, fields.wall_s))
+        },
+    );
+    if let Some((state, run, rows, intervals, wall_s)) = resumed {
+        world.restore_state(&state)?;
+        for r in rows {
+            table.push(r.into_iter().map(f64::from_bits).collect())?;
+        }
+        log::info!(
+            "continuing the run saved in {} after {} steps",
+            partial.display(),
+            run.steps
+        );
+        progress.run = run;
+        progress.intervals = intervals;
+        wall_before = wall_s;
+    }
+    // No result of an earlier run in DIR may pass for this one's.
+    table.write(&csv_path)?;
+    crate::output::ownership::remove_ours(&summary_path)?;
+    let save_every = crate::pile::build::autosave_every()?;
+    let mut last_save = Instant::now();
+    log::info!(
+        "running {} ({} particles, {} steps of {:.3e} s, output every {} steps) into {}",
+        loaded.scene.name,
+        n_particles,
+        total_steps,
+        dt,
+        output_steps,
+        out.display()
+    );
+    let t0 = Instant::now();
+    let mut failure: Option<ScoopError> = None;
+    while progress.run.steps < total_steps {
+        let n = output_steps.min(total_steps - progress.run.steps);
+        // An interval in pieces: `advance` keeps every step's wrenches, so a
+        // long interval would hold them all at once.
+        let mut interval = WrenchTally::new(n_meshes);
+        while interval.steps < n {
+            match world.advance((n - interval.steps).min(MAX_ADVANCE_STEPS)) {
+                Ok(adv) => {
+                    interval.add(&adv);
+                    progress.run.add(&adv);
+                }
+                Err(e) => {
+                    failure = Some(e.into());
+                    break;
+                }
+            }
+        }
+        if failure.is_some() {
+            break;
+        }
+        progress.intervals += 1;
+        let particles = match world.read_particles() {
+            Ok(p) => p,
+            Err(e) => {
+                failure = Some(e.into());
+                break;
+            }
+        };
+        let (energy, max_speed) = kinetic(&particles);
+        if let Err(e) = files.write(ctx, &world, &particles) {
+            failure = Some(e);
+            break;
+        }
+        progress.kinetic_energy = energy;
+        progress.max_speed = max_speed;
+        let mut row = vec![world.time(), energy, max_speed];
+        for m in 0..n_meshes {
+            let last = interval.last[m];
+            let mean = interval.mean(m);
+            for v in [last.force, last.torque, mean.force, mean.torque] {
+                row.extend(v.to_array());
+            }
+            row.push(interval.peak_force[m]);
+        }
+        table.push(row)?;
+        table.write(&csv_path)?;
+        on_interval(&IntervalProgress {
+            done_steps: progress.run.steps,
+            total_steps,
+            t_s: world.time(),
+            mean_kinetic_energy_j: energy,
+        });
+        if progress.run.steps < total_steps && last_save.elapsed() >= save_every {
+            let row_bits: Vec<Vec<u64>> = table
+                .rows()
+                .iter()
+                .map(|r| r.iter().map(|x| x.to_bits()).collect())
+                .collect();
+            crate::pile::checkpoint::save_progress(
+                &partial,
+                &world,
+                "run_partial",
+                &loaded.source_hash,
+                &RunProgressFields {
+                    tally_bits: progress.run.to_bits(),
+                    row_bits,
+                    intervals: progress.intervals,
+                    wall_s: wall_before + t0.elapsed().as_secs_f64(),
+                },
+                &format!("after {} steps", progress.run.steps),
+            )?;
+            last_save = Instant::now();
+        }
+    }
+    let wall_s = wall_before + t0.elapsed().as_secs_f64();
+    if failure.is_none() {
+        crate::pile::checkpoint::remove_progress(&partial);
+    }
+    let stats = world.stats();
+    // time at the end of the last interval that finished
+    let done_s = progress.run.steps as f64 * dt;
+    let status = match &failure {
+        None => RunStatus::Completed,
+        Some(ScoopError::Engine(crate::dem::EngineError::Diverged(_))) => RunStatus::Diverged,
+        Some(_) => RunStatus::Failed,
+    };
+    let summary = RunSummary {
+        scene: loaded.scene.name.clone(),
+        scene_file: loaded.origin.clone(),
+        scene_hash: loaded.source_hash.clone(),
+        scoop_version: env!("CARGO_PKG_VERSION").to_string(),
+        status,
+        error: failure.as_ref().map(|e| crate::error::chain(e)),
+        adapter: ctx.describe(),
+        backend: format!("{:?}", ctx.info.backend),
+        device_type: format!("{:?}", ctx.info.device_type),
+        particles: n_particles,
+        dt_s: dt,
+        steps: progress.run.steps,
+        steps_planned: total_steps,
+        output_steps,
+        intervals: progress.intervals,
+        simulated_s: done_s,
+        setup_s: build_s,
+        wall_s,
+        particle_steps_per_s: n_particles as f64 * progress.run.steps as f64 / wall_s.max(1e-12),
+        rebuilds: stats.rebuilds,
+        max_neighbours_seen: stats.max_neighbours_seen,
+        contact_slot_overflow: stats.contact_slot_overflow,
+        mesh_share_overflow: stats.mesh_share_overflow,
+        wall_slot_overflow: stats.wall_slot_overflow,
+        final_mean_kinetic_energy_j: progress.kinetic_energy,
+        final_max_speed_m_s: progress.max_speed,
+        meshes: names
+            .iter()
+            .enumerate()
+            .map(|(m, name)| MeshRecord {
+                name: name.clone(),
+                last: WrenchRecord::from(&progress.run.last[m]),
+                run_mean: WrenchRecord::from(&progress.run.mean(m)),
+                peak_force_n: progress.run.peak_force[m],
+            })
+            .collect(),
+        files: RunFiles {
+            timeseries: "timeseries.csv".into(),
+        },
+    };
+    crate::output::write_record_atomic(&summary_path, &summary)?;
+    if let Some(e) = failure {
+        return Err(ScoopError::RunStopped {
+            message: format!(
+                "the run stopped in the output interval after t = {:.6} s ({} of {} steps done); the intervals \
+                 that finished are in {} and {}",
+                done_s,
+                progress.run.steps,
+                total_steps,
+                csv_path.display(),
+                summary_path.display()
+            ),
+            cause: Box::new(e),
+        });
+    }
+    log::info!(
+        "done: {} steps in {wall_s:.1} s ({:.3e} particle-steps/s), {} rebuilds, final mean kinetic energy {:.3e} J; wrote {} and {}",
+        progress.run.steps,
+        summary.particle_steps_per_s,
+        stats.rebuilds,
+        progress.kinetic_energy,
+        csv_path.display(),
+        summary_path.display()
+    );
+    Ok(summary)
+}
