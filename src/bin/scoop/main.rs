@@ -1,0 +1,244 @@
+//! The `scoop` command: run a scene, check a scene, benchmark the engine,
+//! list the GPU adapters.
+
+use anyhow::{Context as _, Result};
+use clap::{CommandFactory as _, Parser, Subcommand};
+use scoop::bench::{BedHeight, BenchCase, DEFAULT_SETTLE_STEPS, DEFAULT_STEPS, run_bench};
+use scoop::gpu::{AdapterChoice, GpuContext};
+use scoop::output::write_atomic;
+use std::io::IsTerminal as _;
+use std::path::{Path, PathBuf};
+
+mod bench_cmd;
+mod cli;
+mod progress;
+mod scene_cmd;
+mod scoop_cmd;
+mod study_cmd;
+mod sweep_cmd;
+
+use bench_cmd::*;
+use cli::*;
+use progress::*;
+use scene_cmd::*;
+use scoop_cmd::*;
+use study_cmd::*;
+use sweep_cmd::*;
+
+fn main() {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
+    let cli = Cli::parse();
+    // a command-line mistake exits with status 2, as clap's own do
+    if let Err((name, message)) = check_options(&cli.command) {
+        let mut cmd = Cli::command();
+        let sub = cmd
+            .find_subcommand_mut(name)
+            .map(|c| c.clone().bin_name(format!("scoop {name}")));
+        sub.unwrap_or(cmd)
+            .error(clap::error::ErrorKind::ValueValidation, message)
+            .exit();
+    }
+    // a bad environment variable is an error before any work
+    if let Err(e) = scoop::pile::build::autosave_every() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+    let result = match cli.command {
+        Command::Run {
+            scene,
+            out,
+            adapter,
+            vtk,
+            snapshots,
+        } => {
+            if is_scoop_file(&scene) {
+                if vtk || snapshots {
+                    log::warn!(
+                        "--vtk and --snapshots apply to plain scenes; a scoop writes its snapshots at every phase change (and every snapshot_every_s)"
+                    );
+                }
+                run_scoop(&scene, &out, adapter)
+            } else {
+                run(&scene, &out, adapter, vtk, snapshots)
+            }
+        }
+        Command::Pile {
+            scene,
+            out,
+            adapter,
+        } => pile(&scene, &out, adapter),
+        Command::Theory { scene, out } => theory(scene.as_deref(), &out),
+        Command::Preview {
+            scene,
+            out,
+            form_pile,
+            adapter,
+        } => preview_scoop(&scene, &out, form_pile, adapter),
+        Command::Check { scene } => {
+            if is_scoop_file(&scene) {
+                check_scoop(&scene)
+            } else {
+                check(&scene)
+            }
+        }
+        Command::Bench {
+            particles,
+            steps,
+            settle,
+            adapter,
+            out,
+            clump,
+            layers,
+            rolling,
+        } => bench(
+            &particles,
+            &BenchCase {
+                settle_steps: settle,
+                steps,
+                clump,
+                height: bed_height(layers),
+                rolling,
+            },
+            adapter,
+            out.as_deref(),
+        ),
+        Command::BenchExport {
+            particles,
+            layers,
+            out,
+        } => bench_export(particles, bed_height(layers), &out),
+        Command::Adapters => adapters(),
+        Command::Sweep {
+            sweep,
+            out,
+            shard,
+            jobs,
+            adapter,
+        } => {
+            if jobs > 1 {
+                sweep_jobs_command(&sweep, &out, jobs, adapter)
+            } else {
+                sweep_command(&sweep, &out, shard, adapter)
+            }
+        }
+        Command::Merge { sweep, out, from } => merge_command(&sweep, &out, &from),
+        Command::Report {
+            methods,
+            depths,
+            theory,
+            out,
+            label,
+            labels,
+        } => match labels {
+            Some(labels) => sensitivity_command(
+                &methods,
+                depths.as_deref(),
+                theory.as_deref(),
+                &out,
+                &labels,
+            ),
+            None => report_command(
+                &methods,
+                depths.as_deref(),
+                theory.as_deref(),
+                &out,
+                label.as_deref(),
+            )
+            .map(|_| ()),
+        },
+        Command::Optimise {
+            scene,
+            out,
+            l_mm,
+            l_tol_mm,
+            min_fill,
+            speed,
+            max_evals,
+            rounds,
+            speed_tol,
+            replicas,
+            adapter,
+        } => optimise_command(
+            &scene,
+            &out,
+            &l_mm,
+            l_tol_mm,
+            min_fill,
+            (speed.as_deref(), speed_tol, rounds),
+            (max_evals, replicas),
+            adapter,
+        ),
+        Command::Calibrate {
+            scene,
+            out,
+            target_repose_deg,
+            method,
+            parameter,
+            range,
+            tolerance_deg,
+            resolution,
+            seeds,
+            max_trials,
+            particles,
+            adapter,
+        } => calibrate_command(
+            &scene,
+            &out,
+            scoop::calibrate::CalibrationOptions {
+                method,
+                parameter,
+                target_deg: target_repose_deg,
+                tolerance_deg,
+                range: range.map_or(parameter.default_range(), |v| (v[0], v[1])),
+                resolution,
+                seeds,
+                max_trials,
+                particles,
+            },
+            adapter,
+        ),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {}", render_error(&e));
+        std::process::exit(1);
+    }
+}
+
+/// The error and its causes, like `{e:#}`, but a cause whose text the
+/// message already holds (the library's errors quote their sources) is left out.
+fn render_error(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+fn choose_adapter(flag: Option<AdapterChoice>) -> Result<AdapterChoice> {
+    match flag {
+        Some(a) => Ok(a),
+        None => AdapterChoice::from_env().context("SCOOP_ADAPTER"),
+    }
+}
+
+fn load(path: &Path) -> Result<(scoop::scene::LoadedScene, scoop::setup::Prepared)> {
+    let loaded = scoop::scene::load_scene(path)?;
+    let prepared = scoop::setup::prepare(&loaded)?;
+    Ok((loaded, prepared))
+}
+
+/// Whether the file is a scoop scene (a JSON object with a `trajectory`);
+/// anything unreadable goes to the plain-scene loader, which explains it.
+fn is_scoop_file(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| scoop::scooping::is_scoop_scene(&v))
+}

@@ -1,0 +1,369 @@
+//! Sweeps: running their scoops (in this process or in shards), merging them.
+
+use super::*;
+
+pub(crate) fn parse_shard(s: &str) -> Result<scoop::sweep::Shard, String> {
+    scoop::sweep::Shard::parse(s).map_err(|e| e.to_string())
+}
+
+/// A step bar for one run under the sweep's bar (terminal only).
+pub(crate) fn sweep_step_bar(multi: &indicatif::MultiProgress, total: u64) -> Reporter {
+    let bar = multi.add(indicatif::ProgressBar::new(total));
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:24}] {pos}/{len} steps, eta {eta}, {msg}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    Reporter::Bar(bar)
+}
+
+/// The one-line account of a merged record.
+pub(crate) fn sweep_record_line(r: &scoop::sweep::SweepRecord) -> String {
+    use scoop::sweep::RunStatus;
+    let num = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    let value = match &r.varied_path {
+        Some(path) if !r.value.is_null() => format!(" ({path} = {})", r.value),
+        _ => String::new(),
+    };
+    match r.status {
+        RunStatus::Done => format!(
+            "{}{value}: {}, V_w = {:.3e} m3, zeta = {:.1} %, t_w = {:.2} s, f_max = {:.2} N, zeta_bar = {:.2} %/s, energy = {:.3} J, {:.0} s",
+            r.name,
+            r.method.as_deref().unwrap_or("?"),
+            num(r.v_w_m3),
+            100.0 * num(r.full_bucket_rate),
+            num(r.t_w_s),
+            num(r.f_max_n),
+            100.0 * num(r.full_bucket_rate_per_s),
+            num(r.energy_j),
+            num(r.wall_s)
+        ),
+        RunStatus::Failed => format!(
+            "{}{value}: FAILED: {}",
+            r.name,
+            r.error.as_deref().unwrap_or("?")
+        ),
+        RunStatus::Missing => format!("{}{value}: missing (not run yet)", r.name),
+    }
+}
+
+/// A named run's replicas: `mean +- standard error` of the key numbers.
+pub(crate) fn sweep_group_line(g: &scoop::sweep::GroupRecord) -> String {
+    let pm = |m: scoop::sweep::GroupMean, scale: f64, digits: usize| match (m.mean, m.error) {
+        (Some(m), Some(e)) => format!("{:.digits$} +- {:.digits$}", scale * m, scale * e),
+        (Some(m), None) => format!("{:.digits$}", scale * m),
+        _ => "n/a".into(),
+    };
+    let [v_w, zeta, t_w, f_max, zeta_bar, energy, ..] = g.measures().map(|(_, m)| m);
+    format!(
+        "{} ({} of {} replicas done): V_w = {} cm3, zeta = {} %, t_w = {} s, f_max = {} N, zeta_bar = {} %/s, energy = {} J",
+        g.name,
+        g.done,
+        g.replicas,
+        pm(v_w, 1e6, 1),
+        pm(zeta, 100.0, 1),
+        pm(t_w, 1.0, 2),
+        pm(f_max, 1.0, 1),
+        pm(zeta_bar, 100.0, 2),
+        pm(energy, 1.0, 3),
+    )
+}
+
+pub(crate) fn sweep_command(
+    path: &Path,
+    out: &Path,
+    shard: Option<scoop::sweep::Shard>,
+    adapter: Option<AdapterChoice>,
+) -> Result<()> {
+    use scoop::sweep::{RunAction, RunOutcome, RunProgress};
+    let sweep = scoop::sweep::load_sweep(path)?;
+    let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+    let n_runs = sweep.shard_runs(shard).len();
+    log::info!(
+        "sweep '{}' on {}: {n_runs} runs{}, into {}",
+        sweep.name,
+        ctx.describe(),
+        shard.map_or(String::new(), |s| format!(
+            " (shard {s} of {} runs)",
+            sweep.runs.len()
+        )),
+        out.display()
+    );
+    let multi = std::io::stderr()
+        .is_terminal()
+        .then(indicatif::MultiProgress::new);
+    let runs_bar = multi.as_ref().map(|m| {
+        let bar = m.add(indicatif::ProgressBar::new(n_runs as u64));
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:24}] {pos}/{len} runs, {msg}",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar
+    });
+    // (the run's step reporter, the pile's) for the run in progress
+    let bars: std::cell::RefCell<(Option<Reporter>, Option<Reporter>)> =
+        std::cell::RefCell::new((None, None));
+    let close = |slot: &mut Option<Reporter>| {
+        if let Some(b) = slot.take() {
+            b.finish();
+        }
+    };
+    let current: std::cell::Cell<Option<(f64, f64)>> = std::cell::Cell::new(None);
+    let result = scoop::sweep::run_sweep(
+        &ctx,
+        &sweep,
+        out,
+        shard,
+        |start| {
+            let mut b = bars.borrow_mut();
+            close(&mut b.0);
+            close(&mut b.1);
+            let pile = &start.run.loaded.pile.scene;
+            let dt = pile.time_step_s().unwrap_or(1.0);
+            let total =
+                pile.time.duration_s + pile.pile.cut.as_ref().map_or(0.0, |c| c.relax_max_s);
+            current.set(Some((dt, total / dt)));
+            let what = match start.action {
+                RunAction::Skip => "done before, skipped",
+                RunAction::Run => "running",
+                RunAction::Rerun => "scene changed, running again",
+            };
+            match &runs_bar {
+                Some(bar) => {
+                    bar.set_position(start.position as u64 - 1);
+                    bar.set_message(format!("{}: {what}", start.run.name));
+                }
+                None => log::info!(
+                    "run {}/{}: {} ({what})",
+                    start.position,
+                    start.of,
+                    start.run.name
+                ),
+            }
+        },
+        |p| {
+            let mut b = bars.borrow_mut();
+            let new = |total: u64| match &multi {
+                Some(m) => sweep_step_bar(m, total),
+                None => Reporter::new(total),
+            };
+            match p {
+                RunProgress::Pile {
+                    t_s,
+                    mean_kinetic_energy_j,
+                } => {
+                    let (dt, total) = current.get().unwrap_or((1.0, 1.0));
+                    b.1.get_or_insert_with(|| new(total.ceil() as u64)).update(
+                        (t_s / dt).round() as u64,
+                        *t_s,
+                        *mean_kinetic_energy_j,
+                    );
+                }
+                RunProgress::Scoop(s) => {
+                    close(&mut b.1);
+                    b.0.get_or_insert_with(|| new(s.total_steps)).update_phase(
+                        s.done_steps,
+                        s.t_s,
+                        s.phase,
+                    );
+                }
+            }
+        },
+    );
+    {
+        let mut b = bars.borrow_mut();
+        close(&mut b.0);
+        close(&mut b.1);
+    }
+    if let Some(bar) = &runs_bar {
+        bar.finish_and_clear();
+    }
+    let result = result?;
+    match &result.merged {
+        Some(doc) => {
+            for r in &doc.records {
+                let skipped = result
+                    .outcomes
+                    .iter()
+                    .any(|(name, o)| &r.name == name && matches!(o, RunOutcome::Skipped(_)));
+                let mark = if skipped { " [done before]" } else { "" };
+                println!("{}{mark}", sweep_record_line(r));
+            }
+            println!(
+                "wrote {} and {}",
+                out.join("sweep.json").display(),
+                out.join("sweep.csv").display()
+            );
+        }
+        None => {
+            for (name, outcome) in &result.outcomes {
+                match outcome {
+                    RunOutcome::Done(s) | RunOutcome::Skipped(s) => {
+                        let run = sweep.runs.iter().find(|r| &r.name == name);
+                        let record = match run {
+                            Some(run) => scoop::sweep::SweepRecord::of(
+                                run,
+                                scoop::sweep::RunStatus::Done,
+                                Some(s),
+                                None,
+                            ),
+                            None => continue,
+                        };
+                        let skipped = if matches!(outcome, RunOutcome::Skipped(_)) {
+                            " [done before]"
+                        } else {
+                            ""
+                        };
+                        println!("{}{skipped}", sweep_record_line(&record));
+                    }
+                    RunOutcome::Failed(m) => println!("{name}: FAILED: {m}"),
+                }
+            }
+            println!(
+                "shard {} done: merge the shards with `scoop merge {} --out DIR --from OTHER_DIR ...`",
+                result.shard.map_or("?".into(), |s| s.to_string()),
+                path.display()
+            );
+        }
+    }
+    println!(
+        "{} ran, {} skipped (done before), {} failed",
+        result.ran(),
+        result.skipped(),
+        result.failed()
+    );
+    if let Some(e) = result.error() {
+        return Err(e.into());
+    }
+    Ok(())
+}
+
+/// `scoop sweep --jobs N`: the piles first (in this process, all threads),
+/// then N `scoop sweep --shard k/N` children side by side, then the merge.
+/// On a CPU adapter one lavapipe thread per process does more work in all
+/// than one process with every thread (docs/performance.md).
+pub(crate) fn sweep_jobs_command(
+    path: &Path,
+    out: &Path,
+    jobs: usize,
+    adapter: Option<AdapterChoice>,
+) -> Result<()> {
+    let sweep = scoop::sweep::load_sweep(path)?;
+    if jobs > sweep.runs.len() {
+        log::info!(
+            "--jobs {jobs} for {} runs: {} shards",
+            sweep.runs.len(),
+            sweep.runs.len()
+        );
+    }
+    let jobs = jobs.min(sweep.runs.len()).max(1);
+    // Shards of an earlier `--jobs` still running (its parent killed): found
+    // before their logs are reopened and their runs started a second time.
+    for k in 1..=jobs {
+        if let Some((pid, lock)) =
+            scoop::sweep::lock::holder(out, Some(scoop::sweep::Shard::new(k, jobs)?))
+        {
+            anyhow::bail!(
+                "runs of this sweep are already running into '{}' (process {pid}, lock {}): wait for \
+                 it to end or stop it (kill {pid}), then run this again; finished runs are kept",
+                out.display(),
+                lock.display()
+            );
+        }
+    }
+    {
+        let ctx = GpuContext::new(choose_adapter(adapter)?)?;
+        let formed = scoop::sweep::ensure_piles(&ctx, &sweep, |t, ke| {
+            log::info!("pile: t = {t:.3} s, mean kinetic energy {ke:.3e} J")
+        })?;
+        log::info!("sweep '{}': {formed} piles formed first", sweep.name);
+    }
+    let logs = out.join("jobs");
+    std::fs::create_dir_all(&logs).with_context(|| format!("creating '{}'", logs.display()))?;
+    let exe = std::env::current_exe().context("finding the scoop executable")?;
+    let mut children = Vec::with_capacity(jobs);
+    for k in 1..=jobs {
+        let log_path = logs.join(format!("shard_{k}_of_{jobs}.log"));
+        let log_file = std::fs::File::create(&log_path)
+            .with_context(|| format!("creating '{}'", log_path.display()))?;
+        let mut c = std::process::Command::new(&exe);
+        c.arg("sweep")
+            .arg(path)
+            .arg("--out")
+            .arg(out)
+            .arg("--shard")
+            .arg(format!("{k}/{jobs}"))
+            .env(
+                scoop::sweep::JOBS_PARENT_ENV,
+                std::process::id().to_string(),
+            )
+            .stdout(log_file.try_clone()?)
+            .stderr(log_file);
+        if let Some(a) = adapter {
+            c.arg("--adapter").arg(a.to_string());
+        }
+        // 0: lavapipe runs each dispatch on its own queue thread, with no
+        // hand-off to a worker (about 8 us a dispatch against 13 with one
+        // worker: 4% of a scoop of the default pile).
+        if std::env::var_os("LP_NUM_THREADS").is_none() {
+            c.env("LP_NUM_THREADS", "0");
+        }
+        let child = c
+            .spawn()
+            .with_context(|| format!("starting shard {k}/{jobs} ({})", exe.display()))?;
+        log::info!(
+            "shard {k}/{jobs}: process {}, log {}",
+            child.id(),
+            log_path.display()
+        );
+        children.push((k, log_path, child));
+    }
+    let mut failed = Vec::new();
+    for (k, log_path, mut child) in children {
+        let status = child.wait()?;
+        if !status.success() {
+            log::error!(
+                "shard {k}/{jobs} ended with {status}: see {}",
+                log_path.display()
+            );
+            failed.push(k);
+        }
+    }
+    // Whatever finished is merged (a failed run leaves its error.json).
+    merge_command(path, out, &[])?;
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "shards {failed:?} of {jobs} ended with an error (a failed run, or the shard itself): \
+             see their logs in '{}'; \
+             run the same command again to finish the sweep (finished runs are kept)",
+            logs.display()
+        );
+    }
+    Ok(())
+}
+
+pub(crate) fn merge_command(path: &Path, out: &Path, from: &[PathBuf]) -> Result<()> {
+    let sweep = scoop::sweep::load_sweep(path)?;
+    let report = scoop::sweep::merge(&sweep, out, from)?;
+    for r in &report.document.records {
+        println!("{}", sweep_record_line(r));
+    }
+    if sweep.replicas > 1 {
+        println!("mean +- standard error of the mean over each run's replicas:");
+        for g in &report.document.groups {
+            println!("{}", sweep_group_line(g));
+        }
+    }
+    println!(
+        "{} runs: {} done, {} failed, {} missing ({} copied in); wrote {} and {}",
+        report.document.records.len(),
+        report.done,
+        report.failed,
+        report.missing,
+        report.copied,
+        out.join("sweep.json").display(),
+        out.join("sweep.csv").display()
+    );
+    Ok(())
+}
