@@ -569,7 +569,7 @@ pub fn run_bench(
 
     log::info!(
         "bench: {particles} particles, settling {settle_steps} steps ({:.4} s simulated)",
-        settle_steps as f64 * dt
+        crate::engine::Clock::new(dt).time_at(settle_steps)
     );
     let t0 = Instant::now();
     world.advance(settle_steps)?;

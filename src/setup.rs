@@ -2,7 +2,8 @@
 //! walls with their motion, the time step (checked) and the run's length.
 
 use crate::engine::{
-    ClumpSetup, Fixed, Linear, MeshWall, Particle, PlaneWall, RigidPose, RollingModel, WorldSetup,
+    Clock, ClumpSetup, Fixed, Linear, MeshWall, Particle, PlaneWall, RigidPose, RollingModel,
+    WorldSetup,
 };
 use crate::error::ScoopError;
 use crate::physics::material::pair_table;
@@ -29,6 +30,11 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// The run's clock: its time step, and seconds to steps at it.
+    pub fn clock(&self) -> Clock {
+        Clock::new(self.dt)
+    }
+
     /// Checks the time step again for impacts at `speed` m/s (a scoop's
     /// bucket on top of the scene's own speeds): the refusals of
     /// [`check_time_step`], without its warning, which the scene's own check
@@ -248,7 +254,8 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
     )
     .map_err(|e| SceneError::invalid(dt_path, e.to_string()).with_origin(&loaded.origin))?;
 
-    let steps_f = (s.time.duration_s / dt).ceil();
+    let clock = Clock::new(dt);
+    let steps_f = clock.steps_to_cover(s.time.duration_s);
     if steps_f > MAX_STEPS as f64 {
         return Err(SceneError::invalid(
             "$.time.duration_s",
@@ -262,7 +269,7 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         .into());
     }
     let steps = steps_f as u64;
-    let output_steps = ((s.time.output_interval_s / dt).round() as u64).max(1);
+    let output_steps = clock.interval_steps(s.time.output_interval_s);
     let setup = WorldSetup {
         materials,
         pairs,

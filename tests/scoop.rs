@@ -131,7 +131,7 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
             &loaded.speeds(),
             glam::DVec2::new(0.08, 0.002),
             b.spec.bottom_length_m,
-            scoop::scooping::run::bucket_pivots(b),
+            scoop::scooping::bucket_pivots(b),
         )
         .unwrap();
         let z_com = |t: f64| {

@@ -273,7 +273,7 @@ pub fn form_pile_to(
         kinetic_energy_j: s.pile.settle_kinetic_energy_j,
         after_s: s.pile.settle_after_s,
         max_time_s: s.time.duration_s,
-        check_steps: ((s.pile.check_interval_s / dt).round() as u64).max(1),
+        check_steps: prepared.clock().interval_steps(s.pile.check_interval_s),
     };
     // A long formation saves its progress as it goes, and continues from it.
     let resumed = load_partial(&partial, loaded);

@@ -3,16 +3,22 @@
 //! ([`spec`]), the measures of a scoop ([`metrics`]) and the run that
 //! writes them ([`run`]).
 
+mod accumulate;
 pub mod metrics;
+mod path;
+mod pile_source;
 pub mod plough;
+mod preview;
+mod progress;
 pub mod run;
 pub mod spec;
 pub mod summary;
 
-pub use run::{
-    PathCheck, ScoopProgress, check_scoop_path, formation_dir, preview_scoop, run_scoop,
-    usable_checkpoint,
-};
+pub use path::{PathCheck, bucket_pivots, bucket_top_speed, check_scoop_path, measure_pile};
+pub use pile_source::{ensure_checkpoint, formation_dir, usable_checkpoint};
+pub use preview::preview_scoop;
+pub use progress::scoop_partial_path;
+pub use run::{ScoopProgress, run_scoop};
 pub use spec::{
     LoadedScoop, ScoopScene, derived_hash, is_scoop_scene, load_scoop_scene, parse_scoop_scene,
 };

@@ -353,7 +353,7 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
         origin: origin.to_string(),
         source_hash: crate::scene::fnv1a64_hex(json.as_bytes()),
     };
-    super::run::check_trajectory(&loaded)?;
+    super::path::check_trajectory(&loaded)?;
     Ok(loaded)
 }
 

@@ -242,7 +242,7 @@ pub fn run_scene(
     }
     let stats = world.stats();
     // time at the end of the last interval that finished
-    let done_s = progress.run.steps as f64 * dt;
+    let done_s = crate::engine::Clock::new(dt).time_at(progress.run.steps);
     let status = match &failure {
         None => RunStatus::Completed,
         Some(ScoopError::Engine(crate::dem::EngineError::Diverged(_))) => RunStatus::Diverged,

@@ -5,7 +5,7 @@ use super::record::RunError;
 use super::spec::{Shard, Sweep, SweepRun};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
-use crate::scooping::run::ensure_checkpoint;
+use crate::scooping::ensure_checkpoint;
 use crate::scooping::summary::ScoopSummary;
 use crate::scooping::{ScoopProgress, run_scoop};
 use std::path::{Path, PathBuf};

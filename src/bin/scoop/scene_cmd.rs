@@ -148,7 +148,11 @@ pub(crate) fn pile(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> 
     );
     let mut reporter = Reporter::new(total);
     let report = scoop::pile::build::form_pile(&ctx, &loaded, out, |t, ke| {
-        reporter.update(((t / dt).round() as u64).min(total), t, ke)
+        reporter.update(
+            scoop::engine::Clock::new(dt).step_nearest(t).min(total),
+            t,
+            ke,
+        )
     });
     reporter.finish();
     let report = report?;

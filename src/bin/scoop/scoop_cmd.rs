@@ -94,7 +94,7 @@ pub(crate) fn run_scoop(scene: &Path, out: &Path, adapter: Option<AdapterChoice>
             pile_bar
                 .borrow_mut()
                 .get_or_insert_with(|| Reporter::new(pile_total.ceil() as u64))
-                .update((t / pile_dt).round() as u64, t, ke);
+                .update(scoop::engine::Clock::new(pile_dt).step_nearest(t), t, ke);
         },
         |p| {
             if let Some(b) = pile_bar.borrow_mut().take() {

@@ -123,7 +123,7 @@ pub(crate) fn sweep_command(
             let dt = pile.time_step_s().unwrap_or(1.0);
             let total =
                 pile.time.duration_s + pile.pile.cut.as_ref().map_or(0.0, |c| c.relax_max_s);
-            current.set(Some((dt, total / dt)));
+            current.set(Some((dt, scoop::engine::Clock::new(dt).steps_in(total))));
             let what = match start.action {
                 RunAction::Skip => "done before, skipped",
                 RunAction::Run => "running",
@@ -155,7 +155,7 @@ pub(crate) fn sweep_command(
                 } => {
                     let (dt, total) = current.get().unwrap_or((1.0, 1.0));
                     b.1.get_or_insert_with(|| new(total.ceil() as u64)).update(
-                        (t_s / dt).round() as u64,
+                        scoop::engine::Clock::new(dt).step_nearest(*t_s),
                         *t_s,
                         *mean_kinetic_energy_j,
                     );

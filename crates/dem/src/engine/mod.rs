@@ -8,6 +8,7 @@
 //! back (`inspect`).
 
 mod batch;
+mod clock;
 pub mod diagnosis;
 mod inspect;
 pub mod motion;
@@ -17,6 +18,7 @@ mod step;
 mod world;
 
 pub use batch::{Advance, MAX_ADVANCE_STEPS, MAX_BATCH, Wrench, overlap_batches};
+pub use clock::Clock;
 pub use diagnosis::{Diagnosis, Failure};
 pub use motion::{Fixed, Linear, MeshMotion, RigidPose};
 pub use setup::{ClumpSetup, MeshWall, NO_CLUMP, Particle, PlaneWall, RollingModel, WorldSetup};
