@@ -55,6 +55,79 @@ impl Default for Accumulator {
     }
 }
 
+/// When the bucket works: from the end of the approach to the end of the
+/// path (s from the trajectory's start); the hold after it is not work.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct WorkingTime {
+    pub(crate) start_s: f64,
+    pub(crate) end_s: f64,
+}
+
+impl WorkingTime {
+    /// The working time of a path with these phases and duration.
+    pub(crate) fn of(phases: &[(String, f64)], duration_s: f64) -> Self {
+        let start_s = phases
+            .iter()
+            .find(|(p, _)| p != "approach")
+            .map(|(_, t)| *t)
+            .unwrap_or(0.0);
+        Self {
+            start_s,
+            end_s: duration_s,
+        }
+    }
+
+    /// t_w, the paper's working time.
+    pub(crate) fn span_s(&self) -> f64 {
+        self.end_s - self.start_s
+    }
+
+    pub(crate) fn contains(&self, tau: f64) -> bool {
+        tau >= self.start_s && tau <= self.end_s
+    }
+}
+
+impl Accumulator {
+    /// One step's wrench `w` on the bucket moving at `r`, at `tau` s into
+    /// the path: the drive's power on the particles and against the weight
+    /// into energy, the resistance along the lip's motion into the
+    /// interval's means and the run's peaks.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn add_step(
+        &mut self,
+        w: &crate::engine::Wrench,
+        r: &BucketRates,
+        mass: f64,
+        gravity: DVec3,
+        dt: f64,
+        tau: f64,
+        working: &WorkingTime,
+    ) {
+        if r.lip_velocity.length() > 1e-9 {
+            self.direction = r.lip_velocity.normalize();
+        }
+        let (p_particles, p_weight) = metrics::drive_power(w, r, mass, gravity);
+        let res = metrics::resistance(w.force, self.direction);
+        self.energy_particles += p_particles * dt;
+        self.energy_weight += p_weight * dt;
+        self.energy_path += res * r.lip_velocity.length() * dt;
+        self.steps += 1;
+        self.force += w.force;
+        self.torque += w.torque;
+        self.resistance += res;
+        self.resistance_peak = self.resistance_peak.max(res);
+        self.power += p_particles + p_weight;
+        if working.contains(tau) {
+            self.sampled.push(tau - working.start_s, res);
+            if res > self.f_max {
+                self.f_max = res;
+                self.f_max_at = tau;
+            }
+            self.force_max = self.force_max.max(w.force.length());
+        }
+    }
+}
+
 impl Accumulator {
     pub(crate) fn take_interval(&mut self) -> (DVec3, DVec3, f64, f64, f64) {
         let n = self.steps.max(1) as f64;

@@ -121,64 +121,85 @@ pub(crate) fn write_force_png(
     crate::output::write_atomic(path, &bytes)
 }
 
-/// Run the scoop of `loaded`, writing into `out`. Returns the summary.
-pub fn run_scoop(
-    ctx: &GpuContext,
-    loaded: &LoadedScoop,
-    out: &Path,
-    on_pile_check: impl FnMut(f64, f64),
-    mut on_progress: impl FnMut(&ScoopProgress),
-) -> Result<ScoopSummary, ScoopError> {
-    let started = Instant::now();
-    let io = |path: &Path| {
-        let path = path.display().to_string();
-        move |source| ScoopError::Io { path, source }
-    };
-    // The folder is made (and checked) before the pile is formed, which
-    // takes minutes; a refusal before the first step removes it again if
-    // this run made it.
-    let made_here = !out.exists();
-    std::fs::create_dir_all(out).map_err(io(out))?;
-    let refused = |e: ScoopError| {
-        if made_here {
-            let _ = std::fs::remove_dir(out);
+/// The folder a scoop writes into. It is made (and checked) before the
+/// pile is formed, which takes minutes; a refusal before the first step
+/// removes it again if this run made it.
+struct ScoopFolder<'a> {
+    out: &'a Path,
+    made_here: bool,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ScoopError + '_ {
+    move |source| ScoopError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+impl<'a> ScoopFolder<'a> {
+    fn open(out: &'a Path) -> Result<Self, ScoopError> {
+        let folder = Self {
+            out,
+            made_here: !out.exists(),
+        };
+        std::fs::create_dir_all(out).map_err(io(out))?;
+        // No result of an earlier run in `out` may pass for this one's: a run
+        // stopped part-way leaves no summary (its time series says how far it got).
+        let summary = folder.summary_path();
+        crate::output::check_writable(&[&summary, &out.join("timeseries.csv")])
+            .map_err(|e| folder.refused(e))?;
+        crate::output::ownership::remove_ours(&summary).map_err(|e| folder.refused(e))?;
+        Ok(folder)
+    }
+
+    /// `e`, the folder removed first if this run made it.
+    fn refused(&self, e: ScoopError) -> ScoopError {
+        if self.made_here {
+            let _ = std::fs::remove_dir(self.out);
         }
         e
-    };
-    // No result of an earlier run in `out` may pass for this one's: a run
-    // stopped part-way leaves no summary (its time series says how far it got).
-    let summary_path = out.join("summary.json");
-    crate::output::check_writable(&[&summary_path, &out.join("timeseries.csv")])
-        .map_err(refused)?;
-    crate::output::ownership::remove_ours(&summary_path).map_err(refused)?;
+    }
+
+    fn summary_path(&self) -> std::path::PathBuf {
+        self.out.join("summary.json")
+    }
+
+    fn csv_path(&self) -> std::path::PathBuf {
+        self.out.join("timeseries.csv")
+    }
+}
+
+/// The pile scene prepared for the scoop, checked for the bucket's impacts
+/// (a refusal here is still before any step).
+fn prepare_world(
+    loaded: &LoadedScoop,
+    path: &ScoopPath,
+) -> Result<crate::setup::Prepared, ScoopError> {
+    let mut prepared = crate::setup::prepare(&loaded.pile)?;
+    check_bucket_impacts(loaded, &mut prepared, &path.trajectory)?;
+    Ok(prepared)
+}
+
+/// The world a scoop runs in: the pile scene's walls, the checkpoint's
+/// particles and clumps, and the bucket on its trajectory.
+struct ScoopWorld {
+    world: World,
+    bucket_mesh: usize,
+    gravity: glam::DVec3,
+    clock: crate::engine::Clock,
+    /// world time at the trajectory's start (the pile's age)
+    t0: f64,
+}
+
+fn bucket_world(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    path: &ScoopPath,
+    mut prepared: crate::setup::Prepared,
+) -> Result<ScoopWorld, ScoopError> {
     let s = &loaded.scoop;
-    let pile_scene = &loaded.pile.scene;
-    let bucket = &loaded.bucket;
-
-    let ScoopPath {
-        formed,
-        ckpt,
-        pile_particles,
-        y0,
-        half,
-        floor_z,
-        pile_geometry,
-        measured,
-        start,
-        speeds,
-        trajectory,
-        plough,
-    } = obtain_pile(ctx, loaded, true, on_pile_check)
-        .and_then(|(formed, ckpt)| plan_path(loaded, formed, ckpt))
-        .map_err(refused)?;
-    let duration = trajectory.duration_s();
-    let phases = trajectory.phase_times();
-
-    // the world: the pile scene's walls, the checkpoint's particles, the bucket
-    let mut prepared = crate::setup::prepare(&loaded.pile).map_err(refused)?;
-    check_bucket_impacts(loaded, &mut prepared, &trajectory).map_err(refused)?;
-    std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
-    prepared.setup.particles = pile_particles
+    prepared.setup.particles = path
+        .pile_particles
         .iter()
         .map(|p| Particle {
             position: p.position,
@@ -189,27 +210,225 @@ pub fn run_scoop(
         })
         .collect();
     // the checkpoint's clumps, if any, with the pile's particles
-    prepared.setup.clumps = ckpt.state.clumps()?;
+    prepared.setup.clumps = path.ckpt.state.clumps()?;
     prepared.setup.release_s = Vec::new();
-    let dt = prepared.dt;
     let clock = prepared.clock();
-    let material = pile_scene
+    let material = loaded
+        .pile
+        .scene
         .material_index(&s.bucket_material)
         .map(|i| i as u32)
         .ok_or_else(|| ScoopError::Invalid(format!("no material '{}'", s.bucket_material)))?;
-    let t0 = clock.time_at(ckpt.state.step);
+    let t0 = clock.time_at(path.ckpt.state.step);
     prepared.setup.meshes.push(bucket_wall(
-        bucket,
+        &loaded.bucket,
         material,
         TrajectoryMotion {
-            trajectory: trajectory.clone(),
+            trajectory: path.trajectory.clone(),
             t0,
-            y_mid: y0,
+            y_mid: path.y0,
         },
     ));
     let bucket_mesh = prepared.setup.meshes.len() - 1;
     let gravity = prepared.setup.gravity;
-    let mut world = World::new(ctx, prepared.setup)?;
+    let world = World::new(ctx, prepared.setup)?;
+    Ok(ScoopWorld {
+        world,
+        bucket_mesh,
+        gravity,
+        clock,
+        t0,
+    })
+}
+
+/// The bulk density V_w is measured at: the scene's, or the pile's own
+/// (then `true`).
+fn bulk_density(
+    loaded: &LoadedScoop,
+    pile_particles: &[ParticleState],
+) -> Result<(f64, bool), ScoopError> {
+    match loaded.scoop.bulk_density_kg_m3 {
+        Some(d) => Ok((d, false)),
+        None => Ok((
+            formation::bulk_density(pile_particles)
+                .ok_or_else(|| {
+                    ScoopError::Invalid(
+                        "the pile is too thin to measure its bulk density (needed for V_w): form a larger pile \
+                         or give bulk_density_kg_m3 in the scoop scene"
+                            .into(),
+                    )
+                })?
+                .0,
+            true,
+        )),
+    }
+}
+
+/// When a scoop stops stepping to look: every output interval, every phase
+/// change and the end (snapshots), and the extra snapshots asked for.
+struct Schedule {
+    events: BTreeMap<u64, Event>,
+    total_steps: u64,
+}
+
+impl Schedule {
+    fn of(
+        scoop: &super::ScoopScene,
+        trajectory: &crate::trajectory::Trajectory,
+        clock: crate::engine::Clock,
+    ) -> Self {
+        let total_s = trajectory.duration_s() + scoop.hold_s;
+        let total_steps = clock.steps_to_cover(total_s) as u64;
+        let to_step = |tau: f64| clock.step_nearest(tau).min(total_steps);
+        let mut events: BTreeMap<u64, Event> = BTreeMap::new();
+        let every = clock.interval_steps(scoop.output_interval_s);
+        let mut k = every;
+        while k < total_steps {
+            events.entry(k).or_default().output = true;
+            k += every;
+        }
+        events.entry(0).or_default().output = true;
+        events.entry(total_steps).or_default().output = true;
+        let mut stems: Vec<(u64, String)> = vec![(0, "00_start".into())];
+        for (i, kf) in trajectory.keyframes().iter().enumerate().skip(1) {
+            stems.push((to_step(kf.t_s), format!("{i:02}_{}", kf.phase)));
+        }
+        stems.push((total_steps, format!("{:02}_settled", stems.len())));
+        if let Some(e) = scoop.snapshot_every_s {
+            let mut tau = e;
+            while tau < total_s {
+                stems.push((to_step(tau), format!("t{:07.3}", tau)));
+                tau += e;
+            }
+        }
+        for (step, stem) in stems {
+            let ev = events.entry(step).or_default();
+            if ev.snapshot.is_none() {
+                ev.snapshot = Some(stem);
+            }
+        }
+        Self {
+            events,
+            total_steps,
+        }
+    }
+}
+
+/// The bucket's points the drive power is taken about, in the section plane.
+struct BucketFrame {
+    hinge: DVec2,
+    com: DVec2,
+    com3: glam::DVec3,
+    mass: f64,
+}
+
+impl BucketFrame {
+    fn of(bucket: &crate::bucket::Bucket) -> Self {
+        let com3 = metrics::mesh_centroid(&bucket.vertices, &bucket.triangles);
+        Self {
+            hinge: DVec2::new(bucket.hinge.x, bucket.hinge.z),
+            com: DVec2::new(com3.x, com3.z),
+            com3,
+            mass: bucket.spec.mass_kg,
+        }
+    }
+}
+
+/// What a scoop has done so far: the time series, the accumulators, the
+/// load at the last event, the steps, the snapshots and the wall time of
+/// the runs before a resume.
+struct Driven {
+    table: CsvTable,
+    acc: Accumulator,
+    load_now: Load,
+    done: u64,
+    snapshots: Vec<String>,
+    wall_before: f64,
+    /// the first event still to come
+    first_event: u64,
+}
+
+impl Driven {
+    fn start(resumed: Option<ScoopPartial>) -> Result<Self, ScoopError> {
+        let mut d = Self {
+            table: CsvTable::new(COLUMNS.iter().map(|c| c.to_string()).collect()),
+            acc: Accumulator::default(),
+            load_now: Load::default(),
+            done: 0,
+            snapshots: Vec::new(),
+            wall_before: 0.0,
+            first_event: 0,
+        };
+        if let Some(p) = resumed {
+            // its events up to the saved step are done
+            d.first_event = p.done + 1;
+            for row in p.rows {
+                d.table.push(row)?;
+            }
+            d.acc = p.acc;
+            d.done = p.done;
+            d.snapshots = p.snapshots;
+            d.wall_before = p.wall_s;
+        }
+        Ok(d)
+    }
+}
+
+/// A row of `timeseries.csv` (its [`COLUMNS`]).
+fn time_series_row(
+    tau: f64,
+    pose: &BucketPose,
+    interval: (glam::DVec3, glam::DVec3, f64, f64, f64),
+    acc: &Accumulator,
+    load: &Load,
+    bulk_density: f64,
+) -> Vec<f64> {
+    let (force, torque, res, res_peak, power) = interval;
+    vec![
+        tau,
+        pose.lip.x,
+        pose.lip.z,
+        pose.angle_rad.to_degrees(),
+        force.x,
+        force.y,
+        force.z,
+        torque.x,
+        torque.y,
+        torque.z,
+        res,
+        res_peak,
+        power,
+        acc.energy_particles + acc.energy_weight,
+        acc.energy_particles,
+        acc.energy_weight,
+        load.bulk_m3(bulk_density),
+        load.solid_m3,
+        load.particles as f64,
+    ]
+}
+
+/// Run the scoop of `loaded`, writing into `out`. Returns the summary.
+pub fn run_scoop(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    out: &Path,
+    on_pile_check: impl FnMut(f64, f64),
+    mut on_progress: impl FnMut(&ScoopProgress),
+) -> Result<ScoopSummary, ScoopError> {
+    let started = Instant::now();
+    let folder = ScoopFolder::open(out)?;
+    let path = obtain_pile(ctx, loaded, true, on_pile_check)
+        .and_then(|(formed, ckpt)| plan_path(loaded, formed, ckpt))
+        .map_err(|e| folder.refused(e))?;
+    let prepared = prepare_world(loaded, &path).map_err(|e| folder.refused(e))?;
+    std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
+    let ScoopWorld {
+        mut world,
+        bucket_mesh,
+        gravity,
+        clock,
+        t0,
+    } = bucket_world(ctx, loaded, &path, prepared)?;
     // a scoop stopped part way goes on from its saved progress
     let partial_path = scoop_partial_path(out);
     let pile_id = pile_identity(&loaded.checkpoint).unwrap_or_default();
@@ -223,72 +442,39 @@ pub fn run_scoop(
                 p.done
             );
         }
-        None => world.restore_particles(&ckpt.state)?,
+        None => world.restore_particles(&path.ckpt.state)?,
     }
-
+    let bucket = &loaded.bucket;
+    let trajectory = &path.trajectory;
+    let duration = trajectory.duration_s();
+    let phases = trajectory.phase_times();
     let pose_at = |tau: f64| BucketPose {
-        lip: trajectory.lip3(tau.clamp(0.0, duration), y0),
+        lip: trajectory.lip3(tau.clamp(0.0, duration), path.y0),
         angle_rad: trajectory.angle(tau.clamp(0.0, duration)),
     };
-    let (bulk_density, bulk_density_measured) = match s.bulk_density_kg_m3 {
-        Some(d) => (d, false),
-        None => (
-            formation::bulk_density(&pile_particles)
-                .ok_or_else(|| {
-                    ScoopError::Invalid(
-                        "the pile is too thin to measure its bulk density (needed for V_w): form a larger pile \
-                         or give bulk_density_kg_m3 in the scoop scene"
-                            .into(),
-                    )
-                })?
-                .0,
-            true,
-        ),
-    };
-
-    // the schedule: output intervals, phase changes (snapshots), extra snapshots
-    let total_s = duration + s.hold_s;
-    let total_steps = clock.steps_to_cover(total_s) as u64;
-    let to_step = |tau: f64| clock.step_nearest(tau).min(total_steps);
-    let mut events: BTreeMap<u64, Event> = BTreeMap::new();
-    let every = clock.interval_steps(s.output_interval_s);
-    let mut k = every;
-    while k < total_steps {
-        events.entry(k).or_default().output = true;
-        k += every;
-    }
-    events.entry(0).or_default().output = true;
-    events.entry(total_steps).or_default().output = true;
-    let mut stems: Vec<(u64, String)> = vec![(0, "00_start".into())];
-    for (i, kf) in trajectory.keyframes().iter().enumerate().skip(1) {
-        stems.push((to_step(kf.t_s), format!("{i:02}_{}", kf.phase)));
-    }
-    stems.push((total_steps, format!("{:02}_settled", stems.len())));
-    if let Some(e) = s.snapshot_every_s {
-        let mut tau = e;
-        while tau < total_s {
-            stems.push((to_step(tau), format!("t{:07.3}", tau)));
-            tau += e;
-        }
-    }
-    for (step, stem) in stems {
-        let ev = events.entry(step).or_default();
-        if ev.snapshot.is_none() {
-            ev.snapshot = Some(stem);
-        }
-    }
+    let (bulk_density, bulk_density_measured) = bulk_density(loaded, &path.pile_particles)?;
+    let Schedule {
+        events,
+        total_steps,
+    } = Schedule::of(&loaded.scoop, trajectory, clock);
 
     // snapshots
-    let (window, view) = snapshot_view(loaded, &pile_particles, &trajectory, y0, half, floor_z);
+    let (window, view) = snapshot_view(
+        loaded,
+        &path.pile_particles,
+        trajectory,
+        path.y0,
+        path.half,
+        path.floor_z,
+    );
     let mut renderer = SnapshotRenderer::new(ctx)?;
-    let mut snapshots: Vec<String> = Vec::new();
     let mut render = |world: &World,
                       particles: &[ParticleState],
                       tau: f64,
                       stem: &str,
                       snapshots: &mut Vec<String>|
      -> Result<(), ScoopError> {
-        let mut outlines = wall_outlines(world, y0, window);
+        let mut outlines = wall_outlines(world, path.y0, window);
         outlines.push(held_outline(bucket, &pose_at(tau)));
         let snap = renderer.render(ctx, particles, &view, &outlines, tau)?;
         let name = format!("snapshots/{stem}.png");
@@ -297,150 +483,150 @@ pub fn run_scoop(
         Ok(())
     };
 
-    let hinge = DVec2::new(bucket.hinge.x, bucket.hinge.z);
-    let com3 = metrics::mesh_centroid(&bucket.vertices, &bucket.triangles);
-    let com = DVec2::new(com3.x, com3.z);
-    let mass = bucket.spec.mass_kg;
-    let work_start = phases
-        .iter()
-        .find(|(p, _)| p != "approach")
-        .map(|(_, t)| *t)
-        .unwrap_or(0.0);
-    let t_w = duration - work_start;
-
-    let mut table = CsvTable::new(COLUMNS.iter().map(|c| c.to_string()).collect());
-    let mut acc = Accumulator::default();
-    let mut load_now = Load::default();
-    let csv_path = out.join("timeseries.csv");
-    let mut done = 0u64;
-    let mut wall_before = 0.0;
-    let mut first_event = 0u64;
-    if let Some(p) = resumed {
-        // its events up to the saved step are done
-        first_event = p.done + 1;
-        for row in p.rows {
-            table.push(row)?;
-        }
-        acc = p.acc;
-        done = p.done;
-        snapshots = p.snapshots;
-        wall_before = p.wall_s;
-    }
+    let frame = BucketFrame::of(bucket);
+    let working = WorkingTime::of(&phases, duration);
+    let csv_path = folder.csv_path();
+    let mut d = Driven::start(resumed)?;
     let every_save = crate::pile::build::autosave_every()?;
     let mut last_save = Instant::now();
-    let capacity = bucket.struck_capacity_m3();
-    for (&step, ev) in events.range(first_event..) {
+    for (&step, ev) in events.range(d.first_event..) {
         // in pieces: `advance` keeps every step's wrench
-        while step > done {
-            let adv = match world.advance((step - done).min(crate::engine::MAX_ADVANCE_STEPS)) {
+        while step > d.done {
+            let adv = match world.advance((step - d.done).min(crate::engine::MAX_ADVANCE_STEPS)) {
                 Ok(a) => a,
                 Err(e) => {
-                    table.write(&csv_path)?;
+                    d.table.write(&csv_path)?;
                     return Err(e.into());
                 }
             };
             for (k, w) in adv.wrenches[bucket_mesh].iter().enumerate() {
-                let t = adv.t_start + clock.time_at(k as u64);
-                let tau = t - t0;
-                let r = rates(&trajectory, tau, hinge, com);
-                if r.lip_velocity.length() > 1e-9 {
-                    acc.direction = r.lip_velocity.normalize();
-                }
-                let (p_particles, p_weight) = metrics::drive_power(w, &r, mass, gravity);
-                let res = metrics::resistance(w.force, acc.direction);
-                acc.energy_particles += p_particles * dt;
-                acc.energy_weight += p_weight * dt;
-                acc.energy_path += res * r.lip_velocity.length() * dt;
-                acc.steps += 1;
-                acc.force += w.force;
-                acc.torque += w.torque;
-                acc.resistance += res;
-                acc.resistance_peak = acc.resistance_peak.max(res);
-                acc.power += p_particles + p_weight;
-                if tau >= work_start && tau <= duration {
-                    acc.sampled.push(tau - work_start, res);
-                    if res > acc.f_max {
-                        acc.f_max = res;
-                        acc.f_max_at = tau;
-                    }
-                    acc.force_max = acc.force_max.max(w.force.length());
-                }
+                let tau = adv.t_start + clock.time_at(k as u64) - t0;
+                let r = rates(trajectory, tau, frame.hinge, frame.com);
+                d.acc
+                    .add_step(w, &r, frame.mass, gravity, clock.dt, tau, &working);
             }
-            done += adv.steps;
+            d.done += adv.steps;
         }
-        let tau = clock.time_at(done);
+        let tau = clock.time_at(d.done);
         let particles = world.read_particles()?;
-        load_now = metrics::load(bucket, &pose_at(tau), &particles);
+        d.load_now = metrics::load(bucket, &pose_at(tau), &particles);
         if ev.output {
-            let (force, torque, res, res_peak, power) = acc.take_interval();
-            let pose = pose_at(tau);
-            table.push(vec![
+            let interval = d.acc.take_interval();
+            let row = time_series_row(
                 tau,
-                pose.lip.x,
-                pose.lip.z,
-                pose.angle_rad.to_degrees(),
-                force.x,
-                force.y,
-                force.z,
-                torque.x,
-                torque.y,
-                torque.z,
-                res,
-                res_peak,
-                power,
-                acc.energy_particles + acc.energy_weight,
-                acc.energy_particles,
-                acc.energy_weight,
-                load_now.bulk_m3(bulk_density),
-                load_now.solid_m3,
-                load_now.particles as f64,
-            ])?;
-            if table.rows().len().is_multiple_of(CSV_EVERY_ROWS) {
-                table.write(&csv_path)?;
+                &pose_at(tau),
+                interval,
+                &d.acc,
+                &d.load_now,
+                bulk_density,
+            );
+            d.table.push(row)?;
+            if d.table.rows().len().is_multiple_of(CSV_EVERY_ROWS) {
+                d.table.write(&csv_path)?;
             }
         }
         if let Some(stem) = &ev.snapshot {
-            render(&world, &particles, tau, stem, &mut snapshots)?;
+            render(&world, &particles, tau, stem, &mut d.snapshots)?;
         }
         on_progress(&ScoopProgress {
-            done_steps: done,
+            done_steps: d.done,
             total_steps,
             t_s: tau,
             phase: phase_at(&phases, tau),
         });
-        if done < total_steps && last_save.elapsed() >= every_save {
+        if d.done < total_steps && last_save.elapsed() >= every_save {
             // the rows so far go with it, and to the time series
-            table.write(&csv_path)?;
+            d.table.write(&csv_path)?;
             save_scoop_partial(
                 &partial_path,
                 &world,
                 loaded,
                 &pile_id,
-                done,
-                &acc,
-                &table,
-                &snapshots,
-                wall_before + started.elapsed().as_secs_f64(),
+                d.done,
+                &d.acc,
+                &d.table,
+                &d.snapshots,
+                d.wall_before + started.elapsed().as_secs_f64(),
             )?;
             last_save = Instant::now();
         }
     }
-    table.write(&csv_path)?;
-    write_force_png(&table, &out.join("force.png"), trajectory.method())?;
+    d.table.write(&csv_path)?;
+    write_force_png(&d.table, &out.join("force.png"), trajectory.method())?;
+    let summary = summarise(
+        ctx,
+        loaded,
+        &world,
+        path,
+        d,
+        (bulk_density, bulk_density_measured),
+        &frame,
+        &working,
+        started,
+    );
+    crate::output::write_record_atomic(&folder.summary_path(), &summary)?;
+    checkpoint::remove_progress(&partial_path);
+    log::info!(
+        "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
+        summary.method,
+        summary.v_w_m3,
+        100.0 * summary.full_bucket_rate,
+        summary.t_w_s,
+        summary.f_max_n,
+        summary.energy_j,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(summary)
+}
 
+/// The summary of a finished scoop: what it measured, on what pile and path.
+#[allow(clippy::too_many_arguments)]
+fn summarise(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    world: &World,
+    path: ScoopPath,
+    d: Driven,
+    (bulk_density, bulk_density_measured): (f64, bool),
+    frame: &BucketFrame,
+    working: &WorkingTime,
+    started: Instant,
+) -> ScoopSummary {
+    let s = &loaded.scoop;
+    let bucket = &loaded.bucket;
+    let ScoopPath {
+        formed,
+        pile_geometry,
+        measured,
+        start,
+        speeds,
+        trajectory,
+        plough,
+        y0,
+        ..
+    } = path;
+    let Driven {
+        acc,
+        load_now,
+        done,
+        snapshots,
+        wall_before,
+        ..
+    } = d;
+    let capacity = bucket.struck_capacity_m3();
     let v_w = load_now.bulk_m3(bulk_density);
     let v_w_struck = load_now.struck_bulk_m3(bulk_density);
     let sampled = acc.sampled.peak();
     let zeta = v_w / capacity;
-    let energy = acc.energy_particles + acc.energy_weight;
-    let summary = ScoopSummary {
+    let t_w = working.span_s();
+    ScoopSummary {
         scene: s.name.clone(),
         scene_file: loaded.origin.clone(),
         scene_hash: loaded.source_hash.clone(),
         method: trajectory.method().to_string(),
         adapter: ctx.describe(),
         particles: world.n_particles(),
-        dt_s: dt,
+        dt_s: world.dt(),
         steps: done,
         wall_s: wall_before + started.elapsed().as_secs_f64(),
         v_w_m3: v_w,
@@ -457,10 +643,10 @@ pub fn run_scoop(
         f_max_n: acc.f_max,
         f_max_at_s: acc.f_max_at,
         force_max_n: acc.force_max,
-        energy_j: energy,
+        energy_j: acc.energy_particles + acc.energy_weight,
         energy_particles_j: acc.energy_particles,
         energy_weight_j: acc.energy_weight,
-        trajectory_s: duration,
+        trajectory_s: trajectory.duration_s(),
         hold_s: s.hold_s,
         pile: ScoopPile {
             checkpoint: loaded.checkpoint.display().to_string(),
@@ -473,9 +659,9 @@ pub fn run_scoop(
         start_lip_m: [start.x, start.y],
         start_gap_m: pile_geometry.toe_x_m - start.x,
         bucket: BucketRecord {
-            mass_kg: mass,
+            mass_kg: frame.mass,
             hinge_m: bucket.hinge.to_array(),
-            centre_of_mass_m: com3.to_array(),
+            centre_of_mass_m: frame.com3.to_array(),
             material: s.bucket_material.clone(),
             mid_plane_y_m: y0,
         },
@@ -485,25 +671,12 @@ pub fn run_scoop(
         plough_area_m2: plough.area_m2,
         plough,
         f_max_sampled_n: sampled.map(|s| s.0),
-        f_max_sampled_at_s: sampled.map(|s| s.1 + work_start),
+        f_max_sampled_at_s: sampled.map(|s| s.1 + working.start_s),
         f_max_sample_interval_s: SAMPLE_INTERVAL_S,
         energy_paper_j: acc.energy_path + acc.energy_weight,
         energy_path_j: acc.energy_path,
         v_w_struck_m3: v_w_struck,
         full_bucket_rate_struck: v_w_struck / capacity,
         full_bucket_rate_solid: load_now.solid_m3 / capacity,
-    };
-    crate::output::write_record_atomic(&summary_path, &summary)?;
-    checkpoint::remove_progress(&partial_path);
-    log::info!(
-        "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
-        trajectory.method(),
-        v_w,
-        100.0 * zeta,
-        t_w,
-        acc.f_max,
-        energy,
-        started.elapsed().as_secs_f64()
-    );
-    Ok(summary)
+    }
 }
