@@ -372,19 +372,14 @@ fn leader_by<'a>(
     (Some(first), evidence, resolved)
 }
 
-/// Write `out/report.md`, `out/report.json`, the figures and the methods'
-/// snapshots. `methods`: groups of runs of the four methods (others are
-/// listed too); `depths`: groups of optimised runs over insertion depths
-/// (optional). A group of replicas ([`read_groups`]) is one row: its mean,
-/// the standard error of the mean, and its first replica's curves.
-pub fn write_report(
-    methods: &[RunGroup],
-    depths: &[RunGroup],
-    theory: &TheoryParams,
-    out: &Path,
-) -> Result<Value, ScoopError> {
-    std::fs::create_dir_all(out.join("snapshots")).map_err(io(out))?;
-    let mut md = String::new();
+/// The report's opening: what it was made from, on which adapters, and what
+/// a row of replicas shows. Returns the adapters and whether any run has
+/// replicas.
+fn preamble<'a>(
+    md: &mut String,
+    methods: &'a [RunGroup],
+    depths: &'a [RunGroup],
+) -> (std::collections::BTreeSet<&'a str>, bool) {
     let _ = writeln!(md, "# Scoop's runs beside the paper\n");
     let adapters: std::collections::BTreeSet<&str> = methods
         .iter()
@@ -412,8 +407,41 @@ pub fn write_report(
              are those of the replica at the scene's own plane.\n"
         );
     }
+    (adapters, with_replicas)
+}
 
-    // ---- Table 3
+/// The groups in the paper's order of methods, then any other runs.
+fn in_paper_order(methods: &[RunGroup]) -> Vec<&RunGroup> {
+    let order = |g: &RunGroup| {
+        METHODS
+            .iter()
+            .position(|m| *m == g.method())
+            .unwrap_or(METHODS.len())
+    };
+    let mut methods: Vec<&RunGroup> = methods.iter().collect();
+    methods.sort_by_key(|g| order(g));
+    methods
+}
+
+/// The mean and standard error of each of `measures` over a group, keyed
+/// as in the files (`key`, `key_error`).
+fn stats_json(g: &RunGroup, measures: &[Measure]) -> serde_json::Map<String, Value> {
+    let mut m = serde_json::Map::new();
+    for &measure in measures {
+        let (mean, error) = g.stat(measure);
+        m.insert(measure.key.to_string(), json!(mean));
+        m.insert(format!("{}_error", measure.key), json!(error));
+    }
+    m
+}
+
+/// The paper's insertion depth of a group in mm (NaN for a run of another method).
+fn l_mm(g: &RunGroup) -> f64 {
+    1000.0 * g.insertion_depth_m().unwrap_or(f64::NAN)
+}
+
+/// Table 3: a row a method, Scoop's means beside the paper's numbers.
+fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Value> {
     let _ = writeln!(md, "## Table 3: the scooping methods\n");
     let _ = writeln!(
         md,
@@ -424,26 +452,7 @@ pub fn write_report(
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     );
     let mut table = Vec::new();
-    // the paper's order, then any other runs
-    let order = |g: &RunGroup| {
-        METHODS
-            .iter()
-            .position(|m| *m == g.method())
-            .unwrap_or(METHODS.len())
-    };
-    let mut methods: Vec<&RunGroup> = methods.iter().collect();
-    methods.sort_by_key(|g| order(g));
-    let methods = &methods[..];
-    let stats_json = |g: &RunGroup, measures: &[Measure]| {
-        let mut m = serde_json::Map::new();
-        for &measure in measures {
-            let (mean, error) = g.stat(measure);
-            m.insert(measure.key.to_string(), json!(mean));
-            m.insert(format!("{}_error", measure.key), json!(error));
-        }
-        m
-    };
-    for group in methods {
+    for &group in methods {
         let m = group.method();
         let paper = crate::scooping::run::paper_table3(m);
         let p = |i: usize, scale: f64, d: usize| {
@@ -486,8 +495,15 @@ pub fn write_report(
         row.insert("paper".into(), json!(paper.map(|p| json!({"V_w_m3": p[0], "full_bucket_rate": p[1], "t_w_s": p[2], "f_max_N": p[3], "full_bucket_rate_per_s": p[4]}))));
         table.push(Value::Object(row));
     }
+    table
+}
 
-    // ---- snapshots of each method
+/// The methods' cross-sections, copied beside the report; returns their files.
+fn cross_sections(
+    md: &mut String,
+    methods: &[&RunGroup],
+    out: &Path,
+) -> Result<Vec<String>, ScoopError> {
     let _ = writeln!(
         md,
         "\n## Cross-sections (the paper's Fig. 8, 11, 12, 13, 20)\n"
@@ -512,8 +528,29 @@ pub fn write_report(
         }
         let _ = writeln!(md, "{line}");
     }
+    Ok(snapshot_files)
+}
 
-    // ---- depths: Fig. 21, 22, 23
+/// What the insertion-depth runs show: their groups by depth, the rows of
+/// their table, the depth of the lowest mean energy (and that mean), the
+/// pile's slope, the least energy per kg held and the theory's optimum.
+struct DepthResults<'a> {
+    sorted: Vec<&'a RunGroup>,
+    rows: Vec<Value>,
+    sim_min: Option<(f64, (f64, Option<f64>))>,
+    sim_beta: Option<f64>,
+    least_per_kg: Value,
+    theory_opt: Option<f64>,
+}
+
+/// Fig. 21, 22 and 23 and the table over insertion depths.
+fn depth_section<'a>(
+    md: &mut String,
+    depths: &'a [RunGroup],
+    theory: &TheoryParams,
+    out: &Path,
+    with_replicas: bool,
+) -> Result<DepthResults<'a>, ScoopError> {
     let mut depth_rows = Vec::new();
     let mut depth_sorted: Vec<&RunGroup> = depths
         .iter()
@@ -529,21 +566,8 @@ pub fn write_report(
     let theory_opt = crate::theory::l_opt(theory).ok();
     let mut sim_beta = None;
     let mut least_per_kg = Value::Null;
-    let l_mm = |g: &RunGroup| 1000.0 * g.insertion_depth_m().unwrap_or(f64::NAN);
     if !depth_sorted.is_empty() {
-        let mut fig21 = Plot::new(
-            "Fig. 21: resistance, optimised trajectory",
-            "t (s)",
-            "resistance (N)",
-        );
-        for (i, group) in depth_sorted.iter().enumerate() {
-            fig21.add(Series::new(
-                format!("l = {:.0} mm", l_mm(group)),
-                series(group.first(), "resistance_N")?,
-                PALETTE[i % PALETTE.len()],
-            ));
-        }
-        save_plot(&fig21, &out.join("fig21_resistance.png"))?;
+        fig21(&depth_sorted, out)?;
 
         sim_beta = Some(depth_sorted[0].first().summary.pile.geometry.repose_deg);
         let mut at_sim_beta = *theory;
@@ -568,141 +592,214 @@ pub fn write_report(
                 sim_min = Some((l_mm(g), e));
             }
         }
-        let mut fig22 = Plot::new(
-            "Fig. 22: energy against insertion depth",
-            "l (mm)",
-            "energy (J)",
-        );
-        let mut s = Series::new(
-            if with_replicas {
-                "Scoop (simulated, mean +- standard error)"
-            } else {
-                "Scoop (simulated)"
-            },
-            depth_sorted
-                .iter()
-                .map(|g| (l_mm(g), g.mean(measure::ENERGY)))
-                .collect(),
-            PALETTE[0],
-        )
-        .with_errors(depth_sorted.iter().map(|g| g.stat(measure::ENERGY).1));
-        s.markers = true;
-        fig22.add(s);
-        fig22.add(Series::new(
-            "theory, beta 36.9 deg (paper)",
-            theory_curve(theory),
-            PALETTE[1],
-        ));
-        if sim_beta.is_some() {
-            let mut t = Series::new(
-                format!("theory, beta {:.1} deg (this pile)", at_sim_beta.beta_deg),
-                theory_curve(&at_sim_beta),
-                PALETTE[2],
-            );
-            t.dashed = true;
-            fig22.add(t);
-        }
-        save_plot(&fig22, &out.join("fig22_energy.png"))?;
-
-        let mut fig23 = Plot::new("Fig. 23: material in the bucket", "l (mm)", "V_w (cm3)");
-        let mut s = Series::new(
-            "V_w (bulk)",
-            depth_sorted
-                .iter()
-                .map(|g| (l_mm(g), 1e6 * g.mean(measure::V_W)))
-                .collect(),
-            PALETTE[0],
-        )
-        .with_errors(
-            depth_sorted
-                .iter()
-                .map(|g| g.stat(measure::V_W).1.map(|e| 1e6 * e)),
-        );
-        s.markers = true;
-        fig23.add(s);
-        let cap = depth_sorted[0].first().summary.capacity_m3;
-        let mut c = Series::new(
-            "capacity V0",
-            vec![(1000.0 * lo, 1e6 * cap), (1000.0 * hi, 1e6 * cap)],
-            PALETTE[7],
-        );
-        c.dashed = true;
-        fig23.add(c);
-        save_plot(&fig23, &out.join("fig23_material.png"))?;
-
-        let _ = writeln!(md, "\n## The optimised trajectory over insertion depths\n");
-        let _ = writeln!(
-            md,
-            "![Fig. 21](fig21_resistance.png)\n\n![Fig. 22](fig22_energy.png)\n\n![Fig. 23](fig23_material.png)\n"
-        );
-        let _ = writeln!(
-            md,
-            "| l (mm) | n | energy (J) | energy per kg held (J/kg) | theory E_s, beta 36.9 (J) | theory E_s, pile's beta (J) | V_w (m3) | zeta (%) | f_max (N) | t_w (s) |"
-        );
-        let _ = writeln!(
-            md,
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
-        );
-        for group in &depth_sorted {
-            let l = group.insertion_depth_m().unwrap_or(f64::NAN);
-            let e_paper = crate::theory::energies(theory, l).total;
-            let e_pile = crate::theory::energies(&at_sim_beta, l).total;
-            let per_kg = group.stat_of(energy_per_kg);
-            let _ = writeln!(
-                md,
-                "| {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                1000.0 * l,
-                group.replicas(),
-                fmt_pm(group.stat(measure::ENERGY), 1.0, 3),
-                fmt_pm(per_kg, 1.0, 3),
-                fmt(e_paper, 3),
-                fmt(e_pile, 3),
-                fmt_pm_sci(group.stat(measure::V_W)),
-                fmt_pm(group.stat(measure::ZETA), 100.0, 1),
-                fmt_pm(group.stat(measure::F_MAX), 1.0, 1),
-                fmt_pm(group.stat(measure::T_W), 1.0, 2)
-            );
-            let mut row = serde_json::Map::new();
-            row.insert("run".into(), json!(group.name));
-            row.insert("l_m".into(), json!(l));
-            row.insert("replicas".into(), json!(group.replicas()));
-            row.insert("energy_per_kg_J_kg".into(), json!(per_kg.0));
-            row.insert("energy_per_kg_J_kg_error".into(), json!(per_kg.1));
-            row.insert("theory_energy_paper_beta_J".into(), json!(e_paper));
-            row.insert("theory_energy_pile_beta_J".into(), json!(e_pile));
-            row.extend(stats_json(
-                group,
-                &[
-                    measure::ENERGY,
-                    measure::V_W,
-                    measure::ZETA,
-                    measure::F_MAX,
-                    measure::T_W,
-                    measure::WALL,
-                ],
-            ));
-            depth_rows.push(Value::Object(row));
-        }
-        let (best, evidence, resolved) = leader_by(
+        fig22(
             &depth_sorted,
-            &|g| g.stat_of(energy_per_kg),
-            &|g| format!("l = {:.0} mm", l_mm(g)),
-            false,
-            1.0,
-            3,
+            theory,
+            sim_beta.map(|_| &at_sim_beta),
+            &theory_curve,
+            with_replicas,
+            out,
+        )?;
+
+        fig23(&depth_sorted, (lo, hi), out)?;
+
+        let (rows, least) = depth_table(md, &depth_sorted, theory, &at_sim_beta);
+        depth_rows = rows;
+        least_per_kg = least;
+    }
+    Ok(DepthResults {
+        sorted: depth_sorted,
+        rows: depth_rows,
+        sim_min,
+        sim_beta,
+        least_per_kg,
+        theory_opt,
+    })
+}
+
+/// Fig. 21: the resistance against time at each insertion depth.
+fn fig21(depth_sorted: &[&RunGroup], out: &Path) -> Result<(), ScoopError> {
+    let mut fig21 = Plot::new(
+        "Fig. 21: resistance, optimised trajectory",
+        "t (s)",
+        "resistance (N)",
+    );
+    for (i, group) in depth_sorted.iter().enumerate() {
+        fig21.add(Series::new(
+            format!("l = {:.0} mm", l_mm(group)),
+            series(group.first(), "resistance_N")?,
+            PALETTE[i % PALETTE.len()],
+        ));
+    }
+    save_plot(&fig21, &out.join("fig21_resistance.png"))?;
+    Ok(())
+}
+
+/// Fig. 22: the simulated energy against the insertion depth, beside the
+/// theory at the paper's slope and (`at_pile_beta`) at the pile's.
+fn fig22(
+    depth_sorted: &[&RunGroup],
+    theory: &TheoryParams,
+    at_pile_beta: Option<&TheoryParams>,
+    theory_curve: &dyn Fn(&TheoryParams) -> Vec<(f64, f64)>,
+    with_replicas: bool,
+    out: &Path,
+) -> Result<(), ScoopError> {
+    let mut fig22 = Plot::new(
+        "Fig. 22: energy against insertion depth",
+        "l (mm)",
+        "energy (J)",
+    );
+    let mut s = Series::new(
+        if with_replicas {
+            "Scoop (simulated, mean +- standard error)"
+        } else {
+            "Scoop (simulated)"
+        },
+        depth_sorted
+            .iter()
+            .map(|g| (l_mm(g), g.mean(measure::ENERGY)))
+            .collect(),
+        PALETTE[0],
+    )
+    .with_errors(depth_sorted.iter().map(|g| g.stat(measure::ENERGY).1));
+    s.markers = true;
+    fig22.add(s);
+    fig22.add(Series::new(
+        "theory, beta 36.9 deg (paper)",
+        theory_curve(theory),
+        PALETTE[1],
+    ));
+    if let Some(at_sim_beta) = at_pile_beta {
+        let mut t = Series::new(
+            format!("theory, beta {:.1} deg (this pile)", at_sim_beta.beta_deg),
+            theory_curve(at_sim_beta),
+            PALETTE[2],
         );
+        t.dashed = true;
+        fig22.add(t);
+    }
+    save_plot(&fig22, &out.join("fig22_energy.png"))?;
+    Ok(())
+}
+
+/// Fig. 23: the material held against the insertion depth, below the capacity.
+fn fig23(depth_sorted: &[&RunGroup], (lo, hi): (f64, f64), out: &Path) -> Result<(), ScoopError> {
+    let mut fig23 = Plot::new("Fig. 23: material in the bucket", "l (mm)", "V_w (cm3)");
+    let mut s = Series::new(
+        "V_w (bulk)",
+        depth_sorted
+            .iter()
+            .map(|g| (l_mm(g), 1e6 * g.mean(measure::V_W)))
+            .collect(),
+        PALETTE[0],
+    )
+    .with_errors(
+        depth_sorted
+            .iter()
+            .map(|g| g.stat(measure::V_W).1.map(|e| 1e6 * e)),
+    );
+    s.markers = true;
+    fig23.add(s);
+    let cap = depth_sorted[0].first().summary.capacity_m3;
+    let mut c = Series::new(
+        "capacity V0",
+        vec![(1000.0 * lo, 1e6 * cap), (1000.0 * hi, 1e6 * cap)],
+        PALETTE[7],
+    );
+    c.dashed = true;
+    fig23.add(c);
+    save_plot(&fig23, &out.join("fig23_material.png"))?;
+    Ok(())
+}
+
+/// The table over insertion depths (its rows for `report.json`) and the
+/// depth of the least energy per kg held.
+fn depth_table(
+    md: &mut String,
+    depth_sorted: &[&RunGroup],
+    theory: &TheoryParams,
+    at_sim_beta: &TheoryParams,
+) -> (Vec<Value>, Value) {
+    let mut depth_rows = Vec::new();
+    let _ = writeln!(md, "\n## The optimised trajectory over insertion depths\n");
+    let _ = writeln!(
+        md,
+        "![Fig. 21](fig21_resistance.png)\n\n![Fig. 22](fig22_energy.png)\n\n![Fig. 23](fig23_material.png)\n"
+    );
+    let _ = writeln!(
+        md,
+        "| l (mm) | n | energy (J) | energy per kg held (J/kg) | theory E_s, beta 36.9 (J) | theory E_s, pile's beta (J) | V_w (m3) | zeta (%) | f_max (N) | t_w (s) |"
+    );
+    let _ = writeln!(
+        md,
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+    );
+    for group in depth_sorted {
+        let l = group.insertion_depth_m().unwrap_or(f64::NAN);
+        let e_paper = crate::theory::energies(theory, l).total;
+        let e_pile = crate::theory::energies(at_sim_beta, l).total;
+        let per_kg = group.stat_of(energy_per_kg);
         let _ = writeln!(
             md,
-            "\nLeast energy per kg held (`scoop optimise`'s objective, J/kg): {evidence}."
+            "| {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            1000.0 * l,
+            group.replicas(),
+            fmt_pm(group.stat(measure::ENERGY), 1.0, 3),
+            fmt_pm(per_kg, 1.0, 3),
+            fmt(e_paper, 3),
+            fmt(e_pile, 3),
+            fmt_pm_sci(group.stat(measure::V_W)),
+            fmt_pm(group.stat(measure::ZETA), 100.0, 1),
+            fmt_pm(group.stat(measure::F_MAX), 1.0, 1),
+            fmt_pm(group.stat(measure::T_W), 1.0, 2)
         );
-        least_per_kg = json!({
-            "l_mm": best.map(l_mm),
-            "evidence": evidence,
-            "resolved": resolved,
-        });
+        let mut row = serde_json::Map::new();
+        row.insert("run".into(), json!(group.name));
+        row.insert("l_m".into(), json!(l));
+        row.insert("replicas".into(), json!(group.replicas()));
+        row.insert("energy_per_kg_J_kg".into(), json!(per_kg.0));
+        row.insert("energy_per_kg_J_kg_error".into(), json!(per_kg.1));
+        row.insert("theory_energy_paper_beta_J".into(), json!(e_paper));
+        row.insert("theory_energy_pile_beta_J".into(), json!(e_pile));
+        row.extend(stats_json(
+            group,
+            &[
+                measure::ENERGY,
+                measure::V_W,
+                measure::ZETA,
+                measure::F_MAX,
+                measure::T_W,
+                measure::WALL,
+            ],
+        ));
+        depth_rows.push(Value::Object(row));
     }
+    let (best, evidence, resolved) = leader_by(
+        depth_sorted,
+        &|g| g.stat_of(energy_per_kg),
+        &|g| format!("l = {:.0} mm", l_mm(g)),
+        false,
+        1.0,
+        3,
+    );
+    let _ = writeln!(
+        md,
+        "\nLeast energy per kg held (`scoop optimise`'s objective, J/kg): {evidence}."
+    );
+    let least_per_kg = json!({
+        "l_mm": best.map(l_mm),
+        "evidence": evidence,
+        "resolved": resolved,
+    });
+    (depth_rows, least_per_kg)
+}
 
-    // ---- conclusions
+/// The paper's conclusions, each reproduced or not by the runs, and whether
+/// the replicas' scatter resolves the comparison it rests on.
+fn conclusions(methods: &[&RunGroup], d: &DepthResults<'_>) -> Vec<Verdict> {
+    let depth_sorted = &d.sorted;
+    let (sim_min, theory_opt) = (d.sim_min, d.theory_opt);
     let by = |m: &str| methods.iter().copied().find(|g| g.method() == m);
     let four: Vec<&RunGroup> = METHODS.iter().filter_map(|m| by(m)).collect();
     let mut conclusions = Vec::new();
@@ -796,8 +893,13 @@ pub fn write_report(
             None,
         ));
     }
+    conclusions
+}
+
+/// The conclusions in words, and what the runs are.
+fn write_conclusions(md: &mut String, conclusions: &[Verdict], sim_beta: Option<f64>) {
     let _ = writeln!(md, "\n## The paper's conclusions\n");
-    for c in &conclusions {
+    for c in conclusions {
         let _ = writeln!(md, "- {}: **{}** ({}).", c.claim, c.verdict(), c.evidence);
     }
     let _ = writeln!(
@@ -809,13 +911,34 @@ pub fn write_report(
             " {b:.1} deg (the paper's: 36.9)"
         ))
     );
+}
 
+/// Write `out/report.md`, `out/report.json`, the figures and the methods'
+/// snapshots. `methods`: groups of runs of the four methods (others are
+/// listed too); `depths`: groups of optimised runs over insertion depths
+/// (optional). A group of replicas ([`read_groups`]) is one row: its mean,
+/// the standard error of the mean, and its first replica's curves.
+pub fn write_report(
+    methods: &[RunGroup],
+    depths: &[RunGroup],
+    theory: &TheoryParams,
+    out: &Path,
+) -> Result<Value, ScoopError> {
+    std::fs::create_dir_all(out.join("snapshots")).map_err(io(out))?;
+    let mut md = String::new();
+    let (adapters, with_replicas) = preamble(&mut md, methods, depths);
+    let methods = in_paper_order(methods);
+    let table = table3(&mut md, &methods);
+    let snapshot_files = cross_sections(&mut md, &methods, out)?;
+    let d = depth_section(&mut md, depths, theory, out, with_replicas)?;
+    let conclusions = conclusions(&methods, &d);
+    write_conclusions(&mut md, &conclusions, d.sim_beta);
     let report = json!({
         "table3": table,
-        "depths": depth_rows,
-        "theory_l_opt_m": theory_opt,
-        "simulated_l_min_mm": sim_min.map(|m| m.0),
-        "least_energy_per_kg": least_per_kg,
+        "depths": d.rows,
+        "theory_l_opt_m": d.theory_opt,
+        "simulated_l_min_mm": d.sim_min.map(|m| m.0),
+        "least_energy_per_kg": d.least_per_kg,
         "conclusions": conclusions,
         "snapshots": snapshot_files,
         "adapters": adapters,
