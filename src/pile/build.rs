@@ -225,6 +225,238 @@ pub fn form_pile(
     form_pile_to(ctx, loaded, out, &checkpoint_in(loaded, out), on_check)
 }
 
+/// Before a formation (minutes of work): the files it writes once the
+/// pile has settled can be written, and none is the scene itself or a file
+/// Scoop did not write; their folders are made.
+fn check_formation_outputs(
+    loaded: &LoadedScene,
+    out: &Path,
+    checkpoint: &Path,
+    partial: &Path,
+) -> Result<(), ScoopError> {
+    let outputs = [
+        checkpoint,
+        &out.join("pile.json"),
+        &out.join("pile.png"),
+        &out.join("repose.png"),
+        &out.join("pile_particles.vtk"),
+        &out.join("pile_walls.vtk"),
+        partial,
+    ];
+    crate::output::ownership::refuse_inputs(
+        &outputs,
+        &[("pile scene", Path::new(&loaded.origin))],
+    )?;
+    crate::output::ownership::check_free(&outputs)?;
+    for dir in [out, checkpoint.parent().unwrap_or(Path::new("."))] {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|source| ScoopError::Io {
+                path: dir.display().to_string(),
+                source,
+            })?;
+        }
+    }
+    crate::output::check_writable(&outputs)?;
+    Ok(())
+}
+
+/// What a cut keeps of a fill: its particles, its clumps, and the record.
+type KeptByCut = (
+    Vec<crate::engine::Particle>,
+    Vec<crate::engine::ClumpSetup>,
+    CutSummary,
+);
+
+/// The cut of a fill: the particles (and clumps, whole, by their centre of
+/// mass) under the cut's slope and crest, at rest, and the record of the
+/// cut; a cut that keeps nothing is refused naming the bound to move.
+fn cut_the_fill(
+    loaded: &LoadedScene,
+    world: &World,
+    formation: &Formation,
+    cut: &crate::scene::CutSpec,
+    clumps: Vec<crate::engine::ClumpSetup>,
+) -> Result<KeptByCut, ScoopError> {
+    let s = &loaded.scene;
+    let floor = s.domain.min_m[2];
+    let tan = cut.angle_deg.to_radians().tan();
+    let crest = cut.crest_height_m.unwrap_or(f64::INFINITY);
+    let under = |p: glam::DVec3| {
+        let z = p.z - floor;
+        z <= (p.x - cut.toe_x_m) * tan && z <= crest
+    };
+    // A clump is kept or removed whole, by its centre of mass.
+    let clump_states = world.read_clumps()?;
+    let mut member_of = vec![None; formation.particles.len()];
+    for (c, clump) in clumps.iter().enumerate() {
+        for k in 0..clump.offsets_body.len() {
+            member_of[clump.first as usize + k] = Some(c);
+        }
+    }
+    let keep = |p: &crate::engine::ParticleState| match member_of[p.id as usize] {
+        Some(c) => under(clump_states[c].position),
+        None => under(p.position),
+    };
+    let mut kept: Vec<crate::engine::Particle> = Vec::new();
+    let mut kept_clumps: Vec<crate::engine::ClumpSetup> = Vec::new();
+    for p in formation.particles.iter().filter(|p| keep(p)) {
+        if let Some(c) = member_of[p.id as usize]
+            && clumps[c].first == p.id
+        {
+            let mut clump = clumps[c].clone();
+            clump.first = kept.len() as u32;
+            clump.state = crate::clump::RigidState {
+                velocity: glam::DVec3::ZERO,
+                angular_velocity_body: glam::DVec3::ZERO,
+                ..clump_states[c]
+            };
+            kept_clumps.push(clump);
+        }
+        kept.push(crate::engine::Particle {
+            position: p.position,
+            velocity: glam::DVec3::ZERO,
+            angular_velocity: glam::DVec3::ZERO,
+            radius: p.radius,
+            material: p.material,
+        });
+    }
+    if kept.is_empty() {
+        // which of the two bounds left nothing under it
+        let lowest = formation
+            .particles
+            .iter()
+            .map(|p| p.position.z - floor)
+            .fold(f64::INFINITY, f64::min);
+        let reach = formation
+            .particles
+            .iter()
+            .map(|p| p.position.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let (path, why) = if crest < lowest {
+            (
+                "$.pile.cut.crest_height_m",
+                format!(
+                    "the crest, {crest} m above the floor, is below the centres of the lowest particles \
+                     ({lowest:.4} m): raise crest_height_m"
+                ),
+            )
+        } else {
+            (
+                "$.pile.cut.toe_x_m",
+                format!(
+                    "no particle lies under the {} deg slope from the toe at x = {} m (the fill reaches \
+                     x = {reach:.4} m): move the toe to smaller x, lower the angle, or fill more",
+                    cut.angle_deg, cut.toe_x_m
+                ),
+            )
+        };
+        return Err(crate::scene::SceneError::invalid(
+            path,
+            format!("the cut removes every particle: {why}"),
+        )
+        .with_origin(&loaded.origin)
+        .into());
+    }
+    let fill_time = formation.time_s;
+    let fill_steps = world.steps_done();
+    log::info!(
+        "cut at {} deg from x = {} m: {} of {} particles kept after filling for {fill_time:.3} s",
+        cut.angle_deg,
+        cut.toe_x_m,
+        kept.len(),
+        formation.particles.len()
+    );
+    let summary = CutSummary {
+        filled_particles: formation.particles.len(),
+        kept_particles: kept.len(),
+        fill_settled: formation.settled,
+        fill_time_s: fill_time,
+        fill_steps,
+        toe_x_m: cut.toe_x_m,
+        angle_deg: cut.angle_deg,
+        crest_height_m: cut.crest_height_m,
+    };
+    Ok((kept, kept_clumps, summary))
+}
+
+/// What a formed pile measures, and where: the section plane and slab, the
+/// angle of repose from the surface profile and from the image (the
+/// paper's method), the bulk density and the box it was measured in.
+struct PileMeasures {
+    y0: f64,
+    half: f64,
+    angle_profile: Option<f64>,
+    angle_image: Option<f64>,
+    density: Option<(f64, glam::DVec3, glam::DVec3)>,
+}
+
+/// The formed pile measured, and drawn: pile.png (speed colours, walls,
+/// time and scale), repose.png (the image method on the bare section) and
+/// the VTK of its particles and walls.
+fn measure_and_draw(
+    ctx: &GpuContext,
+    loaded: &LoadedScene,
+    world: &World,
+    formation: &Formation,
+    out: &Path,
+) -> Result<PileMeasures, ScoopError> {
+    let s = &loaded.scene;
+    let (y0, half) = section(loaded);
+    let spheres: Vec<(f64, f64, f64, f64)> = formation
+        .particles
+        .iter()
+        .map(|p| (p.position.x, p.position.y, p.position.z, p.radius))
+        .collect();
+    // bins of one radius: fine enough for a slope a few particles high
+    let profile = repose::surface_profile(&spheres, y0, half, s.max_radius());
+    let angle_profile = match repose::repose_from_profile(&profile, (0.2, 0.8)) {
+        Ok(fit) => Some(fit.angle_deg),
+        Err(e) => {
+            log::warn!("angle of repose from the surface profile: {e}");
+            None
+        }
+    };
+    let density = bulk_density(&formation.particles);
+
+    // The cross-section: pile.png (speed colours, walls, time and scale),
+    // and the paper's image method on the bare section (no overlays, no walls).
+    let top = formation
+        .particles
+        .iter()
+        .map(|p| p.position.z + p.radius)
+        .fold(s.domain.min_m[2], f64::max);
+    let window = [
+        s.domain.min_m[0],
+        s.domain.max_m[0],
+        s.domain.min_m[2],
+        (top + 0.35 * (top - s.domain.min_m[2])).min(s.domain.max_m[2]),
+    ];
+    let view = SectionView::new(y0, half, window, SNAPSHOT_WIDTH_PX, SNAPSHOT_SPEED_MAX);
+    let mut renderer = SnapshotRenderer::new(ctx)?;
+    let outlines = wall_outlines(world, y0, window);
+    let snapshot = renderer.render(
+        ctx,
+        &formation.particles,
+        &view,
+        &outlines,
+        formation.time_s,
+    )?;
+    save_png(&snapshot, &out.join("pile.png"))?;
+    crate::output::vtk::write_world_vtk(out, "pile", &formation.particles, world)?;
+    let image = repose_image(ctx, loaded, &formation.particles, window, formation.time_s)?;
+    if let Some((_, drawn)) = &image {
+        save_png(drawn, &out.join("repose.png"))?;
+    }
+    let angle_image = image.map(|(fit, _)| fit.angle_deg);
+    Ok(PileMeasures {
+        y0,
+        half,
+        angle_profile,
+        angle_image,
+        density,
+    })
+}
+
 /// Form the pile, write `checkpoint` and DIR/pile.json, pile.png,
 /// repose.png. `scoop pile` writes the checkpoint into DIR too
 /// ([`checkpoint_in`]); a scoop into its own path. `on_check(t, ke)`
@@ -241,32 +473,8 @@ pub fn form_pile_to(
 ) -> Result<PileReport, ScoopError> {
     let started = std::time::Instant::now();
     let s = &loaded.scene;
-    // the files this writes once the pile has settled (minutes later):
-    // never the scene itself, nor a file Scoop did not write
     let partial = partial_path(loaded, out);
-    let outputs = [
-        checkpoint,
-        &out.join("pile.json"),
-        &out.join("pile.png"),
-        &out.join("repose.png"),
-        &out.join("pile_particles.vtk"),
-        &out.join("pile_walls.vtk"),
-        &partial,
-    ];
-    crate::output::ownership::refuse_inputs(
-        &outputs,
-        &[("pile scene", Path::new(&loaded.origin))],
-    )?;
-    crate::output::ownership::check_free(&outputs)?;
-    for dir in [out, checkpoint.parent().unwrap_or(Path::new("."))] {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(|source| ScoopError::Io {
-                path: dir.display().to_string(),
-                source,
-            })?;
-        }
-    }
-    crate::output::check_writable(&outputs)?;
+    check_formation_outputs(loaded, out, checkpoint, &partial)?;
     let prepared = crate::setup::prepare(loaded)?;
     let dt = prepared.dt;
     let criterion = SettleCriterion {
@@ -348,106 +556,11 @@ pub fn form_pile_to(
         // Fill then cut: keep the particles under the cut slope and the
         // flat top, and let them settle again in a fresh world (the removed
         // particles' contacts go with them; the kept ones start from rest).
-        let floor = s.domain.min_m[2];
-        let tan = cut.angle_deg.to_radians().tan();
-        let crest = cut.crest_height_m.unwrap_or(f64::INFINITY);
-        let under = |p: glam::DVec3| {
-            let z = p.z - floor;
-            z <= (p.x - cut.toe_x_m) * tan && z <= crest
-        };
-        // A clump is kept or removed whole, by its centre of mass.
         let mut again = crate::setup::prepare(loaded)?;
         let clumps = std::mem::take(&mut again.setup.clumps);
-        let clump_states = world.read_clumps()?;
-        let mut member_of = vec![None; formation.particles.len()];
-        for (c, clump) in clumps.iter().enumerate() {
-            for k in 0..clump.offsets_body.len() {
-                member_of[clump.first as usize + k] = Some(c);
-            }
-        }
-        let keep = |p: &crate::engine::ParticleState| match member_of[p.id as usize] {
-            Some(c) => under(clump_states[c].position),
-            None => under(p.position),
-        };
-        let mut kept: Vec<crate::engine::Particle> = Vec::new();
-        let mut kept_clumps: Vec<crate::engine::ClumpSetup> = Vec::new();
-        for p in formation.particles.iter().filter(|p| keep(p)) {
-            if let Some(c) = member_of[p.id as usize]
-                && clumps[c].first == p.id
-            {
-                let mut clump = clumps[c].clone();
-                clump.first = kept.len() as u32;
-                clump.state = crate::clump::RigidState {
-                    velocity: glam::DVec3::ZERO,
-                    angular_velocity_body: glam::DVec3::ZERO,
-                    ..clump_states[c]
-                };
-                kept_clumps.push(clump);
-            }
-            kept.push(crate::engine::Particle {
-                position: p.position,
-                velocity: glam::DVec3::ZERO,
-                angular_velocity: glam::DVec3::ZERO,
-                radius: p.radius,
-                material: p.material,
-            });
-        }
-        if kept.is_empty() {
-            // which of the two bounds left nothing under it
-            let lowest = formation
-                .particles
-                .iter()
-                .map(|p| p.position.z - floor)
-                .fold(f64::INFINITY, f64::min);
-            let reach = formation
-                .particles
-                .iter()
-                .map(|p| p.position.x)
-                .fold(f64::NEG_INFINITY, f64::max);
-            let (path, why) = if crest < lowest {
-                (
-                    "$.pile.cut.crest_height_m",
-                    format!(
-                        "the crest, {crest} m above the floor, is below the centres of the lowest particles \
-                         ({lowest:.4} m): raise crest_height_m"
-                    ),
-                )
-            } else {
-                (
-                    "$.pile.cut.toe_x_m",
-                    format!(
-                        "no particle lies under the {} deg slope from the toe at x = {} m (the fill reaches \
-                         x = {reach:.4} m): move the toe to smaller x, lower the angle, or fill more",
-                        cut.angle_deg, cut.toe_x_m
-                    ),
-                )
-            };
-            return Err(crate::scene::SceneError::invalid(
-                path,
-                format!("the cut removes every particle: {why}"),
-            )
-            .with_origin(&loaded.origin)
-            .into());
-        }
+        let (kept, kept_clumps, summary) = cut_the_fill(loaded, &world, &formation, cut, clumps)?;
+        cut_summary = Some(summary);
         let fill_time = formation.time_s;
-        let fill_steps = world.steps_done();
-        log::info!(
-            "cut at {} deg from x = {} m: {} of {} particles kept after filling for {fill_time:.3} s",
-            cut.angle_deg,
-            cut.toe_x_m,
-            kept.len(),
-            formation.particles.len()
-        );
-        cut_summary = Some(CutSummary {
-            filled_particles: formation.particles.len(),
-            kept_particles: kept.len(),
-            fill_settled: formation.settled,
-            fill_time_s: fill_time,
-            fill_steps,
-            toe_x_m: cut.toe_x_m,
-            angle_deg: cut.angle_deg,
-            crest_height_m: cut.crest_height_m,
-        });
         again.setup.particles = kept;
         again.setup.clumps = kept_clumps;
         // the kept particles are all there: nothing is still to be poured
@@ -471,53 +584,13 @@ pub fn form_pile_to(
     checkpoint::save(checkpoint, &world, loaded)?;
     checkpoint::remove_progress(&partial);
 
-    let (y0, half) = section(loaded);
-    let spheres: Vec<(f64, f64, f64, f64)> = formation
-        .particles
-        .iter()
-        .map(|p| (p.position.x, p.position.y, p.position.z, p.radius))
-        .collect();
-    // bins of one radius: fine enough for a slope a few particles high
-    let profile = repose::surface_profile(&spheres, y0, half, s.max_radius());
-    let angle_profile = match repose::repose_from_profile(&profile, (0.2, 0.8)) {
-        Ok(fit) => Some(fit.angle_deg),
-        Err(e) => {
-            log::warn!("angle of repose from the surface profile: {e}");
-            None
-        }
-    };
-    let density = bulk_density(&formation.particles);
-
-    // The cross-section: pile.png (speed colours, walls, time and scale),
-    // and the paper's image method on the bare section (no overlays, no walls).
-    let top = formation
-        .particles
-        .iter()
-        .map(|p| p.position.z + p.radius)
-        .fold(s.domain.min_m[2], f64::max);
-    let window = [
-        s.domain.min_m[0],
-        s.domain.max_m[0],
-        s.domain.min_m[2],
-        (top + 0.35 * (top - s.domain.min_m[2])).min(s.domain.max_m[2]),
-    ];
-    let view = SectionView::new(y0, half, window, SNAPSHOT_WIDTH_PX, SNAPSHOT_SPEED_MAX);
-    let mut renderer = SnapshotRenderer::new(ctx)?;
-    let outlines = wall_outlines(&world, y0, window);
-    let snapshot = renderer.render(
-        ctx,
-        &formation.particles,
-        &view,
-        &outlines,
-        formation.time_s,
-    )?;
-    save_png(&snapshot, &out.join("pile.png"))?;
-    crate::output::vtk::write_world_vtk(out, "pile", &formation.particles, &world)?;
-    let image = repose_image(ctx, loaded, &formation.particles, window, formation.time_s)?;
-    if let Some((_, drawn)) = &image {
-        save_png(drawn, &out.join("repose.png"))?;
-    }
-    let angle_image = image.map(|(fit, _)| fit.angle_deg);
+    let PileMeasures {
+        y0,
+        half,
+        angle_profile,
+        angle_image,
+        density,
+    } = measure_and_draw(ctx, loaded, &world, &formation, out)?;
     let summary = PileSummary {
         scene: s.name.clone(),
         scene_hash: loaded.source_hash.clone(),
