@@ -15,6 +15,7 @@ pub mod optimise;
 pub mod output;
 pub mod pile;
 pub mod report;
+pub mod runner;
 pub mod scene;
 pub mod scooping;
 pub mod setup;

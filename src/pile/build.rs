@@ -34,26 +34,6 @@ pub struct PileReport {
     pub summary: PileSummary,
 }
 
-/// Wall time between saves of a formation's progress, s, unless
-/// `SCOOP_AUTOSAVE_S` says otherwise (0: at every check).
-pub const AUTOSAVE_S: f64 = 60.0;
-
-pub fn autosave_every() -> Result<std::time::Duration, ScoopError> {
-    let Ok(v) = std::env::var("SCOOP_AUTOSAVE_S") else {
-        return Ok(std::time::Duration::from_secs_f64(AUTOSAVE_S));
-    };
-    match v.trim().parse::<f64>() {
-        Ok(s) if s.is_finite() && (0.0..=1e9).contains(&s) => {
-            Ok(std::time::Duration::from_secs_f64(s))
-        }
-        _ => Err(ScoopError::Invalid(format!(
-            "SCOOP_AUTOSAVE_S = '{v}' is not a number of seconds >= 0: it is the wall time \
-             between saves of a long run's progress (default {AUTOSAVE_S} s, 0: at every check); \
-             set it to e.g. 60 or unset it"
-        ))),
-    }
-}
-
 /// The progress file of a formation under way: `<checkpoint>.partial`
 /// beside the checkpoint, removed once the pile is saved.
 pub fn partial_path(loaded: &LoadedScene, out: &Path) -> PathBuf {
@@ -86,7 +66,7 @@ fn save_partial(
     phase: &str,
     fill: Option<&FillRecord>,
 ) -> Result<(), ScoopError> {
-    checkpoint::save_progress(
+    crate::runner::save_progress(
         path,
         world,
         "pile_partial",
@@ -102,7 +82,7 @@ fn save_partial(
 
 /// The partial formation at `path`, if there is one of this scene.
 fn load_partial(path: &Path, loaded: &LoadedScene) -> Option<Partial> {
-    checkpoint::load_progress(
+    crate::runner::load_progress(
         path,
         "pile_partial",
         &loaded.source_hash,
@@ -223,6 +203,22 @@ pub fn form_pile(
     on_check: impl FnMut(f64, f64),
 ) -> Result<PileReport, ScoopError> {
     form_pile_to(ctx, loaded, out, &checkpoint_in(loaded, out), on_check)
+}
+
+/// [`form_pile`] of a scene its caller has prepared already (`scoop pile`
+/// reads the step count from it for its progress bar): the scene is
+/// prepared once.
+pub fn form_prepared_pile(
+    ctx: &GpuContext,
+    loaded: &LoadedScene,
+    prepared: crate::setup::Prepared,
+    out: &Path,
+    on_check: impl FnMut(f64, f64),
+) -> Result<PileReport, ScoopError> {
+    let checkpoint = checkpoint_in(loaded, out);
+    let partial = partial_path(loaded, out);
+    check_formation_outputs(loaded, out, &checkpoint, &partial)?;
+    form(ctx, loaded, prepared, out, &checkpoint, on_check)
 }
 
 /// Before a formation (minutes of work): the files it writes once the
@@ -461,7 +457,7 @@ fn measure_and_draw(
 /// repose.png. `scoop pile` writes the checkpoint into DIR too
 /// ([`checkpoint_in`]); a scoop into its own path. `on_check(t, ke)`
 /// reports progress at each settling check. Every `SCOOP_AUTOSAVE_S` of wall
-/// time (default [`AUTOSAVE_S`]) the formation's progress is saved to
+/// time (default [`crate::runner::AUTOSAVE_S`]) the formation's progress is saved to
 /// [`partial_path`]; a formation of the same scene into the same folder
 /// continues from it, bit for bit as if it had not stopped.
 pub fn form_pile_to(
@@ -469,13 +465,26 @@ pub fn form_pile_to(
     loaded: &LoadedScene,
     out: &Path,
     checkpoint: &Path,
+    on_check: impl FnMut(f64, f64),
+) -> Result<PileReport, ScoopError> {
+    let partial = partial_path(loaded, out);
+    check_formation_outputs(loaded, out, checkpoint, &partial)?;
+    let prepared = crate::setup::prepare(loaded)?;
+    form(ctx, loaded, prepared, out, checkpoint, on_check)
+}
+
+/// The formation of a prepared pile scene whose outputs were checked.
+fn form(
+    ctx: &GpuContext,
+    loaded: &LoadedScene,
+    prepared: crate::setup::Prepared,
+    out: &Path,
+    checkpoint: &Path,
     mut on_check: impl FnMut(f64, f64),
 ) -> Result<PileReport, ScoopError> {
     let started = std::time::Instant::now();
     let s = &loaded.scene;
     let partial = partial_path(loaded, out);
-    check_formation_outputs(loaded, out, checkpoint, &partial)?;
-    let prepared = crate::setup::prepare(loaded)?;
     let dt = prepared.dt;
     let criterion = SettleCriterion {
         kinetic_energy_j: s.pile.settle_kinetic_energy_j,
@@ -493,7 +502,7 @@ pub fn form_pile_to(
             p.state.step as f64 * p.state.dt
         );
     }
-    let every = autosave_every()?;
+    let every = crate::runner::autosave_every()?;
     let mut world;
     let mut formation;
     let (pour_summary, mut cut_summary): (Option<PourSummary>, Option<CutSummary>);
@@ -582,7 +591,7 @@ pub fn form_pile_to(
         )?;
     }
     checkpoint::save(checkpoint, &world, loaded)?;
-    checkpoint::remove_progress(&partial);
+    crate::runner::remove_progress(&partial);
 
     let PileMeasures {
         y0,

@@ -5,7 +5,6 @@
 use crate::engine::{EngineState, World};
 use crate::error::ScoopError;
 use crate::scene::LoadedScene;
-use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -112,86 +111,4 @@ pub fn parse(
         scene_hash,
         time_s: header.time_s,
     })
-}
-
-/// What marks a run's saved progress as whose it is.
-#[derive(Serialize, Deserialize)]
-struct ProgressHeader<F> {
-    kind: String,
-    scene_hash: String,
-    #[serde(flatten)]
-    fields: F,
-}
-
-/// Which run a progress file is of, read before its fields.
-#[derive(Deserialize)]
-struct ProgressMark {
-    kind: Option<String>,
-    scene_hash: Option<String>,
-}
-
-/// The progress of a long run (a pile's formation, a scoop, a plain run),
-/// saved as it goes so that a stopped run continues: the world's state and
-/// the run's own `fields`, marked with the run's `kind` and `scene_hash`.
-/// Written atomically; logs `what` (where the run stands).
-pub fn save_progress<F: Serialize>(
-    path: &Path,
-    world: &World,
-    kind: &str,
-    scene_hash: &str,
-    fields: &F,
-    what: &str,
-) -> Result<(), ScoopError> {
-    let state = world.save_state()?;
-    let header = ProgressHeader {
-        kind: kind.to_string(),
-        scene_hash: scene_hash.to_string(),
-        fields,
-    };
-    crate::output::write_atomic(path, &state.to_bytes(&encode(&header)?))?;
-    log::info!("progress saved {what} to {}", path.display());
-    Ok(())
-}
-
-/// The progress saved at `path` by [`save_progress`] for `kind` and
-/// `scene_hash`, checked by `accept` (which says why it does not fit); none
-/// where there is no file. A file of another kind, another scene, or one
-/// `accept` refuses or that cannot be read is set aside with a warning:
-/// the run starts from the beginning and overwrites it.
-pub fn load_progress<F: DeserializeOwned, T>(
-    path: &Path,
-    kind: &str,
-    scene_hash: &str,
-    accept: impl FnOnce(EngineState, F) -> Result<T, String>,
-) -> Option<T> {
-    let bytes = std::fs::read(path).ok()?;
-    let origin = path.display().to_string();
-    let loaded = EngineState::from_bytes(&bytes, &origin)
-        .map_err(|e| format!("unreadable ({e})"))
-        .and_then(|(state, fields)| {
-            let mark: ProgressMark =
-                serde_json::from_value(fields.clone()).map_err(|e| format!("unreadable ({e})"))?;
-            if mark.kind.as_deref() != Some(kind) || mark.scene_hash.as_deref() != Some(scene_hash)
-            {
-                return Err("the progress of another scene's run".into());
-            }
-            let fields: F = serde_json::from_value(fields)
-                .map_err(|e| format!("not the progress this version of Scoop saves ({e})"))?;
-            accept(state, fields)
-        });
-    match loaded {
-        Ok(t) => Some(t),
-        Err(why) => {
-            log::warn!("{origin}: {why}; starting from the beginning");
-            None
-        }
-    }
-}
-
-/// The run a progress file was saved for has finished: remove the file (a
-/// warning, not an error, where it cannot be: the results are written).
-pub fn remove_progress(path: &Path) {
-    if let Err(e) = crate::output::ownership::remove_ours(path) {
-        log::warn!("could not remove the saved progress: {e}");
-    }
 }

@@ -5,7 +5,6 @@ use super::spec::LoadedScoop;
 use crate::engine::World;
 use crate::error::ScoopError;
 use crate::output::CsvTable;
-use crate::pile::checkpoint;
 use std::path::Path;
 
 /// A scoop stopped part way: the world's state at an output event, and the
@@ -65,7 +64,7 @@ pub(crate) fn save_scoop_partial(
         .iter()
         .map(|r| r.iter().map(|x| x.to_bits()).collect())
         .collect();
-    checkpoint::save_progress(
+    crate::runner::save_progress(
         path,
         world,
         "scoop_partial",
@@ -88,7 +87,7 @@ pub(crate) fn load_scoop_partial(
     loaded: &LoadedScoop,
     pile: &str,
 ) -> Option<ScoopPartial> {
-    checkpoint::load_progress(
+    crate::runner::load_progress(
         path,
         "scoop_partial",
         &loaded.source_hash,

@@ -18,7 +18,7 @@ use crate::output::CsvTable;
 use crate::output::plot::{PALETTE, Plot, Series};
 use crate::output::section::wall_outlines;
 use crate::output::snapshot::{SnapshotRenderer, save_png};
-use crate::pile::{checkpoint, formation};
+use crate::pile::formation;
 use crate::scooping::summary::{BucketRecord, PaperRow, ScoopPile, ScoopSummary};
 use glam::DVec2;
 use std::collections::BTreeMap;
@@ -487,7 +487,7 @@ pub fn run_scoop(
     let working = WorkingTime::of(&phases, duration);
     let csv_path = folder.csv_path();
     let mut d = Driven::start(resumed)?;
-    let every_save = crate::pile::build::autosave_every()?;
+    let every_save = crate::runner::autosave_every()?;
     let mut last_save = Instant::now();
     for (&step, ev) in events.range(d.first_event..) {
         // in pieces: `advance` keeps every step's wrench
@@ -565,7 +565,7 @@ pub fn run_scoop(
         started,
     );
     crate::output::write_record_atomic(&folder.summary_path(), &summary)?;
-    checkpoint::remove_progress(&partial_path);
+    crate::runner::remove_progress(&partial_path);
     log::info!(
         "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
         summary.method,

@@ -16,6 +16,7 @@ use crate::engine::{MAX_ADVANCE_STEPS, World};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::output::CsvTable;
+use crate::runner::SavedProgress;
 use crate::scene::LoadedScene;
 use crate::setup::Prepared;
 use std::path::Path;
@@ -120,18 +121,13 @@ pub fn run_scene(
         max_speed: f64::NAN,
     };
     // A run stopped part way goes on from the progress it saved.
-    let partial = run_partial_path(out);
+    let mut saved = SavedProgress::new(run_partial_path(out), "run_partial", &loaded.source_hash)?;
     let mut wall_before = 0.0;
-    let resumed = crate::pile::checkpoint::load_progress(
-        &partial,
-        "run_partial",
-        &loaded.source_hash,
-        |state, fields: RunProgressFields| {
-            let run = WrenchTally::from_bits(&fields.tally_bits, n_meshes)
-                .ok_or("the wrench tally does not fit this scene's meshes")?;
-            Ok((state, run, fields.row_bits, fields.intervals, fields.wall_s))
-        },
-    );
+    let resumed = saved.load(|state, fields: RunProgressFields| {
+        let run = WrenchTally::from_bits(&fields.tally_bits, n_meshes)
+            .ok_or("the wrench tally does not fit this scene's meshes")?;
+        Ok((state, run, fields.row_bits, fields.intervals, fields.wall_s))
+    });
     if let Some((state, run, rows, intervals, wall_s)) = resumed {
         world.restore_state(&state)?;
         for r in rows {
@@ -139,7 +135,7 @@ pub fn run_scene(
         }
         log::info!(
             "continuing the run saved in {} after {} steps",
-            partial.display(),
+            saved.path().display(),
             run.steps
         );
         progress.run = run;
@@ -149,8 +145,6 @@ pub fn run_scene(
     // No result of an earlier run in DIR may pass for this one's.
     table.write(&csv_path)?;
     crate::output::ownership::remove_ours(&summary_path)?;
-    let save_every = crate::pile::build::autosave_every()?;
-    let mut last_save = Instant::now();
     log::info!(
         "running {} ({} particles, {} steps of {:.3e} s, output every {} steps) into {}",
         loaded.scene.name,
@@ -214,17 +208,14 @@ pub fn run_scene(
             t_s: world.time(),
             mean_kinetic_energy_j: energy,
         });
-        if progress.run.steps < total_steps && last_save.elapsed() >= save_every {
+        if progress.run.steps < total_steps && saved.due() {
             let row_bits: Vec<Vec<u64>> = table
                 .rows()
                 .iter()
                 .map(|r| r.iter().map(|x| x.to_bits()).collect())
                 .collect();
-            crate::pile::checkpoint::save_progress(
-                &partial,
+            saved.save(
                 &world,
-                "run_partial",
-                &loaded.source_hash,
                 &RunProgressFields {
                     tally_bits: progress.run.to_bits(),
                     row_bits,
@@ -233,12 +224,11 @@ pub fn run_scene(
                 },
                 &format!("after {} steps", progress.run.steps),
             )?;
-            last_save = Instant::now();
         }
     }
     let wall_s = wall_before + t0.elapsed().as_secs_f64();
     if failure.is_none() {
-        crate::pile::checkpoint::remove_progress(&partial);
+        saved.finish();
     }
     let stats = world.stats();
     // time at the end of the last interval that finished

@@ -39,7 +39,7 @@ fn main() {
             .exit();
     }
     // a bad environment variable is an error before any work
-    if let Err(e) = scoop::pile::build::autosave_every() {
+    if let Err(e) = scoop::runner::autosave_every() {
         eprintln!("error: {e}");
         std::process::exit(1);
     }

@@ -138,7 +138,6 @@ pub(crate) fn pile(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> 
     let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     let total = prepared.steps;
     let dt = prepared.dt;
-    drop(prepared);
     log::info!(
         "forming pile '{}' on {} (at most {:.2} s, {total} steps), into {}",
         loaded.scene.name,
@@ -147,7 +146,7 @@ pub(crate) fn pile(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> 
         out.display()
     );
     let mut reporter = Reporter::new(total);
-    let report = scoop::pile::build::form_pile(&ctx, &loaded, out, |t, ke| {
+    let report = scoop::pile::build::form_prepared_pile(&ctx, &loaded, prepared, out, |t, ke| {
         reporter.update(
             scoop::engine::Clock::new(dt).step_nearest(t).min(total),
             t,
