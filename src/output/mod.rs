@@ -7,6 +7,7 @@ mod csv;
 mod font;
 pub mod ownership;
 pub mod plot;
+pub mod raster;
 pub mod section;
 pub mod snapshot;
 pub mod theory;

@@ -5,6 +5,7 @@
 //! Rendering is deterministic: the same plot gives the same pixels.
 
 use super::font;
+use super::raster::{self, blend, clip_segment};
 use image::{Rgba, RgbaImage};
 
 /// Distinct, opaque colours for series (a tab10-like palette).
@@ -124,12 +125,9 @@ pub struct Plot {
     pub y_range: Option<(f64, f64)>,
 }
 
-/// A point in (fractional) pixel coordinates.
-type Pt = (f64, f64);
-
 /// Pixel geometry of one render: the plot area and the data ranges.
 #[derive(Debug, Clone, Copy)]
-struct Frame {
+struct PlotArea {
     left: i64,
     right: i64,
     top: i64,
@@ -138,7 +136,7 @@ struct Frame {
     y: (f64, f64),
 }
 
-impl Frame {
+impl PlotArea {
     /// Data to (fractional) pixel coordinates; pixel `i` has its centre at `i`.
     fn map(&self, x: f64, y: f64) -> (f64, f64) {
         let fx = self.left as f64
@@ -250,56 +248,61 @@ impl Plot {
             }
             let tw = font::text_width(label, TEXT_SCALE) as i64;
             let x = (px - tw / 2).clamp(0, (w as i64 - tw).max(0));
-            draw_text(
+            raster::draw_text(
                 &mut img,
                 x,
                 frame.bottom + TICK_LEN + 4,
                 label,
                 TEXT_SCALE,
                 BLACK,
+                None,
             );
         }
         for (v, label) in &yt {
             let py = frame.map(frame.x.0, *v).1.round() as i64;
             hline(&mut img, frame.left - TICK_LEN, frame.left, py, FRAME);
             let tw = font::text_width(label, TEXT_SCALE) as i64;
-            draw_text(
+            raster::draw_text(
                 &mut img,
                 frame.left - TICK_LEN - 4 - tw,
                 py - th / 2,
                 label,
                 TEXT_SCALE,
                 BLACK,
+                None,
             );
         }
 
         // title, axis labels
         let tw = font::text_width(&self.title, TITLE_SCALE) as i64;
-        draw_text(
+        raster::draw_text(
             &mut img,
             (w as i64 - tw) / 2,
             10,
             &self.title,
             TITLE_SCALE,
             BLACK,
+            None,
         );
         let xw = font::text_width(&self.x_label, TEXT_SCALE) as i64;
         let cx = (frame.left + frame.right) / 2;
-        draw_text(
+        raster::draw_text(
             &mut img,
             cx - xw / 2,
             h as i64 - 10 - th,
             &self.x_label,
             TEXT_SCALE,
             BLACK,
+            None,
         );
-        draw_text(
+        raster::draw_text(
             &mut img,
             10,
             frame.top - 14 - th,
             &self.y_label,
             TEXT_SCALE,
             BLACK,
+            None,
         );
 
         self.draw_legend(&mut img, &frame);
@@ -308,7 +311,7 @@ impl Plot {
 
     /// Plot area, ranges and labelled ticks.
     #[allow(clippy::type_complexity)]
-    fn layout(&self) -> Result<(Frame, Vec<(f64, String)>, Vec<(f64, String)>), PlotError> {
+    fn layout(&self) -> Result<(PlotArea, Vec<(f64, String)>, Vec<(f64, String)>), PlotError> {
         if self.series.is_empty() {
             return Err(PlotError::NoSeries);
         }
@@ -353,7 +356,7 @@ impl Plot {
             });
         }
         Ok((
-            Frame {
+            PlotArea {
                 left,
                 right,
                 top,
@@ -367,7 +370,7 @@ impl Plot {
     }
 
     /// Legend box at the top right inside the plot area: (x0, y0, x1, y1).
-    fn legend_rect(&self, frame: &Frame) -> Option<(i64, i64, i64, i64)> {
+    fn legend_rect(&self, frame: &PlotArea) -> Option<(i64, i64, i64, i64)> {
         let labels: Vec<&str> = self.series.iter().map(|s| s.label.as_str()).collect();
         if labels.iter().all(|l| l.is_empty()) {
             return None;
@@ -385,7 +388,7 @@ impl Plot {
         Some((x1 - w, y0, x1, y0 + h))
     }
 
-    fn draw_legend(&self, img: &mut RgbaImage, frame: &Frame) {
+    fn draw_legend(&self, img: &mut RgbaImage, frame: &PlotArea) {
         let Some((x0, y0, x1, y1)) = self.legend_rect(frame) else {
             return;
         };
@@ -415,7 +418,7 @@ impl Plot {
             if s.markers {
                 draw_marker(img, None, ((sx0 + sx1) / 2) as f64, cy as f64, s.rgba);
             }
-            draw_text(img, sx1 + 8, ty, &s.label, TEXT_SCALE, BLACK);
+            raster::draw_text(img, sx1 + 8, ty, &s.label, TEXT_SCALE, BLACK, None);
         }
     }
 }
@@ -507,22 +510,6 @@ fn tick_label(v: f64, step: f64) -> String {
     }
 }
 
-fn blend(img: &mut RgbaImage, px: i64, py: i64, rgba: [u8; 4], coverage: f64) {
-    if px < 0 || py < 0 || px >= img.width() as i64 || py >= img.height() as i64 {
-        return;
-    }
-    let a = (rgba[3] as f64 / 255.0) * coverage.clamp(0.0, 1.0);
-    if a <= 0.0 {
-        return;
-    }
-    let p = img.get_pixel_mut(px as u32, py as u32);
-    for (dst, &src) in p.0.iter_mut().zip(&rgba).take(3) {
-        let v = *dst as f64 * (1.0 - a) + src as f64 * a;
-        *dst = v.round().clamp(0.0, 255.0) as u8;
-    }
-    p.0[3] = 255;
-}
-
 fn hline(img: &mut RgbaImage, x0: i64, x1: i64, y: i64, rgba: [u8; 4]) {
     for x in x0.min(x1)..=x0.max(x1) {
         blend(img, x, y, rgba, 1.0);
@@ -535,32 +522,7 @@ fn vline(img: &mut RgbaImage, x: i64, y0: i64, y1: i64, rgba: [u8; 4]) {
     }
 }
 
-/// Draws `text` with its top-left corner at (`x`, `y`).
-fn draw_text(img: &mut RgbaImage, x: i64, y: i64, text: &str, scale: u32, rgba: [u8; 4]) {
-    let s = scale as i64;
-    for (i, c) in text.chars().enumerate() {
-        let gx = x + i as i64 * (font::GLYPH_W as i64 + 1) * s;
-        for row in 0..font::GLYPH_H {
-            for col in 0..font::GLYPH_W {
-                if font::is_set(c, col, row) {
-                    for dy in 0..s {
-                        for dx in 0..s {
-                            blend(
-                                img,
-                                gx + col as i64 * s + dx,
-                                y + row as i64 * s + dy,
-                                rgba,
-                                1.0,
-                            );
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
-fn draw_marker(img: &mut RgbaImage, clip: Option<&Frame>, fx: f64, fy: f64, rgba: [u8; 4]) {
+fn draw_marker(img: &mut RgbaImage, clip: Option<&PlotArea>, fx: f64, fy: f64, rgba: [u8; 4]) {
     let (cx, cy) = (fx.round() as i64, fy.round() as i64);
     for py in cy - MARKER_HALF..=cy + MARKER_HALF {
         for px in cx - MARKER_HALF..=cx + MARKER_HALF {
@@ -571,7 +533,7 @@ fn draw_marker(img: &mut RgbaImage, clip: Option<&Frame>, fx: f64, fy: f64, rgba
     }
 }
 
-fn draw_series(img: &mut RgbaImage, frame: &Frame, s: &Series) {
+fn draw_series(img: &mut RgbaImage, frame: &PlotArea, s: &Series) {
     let mut prev: Option<(f64, f64)> = None;
     let mut dash = 0.0;
     for &(x, y) in &s.points {
@@ -614,46 +576,12 @@ fn draw_series(img: &mut RgbaImage, frame: &Frame, s: &Series) {
     }
 }
 
-/// Liang-Barsky clip of segment `a`-`b` to the box; `None` when outside.
-/// Returns the clipped end points and the parameter of the first one.
-fn clip_segment(a: (f64, f64), b: (f64, f64), bx: (f64, f64, f64, f64)) -> Option<(Pt, Pt, f64)> {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (p, q) in [
-        (-dx, a.0 - bx.0),
-        (dx, bx.2 - a.0),
-        (-dy, a.1 - bx.1),
-        (dy, bx.3 - a.1),
-    ] {
-        if p == 0.0 {
-            if q < 0.0 {
-                return None;
-            }
-        } else {
-            let r = q / p;
-            if p < 0.0 {
-                t0 = t0.max(r);
-            } else {
-                t1 = t1.min(r);
-            }
-        }
-    }
-    if t0 > t1 || !t0.is_finite() || !t1.is_finite() {
-        return None;
-    }
-    Some((
-        (a.0 + t0 * dx, a.1 + t0 * dy),
-        (a.0 + t1 * dx, a.1 + t1 * dy),
-        t0,
-    ))
-}
-
 /// Antialiased thick segment (coverage from the distance to the segment),
 /// clipped to the inside of `clip` if given. `dash` is the arc length
 /// already drawn along the polyline, for the dash pattern; it is advanced.
 fn draw_segment(
     img: &mut RgbaImage,
-    clip: Option<&Frame>,
+    clip: Option<&PlotArea>,
     a: (f64, f64),
     b: (f64, f64),
     rgba: [u8; 4],
@@ -676,9 +604,12 @@ fn draw_segment(
         ),
         None => (-m, -m, img.width() as f64 + m, img.height() as f64 + m),
     };
-    let Some((p, q, t0)) = clip_segment(a, b, bx) else {
+    let Some(([p0, p1], [q0, q1], t0)) =
+        clip_segment([a.0, a.1], [b.0, b.1], [bx.0, bx.1], [bx.2, bx.3])
+    else {
         return;
     };
+    let (p, q) = ((p0, p1), (q0, q1));
     let dash0 = start_dash + t0 * full_len;
     let (dx, dy) = (q.0 - p.0, q.1 - p.1);
     let len2 = dx * dx + dy * dy;
