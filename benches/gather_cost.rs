@@ -74,20 +74,7 @@ fn main() {
     let d = &ctx.device;
     let w = 2048u32;
     let h = n.div_ceil(w);
-    let mut rng = 12345u64;
-    let mut next = || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        rng
-    };
-    let nbr: Vec<u32> = (0..n * k)
-        .map(|e| {
-            let i = (e / k) as i64;
-            let o = (next() % 600) as i64 - 300;
-            (i + o).clamp(0, n as i64 - 1) as u32
-        })
-        .collect();
+    let nbr = partners(n, k);
     let state: Vec<f32> = (0..n * 4).map(|x| x as f32 * 1e-3).collect();
     let buf = |data: &[u8], usage| {
         d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -107,39 +94,7 @@ fn main() {
         usage: s,
         mapped_at_creation: false,
     });
-    let tex = |fmt, data: &[u8], hh: u32| {
-        let t = d.create_texture(&wgpu::TextureDescriptor {
-            label: None,
-            size: wgpu::Extent3d {
-                width: w,
-                height: hh,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: fmt,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        let mut padded = data.to_vec();
-        padded.resize((w * hh * 16) as usize, 0);
-        ctx.queue.write_texture(
-            t.as_image_copy(),
-            &padded,
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(w * 16),
-                rows_per_image: None,
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: hh,
-                depth_or_array_layers: 1,
-            },
-        );
-        t.create_view(&Default::default())
-    };
+    let tex = |fmt, data: &[u8], hh: u32| texture(&ctx, fmt, data, w, hh);
     let f = wgpu::TextureFormat::Rgba32Float;
     let tp = tex(f, bytemuck::cast_slice(&state), h);
     let tv = tex(f, bytemuck::cast_slice(&state), h);
@@ -162,36 +117,7 @@ fn main() {
     let uv = buf(bytemuck::cast_slice(&state[..4096 * 4]), u);
     let uw = buf(bytemuck::cast_slice(&state[..4096 * 4]), u);
     let un = buf(bytemuck::cast_slice(&nbr[..4096 * 4]), u);
-    let bgl_entries: Vec<wgpu::BindGroupLayoutEntry> = (0..13u32)
-        .map(|b| wgpu::BindGroupLayoutEntry {
-            binding: b,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: if b >= 9 {
-                wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                }
-            } else if b < 5 {
-                wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: b != 4 },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                }
-            } else {
-                wgpu::BindingType::Texture {
-                    sample_type: if b == 8 {
-                        wgpu::TextureSampleType::Uint
-                    } else {
-                        wgpu::TextureSampleType::Float { filterable: false }
-                    },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                }
-            },
-            count: None,
-        })
-        .collect();
+    let bgl_entries = layout_entries();
     let bgl = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: None,
         entries: &bgl_entries,
@@ -228,39 +154,148 @@ fn main() {
         entries: &entries,
     });
     for mode in [0u32, 1, 2, 4, 5, 6, 7, 8, 0, 1, 2, 4, 5, 6, 7, 8] {
-        let consts = [("MODE", mode as f64)];
-        let p = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: None,
-            layout: Some(&pl),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &consts,
-                ..Default::default()
-            },
-            cache: None,
-        });
-        let reps = 100;
-        let run = |reps: u32| {
-            let mut enc = d.create_command_encoder(&Default::default());
-            {
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&p);
-                pass.set_bind_group(0, &bg, &[]);
-                for _ in 0..reps {
-                    pass.dispatch_workgroups(n / 64, 1, 1);
-                }
-            }
-            ctx.queue.submit([enc.finish()]);
-            ctx.wait_idle().unwrap();
-        };
-        run(5);
-        let t = Instant::now();
-        run(reps);
-        let ms = t.elapsed().as_secs_f64() * 1e3 / reps as f64;
+        let ms = ms_per_dispatch(&ctx, &pl, &module, &bg, mode, n);
         println!(
             "gather mode={mode} ms_per_dispatch={ms:.3} ns_per_entry={:.2} adapter={adapter}",
             ms * 1e6 / (n * k) as f64
         );
     }
+}
+
+/// Each of `n` threads' `k` partners, within +-300 of its own index (as
+/// after the cell sort), from a fixed xorshift sequence.
+fn partners(n: u32, k: u32) -> Vec<u32> {
+    let mut rng = 12345u64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        rng
+    };
+    (0..n * k)
+        .map(|e| {
+            let i = (e / k) as i64;
+            let o = (next() % 600) as i64 - 300;
+            (i + o).clamp(0, n as i64 - 1) as u32
+        })
+        .collect()
+}
+
+/// A `w` x `h` texture of 16-byte texels holding `data` (zero-padded).
+fn texture(
+    ctx: &scoop::gpu::GpuContext,
+    fmt: wgpu::TextureFormat,
+    data: &[u8],
+    w: u32,
+    hh: u32,
+) -> wgpu::TextureView {
+    let t = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: None,
+        size: wgpu::Extent3d {
+            width: w,
+            height: hh,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: fmt,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let mut padded = data.to_vec();
+    padded.resize((w * hh * 16) as usize, 0);
+    ctx.queue.write_texture(
+        t.as_image_copy(),
+        &padded,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(w * 16),
+            rows_per_image: None,
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: hh,
+            depth_or_array_layers: 1,
+        },
+    );
+    t.create_view(&Default::default())
+}
+
+/// Bindings 0-4 storage buffers (4 the output), 5-8 textures (8 the
+/// indices), 9-12 uniform arrays.
+fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    (0..13u32)
+        .map(|b| wgpu::BindGroupLayoutEntry {
+            binding: b,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: if b >= 9 {
+                wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                }
+            } else if b < 5 {
+                wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: b != 4 },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                }
+            } else {
+                wgpu::BindingType::Texture {
+                    sample_type: if b == 8 {
+                        wgpu::TextureSampleType::Uint
+                    } else {
+                        wgpu::TextureSampleType::Float { filterable: false }
+                    },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                }
+            },
+            count: None,
+        })
+        .collect()
+}
+
+/// The mean time of one dispatch of the gather in `mode`, ms, over 100
+/// after 5 to warm up.
+fn ms_per_dispatch(
+    ctx: &scoop::gpu::GpuContext,
+    pl: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    bg: &wgpu::BindGroup,
+    mode: u32,
+    n: u32,
+) -> f64 {
+    let d = &ctx.device;
+    let consts = [("MODE", mode as f64)];
+    let p = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: None,
+        layout: Some(pl),
+        module,
+        entry_point: Some("main"),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants: &consts,
+            ..Default::default()
+        },
+        cache: None,
+    });
+    let reps = 100;
+    let run = |reps: u32| {
+        let mut enc = d.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&p);
+            pass.set_bind_group(0, bg, &[]);
+            for _ in 0..reps {
+                pass.dispatch_workgroups(n / 64, 1, 1);
+            }
+        }
+        ctx.queue.submit([enc.finish()]);
+        ctx.wait_idle().unwrap();
+    };
+    run(5);
+    let t = Instant::now();
+    run(reps);
+    t.elapsed().as_secs_f64() * 1e3 / reps as f64
 }

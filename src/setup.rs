@@ -6,7 +6,7 @@ use crate::engine::{
     WorldSetup,
 };
 use crate::error::ScoopError;
-use crate::physics::material::pair_table;
+use crate::physics::material::{ContactParams, pair_table};
 use crate::physics::timestep::{StepCheck, check_time_step, refuse_time_step};
 use crate::physics::{Interaction, Material};
 use crate::scene::{LoadedScene, MotionSpec, SceneError};
@@ -112,6 +112,9 @@ pub fn mesh_wall(
     }
 }
 
+/// The engine's setup of a loaded scene: materials and pair table, the
+/// particles in the order they enter, clumps, walls, and the time step
+/// checked against the contact stiffness and the steps it makes.
 pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
     let s = &loaded.scene;
     let materials: Vec<Material> = s
@@ -130,10 +133,54 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
             rolling_friction: i.rolling_friction,
         })
     });
-    // Particles are numbered in the order they enter: a stable sort by
-    // release time keeps the scene's order for all that are there from the
-    // start, and lets the engine hold the ones still to come at the end. A
-    // clump's components share a release time, so they stay together.
+    let bodies = particles_in_release_order(loaded)?;
+    let planes = plane_walls(s);
+    let meshes = mesh_walls(loaded)?;
+    let dt = s
+        .time_step_s()
+        .ok_or_else(|| ScoopError::Invalid("the scene has no particles".into()))?;
+    let speed = impact_speed(loaded, &bodies.particles);
+    let dt_path = checked_time_step(loaded, dt, &materials, &pairs, &bodies.particles, speed)?;
+    let (steps, output_steps) = step_counts(loaded, dt, dt_path)?;
+    let setup = WorldSetup {
+        materials,
+        pairs,
+        particles: bodies.particles,
+        release_s: bodies.release_s,
+        clumps: bodies.clumps,
+        planes,
+        meshes,
+        gravity: v(s.gravity_m_s2),
+        dt,
+        domain_min: v(s.domain.min_m),
+        domain_max: v(s.domain.max_m),
+        skin: s.skin_m(),
+        max_neighbours: s.neighbour.max_neighbours,
+        rolling: engine_rolling(s.rolling_model),
+        runaway_speed: (20.0 * speed).max(10.0),
+    };
+    Ok(Prepared {
+        setup,
+        dt,
+        steps,
+        output_steps,
+        impact_speed_m_s: speed,
+    })
+}
+
+/// The scene's particles and clumps as the engine numbers them, and their
+/// release times (empty when all are there from the start).
+struct Bodies {
+    particles: Vec<Particle>,
+    release_s: Vec<f64>,
+    clumps: Vec<ClumpSetup>,
+}
+
+/// Particles are numbered in the order they enter: a stable sort by
+/// release time keeps the scene's order for all that are there from the
+/// start, and lets the engine hold the ones still to come at the end. A
+/// clump's components share a release time, so they stay together.
+fn particles_in_release_order(loaded: &LoadedScene) -> Result<Bodies, ScoopError> {
     let generated = loaded.generate()?;
     let mut order: Vec<usize> = (0..generated.particles.len()).collect();
     order.sort_by(|&a, &b| {
@@ -179,20 +226,36 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
             material: p.material,
         })
         .collect();
-    let material = |name: &str| s.material_index(name).map(|i| i as u32).unwrap_or(0);
-    let planes = s
-        .planes
+    Ok(Bodies {
+        particles,
+        release_s,
+        clumps,
+    })
+}
+
+/// The index of a validated material name (0 for one that validation
+/// would have refused).
+fn material_of(s: &crate::scene::Scene, name: &str) -> u32 {
+    s.material_index(name).map(|i| i as u32).unwrap_or(0)
+}
+
+fn plane_walls(s: &crate::scene::Scene) -> Vec<PlaneWall> {
+    s.planes
         .iter()
         .map(|p| PlaneWall {
             point: v(p.point_m),
             // validated non-zero; unit() at any scale
             normal: v(crate::scene::mesh::unit(p.normal).unwrap_or([0.0, 0.0, 1.0])),
-            material: material(&p.material),
+            material: material_of(s, &p.material),
         })
-        .collect();
+        .collect()
+}
+
+/// The scene's meshes, built, each with its motion.
+fn mesh_walls(loaded: &LoadedScene) -> Result<Vec<MeshWall>, ScoopError> {
+    let s = &loaded.scene;
     let built = loaded.build_meshes()?;
-    let meshes = s
-        .meshes
+    Ok(s.meshes
         .iter()
         .zip(built)
         .map(|(spec, mesh)| {
@@ -211,17 +274,26 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
             };
             mesh_wall(
                 &spec.name,
-                material(&spec.material),
+                material_of(s, &spec.material),
                 mesh,
                 spec.torque_reference_m.map(v).unwrap_or(DVec3::ZERO),
                 motion,
             )
         })
-        .collect();
+        .collect())
+}
 
-    let dt = s
-        .time_step_s()
-        .ok_or_else(|| ScoopError::Invalid("the scene has no particles".into()))?;
+/// The scene's time step checked against each material's smallest
+/// particle and the fastest impact; the scene field that set it.
+fn checked_time_step(
+    loaded: &LoadedScene,
+    dt: f64,
+    materials: &[Material],
+    pairs: &[ContactParams],
+    particles: &[Particle],
+    speed: f64,
+) -> Result<&'static str, ScoopError> {
+    let s = &loaded.scene;
     let mut smallest: Vec<(usize, f64)> = Vec::new();
     for g in &s.particles {
         let m = g.material();
@@ -236,7 +308,6 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
             }
         }
     }
-    let speed = impact_speed(loaded, &particles);
     // The scene's time step is either given or a fraction of the Rayleigh time.
     let dt_path = if s.time.dt_s.is_some() {
         "$.time.dt_s"
@@ -246,14 +317,19 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
     check_time_step(
         dt,
         &StepCheck {
-            materials: &materials,
+            materials,
             particle_materials: &smallest,
-            pairs: &pairs,
+            pairs,
             impact_speed: speed,
         },
     )
     .map_err(|e| SceneError::invalid(dt_path, e.to_string()).with_origin(&loaded.origin))?;
+    Ok(dt_path)
+}
 
+/// The steps of the scene's duration and of its output interval.
+fn step_counts(loaded: &LoadedScene, dt: f64, dt_path: &str) -> Result<(u64, u64), ScoopError> {
+    let s = &loaded.scene;
     let clock = Clock::new(dt);
     let steps_f = clock.steps_to_cover(s.time.duration_s);
     if steps_f > MAX_STEPS as f64 {
@@ -268,32 +344,10 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         .with_origin(&loaded.origin)
         .into());
     }
-    let steps = steps_f as u64;
-    let output_steps = clock.interval_steps(s.time.output_interval_s);
-    let setup = WorldSetup {
-        materials,
-        pairs,
-        particles,
-        release_s,
-        clumps,
-        planes,
-        meshes,
-        gravity: v(s.gravity_m_s2),
-        dt,
-        domain_min: v(s.domain.min_m),
-        domain_max: v(s.domain.max_m),
-        skin: s.skin_m(),
-        max_neighbours: s.neighbour.max_neighbours,
-        rolling: engine_rolling(s.rolling_model),
-        runaway_speed: (20.0 * speed).max(10.0),
-    };
-    Ok(Prepared {
-        setup,
-        dt,
-        steps,
-        output_steps,
-        impact_speed_m_s: speed,
-    })
+    Ok((
+        steps_f as u64,
+        clock.interval_steps(s.time.output_interval_s),
+    ))
 }
 
 /// The engine's rolling model for a scene's `rolling_model`.

@@ -20,6 +20,7 @@ use crate::output::section::wall_outlines;
 use crate::output::snapshot::{SnapshotRenderer, save_png};
 use crate::pile::formation;
 use crate::scooping::summary::{BucketRecord, PaperRow, ScoopPile, ScoopSummary};
+use crate::trajectory::Trajectory;
 use glam::DVec2;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -422,28 +423,11 @@ pub fn run_scoop(
         .map_err(|e| folder.refused(e))?;
     let prepared = prepare_world(loaded, &path).map_err(|e| folder.refused(e))?;
     std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
-    let ScoopWorld {
-        mut world,
-        bucket_mesh,
-        gravity,
-        clock,
-        t0,
-    } = bucket_world(ctx, loaded, &path, prepared)?;
+    let mut sw = bucket_world(ctx, loaded, &path, prepared)?;
     // a scoop stopped part way goes on from its saved progress
     let partial_path = scoop_partial_path(out);
     let pile_id = pile_identity(&loaded.checkpoint).unwrap_or_default();
-    let resumed = load_scoop_partial(&partial_path, loaded, &pile_id);
-    match &resumed {
-        Some(p) => {
-            world.restore_state(&p.state)?;
-            log::info!(
-                "continuing the scoop saved in {} after {} steps",
-                partial_path.display(),
-                p.done
-            );
-        }
-        None => world.restore_particles(&path.ckpt.state)?,
-    }
+    let resumed = resume_or_start(&mut sw.world, loaded, &path, &partial_path, &pile_id)?;
     let bucket = &loaded.bucket;
     let trajectory = &path.trajectory;
     let duration = trajectory.duration_s();
@@ -456,7 +440,7 @@ pub fn run_scoop(
     let Schedule {
         events,
         total_steps,
-    } = Schedule::of(&loaded.scoop, trajectory, clock);
+    } = Schedule::of(&loaded.scoop, trajectory, sw.clock);
 
     // snapshots
     let (window, view) = snapshot_view(
@@ -467,21 +451,7 @@ pub fn run_scoop(
         path.half,
         path.floor_z,
     );
-    let mut renderer = SnapshotRenderer::new(ctx)?;
-    let mut render = |world: &World,
-                      particles: &[ParticleState],
-                      tau: f64,
-                      stem: &str,
-                      snapshots: &mut Vec<String>|
-     -> Result<(), ScoopError> {
-        let mut outlines = wall_outlines(world, path.y0, window);
-        outlines.push(held_outline(bucket, &pose_at(tau)));
-        let snap = renderer.render(ctx, particles, &view, &outlines, tau)?;
-        let name = format!("snapshots/{stem}.png");
-        save_png(&snap, &out.join(&name))?;
-        snapshots.push(name);
-        Ok(())
-    };
+    let mut camera = SectionCamera::new(ctx, out, window, view, path.y0)?;
 
     let frame = BucketFrame::of(bucket);
     let working = WorkingTime::of(&phases, duration);
@@ -490,25 +460,12 @@ pub fn run_scoop(
     let every_save = crate::runner::autosave_every()?;
     let mut last_save = Instant::now();
     for (&step, ev) in events.range(d.first_event..) {
-        // in pieces: `advance` keeps every step's wrench
-        while step > d.done {
-            let adv = match world.advance((step - d.done).min(crate::engine::MAX_ADVANCE_STEPS)) {
-                Ok(a) => a,
-                Err(e) => {
-                    d.table.write(&csv_path)?;
-                    return Err(e.into());
-                }
-            };
-            for (k, w) in adv.wrenches[bucket_mesh].iter().enumerate() {
-                let tau = adv.t_start + clock.time_at(k as u64) - t0;
-                let r = rates(trajectory, tau, frame.hinge, frame.com);
-                d.acc
-                    .add_step(w, &r, frame.mass, gravity, clock.dt, tau, &working);
-            }
-            d.done += adv.steps;
+        if let Err(e) = sw.advance_to(step, &mut d, trajectory, &frame, &working) {
+            d.table.write(&csv_path)?;
+            return Err(e);
         }
-        let tau = clock.time_at(d.done);
-        let particles = world.read_particles()?;
+        let tau = sw.clock.time_at(d.done);
+        let particles = sw.world.read_particles()?;
         d.load_now = metrics::load(bucket, &pose_at(tau), &particles);
         if ev.output {
             let interval = d.acc.take_interval();
@@ -526,7 +483,15 @@ pub fn run_scoop(
             }
         }
         if let Some(stem) = &ev.snapshot {
-            render(&world, &particles, tau, stem, &mut d.snapshots)?;
+            let name = camera.shoot(
+                ctx,
+                &sw.world,
+                &particles,
+                held_outline(bucket, &pose_at(tau)),
+                tau,
+                stem,
+            )?;
+            d.snapshots.push(name);
         }
         on_progress(&ScoopProgress {
             done_steps: d.done,
@@ -539,7 +504,7 @@ pub fn run_scoop(
             d.table.write(&csv_path)?;
             save_scoop_partial(
                 &partial_path,
-                &world,
+                &sw.world,
                 loaded,
                 &pile_id,
                 d.done,
@@ -556,7 +521,7 @@ pub fn run_scoop(
     let summary = summarise(
         ctx,
         loaded,
-        &world,
+        &sw.world,
         path,
         d,
         (bulk_density, bulk_density_measured),
@@ -577,6 +542,107 @@ pub fn run_scoop(
         started.elapsed().as_secs_f64()
     );
     Ok(summary)
+}
+
+/// The world at the scoop's first step: the progress a stopped scoop of
+/// the same scene and pile saved, or else the pile's settled particles.
+fn resume_or_start(
+    world: &mut World,
+    loaded: &LoadedScoop,
+    path: &ScoopPath,
+    partial_path: &Path,
+    pile_id: &str,
+) -> Result<Option<ScoopPartial>, ScoopError> {
+    let resumed = load_scoop_partial(partial_path, loaded, pile_id);
+    match &resumed {
+        Some(p) => {
+            world.restore_state(&p.state)?;
+            log::info!(
+                "continuing the scoop saved in {} after {} steps",
+                partial_path.display(),
+                p.done
+            );
+        }
+        None => world.restore_particles(&path.ckpt.state)?,
+    }
+    Ok(resumed)
+}
+
+impl ScoopWorld {
+    /// Steps the world to `step` in pieces (`advance` keeps every step's
+    /// wrench), each step's wrench on the bucket added to the accumulators
+    /// at its own trajectory time.
+    fn advance_to(
+        &mut self,
+        step: u64,
+        d: &mut Driven,
+        trajectory: &Trajectory,
+        frame: &BucketFrame,
+        working: &WorkingTime,
+    ) -> Result<(), ScoopError> {
+        while step > d.done {
+            let adv = self
+                .world
+                .advance((step - d.done).min(crate::engine::MAX_ADVANCE_STEPS))?;
+            for (k, w) in adv.wrenches[self.bucket_mesh].iter().enumerate() {
+                let tau = adv.t_start + self.clock.time_at(k as u64) - self.t0;
+                let r = rates(trajectory, tau, frame.hinge, frame.com);
+                d.acc
+                    .add_step(w, &r, frame.mass, self.gravity, self.clock.dt, tau, working);
+            }
+            d.done += adv.steps;
+        }
+        Ok(())
+    }
+}
+
+/// The cross-sections of a scoop: the renderer, the window and view, and
+/// the folder the PNGs go to.
+struct SectionCamera<'a> {
+    renderer: SnapshotRenderer,
+    out: &'a Path,
+    window: [f64; 4],
+    view: crate::output::snapshot::SectionView,
+    y0: f64,
+}
+
+impl<'a> SectionCamera<'a> {
+    fn new(
+        ctx: &GpuContext,
+        out: &'a Path,
+        window: [f64; 4],
+        view: crate::output::snapshot::SectionView,
+        y0: f64,
+    ) -> Result<Self, ScoopError> {
+        Ok(Self {
+            renderer: SnapshotRenderer::new(ctx)?,
+            out,
+            window,
+            view,
+            y0,
+        })
+    }
+
+    /// The section at trajectory time `tau` with the walls and the bucket's
+    /// outline, written as `snapshots/<stem>.png`; its name in the folder.
+    fn shoot(
+        &mut self,
+        ctx: &GpuContext,
+        world: &World,
+        particles: &[ParticleState],
+        bucket: crate::output::snapshot::Outline,
+        tau: f64,
+        stem: &str,
+    ) -> Result<String, ScoopError> {
+        let mut outlines = wall_outlines(world, self.y0, self.window);
+        outlines.push(bucket);
+        let snap = self
+            .renderer
+            .render(ctx, particles, &self.view, &outlines, tau)?;
+        let name = format!("snapshots/{stem}.png");
+        save_png(&snap, &self.out.join(&name))?;
+        Ok(name)
+    }
 }
 
 /// The summary of a finished scoop: what it measured, on what pile and path.

@@ -103,15 +103,7 @@ pub fn run_scene(
     let names = world.mesh_names();
     let n_meshes = names.len();
 
-    let mut header = vec![
-        "t_s".to_string(),
-        "mean_kinetic_energy_J".to_string(),
-        "max_speed_m_s".to_string(),
-    ];
-    for name in &names {
-        header.extend(wrench_columns(name));
-    }
-    let mut table = CsvTable::new(header);
+    let mut table = time_series_table(&names);
     let csv_path = out.join("timeseries.csv");
     let summary_path = out.join("summary.json");
     let mut progress = Progress {
@@ -122,26 +114,7 @@ pub fn run_scene(
     };
     // A run stopped part way goes on from the progress it saved.
     let mut saved = SavedProgress::new(run_partial_path(out), "run_partial", &loaded.source_hash)?;
-    let mut wall_before = 0.0;
-    let resumed = saved.load(|state, fields: RunProgressFields| {
-        let run = WrenchTally::from_bits(&fields.tally_bits, n_meshes)
-            .ok_or("the wrench tally does not fit this scene's meshes")?;
-        Ok((state, run, fields.row_bits, fields.intervals, fields.wall_s))
-    });
-    if let Some((state, run, rows, intervals, wall_s)) = resumed {
-        world.restore_state(&state)?;
-        for r in rows {
-            table.push(r.into_iter().map(f64::from_bits).collect())?;
-        }
-        log::info!(
-            "continuing the run saved in {} after {} steps",
-            saved.path().display(),
-            run.steps
-        );
-        progress.run = run;
-        progress.intervals = intervals;
-        wall_before = wall_s;
-    }
+    let wall_before = resume(&saved, &mut world, &mut table, &mut progress)?;
     // No result of an earlier run in DIR may pass for this one's.
     table.write(&csv_path)?;
     crate::output::ownership::remove_ours(&summary_path)?;
@@ -158,50 +131,25 @@ pub fn run_scene(
     let mut failure: Option<ScoopError> = None;
     while progress.run.steps < total_steps {
         let n = output_steps.min(total_steps - progress.run.steps);
-        // An interval in pieces: `advance` keeps every step's wrenches, so a
-        // long interval would hold them all at once.
-        let mut interval = WrenchTally::new(n_meshes);
-        while interval.steps < n {
-            match world.advance((n - interval.steps).min(MAX_ADVANCE_STEPS)) {
-                Ok(adv) => {
-                    interval.add(&adv);
-                    progress.run.add(&adv);
-                }
-                Err(e) => {
-                    failure = Some(e.into());
-                    break;
-                }
-            }
-        }
-        if failure.is_some() {
-            break;
-        }
-        progress.intervals += 1;
-        let particles = match world.read_particles() {
-            Ok(p) => p,
+        let interval = match run_interval(&mut world, n, &mut progress) {
+            Ok(interval) => interval,
             Err(e) => {
-                failure = Some(e.into());
+                failure = Some(e);
                 break;
             }
         };
-        let (energy, max_speed) = kinetic(&particles);
-        if let Err(e) = files.write(ctx, &world, &particles) {
-            failure = Some(e);
-            break;
-        }
-        progress.kinetic_energy = energy;
-        progress.max_speed = max_speed;
-        let mut row = vec![world.time(), energy, max_speed];
-        for m in 0..n_meshes {
-            let last = interval.last[m];
-            let mean = interval.mean(m);
-            for v in [last.force, last.torque, mean.force, mean.torque] {
-                row.extend(v.to_array());
+        progress.intervals += 1;
+        let energy = match record_interval(ctx, &world, &interval, &mut files, &mut progress) {
+            Ok(row) => {
+                table.push(row)?;
+                table.write(&csv_path)?;
+                progress.kinetic_energy
             }
-            row.push(interval.peak_force[m]);
-        }
-        table.push(row)?;
-        table.write(&csv_path)?;
+            Err(e) => {
+                failure = Some(e);
+                break;
+            }
+        };
         on_interval(&IntervalProgress {
             done_steps: progress.run.steps,
             total_steps,
@@ -209,21 +157,8 @@ pub fn run_scene(
             mean_kinetic_energy_j: energy,
         });
         if progress.run.steps < total_steps && saved.due() {
-            let row_bits: Vec<Vec<u64>> = table
-                .rows()
-                .iter()
-                .map(|r| r.iter().map(|x| x.to_bits()).collect())
-                .collect();
-            saved.save(
-                &world,
-                &RunProgressFields {
-                    tally_bits: progress.run.to_bits(),
-                    row_bits,
-                    intervals: progress.intervals,
-                    wall_s: wall_before + t0.elapsed().as_secs_f64(),
-                },
-                &format!("after {} steps", progress.run.steps),
-            )?;
+            let wall_s = wall_before + t0.elapsed().as_secs_f64();
+            save(&mut saved, &world, &table, &progress, wall_s)?;
         }
     }
     let wall_s = wall_before + t0.elapsed().as_secs_f64();
@@ -233,52 +168,15 @@ pub fn run_scene(
     let stats = world.stats();
     // time at the end of the last interval that finished
     let done_s = crate::engine::Clock::new(dt).time_at(progress.run.steps);
-    let status = match &failure {
-        None => RunStatus::Completed,
-        Some(ScoopError::Engine(crate::dem::EngineError::Diverged(_))) => RunStatus::Diverged,
-        Some(_) => RunStatus::Failed,
-    };
-    let summary = RunSummary {
-        scene: loaded.scene.name.clone(),
-        scene_file: loaded.origin.clone(),
-        scene_hash: loaded.source_hash.clone(),
-        scoop_version: env!("CARGO_PKG_VERSION").to_string(),
-        status,
-        error: failure.as_ref().map(|e| crate::error::chain(e)),
-        adapter: ctx.describe(),
-        backend: format!("{:?}", ctx.info.backend),
-        device_type: format!("{:?}", ctx.info.device_type),
+    let times = RunFigures {
         particles: n_particles,
-        dt_s: dt,
-        steps: progress.run.steps,
-        steps_planned: total_steps,
+        dt,
+        total_steps,
         output_steps,
-        intervals: progress.intervals,
-        simulated_s: done_s,
         setup_s: build_s,
         wall_s,
-        particle_steps_per_s: n_particles as f64 * progress.run.steps as f64 / wall_s.max(1e-12),
-        rebuilds: stats.rebuilds,
-        max_neighbours_seen: stats.max_neighbours_seen,
-        contact_slot_overflow: stats.contact_slot_overflow,
-        mesh_share_overflow: stats.mesh_share_overflow,
-        wall_slot_overflow: stats.wall_slot_overflow,
-        final_mean_kinetic_energy_j: progress.kinetic_energy,
-        final_max_speed_m_s: progress.max_speed,
-        meshes: names
-            .iter()
-            .enumerate()
-            .map(|(m, name)| MeshRecord {
-                name: name.clone(),
-                last: WrenchRecord::from(&progress.run.last[m]),
-                run_mean: WrenchRecord::from(&progress.run.mean(m)),
-                peak_force_n: progress.run.peak_force[m],
-            })
-            .collect(),
-        files: RunFiles {
-            timeseries: "timeseries.csv".into(),
-        },
     };
+    let summary = summarise(ctx, loaded, &world, &progress, failure.as_ref(), times);
     crate::output::write_record_atomic(&summary_path, &summary)?;
     if let Some(e) = failure {
         return Err(ScoopError::RunStopped {
@@ -304,4 +202,192 @@ pub fn run_scene(
         summary_path.display()
     );
     Ok(summary)
+}
+
+/// The time series' columns: time, the particles' kinetic energy and
+/// top speed, then each mesh's wrench columns ([`wrench_columns`]).
+fn time_series_table(mesh_names: &[String]) -> CsvTable {
+    let mut header = vec![
+        "t_s".to_string(),
+        "mean_kinetic_energy_J".to_string(),
+        "max_speed_m_s".to_string(),
+    ];
+    for name in mesh_names {
+        header.extend(wrench_columns(name));
+    }
+    CsvTable::new(header)
+}
+
+/// The progress a stopped run of the same scene saved, put back into the
+/// world, the time series and the tally; the wall time it had taken (0 when
+/// there is none).
+fn resume(
+    saved: &SavedProgress,
+    world: &mut World,
+    table: &mut CsvTable,
+    progress: &mut Progress,
+) -> Result<f64, ScoopError> {
+    let n_meshes = progress.run.last.len();
+    let resumed = saved.load(|state, fields: RunProgressFields| {
+        let run = WrenchTally::from_bits(&fields.tally_bits, n_meshes)
+            .ok_or("the wrench tally does not fit this scene's meshes")?;
+        Ok((state, run, fields.row_bits, fields.intervals, fields.wall_s))
+    });
+    let Some((state, run, rows, intervals, wall_s)) = resumed else {
+        return Ok(0.0);
+    };
+    world.restore_state(&state)?;
+    for r in rows {
+        table.push(r.into_iter().map(f64::from_bits).collect())?;
+    }
+    log::info!(
+        "continuing the run saved in {} after {} steps",
+        saved.path().display(),
+        run.steps
+    );
+    progress.run = run;
+    progress.intervals = intervals;
+    Ok(wall_s)
+}
+
+/// `n` steps of one output interval, in pieces: `advance` keeps every
+/// step's wrenches, so a long interval would hold them all at once. The
+/// interval's own tally; the run's is advanced with it.
+fn run_interval(
+    world: &mut World,
+    n: u64,
+    progress: &mut Progress,
+) -> Result<WrenchTally, ScoopError> {
+    let mut interval = WrenchTally::new(progress.run.last.len());
+    while interval.steps < n {
+        let adv = world.advance((n - interval.steps).min(MAX_ADVANCE_STEPS))?;
+        interval.add(&adv);
+        progress.run.add(&adv);
+    }
+    Ok(interval)
+}
+
+/// The end of an output interval: the particles read back, the extras
+/// written, and the time-series row (time, kinetic energy, top speed, then
+/// each mesh's last and mean wrench and peak force over the interval).
+fn record_interval(
+    ctx: &GpuContext,
+    world: &World,
+    interval: &WrenchTally,
+    files: &mut IntervalFiles,
+    progress: &mut Progress,
+) -> Result<Vec<f64>, ScoopError> {
+    let particles = world.read_particles()?;
+    let (energy, max_speed) = kinetic(&particles);
+    files.write(ctx, world, &particles)?;
+    progress.kinetic_energy = energy;
+    progress.max_speed = max_speed;
+    let mut row = vec![world.time(), energy, max_speed];
+    for m in 0..interval.last.len() {
+        let last = interval.last[m];
+        let mean = interval.mean(m);
+        for v in [last.force, last.torque, mean.force, mean.torque] {
+            row.extend(v.to_array());
+        }
+        row.push(interval.peak_force[m]);
+    }
+    Ok(row)
+}
+
+/// The run's progress saved: the engine's state, the tally, the time
+/// series so far (as bits, so that a resumed run writes the same bytes).
+fn save(
+    saved: &mut SavedProgress,
+    world: &World,
+    table: &CsvTable,
+    progress: &Progress,
+    wall_s: f64,
+) -> Result<(), ScoopError> {
+    let row_bits: Vec<Vec<u64>> = table
+        .rows()
+        .iter()
+        .map(|r| r.iter().map(|x| x.to_bits()).collect())
+        .collect();
+    saved.save(
+        world,
+        &RunProgressFields {
+            tally_bits: progress.run.to_bits(),
+            row_bits,
+            intervals: progress.intervals,
+            wall_s,
+        },
+        &format!("after {} steps", progress.run.steps),
+    )
+}
+
+/// The size of a run, the steps planned and its wall times, for its summary.
+struct RunFigures {
+    particles: usize,
+    dt: f64,
+    total_steps: u64,
+    output_steps: u64,
+    setup_s: f64,
+    wall_s: f64,
+}
+
+/// The run's summary: the scene and adapter, what was done and how fast,
+/// the engine's counters and each mesh's wrenches over the run.
+fn summarise(
+    ctx: &GpuContext,
+    loaded: &LoadedScene,
+    world: &World,
+    progress: &Progress,
+    failure: Option<&ScoopError>,
+    times: RunFigures,
+) -> RunSummary {
+    let stats = world.stats();
+    let (dt, n_particles) = (times.dt, times.particles);
+    let status = match failure {
+        None => RunStatus::Completed,
+        Some(ScoopError::Engine(crate::dem::EngineError::Diverged(_))) => RunStatus::Diverged,
+        Some(_) => RunStatus::Failed,
+    };
+    let wall_s = times.wall_s;
+    RunSummary {
+        scene: loaded.scene.name.clone(),
+        scene_file: loaded.origin.clone(),
+        scene_hash: loaded.source_hash.clone(),
+        scoop_version: env!("CARGO_PKG_VERSION").to_string(),
+        status,
+        error: failure.map(|e| crate::error::chain(e)),
+        adapter: ctx.describe(),
+        backend: format!("{:?}", ctx.info.backend),
+        device_type: format!("{:?}", ctx.info.device_type),
+        particles: n_particles,
+        dt_s: dt,
+        steps: progress.run.steps,
+        steps_planned: times.total_steps,
+        output_steps: times.output_steps,
+        intervals: progress.intervals,
+        simulated_s: crate::engine::Clock::new(dt).time_at(progress.run.steps),
+        setup_s: times.setup_s,
+        wall_s,
+        particle_steps_per_s: n_particles as f64 * progress.run.steps as f64 / wall_s.max(1e-12),
+        rebuilds: stats.rebuilds,
+        max_neighbours_seen: stats.max_neighbours_seen,
+        contact_slot_overflow: stats.contact_slot_overflow,
+        mesh_share_overflow: stats.mesh_share_overflow,
+        wall_slot_overflow: stats.wall_slot_overflow,
+        final_mean_kinetic_energy_j: progress.kinetic_energy,
+        final_max_speed_m_s: progress.max_speed,
+        meshes: world
+            .mesh_names()
+            .iter()
+            .enumerate()
+            .map(|(m, name)| MeshRecord {
+                name: name.clone(),
+                last: WrenchRecord::from(&progress.run.last[m]),
+                run_mean: WrenchRecord::from(&progress.run.mean(m)),
+                peak_force_n: progress.run.peak_force[m],
+            })
+            .collect(),
+        files: RunFiles {
+            timeseries: "timeseries.csv".into(),
+        },
+    }
 }

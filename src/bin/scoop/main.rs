@@ -43,7 +43,16 @@ fn main() {
         eprintln!("error: {e}");
         std::process::exit(1);
     }
-    let result = match cli.command {
+    if let Err(e) = dispatch(cli.command) {
+        eprintln!("error: {}", render_error(&e));
+        std::process::exit(1);
+    }
+}
+
+/// The command's work: running and checking scenes, benchmarks, sweeps
+/// here; the study's report, optimiser and calibration in [`study`].
+fn dispatch(command: Command) -> Result<()> {
+    match command {
         Command::Run {
             scene,
             out,
@@ -122,85 +131,9 @@ fn main() {
             }
         }
         Command::Merge { sweep, out, from } => merge_command(&sweep, &out, &from),
-        Command::Report {
-            methods,
-            depths,
-            theory,
-            out,
-            label,
-            labels,
-        } => match labels {
-            Some(labels) => sensitivity_command(
-                &methods,
-                depths.as_deref(),
-                theory.as_deref(),
-                &out,
-                &labels,
-            ),
-            None => report_command(
-                &methods,
-                depths.as_deref(),
-                theory.as_deref(),
-                &out,
-                label.as_deref(),
-            )
-            .map(|_| ()),
-        },
-        Command::Optimise {
-            scene,
-            out,
-            l_mm,
-            l_tol_mm,
-            min_fill,
-            speed,
-            max_evals,
-            rounds,
-            speed_tol,
-            replicas,
-            adapter,
-        } => optimise_command(
-            &scene,
-            &out,
-            &l_mm,
-            l_tol_mm,
-            min_fill,
-            (speed.as_deref(), speed_tol, rounds),
-            (max_evals, replicas),
-            adapter,
-        ),
-        Command::Calibrate {
-            scene,
-            out,
-            target_repose_deg,
-            method,
-            parameter,
-            range,
-            tolerance_deg,
-            resolution,
-            seeds,
-            max_trials,
-            particles,
-            adapter,
-        } => calibrate_command(
-            &scene,
-            &out,
-            scoop::calibrate::CalibrationOptions {
-                method,
-                parameter,
-                target_deg: target_repose_deg,
-                tolerance_deg,
-                range: range.map_or(parameter.default_range(), |v| (v[0], v[1])),
-                resolution,
-                seeds,
-                max_trials,
-                particles,
-            },
-            adapter,
-        ),
-    };
-    if let Err(e) = result {
-        eprintln!("error: {}", render_error(&e));
-        std::process::exit(1);
+        command @ (Command::Report { .. }
+        | Command::Optimise { .. }
+        | Command::Calibrate { .. }) => study(command),
     }
 }
 

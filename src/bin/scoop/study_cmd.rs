@@ -227,3 +227,86 @@ pub(crate) fn calibrate_command(
     }
     Ok(())
 }
+
+/// The study's commands: the report of the paper's results, the
+/// optimiser of the three-phase path, the calibration of the pile.
+pub fn study(command: Command) -> Result<()> {
+    match command {
+        Command::Report {
+            methods,
+            depths,
+            theory,
+            out,
+            label,
+            labels,
+        } => match labels {
+            Some(labels) => sensitivity_command(
+                &methods,
+                depths.as_deref(),
+                theory.as_deref(),
+                &out,
+                &labels,
+            ),
+            None => report_command(
+                &methods,
+                depths.as_deref(),
+                theory.as_deref(),
+                &out,
+                label.as_deref(),
+            )
+            .map(|_| ()),
+        },
+        Command::Optimise {
+            scene,
+            out,
+            l_mm,
+            l_tol_mm,
+            min_fill,
+            speed,
+            max_evals,
+            rounds,
+            speed_tol,
+            replicas,
+            adapter,
+        } => optimise_command(
+            &scene,
+            &out,
+            &l_mm,
+            l_tol_mm,
+            min_fill,
+            (speed.as_deref(), speed_tol, rounds),
+            (max_evals, replicas),
+            adapter,
+        ),
+        Command::Calibrate {
+            scene,
+            out,
+            target_repose_deg,
+            method,
+            parameter,
+            range,
+            tolerance_deg,
+            resolution,
+            seeds,
+            max_trials,
+            particles,
+            adapter,
+        } => calibrate_command(
+            &scene,
+            &out,
+            scoop::calibrate::CalibrationOptions {
+                method,
+                parameter,
+                target_deg: target_repose_deg,
+                tolerance_deg,
+                range: range.map_or(parameter.default_range(), |v| (v[0], v[1])),
+                resolution,
+                seeds,
+                max_trials,
+                particles,
+            },
+            adapter,
+        ),
+        _ => unreachable!("dispatch passes only the study's commands"),
+    }
+}

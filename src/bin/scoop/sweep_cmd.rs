@@ -75,7 +75,6 @@ pub(crate) fn sweep_command(
     shard: Option<scoop::sweep::Shard>,
     adapter: Option<AdapterChoice>,
 ) -> Result<()> {
-    use scoop::sweep::{RunAction, RunOutcome, RunProgress};
     let sweep = scoop::sweep::load_sweep(path)?;
     let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     let n_runs = sweep.shard_runs(shard).len();
@@ -89,144 +88,18 @@ pub(crate) fn sweep_command(
         )),
         out.display()
     );
-    let multi = std::io::stderr()
-        .is_terminal()
-        .then(indicatif::MultiProgress::new);
-    let runs_bar = multi.as_ref().map(|m| {
-        let bar = m.add(indicatif::ProgressBar::new(n_runs as u64));
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:24}] {pos}/{len} runs, {msg}",
-        ) {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar
-    });
-    // (the run's step reporter, the pile's) for the run in progress
-    let bars: std::cell::RefCell<(Option<Reporter>, Option<Reporter>)> =
-        std::cell::RefCell::new((None, None));
-    let close = |slot: &mut Option<Reporter>| {
-        if let Some(b) = slot.take() {
-            b.finish();
-        }
-    };
-    let current: std::cell::Cell<Option<(f64, f64)>> = std::cell::Cell::new(None);
+    let bars = SweepBars::new(n_runs);
     let result = scoop::sweep::run_sweep(
         &ctx,
         &sweep,
         out,
         shard,
-        |start| {
-            let mut b = bars.borrow_mut();
-            close(&mut b.0);
-            close(&mut b.1);
-            let pile = &start.run.loaded.pile.scene;
-            let dt = pile.time_step_s().unwrap_or(1.0);
-            let total =
-                pile.time.duration_s + pile.pile.cut.as_ref().map_or(0.0, |c| c.relax_max_s);
-            current.set(Some((dt, scoop::engine::Clock::new(dt).steps_in(total))));
-            let what = match start.action {
-                RunAction::Skip => "done before, skipped",
-                RunAction::Run => "running",
-                RunAction::Rerun => "scene changed, running again",
-            };
-            match &runs_bar {
-                Some(bar) => {
-                    bar.set_position(start.position as u64 - 1);
-                    bar.set_message(format!("{}: {what}", start.run.name));
-                }
-                None => log::info!(
-                    "run {}/{}: {} ({what})",
-                    start.position,
-                    start.of,
-                    start.run.name
-                ),
-            }
-        },
-        |p| {
-            let mut b = bars.borrow_mut();
-            let new = |total: u64| match &multi {
-                Some(m) => sweep_step_bar(m, total),
-                None => Reporter::new(total),
-            };
-            match p {
-                RunProgress::Pile {
-                    t_s,
-                    mean_kinetic_energy_j,
-                } => {
-                    let (dt, total) = current.get().unwrap_or((1.0, 1.0));
-                    b.1.get_or_insert_with(|| new(total.ceil() as u64)).update(
-                        scoop::engine::Clock::new(dt).step_nearest(*t_s),
-                        *t_s,
-                        *mean_kinetic_energy_j,
-                    );
-                }
-                RunProgress::Scoop(s) => {
-                    close(&mut b.1);
-                    b.0.get_or_insert_with(|| new(s.total_steps)).update_phase(
-                        s.done_steps,
-                        s.t_s,
-                        s.phase,
-                    );
-                }
-            }
-        },
+        |start| bars.start(start),
+        |p| bars.progress(p),
     );
-    {
-        let mut b = bars.borrow_mut();
-        close(&mut b.0);
-        close(&mut b.1);
-    }
-    if let Some(bar) = &runs_bar {
-        bar.finish_and_clear();
-    }
+    bars.finish();
     let result = result?;
-    match &result.merged {
-        Some(doc) => {
-            for r in &doc.records {
-                let skipped = result
-                    .outcomes
-                    .iter()
-                    .any(|(name, o)| &r.name == name && matches!(o, RunOutcome::Skipped(_)));
-                let mark = if skipped { " [done before]" } else { "" };
-                println!("{}{mark}", sweep_record_line(r));
-            }
-            println!(
-                "wrote {} and {}",
-                out.join("sweep.json").display(),
-                out.join("sweep.csv").display()
-            );
-        }
-        None => {
-            for (name, outcome) in &result.outcomes {
-                match outcome {
-                    RunOutcome::Done(s) | RunOutcome::Skipped(s) => {
-                        let run = sweep.runs.iter().find(|r| &r.name == name);
-                        let record = match run {
-                            Some(run) => scoop::sweep::SweepRecord::of(
-                                run,
-                                scoop::sweep::RunStatus::Done,
-                                Some(s),
-                                None,
-                            ),
-                            None => continue,
-                        };
-                        let skipped = if matches!(outcome, RunOutcome::Skipped(_)) {
-                            " [done before]"
-                        } else {
-                            ""
-                        };
-                        println!("{}{skipped}", sweep_record_line(&record));
-                    }
-                    RunOutcome::Failed(m) => println!("{name}: FAILED: {m}"),
-                }
-            }
-            println!(
-                "shard {} done: merge the shards with `scoop merge {} --out DIR --from OTHER_DIR ...`",
-                result.shard.map_or("?".into(), |s| s.to_string()),
-                path.display()
-            );
-        }
-    }
+    print_outcomes(&sweep, &result, out, path);
     println!(
         "{} ran, {} skipped (done before), {} failed",
         result.ran(),
@@ -366,4 +239,170 @@ pub(crate) fn merge_command(path: &Path, out: &Path, from: &[PathBuf]) -> Result
         out.join("sweep.csv").display()
     );
     Ok(())
+}
+
+/// The progress bars of a sweep on a terminal (a log line a run without
+/// one): the runs done, and the step bar of the pile or the scoop under way.
+struct SweepBars {
+    multi: Option<indicatif::MultiProgress>,
+    runs_bar: Option<indicatif::ProgressBar>,
+    /// (the run's step reporter, the pile's) for the run in progress
+    steps: std::cell::RefCell<(Option<Reporter>, Option<Reporter>)>,
+    /// the pile's time step and its steps, for the run in progress
+    pile_clock: std::cell::Cell<Option<(f64, f64)>>,
+}
+
+fn close(slot: &mut Option<Reporter>) {
+    if let Some(b) = slot.take() {
+        b.finish();
+    }
+}
+
+impl SweepBars {
+    fn new(n_runs: usize) -> Self {
+        let multi = std::io::stderr()
+            .is_terminal()
+            .then(indicatif::MultiProgress::new);
+        let runs_bar = multi.as_ref().map(|m| {
+            let bar = m.add(indicatif::ProgressBar::new(n_runs as u64));
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:24}] {pos}/{len} runs, {msg}",
+            ) {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            bar
+        });
+        Self {
+            multi,
+            runs_bar,
+            steps: std::cell::RefCell::new((None, None)),
+            pile_clock: std::cell::Cell::new(None),
+        }
+    }
+
+    fn start(&self, start: &scoop::sweep::RunStart) {
+        use scoop::sweep::RunAction;
+        let mut b = self.steps.borrow_mut();
+        close(&mut b.0);
+        close(&mut b.1);
+        let pile = &start.run.loaded.pile.scene;
+        let dt = pile.time_step_s().unwrap_or(1.0);
+        let total = pile.time.duration_s + pile.pile.cut.as_ref().map_or(0.0, |c| c.relax_max_s);
+        self.pile_clock
+            .set(Some((dt, scoop::engine::Clock::new(dt).steps_in(total))));
+        let what = match start.action {
+            RunAction::Skip => "done before, skipped",
+            RunAction::Run => "running",
+            RunAction::Rerun => "scene changed, running again",
+        };
+        match &self.runs_bar {
+            Some(bar) => {
+                bar.set_position(start.position as u64 - 1);
+                bar.set_message(format!("{}: {what}", start.run.name));
+            }
+            None => log::info!(
+                "run {}/{}: {} ({what})",
+                start.position,
+                start.of,
+                start.run.name
+            ),
+        }
+    }
+
+    fn progress(&self, p: &scoop::sweep::RunProgress) {
+        use scoop::sweep::RunProgress;
+        let mut b = self.steps.borrow_mut();
+        let new = |total: u64| match &self.multi {
+            Some(m) => sweep_step_bar(m, total),
+            None => Reporter::new(total),
+        };
+        match p {
+            RunProgress::Pile {
+                t_s,
+                mean_kinetic_energy_j,
+            } => {
+                let (dt, total) = self.pile_clock.get().unwrap_or((1.0, 1.0));
+                b.1.get_or_insert_with(|| new(total.ceil() as u64)).update(
+                    scoop::engine::Clock::new(dt).step_nearest(*t_s),
+                    *t_s,
+                    *mean_kinetic_energy_j,
+                );
+            }
+            RunProgress::Scoop(s) => {
+                close(&mut b.1);
+                b.0.get_or_insert_with(|| new(s.total_steps)).update_phase(
+                    s.done_steps,
+                    s.t_s,
+                    s.phase,
+                );
+            }
+        }
+    }
+
+    fn finish(&self) {
+        let mut b = self.steps.borrow_mut();
+        close(&mut b.0);
+        close(&mut b.1);
+        if let Some(bar) = &self.runs_bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// Each run's line: from the merged records when the whole sweep ran, else
+/// the shard's own outcomes and how to merge them.
+fn print_outcomes(
+    sweep: &scoop::sweep::Sweep,
+    result: &scoop::sweep::SweepResult,
+    out: &Path,
+    path: &Path,
+) {
+    use scoop::sweep::RunOutcome;
+    match &result.merged {
+        Some(doc) => {
+            for r in &doc.records {
+                let skipped = result
+                    .outcomes
+                    .iter()
+                    .any(|(name, o)| &r.name == name && matches!(o, RunOutcome::Skipped(_)));
+                let mark = if skipped { " [done before]" } else { "" };
+                println!("{}{mark}", sweep_record_line(r));
+            }
+            println!(
+                "wrote {} and {}",
+                out.join("sweep.json").display(),
+                out.join("sweep.csv").display()
+            );
+        }
+        None => {
+            for (name, outcome) in &result.outcomes {
+                match outcome {
+                    RunOutcome::Done(s) | RunOutcome::Skipped(s) => {
+                        let run = sweep.runs.iter().find(|r| &r.name == name);
+                        let record = match run {
+                            Some(run) => scoop::sweep::SweepRecord::of(
+                                run,
+                                scoop::sweep::RunStatus::Done,
+                                Some(s),
+                                None,
+                            ),
+                            None => continue,
+                        };
+                        let skipped = if matches!(outcome, RunOutcome::Skipped(_)) {
+                            " [done before]"
+                        } else {
+                            ""
+                        };
+                        println!("{}{skipped}", sweep_record_line(&record));
+                    }
+                    RunOutcome::Failed(m) => println!("{name}: FAILED: {m}"),
+                }
+            }
+            println!(
+                "shard {} done: merge the shards with `scoop merge {} --out DIR --from OTHER_DIR ...`",
+                result.shard.map_or("?".into(), |s| s.to_string()),
+                path.display()
+            );
+        }
+    }
 }
