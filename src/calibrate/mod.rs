@@ -267,34 +267,11 @@ pub fn test_scene(
 ) -> Result<LoadedScene, ScoopError> {
     let origin = &base.origin;
     let (material, radius, spread) = particle_kind(&base.scene, origin)?;
-    let wall = base
-        .scene
-        .planes
-        .first()
-        .map(|p| p.material.clone())
-        .or_else(|| base.scene.meshes.first().map(|m| m.material.clone()))
-        .ok_or_else(|| {
-            ScoopError::Invalid(format!(
-                "{origin}: $.planes: the scene has no wall to take the test box's material from; give it a plane"
-            ))
-        })?;
+    let wall = wall_material(&base.scene, origin)?;
     let mut scene = base.scene.clone();
-    let pair = scene
-        .interactions
-        .iter_mut()
-        .find(|i| i.materials[0] == material && i.materials[1] == material)
-        .ok_or_else(|| {
-            ScoopError::Invalid(format!(
-                "{origin}: $.interactions: no interaction of '{material}' with itself to calibrate; add \
-                 {{\"materials\": [\"{material}\", \"{material}\"], ...}}"
-            ))
-        })?;
-    match options.parameter {
-        Parameter::RollingFriction => pair.rolling_friction = value,
-        Parameter::StaticFriction => pair.static_friction = value,
-    }
-    let k = 2.0 * radius / 0.012;
-    let tk = k.sqrt();
+    set_calibrated_coefficient(&mut scene, &material, options.parameter, value, origin)?;
+    let scale = TestScale::of_radius(radius);
+    let TestScale { k, tk } = scale;
     let (l, w, h) = (0.45 * k, 0.16 * k, 0.45 * k);
     let plane = |name: &str, point: [f64; 3], normal: [f64; 3]| PlaneSpec {
         name: name.into(),
@@ -325,87 +302,17 @@ pub fn test_scene(
         plane("side_left", [0.0; 3], [0.0, 1.0, 0.0]),
         plane("side_right", [0.0, w, 0.0], [0.0, -1.0, 0.0]),
     ];
-    let clump = particle_clump(&base.scene);
-    let threshold = 1e-7 * k.powi(4);
+    let grains = TestGrains {
+        material,
+        radius,
+        spread,
+        count: options.particles,
+        seed,
+        clump: particle_clump(&base.scene),
+    };
     match options.method {
-        TestMethod::Pour => {
-            let pour_s = 2.0 * tk;
-            let mass = scene
-                .materials
-                .iter()
-                .find(|m| m.name == material)
-                .map(|m| m.density_kg_m3)
-                .unwrap_or(0.0)
-                * 4.0
-                / 3.0
-                * std::f64::consts::PI
-                * radius.powi(3)
-                * options.particles as f64;
-            scene.meshes = Vec::new();
-            scene.particles = vec![ParticleGroupSpec::Pour {
-                material: material.clone(),
-                inlet: BoxRegion {
-                    min_m: [0.38 * k, 0.002 * k, 0.3 * k],
-                    max_m: [0.448 * k, 0.158 * k, (0.3 + 0.018) * k],
-                },
-                radius_m: radius,
-                radius_spread: spread,
-                count: Some(options.particles),
-                mass_kg: None,
-                mass_rate_kg_s: mass / pour_s,
-                velocity_m_s: [0.0, 0.0, -0.5 * tk],
-                start_s: 0.0,
-                seed,
-                jitter: 0.25,
-                clump,
-            }];
-            scene.time.duration_s = pour_s + 3.0 * tk;
-            scene.pile = PileSpec {
-                settle_kinetic_energy_j: threshold,
-                settle_after_s: pour_s + 0.5 * tk,
-                check_interval_s: 0.02 * tk,
-                ..PileSpec::default()
-            };
-        }
-        TestMethod::Gate => {
-            scene.meshes = vec![MeshSpec {
-                name: "gate".into(),
-                material: wall.clone(),
-                geometry: GeometrySpec::Plate {
-                    center_m: [0.298 * k, 0.08 * k, 0.16 * k],
-                    size_m: [0.17 * k, 0.32 * k],
-                    normal: [1.0, 0.0, 0.0],
-                },
-                motion: MotionSpec::Linear {
-                    velocity_m_s: [0.0, 0.0, tk],
-                    start_s: 0.3 * tk,
-                    end_s: Some(0.75 * tk),
-                },
-                torque_reference_m: None,
-            }];
-            scene.particles = vec![ParticleGroupSpec::Lattice {
-                material: material.clone(),
-                region: BoxRegion {
-                    min_m: [0.3 * k, 0.001 * k, 0.001 * k],
-                    max_m: [0.449 * k, 0.159 * k, 0.3 * k],
-                },
-                radius_m: radius,
-                radius_spread: spread,
-                count: Some(options.particles),
-                mass_kg: None,
-                seed,
-                jitter: 0.25,
-                velocity_m_s: [0.0; 3],
-                clump,
-            }];
-            scene.time.duration_s = 3.0 * tk;
-            scene.pile = PileSpec {
-                settle_kinetic_energy_j: threshold,
-                settle_after_s: 0.8 * tk,
-                check_interval_s: 0.02 * tk,
-                ..PileSpec::default()
-            };
-        }
+        TestMethod::Pour => pour_test(&mut scene, grains, scale),
+        TestMethod::Gate => gate_test(&mut scene, grains, scale, &wall),
     }
     scene.time.output_interval_s = 0.05 * tk;
     scene.theory = None;
@@ -416,6 +323,190 @@ pub fn test_scene(
         &format!("{origin} (calibration test pile)"),
         &base.base_dir,
     )?)
+}
+
+/// The material of the test box's walls: that of `scene`'s first plane,
+/// or of its first mesh, so the particles meet walls as in the scene.
+fn wall_material(scene: &Scene, origin: &str) -> Result<String, ScoopError> {
+    scene
+        .planes
+        .first()
+        .map(|p| p.material.clone())
+        .or_else(|| scene.meshes.first().map(|m| m.material.clone()))
+        .ok_or_else(|| {
+            ScoopError::Invalid(format!(
+                "{origin}: $.planes: the scene has no wall to take the test box's material from; give it a plane"
+            ))
+        })
+}
+
+/// The trial's coefficient set on the particle material's interaction
+/// with itself, the contact the angle of repose depends on; a scene with
+/// no such interaction has nothing to calibrate.
+fn set_calibrated_coefficient(
+    scene: &mut Scene,
+    material: &str,
+    parameter: Parameter,
+    value: f64,
+    origin: &str,
+) -> Result<(), ScoopError> {
+    let pair = scene
+        .interactions
+        .iter_mut()
+        .find(|i| i.materials[0] == material && i.materials[1] == material)
+        .ok_or_else(|| {
+            ScoopError::Invalid(format!(
+                "{origin}: $.interactions: no interaction of '{material}' with itself to calibrate; add \
+                 {{\"materials\": [\"{material}\", \"{material}\"], ...}}"
+            ))
+        })?;
+    match parameter {
+        Parameter::RollingFriction => pair.rolling_friction = value,
+        Parameter::StaticFriction => pair.static_friction = value,
+    }
+    Ok(())
+}
+
+/// The scale of the test to the particle size: the pour and gate recipes
+/// are for particles of 12 mm diameter, so lengths go by `k` = d / 12 mm
+/// and times and speeds by `tk` = sqrt(k), which keeps the flow under
+/// gravity similar (Froude scaling).
+#[derive(Clone, Copy)]
+struct TestScale {
+    k: f64,
+    tk: f64,
+}
+
+impl TestScale {
+    /// The scale of the test for particles of mean radius `radius`, m.
+    fn of_radius(radius: f64) -> Self {
+        let k = 2.0 * radius / 0.012;
+        Self { k, tk: k.sqrt() }
+    }
+
+    /// The settling threshold on the mean kinetic energy: a particle's
+    /// kinetic energy goes by its mass (k^3) times its speed squared (k),
+    /// so the 12 mm recipe's 1e-7 J by k^4.
+    fn settle_threshold_j(self) -> f64 {
+        1e-7 * self.k.powi(4)
+    }
+}
+
+/// The test pile's particles: the material and sizes of the base scene's
+/// first group (its clump shape too), how many, and the random seed.
+struct TestGrains {
+    material: String,
+    radius: f64,
+    spread: f64,
+    count: u64,
+    seed: u64,
+    clump: Option<crate::scene::ClumpShapeSpec>,
+}
+
+/// `scenes/pour.json`'s recipe: the particles poured from an inlet at the
+/// back wall, at the mass rate that pours them all in 2 tk s, and settled
+/// for up to 3 tk s more: the static angle of a heap built slowly.
+fn pour_test(scene: &mut Scene, grains: TestGrains, scale: TestScale) {
+    let TestScale { k, tk } = scale;
+    let threshold = scale.settle_threshold_j();
+    let TestGrains {
+        material,
+        radius,
+        spread,
+        count,
+        seed,
+        clump,
+    } = grains;
+    let pour_s = 2.0 * tk;
+    let mass = scene
+        .materials
+        .iter()
+        .find(|m| m.name == material)
+        .map(|m| m.density_kg_m3)
+        .unwrap_or(0.0)
+        * 4.0
+        / 3.0
+        * std::f64::consts::PI
+        * radius.powi(3)
+        * count as f64;
+    scene.meshes = Vec::new();
+    scene.particles = vec![ParticleGroupSpec::Pour {
+        material,
+        inlet: BoxRegion {
+            min_m: [0.38 * k, 0.002 * k, 0.3 * k],
+            max_m: [0.448 * k, 0.158 * k, (0.3 + 0.018) * k],
+        },
+        radius_m: radius,
+        radius_spread: spread,
+        count: Some(count),
+        mass_kg: None,
+        mass_rate_kg_s: mass / pour_s,
+        velocity_m_s: [0.0, 0.0, -0.5 * tk],
+        start_s: 0.0,
+        seed,
+        jitter: 0.25,
+        clump,
+    }];
+    scene.time.duration_s = pour_s + 3.0 * tk;
+    scene.pile = PileSpec {
+        settle_kinetic_energy_j: threshold,
+        settle_after_s: pour_s + 0.5 * tk,
+        check_interval_s: 0.02 * tk,
+        ..PileSpec::default()
+    };
+}
+
+/// `scenes/gate.json`'s recipe: a lattice column behind a gate of the
+/// walls' material, lifted from 0.3 tk s to 0.75 tk s: a collapse, which
+/// runs out further than a pour.
+fn gate_test(scene: &mut Scene, grains: TestGrains, scale: TestScale, wall: &str) {
+    let TestScale { k, tk } = scale;
+    let threshold = scale.settle_threshold_j();
+    let TestGrains {
+        material,
+        radius,
+        spread,
+        count,
+        seed,
+        clump,
+    } = grains;
+    scene.meshes = vec![MeshSpec {
+        name: "gate".into(),
+        material: wall.to_string(),
+        geometry: GeometrySpec::Plate {
+            center_m: [0.298 * k, 0.08 * k, 0.16 * k],
+            size_m: [0.17 * k, 0.32 * k],
+            normal: [1.0, 0.0, 0.0],
+        },
+        motion: MotionSpec::Linear {
+            velocity_m_s: [0.0, 0.0, tk],
+            start_s: 0.3 * tk,
+            end_s: Some(0.75 * tk),
+        },
+        torque_reference_m: None,
+    }];
+    scene.particles = vec![ParticleGroupSpec::Lattice {
+        material,
+        region: BoxRegion {
+            min_m: [0.3 * k, 0.001 * k, 0.001 * k],
+            max_m: [0.449 * k, 0.159 * k, 0.3 * k],
+        },
+        radius_m: radius,
+        radius_spread: spread,
+        count: Some(count),
+        mass_kg: None,
+        seed,
+        jitter: 0.25,
+        velocity_m_s: [0.0; 3],
+        clump,
+    }];
+    scene.time.duration_s = 3.0 * tk;
+    scene.pile = PileSpec {
+        settle_kinetic_energy_j: threshold,
+        settle_after_s: 0.8 * tk,
+        check_interval_s: 0.02 * tk,
+        ..PileSpec::default()
+    };
 }
 
 /// One test pile of a trial.

@@ -502,137 +502,217 @@ fn form(
             p.state.step as f64 * p.state.dt
         );
     }
-    let every = crate::runner::autosave_every()?;
-    let mut world;
-    let mut formation;
-    let (pour_summary, mut cut_summary): (Option<PourSummary>, Option<CutSummary>);
-    match resumed {
+    let run = FormationRun {
+        ctx,
+        loaded,
+        criterion,
+        every: crate::runner::autosave_every()?,
+        partial,
+    };
+    let mut pile = match resumed {
         Some(Partial {
             state,
             phase,
             fill: Some(fill),
         }) if phase == "relax" && s.pile.cut.is_some() => {
-            // the relaxing world: the kept particles, from the saved state
-            let mut again = prepared;
-            again.setup.particles = state
-                .particles()?
-                .iter()
-                .map(|q| crate::engine::Particle {
-                    position: q.position,
-                    velocity: q.velocity,
-                    angular_velocity: q.angular_velocity,
-                    radius: q.radius,
-                    material: q.material,
-                })
-                .collect();
-            again.setup.clumps = state.clumps()?;
-            again.setup.release_s = Vec::new();
-            world = World::new(ctx, again.setup)?;
-            world.restore_state(&state)?;
-            pour_summary = fill.pour.clone();
-            cut_summary = fill.cut.clone();
-            formation = relax_after_cut(
-                &mut world,
-                loaded,
-                &criterion,
-                &fill,
-                &partial,
-                every,
-                &mut on_check,
-            )?;
+            resume_relaxation(&run, prepared, &state, &fill, &mut on_check)?
         }
-        resumed => {
-            world = World::new(ctx, prepared.setup)?;
-            if let Some(p) = resumed.filter(|p| p.phase == "fill") {
-                world.restore_state(&p.state)?;
-            }
-            let mut save = |w: &World| save_partial(&partial, w, loaded, "fill", None);
-            let mut autosave = Autosave {
-                every,
-                save: &mut save,
-            };
-            formation = settle(&mut world, &criterion, &mut on_check, Some(&mut autosave))?;
-            pour_summary = (world.last_release_s() > 0.0).then(|| PourSummary {
-                released_particles: world.n_released(),
-                all_released: world.all_released(),
-                last_release_s: world.last_release_s(),
-                mass_kg: formation.particles.iter().map(|p| p.mass).sum::<f64>(),
-            });
-            cut_summary = None;
-        }
+        resumed => fill_the_box(&run, prepared, resumed, &mut on_check)?,
+    };
+    if let (Some(cut), true) = (&s.pile.cut, pile.cut.is_none()) {
+        cut_and_relax(&run, cut, &mut pile, &mut on_check)?;
     }
-    if let (Some(cut), true) = (&s.pile.cut, cut_summary.is_none()) {
-        // Fill then cut: keep the particles under the cut slope and the
-        // flat top, and let them settle again in a fresh world (the removed
-        // particles' contacts go with them; the kept ones start from rest).
-        let mut again = crate::setup::prepare(loaded)?;
-        let clumps = std::mem::take(&mut again.setup.clumps);
-        let (kept, kept_clumps, summary) = cut_the_fill(loaded, &world, &formation, cut, clumps)?;
-        cut_summary = Some(summary);
-        let fill_time = formation.time_s;
-        again.setup.particles = kept;
-        again.setup.clumps = kept_clumps;
-        // the kept particles are all there: nothing is still to be poured
-        again.setup.release_s = Vec::new();
-        world = World::new(ctx, again.setup)?;
-        let fill = FillRecord {
-            pour: pour_summary.clone(),
-            cut: cut_summary.clone(),
-            fill_time_s: fill_time,
-        };
-        formation = relax_after_cut(
-            &mut world,
-            loaded,
-            &criterion,
-            &fill,
-            &partial,
-            every,
-            &mut on_check,
-        )?;
-    }
-    checkpoint::save(checkpoint, &world, loaded)?;
-    crate::runner::remove_progress(&partial);
+    checkpoint::save(checkpoint, &pile.world, loaded)?;
+    crate::runner::remove_progress(&run.partial);
 
-    let PileMeasures {
-        y0,
-        half,
-        angle_profile,
-        angle_image,
-        density,
-    } = measure_and_draw(ctx, loaded, &world, &formation, out)?;
-    let summary = PileSummary {
+    let measures = measure_and_draw(ctx, loaded, &pile.world, &pile.formation, out)?;
+    let summary = pile_summary(&run, &pile, &measures, dt, checkpoint, started);
+    crate::output::write_json_atomic(&out.join("pile.json"), &summary.to_json()?)?;
+    Ok(PileReport {
+        world: pile.world,
+        formation: pile.formation,
+        angle_profile_deg: measures.angle_profile,
+        angle_image_deg: measures.angle_image,
+        bulk_density_kg_m3: measures.density.map(|d| d.0),
+        checkpoint: checkpoint.to_path_buf(),
+        summary,
+    })
+}
+
+/// What every stage of one formation settles with: the GPU and the scene,
+/// the settling criterion, and the progress file saved every `every` of
+/// wall time, so a stopped formation continues bit for bit.
+struct FormationRun<'a> {
+    ctx: &'a GpuContext,
+    loaded: &'a LoadedScene,
+    criterion: SettleCriterion,
+    partial: PathBuf,
+    every: std::time::Duration,
+}
+
+/// The pile as its formation left it: the world and its last settling
+/// check, with the records of the pour and the cut for pile.json (none
+/// where the scene has no pour, or no cut, or the cut is still to come).
+struct FormedPile {
+    world: World,
+    formation: Formation,
+    pour: Option<PourSummary>,
+    cut: Option<CutSummary>,
+}
+
+/// A formation saved after its cut: the world of the kept particles,
+/// restored from the saved state, relaxes on from there with the fill's
+/// records as they were saved.
+fn resume_relaxation(
+    run: &FormationRun,
+    prepared: crate::setup::Prepared,
+    state: &crate::engine::EngineState,
+    fill: &FillRecord,
+    on_check: &mut impl FnMut(f64, f64),
+) -> Result<FormedPile, ScoopError> {
+    // the relaxing world: the kept particles, from the saved state
+    let mut again = prepared;
+    again.setup.particles = state
+        .particles()?
+        .iter()
+        .map(|q| crate::engine::Particle {
+            position: q.position,
+            velocity: q.velocity,
+            angular_velocity: q.angular_velocity,
+            radius: q.radius,
+            material: q.material,
+        })
+        .collect();
+    again.setup.clumps = state.clumps()?;
+    again.setup.release_s = Vec::new();
+    let mut world = World::new(run.ctx, again.setup)?;
+    world.restore_state(state)?;
+    let pour = fill.pour.clone();
+    let cut = fill.cut.clone();
+    let formation = relax_after_cut(
+        &mut world,
+        run.loaded,
+        &run.criterion,
+        fill,
+        &run.partial,
+        run.every,
+        on_check,
+    )?;
+    Ok(FormedPile {
+        world,
+        formation,
+        pour,
+        cut,
+    })
+}
+
+/// The fill: the scene's particles poured (or released) into the box and
+/// settled, from the saved fill where there is one; the pour's record
+/// where particles were released over time.
+fn fill_the_box(
+    run: &FormationRun,
+    prepared: crate::setup::Prepared,
+    resumed: Option<Partial>,
+    on_check: &mut impl FnMut(f64, f64),
+) -> Result<FormedPile, ScoopError> {
+    let mut world = World::new(run.ctx, prepared.setup)?;
+    if let Some(p) = resumed.filter(|p| p.phase == "fill") {
+        world.restore_state(&p.state)?;
+    }
+    let mut save = |w: &World| save_partial(&run.partial, w, run.loaded, "fill", None);
+    let mut autosave = Autosave {
+        every: run.every,
+        save: &mut save,
+    };
+    let formation = settle(&mut world, &run.criterion, on_check, Some(&mut autosave))?;
+    let pour = (world.last_release_s() > 0.0).then(|| PourSummary {
+        released_particles: world.n_released(),
+        all_released: world.all_released(),
+        last_release_s: world.last_release_s(),
+        mass_kg: formation.particles.iter().map(|p| p.mass).sum::<f64>(),
+    });
+    Ok(FormedPile {
+        world,
+        formation,
+        pour,
+        cut: None,
+    })
+}
+
+/// Fill then cut: keep the particles under the cut slope and the flat top,
+/// and let them settle again in a fresh world (the removed particles'
+/// contacts go with them; the kept ones start from rest).
+fn cut_and_relax(
+    run: &FormationRun,
+    cut: &crate::scene::CutSpec,
+    pile: &mut FormedPile,
+    on_check: &mut impl FnMut(f64, f64),
+) -> Result<(), ScoopError> {
+    let mut again = crate::setup::prepare(run.loaded)?;
+    let clumps = std::mem::take(&mut again.setup.clumps);
+    let (kept, kept_clumps, summary) =
+        cut_the_fill(run.loaded, &pile.world, &pile.formation, cut, clumps)?;
+    pile.cut = Some(summary);
+    let fill_time = pile.formation.time_s;
+    again.setup.particles = kept;
+    again.setup.clumps = kept_clumps;
+    // the kept particles are all there: nothing is still to be poured
+    again.setup.release_s = Vec::new();
+    pile.world = World::new(run.ctx, again.setup)?;
+    let fill = FillRecord {
+        pour: pile.pour.clone(),
+        cut: pile.cut.clone(),
+        fill_time_s: fill_time,
+    };
+    pile.formation = relax_after_cut(
+        &mut pile.world,
+        run.loaded,
+        &run.criterion,
+        &fill,
+        &run.partial,
+        run.every,
+        on_check,
+    )?;
+    Ok(())
+}
+
+/// pile.json's record of a formed pile: what settled and how, both angles
+/// of repose and the bulk density as measured, the section they were
+/// measured in, and the run's cost (steps, rebuilds, wall time).
+fn pile_summary(
+    run: &FormationRun,
+    pile: &FormedPile,
+    measures: &PileMeasures,
+    dt: f64,
+    checkpoint: &Path,
+    started: std::time::Instant,
+) -> PileSummary {
+    let s = &run.loaded.scene;
+    let (world, formation) = (&pile.world, &pile.formation);
+    let density = measures.density;
+    PileSummary {
         scene: s.name.clone(),
-        scene_hash: loaded.source_hash.clone(),
+        scene_hash: run.loaded.source_hash.clone(),
         particles: formation.particles.len(),
         settled: formation.settled,
         settle_time_s: formation.time_s,
         mean_kinetic_energy_j: formation.mean_kinetic_energy_j,
         settle_threshold_j: s.pile.settle_kinetic_energy_j,
-        angle_of_repose_profile_deg: angle_profile,
-        angle_of_repose_image_deg: angle_image,
+        angle_of_repose_profile_deg: measures.angle_profile,
+        angle_of_repose_image_deg: measures.angle_image,
         bulk_density_kg_m3: density.map(|d| d.0),
         bulk_density_region_m: density.map(|d| [d.1.to_array(), d.2.to_array()]),
-        section_y_m: y0,
-        section_half_thickness_m: half,
+        section_y_m: measures.y0,
+        section_half_thickness_m: measures.half,
         dt_s: dt,
         steps: world.steps_done(),
         rebuilds: world.stats().rebuilds,
-        pour: pour_summary,
-        cut: cut_summary,
+        pour: pile.pour.clone(),
+        cut: pile.cut.clone(),
         checkpoint: checkpoint.display().to_string(),
-        adapter: ctx.describe(),
+        adapter: run.ctx.describe(),
         wall_s: started.elapsed().as_secs_f64(),
-    };
-    crate::output::write_json_atomic(&out.join("pile.json"), &summary.to_json()?)?;
-    Ok(PileReport {
-        world,
-        formation,
-        angle_profile_deg: angle_profile,
-        angle_image_deg: angle_image,
-        bulk_density_kg_m3: density.map(|d| d.0),
-        checkpoint: checkpoint.to_path_buf(),
-        summary,
-    })
+    }
 }
 
 /// Where `scoop pile` writes the checkpoint of `loaded`: DIR/<pile.checkpoint>.
