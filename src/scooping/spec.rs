@@ -188,6 +188,37 @@ pub fn load_scoop_scene(path: &Path) -> Result<LoadedScoop, SceneError> {
 
 /// Parse and check scoop-scene JSON; relative paths resolve against `base`.
 pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<LoadedScoop, SceneError> {
+    let scoop = deserialize_scoop(json, origin)?;
+    check_own_fields(&scoop, origin)?;
+    let pile_path = base.join(&scoop.pile.scene);
+    let pile = load_scene(&pile_path).map_err(|e| {
+        invalid(
+            origin,
+            "$.pile.scene",
+            format!(
+                "the pile scene '{}' cannot be used: {e}",
+                pile_path.display()
+            ),
+        )
+    })?;
+    check_against_pile(&scoop, &pile, origin)?;
+    let bucket = build_bucket(&scoop, origin, base)?;
+    let checkpoint = base.join(&scoop.pile.checkpoint);
+    let loaded = LoadedScoop {
+        scoop,
+        pile,
+        checkpoint,
+        bucket,
+        origin: origin.to_string(),
+        source_hash: crate::scene::fnv1a64_hex(json.as_bytes()),
+    };
+    super::path::check_trajectory(&loaded)?;
+    Ok(loaded)
+}
+
+/// The JSON as a [`ScoopScene`]: a scoop scene's document (not another kind
+/// of Scoop file), its fields by the format, and nothing after it.
+fn deserialize_scoop(json: &str, origin: &str) -> Result<ScoopScene, SceneError> {
     crate::scene::check_json_document(json, origin, FileKind::Scoop)?;
     let mut de = serde_json::Deserializer::from_str(json);
     let scoop: ScoopScene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
@@ -203,6 +234,15 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
         let message = crate::scene::parse_message(&e, FileKind::Scoop, json, "$");
         SceneError::parse("$", message).with_origin(origin)
     })?;
+    Ok(scoop)
+}
+
+/// The fields that need nothing but the scoop scene: its name; the hold
+/// time, the output interval, the top of the snapshots' speed scale, the
+/// bulk density and the snapshot interval (positive); and where the bucket
+/// starts (the lip in front of the toe, above the floor). Checked before
+/// the pile scene is loaded, which takes longer and has errors of its own.
+fn check_own_fields(scoop: &ScoopScene, origin: &str) -> Result<(), SceneError> {
     if scoop.name.trim().is_empty() {
         return Err(invalid(origin, "$.name", "give the scene a name"));
     }
@@ -233,17 +273,18 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
             "must be >= 0 (above the floor)",
         ));
     }
-    let pile_path = base.join(&scoop.pile.scene);
-    let pile = load_scene(&pile_path).map_err(|e| {
-        invalid(
-            origin,
-            "$.pile.scene",
-            format!(
-                "the pile scene '{}' cannot be used: {e}",
-                pile_path.display()
-            ),
-        )
-    })?;
+    Ok(())
+}
+
+/// The fields that need the pile scene: the output interval against its
+/// time step, the bucket's material among its materials and in contact with
+/// every material its particles are made of, and the section inside its
+/// domain.
+fn check_against_pile(
+    scoop: &ScoopScene,
+    pile: &LoadedScene,
+    origin: &str,
+) -> Result<(), SceneError> {
     // an output interval below the time step would write (and sync) the
     // time series every step
     let every = scoop.output_interval_s;
@@ -312,6 +353,13 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
     if let Some(h) = scoop.section.half_thickness_m {
         positive(origin, "$.section.half_thickness_m", h)?;
     }
+    Ok(())
+}
+
+/// The bucket: the parametric one, checked even with `bucket_stl` (its
+/// profile still gives the struck capacity and the in-bucket test), or the
+/// STL's mesh with the parametric profile.
+fn build_bucket(scoop: &ScoopScene, origin: &str, base: &Path) -> Result<Bucket, SceneError> {
     let parametric = Bucket::new(scoop.bucket.clone())
         .map_err(|e| invalid(origin, "$.bucket", e.to_string()))?;
     let bucket = match &scoop.bucket_stl {
@@ -344,17 +392,7 @@ pub fn parse_scoop_scene(json: &str, origin: &str, base: &Path) -> Result<Loaded
             })?
         }
     };
-    let checkpoint = base.join(&scoop.pile.checkpoint);
-    let loaded = LoadedScoop {
-        scoop,
-        pile,
-        checkpoint,
-        bucket,
-        origin: origin.to_string(),
-        source_hash: crate::scene::fnv1a64_hex(json.as_bytes()),
-    };
-    super::path::check_trajectory(&loaded)?;
-    Ok(loaded)
+    Ok(bucket)
 }
 
 /// The hash of a scene derived from one whose hash is `base_hash` (a depth

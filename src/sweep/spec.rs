@@ -344,6 +344,46 @@ fn not_a_scoop(text: &str, file: &Path, origin: &str, at: &str) -> Result<(), Sc
 /// Parses sweep JSON; scene paths resolve against `base` (the sweep file's
 /// folder). Every run's scene is parsed (the pile scenes too), nothing runs.
 pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, ScoopError> {
+    let file = deserialize_sweep(json, origin)?;
+    if file.name.trim().is_empty() {
+        return Err(invalid(origin, "$.name", "give the sweep a name"));
+    }
+    if file.runs.is_empty() && file.vary.is_empty() {
+        return Err(invalid(
+            origin,
+            "$",
+            "the sweep has no runs: give `runs` or `vary` (see docs/sweeps.md)",
+        ));
+    }
+    let mut names = RunNames::new(origin);
+    let mut runs = Vec::new();
+    for (i, entry) in file.runs.iter().enumerate() {
+        let run = explicit_run(entry, i, runs.len(), origin, base, &mut names)?;
+        runs.push(run);
+    }
+    for (i, entry) in file.vary.iter().enumerate() {
+        generated_runs(entry, i, origin, base, &mut names, &mut runs)?;
+    }
+    let replicas = replica_count(file.replicas, origin)?;
+    let runs = if replicas > 1 {
+        with_replicas(runs, replicas, &mut |name: &str, at: &str| {
+            names.check(name, at)
+        })?
+    } else {
+        runs
+    };
+    Ok(Sweep {
+        name: file.name,
+        description: file.description,
+        origin: origin.to_string(),
+        replicas,
+        runs,
+    })
+}
+
+/// The JSON as a [`SweepFile`]: a sweep's document (not another kind of
+/// Scoop file), its fields by the format, and nothing after it.
+fn deserialize_sweep(json: &str, origin: &str) -> Result<SweepFile, ScoopError> {
     crate::scene::check_json_document(json, origin, FileKind::Sweep)?;
     let mut de = serde_json::Deserializer::from_str(json);
     let file: SweepFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
@@ -359,134 +399,191 @@ pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, Scoop
         let message = crate::scene::parse_message(&e, FileKind::Sweep, json, "$");
         ScoopError::Scene(SceneError::parse("$", message).with_origin(origin))
     })?;
-    if file.name.trim().is_empty() {
-        return Err(invalid(origin, "$.name", "give the sweep a name"));
-    }
-    if file.runs.is_empty() && file.vary.is_empty() {
-        return Err(invalid(
+    Ok(file)
+}
+
+/// The run names given so far and where each comes from: a run's name is
+/// its folder under `OUT/runs`, so it must be a folder name and unique.
+struct RunNames<'a> {
+    /// The sweep file, for the errors.
+    origin: &'a str,
+    /// Name -> the JSON path it was first given at.
+    seen: HashMap<String, String>,
+}
+
+impl<'a> RunNames<'a> {
+    fn new(origin: &'a str) -> Self {
+        Self {
             origin,
-            "$",
-            "the sweep has no runs: give `runs` or `vary` (see docs/sweeps.md)",
-        ));
-    }
-    let read_scene = |rel: &str, at: &str| -> Result<(PathBuf, String), ScoopError> {
-        let file = base.join(rel);
-        let text = std::fs::read_to_string(&file).map_err(|e| {
-            ScoopError::Scene(
-                SceneError::io(
-                    at,
-                    format!("cannot read the scene '{}': {e}", file.display()),
-                    e,
-                )
-                .with_origin(origin),
-            )
-        })?;
-        Ok((file, text))
-    };
-    // (name, where the name comes from) for the uniqueness check
-    let mut seen: HashMap<String, String> = HashMap::new();
-    let mut check_name = |name: &str, at: &str| -> Result<(), ScoopError> {
-        if let Some(problem) = name_problem(name) {
-            return Err(invalid(origin, at, problem));
+            seen: HashMap::new(),
         }
-        if let Some(first) = seen.get(name) {
+    }
+
+    /// Refuses `name` (given at `at`) if it is no folder name or already
+    /// taken; else takes it.
+    fn check(&mut self, name: &str, at: &str) -> Result<(), ScoopError> {
+        if let Some(problem) = name_problem(name) {
+            return Err(invalid(self.origin, at, problem));
+        }
+        if let Some(first) = self.seen.get(name) {
             return Err(invalid(
-                origin,
+                self.origin,
                 at,
                 format!("duplicate run name '{name}' (first at {first}); run names must be unique"),
             ));
         }
-        seen.insert(name.to_string(), at.to_string());
+        self.seen.insert(name.to_string(), at.to_string());
         Ok(())
-    };
-    let mut runs = Vec::new();
-    for (i, entry) in file.runs.iter().enumerate() {
-        check_name(&entry.name, &format!("$.runs[{i}].name"))?;
-        let at = format!("$.runs[{i}].scene");
-        let (scene_file, text) = read_scene(&entry.scene, &at)?;
-        not_a_scoop(&text, &scene_file, origin, &at)?;
+    }
+}
+
+/// Reads the scene `rel` (relative to `base`) that the sweep names at `at`;
+/// its path and text.
+fn read_scene(
+    base: &Path,
+    origin: &str,
+    rel: &str,
+    at: &str,
+) -> Result<(PathBuf, String), ScoopError> {
+    let file = base.join(rel);
+    let text = std::fs::read_to_string(&file).map_err(|e| {
+        ScoopError::Scene(
+            SceneError::io(
+                at,
+                format!("cannot read the scene '{}': {e}", file.display()),
+                e,
+            )
+            .with_origin(origin),
+        )
+    })?;
+    Ok((file, text))
+}
+
+/// Explicit run `i` of `$.runs`, at `index` in the sweep: its name, then its
+/// scene file (a scoop scene, parsed with its pile scene).
+fn explicit_run(
+    entry: &RunEntry,
+    i: usize,
+    index: usize,
+    origin: &str,
+    base: &Path,
+    names: &mut RunNames,
+) -> Result<SweepRun, ScoopError> {
+    names.check(&entry.name, &format!("$.runs[{i}].name"))?;
+    let at = format!("$.runs[{i}].scene");
+    let (scene_file, text) = read_scene(base, origin, &entry.scene, &at)?;
+    not_a_scoop(&text, &scene_file, origin, &at)?;
+    let loaded = parse_scoop_scene(
+        &text,
+        &format!("{origin}#{}", entry.name),
+        &folder_of(&scene_file),
+    )?;
+    Ok(SweepRun {
+        index,
+        name: entry.name.clone(),
+        scene_file,
+        varied: None,
+        loaded,
+        replica: None,
+    })
+}
+
+/// The runs of `$.vary[i]`, one a value, appended to `runs`: the entry's
+/// scene as JSON with its `set` changes made first, then for each value its
+/// name from the template, the value put at `path`, and the scene parsed.
+fn generated_runs(
+    entry: &VaryEntry,
+    i: usize,
+    origin: &str,
+    base: &Path,
+    names: &mut RunNames,
+    runs: &mut Vec<SweepRun>,
+) -> Result<(), ScoopError> {
+    let at = format!("$.vary[{i}]");
+    let (scene_file, doc) = vary_base_scene(entry, &at, origin, base)?;
+    for (j, value) in entry.values.iter().enumerate() {
+        let label = entry.labels.as_ref().map(|l| l[j].as_str());
+        let name = expand_name(&entry.name, value, j, label)
+            .map_err(|m| invalid(origin, &format!("{at}.name"), m))?;
+        names.check(&name, &format!("{at}.values[{j}]"))?;
+        let mut scene = doc.clone();
+        substitute(&mut scene, &entry.path, value.clone())
+            .map_err(|m| invalid(origin, &format!("{at}.path"), m))?;
+        let scene_text = serde_json::to_string_pretty(&scene)
+            .map_err(|e| invalid(origin, &at, format!("cannot encode the scene: {e}")))?;
         let loaded = parse_scoop_scene(
-            &text,
-            &format!("{origin}#{}", entry.name),
+            &scene_text,
+            &format!("{origin}#{name}"),
             &folder_of(&scene_file),
         )?;
         runs.push(SweepRun {
             index: runs.len(),
-            name: entry.name.clone(),
-            scene_file,
-            varied: None,
+            name,
+            scene_file: scene_file.clone(),
+            varied: Some(Varied {
+                path: entry.path.clone(),
+                value: value.clone(),
+            }),
             loaded,
             replica: None,
         });
     }
-    for (i, entry) in file.vary.iter().enumerate() {
-        let at = format!("$.vary[{i}]");
-        if entry.values.is_empty() {
-            return Err(invalid(
-                origin,
-                &format!("{at}.values"),
-                "give at least one value",
-            ));
-        }
-        let (scene_file, text) = read_scene(&entry.scene, &format!("{at}.scene"))?;
-        let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-            invalid(
-                origin,
-                &format!("{at}.scene"),
-                format!(
-                    "the scene '{}' is not valid JSON: {e}",
-                    scene_file.display()
-                ),
-            )
-        })?;
-        not_a_scoop(&text, &scene_file, origin, &format!("{at}.scene"))?;
-        let mut doc = doc;
-        for (path, value) in &entry.set {
-            substitute(&mut doc, path, value.clone())
-                .map_err(|m| invalid(origin, &format!("{at}.set.{path}"), m))?;
-        }
-        if let Some(labels) = &entry.labels
-            && labels.len() != entry.values.len()
-        {
-            return Err(invalid(
-                origin,
-                &format!("{at}.labels"),
-                format!(
-                    "{} labels for {} values; give one label a value, in the same order",
-                    labels.len(),
-                    entry.values.len()
-                ),
-            ));
-        }
-        for (j, value) in entry.values.iter().enumerate() {
-            let label = entry.labels.as_ref().map(|l| l[j].as_str());
-            let name = expand_name(&entry.name, value, j, label)
-                .map_err(|m| invalid(origin, &format!("{at}.name"), m))?;
-            check_name(&name, &format!("{at}.values[{j}]"))?;
-            let mut scene = doc.clone();
-            substitute(&mut scene, &entry.path, value.clone())
-                .map_err(|m| invalid(origin, &format!("{at}.path"), m))?;
-            let scene_text = serde_json::to_string_pretty(&scene)
-                .map_err(|e| invalid(origin, &at, format!("cannot encode the scene: {e}")))?;
-            let loaded = parse_scoop_scene(
-                &scene_text,
-                &format!("{origin}#{name}"),
-                &folder_of(&scene_file),
-            )?;
-            runs.push(SweepRun {
-                index: runs.len(),
-                name,
-                scene_file: scene_file.clone(),
-                varied: Some(Varied {
-                    path: entry.path.clone(),
-                    value: value.clone(),
-                }),
-                loaded,
-                replica: None,
-            });
-        }
+    Ok(())
+}
+
+/// What a vary entry (at `at`) starts every run from, before its values go
+/// in: at least one value, the scene file read, valid JSON and a scoop
+/// scene, with the entry's `set` changes made, and labels (if any) one a
+/// value. Its path and JSON.
+fn vary_base_scene(
+    entry: &VaryEntry,
+    at: &str,
+    origin: &str,
+    base: &Path,
+) -> Result<(PathBuf, serde_json::Value), ScoopError> {
+    if entry.values.is_empty() {
+        return Err(invalid(
+            origin,
+            &format!("{at}.values"),
+            "give at least one value",
+        ));
     }
-    let replicas = file.replicas.unwrap_or(1);
+    let (scene_file, text) = read_scene(base, origin, &entry.scene, &format!("{at}.scene"))?;
+    let doc: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+        invalid(
+            origin,
+            &format!("{at}.scene"),
+            format!(
+                "the scene '{}' is not valid JSON: {e}",
+                scene_file.display()
+            ),
+        )
+    })?;
+    not_a_scoop(&text, &scene_file, origin, &format!("{at}.scene"))?;
+    let mut doc = doc;
+    for (path, value) in &entry.set {
+        substitute(&mut doc, path, value.clone())
+            .map_err(|m| invalid(origin, &format!("{at}.set.{path}"), m))?;
+    }
+    if let Some(labels) = &entry.labels
+        && labels.len() != entry.values.len()
+    {
+        return Err(invalid(
+            origin,
+            &format!("{at}.labels"),
+            format!(
+                "{} labels for {} values; give one label a value, in the same order",
+                labels.len(),
+                entry.values.len()
+            ),
+        ));
+    }
+    Ok((scene_file, doc))
+}
+
+/// Scoops per run, 1 when not given: at most [`MAX_REPLICAS`].
+fn replica_count(replicas: Option<usize>, origin: &str) -> Result<usize, ScoopError> {
+    let replicas = replicas.unwrap_or(1);
     if !(1..=MAX_REPLICAS).contains(&replicas) {
         return Err(invalid(
             origin,
@@ -497,18 +594,7 @@ pub fn parse_sweep(json: &str, origin: &str, base: &Path) -> Result<Sweep, Scoop
             ),
         ));
     }
-    let runs = if replicas > 1 {
-        with_replicas(runs, replicas, &mut check_name)?
-    } else {
-        runs
-    };
-    Ok(Sweep {
-        name: file.name,
-        description: file.description,
-        origin: origin.to_string(),
-        replicas,
-        runs,
-    })
+    Ok(replicas)
 }
 
 /// The name of the replica of run `of` with the bucket moved `y_offset` m
