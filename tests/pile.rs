@@ -199,7 +199,7 @@ fn the_default_pile_image_and_profile_angles_agree() {
         scoop::pile::build::repose_image(&ctx, &loaded, &particles, window, ckpt.time_s)
             .unwrap()
             .expect("an image fit");
-    let (y0, half) = scoop::pile::build::section(&loaded);
+    let (y0, half) = loaded.scene.section_plane();
     let spheres: Vec<(f64, f64, f64, f64)> = particles
         .iter()
         .map(|p| (p.position.x, p.position.y, p.position.z, p.radius))

@@ -6,10 +6,10 @@ fn theory_json_has_the_promised_keys_and_the_papers_shape() {
     let dir = std::env::temp_dir().join(format!("scoop_theory_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = scoop::theory::TheoryParams::default();
-    let record = scoop::output::theory::write_theory(&p, &dir).unwrap();
+    let record = scoop::theory::record::write_theory(&p, &dir).unwrap();
     assert!((record.l_opt_mm - 29.5).abs() < 0.1, "{}", record.l_opt_mm);
     // the typed reader reads every field the file holds, as a JSON parser does
-    let back: scoop::output::theory::TheoryRecord =
+    let back: scoop::theory::record::TheoryRecord =
         scoop::output::read_record(&dir.join("theory.json")).unwrap();
     let text = std::fs::read_to_string(dir.join("theory.json")).unwrap();
     assert_eq!(
@@ -36,12 +36,12 @@ fn theory_json_has_the_promised_keys_and_the_papers_shape() {
 #[test]
 fn a_bad_theory_field_in_a_scene_is_named() {
     let bad = serde_json::json!({"beta_deg": "steep"});
-    let err = scoop::output::theory::params_from_scene(Some(&bad), "s.json")
+    let err = scoop::theory::record::params_from_scene(Some(&bad), "s.json")
         .unwrap_err()
         .to_string();
     assert!(err.contains("$.theory.beta_deg"), "{err}");
     let unknown = serde_json::json!({"colour": 1});
-    let err = scoop::output::theory::params_from_scene(Some(&unknown), "s.json")
+    let err = scoop::theory::record::params_from_scene(Some(&unknown), "s.json")
         .unwrap_err()
         .to_string();
     assert!(err.contains("colour"), "{err}");

@@ -687,7 +687,7 @@ mod tests {
             v.source_hash
         );
         let r = replica(&base, 0.07, None, 0.004).unwrap();
-        let y = crate::pile::build::section(&base.pile).0;
+        let y = base.pile.scene.section_plane().0;
         assert_eq!(v.scoop.section.y_m, None);
         assert_eq!(r.scoop.section.y_m, Some(y + 0.004));
         assert_ne!(r.source_hash, v.source_hash);

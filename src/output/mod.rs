@@ -10,7 +10,6 @@ pub mod plot;
 pub mod raster;
 pub mod section;
 pub mod snapshot;
-pub mod theory;
 pub mod vtk;
 
 pub use csv::CsvTable;

@@ -96,20 +96,6 @@ fn load_partial(path: &Path, loaded: &LoadedScene) -> Option<Partial> {
     )
 }
 
-/// The section through the pile: plane y and slab half-thickness.
-pub fn section(loaded: &LoadedScene) -> (f64, f64) {
-    let s = &loaded.scene;
-    let y = s
-        .pile
-        .section_y_m
-        .unwrap_or(0.5 * (s.domain.min_m[1] + s.domain.max_m[1]));
-    let h = s
-        .pile
-        .section_half_thickness_m
-        .unwrap_or(2.0 * s.max_radius());
-    (y, h)
-}
-
 /// The paper's image method on a side view of the pile: the middle half of
 /// the channel's width (away from the side walls) projected at full radius,
 /// with no overlays or walls, in `window`. Returns the fit and the image with
@@ -122,7 +108,7 @@ pub fn repose_image(
     time_s: f64,
 ) -> Result<Option<(repose::ReposeImage, Snapshot)>, ScoopError> {
     let s = &loaded.scene;
-    let (y0, half) = section(loaded);
+    let (y0, half) = loaded.scene.section_plane();
     let mut side = SectionView::new(y0, half, window, SNAPSHOT_WIDTH_PX, SNAPSHOT_SPEED_MAX);
     side.full_discs = true;
     side.half_thickness = half.max(0.25 * (s.domain.max_m[1] - s.domain.min_m[1]));
@@ -397,7 +383,7 @@ fn measure_and_draw(
     out: &Path,
 ) -> Result<PileMeasures, ScoopError> {
     let s = &loaded.scene;
-    let (y0, half) = section(loaded);
+    let (y0, half) = loaded.scene.section_plane();
     let spheres: Vec<(f64, f64, f64, f64)> = formation
         .particles
         .iter()

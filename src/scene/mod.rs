@@ -356,6 +356,22 @@ impl Scene {
         })
     }
 
+    /// The section through the pile its cross-sections and repose image
+    /// are drawn on: the plane's y (`pile.section_y_m`, else mid-domain) and
+    /// the slab's half-thickness (`pile.section_half_thickness_m`, else two
+    /// of the largest radii), m.
+    pub fn section_plane(&self) -> (f64, f64) {
+        let y = self
+            .pile
+            .section_y_m
+            .unwrap_or(0.5 * (self.domain.min_m[1] + self.domain.max_m[1]));
+        let h = self
+            .pile
+            .section_half_thickness_m
+            .unwrap_or(2.0 * self.max_radius());
+        (y, h)
+    }
+
     /// Largest particle radius any group can produce, in m (`r(1+s)` for a
     /// lattice). 0 when there are no particles.
     pub fn max_radius(&self) -> f64 {

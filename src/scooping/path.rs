@@ -189,7 +189,7 @@ pub(crate) fn check_domain_before_the_pile(
         return Ok(());
     };
     let scene = &loaded.pile.scene;
-    let (pile_y, _) = crate::pile::build::section(&loaded.pile);
+    let (pile_y, _) = loaded.pile.scene.section_plane();
     let y0 = loaded.scoop.section.y_m.unwrap_or(pile_y);
     let Some((tau, v)) = first_exit(
         &loaded.bucket,
@@ -497,7 +497,7 @@ pub(crate) fn plan_path(
     let pile_particles = ckpt.state.particles()?;
 
     // the section plane and the bucket's mid-plane
-    let (pile_y, pile_half) = crate::pile::build::section(&loaded.pile);
+    let (pile_y, pile_half) = loaded.pile.scene.section_plane();
     let y0 = s.section.y_m.unwrap_or(pile_y);
     let half = s.section.half_thickness_m.unwrap_or(pile_half);
     let floor_z = pile_scene.domain.min_m[2];

@@ -413,7 +413,7 @@ impl LoadedScoop {
         self.scoop
             .section
             .y_m
-            .unwrap_or_else(|| crate::pile::build::section(&self.pile).0)
+            .unwrap_or_else(|| self.pile.scene.section_plane().0)
     }
 
     /// Moves the bucket's mid-plane (and the snapshots' section) across the

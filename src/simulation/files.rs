@@ -40,7 +40,7 @@ impl IntervalFiles {
     ) -> Result<Self, ScoopError> {
         let snapshots = if extras.snapshots {
             let s = &loaded.scene;
-            let (y0, half) = crate::pile::build::section(loaded);
+            let (y0, half) = loaded.scene.section_plane();
             let window = [
                 s.domain.min_m[0],
                 s.domain.max_m[0],

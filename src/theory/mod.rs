@@ -13,6 +13,7 @@
 //! [`TheoryParams`].
 
 mod energy;
+pub mod record;
 mod stationary;
 mod wedge;
 

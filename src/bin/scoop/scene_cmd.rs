@@ -6,7 +6,7 @@ pub(crate) fn check(path: &Path) -> Result<()> {
     let (loaded, prepared) = load(path)?;
     // as `scoop theory` reads it
     let theory =
-        scoop::output::theory::params_from_scene(loaded.scene.theory.as_ref(), &loaded.origin)?;
+        scoop::theory::record::params_from_scene(loaded.scene.theory.as_ref(), &loaded.origin)?;
     let s = &loaded.scene;
     let setup = &prepared.setup;
     let intervals = prepared.steps.div_ceil(prepared.output_steps);
@@ -106,13 +106,13 @@ pub(crate) fn theory(scene: Option<&Path>, out: &Path) -> Result<()> {
     let params = match scene {
         Some(path) => {
             let loaded = scoop::scene::load_scene(path)?;
-            scoop::output::theory::params_from_scene(loaded.scene.theory.as_ref(), &loaded.origin)?
+            scoop::theory::record::params_from_scene(loaded.scene.theory.as_ref(), &loaded.origin)?
         }
         None => scoop::theory::TheoryParams::default(),
     };
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create the output folder '{}'", out.display()))?;
-    let record = scoop::output::theory::write_theory(&params, out)?;
+    let record = scoop::theory::record::write_theory(&params, out)?;
     let kind = |k: scoop::theory::StationaryKind| match k {
         scoop::theory::StationaryKind::Min => "min",
         scoop::theory::StationaryKind::Max => "max",

@@ -13,7 +13,7 @@ pub(crate) fn report_command(
     let params = match theory {
         Some(path) => {
             let loaded = scoop::scene::load_scene(path)?;
-            scoop::output::theory::params_from_scene(loaded.scene.theory.as_ref(), &loaded.origin)?
+            scoop::theory::record::params_from_scene(loaded.scene.theory.as_ref(), &loaded.origin)?
         }
         None => scoop::theory::TheoryParams::default(),
     };

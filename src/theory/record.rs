@@ -1,7 +1,7 @@
 //! `scoop theory`: the paper's Coulomb energy model evaluated and written out.
 
 use crate::error::ScoopError;
-use crate::theory::{
+use super::{
     StationaryKind, TableRow, TheoryParams, admissible_range, l_opt, omega_eq13, omega_eq14,
     stationary_points, table,
 };
