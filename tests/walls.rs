@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use glam::DVec3;
-use scoop::engine::{Linear, MeshWall};
+use scoop::engine::{BufferId, Linear, MeshWall};
 use scoop::physics::material::sphere_mass;
 
 const R: f64 = 0.003;
@@ -320,7 +320,7 @@ fn a_moving_mesh_is_placed_at_each_steps_own_pose() {
         let tri: Vec<[f32; 4]> = scoop::gpu::buffers::read_back(
             &ctx.device,
             &ctx.queue,
-            world.buffer("tri_world").unwrap(),
+            world.buffer(BufferId::TriWorld),
             6,
         )
         .unwrap();

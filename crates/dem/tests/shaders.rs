@@ -1,11 +1,16 @@
 //! Shader checks that need no adapter: every kernel parses and validates
-//! with naga, every WGSL file is registered, and the host mirrors of the GPU
-//! structs have the WGSL layout.
+//! with naga, every WGSL file is registered, every kernel's bindings name a
+//! buffer of the world's table, and the host mirrors of the GPU structs have
+//! the WGSL layout.
 
+use dem::engine::BufferId;
+use dem::gpu::scan;
 use dem::gpu::shaders::{
-    KERNELS, RENDER, SHARED, compose, compose_render, validate, validate_render,
+    BindingKind, KERNELS, RENDER, SHARED, compose, compose_render, reflect_bindings, validate,
+    validate_render,
 };
 use dem::gpu::types::*;
+use std::collections::BTreeSet;
 
 #[test]
 fn every_kernel_validates_with_naga() {
@@ -45,6 +50,56 @@ fn every_wgsl_file_is_registered() {
             "shared/{stem}.wgsl is not in gpu::shaders::SHARED"
         );
     }
+}
+
+/// A world binds its kernels by their reflected binding names: each must be
+/// a buffer of the table (the uniform one only `params`), and the prefix
+/// scan's kernels only its own level buffers; and every buffer of the table
+/// is bound by some kernel (the staging buffers, which only the host
+/// touches, are not in it). A misspelt binding fails here rather than when
+/// a world is built.
+#[test]
+fn every_kernel_binding_names_a_buffer_of_the_table() {
+    let mut failures = Vec::new();
+    let mut bound = BTreeSet::new();
+    for (kernel, _) in KERNELS {
+        let (module, _) = validate(kernel).unwrap_or_else(|e| panic!("{e}"));
+        let bindings = reflect_bindings(kernel, &module).unwrap_or_else(|e| panic!("{e}"));
+        for b in bindings {
+            if scan::KERNELS.contains(kernel) {
+                if !scan::BINDINGS.contains(&b.name.as_str()) {
+                    failures.push(format!(
+                        "{kernel}.wgsl binds '{}', which the prefix scan does not bind",
+                        b.name
+                    ));
+                }
+                continue;
+            }
+            let Some(id) = BufferId::from_name(&b.name) else {
+                failures.push(format!(
+                    "{kernel}.wgsl binds '{}', which is no engine::BufferId",
+                    b.name
+                ));
+                continue;
+            };
+            if (b.kind == BindingKind::Uniform) != (id == BufferId::Params) {
+                failures.push(format!(
+                    "{kernel}.wgsl binds '{}' as {:?}; only 'params' is a uniform buffer",
+                    b.name, b.kind
+                ));
+            }
+            bound.insert(id);
+        }
+    }
+    for id in BufferId::ALL {
+        if !bound.contains(id) {
+            failures.push(format!(
+                "buffer '{}' ({id:?}) is bound by no kernel",
+                id.name()
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! for a batch, and reads back once per batch (the control block and every
 //! step's mesh wrenches), with two staging buffers in turn.
 
+use super::buffers::BufferId;
 use super::diagnosis::{Diagnosis, Failure};
 use super::motion::RigidPose;
 use super::{step::*, world::*};
@@ -187,10 +188,13 @@ impl World {
     /// Set the number of released particles and rebuild the lists on the next step.
     pub(super) fn set_released(&mut self, count: u32) {
         self.params.n_particles = count;
-        self.queue
-            .write_buffer(&self.buffers["params"], 0, bytemuck::bytes_of(&self.params));
         self.queue.write_buffer(
-            &self.buffers["control"],
+            &self.buffers[BufferId::Params],
+            0,
+            bytemuck::bytes_of(&self.params),
+        );
+        self.queue.write_buffer(
+            &self.buffers[BufferId::Control],
             std::mem::offset_of!(Control, force_rebuild) as u64,
             bytemuck::bytes_of(&1u32),
         );
@@ -217,10 +221,16 @@ impl World {
         let control_bytes = std::mem::size_of::<Control>() as u64;
         let series_bytes = 32 * u64::from(batch) * n_meshes as u64;
         let staging = &self.staging[slot];
-        encoder.copy_buffer_to_buffer(&self.buffers["control"], 0, staging, 0, control_bytes);
+        encoder.copy_buffer_to_buffer(
+            &self.buffers[BufferId::Control],
+            0,
+            staging,
+            0,
+            control_bytes,
+        );
         if series_bytes > 0 {
             encoder.copy_buffer_to_buffer(
-                &self.buffers["wrench_series"],
+                &self.buffers[BufferId::WrenchSeries],
                 0,
                 staging,
                 control_bytes,
@@ -391,11 +401,17 @@ impl World {
                     });
                 }
             }
-            self.queue
-                .write_buffer(&self.buffers["mesh_pose"], 0, bytemuck::cast_slice(&poses));
+            self.queue.write_buffer(
+                &self.buffers[BufferId::MeshPose],
+                0,
+                bytemuck::cast_slice(&poses),
+            );
         }
         // step_in_batch is the first field of the control block
-        self.queue
-            .write_buffer(&self.buffers["control"], 0, bytemuck::bytes_of(&0u32));
+        self.queue.write_buffer(
+            &self.buffers[BufferId::Control],
+            0,
+            bytemuck::bytes_of(&0u32),
+        );
     }
 }

@@ -1,6 +1,7 @@
 //! Reading the world back: particles and clumps for results, neighbour
 //! lists, wall lists and contact histories for tests and diagnoses.
 
+use super::buffers::BufferId;
 use super::{state::*, world::*};
 use crate::error::EngineError;
 use crate::gpu::buffers::read_back;
@@ -15,16 +16,16 @@ impl World {
         if nc == 0 {
             return Ok(Vec::new());
         }
-        let read = |name: &str| -> Result<Vec<[f32; 4]>, EngineError> {
-            read_back(&self.device, &self.queue, &self.buffers[name], nc)
+        let read = |id: BufferId| -> Result<Vec<[f32; 4]>, EngineError> {
+            read_back(&self.device, &self.queue, &self.buffers[id], nc)
         };
         let (x, v, q, pi) = (
-            read("clump_pos")?,
-            read("clump_vel")?,
-            read("clump_quat")?,
-            read("clump_momentum")?,
+            read(BufferId::ClumpPos)?,
+            read(BufferId::ClumpVel)?,
+            read(BufferId::ClumpQuat)?,
+            read(BufferId::ClumpMomentum)?,
         );
-        let inertia = read("clump_mass")?;
+        let inertia = read(BufferId::ClumpMass)?;
         let v3 = |a: [f32; 4]| DVec3::new(a[0].into(), a[1].into(), a[2].into());
         Ok((0..nc)
             .map(|c| crate::clump::RigidState {
@@ -45,10 +46,14 @@ impl World {
     /// Particles still to be released are not there, and not returned.
     pub fn read_particles(&self) -> Result<Vec<ParticleState>, EngineError> {
         let n = self.params.n_particles as usize;
-        let pos: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["pos"], n)?;
-        let vel: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["vel"], n)?;
-        let omega: Vec<[f32; 4]> = read_back(&self.device, &self.queue, &self.buffers["omega"], n)?;
-        let ident: Vec<[u32; 4]> = read_back(&self.device, &self.queue, &self.buffers["ident"], n)?;
+        let pos: Vec<[f32; 4]> =
+            read_back(&self.device, &self.queue, &self.buffers[BufferId::Pos], n)?;
+        let vel: Vec<[f32; 4]> =
+            read_back(&self.device, &self.queue, &self.buffers[BufferId::Vel], n)?;
+        let omega: Vec<[f32; 4]> =
+            read_back(&self.device, &self.queue, &self.buffers[BufferId::Omega], n)?;
+        let ident: Vec<[u32; 4]> =
+            read_back(&self.device, &self.queue, &self.buffers[BufferId::Ident], n)?;
         decode_particles(&pos, &vel, &omega, &ident)
     }
 
@@ -57,7 +62,7 @@ impl World {
         let ident: Vec<[u32; 4]> = read_back(
             &self.device,
             &self.queue,
-            &self.buffers["ident"],
+            &self.buffers[BufferId::Ident],
             self.params.n_particles as usize,
         )?;
         Ok(ident.iter().map(|m| m[0]).collect())
@@ -70,7 +75,7 @@ impl World {
         let list: Vec<u32> = read_back(
             &self.device,
             &self.queue,
-            &self.buffers["nbr_list"],
+            &self.buffers[BufferId::NbrList],
             n * stride,
         )?;
         Ok(list
@@ -82,8 +87,12 @@ impl World {
     /// The particles `wall_forces` visits (those near a wall at the last list
     /// build), as memory indices in list order; for the compaction tests.
     pub fn wall_listed(&self) -> Result<Vec<u32>, EngineError> {
-        let control: Vec<Control> =
-            read_back(&self.device, &self.queue, &self.buffers["control"], 1)?;
+        let control: Vec<Control> = read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers[BufferId::Control],
+            1,
+        )?;
         let count = control[0].wall_particle_count as usize;
         if count == 0 {
             return Ok(Vec::new());
@@ -91,7 +100,7 @@ impl World {
         read_back(
             &self.device,
             &self.queue,
-            &self.buffers["wall_particles"],
+            &self.buffers[BufferId::WallParticles],
             count,
         )
     }
@@ -111,7 +120,7 @@ impl World {
         let hist: Vec<[f32; 4]> = read_back(
             &self.device,
             &self.queue,
-            &self.buffers["wall_hist"],
+            &self.buffers[BufferId::WallHist],
             n * slots * hw,
         )?;
         let walls = (0..n * slots)
@@ -154,8 +163,12 @@ impl World {
         let hw = self.params.history_width as usize;
         let slots = CONTACT_SLOTS as usize;
         let hist = self.pair_history_table()?;
-        let masks: Vec<[u32; 2]> =
-            read_back(&self.device, &self.queue, &self.buffers["slot_mask"], n)?;
+        let masks: Vec<[u32; 2]> = read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers[BufferId::SlotMask],
+            n,
+        )?;
         let mut held = Vec::new();
         for (id, mask) in masks.iter().enumerate() {
             for s in 0..slots {
@@ -184,12 +197,12 @@ impl World {
     /// Whether the pair histories are kept in two halves (a table in one
     /// piece would outgrow a storage binding on this adapter).
     pub fn pair_history_split(&self) -> bool {
-        self.buffers["contact_hist_hi"].size() == self.buffers["contact_hist"].size()
+        self.buffers[BufferId::ContactHistHi].size() == self.buffers[BufferId::ContactHist].size()
     }
 
-    /// The GPU buffers by name (for tests and tools that inspect the state).
-    pub fn buffer(&self, name: &str) -> Option<&wgpu::Buffer> {
-        self.buffers.get(name)
+    /// A GPU buffer of the world (for tests and tools that inspect the state).
+    pub fn buffer(&self, id: BufferId) -> &wgpu::Buffer {
+        &self.buffers[id]
     }
 
     pub fn params(&self) -> &SimParams {

@@ -2,12 +2,13 @@
 //! prescribed motion, with the wrench on each mesh read back. It knows
 //! nothing of buckets or papers.
 //!
-//! The `World` by concern: what it is built from (`setup`), the world and
-//! its buffers (`world`), the step encoder (`step`), batches of steps and
-//! their readback (`batch`), its state in bytes (`state`), and reading it
-//! back (`inspect`).
+//! The `World` by concern: what it is built from (`setup`), its buffers'
+//! one table (`buffers`), the world (`world`), the step encoder (`step`),
+//! batches of steps and their readback (`batch`), its state in bytes
+//! (`state`), and reading it back (`inspect`).
 
 mod batch;
+mod buffers;
 mod clock;
 pub mod diagnosis;
 mod inspect;
@@ -18,6 +19,7 @@ mod step;
 mod world;
 
 pub use batch::{Advance, MAX_ADVANCE_STEPS, MAX_BATCH, Wrench, overlap_batches};
+pub use buffers::BufferId;
 pub use clock::Clock;
 pub use diagnosis::{Diagnosis, Failure};
 pub use motion::{Fixed, Linear, MeshMotion, RigidPose};

@@ -1,6 +1,7 @@
 //! The world's state in bytes: save and restore (checkpoints, saved
 //! progress), particles carried into another world, the file format.
 
+use super::buffers::BufferId;
 use super::{setup::*, world::*};
 use crate::error::EngineError;
 use crate::gpu::buffers::read_back;
@@ -45,32 +46,32 @@ pub(super) fn split_pair_history<T: Copy>(table: &[T], half: usize) -> (Vec<T>, 
 
 /// The GPU buffers that carry a run from one step to the next; everything
 /// else is rebuilt or rewritten before it is read.
-pub const STATE_BUFFERS: &[&str] = &[
-    "control",
-    "clump_info",
-    "clump_mass",
-    "body_offset",
-    "clump_pos",
-    "clump_vel",
-    "clump_quat",
-    "clump_momentum",
-    "slot_of",
-    "pos",
-    "vel",
-    "omega",
-    "ident",
-    "ref_pos",
-    "nbr_list",
-    "contact_hist",
-    "contact_hist_hi",
-    "wall_cand",
-    "wall_flag",
-    "wall_particles",
-    "wall_args",
-    "wall_hist",
-    "slot_mask",
-    "tri_world",
-    "tri_ref",
+pub const STATE_BUFFERS: &[BufferId] = &[
+    BufferId::Control,
+    BufferId::ClumpInfo,
+    BufferId::ClumpMass,
+    BufferId::BodyOffset,
+    BufferId::ClumpPos,
+    BufferId::ClumpVel,
+    BufferId::ClumpQuat,
+    BufferId::ClumpMomentum,
+    BufferId::SlotOf,
+    BufferId::Pos,
+    BufferId::Vel,
+    BufferId::Omega,
+    BufferId::Ident,
+    BufferId::RefPos,
+    BufferId::NbrList,
+    BufferId::ContactHist,
+    BufferId::ContactHistHi,
+    BufferId::WallCand,
+    BufferId::WallFlag,
+    BufferId::WallParticles,
+    BufferId::WallArgs,
+    BufferId::WallHist,
+    BufferId::SlotMask,
+    BufferId::TriWorld,
+    BufferId::TriRef,
 ];
 
 /// A world's complete state, raw and in memory order: restoring it into a
@@ -87,24 +88,24 @@ pub struct EngineState {
 /// their state, pair histories, and wall histories (whose keys stay valid
 /// when the new world's planes are the same and its meshes extend the old
 /// ones: triangle indices of the old meshes do not change).
-pub(super) const PARTICLE_BUFFERS: &[&str] = &[
-    "clump_info",
-    "clump_mass",
-    "body_offset",
-    "clump_pos",
-    "clump_vel",
-    "clump_quat",
-    "clump_momentum",
-    "slot_of",
-    "pos",
-    "vel",
-    "omega",
-    "ident",
-    "ref_pos",
-    "contact_hist",
-    "contact_hist_hi",
-    "wall_hist",
-    "slot_mask",
+pub(super) const PARTICLE_BUFFERS: &[BufferId] = &[
+    BufferId::ClumpInfo,
+    BufferId::ClumpMass,
+    BufferId::BodyOffset,
+    BufferId::ClumpPos,
+    BufferId::ClumpVel,
+    BufferId::ClumpQuat,
+    BufferId::ClumpMomentum,
+    BufferId::SlotOf,
+    BufferId::Pos,
+    BufferId::Vel,
+    BufferId::Omega,
+    BufferId::Ident,
+    BufferId::RefPos,
+    BufferId::ContactHist,
+    BufferId::ContactHistHi,
+    BufferId::WallHist,
+    BufferId::SlotMask,
 ];
 
 /// Particles from the raw `pos`, `vel`, `omega` and `ident` buffers (memory
@@ -161,35 +162,46 @@ pub(super) const STATE_MAGIC: &[u8; 8] = b"SCOOPST\0";
 pub const STATE_FORMAT: u32 = 4;
 
 impl EngineState {
+    /// The saved bytes of buffer `id`, if the state has them (it keeps its
+    /// buffers by name, the file's key).
+    pub fn saved(&self, id: BufferId) -> Option<&[u8]> {
+        self.buffers
+            .iter()
+            .find(|(n, _)| n == id.name())
+            .map(|(_, bytes)| bytes.as_slice())
+    }
+
     /// The saved particles, in their original order.
     pub fn particles(&self) -> Result<Vec<ParticleState>, EngineError> {
         let n = self.params.n_particles as usize;
-        let buffer = |name: &str| -> Result<&[u8], EngineError> {
-            self.buffers
-                .iter()
-                .find(|(b, _)| b == name)
-                .map(|(_, bytes)| bytes.as_slice())
-                .ok_or_else(|| {
-                    EngineError::Invalid(format!("the saved state has no `{name}` buffer"))
-                })
+        let buffer = |id: BufferId| -> Result<&[u8], EngineError> {
+            self.saved(id).ok_or_else(|| {
+                EngineError::Invalid(format!("the saved state has no `{}` buffer", id.name()))
+            })
         };
-        let vec4 = |name: &str| -> Result<Vec<[f32; 4]>, EngineError> {
-            let bytes = buffer(name)?;
+        let vec4 = |id: BufferId| -> Result<Vec<[f32; 4]>, EngineError> {
+            let bytes = buffer(id)?;
             if bytes.len() < n * 16 {
                 return Err(EngineError::Invalid(format!(
-                    "the saved `{name}` buffer is too short"
+                    "the saved `{}` buffer is too short",
+                    id.name()
                 )));
             }
             Ok(bytemuck::pod_collect_to_vec(&bytes[..n * 16]))
         };
-        let ident_bytes = buffer("ident")?;
+        let ident_bytes = buffer(BufferId::Ident)?;
         if ident_bytes.len() < n * 16 {
             return Err(EngineError::Invalid(
                 "the saved `ident` buffer is too short".into(),
             ));
         }
         let ident: Vec<[u32; 4]> = bytemuck::pod_collect_to_vec(&ident_bytes[..n * 16]);
-        decode_particles(&vec4("pos")?, &vec4("vel")?, &vec4("omega")?, &ident)
+        decode_particles(
+            &vec4(BufferId::Pos)?,
+            &vec4(BufferId::Vel)?,
+            &vec4(BufferId::Omega)?,
+            &ident,
+        )
     }
 
     /// Serialise with a JSON header (`extra` carries the caller's metadata,
@@ -198,17 +210,14 @@ impl EngineState {
     /// them on (`World::restore_particles`): tables and pose as saved.
     pub fn clumps(&self) -> Result<Vec<ClumpSetup>, EngineError> {
         let nc = self.params.clumps[0] as usize;
-        let buffer = |name: &str, len: usize| -> Result<Vec<[f32; 4]>, EngineError> {
-            let (_, bytes) = self
-                .buffers
-                .iter()
-                .find(|(n, _)| n == name)
-                .ok_or_else(|| {
-                    EngineError::Invalid(format!("the saved state lacks buffer '{name}'"))
-                })?;
+        let buffer = |id: BufferId, len: usize| -> Result<Vec<[f32; 4]>, EngineError> {
+            let bytes = self.saved(id).ok_or_else(|| {
+                EngineError::Invalid(format!("the saved state lacks buffer '{}'", id.name()))
+            })?;
             if bytes.len() < 16 * len {
                 return Err(EngineError::Invalid(format!(
-                    "the saved `{name}` buffer is too short"
+                    "the saved `{}` buffer is too short",
+                    id.name()
                 )));
             }
             Ok(bytemuck::pod_collect_to_vec(&bytes[..16 * len]))
@@ -216,13 +225,13 @@ impl EngineState {
         if nc == 0 {
             return Ok(Vec::new());
         }
-        let info = buffer("clump_info", nc)?;
-        let mass = buffer("clump_mass", nc)?;
+        let info = buffer(BufferId::ClumpInfo, nc)?;
+        let mass = buffer(BufferId::ClumpMass, nc)?;
         let (x, v, q, w) = (
-            buffer("clump_pos", nc)?,
-            buffer("clump_vel", nc)?,
-            buffer("clump_quat", nc)?,
-            buffer("clump_momentum", nc)?,
+            buffer(BufferId::ClumpPos, nc)?,
+            buffer(BufferId::ClumpVel, nc)?,
+            buffer(BufferId::ClumpQuat, nc)?,
+            buffer(BufferId::ClumpMomentum, nc)?,
         );
         let w: Vec<DVec3> = (0..nc)
             .map(|c| {
@@ -230,12 +239,10 @@ impl EngineState {
                     / DVec3::new(mass[c][0].into(), mass[c][1].into(), mass[c][2].into())
             })
             .collect();
-        let offsets = buffer("body_offset", 0)?;
+        let offsets = buffer(BufferId::BodyOffset, 0)?;
         let offsets: Vec<[f32; 4]> = self
-            .buffers
-            .iter()
-            .find(|(n, _)| n == "body_offset")
-            .map(|(_, b)| bytemuck::pod_collect_to_vec(&b[..b.len() / 16 * 16]))
+            .saved(BufferId::BodyOffset)
+            .map(|b| bytemuck::pod_collect_to_vec(&b[..b.len() / 16 * 16]))
             .unwrap_or(offsets);
         let d = |a: [f32; 4]| DVec3::new(a[0].into(), a[1].into(), a[2].into());
         (0..nc)
@@ -378,21 +385,16 @@ impl World {
     /// vec4s per original id), however the world keeps it.
     pub(super) fn pair_history_table(&self) -> Result<Vec<[f32; 4]>, EngineError> {
         let vec4s = pair_history_bytes(self.n_particles as usize, self.params.history_width) / 16;
-        let read = |name: &str, count: u64| {
-            read_back::<[f32; 4]>(
-                &self.device,
-                &self.queue,
-                &self.buffers[name],
-                count as usize,
-            )
+        let read = |id: BufferId, count: u64| {
+            read_back::<[f32; 4]>(&self.device, &self.queue, &self.buffers[id], count as usize)
         };
         if !self.pair_history_split() {
-            return read("contact_hist", vec4s);
+            return read(BufferId::ContactHist, vec4s);
         }
         let half = vec4s as usize / self.n_particles as usize / 2;
         Ok(join_pair_history(
-            &read("contact_hist", vec4s / 2)?,
-            &read("contact_hist_hi", vec4s / 2)?,
+            &read(BufferId::ContactHist, vec4s / 2)?,
+            &read(BufferId::ContactHistHi, vec4s / 2)?,
             half,
         ))
     }
@@ -401,20 +403,13 @@ impl World {
     /// whichever way the state kept them: in one piece, in halves, or (saved
     /// before the halves existed) in one piece with no `contact_hist_hi`.
     pub(super) fn upload_pair_history(&self, state: &EngineState) -> Result<(), EngineError> {
-        let saved = |name: &str| {
-            state
-                .buffers
-                .iter()
-                .find(|(n, _)| n == name)
-                .map(|(_, b)| b.as_slice())
-        };
-        let lo = saved("contact_hist").ok_or_else(|| {
+        let lo = state.saved(BufferId::ContactHist).ok_or_else(|| {
             EngineError::Invalid("the saved state lacks buffer 'contact_hist'".into())
         })?;
         let n = self.n_particles as usize;
         let bytes = pair_history_bytes(n, self.params.history_width) as usize;
         let half = bytes / n / 2;
-        let table = match saved("contact_hist_hi") {
+        let table = match state.saved(BufferId::ContactHistHi) {
             Some(hi) if hi.len() == lo.len() && lo.len() == bytes / 2 => {
                 join_pair_history(lo, hi, half)
             }
@@ -429,12 +424,12 @@ impl World {
         if self.pair_history_split() {
             let (a, b) = split_pair_history(&table, half);
             self.queue
-                .write_buffer(&self.buffers["contact_hist"], 0, &a);
+                .write_buffer(&self.buffers[BufferId::ContactHist], 0, &a);
             self.queue
-                .write_buffer(&self.buffers["contact_hist_hi"], 0, &b);
+                .write_buffer(&self.buffers[BufferId::ContactHistHi], 0, &b);
         } else {
             self.queue
-                .write_buffer(&self.buffers["contact_hist"], 0, &table);
+                .write_buffer(&self.buffers[BufferId::ContactHist], 0, &table);
         }
         Ok(())
     }
@@ -442,10 +437,10 @@ impl World {
     /// Read the state back (blocks).
     pub fn save_state(&self) -> Result<EngineState, EngineError> {
         let mut buffers = Vec::new();
-        for name in STATE_BUFFERS {
-            let buf = &self.buffers[name];
+        for &id in STATE_BUFFERS {
+            let buf = &self.buffers[id];
             let bytes: Vec<u8> = read_back(&self.device, &self.queue, buf, buf.size() as usize)?;
-            buffers.push((name.to_string(), bytes));
+            buffers.push((id.name().to_string(), bytes));
         }
         Ok(EngineState {
             step: self.step,
@@ -485,38 +480,38 @@ impl World {
         }
         self.upload_saved(state, STATE_BUFFERS)?;
         self.params.n_particles = state.params.n_particles;
-        self.queue
-            .write_buffer(&self.buffers["params"], 0, bytemuck::bytes_of(&self.params));
+        self.queue.write_buffer(
+            &self.buffers[BufferId::Params],
+            0,
+            bytemuck::bytes_of(&self.params),
+        );
         self.queue.submit([]);
         self.step = state.step;
         Ok(())
     }
 
-    /// Write the saved buffers `names` of `state` into this world's buffers
-    /// of the same names (sizes checked).
+    /// Write the saved buffers `ids` of `state` into this world's buffers
+    /// (sizes checked).
     pub(super) fn upload_saved(
         &self,
         state: &EngineState,
-        names: &[&str],
+        ids: &[BufferId],
     ) -> Result<(), EngineError> {
-        for name in names {
+        for &id in ids {
             // the pair histories' one or two tables go together
-            match *name {
-                "contact_hist" => {
+            match id {
+                BufferId::ContactHist => {
                     self.upload_pair_history(state)?;
                     continue;
                 }
-                "contact_hist_hi" => continue,
+                BufferId::ContactHistHi => continue,
                 _ => {}
             }
-            let (_, bytes) = state
-                .buffers
-                .iter()
-                .find(|(n, _)| n == name)
-                .ok_or_else(|| {
-                    EngineError::Invalid(format!("the saved state lacks buffer '{name}'"))
-                })?;
-            let buf = &self.buffers[name];
+            let name = id.name();
+            let bytes = state.saved(id).ok_or_else(|| {
+                EngineError::Invalid(format!("the saved state lacks buffer '{name}'"))
+            })?;
+            let buf = &self.buffers[id];
             if bytes.len() as u64 != buf.size() {
                 return Err(EngineError::Invalid(format!(
                     "saved buffer '{name}' has {} bytes, this world's has {}",
@@ -583,11 +578,17 @@ impl World {
             error_step: u32::MAX,
             ..Default::default()
         };
-        self.queue
-            .write_buffer(&self.buffers["control"], 0, bytemuck::bytes_of(&control));
+        self.queue.write_buffer(
+            &self.buffers[BufferId::Control],
+            0,
+            bytemuck::bytes_of(&control),
+        );
         self.params.n_particles = a.n_particles;
-        self.queue
-            .write_buffer(&self.buffers["params"], 0, bytemuck::bytes_of(&self.params));
+        self.queue.write_buffer(
+            &self.buffers[BufferId::Params],
+            0,
+            bytemuck::bytes_of(&self.params),
+        );
         self.queue.submit([]);
         self.step = state.step;
         Ok(())

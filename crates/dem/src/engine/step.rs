@@ -2,6 +2,7 @@
 //! rebuild, dispatched indirectly as the GPU decides) in order, and their
 //! timing by kernel.
 
+use super::buffers::BufferId;
 use super::world::*;
 use crate::error::EngineError;
 use crate::gpu::buffers::map_read;
@@ -66,7 +67,7 @@ impl World {
     }
 
     pub(super) fn dispatch_rebuild(&self, passes: &mut Passes, kernel: &'static str, slot: usize) {
-        self.dispatch_indirect(passes, kernel, "rebuild_args", 12 * slot as u64);
+        self.dispatch_indirect(passes, kernel, BufferId::RebuildArgs, 12 * slot as u64);
     }
 
     /// Dispatch `kernel` with the workgroup counts at `offset` in buffer `args`.
@@ -74,7 +75,7 @@ impl World {
         &self,
         passes: &mut Passes,
         kernel: &'static str,
-        args: &'static str,
+        args: BufferId,
         offset: u64,
     ) {
         passes.run(kernel, |pass| {
@@ -112,7 +113,7 @@ impl World {
         // The rebuild: every dispatch sized by step_begin (zero when not needed).
         self.dispatch_rebuild(pass, "grid_clear", SLOT_CELLS);
         self.dispatch_rebuild(pass, "grid_count", SLOT_PARTICLES);
-        let args = &self.buffers["rebuild_args"];
+        let args = &self.buffers[BufferId::RebuildArgs];
         pass.run("scan", |pass| {
             self.scan.encode(pass, &self.kernels, |pass, level| {
                 pass.dispatch_workgroups_indirect(args, 12 * (SLOT_SCAN + level) as u64);
@@ -133,7 +134,7 @@ impl World {
         self.dispatch(pass, "contact_forces", p_groups);
         if has_walls {
             // only the particles near a wall (wall_list's list)
-            self.dispatch_indirect(pass, "wall_forces", "wall_args", 0);
+            self.dispatch_indirect(pass, "wall_forces", BufferId::WallArgs, 0);
         }
         self.dispatch(pass, "integrate", p_groups);
         if self.n_clumps > 0 {

@@ -1,13 +1,14 @@
 //! The particle world on the GPU: its buffers, kernels and cached bind
 //! groups, built once from a [`WorldSetup`], and what it tells of itself.
 
+use super::buffers::{BufferId, BufferTable};
 use super::motion::MeshMotion;
 use super::{batch::*, setup::*, state::*};
 use crate::error::EngineError;
 use crate::gpu::GpuContext;
 use crate::gpu::buffers::{storage_init, storage_zeroed, uniform_init};
 use crate::gpu::kernel::Kernels;
-use crate::gpu::scan::PrefixScan;
+use crate::gpu::scan::{self, PrefixScan};
 use crate::gpu::types::*;
 use glam::DVec3;
 use std::collections::HashMap;
@@ -39,7 +40,7 @@ pub struct World {
     pub(super) adapter: String,
     pub(super) kernels: Kernels,
     pub(super) params: SimParams,
-    pub(super) buffers: HashMap<&'static str, wgpu::Buffer>,
+    pub(super) buffers: BufferTable,
     pub(super) bind_groups: HashMap<&'static str, wgpu::BindGroup>,
     pub(super) scan: PrefixScan,
     /// Readback buffers of the control block and the mesh wrenches, used
@@ -84,18 +85,21 @@ impl World {
         let walls = WallArrays::new(&setup, n_tri)?;
         let batch_poses = u64::from(MAX_BATCH) * setup.meshes.len().max(1) as u64;
         let (sizes, split_history) = scratch_sizes(ctx, &setup, n, n_cells, n_tri)?;
-        let mut buffers = create_buffers(&device, &params, &walls, &particles, &clumps, &sizes);
+        let args = DispatchArgs::new(n, n_cells, n_tri);
+        let buffers = create_buffers(&device, &params, &walls, &particles, &clumps, &sizes, &args);
         let kernels = build_kernels(ctx, &setup, &params, split_history)?;
-        let scan = PrefixScan::new(&device, &kernels, &buffers["cell_start"], n_cells)?;
-        insert_dispatch_args(&device, &mut buffers, &scan, n, n_cells, n_tri);
+        let scan = PrefixScan::new(&device, &kernels, &buffers[BufferId::CellStart], n_cells)?;
 
-        let gpu_bytes = buffers.values().map(|b| b.size()).sum::<u64>();
+        let gpu_bytes = buffers.iter().map(|b| b.size()).sum::<u64>();
         let mut bind_groups = HashMap::new();
         for (name, _) in crate::gpu::shaders::KERNELS {
-            if name.starts_with("scan_") {
+            // the scan binds its own buffers, level by level
+            if scan::KERNELS.contains(name) {
                 continue;
             }
-            let bg = kernels.get(name).bind(&device, |b| buffers.get(b))?;
+            let bg = kernels
+                .get(name)
+                .bind(&device, |b| BufferId::from_name(b).map(|id| &buffers[id]))?;
             bind_groups.insert(*name, bg);
         }
         // two, so that one batch's readback can land while the host reads
@@ -461,8 +465,19 @@ impl WallArrays {
     }
 }
 
-/// Buffers by name and size in bytes.
-type BufferSizes = Vec<(&'static str, u64)>;
+/// The zeroed scratch buffers and their sizes in bytes.
+struct ScratchSizes(Vec<(BufferId, u64)>);
+
+impl ScratchSizes {
+    fn bytes(&self, id: BufferId) -> u64 {
+        // The ids are create_buffers' scratch arm's; a miss is a programming error.
+        self.0
+            .iter()
+            .find(|(b, _)| *b == id)
+            .map(|(_, bytes)| *bytes)
+            .unwrap_or_else(|| panic!("no scratch size for buffer {}", id.name()))
+    }
+}
 
 /// The sizes of the buffers the kernels fill (zeroed at the start), and
 /// whether the pair histories are split in two halves; refused where one
@@ -473,7 +488,7 @@ fn scratch_sizes(
     n: u32,
     n_cells: u32,
     n_tri: usize,
-) -> Result<(BufferSizes, bool), EngineError> {
+) -> Result<(ScratchSizes, bool), EngineError> {
     let history_width = setup.rolling.history_width();
     let k = setup.max_neighbours;
     let p_groups = n.div_ceil(WG);
@@ -484,51 +499,57 @@ fn scratch_sizes(
     let limit = ctx.limits.max_storage_buffer_binding_size;
     let pair_table = pair_history_bytes(n as usize, history_width);
     let split_history = pair_table > limit;
-    let sizes: Vec<(&'static str, u64)> = vec![
-        ("ref_pos", 16 * nu),
-        ("load", 16 * u64::from(setup.rolling.load_vec4s()) * nu),
-        ("pos_scratch", 16 * nu),
-        ("vel_scratch", 16 * nu),
-        ("omega_scratch", 16 * nu),
-        ("ident_scratch", 16 * nu),
-        ("particle_cell", 4 * nu),
-        ("sorted_old", 4 * nu),
-        ("cell_start", 4 * u64::from(n_cells)),
-        ("cell_fill", 4 * u64::from(n_cells)),
-        ("nbr_list", 4 * nu * (ku + 1)),
+    let sizes: Vec<(BufferId, u64)> = vec![
+        (BufferId::RefPos, 16 * nu),
+        (
+            BufferId::Load,
+            16 * u64::from(setup.rolling.load_vec4s()) * nu,
+        ),
+        (BufferId::PosScratch, 16 * nu),
+        (BufferId::VelScratch, 16 * nu),
+        (BufferId::OmegaScratch, 16 * nu),
+        (BufferId::IdentScratch, 16 * nu),
+        (BufferId::ParticleCell, 4 * nu),
+        (BufferId::SortedOld, 4 * nu),
+        (BufferId::CellStart, 4 * u64::from(n_cells)),
+        (BufferId::CellFill, 4 * u64::from(n_cells)),
+        (BufferId::NbrList, 4 * nu * (ku + 1)),
         // histories by original id, only for touching pairs and walls;
         // the pairs' in two halves where one table outgrows a binding
         // (shaders/shared/pair_history.wgsl)
         (
-            "contact_hist",
+            BufferId::ContactHist,
             pair_table / if split_history { 2 } else { 1 },
         ),
         (
-            "contact_hist_hi",
+            BufferId::ContactHistHi,
             if split_history { pair_table / 2 } else { 16 },
         ),
-        ("wall_cand", 4 * nu * u64::from(MAX_WALL_CANDIDATES + 1)),
-        ("wall_hist", 16 * nu * u64::from(WALL_SLOTS) * hw),
-        ("slot_mask", 8 * nu),
-        ("tri_ref", 16 * 3 * n_tri as u64),
-        ("mesh_pose", 80 * batch_poses),
         (
-            "wrench_partial",
+            BufferId::WallCand,
+            4 * nu * u64::from(MAX_WALL_CANDIDATES + 1),
+        ),
+        (BufferId::WallHist, 16 * nu * u64::from(WALL_SLOTS) * hw),
+        (BufferId::SlotMask, 8 * nu),
+        (BufferId::TriRef, 16 * 3 * n_tri as u64),
+        (BufferId::MeshPose, 80 * batch_poses),
+        (
+            BufferId::WrenchPartial,
             32 * u64::from(p_groups) * setup.meshes.len().max(1) as u64,
         ),
-        ("wrench_series", 32 * batch_poses),
+        (BufferId::WrenchSeries, 32 * batch_poses),
         // per particle: near a wall? and the list of those that are
-        ("wall_flag", 4 * nu),
-        ("wall_particles", 4 * nu),
+        (BufferId::WallFlag, 4 * nu),
+        (BufferId::WallParticles, 4 * nu),
     ];
-    for (name, bytes) in sizes
+    for (id, bytes) in sizes
         .iter()
-        .chain([("pos", 16 * nu), ("vel", 16 * nu)].iter())
+        .chain([(BufferId::Pos, 16 * nu), (BufferId::Vel, 16 * nu)].iter())
     {
         if *bytes > limit {
             // Every buffer that can outgrow a binding grows with the particles.
             let fit = limit / (*bytes / nu).max(1);
-            let advice = if *name == "nbr_list" {
+            let advice = if *id == BufferId::NbrList {
                 format!(
                     "use a smaller neighbour.max_neighbours ({k} now) or fewer particles \
                      (at most {fit} fit at this max_neighbours), or a larger GPU"
@@ -538,7 +559,7 @@ fn scratch_sizes(
             };
             return Err(EngineError::SceneTooLarge {
                 adapter: ctx.info.name.clone(),
-                buffer: (*name).into(),
+                buffer: id.name().into(),
                 bytes: *bytes,
                 limit,
                 advice,
@@ -546,94 +567,79 @@ fn scratch_sizes(
         }
     }
 
-    Ok((sizes, split_history))
+    Ok((ScratchSizes(sizes), split_history))
 }
 
-/// Every buffer the world starts with: the parameters, the control block,
-/// walls, particles, clumps, and the zeroed scratch of `sizes`.
+/// Every buffer of the world: the parameters, the control block, walls,
+/// particles, clumps, the zeroed scratch of `sizes` and the dispatch
+/// arguments.
 fn create_buffers(
     device: &wgpu::Device,
     params: &SimParams,
     walls: &WallArrays,
     particles: &ParticleArrays,
     clumps: &ClumpTables,
-    sizes: &[(&'static str, u64)],
-) -> HashMap<&'static str, wgpu::Buffer> {
-    let mut buffers: HashMap<&'static str, wgpu::Buffer> = HashMap::new();
+    sizes: &ScratchSizes,
+    args: &DispatchArgs,
+) -> BufferTable {
     let none = wgpu::BufferUsages::empty();
-    buffers.insert("params", uniform_init(device, "scoop.params", params));
     let control = Control {
         force_rebuild: 1,
         error_particle: u32::MAX,
         error_step: u32::MAX,
         ..Default::default()
     };
-    buffers.insert(
-        "control",
-        storage_init(device, "scoop.control", &[control], none),
-    );
-    buffers.insert(
-        "pairs",
-        storage_init(device, "scoop.pairs", &walls.pairs, none),
-    );
-    buffers.insert(
-        "planes",
-        storage_init(device, "scoop.planes", &walls.planes, none),
-    );
-    buffers.insert(
-        "meshes",
-        storage_init(device, "scoop.meshes", &walls.mesh_info, none),
-    );
-    buffers.insert(
-        "tri_local",
-        storage_init(device, "scoop.tri_local", &walls.tri_local, none),
-    );
-    buffers.insert(
-        "tri_mesh",
-        storage_init(device, "scoop.tri_mesh", &walls.tri_mesh, none),
-    );
-    buffers.insert(
-        "tri_world",
-        storage_init(device, "scoop.tri_world", &walls.tri_world_init, none),
-    );
-    buffers.insert(
-        "pos",
-        storage_init(device, "scoop.pos", &particles.pos, none),
-    );
-    buffers.insert(
-        "vel",
-        storage_init(device, "scoop.vel", &particles.vel, none),
-    );
-    buffers.insert(
-        "omega",
-        storage_init(device, "scoop.omega", &particles.omega, none),
-    );
-    buffers.insert(
-        "ident",
-        storage_init(device, "scoop.ident", &particles.ident, none),
-    );
-    for (name, data) in [
-        (
-            "clump_info",
-            bytemuck::cast_slice::<[u32; 4], u8>(&clumps.info),
-        ),
-        ("clump_mass", bytemuck::cast_slice(&clumps.mass)),
-        ("body_offset", bytemuck::cast_slice(&clumps.body_offset)),
-        ("clump_pos", bytemuck::cast_slice(&clumps.position)),
-        ("clump_vel", bytemuck::cast_slice(&clumps.velocity)),
-        ("clump_quat", bytemuck::cast_slice(&clumps.orientation)),
-        (
-            "clump_momentum",
-            bytemuck::cast_slice(&clumps.momentum_body),
-        ),
-        ("slot_of", bytemuck::cast_slice(&clumps.slot_of)),
-    ] {
-        buffers.insert(name, storage_init(device, name, data, none));
-    }
-    for (name, bytes) in sizes {
-        buffers.insert(name, storage_zeroed(device, name, *bytes));
-    }
-    buffers
+    BufferTable::new(|id| {
+        use BufferId::*;
+        let label = id.label();
+        match id {
+            Params => uniform_init(device, label, params),
+            Control => storage_init(device, label, &[control], none),
+            Pairs => storage_init(device, label, &walls.pairs, none),
+            Planes => storage_init(device, label, &walls.planes, none),
+            Meshes => storage_init(device, label, &walls.mesh_info, none),
+            TriLocal => storage_init(device, label, &walls.tri_local, none),
+            TriMesh => storage_init(device, label, &walls.tri_mesh, none),
+            TriWorld => storage_init(device, label, &walls.tri_world_init, none),
+            Pos => storage_init(device, label, &particles.pos, none),
+            Vel => storage_init(device, label, &particles.vel, none),
+            Omega => storage_init(device, label, &particles.omega, none),
+            Ident => storage_init(device, label, &particles.ident, none),
+            ClumpInfo => storage_bytes(device, label, &clumps.info),
+            ClumpMass => storage_bytes(device, label, &clumps.mass),
+            BodyOffset => storage_bytes(device, label, &clumps.body_offset),
+            ClumpPos => storage_bytes(device, label, &clumps.position),
+            ClumpVel => storage_bytes(device, label, &clumps.velocity),
+            ClumpQuat => storage_bytes(device, label, &clumps.orientation),
+            ClumpMomentum => storage_bytes(device, label, &clumps.momentum_body),
+            SlotOf => storage_bytes(device, label, &clumps.slot_of),
+            RefPos | Load | PosScratch | VelScratch | OmegaScratch | IdentScratch
+            | ParticleCell | SortedOld | CellStart | CellFill | NbrList | ContactHist
+            | ContactHistHi | WallCand | WallHist | SlotMask | TriRef | MeshPose
+            | WrenchPartial | WrenchSeries | WallFlag | WallParticles => {
+                storage_zeroed(device, label, sizes.bytes(id))
+            }
+            RebuildArgsFull => storage_init(device, label, &args.rebuild_full, none),
+            RebuildArgs => storage_init(
+                device,
+                label,
+                &vec![0u32; args.rebuild_full.len()],
+                wgpu::BufferUsages::INDIRECT,
+            ),
+            WallArgs => storage_init(device, label, &[0u32; 4], wgpu::BufferUsages::INDIRECT),
+        }
+    })
+}
+
+/// A storage buffer of a clump table's bytes (an empty table: storage_init's
+/// one zero byte).
+fn storage_bytes<T: bytemuck::Pod>(device: &wgpu::Device, label: &str, data: &[T]) -> wgpu::Buffer {
+    storage_init(
+        device,
+        label,
+        bytemuck::cast_slice::<T, u8>(data),
+        wgpu::BufferUsages::empty(),
+    )
 }
 
 /// The kernels, with the choices resolved when the pipelines are built.
@@ -669,53 +675,28 @@ fn build_kernels(
     )
 }
 
-/// The indirect arguments of the neighbour-list rebuild and of
-/// wall_forces.
-fn insert_dispatch_args(
-    device: &wgpu::Device,
-    buffers: &mut HashMap<&'static str, wgpu::Buffer>,
-    scan: &PrefixScan,
-    n: u32,
-    n_cells: u32,
-    n_tri: usize,
-) {
-    let none = wgpu::BufferUsages::empty();
-    let p_groups = n.div_ceil(WG);
-    // Full sizes of every rebuild dispatch, by slot; step_begin copies
-    // them (or zeros) into the indirect arguments each step.
-    let mut args_full: Vec<u32> = Vec::new();
-    for groups in [
-        p_groups,
-        n_cells.div_ceil(WG),
-        (n_tri as u32).div_ceil(WG),
-        1,
-    ] {
-        args_full.extend(dispatch_dims(groups));
+/// The indirect arguments of the neighbour-list rebuild: the full size of
+/// each of its dispatches, by slot; step_begin copies them (or zeros) into
+/// `rebuild_args` each step.
+struct DispatchArgs {
+    rebuild_full: Vec<u32>,
+}
+
+impl DispatchArgs {
+    fn new(n: u32, n_cells: u32, n_tri: usize) -> Self {
+        let p_groups = n.div_ceil(WG);
+        let mut rebuild_full: Vec<u32> = Vec::new();
+        for groups in [
+            p_groups,
+            n_cells.div_ceil(WG),
+            (n_tri as u32).div_ceil(WG),
+            1,
+        ] {
+            rebuild_full.extend(dispatch_dims(groups));
+        }
+        for groups in PrefixScan::level_groups_of(n_cells) {
+            rebuild_full.extend(dispatch_dims(groups));
+        }
+        Self { rebuild_full }
     }
-    for groups in scan.level_groups() {
-        args_full.extend(dispatch_dims(groups));
-    }
-    buffers.insert(
-        "rebuild_args_full",
-        storage_init(device, "scoop.rebuild_args_full", &args_full, none),
-    );
-    buffers.insert(
-        "rebuild_args",
-        storage_init(
-            device,
-            "scoop.rebuild_args",
-            &vec![0u32; args_full.len()],
-            wgpu::BufferUsages::INDIRECT,
-        ),
-    );
-    // wall_forces' dispatch, written by wall_list at each list build
-    buffers.insert(
-        "wall_args",
-        storage_init(
-            device,
-            "scoop.wall_args",
-            &[0u32; 4],
-            wgpu::BufferUsages::INDIRECT,
-        ),
-    );
 }

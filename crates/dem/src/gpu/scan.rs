@@ -6,6 +6,39 @@ use super::kernel::Kernels;
 use super::types::{SCAN_WG, ScanParams, dispatch_dims};
 use crate::error::EngineError;
 
+/// The scan's kernels. They bind the scan's own buffers, level by level,
+/// not a world's.
+pub const KERNELS: [&str; 2] = [SCAN_BLOCKS, SCAN_ADD];
+pub const SCAN_BLOCKS: &str = "scan_blocks";
+pub const SCAN_ADD: &str = "scan_add";
+
+/// The scan kernels' bindings, by their WGSL names.
+pub const SCAN_PARAMS: &str = "scan_params";
+pub const SCAN_DATA: &str = "scan_data";
+pub const BLOCK_SUMS: &str = "block_sums";
+pub const BINDINGS: [&str; 3] = [SCAN_PARAMS, SCAN_DATA, BLOCK_SUMS];
+
+/// The element count of each level, `[n, ceil(n/256), ..., 1]`: one scan per
+/// level except the last; level 0 is the scanned buffer itself.
+fn level_counts(count: u32) -> Vec<u32> {
+    let mut counts = vec![count.max(1)];
+    loop {
+        let next = counts.last().copied().unwrap_or(1).div_ceil(SCAN_WG);
+        counts.push(next);
+        if next <= 1 {
+            break;
+        }
+    }
+    counts
+}
+
+fn groups_of(counts: &[u32]) -> Vec<u32> {
+    counts[..counts.len() - 1]
+        .iter()
+        .map(|c| c.div_ceil(SCAN_WG))
+        .collect()
+}
+
 pub struct PrefixScan {
     /// element count of each level; level 0 is the scanned buffer itself
     counts: Vec<u32>,
@@ -22,15 +55,7 @@ impl PrefixScan {
         data: &wgpu::Buffer,
         count: u32,
     ) -> Result<Self, EngineError> {
-        let mut counts = vec![count.max(1)];
-        loop {
-            let next = counts.last().copied().unwrap_or(1).div_ceil(SCAN_WG);
-            counts.push(next);
-            if next <= 1 {
-                break;
-            }
-        }
-        // counts = [n, ceil(n/256), ..., 1]: one scan per level except the last
+        let counts = level_counts(count);
         let sums: Vec<wgpu::Buffer> = counts[1..]
             .iter()
             .map(|&c| storage_zeroed(device, "scoop.scan_sums", 4 * u64::from(c)))
@@ -49,15 +74,15 @@ impl PrefixScan {
             })
             .collect();
         let level_buf = |l: usize| if l == 0 { data } else { &sums[l - 1] };
-        let scan_blocks = kernels.get("scan_blocks");
-        let scan_add = kernels.get("scan_add");
+        let scan_blocks = kernels.get(SCAN_BLOCKS);
+        let scan_add = kernels.get(SCAN_ADD);
         let mut blocks = Vec::new();
         let mut adds = Vec::new();
         for l in 0..params.len() {
             let lookup = |name: &str| match name {
-                "scan_params" => Some(&params[l]),
-                "scan_data" => Some(level_buf(l)),
-                "block_sums" => Some(&sums[l]),
+                SCAN_PARAMS => Some(&params[l]),
+                SCAN_DATA => Some(level_buf(l)),
+                BLOCK_SUMS => Some(&sums[l]),
                 _ => None,
             };
             blocks.push(scan_blocks.bind(device, lookup)?);
@@ -74,10 +99,13 @@ impl PrefixScan {
 
     /// Workgroup count of each scanned level.
     pub fn level_groups(&self) -> Vec<u32> {
-        self.counts[..self.counts.len() - 1]
-            .iter()
-            .map(|c| c.div_ceil(SCAN_WG))
-            .collect()
+        groups_of(&self.counts)
+    }
+
+    /// Workgroup count of each scanned level of a scan of `count` elements
+    /// (the [`PrefixScan::level_groups`] of one built for them).
+    pub fn level_groups_of(count: u32) -> Vec<u32> {
+        groups_of(&level_counts(count))
     }
 
     /// Encode the scan; `dispatch(pass, level)` issues the level's workgroups
@@ -88,12 +116,12 @@ impl PrefixScan {
         kernels: &Kernels,
         mut dispatch: impl FnMut(&mut wgpu::ComputePass, usize),
     ) {
-        pass.set_pipeline(&kernels.get("scan_blocks").pipeline);
+        pass.set_pipeline(&kernels.get(SCAN_BLOCKS).pipeline);
         for (l, bg) in self.blocks.iter().enumerate() {
             pass.set_bind_group(0, bg, &[]);
             dispatch(pass, l);
         }
-        pass.set_pipeline(&kernels.get("scan_add").pipeline);
+        pass.set_pipeline(&kernels.get(SCAN_ADD).pipeline);
         for l in (0..self.adds.len().saturating_sub(1)).rev() {
             pass.set_bind_group(0, &self.adds[l], &[]);
             dispatch(pass, l);
