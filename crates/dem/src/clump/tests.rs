@@ -1,4 +1,6 @@
 use super::*;
+use glam::{DMat3, DQuat, DVec3};
+use std::f64::consts::PI;
 use std::f64::consts::TAU;
 
 /// Documented accuracy of the column integration at DEFAULT_RESOLUTION
