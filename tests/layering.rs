@@ -25,7 +25,11 @@ const ENGINE: &[&str] = &["dem", "engine", "gpu", "physics", "clump"];
 
 fn layer_of(module: &str) -> Option<usize> {
     // `crate::ScoopError` is the error module's type, re-exported at the root
-    let module = if module == "ScoopError" { "error" } else { module };
+    let module = if module == "ScoopError" {
+        "error"
+    } else {
+        module
+    };
     LAYERS.iter().position(|l| l.contains(&module))
 }
 
@@ -60,7 +64,11 @@ fn imports() -> BTreeMap<String, Vec<(String, String)>> {
     for path in files {
         let rel = path.strip_prefix(&src).expect("under src");
         let first = rel.components().next().expect("a component");
-        let top = first.as_os_str().to_string_lossy().trim_end_matches(".rs").to_string();
+        let top = first
+            .as_os_str()
+            .to_string_lossy()
+            .trim_end_matches(".rs")
+            .to_string();
         let is_tests = rel.file_name().is_some_and(|n| n == "tests.rs");
         if top == "bin" || top == "lib" || is_tests {
             continue;
@@ -92,7 +100,10 @@ fn every_module_of_the_library_has_a_layer() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let lib = std::fs::read_to_string(src.join("lib.rs")).expect("lib.rs");
     for line in lib.lines() {
-        if let Some(name) = line.strip_prefix("pub mod ").and_then(|r| r.strip_suffix(';')) {
+        if let Some(name) = line
+            .strip_prefix("pub mod ")
+            .and_then(|r| r.strip_suffix(';'))
+        {
             assert!(
                 layer_of(name).is_some(),
                 "src/{name} has no layer in tests/layering.rs: add it to LAYERS, above the modules it uses"

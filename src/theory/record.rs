@@ -1,10 +1,10 @@
 //! `scoop theory`: the paper's Coulomb energy model evaluated and written out.
 
-use crate::error::ScoopError;
 use super::{
     StationaryKind, TableRow, TheoryParams, admissible_range, l_opt, omega_eq13, omega_eq14,
     stationary_points, table,
 };
+use crate::error::ScoopError;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
