@@ -583,6 +583,7 @@ fn keyframe_phases_take_their_speeds() {
         lift_m_s: 0.05,
         tilt_rad_s: 0.5,
         ramp_s: 0.02,
+        combined: CombinedMotion::OwnRates,
     };
     let mut fast = phase("fast", 0.02, 0.0, 0.0, PhasePivot::Lip);
     fast.speed_m_s = Some(0.4);
@@ -1155,4 +1156,141 @@ fn a_boom_swing_carries_the_hinge_on_its_arc() {
     };
     let e = Trajectory::build(&both, &pile(), &speeds(), start(), B).unwrap_err();
     assert!(e.to_string().contains("boom"), "{e}");
+}
+
+/// A phase that lifts and curls at once: under the paper's assumption 4
+/// each motion runs at its own speed from the phase's start, so the lift
+/// (0.01 m at 0.05 m/s) is over while the curl (30 deg at 0.5 rad/s) goes
+/// on; the phase lasts as long as the curl. Stretched to end together, the
+/// lift is still under way then. Both against the ramped profile's closed
+/// form, and the velocities against finite differences.
+#[test]
+fn combined_motions_run_at_their_own_rates() {
+    let own = Speeds {
+        forward_m_s: 0.1,
+        lift_m_s: 0.05,
+        tilt_rad_s: 0.5,
+        ramp_s: 0.02,
+        combined: CombinedMotion::OwnRates,
+    };
+    let together = Speeds {
+        combined: CombinedMotion::EndTogether,
+        ..own
+    };
+    let spec = |pivot| TrajectorySpec::Keyframes {
+        phases: vec![phase("curl", 0.0, 0.01, 30.0, pivot)],
+    };
+    let turn = 30f64.to_radians();
+    let (lift_s, turn_s) = (0.01 / 0.05, turn / 0.5);
+    for pivot in [PhasePivot::Lip, PhasePivot::Hinge] {
+        let a = Trajectory::build(&spec(pivot), &pile(), &own, DVec2::new(-0.05, 0.05), B).unwrap();
+        let b = Trajectory::build(&spec(pivot), &pile(), &together, DVec2::new(-0.05, 0.05), B)
+            .unwrap();
+        // the same phase length, the same end pose
+        assert_eq!(a.phase_times(), b.phase_times());
+        let t0 = a.phase_times()[1].1;
+        let end = a.duration_s();
+        assert!((end - t0 - (turn_s + 0.02)).abs() < 1e-12);
+        assert!((a.lip(end) - b.lip(end)).length() < 1e-12);
+        assert!((a.angle(end) - turn).abs() < 1e-12);
+        let lift = Profile {
+            cruise_s: lift_s,
+            ramp_s: 0.02,
+        };
+        let curl = Profile {
+            cruise_s: turn_s,
+            ramp_s: 0.02,
+        };
+        let stretched = Profile {
+            cruise_s: turn_s,
+            ramp_s: 0.02,
+        };
+        let p = BucketPivots::of_bottom(B).point(pivot);
+        for tl in [0.01, 0.1, lift_s + 0.02, 0.5, 0.9, turn_s] {
+            let t = t0 + tl;
+            // the pivot point rises with the lift's own profile, the angle
+            // with the curl's
+            assert!((a.angle(t) - curl.s(tl) * turn).abs() < 1e-12, "{tl}");
+            let (pa, _) = a.pose_about(p, t);
+            let (pa0, _) = a.pose_about(p, t0);
+            assert!(((pa - pa0).y - lift.s(tl) * 0.01).abs() < 1e-12, "{tl}");
+            assert!((pa - pa0).x.abs() < 1e-12);
+            let (pb, _) = b.pose_about(p, t);
+            assert!(
+                ((pb - pa0).y - stretched.s(tl) * 0.01).abs() < 1e-12,
+                "{tl}"
+            );
+            // velocities are the derivatives of the poses
+            let h = 1e-6;
+            let fd = (a.lip(t + h) - a.lip(t - h)) / (2.0 * h);
+            assert!(
+                (fd - a.lip_velocity(t)).length() < 1e-6,
+                "{tl}: {fd} vs {}",
+                a.lip_velocity(t)
+            );
+            let fw = (a.angle(t + h) - a.angle(t - h)) / (2.0 * h);
+            assert!((fw - a.angular_velocity(t)).abs() < 1e-6);
+        }
+        // once the lift is done the pivot stays while the curl goes on
+        let (done, _) = a.pose_about(p, t0 + lift_s + 0.02);
+        let (later, _) = a.pose_about(p, t0 + 0.9);
+        assert!((done - later).length() < 1e-12);
+        assert!(a.angle(t0 + 0.9) > a.angle(t0 + lift_s + 0.02) + 0.1);
+    }
+}
+
+/// A turn shorter than the move keeps to its own rate too, and a phase
+/// that only moves or only turns is the same path under either timing.
+#[test]
+fn the_shorter_motion_ends_first_and_single_motions_do_not_change() {
+    let own = Speeds {
+        forward_m_s: 0.1,
+        lift_m_s: 0.1,
+        tilt_rad_s: 1.0,
+        ramp_s: 0.02,
+        combined: CombinedMotion::OwnRates,
+    };
+    let together = Speeds {
+        combined: CombinedMotion::EndTogether,
+        ..own
+    };
+    let start = DVec2::new(-0.05, 0.02);
+    let long_move = TrajectorySpec::Keyframes {
+        phases: vec![phase("advance_curl", 0.06, 0.0, 5.0, PhasePivot::Lip)],
+    };
+    let a = Trajectory::build(&long_move, &pile(), &own, start, B).unwrap();
+    let t0 = a.phase_times()[1].1;
+    let turn_s = 5f64.to_radians() / 1.0;
+    // the curl is over after its own cruise and ramp, the move is not
+    let t = t0 + turn_s + 0.02;
+    assert!((a.angle(t) - 5f64.to_radians()).abs() < 1e-12);
+    assert!(a.lip(t).x < a.lip(a.duration_s()).x - 0.01);
+    let singles = TrajectorySpec::Keyframes {
+        phases: vec![
+            phase("insert", 0.04, 0.0, 0.0, PhasePivot::Lip),
+            phase("tilt", 0.0, 0.0, 20.0, PhasePivot::Heel),
+            phase("lift", 0.0, 0.03, 0.0, PhasePivot::Lip),
+        ],
+    };
+    assert_same_path(
+        &Trajectory::build(&singles, &pile(), &own, start, B).unwrap(),
+        &Trajectory::build(&singles, &pile(), &together, start, B).unwrap(),
+    );
+}
+
+/// `speeds.combined` in a scene: either timing by name, the default when
+/// it is left out, anything else refused naming the two.
+#[test]
+fn combined_timing_is_read_by_name() {
+    let own: Speeds = serde_json::from_str(r#"{"combined": "own_rates"}"#).unwrap();
+    assert_eq!(own.combined, CombinedMotion::OwnRates);
+    assert_eq!(own.forward_m_s, Speeds::default().forward_m_s);
+    let left_out: Speeds = serde_json::from_str(r#"{"ramp_s": 0.02}"#).unwrap();
+    assert_eq!(left_out.combined, CombinedMotion::EndTogether);
+    let err = serde_json::from_str::<Speeds>(r#"{"combined": "sideways"}"#).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("end_together") && text.contains("own_rates"),
+        "{text}"
+    );
 }
