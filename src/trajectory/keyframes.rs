@@ -31,37 +31,7 @@ pub(super) fn keyframe_phases(
             field,
             reason,
         };
-        let name = p
-            .name
-            .clone()
-            .unwrap_or_else(|| format!("phase{}", index + 1));
-        let name_ok = !name.is_empty()
-            && name.len() <= 48
-            && name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-        if !name_ok {
-            return Err(fault(
-                Some("name"),
-                format!(
-                    "name {name:?} must be 1-48 letters, digits, '_' or '-' (it names snapshot files)"
-                ),
-            ));
-        }
-        if RESERVED_PHASE_NAMES.contains(&name.as_str()) {
-            return Err(fault(
-                Some("name"),
-                format!(
-                    "name `{name}` is the run's own (reserved: {RESERVED_PHASE_NAMES:?}); choose another"
-                ),
-            ));
-        }
-        if names.contains(&name) {
-            return Err(fault(
-                Some("name"),
-                format!("name `{name}` is taken by an earlier phase; phase names must differ"),
-            ));
-        }
+        let name = phase_name(p, index, &names, &fault)?;
         for (field, v) in [("dx_m", p.dx_m), ("dz_m", p.dz_m), ("turn_deg", p.turn_deg)] {
             if !v.is_finite() {
                 return Err(fault(
@@ -70,75 +40,8 @@ pub(super) fn keyframe_phases(
                 ));
             }
         }
-        if let Some(boom) = &p.boom {
-            if p.dx_m != 0.0 || p.dz_m != 0.0 {
-                return Err(fault(
-                    Some("boom"),
-                    format!(
-                        "phase `{name}` swings its pivot on the boom's arc: give it no `dx_m` or `dz_m`"
-                    ),
-                ));
-            }
-            let pin = DVec2::from_array(boom.pin_m);
-            if !(pin.is_finite() && pin.length() > 1e-6) {
-                return Err(fault(
-                    Some("boom"),
-                    format!(
-                        "`boom.pin_m` = {:?} must be finite and away from the pivot",
-                        boom.pin_m
-                    ),
-                ));
-            }
-            if !(boom.turn_deg.is_finite() && boom.turn_deg != 0.0 && boom.turn_deg.abs() <= 180.0)
-            {
-                return Err(fault(
-                    Some("boom"),
-                    format!(
-                        "`boom.turn_deg` = {} must be finite, not 0, and within +-180",
-                        boom.turn_deg
-                    ),
-                ));
-            }
-        } else if p.dx_m == 0.0 && p.dz_m == 0.0 && p.turn_deg == 0.0 {
-            return Err(fault(
-                None,
-                format!("phase `{name}` moves nothing: give it `dx_m`, `dz_m` or `turn_deg`"),
-            ));
-        }
-        let speed = match p.speed_m_s {
-            Some(v) if v.is_finite() && v > 0.0 => v,
-            Some(v) => {
-                return Err(fault(
-                    Some("speed_m_s"),
-                    format!("`speed_m_s` = {v} must be positive and finite"),
-                ));
-            }
-            None if p.boom.is_some() || (p.dx_m == 0.0 && p.dz_m != 0.0) => b.speeds.lift_m_s,
-            None => b.speeds.forward_m_s,
-        };
-        // a given time: the cruise is what the ramp leaves of it, and the
-        // ramp may take at most half (as for every phase)
-        let cruise = match p.duration_s {
-            None => None,
-            Some(_) if p.speed_m_s.is_some() => {
-                return Err(fault(
-                    Some("duration_s"),
-                    format!("phase `{name}` gives both `speed_m_s` and `duration_s`; give one"),
-                ));
-            }
-            Some(d) if d.is_finite() && d >= 2.0 * b.speeds.ramp_s && d > 0.0 => {
-                Some(d - b.speeds.ramp_s)
-            }
-            Some(d) => {
-                return Err(fault(
-                    Some("duration_s"),
-                    format!(
-                        "`duration_s` = {d} must be finite, positive and at least twice `speeds.ramp_s` ({} s)",
-                        b.speeds.ramp_s
-                    ),
-                ));
-            }
-        };
+        check_boom_or_motion(p, &name, &fault)?;
+        let (speed, cruise) = phase_timing(p, &name, b.speeds, &fault)?;
         angle_deg += p.turn_deg;
         if angle_deg.abs() > MAX_KEYFRAME_ANGLE_DEG + 1e-9 {
             return Err(fault(
@@ -165,6 +68,137 @@ pub(super) fn keyframe_phases(
         names.push(name);
     }
     Ok(())
+}
+
+/// A phase's name (numbered when not given), checked: it names snapshot
+/// files, so it is short and plain, not one of the run's own, not taken.
+fn phase_name(
+    p: &PhaseSpec,
+    index: usize,
+    names: &[String],
+    fault: &dyn Fn(Option<&'static str>, String) -> TrajectoryError,
+) -> Result<String, TrajectoryError> {
+    let name = p
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("phase{}", index + 1));
+    let name_ok = !name.is_empty()
+        && name.len() <= 48
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if !name_ok {
+        return Err(fault(
+            Some("name"),
+            format!(
+                "name {name:?} must be 1-48 letters, digits, '_' or '-' (it names snapshot files)"
+            ),
+        ));
+    }
+    if RESERVED_PHASE_NAMES.contains(&name.as_str()) {
+        return Err(fault(
+            Some("name"),
+            format!(
+                "name `{name}` is the run's own (reserved: {RESERVED_PHASE_NAMES:?}); choose another"
+            ),
+        ));
+    }
+    if names.contains(&name) {
+        return Err(fault(
+            Some("name"),
+            format!("name `{name}` is taken by an earlier phase; phase names must differ"),
+        ));
+    }
+    Ok(name)
+}
+
+/// A boom phase swings on its arc and nothing else; any other phase moves
+/// or turns the bucket.
+fn check_boom_or_motion(
+    p: &PhaseSpec,
+    name: &str,
+    fault: &dyn Fn(Option<&'static str>, String) -> TrajectoryError,
+) -> Result<(), TrajectoryError> {
+    if let Some(boom) = &p.boom {
+        if p.dx_m != 0.0 || p.dz_m != 0.0 {
+            return Err(fault(
+                Some("boom"),
+                format!(
+                    "phase `{name}` swings its pivot on the boom's arc: give it no `dx_m` or `dz_m`"
+                ),
+            ));
+        }
+        let pin = DVec2::from_array(boom.pin_m);
+        if !(pin.is_finite() && pin.length() > 1e-6) {
+            return Err(fault(
+                Some("boom"),
+                format!(
+                    "`boom.pin_m` = {:?} must be finite and away from the pivot",
+                    boom.pin_m
+                ),
+            ));
+        }
+        if !(boom.turn_deg.is_finite() && boom.turn_deg != 0.0 && boom.turn_deg.abs() <= 180.0) {
+            return Err(fault(
+                Some("boom"),
+                format!(
+                    "`boom.turn_deg` = {} must be finite, not 0, and within +-180",
+                    boom.turn_deg
+                ),
+            ));
+        }
+    } else if p.dx_m == 0.0 && p.dz_m == 0.0 && p.turn_deg == 0.0 {
+        return Err(fault(
+            None,
+            format!("phase `{name}` moves nothing: give it `dx_m`, `dz_m` or `turn_deg`"),
+        ));
+    }
+    Ok(())
+}
+
+/// A phase's speed (its own, the lift's for a boom or a straight lift, the
+/// forward speed otherwise) and, for a timed phase, its cruise: what the
+/// ramp leaves of the time given, the ramp taking at most half (as for
+/// every phase).
+fn phase_timing(
+    p: &PhaseSpec,
+    name: &str,
+    speeds: &Speeds,
+    fault: &dyn Fn(Option<&'static str>, String) -> TrajectoryError,
+) -> Result<(f64, Option<f64>), TrajectoryError> {
+    let speed = match p.speed_m_s {
+        Some(v) if v.is_finite() && v > 0.0 => v,
+        Some(v) => {
+            return Err(fault(
+                Some("speed_m_s"),
+                format!("`speed_m_s` = {v} must be positive and finite"),
+            ));
+        }
+        None if p.boom.is_some() || (p.dx_m == 0.0 && p.dz_m != 0.0) => speeds.lift_m_s,
+        None => speeds.forward_m_s,
+    };
+    // a given time: the cruise is what the ramp leaves of it, and the
+    // ramp may take at most half (as for every phase)
+    let cruise = match p.duration_s {
+        None => None,
+        Some(_) if p.speed_m_s.is_some() => {
+            return Err(fault(
+                Some("duration_s"),
+                format!("phase `{name}` gives both `speed_m_s` and `duration_s`; give one"),
+            ));
+        }
+        Some(d) if d.is_finite() && d >= 2.0 * speeds.ramp_s && d > 0.0 => Some(d - speeds.ramp_s),
+        Some(d) => {
+            return Err(fault(
+                Some("duration_s"),
+                format!(
+                    "`duration_s` = {d} must be finite, positive and at least twice `speeds.ramp_s` ({} s)",
+                    speeds.ramp_s
+                ),
+            ));
+        }
+    };
+    Ok((speed, cruise))
 }
 
 /// The boom's turn (rad, counter-clockwise) that raises a pivot at
