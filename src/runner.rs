@@ -4,7 +4,7 @@
 //! removed when it finishes. A pile's formation, a scoop and a plain run
 //! each keep theirs with [`SavedProgress`].
 
-use crate::engine::{EngineState, World};
+use crate::engine::{Advance, EngineState, MAX_ADVANCE_STEPS, World};
 use crate::error::ScoopError;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -34,6 +34,24 @@ pub fn autosave_every() -> Result<Duration, ScoopError> {
 fn encode<T: Serialize>(fields: &T) -> Result<serde_json::Value, ScoopError> {
     serde_json::to_value(fields)
         .map_err(|e| ScoopError::Invalid(format!("cannot encode a run's progress: {e}")))
+}
+
+/// Steps `world` on by `steps` in pieces of at most [`MAX_ADVANCE_STEPS`]
+/// (`advance` keeps every step's wrenches, so one call over a long span
+/// would hold them all at once), handing each piece to `each`; the steps
+/// made.
+pub fn advance_in_pieces(
+    world: &mut World,
+    steps: u64,
+    mut each: impl FnMut(&Advance),
+) -> Result<u64, ScoopError> {
+    let mut done = 0;
+    while done < steps {
+        let adv = world.advance((steps - done).min(MAX_ADVANCE_STEPS))?;
+        each(&adv);
+        done += adv.steps;
+    }
+    Ok(done)
 }
 
 /// A long run's saved progress: its file, whose it is, and how often it is

@@ -1,7 +1,6 @@
 //! A scoop's saved progress, so that a stopped scoop continues.
 
 use super::accumulate::*;
-use super::spec::LoadedScoop;
 use crate::engine::World;
 use crate::error::ScoopError;
 use crate::output::CsvTable;
@@ -47,11 +46,13 @@ pub(crate) fn pile_identity(checkpoint: &Path) -> Option<String> {
         .map(|b| crate::scene::fnv1a64_hex(&b))
 }
 
+/// The kind of run a scoop's progress file is marked with.
+pub(crate) const SCOOP_PARTIAL: &str = "scoop_partial";
+
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn save_scoop_partial(
-    path: &Path,
+    saved: &mut crate::runner::SavedProgress,
     world: &World,
-    loaded: &LoadedScoop,
     pile: &str,
     done: u64,
     acc: &Accumulator,
@@ -64,11 +65,8 @@ pub(crate) fn save_scoop_partial(
         .iter()
         .map(|r| r.iter().map(|x| x.to_bits()).collect())
         .collect();
-    crate::runner::save_progress(
-        path,
+    saved.save(
         world,
-        "scoop_partial",
-        &loaded.source_hash,
         &ScoopProgressFields {
             pile: pile.to_string(),
             done,
@@ -83,30 +81,24 @@ pub(crate) fn save_scoop_partial(
 
 /// The scoop progress at `path`, if there is one of this scene on this pile.
 pub(crate) fn load_scoop_partial(
-    path: &Path,
-    loaded: &LoadedScoop,
+    saved: &crate::runner::SavedProgress,
     pile: &str,
 ) -> Option<ScoopPartial> {
-    crate::runner::load_progress(
-        path,
-        "scoop_partial",
-        &loaded.source_hash,
-        |state, fields: ScoopProgressFields| {
-            if fields.pile != pile {
-                return Err("the progress of a scoop of another pile (formed again since)".into());
-            }
-            Ok(ScoopPartial {
-                state,
-                done: fields.done,
-                acc: Accumulator::from_bits(&fields.acc_bits).ok_or("no accumulators")?,
-                rows: fields
-                    .row_bits
-                    .iter()
-                    .map(|r| r.iter().map(|&b| f64::from_bits(b)).collect())
-                    .collect(),
-                snapshots: fields.snapshots,
-                wall_s: fields.wall_s,
-            })
-        },
-    )
+    saved.load(|state, fields: ScoopProgressFields| {
+        if fields.pile != pile {
+            return Err("the progress of a scoop of another pile (formed again since)".into());
+        }
+        Ok(ScoopPartial {
+            state,
+            done: fields.done,
+            acc: Accumulator::from_bits(&fields.acc_bits).ok_or("no accumulators")?,
+            rows: fields
+                .row_bits
+                .iter()
+                .map(|r| r.iter().map(|&b| f64::from_bits(b)).collect())
+                .collect(),
+            snapshots: fields.snapshots,
+            wall_s: fields.wall_s,
+        })
+    })
 }

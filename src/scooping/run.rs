@@ -19,6 +19,7 @@ use crate::output::plot::{PALETTE, Plot, Series};
 use crate::output::section::wall_outlines;
 use crate::output::snapshot::{SnapshotRenderer, save_png};
 use crate::pile::formation;
+use crate::runner::SavedProgress;
 use crate::scooping::summary::{BucketRecord, PaperRow, ScoopPile, ScoopSummary};
 use crate::trajectory::Trajectory;
 use glam::DVec2;
@@ -425,9 +426,10 @@ pub fn run_scoop(
     std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
     let mut sw = bucket_world(ctx, loaded, &path, prepared)?;
     // a scoop stopped part way goes on from its saved progress
-    let partial_path = scoop_partial_path(out);
+    let mut saved =
+        SavedProgress::new(scoop_partial_path(out), SCOOP_PARTIAL, &loaded.source_hash)?;
     let pile_id = pile_identity(&loaded.checkpoint).unwrap_or_default();
-    let resumed = resume_or_start(&mut sw.world, loaded, &path, &partial_path, &pile_id)?;
+    let resumed = resume_or_start(&mut sw.world, &path, &saved, &pile_id)?;
     let bucket = &loaded.bucket;
     let trajectory = &path.trajectory;
     let duration = trajectory.duration_s();
@@ -457,8 +459,6 @@ pub fn run_scoop(
     let working = WorkingTime::of(&phases, duration);
     let csv_path = folder.csv_path();
     let mut d = Driven::start(resumed)?;
-    let every_save = crate::runner::autosave_every()?;
-    let mut last_save = Instant::now();
     for (&step, ev) in events.range(d.first_event..) {
         if let Err(e) = sw.advance_to(step, &mut d, trajectory, &frame, &working) {
             d.table.write(&csv_path)?;
@@ -499,13 +499,12 @@ pub fn run_scoop(
             t_s: tau,
             phase: phase_at(&phases, tau),
         });
-        if d.done < total_steps && last_save.elapsed() >= every_save {
+        if d.done < total_steps && saved.due() {
             // the rows so far go with it, and to the time series
             d.table.write(&csv_path)?;
             save_scoop_partial(
-                &partial_path,
+                &mut saved,
                 &sw.world,
-                loaded,
                 &pile_id,
                 d.done,
                 &d.acc,
@@ -513,7 +512,6 @@ pub fn run_scoop(
                 &d.snapshots,
                 d.wall_before + started.elapsed().as_secs_f64(),
             )?;
-            last_save = Instant::now();
         }
     }
     d.table.write(&csv_path)?;
@@ -530,7 +528,7 @@ pub fn run_scoop(
         started,
     );
     crate::output::write_record_atomic(&folder.summary_path(), &summary)?;
-    crate::runner::remove_progress(&partial_path);
+    saved.finish();
     log::info!(
         "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
         summary.method,
@@ -548,18 +546,17 @@ pub fn run_scoop(
 /// the same scene and pile saved, or else the pile's settled particles.
 fn resume_or_start(
     world: &mut World,
-    loaded: &LoadedScoop,
     path: &ScoopPath,
-    partial_path: &Path,
+    saved: &SavedProgress,
     pile_id: &str,
 ) -> Result<Option<ScoopPartial>, ScoopError> {
-    let resumed = load_scoop_partial(partial_path, loaded, pile_id);
+    let resumed = load_scoop_partial(saved, pile_id);
     match &resumed {
         Some(p) => {
             world.restore_state(&p.state)?;
             log::info!(
                 "continuing the scoop saved in {} after {} steps",
-                partial_path.display(),
+                saved.path().display(),
                 p.done
             );
         }
@@ -580,18 +577,16 @@ impl ScoopWorld {
         frame: &BucketFrame,
         working: &WorkingTime,
     ) -> Result<(), ScoopError> {
-        while step > d.done {
-            let adv = self
-                .world
-                .advance((step - d.done).min(crate::engine::MAX_ADVANCE_STEPS))?;
-            for (k, w) in adv.wrenches[self.bucket_mesh].iter().enumerate() {
-                let tau = adv.t_start + self.clock.time_at(k as u64) - self.t0;
+        let (world, bucket_mesh, clock) = (&mut self.world, self.bucket_mesh, self.clock);
+        let (gravity, t0) = (self.gravity, self.t0);
+        let acc = &mut d.acc;
+        d.done += crate::runner::advance_in_pieces(world, step.saturating_sub(d.done), |adv| {
+            for (k, w) in adv.wrenches[bucket_mesh].iter().enumerate() {
+                let tau = adv.t_start + clock.time_at(k as u64) - t0;
                 let r = rates(trajectory, tau, frame.hinge, frame.com);
-                d.acc
-                    .add_step(w, &r, frame.mass, self.gravity, self.clock.dt, tau, working);
+                acc.add_step(w, &r, frame.mass, gravity, clock.dt, tau, working);
             }
-            d.done += adv.steps;
-        }
+        })?;
         Ok(())
     }
 }

@@ -12,7 +12,7 @@ pub use files::{IntervalExtras, IntervalFiles};
 pub use summary::{MeshRecord, RunFiles, RunStatus, RunSummary, WrenchRecord};
 pub use tally::{WrenchTally, kinetic};
 
-use crate::engine::{MAX_ADVANCE_STEPS, World};
+use crate::engine::World;
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::output::CsvTable;
@@ -259,11 +259,10 @@ fn run_interval(
     progress: &mut Progress,
 ) -> Result<WrenchTally, ScoopError> {
     let mut interval = WrenchTally::new(progress.run.last.len());
-    while interval.steps < n {
-        let adv = world.advance((n - interval.steps).min(MAX_ADVANCE_STEPS))?;
-        interval.add(&adv);
-        progress.run.add(&adv);
-    }
+    crate::runner::advance_in_pieces(world, n, |adv| {
+        interval.add(adv);
+        progress.run.add(adv);
+    })?;
     Ok(interval)
 }
 
