@@ -136,6 +136,11 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
     let bodies = particles_in_release_order(loaded)?;
     let planes = plane_walls(s);
     let meshes = mesh_walls(loaded)?;
+    for m in &meshes {
+        if let Some(w) = MeshFineness::of(m, s.max_radius(), s.skin_m()).warning() {
+            log::warn!("{w}");
+        }
+    }
     let dt = s
         .time_step_s()
         .ok_or_else(|| ScoopError::Invalid("the scene has no particles".into()))?;
@@ -350,6 +355,190 @@ fn step_counts(loaded: &LoadedScene, dt: f64, dt_path: &str) -> Result<(u64, u64
     ))
 }
 
+/// How fine a mesh is against the particles it meets: its triangles and
+/// their shortest and longest edges.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshFineness {
+    pub name: String,
+    pub triangles: usize,
+    pub min_edge_m: f64,
+    pub max_edge_m: f64,
+    /// The largest particle diameter it is compared with, m.
+    pub particle_diameter_m: f64,
+    /// The most triangles a particle can be within reach of at once (its
+    /// radius and the skin): an upper bound, on cells of a quarter of the
+    /// reach ([`most_triangles_in_reach`]).
+    pub most_in_reach: Option<usize>,
+}
+
+/// Cell-triangle distance tests one mesh may take for
+/// [`most_triangles_in_reach`] before the bound is given up (a mesh far
+/// finer than the particles over a large domain).
+const MAX_REACH_TESTS: u64 = 100_000_000;
+
+/// The distance from `p` to the triangle `a b c` (the closest point by
+/// its Voronoi regions: a vertex, an edge or the face).
+pub fn point_triangle_distance(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (p - (a + ab * (d1 / (d1 - d3)))).length();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (p - (a + ac * (d2 / (d2 - d6)))).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (p - (b + (c - b) * w)).length();
+    }
+    let denom = va + vb + vc;
+    if denom.abs() < f64::MIN_POSITIVE {
+        // a degenerate triangle: the nearest of its edges' ends
+        return ap.length().min(bp.length()).min(cp.length());
+    }
+    let (v, w) = (vb / denom, vc / denom);
+    (p - (a + ab * v + ac * w)).length()
+}
+
+/// An upper bound on how many triangles one particle can be within
+/// `reach` of at once: space in cubic cells of side `cell`, and in each
+/// cell the triangles within `reach` plus the cell's half diagonal of its
+/// centre, which holds every triangle within `reach` of any point of the
+/// cell. None when that would take more than [`MAX_REACH_TESTS`] tests.
+pub fn most_triangles_in_reach(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    reach: f64,
+    cell: f64,
+) -> Option<usize> {
+    if !(reach.is_finite() && cell.is_finite() && cell > 0.0) {
+        return None;
+    }
+    let grown = reach + 0.5 * 3f64.sqrt() * cell;
+    let mut count: std::collections::HashMap<[i64; 3], usize> = std::collections::HashMap::new();
+    let mut tests = 0u64;
+    for t in triangles {
+        let Some([a, b, c]) = t
+            .iter()
+            .map(|&i| vertices.get(i as usize).copied())
+            .collect::<Option<Vec<DVec3>>>()
+            .and_then(|v| <[DVec3; 3]>::try_from(v).ok())
+        else {
+            continue;
+        };
+        let lo = ((a.min(b).min(c) - DVec3::splat(grown)) / cell).floor();
+        let hi = ((a.max(b).max(c) + DVec3::splat(grown)) / cell).floor();
+        let span = hi - lo + DVec3::ONE;
+        tests = tests.saturating_add((span.x * span.y * span.z) as u64);
+        if tests > MAX_REACH_TESTS {
+            return None;
+        }
+        for i in lo.x as i64..=hi.x as i64 {
+            for j in lo.y as i64..=hi.y as i64 {
+                for k in lo.z as i64..=hi.z as i64 {
+                    let centre = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * cell;
+                    if point_triangle_distance(centre, a, b, c) < grown {
+                        *count.entry([i, j, k]).or_default() += 1;
+                    }
+                }
+            }
+        }
+    }
+    Some(count.values().copied().max().unwrap_or(0))
+}
+
+impl MeshFineness {
+    /// The fineness of `mesh` against particles up to `max_radius_m`
+    /// that find the triangles within `skin_m` of their surface.
+    pub fn of(mesh: &MeshWall, max_radius_m: f64, skin_m: f64) -> Self {
+        Self::of_triangles(
+            &mesh.name,
+            &mesh.vertices,
+            &mesh.triangles,
+            max_radius_m,
+            skin_m,
+        )
+    }
+
+    /// The same of a mesh given by its vertices and triangles.
+    pub fn of_triangles(
+        name: &str,
+        vertices: &[DVec3],
+        triangles: &[[u32; 3]],
+        max_radius_m: f64,
+        skin_m: f64,
+    ) -> Self {
+        let d = 2.0 * max_radius_m;
+        let reach = max_radius_m + skin_m;
+        let most_in_reach = most_triangles_in_reach(vertices, triangles, reach, reach / 4.0);
+        let (min_edge_m, max_edge_m) =
+            crate::engine::edge_range(vertices, triangles).unwrap_or((f64::NAN, f64::NAN));
+        Self {
+            name: name.to_string(),
+            triangles: triangles.len(),
+            min_edge_m,
+            max_edge_m,
+            particle_diameter_m: d,
+            most_in_reach,
+        }
+    }
+
+    /// One line for `scoop check`: the triangles, their edges in mm and in
+    /// particle diameters, and the most a particle can be near.
+    pub fn describe(&self) -> String {
+        let d = self.particle_diameter_m;
+        format!(
+            "mesh {} ({} triangles, edges {:.1} to {:.1} mm = {:.2} to {:.2} particle diameters; \
+             at most {} near one particle, {} kept)",
+            self.name,
+            self.triangles,
+            1e3 * self.min_edge_m,
+            1e3 * self.max_edge_m,
+            self.min_edge_m / d,
+            self.max_edge_m / d,
+            self.most_in_reach
+                .map_or("? (too fine to bin)".to_string(), |n| n.to_string()),
+            crate::gpu::types::MAX_WALL_CANDIDATES
+        )
+    }
+
+    /// A warning when a particle can be near more triangles than the
+    /// engine keeps as its wall candidates: the run would stop part way
+    /// where one is.
+    pub fn warning(&self) -> Option<String> {
+        let keep = crate::gpu::types::MAX_WALL_CANDIDATES as usize;
+        let n = self.most_in_reach.unwrap_or(usize::MAX);
+        (n > keep).then(|| {
+            format!(
+                "mesh {}: a particle can be near {} of its triangles at once (edges down to {:.2} mm, a particle \
+                 {:.2} mm across), more than the {keep} the engine keeps: a run stops with a wall candidate \
+                 overflow where that happens; remesh with edges of about a particle diameter or more where \
+                 the surface is flat",
+                self.name,
+                self.most_in_reach.map_or("more than can be counted".to_string(), |n| format!("up to {n}")),
+                1e3 * self.min_edge_m,
+                1e3 * self.particle_diameter_m,
+            )
+        })
+    }
+}
+
 /// The engine's rolling model for a scene's `rolling_model`.
 pub fn engine_rolling(model: crate::scene::RollingModel) -> RollingModel {
     match model {
@@ -357,5 +546,117 @@ pub fn engine_rolling(model: crate::scene::RollingModel) -> RollingModel {
         crate::scene::RollingModel::ConstantTorqueOwnSpin => RollingModel::ConstantTorqueOwnSpin,
         crate::scene::RollingModel::Epsd => RollingModel::Epsd,
         crate::scene::RollingModel::Cdt => RollingModel::Cdt,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plate(edge_m: f64, n: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        // an n x n grid of squares, each two right triangles
+        let mut vertices = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                vertices.push(DVec3::new(
+                    f64::from(i) * edge_m,
+                    f64::from(j) * edge_m,
+                    0.0,
+                ));
+            }
+        }
+        let at = |i: u32, j: u32| j * (n + 1) + i;
+        let mut triangles = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        (vertices, triangles)
+    }
+
+    #[test]
+    fn a_plate_s_edges_are_its_sides_and_diagonals() {
+        let (v, t) = plate(0.01, 3);
+        let f = MeshFineness::of_triangles("plate", &v, &t, 0.003, 0.001);
+        assert_eq!(f.triangles, 18);
+        assert!((f.min_edge_m - 0.01).abs() < 1e-15);
+        assert!((f.max_edge_m - 0.01 * 2f64.sqrt()).abs() < 1e-15);
+        assert!(f.warning().is_none(), "10 mm edges against 6 mm spheres");
+        // a sphere of reach 4 mm is near the triangles of the squares
+        // around one grid node at most (4 x 2), and the bound on cells of
+        // 1 mm adds at most the next row
+        let n = f.most_in_reach.expect("binned");
+        assert!((6..=14).contains(&n), "{n}");
+        assert!(
+            f.describe().starts_with(
+                "mesh plate (18 triangles, edges 10.0 to 14.1 mm = 1.67 to 2.36 particle diameters; at most"
+            ),
+            "{}",
+            f.describe()
+        );
+    }
+
+    #[test]
+    fn triangles_finer_than_a_particle_are_warned_about() {
+        let (v, t) = plate(0.002, 10);
+        let f = MeshFineness::of_triangles("lip", &v, &t, 0.003, 0.001);
+        let w = f.warning().expect("2 mm edges against 6 mm spheres");
+        assert!(
+            w.contains("mesh lip") && w.contains("2.00 mm") && w.contains("6.00 mm"),
+            "{w}"
+        );
+        assert!(
+            w.contains(&crate::gpu::types::MAX_WALL_CANDIDATES.to_string()),
+            "{w}"
+        );
+    }
+
+    /// The bound counts every triangle within reach of the worst point,
+    /// checked against brute force over sample points.
+    #[test]
+    fn the_bound_holds_every_triangle_near_a_point() {
+        let (v, t) = plate(0.0015, 12);
+        let reach = 0.004;
+        let bound = most_triangles_in_reach(&v, &t, reach, reach / 4.0).expect("binned");
+        let near = |p: DVec3| {
+            t.iter()
+                .filter(|tri| {
+                    let [a, b, c] = tri.map(|i| v[i as usize]);
+                    point_triangle_distance(p, a, b, c) < reach
+                })
+                .count()
+        };
+        for k in 0..50 {
+            let f = f64::from(k) / 50.0;
+            let p = DVec3::new(0.018 * f, 0.018 * (1.0 - f), 0.002 * f);
+            assert!(near(p) <= bound, "{} near at {p}, bound {bound}", near(p));
+        }
+    }
+
+    #[test]
+    fn the_distance_to_a_triangle_from_each_of_its_regions() {
+        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
+        let d = |p: DVec3| point_triangle_distance(p, a, b, c);
+        assert!((d(DVec3::new(0.2, 0.2, 0.5)) - 0.5).abs() < 1e-15, "face");
+        assert!(
+            (d(DVec3::new(-1.0, -1.0, 0.0)) - 2f64.sqrt()).abs() < 1e-15,
+            "vertex a"
+        );
+        assert!(
+            (d(DVec3::new(2.0, 0.0, 0.0)) - 1.0).abs() < 1e-15,
+            "vertex b"
+        );
+        assert!(
+            (d(DVec3::new(0.5, -0.3, 0.4)) - 0.5).abs() < 1e-15,
+            "edge ab"
+        );
+        assert!(
+            (d(DVec3::new(-0.3, 0.5, 0.4)) - 0.5).abs() < 1e-15,
+            "edge ac"
+        );
+        let on_bc = DVec3::new(0.5, 0.5, 0.0) + DVec3::new(1.0, 1.0, 0.0).normalize() * 0.3;
+        assert!((d(on_bc) - 0.3).abs() < 1e-15, "edge bc");
     }
 }

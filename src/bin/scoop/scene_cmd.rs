@@ -72,7 +72,7 @@ pub(crate) fn check(path: &Path) -> Result<()> {
         setup
             .meshes
             .iter()
-            .map(|m| format!("mesh {} ({} triangles)", m.name, m.triangles.len())),
+            .map(|m| scoop::setup::MeshFineness::of(m, s.max_radius(), setup.skin).describe()),
     );
     println!(
         "walls: {}",

@@ -14,6 +14,17 @@ pub(crate) fn check_scoop(path: &Path) -> Result<()> {
         loaded.bucket.spec.mass_kg,
         s.bucket_material
     );
+    let fineness = scoop::setup::MeshFineness::of_triangles(
+        "bucket",
+        &loaded.bucket.vertices,
+        &loaded.bucket.triangles,
+        loaded.pile.scene.max_radius(),
+        loaded.pile.scene.skin_m(),
+    );
+    println!("{}", fineness.describe());
+    if let Some(w) = fineness.warning() {
+        log::warn!("{w}");
+    }
     let speeds = loaded.speeds();
     println!(
         "speeds: forward {} m/s, tilt {:.4} rad/s, lift {} m/s, ramps {} s; hold {} s after the trajectory",

@@ -23,6 +23,8 @@ pub use buffers::BufferId;
 pub use clock::Clock;
 pub use diagnosis::{Diagnosis, Failure};
 pub use motion::{Fixed, Linear, MeshMotion, RigidPose};
-pub use setup::{ClumpSetup, MeshWall, NO_CLUMP, Particle, PlaneWall, RollingModel, WorldSetup};
+pub use setup::{
+    ClumpSetup, MeshWall, NO_CLUMP, Particle, PlaneWall, RollingModel, WorldSetup, edge_range,
+};
 pub use state::{EngineState, ParticleState, STATE_FORMAT};
 pub use world::{Stats, World};

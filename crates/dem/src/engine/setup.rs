@@ -113,7 +113,29 @@ pub struct MeshWall {
     pub motion: Box<dyn MeshMotion>,
 }
 
+/// The shortest and the longest edge of `triangles` over `vertices`, m
+/// (None without triangles): how fine a mesh is against the particles.
+pub fn edge_range(vertices: &[DVec3], triangles: &[[u32; 3]]) -> Option<(f64, f64)> {
+    let mut range: Option<(f64, f64)> = None;
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            let (Some(&pa), Some(&pb)) = (vertices.get(a), vertices.get(b)) else {
+                continue;
+            };
+            let e = pa.distance(pb);
+            range = Some(range.map_or((e, e), |(lo, hi)| (lo.min(e), hi.max(e))));
+        }
+    }
+    range
+}
+
 impl MeshWall {
+    /// The shortest and the longest triangle edge, m ([`edge_range`]).
+    pub fn edge_range(&self) -> Option<(f64, f64)> {
+        edge_range(&self.vertices, &self.triangles)
+    }
+
     /// The mesh's triangles in the world at time `t` of its motion.
     pub fn triangles_at(&self, t: f64) -> Vec<[DVec3; 3]> {
         let pose = self.motion.pose_at(t);
