@@ -234,6 +234,7 @@ pub fn bed_setup_with(particles: u32, seed: u64, height: BedHeight) -> WorldSetu
         gravity: DVec3::new(0.0, 0.0, -9.81),
         domain_min,
         domain_max,
+        periodic: [false; 3],
         skin: 0.4 * r_max,
         max_neighbours: 32,
         rolling: RollingModel::ConstantTorque,

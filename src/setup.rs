@@ -159,6 +159,7 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
         dt,
         domain_min: v(s.domain.min_m),
         domain_max: v(s.domain.max_m),
+        periodic: s.domain.periodic,
         skin: s.skin_m(),
         max_neighbours: s.neighbour.max_neighbours,
         rolling: engine_rolling(s.rolling_model),

@@ -87,22 +87,42 @@ fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
     assert_eq!(mu, [0.15, 0.05]);
 }
 
-/// Every shipped scene (scenes/, scenes/paper/ and scenes/variants/) loads: plain scenes
-/// prepare a world, scoop scenes parse with their pile scene and bucket.
+/// Every shipped scene (scenes/, scenes/paper/, scenes/variants/, scenes/rolling/ and
+/// scenes/convergence/) loads: plain scenes prepare a world, scoop scenes parse with
+/// their pile scene and bucket, the convergence sweeps expand to their 27 scoops.
 #[test]
 fn the_shipped_scenes_prepare() {
     let mut plain = 0;
     let mut scoops = 0;
+    let mut sweeps = 0;
     for dir in [
         "scenes",
         "scenes/paper",
         "scenes/variants",
         "scenes/rolling",
+        "scenes/convergence",
     ] {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().is_none_or(|e| e != "json") {
+                continue;
+            }
+            if path
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("sweep_")
+            {
+                let sweep = scoop::sweep::load_sweep(&path)
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                assert_eq!(
+                    (sweep.runs.len(), sweep.replicas),
+                    (27, 3),
+                    "{}",
+                    path.display()
+                );
+                sweeps += 1;
                 continue;
             }
             let json: serde_json::Value =
@@ -123,9 +143,11 @@ fn the_shipped_scenes_prepare() {
         }
     }
     assert_eq!(
-        (plain, scoops),
-        (12, 16),
-        "bed, pile, gate, pour, pour_clumps, paper pile, six rolling-model piles; five scoops twice, optimised_fast, keyframes, four former paths"
+        (plain, scoops, sweeps),
+        (15, 25, 3),
+        "bed, pile, gate, pour, pour_clumps, paper pile, six rolling-model piles, three convergence piles; \
+         five scoops twice, optimised_fast, keyframes, four former paths, three methods at three sizes; \
+         a convergence sweep a size"
     );
 }
 
@@ -287,6 +309,7 @@ fn a_scene_too_large_for_the_adapter_is_refused() {
         dt: 1e-5,
         domain_min: bed.domain.0,
         domain_max: bed.domain.1,
+        periodic: [false; 3],
         skin: 0.001,
         max_neighbours: 512,
         rolling: scoop::engine::RollingModel::ConstantTorque,

@@ -14,8 +14,8 @@
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::scene::{
-    BoxRegion, GeometrySpec, LoadedScene, MeshSpec, MotionSpec, ParticleGroupSpec, PileSpec,
-    PlaneSpec, Scene,
+    BoxRegion, DomainSpec, GeometrySpec, LoadedScene, MeshSpec, MotionSpec, ParticleGroupSpec,
+    PileSpec, PlaneSpec, Scene,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -291,10 +291,7 @@ pub fn test_scene(
         "scoop calibrate's test pile from {origin}: {} particles of '{material}' (r {radius} m +- {spread})",
         options.particles
     );
-    scene.domain = BoxRegion {
-        min_m: [0.0; 3],
-        max_m: [l, w, h],
-    };
+    scene.domain = DomainSpec::new([0.0; 3], [l, w, h]);
     scene.planes = vec![
         plane("floor", [0.0; 3], [0.0, 0.0, 1.0]),
         plane("front", [0.0; 3], [1.0, 0.0, 0.0]),
@@ -499,6 +496,7 @@ fn gate_test(scene: &mut Scene, grains: TestGrains, scale: TestScale, wall: &str
         jitter: 0.25,
         velocity_m_s: [0.0; 3],
         clump,
+        below_slope: None,
     }];
     scene.time.duration_s = 3.0 * tk;
     scene.pile = PileSpec {

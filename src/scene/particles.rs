@@ -317,6 +317,7 @@ pub fn generate(scene: &Scene) -> Result<Generated, SceneError> {
                 jitter,
                 velocity_m_s,
                 clump,
+                below_slope,
             } => {
                 let path = format!("$.particles[{gi}].lattice");
                 let mi = material_u32(scene, &format!("{path}.material"), material)?;
@@ -352,6 +353,12 @@ pub fn generate(scene: &Scene) -> Result<Generated, SceneError> {
                         break;
                     }
                     let (position, radius) = sphere.draw(site, &mut rng);
+                    if below_slope
+                        .as_ref()
+                        .is_some_and(|c| !c.keeps(position, region.min_m[2]))
+                    {
+                        continue;
+                    }
                     mass_left -= place(
                         &mut out,
                         shape.as_ref(),
@@ -677,10 +684,7 @@ mod tests {
             }],
             interactions: vec![],
             rolling_model: RollingModel::default(),
-            domain: BoxRegion {
-                min_m: [0.0; 3],
-                max_m: [1.0; 3],
-            },
+            domain: DomainSpec::new([0.0; 3], [1.0; 3]),
             time: TimeSpec {
                 duration_s: 1.0,
                 output_interval_s: 0.1,
@@ -715,6 +719,7 @@ mod tests {
             jitter,
             velocity_m_s: [0.0, 0.0, -1.0],
             clump: None,
+            below_slope: None,
         }
     }
 

@@ -65,7 +65,7 @@ pub struct Scene {
     #[serde(default)]
     pub rolling_model: RollingModel,
     /// Simulation box; particles must start inside it.
-    pub domain: BoxRegion,
+    pub domain: DomainSpec,
     /// Duration, output interval and time step.
     pub time: TimeSpec,
     /// Infinite planes (walls).
@@ -212,6 +212,52 @@ pub enum RollingModel {
     /// LIGGGHTS' `rolling_friction cdt`: per contact, `mu_r F_n R_eff`
     /// along that contact's relative spin.
     Cdt,
+}
+
+/// The simulation box: two corners, and the axes along which it is
+/// periodic (LIGGGHTS' `boundary p`, EDEM's periodic domain): a particle
+/// leaving through one face re-enters through the other, and particles
+/// meet across the boundary through their nearest image. Planes and meshes
+/// stay where they are (a mesh near the boundary meets the particles on
+/// both sides).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    /// Lower corner in m.
+    pub min_m: [f64; 3],
+    /// Upper corner in m; > `min_m` on every axis.
+    pub max_m: [f64; 3],
+    /// Periodic axes (x, y, z); default none.
+    #[serde(default, skip_serializing_if = "no_periodic_axis")]
+    pub periodic: [bool; 3],
+}
+
+fn no_periodic_axis(p: &[bool; 3]) -> bool {
+    !p.iter().any(|&a| a)
+}
+
+impl DomainSpec {
+    /// A box that is periodic along no axis.
+    pub fn new(min_m: [f64; 3], max_m: [f64; 3]) -> Self {
+        Self {
+            min_m,
+            max_m,
+            periodic: [false; 3],
+        }
+    }
+
+    /// The box alone.
+    pub fn region(&self) -> BoxRegion {
+        BoxRegion {
+            min_m: self.min_m,
+            max_m: self.max_m,
+        }
+    }
+
+    /// Whether any axis is periodic.
+    pub fn is_periodic(&self) -> bool {
+        !no_periodic_axis(&self.periodic)
+    }
 }
 
 /// Axis-aligned box given by two corners, in m.
@@ -376,6 +422,10 @@ pub enum ParticleGroupSpec {
         /// volume-equivalent radius.
         #[serde(default)]
         clump: Option<ClumpShapeSpec>,
+        /// Keep only the spheres below a slope (a fill shaped like the pile
+        /// it will be cut to, instead of a box mostly cut away).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        below_slope: Option<SlopeClip>,
     },
     /// Spheres poured from an inlet at a set mass rate: the inlet box is
     /// filled with one jittered lattice of spheres (a wave) at a time, and
@@ -417,6 +467,37 @@ pub enum ParticleGroupSpec {
         #[serde(default)]
         clump: Option<ClumpShapeSpec>,
     },
+}
+
+/// A lattice kept below a slope rising towards +x: a sphere is kept when
+/// its centre lies at most `(x - toe_x_m) tan(angle_deg)` above the
+/// region's floor (its lowest z) and at most `top_z_m` high.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SlopeClip {
+    /// x where the slope meets the region's floor, m.
+    pub toe_x_m: f64,
+    /// Slope angle, degrees, in (0, 90].
+    pub angle_deg: f64,
+    /// Highest centre kept, m (default: no flat top).
+    #[serde(default)]
+    pub top_z_m: Option<f64>,
+}
+
+impl SlopeClip {
+    /// Whether a centre at `x` lies below the slope over a floor at `floor_z`.
+    pub fn keeps(&self, x: [f64; 3], floor_z: f64) -> bool {
+        let slope = if self.angle_deg >= 90.0 {
+            if x[0] >= self.toe_x_m {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            }
+        } else {
+            floor_z + (x[0] - self.toe_x_m) * self.angle_deg.to_radians().tan()
+        };
+        x[2] <= slope && self.top_z_m.is_none_or(|top| x[2] <= top)
+    }
 }
 
 /// The shape of a group's clumps (multi-sphere particles, rigid unions of

@@ -1129,3 +1129,119 @@ fn huge_numbers_are_shown_in_exponent_form() {
     assert!(e.contains("1e300 s at a time step"), "{e}");
     assert!(e.len() < 400, "{e}");
 }
+
+/// `domain.periodic` is read, left out of a scene written back when no axis
+/// is periodic (so files without it are as before), and refused before any
+/// work where the engine could not honour it: a period under three grid
+/// cells, a plane across a periodic axis, clumps.
+#[test]
+fn periodic_domains_are_read_and_refused_by_field() {
+    let mut v = base();
+    edit(&mut v, "/domain/periodic", Some(json!([true, true, false])));
+    // the floor's normal is along z: allowed
+    let s = parse(&v).unwrap().scene;
+    assert_eq!(s.domain.periodic, [true, true, false]);
+    assert!(s.domain.is_periodic());
+    let text = serde_json::to_string(&s).unwrap();
+    assert!(text.contains("\"periodic\":[true,true,false]"));
+    let plain = parse(&base()).unwrap().scene;
+    assert!(!serde_json::to_string(&plain).unwrap().contains("periodic"));
+
+    let refused = |v: &Value, path: &str, says: &str| {
+        let e = parse(v).unwrap_err().to_string();
+        assert!(e.contains(path) && e.contains(says), "{e}");
+    };
+    // 10 mm spheres, skin 0.2 of 20 mm: cells of 24 mm, 72 mm a period at least
+    let mut short = base();
+    edit(
+        &mut short,
+        "/domain/periodic",
+        Some(json!([false, true, false])),
+    );
+    edit(&mut short, "/domain/max_m", Some(json!([1, 0.07, 1])));
+    edit(
+        &mut short,
+        "/particles/0/list/particles/0/position_m",
+        Some(json!([0.5, 0.03, 0.5])),
+    );
+    refused(&short, "$.domain.periodic[1]", "three cells");
+    let mut tilted = base();
+    edit(
+        &mut tilted,
+        "/domain/periodic",
+        Some(json!([true, false, false])),
+    );
+    edit(&mut tilted, "/planes/0/normal", Some(json!([0.1, 0, 1])));
+    refused(&tilted, "$.planes[0].normal", "periodic axis");
+    let mut clumps = base();
+    edit(
+        &mut clumps,
+        "/domain/periodic",
+        Some(json!([true, false, false])),
+    );
+    let mut group = lattice();
+    edit(
+        &mut group,
+        "/lattice/clump",
+        Some(json!({"library": "pair"})),
+    );
+    edit(&mut clumps, "/particles/-", Some(group));
+    refused(&clumps, "$.particles[1].clump", "spheres only");
+}
+
+/// A lattice kept below a slope: every sphere kept lies under the slope
+/// and the top, the sites above are dropped (not moved), the rest are the
+/// same spheres as the whole lattice's; bad clips are named by field.
+#[test]
+fn a_lattice_kept_below_a_slope() {
+    let mut whole = base();
+    edit(&mut whole, "/particles/-", Some(lattice()));
+    let mut clipped = whole.clone();
+    edit(
+        &mut clipped,
+        "/particles/1/lattice/below_slope",
+        Some(json!({"toe_x_m": 0.2, "angle_deg": 45.0, "top_z_m": 0.3})),
+    );
+    let all = parse(&whole).unwrap().generate_particles().unwrap();
+    let kept = parse(&clipped).unwrap().generate_particles().unwrap();
+    assert!(
+        kept.len() < all.len() && kept.len() > 1,
+        "{} of {}",
+        kept.len(),
+        all.len()
+    );
+    for p in &kept[1..] {
+        let [x, _, z] = p.position;
+        assert!(
+            z <= x - 0.2 + 1e-12 && z <= 0.3,
+            "{:?} above the slope",
+            p.position
+        );
+        assert!(
+            all.iter()
+                .any(|q| q.position == p.position && q.radius == p.radius)
+        );
+    }
+    let above = all[1..]
+        .iter()
+        .filter(|p| p.position[2] <= p.position[0] - 0.2 && p.position[2] <= 0.3)
+        .count();
+    assert_eq!(kept.len() - 1, above);
+    for (field, value, says) in [
+        ("angle_deg", json!(0.0), "(0, 90]"),
+        ("angle_deg", json!(120.0), "(0, 90]"),
+        ("top_z_m", json!("high"), "invalid type"),
+    ] {
+        let mut bad = clipped.clone();
+        edit(
+            &mut bad,
+            &format!("/particles/1/lattice/below_slope/{field}"),
+            Some(value),
+        );
+        let e = parse(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("$.particles[1].lattice.below_slope.{field}")) || e.contains(says),
+            "{e}"
+        );
+    }
+}

@@ -80,6 +80,8 @@ pub struct Bed {
     pub skin_fraction: f64,
     /// clumps made of some of `particles`
     pub clumps: Vec<scoop::engine::ClumpSetup>,
+    /// periodic axes of the domain
+    pub periodic: [bool; 3],
 }
 
 impl Bed {
@@ -97,6 +99,7 @@ impl Bed {
             rolling: RollingModel::ConstantTorque,
             skin_fraction: 0.2,
             clumps: Vec::new(),
+            periodic: [false; 3],
         }
     }
 
@@ -121,6 +124,7 @@ impl Bed {
                 dt: self.dt,
                 domain_min: self.domain.0,
                 domain_max: self.domain.1,
+                periodic: self.periodic,
                 skin: self.skin_fraction * 2.0 * r_max,
                 max_neighbours: 32,
                 rolling: self.rolling,

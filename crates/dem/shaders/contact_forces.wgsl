@@ -8,6 +8,7 @@
 #import contact_law
 #import pair_history
 #import rolling_load
+#import periodic
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -75,7 +76,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             for (var k = 0u; k < chunk_len; k++) {
                 let raw = nbr_list[first + k];
                 let pj = pos[raw & INDEX_MASK];
-                let d = pi.xyz - pj.xyz;
+                let d = nearest_image(pi.xyz - pj.xyz, params);
                 let r_sum = pi.w + pj.w;
                 let bit = 1u << k;
                 let touches = dot(d, d) < r_sum * r_sum;
@@ -119,7 +120,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 let pj = pos[j];
                 let vj = vel[j];
                 let wj = omega[j];
-                let d = pi.xyz - pj.xyz;
+                let d = nearest_image(pi.xyz - pj.xyz, params);
                 let r_sum = pi.w + pj.w;
                 let dist = sqrt(dot(d, d));
                 let n = d / dist;

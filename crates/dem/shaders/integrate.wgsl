@@ -3,6 +3,7 @@
 // since the last list build.
 #import types
 #import rolling_load
+#import periodic
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -17,6 +18,13 @@ fn not_finite(v: vec3<f32>) -> bool {
     // By bit pattern: comparisons with NaN may be folded away by compilers.
     let e = vec3<u32>(0x7f800000u);
     return any((bitcast<vec3<u32>>(v) & e) == e);
+}
+
+// Outside the domain along an axis that is not periodic (periodic ones wrap).
+fn escaped(x: vec3<f32>) -> bool {
+    let out = (x < params.domain_min.xyz) | (x > params.domain_max.xyz);
+    let wraps = vec3<bool>(periodic_axis(0u), periodic_axis(1u), periodic_axis(2u));
+    return any(out & !wraps);
 }
 
 // The workgroup's largest displacement, as f32 bits: displacements are >= 0,
@@ -55,7 +63,7 @@ fn advance_particle(i: u32) -> f32 {
     let f = load[base];
     let t = load[base + 1u];
     let v_new = v.xyz + (f.xyz * v.w + params.gravity_dt.xyz) * dt;
-    let x_new = p.xyz + v_new * dt;
+    let x_new = wrap_position(p.xyz + v_new * dt, params);
     var w_new = w.xyz + t.xyz * (w.w * dt);
     // Constant-torque rolling friction brakes the spin the contacts saw,
     // relative to the partners' (rolling_load.wgsl), and at most stops it: a
@@ -80,7 +88,7 @@ fn advance_particle(i: u32) -> f32 {
         code = ERR_NAN;
     } else if (dot(v_new, v_new) > params.domain_max.w * params.domain_max.w) {
         code = ERR_RUNAWAY;
-    } else if (any(x_new < params.domain_min.xyz) || any(x_new > params.domain_max.xyz)) {
+    } else if (escaped(x_new)) {
         code = ERR_ESCAPED;
     }
     if (code != 0u) {
@@ -88,5 +96,5 @@ fn advance_particle(i: u32) -> f32 {
         atomicMin(&control.error_particle, ident[i].x);
         atomicMin(&control.error_step, control.step_total);
     }
-    return length(x_new - ref_pos[i].xyz);
+    return length(nearest_image(x_new - ref_pos[i].xyz, params));
 }

@@ -42,7 +42,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     for (var dz = -1; dz <= 1; dz++) {
         for (var dy = -1; dy <= 1; dy++) {
             for (var dx = -1; dx <= 1; dx++) {
-                let cc = c + vec3<i32>(dx, dy, dz);
+                let cc = wrap_cell(c + vec3<i32>(dx, dy, dz), params);
                 if (any(cc < vec3<i32>(0)) || any(cc >= dims)) {
                     continue;
                 }
@@ -54,7 +54,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                         continue;
                     }
                     let pj = pos[j];
-                    let d = pi.xyz - pj.xyz;
+                    let d = nearest_image(pi.xyz - pj.xyz, params);
                     let reach = pi.w + pj.w + skin;
                     if (dot(d, d) >= reach * reach) {
                         continue;

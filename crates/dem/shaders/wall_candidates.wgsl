@@ -7,6 +7,7 @@
 // those particles for wall_forces.
 #import types
 #import contact_law
+#import periodic
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -28,9 +29,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let row = i * (MAX_WALL_CANDIDATES + 1u);
         var count = 0u;
         for (var t = 0u; t < params.n_triangles; t++) {
-            let q = closest_point_triangle(pi.xyz, tri_world[3u * t].xyz, tri_world[3u * t + 1u].xyz,
-                                           tri_world[3u * t + 2u].xyz);
-            let d = pi.xyz - q;
+            let a = tri_world[3u * t].xyz;
+            let b = tri_world[3u * t + 1u].xyz;
+            let c = tri_world[3u * t + 2u].xyz;
+            // the particle's image that can meet the triangle (periodic.wgsl)
+            let x = image_near(pi.xyz, min(a, min(b, c)), max(a, max(b, c)), params);
+            let q = closest_point_triangle(x, a, b, c);
+            let d = x - q;
             if (dot(d, d) < reach * reach) {
                 if (count < MAX_WALL_CANDIDATES) {
                     wall_cand[row + 1u + count] = t;

@@ -10,6 +10,7 @@
 #import types
 #import contact_law
 #import rolling_load
+#import periodic
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -52,6 +53,9 @@ struct WallTouch {
     key: u32,
     // mesh index, or 0xffffffff for a plane
     mesh: u32,
+    // the contact point on the wall itself: `point` but where the particle
+    // meets a mesh through its periodic image (periodic.wgsl)
+    wall_point: vec3<f32>,
 }
 
 const NO_MESH: u32 = 0xffffffffu;
@@ -63,20 +67,28 @@ fn wall_touch(p: vec4<f32>, c: u32, crow: u32) -> WallTouch {
         let pl = planes[c];
         let s = dot(p.xyz - pl.point.xyz, pl.normal.xyz);
         if (s < p.w) {
-            return WallTouch(p.xyz - s * pl.normal.xyz, pl.normal.xyz, s, c + 1u, NO_MESH);
+            let q = p.xyz - s * pl.normal.xyz;
+            return WallTouch(q, pl.normal.xyz, s, c + 1u, NO_MESH, q);
         }
-        return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH);
+        return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH, vec3<f32>(0.0));
     }
     let t = wall_cand[crow + 1u + c - params.n_planes];
     let a = tri_world[3u * t];
-    let q = closest_point_triangle(p.xyz, a.xyz, tri_world[3u * t + 1u].xyz, tri_world[3u * t + 2u].xyz);
-    let d = p.xyz - q;
+    let b = tri_world[3u * t + 1u].xyz;
+    let c3 = tri_world[3u * t + 2u].xyz;
+    let x = image_near(p.xyz, min(a.xyz, min(b, c3)), max(a.xyz, max(b, c3)), params);
+    let q = closest_point_triangle(x, a.xyz, b, c3);
+    let d = x - q;
     let dist2 = dot(d, d);
     if (dist2 < p.w * p.w && dist2 > 0.0) {
         let dist = sqrt(dist2);
-        return WallTouch(q, d / dist, dist, params.n_planes + t + 1u, bitcast<u32>(a.w));
+        var point = q;
+        if (PERIODIC_AXES != 0u) {
+            point = q - (x - p.xyz);
+        }
+        return WallTouch(point, d / dist, dist, params.n_planes + t + 1u, bitcast<u32>(a.w), q);
     }
-    return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH);
+    return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH, vec3<f32>(0.0));
 }
 
 // One contact seen through a neighbouring triangle of a flat or convex
@@ -234,7 +246,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 } else {
                     let pose = mesh_pose[control.step_in_batch * params.n_meshes + w.mesh];
                     wall_material = bitcast<u32>(tri_world[3u * (w.key - params.n_planes - 1u) + 1u].w);
-                    wall_velocity = pose.velocity.xyz + cross(pose.angular_velocity.xyz, w.point - pose.position.xyz);
+                    wall_velocity = pose.velocity.xyz + cross(pose.angular_velocity.xyz, w.wall_point - pose.position.xyz);
                     wall_spin = pose.angular_velocity.xyz;
                     reference = pose.torque_reference.xyz;
                 }
@@ -289,7 +301,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                     // Reaction on the mesh: the opposite force at the contact
                     // point, and the opposite rolling couple.
                     let mf = -cf.force;
-                    let mt = cross(w.point - reference, -cf.force) - rolling;
+                    let mt = cross(w.wall_point - reference, -cf.force) - rolling;
                     if (mesh_a == NO_MESH || mesh_a == w.mesh) {
                         mesh_a = w.mesh;
                         force_a += mf;

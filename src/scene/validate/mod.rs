@@ -20,7 +20,7 @@ use std::path::Path;
 
 use super::SceneError;
 use super::particles::AXES;
-use super::spec::{BoxRegion, Scene};
+use super::spec::{BoxRegion, ParticleGroupSpec, Scene};
 use contacts::{coverage, interactions, materials, neighbour};
 use particles::particles;
 use time::{output_interval, pile, time};
@@ -149,16 +149,73 @@ pub(crate) fn validate(scene: &Scene, base_dir: &Path) -> R {
     }
     materials(scene)?;
     interactions(scene)?;
-    check_box("$.domain", &scene.domain)?;
+    check_box("$.domain", &scene.domain.region())?;
     time(scene)?;
     walls(scene, base_dir)?;
     particles(scene)?;
     in_front_of_planes(scene)?;
     neighbour(scene)?;
+    periodic(scene)?;
     pile(scene)?;
     coverage(scene)?;
     output_interval(scene)?;
     warnings(scene);
+    Ok(())
+}
+
+/// A periodic axis the neighbour search and the walls can honour (the
+/// engine checks the same when the world is built, and the meshes' width
+/// there): three grid cells to a period, no plane across a periodic axis,
+/// spheres only.
+fn periodic(scene: &Scene) -> R {
+    let d = &scene.domain;
+    if !d.is_periodic() {
+        return Ok(());
+    }
+    let cell = 2.0 * scene.max_radius() + scene.skin_m();
+    for (a, name) in AXES.iter().enumerate().filter(|(a, _)| d.periodic[*a]) {
+        let l = d.max_m[a] - d.min_m[a];
+        if l < 3.0 * cell {
+            return Err(bad(
+                format!("$.domain.periodic[{a}]"),
+                format!(
+                    "the domain is {l} m along the periodic axis {name}, but the neighbour search \
+                     needs at least three cells of {cell:.4} m (the largest diameter plus the skin) \
+                     to a period; make the domain at least {:.4} m long there, or the axis not \
+                     periodic",
+                    3.0 * cell
+                ),
+            ));
+        }
+        for (i, pl) in scene.planes.iter().enumerate() {
+            let len = pl.normal.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if (pl.normal[a] / len).abs() > 1e-9 {
+                return Err(bad(
+                    format!("$.planes[{i}].normal"),
+                    format!(
+                        "the normal {:?} has a component along {name}, a periodic axis: a plane \
+                         across a periodic axis would cut the period; make the normal \
+                         perpendicular to {name} (a wall there is the periodic face itself), or \
+                         make the axis not periodic",
+                        pl.normal
+                    ),
+                ));
+            }
+        }
+    }
+    let clumps = scene.particles.iter().position(|g| match g {
+        ParticleGroupSpec::Lattice { clump, .. } | ParticleGroupSpec::Pour { clump, .. } => {
+            clump.is_some()
+        }
+        _ => false,
+    });
+    if let Some(g) = clumps {
+        return Err(bad(
+            format!("$.particles[{g}].clump"),
+            "a periodic domain holds spheres only: clumps cannot cross a periodic boundary yet; \
+             drop the clump shape or make the domain's axes not periodic",
+        ));
+    }
     Ok(())
 }
 

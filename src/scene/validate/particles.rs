@@ -24,7 +24,7 @@ pub(super) fn particles(scene: &Scene) -> R {
             "at least one particle group is required",
         ));
     }
-    let d = &scene.domain;
+    let d = &scene.domain.region();
     let mut total: u64 = 0;
     let mut lattices: Vec<(String, &BoxRegion)> = Vec::new();
     // ((group, index), position, radius) of every list particle, for the
@@ -50,8 +50,12 @@ pub(super) fn particles(scene: &Scene) -> R {
                 velocity_m_s,
                 clump,
                 mass_kg,
+                below_slope,
             } => {
                 let gp = format!("$.particles[{gi}].lattice");
+                if let Some(c) = below_slope {
+                    slope_clip(&format!("{gp}.below_slope"), c)?;
+                }
                 let bound = lattice_particle(scene, &gp, material, *mass_kg, velocity_m_s, clump)?;
                 let lay = lattice_layout(
                     &gp,
@@ -93,7 +97,7 @@ fn list_group(
     particles: &[ParticleSpec],
     listed: &mut Vec<Listed>,
 ) -> R {
-    let d = &scene.domain;
+    let d = &scene.domain.region();
     let gp = format!("$.particles[{gi}].list");
     check_material(scene, &format!("{gp}.material"), material)?;
     if particles.is_empty() {
@@ -312,6 +316,34 @@ fn warn_list_overlaps(listed: &[Listed]) -> usize {
         log::warn!("{count} pairs of listed particles overlap in all (first 5 shown)");
     }
     count
+}
+
+/// A slope clip: a finite toe, an angle in (0, 90] degrees, a finite top.
+fn slope_clip(path: &str, c: &crate::scene::spec::SlopeClip) -> R {
+    if !c.toe_x_m.is_finite() {
+        return Err(bad(
+            format!("{path}.toe_x_m"),
+            format!("toe_x_m must be a finite x in m, got {}", c.toe_x_m),
+        ));
+    }
+    if !(c.angle_deg > 0.0 && c.angle_deg <= 90.0) {
+        return Err(bad(
+            format!("{path}.angle_deg"),
+            format!(
+                "angle_deg must be in (0, 90] degrees (the slope rising towards +x), got {}",
+                c.angle_deg
+            ),
+        ));
+    }
+    if let Some(top) = c.top_z_m
+        && !top.is_finite()
+    {
+        return Err(bad(
+            format!("{path}.top_z_m"),
+            format!("top_z_m must be a finite height in m, got {top}"),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

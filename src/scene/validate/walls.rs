@@ -38,7 +38,7 @@ pub(super) fn walls(scene: &Scene, base_dir: &Path) -> R {
             ));
         }
         check_material(scene, &format!("{p}.material"), &pl.material)?;
-        let (far, limit) = outside_domain(&scene.domain, pl.point_m);
+        let (far, limit) = outside_domain(&scene.domain.region(), pl.point_m);
         if far.is_nan() || far > limit {
             return Err(bad(
                 format!("{p}.point_m"),
@@ -53,7 +53,7 @@ pub(super) fn walls(scene: &Scene, base_dir: &Path) -> R {
         // A particle meets a plane only on the side its normal points to:
         // a plane with the whole domain behind it holds nothing back.
         let n = pl.normal;
-        if !corners(&scene.domain)
+        if !corners(&scene.domain.region())
             .into_iter()
             .any(|c| in_front_of(pl, c) > 0.0)
         {
@@ -76,7 +76,7 @@ pub(super) fn walls(scene: &Scene, base_dir: &Path) -> R {
         let farthest = mesh
             .vertices
             .iter()
-            .map(|&v| (outside_domain(&scene.domain, v), v))
+            .map(|&v| (outside_domain(&scene.domain.region(), v), v))
             .max_by(|a, b| a.0.0.total_cmp(&b.0.0));
         if let Some(((far, limit), v)) = farthest
             && (far.is_nan() || far > limit)

@@ -184,6 +184,12 @@ pub struct WorldSetup {
     pub dt: f64,
     pub domain_min: DVec3,
     pub domain_max: DVec3,
+    /// Axes (x, y, z) along which the domain is periodic: its two faces are
+    /// one, particles wrap and meet through the nearest image, and meshes
+    /// meet a particle's image that can reach them. No plane's normal may
+    /// have a component along one, and the period must hold three
+    /// neighbour-grid cells (`World::new` refuses otherwise).
+    pub periodic: [bool; 3],
     /// absolute skin distance, m
     pub skin: f64,
     pub max_neighbours: u32,

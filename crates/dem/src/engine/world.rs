@@ -78,7 +78,8 @@ impl World {
             .map(|(_, count)| *count)
             .last()
             .unwrap_or(0);
-        let (cell, dims, n_cells) = grid_of(&setup, n);
+        check_periodic(&setup)?;
+        let (cell, dims, n_cells) = grid_of(&setup, n)?;
         let n_tri: usize = setup.meshes.iter().map(|m| m.triangles.len()).sum();
         let params = sim_params(&setup, active, cell, dims, n_cells, n_tri);
         let (particles, clumps) = particle_arrays(&setup)?;
@@ -281,10 +282,81 @@ fn check_setup(setup: &WorldSetup) -> Result<u32, EngineError> {
     Ok(n as u32)
 }
 
+/// The bit of each periodic axis (`SimParams::clumps[2]`, the kernels'
+/// `PERIODIC_AXES`).
+pub(super) fn periodic_bits(periodic: [bool; 3]) -> u32 {
+    (0..3).filter(|&a| periodic[a]).map(|a| 1u32 << a).sum()
+}
+
+/// Periodic axes the kernels can honour: clumps are not wrapped (their
+/// components would part from their centre of mass), and a plane with a
+/// normal component along a periodic axis would cut the period.
+fn check_periodic(setup: &WorldSetup) -> Result<(), EngineError> {
+    if periodic_bits(setup.periodic) == 0 {
+        return Ok(());
+    }
+    const AXES: [&str; 3] = ["x", "y", "z"];
+    if !setup.clumps.is_empty() {
+        return Err(EngineError::Invalid(
+            "a periodic domain holds spheres only: clumps cannot cross a periodic boundary yet"
+                .into(),
+        ));
+    }
+    for (k, p) in setup.planes.iter().enumerate() {
+        let n = p.normal.normalize();
+        for a in (0..3).filter(|&a| setup.periodic[a]) {
+            if n[a].abs() > 1e-9 {
+                return Err(EngineError::Invalid(format!(
+                    "plane {k}: its normal {n} has a component along the periodic axis {}: \
+                     a plane across a periodic axis would cut the period; make its normal \
+                     perpendicular to {} or the axis not periodic",
+                    AXES[a], AXES[a]
+                )));
+            }
+        }
+    }
+    // A mesh meets the one image of a particle that can reach it: one
+    // wider than the period less twice the reach would meet a particle and
+    // that particle's image, unless it spans the period exactly (a floor or
+    // a wall across the whole period tiles with its images, and each
+    // particle meets one of them). Checked at the mesh's starting pose.
+    let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+    let reach = r_max + setup.skin;
+    let period = setup.domain_max - setup.domain_min;
+    for m in &setup.meshes {
+        let tris = m.triangles_at(0.0);
+        for a in (0..3).filter(|&a| setup.periodic[a]) {
+            let (lo, hi) = tris
+                .iter()
+                .flatten()
+                .fold((f64::MAX, f64::MIN), |(lo, hi), v| {
+                    (lo.min(v[a]), hi.max(v[a]))
+                });
+            let tiles = (hi - lo - period[a]).abs() <= 1e-6 * period[a];
+            if hi - lo > period[a] - 2.0 * reach && !tiles {
+                return Err(EngineError::Invalid(format!(
+                    "mesh '{}' spans {:.4} m along the periodic axis {}, more than the period \
+                     ({:.4} m) less twice the reach of a particle ({:.4} m): it would meet a \
+                     particle and that particle's image; narrow the mesh, make it span the period \
+                     exactly, or lengthen the domain",
+                    m.name,
+                    hi - lo,
+                    AXES[a],
+                    period[a],
+                    reach
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The neighbour grid: cells at least one interaction range wide,
 /// coarsened if the domain would need far more cells than particles.
+/// Along a periodic axis the period is cut into a whole number of cells,
+/// at least three (so that the 27-cell stencil meets each cell once).
 /// Returns the cell size, the cells along each axis and their count.
-fn grid_of(setup: &WorldSetup, n: u32) -> (f64, DVec3, u32) {
+fn grid_of(setup: &WorldSetup, n: u32) -> Result<(f64, DVec3, u32), EngineError> {
     let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
     let extent = setup.domain_max - setup.domain_min;
     let mut cell = 2.0 * r_max + setup.skin;
@@ -292,9 +364,24 @@ fn grid_of(setup: &WorldSetup, n: u32) -> (f64, DVec3, u32) {
     while (extent / cell).ceil().max(DVec3::ONE).element_product() > cap {
         cell *= 1.25;
     }
-    let dims = (extent / cell).ceil().max(DVec3::ONE);
+    let mut dims = (extent / cell).ceil().max(DVec3::ONE);
+    for a in (0..3).filter(|&a| setup.periodic[a]) {
+        let whole = (extent[a] / cell).floor();
+        if whole < 3.0 {
+            return Err(EngineError::Invalid(format!(
+                "the periodic axis {} is {:.4} m long, but the neighbour search needs at least \
+                 three cells of {:.4} m (twice the largest radius plus the skin) along it: \
+                 make the domain at least {:.4} m long there, or the axis not periodic",
+                ["x", "y", "z"][a],
+                extent[a],
+                cell,
+                3.0 * cell
+            )));
+        }
+        dims[a] = whole;
+    }
     let n_cells = dims.element_product() as u32;
-    (cell, dims, n_cells)
+    Ok((cell, dims, n_cells))
 }
 
 /// The uniform parameters every kernel reads.
@@ -336,7 +423,7 @@ fn sim_params(
                     .iter()
                     .all(|p| p.material == setup.particles[0].material),
             ),
-            0,
+            periodic_bits(setup.periodic),
             0,
         ],
     }
@@ -668,6 +755,7 @@ fn build_kernels(
                 f64::from(u8::from(setup.rolling == RollingModel::Cdt)),
             ),
             ("SINGLE_MATERIAL", f64::from(params.clumps[1])),
+            ("PERIODIC_AXES", f64::from(params.clumps[2])),
             // step_begin's threads (see its header)
             ("BEGIN_WG", if ctx.is_software() { 64.0 } else { 256.0 }),
             ("SPLIT_HISTORY", f64::from(u8::from(split_history))),

@@ -14,6 +14,7 @@ macro_rules! wgsl {
 pub const SHARED: &[(&str, &str)] = wgsl! {
     "types" => "shared/types.wgsl",
     "grid" => "shared/grid.wgsl",
+    "periodic" => "shared/periodic.wgsl",
     "contact_law" => "shared/contact_law.wgsl",
     "pair_history" => "shared/pair_history.wgsl",
     "rolling_load" => "shared/rolling_load.wgsl",

@@ -73,7 +73,8 @@ pub struct SimParams {
     pub domain_min: [f32; 4],
     /// domain max, runaway speed
     pub domain_max: [f32; 4],
-    /// number of clumps, unused x3
+    /// number of clumps; 1 when every particle has one material; the
+    /// periodic axes (bit a for axis a); unused
     pub clumps: [u32; 4],
 }
 gpu_layout!(SimParams {

@@ -3,6 +3,7 @@
 
 pub mod contact;
 pub mod material;
+pub mod periodic;
 pub mod timestep;
 
 pub use material::{ContactParams, Interaction, Material};
