@@ -613,3 +613,29 @@ fn refusals_leave_no_output_folder_and_an_empty_report_is_refused() {
     assert!(!dir.join("report").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `scoop convergence` refuses, before writing anything, fewer than two
+/// size folders, and folders with no finished run (naming the sweep that
+/// makes them); no folder at all is a usage error.
+#[test]
+fn convergence_needs_two_sizes_with_finished_runs() {
+    let dir = temp_dir("convergence_refusals");
+    let at = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    std::fs::create_dir_all(dir.join("r6/runs")).unwrap();
+    std::fs::create_dir_all(dir.join("r4p5/runs")).unwrap();
+    let r = scoop(&["convergence", "--out", &at("out")], &[]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    let r = scoop(&["convergence", &at("r6"), "--out", &at("out")], &[]);
+    assert_fails(&r, 1, &["at least two particle sizes"]);
+    let r = scoop(
+        &["convergence", &at("r6"), &at("r4p5"), "--out", &at("out")],
+        &[],
+    );
+    assert_fails(
+        &r,
+        1,
+        &["no finished run", "scenes/convergence/sweep_r6.json"],
+    );
+    assert!(!dir.join("out").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

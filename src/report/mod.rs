@@ -6,6 +6,7 @@
 //! runs reproduce. Inputs are run folders (`<dir>/runs/<name>/summary.json`
 //! and `timeseries.csv`, as `scoop run` and `scoop sweep` write them).
 
+pub mod convergence;
 mod depth;
 mod runs;
 pub mod sensitivity;
@@ -31,6 +32,14 @@ pub const METHODS: [&str; 4] = ["one_step", "step_by_step", "excavation", "coord
 fn save_plot(plot: &Plot, path: &Path) -> Result<(), ScoopError> {
     let png = plot
         .render_png()
+        .map_err(|e| ScoopError::Invalid(format!("{}: {e}", path.display())))?;
+    crate::output::write_atomic(path, &png)
+}
+
+/// Plots one above the other, in one PNG.
+fn save_plot_stack(plots: &[Plot], path: &Path) -> Result<(), ScoopError> {
+    let refs: Vec<&Plot> = plots.iter().collect();
+    let png = Plot::stacked_png(&refs)
         .map_err(|e| ScoopError::Invalid(format!("{}: {e}", path.display())))?;
     crate::output::write_atomic(path, &png)
 }

@@ -663,6 +663,7 @@ fn summarise(
 ) -> ScoopSummary {
     let s = &loaded.scoop;
     let bucket = &loaded.bucket;
+    let diameter = mean_diameter(&path.pile_particles);
     let ScoopPath {
         formed,
         pile_geometry,
@@ -747,5 +748,13 @@ fn summarise(
         v_w_struck_m3: v_w_struck,
         full_bucket_rate_struck: v_w_struck / capacity,
         full_bucket_rate_solid: load_now.solid_m3 / capacity,
+        particle_diameter_m: diameter,
+        bucket_width_m: Some(bucket.spec.inner_width_m),
     }
+}
+
+/// The mean diameter of the pile's particles (None for no particles).
+fn mean_diameter(particles: &[ParticleState]) -> Option<f64> {
+    (!particles.is_empty())
+        .then(|| 2.0 * particles.iter().map(|p| p.radius).sum::<f64>() / particles.len() as f64)
 }

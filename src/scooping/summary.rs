@@ -153,6 +153,14 @@ pub struct ScoopSummary {
     pub full_bucket_rate_struck: f64,
     #[serde(deserialize_with = "null_as_nan")]
     pub full_bucket_rate_solid: f64,
+    /// The mean diameter of the pile's particles, m: the size the bucket's
+    /// width is measured against in the particle-size study (`scoop
+    /// convergence`). Absent in summaries written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub particle_diameter_m: Option<f64>,
+    /// The bucket's inner width between its side plates, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bucket_width_m: Option<f64>,
 }
 
 impl ScoopSummary {
@@ -343,6 +351,8 @@ pub(crate) mod tests {
             v_w_struck_m3: 1.9e-4,
             full_bucket_rate_struck: 0.35,
             full_bucket_rate_solid: 0.22,
+            particle_diameter_m: Some(0.012),
+            bucket_width_m: Some(0.103),
         }
     }
 

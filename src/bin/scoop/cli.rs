@@ -160,6 +160,15 @@ pub(crate) enum Command {
         #[arg(long, value_delimiter = ',')]
         labels: Option<Vec<String>>,
     },
+    /// The particle-size study: the same sweep run at several particle sizes (one results folder a size, e.g. of scenes/convergence/sweep_r6.json and sweep_r4p5.json); writes DIR/convergence.{json,md,png}: each run's f_max, energy, fill and energy per kg against bucket width over particle diameter, and from which size each stops moving beyond its error
+    Convergence {
+        /// the results folders, one a particle size (at least two)
+        #[arg(required = true, num_args = 1..)]
+        sizes: Vec<PathBuf>,
+        /// folder for the summary (created if missing)
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Find the insertion depth (and optionally the forward speed) that minimises the simulated energy per kg loaded
     Optimise {
         /// an optimised-trajectory scoop scene (e.g. scenes/optimised.json)

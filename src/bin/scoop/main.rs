@@ -132,6 +132,7 @@ fn dispatch(command: Command) -> Result<()> {
         }
         Command::Merge { sweep, out, from } => merge_command(&sweep, &out, &from),
         command @ (Command::Report { .. }
+        | Command::Convergence { .. }
         | Command::Optimise { .. }
         | Command::Calibrate { .. }) => study(command),
     }

@@ -256,6 +256,24 @@ pub fn study(command: Command) -> Result<()> {
             )
             .map(|_| ()),
         },
+        Command::Convergence { sizes, out } => {
+            let c = scoop::report::convergence::write_convergence(&sizes, &out)?;
+            for s in c.series.iter().filter(|s| s.measure == "energy_J") {
+                log::info!(
+                    "{}: energy {}",
+                    s.run,
+                    match s.converged_from_width_over_diameter {
+                        Some(w) => format!("converged from W/d = {w:.1}"),
+                        None => "not converged over these sizes".into(),
+                    }
+                );
+            }
+            log::info!(
+                "wrote {}, convergence.md and convergence.png",
+                out.join("convergence.json").display()
+            );
+            Ok(())
+        }
         Command::Optimise {
             scene,
             out,

@@ -1,0 +1,533 @@
+//! `scoop convergence`: the particle-size study. The same sweep (the same
+//! run names) run on piles of different particle sizes, one results folder
+//! a size; each run's measures against the bucket's width over the particle
+//! diameter, with the replicas' standard errors, and at which size each
+//! measure stops moving by more than its error.
+
+use super::runs::{RunGroup, energy_per_kg, read_groups};
+use super::save_plot_stack;
+use crate::error::ScoopError;
+use crate::output::plot::{PALETTE, Plot, Series};
+use crate::scooping::summary::measure;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A change between two sizes is within the error when it is at most this
+/// many combined standard errors (`sqrt(e1^2 + e2^2)`): about 95% for
+/// normal scatter.
+pub const WITHIN_ERRORS: f64 = 2.0;
+
+/// One particle size: its results folder and what its runs recorded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConvergenceSize {
+    pub dir: String,
+    /// the mean particle diameter of the pile, m
+    pub particle_diameter_m: f64,
+    /// the bucket's inner width, m
+    pub bucket_width_m: f64,
+    pub width_over_diameter: f64,
+    /// finished runs read (replicas included)
+    pub runs: usize,
+}
+
+/// A measure of one run (its replicas) at one size.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SizeValue {
+    pub mean: f64,
+    /// standard error of the mean (None for one replica)
+    pub error: Option<f64>,
+    pub replicas: usize,
+}
+
+/// A measure's change from one size to the next finer one.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SizeChange {
+    pub from_width_over_diameter: f64,
+    pub to_width_over_diameter: f64,
+    pub change: f64,
+    /// the combined standard error of the two means (None: a size without replicas)
+    pub error: Option<f64>,
+    /// |change| <= WITHIN_ERRORS x error (None: no error to compare with)
+    pub within_error: Option<bool>,
+}
+
+/// One measure of one run over the sizes, coarsest first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConvergenceSeries {
+    pub run: String,
+    pub measure: String,
+    /// None where the size's folder has no finished run of that name
+    pub values: Vec<Option<SizeValue>>,
+    pub changes: Vec<SizeChange>,
+    /// The coarsest size (as bucket width over diameter) from which every
+    /// change to a finer size is within the error; None when the finest
+    /// two sizes still differ by more (or there is one size, or no error).
+    pub converged_from_width_over_diameter: Option<f64>,
+}
+
+/// `convergence.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Convergence {
+    /// coarsest first
+    pub sizes: Vec<ConvergenceSize>,
+    pub series: Vec<ConvergenceSeries>,
+    /// per size: the optimised path's depth of least energy, mm, and
+    /// whether it lies inside the depths run (energy falls, then rises)
+    pub least_energy_depth: Vec<Option<LeastEnergy>>,
+}
+
+/// Where the optimised path's energy is least over the depths run at one size.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LeastEnergy {
+    pub depth_mm: f64,
+    /// the least energy lies between the shallowest and the deepest depth,
+    /// lower than both ends by more than WITHIN_ERRORS errors
+    pub falls_then_rises: bool,
+}
+
+/// The measures followed, with their titles and how to read each from a run.
+type Read = fn(&RunGroup) -> (f64, Option<f64>);
+const MEASURES: [(&str, &str, Read); 4] = [
+    ("f_max_N", "peak resistance f_max (N)", |g| {
+        g.stat(measure::F_MAX)
+    }),
+    ("energy_J", "energy (J)", |g| g.stat(measure::ENERGY)),
+    ("full_bucket_rate", "full bucket rate zeta", |g| {
+        g.stat(measure::ZETA)
+    }),
+    ("energy_per_kg_J_kg", "energy per kg held (J/kg)", |g| {
+        g.stat_of(energy_per_kg)
+    }),
+];
+
+/// The size of the runs under `dir`: every run must say its particle
+/// diameter and bucket width (summaries of this version do), and all alike.
+fn size_of(dir: &Path, groups: &[RunGroup]) -> Result<ConvergenceSize, ScoopError> {
+    let runs: Vec<_> = groups.iter().flat_map(|g| &g.runs).collect();
+    let first = runs.first().ok_or_else(|| {
+        ScoopError::Invalid(format!(
+            "{}: no finished run; run the size's sweep first (e.g. scoop sweep \
+             scenes/convergence/sweep_r6.json --out {})",
+            dir.display(),
+            dir.display()
+        ))
+    })?;
+    let missing = |what: &str, run: &str| {
+        ScoopError::Invalid(format!(
+            "{}: run '{run}' does not record its {what} (a summary.json written before Scoop \
+             recorded it); run it again with this version",
+            dir.display()
+        ))
+    };
+    let d = first
+        .summary
+        .particle_diameter_m
+        .ok_or_else(|| missing("particle diameter", &first.name))?;
+    let w = first
+        .summary
+        .bucket_width_m
+        .ok_or_else(|| missing("bucket width", &first.name))?;
+    for r in &runs {
+        let rd = r
+            .summary
+            .particle_diameter_m
+            .ok_or_else(|| missing("particle diameter", &r.name))?;
+        if (rd - d).abs() > 1e-9 * d {
+            return Err(ScoopError::Invalid(format!(
+                "{}: runs on piles of different particle sizes ({} has {rd} m, {} {d} m): one \
+                 folder a size",
+                dir.display(),
+                r.name,
+                first.name
+            )));
+        }
+    }
+    Ok(ConvergenceSize {
+        dir: dir.display().to_string(),
+        particle_diameter_m: d,
+        bucket_width_m: w,
+        width_over_diameter: w / d,
+        runs: runs.len(),
+    })
+}
+
+/// The changes of a series from size to size, and from which size on they
+/// stay within the error.
+pub fn changes(values: &[Option<SizeValue>], w_d: &[f64]) -> (Vec<SizeChange>, Option<f64>) {
+    let mut out = Vec::new();
+    for k in 0..values.len().saturating_sub(1) {
+        if let (Some(a), Some(b)) = (values[k], values[k + 1]) {
+            let error = a.error.zip(b.error).map(|(x, y)| x.hypot(y));
+            out.push(SizeChange {
+                from_width_over_diameter: w_d[k],
+                to_width_over_diameter: w_d[k + 1],
+                change: b.mean - a.mean,
+                error,
+                within_error: error.map(|e| (b.mean - a.mean).abs() <= WITHIN_ERRORS * e),
+            });
+        }
+    }
+    // the first change of the trailing run of changes within the error
+    let mut from = None;
+    for c in out.iter().rev() {
+        if c.within_error == Some(true) {
+            from = Some(c.from_width_over_diameter);
+        } else {
+            break;
+        }
+    }
+    (out, from)
+}
+
+/// The optimised runs' depth of least energy at one size (runs named
+/// `optimised_l_<mm>mm`).
+fn least_energy(groups: &[RunGroup]) -> Option<LeastEnergy> {
+    let mut by_depth: Vec<(f64, (f64, Option<f64>))> = groups
+        .iter()
+        .filter(|g| g.method() == "optimised")
+        .filter_map(|g| Some((g.insertion_depth_m()? * 1e3, g.stat(measure::ENERGY))))
+        .filter(|(_, (e, _))| e.is_finite())
+        .collect();
+    by_depth.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (k, &(depth_mm, best)) = by_depth
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1).1.0.total_cmp(&(b.1).1.0))?;
+    let below = |end: &(f64, Option<f64>)| match (best.1, end.1) {
+        (Some(a), Some(b)) => end.0 - best.0 > WITHIN_ERRORS * a.hypot(b),
+        _ => false,
+    };
+    let inside = k > 0 && k + 1 < by_depth.len();
+    Some(LeastEnergy {
+        depth_mm,
+        falls_then_rises: inside && below(&by_depth[0].1) && below(&by_depth[by_depth.len() - 1].1),
+    })
+}
+
+/// Reads each size's folder (`scoop sweep` of the same sweep at that size),
+/// writes `convergence.{json,md,png}` into `out`.
+pub fn write_convergence(dirs: &[PathBuf], out: &Path) -> Result<Convergence, ScoopError> {
+    if dirs.len() < 2 {
+        return Err(ScoopError::Invalid(
+            "give the results folders of at least two particle sizes (one `scoop sweep` folder a \
+             size, e.g. out/convergence/r6 out/convergence/r4p5)"
+                .into(),
+        ));
+    }
+    let mut sized = Vec::new();
+    for dir in dirs {
+        let groups = read_groups(dir)?;
+        let size = size_of(dir, &groups)?;
+        sized.push((size, groups));
+    }
+    // coarsest (smallest width over diameter) first
+    sized.sort_by(|a, b| a.0.width_over_diameter.total_cmp(&b.0.width_over_diameter));
+    let w_d: Vec<f64> = sized.iter().map(|(s, _)| s.width_over_diameter).collect();
+    let mut names: Vec<String> = Vec::new();
+    for (_, groups) in &sized {
+        for g in groups {
+            if !names.contains(&g.name) {
+                names.push(g.name.clone());
+            }
+        }
+    }
+    names.sort();
+    let mut series = Vec::new();
+    for name in &names {
+        for (key, _, read) in MEASURES {
+            let values: Vec<Option<SizeValue>> = sized
+                .iter()
+                .map(|(_, groups)| {
+                    let g = groups.iter().find(|g| &g.name == name)?;
+                    let (mean, error) = read(g);
+                    mean.is_finite().then_some(SizeValue {
+                        mean,
+                        error,
+                        replicas: g.replicas(),
+                    })
+                })
+                .collect();
+            let (changes, from) = changes(&values, &w_d);
+            series.push(ConvergenceSeries {
+                run: name.clone(),
+                measure: key.to_string(),
+                values,
+                changes,
+                converged_from_width_over_diameter: from,
+            });
+        }
+    }
+    let result = Convergence {
+        least_energy_depth: sized.iter().map(|(_, g)| least_energy(g)).collect(),
+        sizes: sized.into_iter().map(|(s, _)| s).collect(),
+        series,
+    };
+    std::fs::create_dir_all(out).map_err(super::runs::io(out))?;
+    crate::output::write_record_atomic(&out.join("convergence.json"), &result)?;
+    crate::output::write_atomic(&out.join("convergence.md"), markdown(&result).as_bytes())?;
+    save_plot_stack(&figure(&result), &out.join("convergence.png"))?;
+    Ok(result)
+}
+
+fn cell(v: Option<SizeValue>) -> String {
+    match v {
+        Some(SizeValue {
+            mean,
+            error: Some(e),
+            ..
+        }) => format!("{mean:.4} ± {e:.4}"),
+        Some(v) => format!("{:.4}", v.mean),
+        None => "–".into(),
+    }
+}
+
+fn markdown(c: &Convergence) -> String {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Convergence with particle size\n\nEach run's measures at each particle size (mean ± \
+         standard error of its replicas), against the bucket's width over the particle diameter \
+         W/d. A change between sizes is within the error when it is at most {WITHIN_ERRORS} \
+         combined standard errors; a measure has converged from the coarsest size beyond which \
+         every change is within the error.\n"
+    );
+    let _ = writeln!(md, "| size | folder | d (mm) | W/d | runs |");
+    let _ = writeln!(md, "| --- | --- | --- | --- | --- |");
+    for (k, s) in c.sizes.iter().enumerate() {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.2} | {:.1} | {} |",
+            k + 1,
+            s.dir,
+            s.particle_diameter_m * 1e3,
+            s.width_over_diameter,
+            s.runs
+        );
+    }
+    let heads: Vec<String> = c
+        .sizes
+        .iter()
+        .map(|s| format!("W/d {:.1}", s.width_over_diameter))
+        .collect();
+    for (key, title, _) in MEASURES {
+        let _ = writeln!(md, "\n## {title}\n");
+        let _ = writeln!(md, "| run | {} | converged from W/d |", heads.join(" | "));
+        let _ = writeln!(md, "| --- |{} --- |", " --- |".repeat(heads.len()));
+        for s in c.series.iter().filter(|s| s.measure == key) {
+            let cells: Vec<String> = s.values.iter().map(|v| cell(*v)).collect();
+            let verdict = match s.converged_from_width_over_diameter {
+                Some(w) => format!("{w:.1}"),
+                None if s.changes.iter().any(|c| c.within_error.is_none()) => {
+                    "no error to judge by (replicas needed)".into()
+                }
+                None => "not over these sizes".into(),
+            };
+            let _ = writeln!(md, "| {} | {} | {verdict} |", s.run, cells.join(" | "));
+        }
+    }
+    let _ = writeln!(md, "\n## The optimised path's least energy over l\n");
+    for (s, l) in c.sizes.iter().zip(&c.least_energy_depth) {
+        let _ = match l {
+            Some(l) => writeln!(
+                md,
+                "- W/d {:.1}: least energy at l = {:.0} mm; {}",
+                s.width_over_diameter,
+                l.depth_mm,
+                if l.falls_then_rises {
+                    "it falls, then rises with l beyond the error (the paper's shape)"
+                } else {
+                    "not a minimum inside the depths run beyond the error"
+                }
+            ),
+            None => writeln!(md, "- W/d {:.1}: no optimised runs", s.width_over_diameter),
+        };
+    }
+    md
+}
+
+fn figure(c: &Convergence) -> Vec<Plot> {
+    let w_d: Vec<f64> = c.sizes.iter().map(|s| s.width_over_diameter).collect();
+    let runs: Vec<&str> = {
+        let mut r: Vec<&str> = c.series.iter().map(|s| s.run.as_str()).collect();
+        r.dedup();
+        r
+    };
+    MEASURES
+        .iter()
+        .map(|(key, title, _)| {
+            let mut plot = Plot::new(
+                format!("{title} against particle size"),
+                "bucket width / particle diameter",
+                *title,
+            );
+            plot.height_px = 420;
+            for (i, run) in runs.iter().enumerate() {
+                let Some(s) = c.series.iter().find(|s| s.run == *run && s.measure == *key) else {
+                    continue;
+                };
+                let points = w_d
+                    .iter()
+                    .zip(&s.values)
+                    .map(|(&x, v)| (x, v.map_or(f64::NAN, |v| v.mean)))
+                    .collect();
+                let mut line = Series::new(*run, points, PALETTE[i % PALETTE.len()])
+                    .with_errors(s.values.iter().map(|v| v.and_then(|v| v.error)));
+                line.markers = true;
+                line.dashed = i >= PALETTE.len();
+                plot.add(line);
+            }
+            plot
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(mean: f64, error: f64) -> Option<SizeValue> {
+        Some(SizeValue {
+            mean,
+            error: Some(error),
+            replicas: 3,
+        })
+    }
+
+    /// A measure that moves by far more than its error between the two
+    /// coarsest sizes and by less between the two finest has converged
+    /// from the middle size; one still moving at the finest has not.
+    #[test]
+    fn a_measure_converges_where_its_changes_fall_within_the_error() {
+        let w_d = [8.6, 11.4, 17.2];
+        let (c, from) = changes(&[v(10.0, 0.2), v(12.0, 0.2), v(12.3, 0.2)], &w_d);
+        assert_eq!(c.len(), 2);
+        assert_eq!(c[0].within_error, Some(false));
+        assert_eq!(c[1].within_error, Some(true));
+        assert!((c[1].change - 0.3).abs() < 1e-12);
+        assert!((c[1].error.unwrap() - 0.2f64.hypot(0.2)).abs() < 1e-12);
+        assert_eq!(from, Some(11.4));
+        let (_, still) = changes(&[v(10.0, 0.2), v(10.1, 0.2), v(12.0, 0.2)], &w_d);
+        assert_eq!(still, None);
+        let (_, all) = changes(&[v(10.0, 0.2), v(10.1, 0.2), v(10.2, 0.2)], &w_d);
+        assert_eq!(all, Some(8.6));
+        // without replicas there is no error to judge by
+        let one = |m| {
+            Some(SizeValue {
+                mean: m,
+                error: None,
+                replicas: 1,
+            })
+        };
+        let (c, none) = changes(&[one(1.0), one(1.0)], &w_d[..2]);
+        assert_eq!((c[0].within_error, none), (None, None));
+        // a size that lacks the run breaks the comparison there
+        let (c, _) = changes(&[v(1.0, 0.1), None, v(1.0, 0.1)], &w_d);
+        assert!(c.is_empty());
+    }
+
+    /// Two sizes of made-up runs (three replicas of the optimised path at
+    /// 30, 60 and 90 mm each) read back from their folders: the sizes
+    /// ordered coarse to fine by W/d, the energies' means and errors, a
+    /// measure that moved beyond its error not converged, one that did not
+    /// converged from the coarse size, the least energy at 60 mm with the
+    /// paper's fall-then-rise, and the three files written; a folder of
+    /// summaries without a particle diameter is refused naming the run.
+    #[test]
+    fn the_sizes_folders_are_summarised() {
+        use crate::scooping::summary::tests::{at_depth, example};
+        let root = std::env::temp_dir().join(format!("scoop_convergence_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let size = |tag: &str, d: f64, energy: [f64; 3], f_max_shift: f64| {
+            let dir = root.join(tag);
+            let mut records = Vec::new();
+            for (k, l) in [30.0, 60.0, 90.0].into_iter().enumerate() {
+                let base = format!("optimised_l_{l:.0}mm");
+                for r in 0..3 {
+                    let name = if r == 0 {
+                        base.clone()
+                    } else {
+                        format!("{base}_r{r}")
+                    };
+                    let mut s = at_depth(example("optimised"), l * 1e-3);
+                    s.particle_diameter_m = Some(d);
+                    s.energy_j = energy[k] + 0.01 * r as f64;
+                    s.f_max_n = 30.0 + f_max_shift + 0.1 * r as f64;
+                    let run = dir.join("runs").join(&name);
+                    std::fs::create_dir_all(&run).unwrap();
+                    std::fs::write(run.join("summary.json"), serde_json::to_string(&s).unwrap())
+                        .unwrap();
+                    records.push(serde_json::json!({
+                        "name": name,
+                        "replica_of": (r > 0).then(|| base.clone()),
+                    }));
+                }
+            }
+            std::fs::write(
+                dir.join("sweep.json"),
+                serde_json::json!({ "records": records }).to_string(),
+            )
+            .unwrap();
+            dir
+        };
+        let fine = size("fine", 0.006, [3.0, 2.5, 2.8], 5.0);
+        let coarse = size("coarse", 0.012, [3.0, 2.5, 2.8], 0.0);
+        let out = root.join("out");
+        let c = write_convergence(&[fine, coarse], &out).unwrap();
+        let w: Vec<f64> = c.sizes.iter().map(|s| s.width_over_diameter).collect();
+        assert!((w[0] - 0.103 / 0.012).abs() < 1e-9 && (w[1] - 0.103 / 0.006).abs() < 1e-9);
+        let series = |run: &str, m: &str| {
+            c.series
+                .iter()
+                .find(|s| s.run == run && s.measure == m)
+                .unwrap()
+        };
+        let e = series("optimised_l_60mm", "energy_J");
+        let v = e.values[0].unwrap();
+        assert!((v.mean - 2.51).abs() < 1e-12 && v.replicas == 3);
+        assert!((v.error.unwrap() - 0.01 / 3f64.sqrt()).abs() < 1e-9);
+        assert_eq!(e.converged_from_width_over_diameter, Some(w[0]));
+        let f = series("optimised_l_60mm", "f_max_N");
+        assert_eq!(f.changes[0].within_error, Some(false));
+        assert_eq!(f.converged_from_width_over_diameter, None);
+        for l in &c.least_energy_depth {
+            assert_eq!(
+                *l,
+                Some(LeastEnergy {
+                    depth_mm: 60.0,
+                    falls_then_rises: true
+                })
+            );
+        }
+        for file in ["convergence.json", "convergence.md", "convergence.png"] {
+            assert!(out.join(file).exists(), "{file}");
+        }
+        let back: Convergence = crate::output::read_record(&out.join("convergence.json")).unwrap();
+        // read back by the same types (floats to serde_json's parsing)
+        assert_eq!(
+            (back.sizes, back.least_energy_depth),
+            (c.sizes.clone(), c.least_energy_depth.clone())
+        );
+        assert_eq!(back.series.len(), c.series.len());
+        let md = std::fs::read_to_string(out.join("convergence.md")).unwrap();
+        assert!(md.contains("not over these sizes") && md.contains("falls, then rises"));
+
+        let old = size("old", 0.009, [1.0, 1.0, 1.0], 0.0);
+        for entry in std::fs::read_dir(old.join("runs")).unwrap() {
+            let p = entry.unwrap().path().join("summary.json");
+            let mut s: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+            s.as_object_mut().unwrap().remove("particle_diameter_m");
+            std::fs::write(&p, s.to_string()).unwrap();
+        }
+        let err = write_convergence(&[old, root.join("coarse")], &root.join("out2"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("does not record its particle diameter"),
+            "{err}"
+        );
+        assert!(write_convergence(&[root.join("coarse")], &out).is_err());
+        let _ = std::fs::remove_dir_all(&root);
+    }
+}
