@@ -208,6 +208,90 @@ fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Value> {
     table
 }
 
+/// Table 3 again by the definitions the paper's numbers rest on (EDEM's):
+/// the fill by the particles' own volume, the peak of the 0.01 s means, the
+/// resistance's work along the lip's path; which of Scoop's readings each
+/// of the paper's columns compares with; whether a conclusion's leader
+/// changes under them; and the paper's own inconsistencies where a verdict
+/// could depend on them. Returns the rows for report.json.
+fn paper_definitions(md: &mut String, methods: &[&RunGroup]) -> Vec<Value> {
+    let _ = writeln!(
+        md,
+        "\n## Table 3 by the paper's definitions\n\n\
+         The table above reads the fill as bulk volume (held mass over the pile's bulk density, the heap above the \
+         strike line counted), the peak as the largest step's resistance and the energy as the whole drive's work. \
+         The paper's numbers come from EDEM: its V_w is the particles' own volume, its f_max is read off saved steps \
+         (0.01 s apart), and its energy is the resistance integrated along the path plus the work against the \
+         bucket's weight. So the paper's zeta compares with zeta_solid, its f_max with f_max_sampled and its energy \
+         with energy_paper; zeta_struck (bulk, no heap) is given for the struck capacity V0's own definition.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| method | n | zeta_solid (%) | zeta_struck (%) | f_max_sampled (N) | energy_paper (J) | paper zeta | paper f_max |"
+    );
+    let _ = writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |");
+    let mut rows = Vec::new();
+    for &group in methods {
+        let m = group.method();
+        let paper = crate::scooping::run::paper_table3(m);
+        let _ = writeln!(
+            md,
+            "| {m} | {} | {} | {} | {} | {} | {} | {} |",
+            group.replicas(),
+            fmt_pm(group.stat(measure::ZETA_SOLID), 100.0, 1),
+            fmt_pm(group.stat(measure::ZETA_STRUCK), 100.0, 1),
+            fmt_pm(group.stat(measure::F_MAX_SAMPLED), 1.0, 1),
+            fmt_pm(group.stat(measure::ENERGY_PAPER), 1.0, 3),
+            paper.map_or("-".to_string(), |p| format!("{:.2}%", 100.0 * p[1])),
+            paper.map_or("-".to_string(), |p| fmt(p[3], 2)),
+        );
+        let mut row = serde_json::Map::new();
+        row.insert("run".into(), json!(group.name));
+        row.insert("method".into(), json!(m));
+        row.extend(stats_json(
+            group,
+            &[
+                measure::ZETA_SOLID,
+                measure::ZETA_STRUCK,
+                measure::F_MAX_SAMPLED,
+                measure::ENERGY_PAPER,
+            ],
+        ));
+        rows.push(Value::Object(row));
+    }
+    let by = |m: &str| methods.iter().copied().find(|g| g.method() == m);
+    let four: Vec<&RunGroup> = METHODS.iter().filter_map(|m| by(m)).collect();
+    if four.len() == 4 {
+        let (fill_ours, _, _) = leader(&four, measure::ZETA, true, 100.0, 1);
+        let (fill_paper, _, _) = leader(&four, measure::ZETA_SOLID, true, 100.0, 1);
+        let (peak_ours, _, _) = leader(&four, measure::F_MAX, true, 1.0, 1);
+        let (peak_paper, _, _) = leader(&four, measure::F_MAX_SAMPLED, true, 1.0, 1);
+        let same = |a: &str, b: &str| {
+            if a == b {
+                format!("{a}, as by Scoop's")
+            } else {
+                format!("{b}, where Scoop's reading has {a}")
+            }
+        };
+        let _ = writeln!(
+            md,
+            "\nUnder the paper's definitions the fullest bucket is {} and the highest peak {}.",
+            same(&fill_ours, &fill_paper),
+            same(&peak_ours, &peak_paper)
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nThe paper's own numbers disagree in two places. Its Eq. 5 orders the peaks f_s > f_c > f_h > f_d \
+         (excavation above one-step), but its Table 3 gives one-step 18.82 N and excavation 12.72 N; the report's \
+         peak verdict rests only on step-by-step being highest, which both agree on. Its Table 3 gives coordinated's \
+         zeta_bar as 17.23 %/s, where its own zeta / t_w is 52.42 % / 3.1 s = 16.91 %/s (the other three columns \
+         agree with zeta / t_w); coordinated is the highest rate under either, so the rate verdict does not depend \
+         on which."
+    );
+    rows
+}
+
 /// The methods' cross-sections, copied beside the report; returns their files.
 fn cross_sections(
     md: &mut String,
@@ -257,12 +341,14 @@ pub fn write_report(
     let (adapters, with_replicas) = preamble(&mut md, methods, depths);
     let methods = in_paper_order(methods);
     let table = table3(&mut md, &methods);
+    let by_paper = paper_definitions(&mut md, &methods);
     let snapshot_files = cross_sections(&mut md, &methods, out)?;
     let d = depth_section(&mut md, depths, theory, out, with_replicas)?;
     let conclusions = conclusions(&methods, &d);
     write_conclusions(&mut md, &conclusions, d.sim_beta);
     let report = json!({
         "table3": table,
+        "table3_paper_definitions": by_paper,
         "depths": d.rows,
         "theory_l_opt_m": d.theory_opt,
         "simulated_l_min_mm": d.sim_min.map(|m| m.0),
@@ -343,7 +429,16 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("scoop_report_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let m = |method: &str, zeta: f64, t_w: f64, f_max: f64| {
-            summary(method, zeta, t_w, f_max, zeta / t_w)
+            let mut s = summary(method, zeta, t_w, f_max, zeta / t_w);
+            // by particle volume coordinated holds the most; the 0.01 s
+            // means peak a tenth lower
+            s.full_bucket_rate_solid = if method == "coordinated" {
+                0.9
+            } else {
+                0.6 * zeta
+            };
+            s.f_max_sampled_n = Some(0.9 * f_max);
+            s
         };
         for (name, s) in [
             ("one_step", m("one_step", 0.36, 2.5, 18.0)),
@@ -400,6 +495,25 @@ mod tests {
         assert!(report["least_energy_per_kg"]["resolved"].is_null());
         let md = std::fs::read_to_string(out.join("report.md")).unwrap();
         assert!(md.contains("| coordinated |"));
+        // Table 3 by the paper's definitions: a row a method, the leaders
+        // under them, and the paper's inconsistencies
+        assert_eq!(
+            report["table3_paper_definitions"].as_array().unwrap().len(),
+            4
+        );
+        assert_eq!(
+            report["table3_paper_definitions"][0]["full_bucket_rate_solid"],
+            json!(0.6 * 0.36)
+        );
+        assert!(md.contains("## Table 3 by the paper's definitions"));
+        assert!(
+            md.contains(
+                "the fullest bucket is coordinated, where Scoop's reading has step_by_step and the \
+                 highest peak step_by_step, as by Scoop's"
+            ),
+            "{md}"
+        );
+        assert!(md.contains("16.91 %/s") && md.contains("f_s > f_c > f_h > f_d"));
         assert!(
             md.contains("35.93%"),
             "the paper's one-step zeta beside Scoop's"

@@ -214,6 +214,27 @@ pub mod measure {
         key: "energy_weight_J",
         of: |s| s.energy_weight_j,
     };
+    /// The fill by the particles' own volume (EDEM's reading of V_w).
+    pub const ZETA_SOLID: Measure = Measure {
+        key: "full_bucket_rate_solid",
+        of: |s| s.full_bucket_rate_solid,
+    };
+    /// The fill by bulk volume below the strike line only (no heap).
+    pub const ZETA_STRUCK: Measure = Measure {
+        key: "full_bucket_rate_struck",
+        of: |s| s.full_bucket_rate_struck,
+    };
+    /// The peak of the resistance's 0.01 s means (EDEM Analyst's reading).
+    pub const F_MAX_SAMPLED: Measure = Measure {
+        key: "f_max_sampled_N",
+        of: |s| s.f_max_sampled_n.unwrap_or(f64::NAN),
+    };
+    /// The paper's energy: resistance along the lip's path plus the work
+    /// against the bucket's weight.
+    pub const ENERGY_PAPER: Measure = Measure {
+        key: "energy_paper_J",
+        of: |s| s.energy_paper_j,
+    };
     pub const WALL: Measure = Measure {
         key: "wall_s",
         of: |s| s.wall_s,
