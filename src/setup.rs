@@ -368,100 +368,8 @@ pub struct MeshFineness {
     pub particle_diameter_m: f64,
     /// The most triangles a particle can be within reach of at once (its
     /// radius and the skin): an upper bound, on cells of a quarter of the
-    /// reach ([`most_triangles_in_reach`]).
+    /// reach ([`crate::engine::most_triangles_in_reach`]).
     pub most_in_reach: Option<usize>,
-}
-
-/// Cell-triangle distance tests one mesh may take for
-/// [`most_triangles_in_reach`] before the bound is given up (a mesh far
-/// finer than the particles over a large domain).
-const MAX_REACH_TESTS: u64 = 100_000_000;
-
-/// The distance from `p` to the triangle `a b c` (the closest point by
-/// its Voronoi regions: a vertex, an edge or the face).
-pub fn point_triangle_distance(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return ap.length();
-    }
-    let bp = p - b;
-    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return bp.length();
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return (p - (a + ab * (d1 / (d1 - d3)))).length();
-    }
-    let cp = p - c;
-    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return cp.length();
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return (p - (a + ac * (d2 / (d2 - d6)))).length();
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (p - (b + (c - b) * w)).length();
-    }
-    let denom = va + vb + vc;
-    if denom.abs() < f64::MIN_POSITIVE {
-        // a degenerate triangle: the nearest of its edges' ends
-        return ap.length().min(bp.length()).min(cp.length());
-    }
-    let (v, w) = (vb / denom, vc / denom);
-    (p - (a + ab * v + ac * w)).length()
-}
-
-/// An upper bound on how many triangles one particle can be within
-/// `reach` of at once: space in cubic cells of side `cell`, and in each
-/// cell the triangles within `reach` plus the cell's half diagonal of its
-/// centre, which holds every triangle within `reach` of any point of the
-/// cell. None when that would take more than [`MAX_REACH_TESTS`] tests.
-pub fn most_triangles_in_reach(
-    vertices: &[DVec3],
-    triangles: &[[u32; 3]],
-    reach: f64,
-    cell: f64,
-) -> Option<usize> {
-    if !(reach.is_finite() && cell.is_finite() && cell > 0.0) {
-        return None;
-    }
-    let grown = reach + 0.5 * 3f64.sqrt() * cell;
-    let mut count: std::collections::HashMap<[i64; 3], usize> = std::collections::HashMap::new();
-    let mut tests = 0u64;
-    for t in triangles {
-        let Some([a, b, c]) = t
-            .iter()
-            .map(|&i| vertices.get(i as usize).copied())
-            .collect::<Option<Vec<DVec3>>>()
-            .and_then(|v| <[DVec3; 3]>::try_from(v).ok())
-        else {
-            continue;
-        };
-        let lo = ((a.min(b).min(c) - DVec3::splat(grown)) / cell).floor();
-        let hi = ((a.max(b).max(c) + DVec3::splat(grown)) / cell).floor();
-        let span = hi - lo + DVec3::ONE;
-        tests = tests.saturating_add((span.x * span.y * span.z) as u64);
-        if tests > MAX_REACH_TESTS {
-            return None;
-        }
-        for i in lo.x as i64..=hi.x as i64 {
-            for j in lo.y as i64..=hi.y as i64 {
-                for k in lo.z as i64..=hi.z as i64 {
-                    let centre = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * cell;
-                    if point_triangle_distance(centre, a, b, c) < grown {
-                        *count.entry([i, j, k]).or_default() += 1;
-                    }
-                }
-            }
-        }
-    }
-    Some(count.values().copied().max().unwrap_or(0))
 }
 
 impl MeshFineness {
@@ -487,7 +395,8 @@ impl MeshFineness {
     ) -> Self {
         let d = 2.0 * max_radius_m;
         let reach = max_radius_m + skin_m;
-        let most_in_reach = most_triangles_in_reach(vertices, triangles, reach, reach / 4.0);
+        let most_in_reach =
+            crate::engine::most_triangles_in_reach(vertices, triangles, reach, reach / 4.0);
         let (min_edge_m, max_edge_m) =
             crate::engine::edge_range(vertices, triangles).unwrap_or((f64::NAN, f64::NAN));
         Self {
@@ -501,12 +410,13 @@ impl MeshFineness {
     }
 
     /// One line for `scoop check`: the triangles, their edges in mm and in
-    /// particle diameters, and the most a particle can be near.
+    /// particle diameters, and the most a particle can be near (as many
+    /// wall candidates as the engine then keeps a particle for this mesh).
     pub fn describe(&self) -> String {
         let d = self.particle_diameter_m;
         format!(
             "mesh {} ({} triangles, edges {:.1} to {:.1} mm = {:.2} to {:.2} particle diameters; \
-             at most {} near one particle, {} kept)",
+             at most {} near one particle, kept as its wall candidates)",
             self.name,
             self.triangles,
             1e3 * self.min_edge_m,
@@ -514,25 +424,23 @@ impl MeshFineness {
             self.min_edge_m / d,
             self.max_edge_m / d,
             self.most_in_reach
-                .map_or("? (too fine to bin)".to_string(), |n| n.to_string()),
-            crate::gpu::types::MAX_WALL_CANDIDATES
+                .map_or("? (too fine to bound: 256 kept)".to_string(), |n| n
+                    .to_string()),
         )
     }
 
-    /// A warning when a particle can be near more triangles than the
-    /// engine keeps as its wall candidates: the run would stop part way
-    /// where one is.
+    /// A warning when the mesh is too fine over too large a span for the
+    /// bound: the engine then keeps 256 candidates a particle for it, and a
+    /// run stops with a wall candidate overflow where a particle is near
+    /// more.
     pub fn warning(&self) -> Option<String> {
-        let keep = crate::gpu::types::MAX_WALL_CANDIDATES as usize;
-        let n = self.most_in_reach.unwrap_or(usize::MAX);
-        (n > keep).then(|| {
+        self.most_in_reach.is_none().then(|| {
             format!(
-                "mesh {}: a particle can be near {} of its triangles at once (edges down to {:.2} mm, a particle \
-                 {:.2} mm across), more than the {keep} the engine keeps: a run stops with a wall candidate \
-                 overflow where that happens; remesh with edges of about a particle diameter or more where \
-                 the surface is flat",
+                "mesh {}: too fine (edges down to {:.2} mm, a particle {:.2} mm across) over too large a span \
+                 to bound how many of its triangles one particle can be near; the engine keeps 256 a particle, \
+                 and a run stops with a wall candidate overflow where a particle is near more; remesh with \
+                 edges of about a particle diameter where the surface is flat",
                 self.name,
-                self.most_in_reach.map_or("more than can be counted".to_string(), |n| format!("up to {n}")),
                 1e3 * self.min_edge_m,
                 1e3 * self.particle_diameter_m,
             )
@@ -553,6 +461,7 @@ pub fn engine_rolling(model: crate::scene::RollingModel) -> RollingModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::point_triangle_distance;
 
     fn plate(edge_m: f64, n: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
         // an n x n grid of squares, each two right triangles
@@ -599,18 +508,32 @@ mod tests {
         );
     }
 
+    /// Triangles finer than a particle are bounded and kept (the engine
+    /// sizes its candidate rows from the bound), so nothing is warned of.
     #[test]
-    fn triangles_finer_than_a_particle_are_warned_about() {
+    fn triangles_finer_than_a_particle_are_kept() {
         let (v, t) = plate(0.002, 10);
         let f = MeshFineness::of_triangles("lip", &v, &t, 0.003, 0.001);
-        let w = f.warning().expect("2 mm edges against 6 mm spheres");
+        assert!(f.warning().is_none());
+        let n = f.most_in_reach.expect("binned");
+        assert!(n > 16, "{n}: more than the 16 a row held before");
         assert!(
-            w.contains("mesh lip") && w.contains("2.00 mm") && w.contains("6.00 mm"),
-            "{w}"
+            f.describe()
+                .contains(&format!("at most {n} near one particle, kept")),
+            "{}",
+            f.describe()
         );
-        assert!(
-            w.contains(&crate::gpu::types::MAX_WALL_CANDIDATES.to_string()),
-            "{w}"
+        let mesh = MeshWall {
+            name: "lip".into(),
+            material: 1,
+            vertices: v,
+            triangles: t,
+            torque_reference: DVec3::ZERO,
+            motion: Box::new(crate::engine::Fixed(crate::engine::RigidPose::IDENTITY)),
+        };
+        assert_eq!(
+            crate::engine::wall_candidates_needed(std::slice::from_ref(&mesh), 0.004),
+            n as u32
         );
     }
 
@@ -620,7 +543,8 @@ mod tests {
     fn the_bound_holds_every_triangle_near_a_point() {
         let (v, t) = plate(0.0015, 12);
         let reach = 0.004;
-        let bound = most_triangles_in_reach(&v, &t, reach, reach / 4.0).expect("binned");
+        let bound =
+            crate::engine::most_triangles_in_reach(&v, &t, reach, reach / 4.0).expect("binned");
         let near = |p: DVec3| {
             t.iter()
                 .filter(|tri| {

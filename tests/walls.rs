@@ -631,3 +631,72 @@ fn overlapping_batches_give_the_run_of_batches_one_at_a_time() {
     assert_eq!(run(&by_batch, true), one_call, "batches of 256 and 44");
     assert_eq!(run(&[1; 700], true), one_call, "single steps");
 }
+
+/// A square floor 40 mm across as `n` x `n` squares of two triangles each.
+fn square_floor(n: u32) -> MeshWall {
+    let h = 0.02;
+    let step = 2.0 * h / n as f64;
+    let mut vertices = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            vertices.push(DVec3::new(-h + step * i as f64, -h + step * j as f64, 0.0));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            triangles.push([a, a + 1, a + n + 2]);
+            triangles.push([a, a + n + 2, a + n + 1]);
+        }
+    }
+    MeshWall {
+        name: "floor".into(),
+        material: 1,
+        vertices,
+        triangles,
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(scoop::engine::Fixed(scoop::engine::RigidPose::IDENTITY)),
+    }
+}
+
+/// A sphere resting on a flat floor meshed as 2 triangles and as 20,000
+/// (edges of 0.4 mm, a fifteenth of its diameter: hundreds of triangles
+/// within its reach, where a row once held 16) gets the same force, to
+/// 1e-6, and one contact, on a face and where six triangles meet; the
+/// world keeps as many candidates a particle as the mesh needs.
+#[test]
+fn a_sphere_on_a_finely_meshed_floor_feels_the_coarse_floor_s_force() {
+    let ctx = context();
+    let z = R - static_overlap(R, &STEEL, G);
+    let rest = |n: u32, x: f64, y: f64| {
+        let mut bed = Bed::new(vec![sphere(DVec3::new(x, y, z), DVec3::ZERO, R)]);
+        bed.meshes.push(square_floor(n));
+        bed.domain = (
+            DVec3::new(-0.03, -0.03, -0.01),
+            DVec3::new(0.03, 0.03, 0.03),
+        );
+        let mut world = bed.world(&ctx);
+        world.advance(1_000).unwrap();
+        let a = world.advance(300).unwrap();
+        let (_, walls) = world.contact_counts().unwrap();
+        (-a.mean(0).force.z, walls, world.wall_candidates())
+    };
+    for (x, y, what) in [(0.00113, -0.00071, "face"), (0.0004, 0.0, "vertex")] {
+        let (coarse, walls_coarse, kept_coarse) = rest(1, x, y);
+        let (fine, walls_fine, kept_fine) = rest(100, x, y);
+        eprintln!(
+            "on a {what}: 2 triangles {coarse:.9} N ({kept_coarse} candidates kept), 20,000 {fine:.9} N \
+             ({kept_fine} kept), {walls_fine} contact(s)"
+        );
+        assert_eq!((walls_coarse, walls_fine), (1, 1), "on a {what}");
+        assert!(
+            kept_fine > 100 && kept_coarse == 16,
+            "{kept_fine} {kept_coarse}"
+        );
+        assert!(
+            (fine - coarse).abs() <= 1e-6 * coarse,
+            "on a {what}: {fine} N against {coarse} N"
+        );
+    }
+}

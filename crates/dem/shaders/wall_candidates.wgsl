@@ -26,7 +26,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (i < params.n_particles) {
         let pi = pos[i];
         let reach = pi.w + params.domain_min.w;
-        let row = i * (MAX_WALL_CANDIDATES + 1u);
+        let row = i * (WALL_CANDIDATES + 1u);
         var count = 0u;
         for (var t = 0u; t < params.n_triangles; t++) {
             let a = tri_world[3u * t].xyz;
@@ -37,13 +37,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             let q = closest_point_triangle(x, a, b, c);
             let d = x - q;
             if (dot(d, d) < reach * reach) {
-                if (count < MAX_WALL_CANDIDATES) {
+                if (count < WALL_CANDIDATES) {
                     wall_cand[row + 1u + count] = t;
                 }
                 count++;
             }
         }
-        wall_cand[row] = min(count, MAX_WALL_CANDIDATES);
+        wall_cand[row] = min(count, WALL_CANDIDATES);
         atomicMax(&control.max_wall_candidates_seen, count);
         // Planes are static: a particle farther than r + skin cannot reach one
         // before the next build (that comes once any particle moved skin / 2).

@@ -31,6 +31,10 @@
 @group(0) @binding(14) var<storage, read_write> wrench_partial: array<vec4<f32>>;
 // the particles near a wall, ascending; control.wall_particle_count of them
 @group(0) @binding(15) var<storage, read> wall_particles: array<u32>;
+// per particle and step: its candidate triangles that touch, in candidate
+// order (WALL_TOUCH_MAX a particle), so that the masks below cover
+// touching contacts only, however many candidates a fine mesh gives
+@group(0) @binding(16) var<storage, read_write> wall_touching: array<u32>;
 
 // The rolling model, specialised when the pipeline is built (see contact_forces).
 override EPSD: bool = false;
@@ -61,18 +65,28 @@ struct WallTouch {
 const NO_MESH: u32 = 0xffffffffu;
 
 // Wall contact c of particle i: planes first (c < n_planes), then the
-// particle's candidate triangles. distance < 0 when not touching.
-fn wall_touch(p: vec4<f32>, c: u32, crow: u32) -> WallTouch {
+// triangles of row `trow` (its touching ones, wall_touching). distance < 0
+// when not touching.
+fn wall_touch(p: vec4<f32>, c: u32, trow: u32) -> WallTouch {
     if (c < params.n_planes) {
-        let pl = planes[c];
-        let s = dot(p.xyz - pl.point.xyz, pl.normal.xyz);
-        if (s < p.w) {
-            let q = p.xyz - s * pl.normal.xyz;
-            return WallTouch(q, pl.normal.xyz, s, c + 1u, NO_MESH, q);
-        }
-        return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH, vec3<f32>(0.0));
+        return plane_touch(p, c);
     }
-    let t = wall_cand[crow + 1u + c - params.n_planes];
+    return triangle_touch(p, wall_touching[trow + c - params.n_planes]);
+}
+
+// Plane c.
+fn plane_touch(p: vec4<f32>, c: u32) -> WallTouch {
+    let pl = planes[c];
+    let s = dot(p.xyz - pl.point.xyz, pl.normal.xyz);
+    if (s < p.w) {
+        let q = p.xyz - s * pl.normal.xyz;
+        return WallTouch(q, pl.normal.xyz, s, c + 1u, NO_MESH, q);
+    }
+    return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH, vec3<f32>(0.0));
+}
+
+// Triangle t (its key names the triangle).
+fn triangle_touch(p: vec4<f32>, t: u32) -> WallTouch {
     let a = tri_world[3u * t];
     let b = tri_world[3u * t + 1u].xyz;
     let c3 = tri_world[3u * t + 2u].xyz;
@@ -95,13 +109,13 @@ fn wall_touch(p: vec4<f32>, c: u32, crow: u32) -> WallTouch {
 // patch: another touching triangle contact (a bit of `touching`) of the same
 // mesh is nearer (ties: lower index) and this contact's point lies on that
 // contact's tangent plane.
-fn is_duplicate(p: vec4<f32>, w: WallTouch, c: u32, touching: u32, crow: u32) -> bool {
+fn is_duplicate(p: vec4<f32>, w: WallTouch, c: u32, touching: u32, trow: u32) -> bool {
     let tol = 1e-3 * p.w;
     var others = touching & ~(1u << c);
     while (others != 0u) {
         let o = firstTrailingBit(others);
         others &= others - 1u;
-        let v = wall_touch(p, o, crow);
+        let v = wall_touch(p, o, trow);
         if (v.mesh != w.mesh) {
             continue;
         }
@@ -180,12 +194,36 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         // by key and round 1 for the others, which inherit an unmatched slot
         // of the same mesh (a particle rolling from one triangle onto the next
         // keeps its spring) or take a free one. ----
-        let crow = i * (MAX_WALL_CANDIDATES + 1u);
-        let n_contacts = params.n_planes + wall_cand[crow];
+        let crow = i * (WALL_CANDIDATES + 1u);
+        let trow = i * WALL_TOUCH_MAX;
         let wbase = orig_i * WALL_SLOTS * hw;
         var touching = 0u;
-        for (var c = 0u; c < n_contacts; c++) {
-            touching |= select(0u, 1u << c, wall_touch(pi, c, crow).distance >= 0.0);
+        for (var c = 0u; c < params.n_planes; c++) {
+            touching |= select(0u, 1u << c, plane_touch(pi, c).distance >= 0.0);
+        }
+        // The candidates that touch, in candidate order, become contacts
+        // n_planes, n_planes + 1, ...: the masks cover touching contacts
+        // only (a few), not the candidates (hundreds near a fine mesh).
+        var n_touch = 0u;
+        var beyond_mask = 0u;
+        for (var k = 0u; k < wall_cand[crow]; k++) {
+            let t = wall_cand[crow + 1u + k];
+            if (triangle_touch(pi, t).distance >= 0.0) {
+                if (n_touch < WALL_TOUCH_MAX) {
+                    wall_touching[trow + n_touch] = t;
+                    touching |= 1u << (params.n_planes + n_touch);
+                    n_touch++;
+                } else {
+                    beyond_mask++;
+                }
+            }
+        }
+        if (beyond_mask != 0u) {
+            // more touching triangles at once than the mask holds: stop the run
+            // (the diagnosis names the particle) rather than drop forces
+            atomicMax(&control.error_code, ERR_WALL_TOUCH);
+            atomicMin(&control.error_particle, orig_i);
+            atomicMin(&control.error_step, control.step_total);
         }
         let triangles = touching & ~((1u << params.n_planes) - 1u);
         var duplicates = 0u;
@@ -193,7 +231,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         while (scan != 0u) {
             let c = firstTrailingBit(scan);
             scan &= scan - 1u;
-            if (is_duplicate(pi, wall_touch(pi, c, crow), c, triangles, crow)) {
+            if (is_duplicate(pi, wall_touch(pi, c, trow), c, triangles, trow)) {
                 duplicates |= 1u << c;
             }
         }
@@ -206,7 +244,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             while (todo != 0u) {
                 let c = firstTrailingBit(todo);
                 todo &= todo - 1u;
-                let w = wall_touch(pi, c, crow);
+                let w = wall_touch(pi, c, trow);
                 var slot = WALL_SLOTS;
                 var inherit = false;
                 var held = occupied & ~matched;

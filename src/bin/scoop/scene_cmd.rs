@@ -82,9 +82,23 @@ pub(crate) fn check(path: &Path) -> Result<()> {
             walls.join(", ")
         }
     );
+    let periodic: Vec<&str> = ["x", "y", "z"]
+        .into_iter()
+        .zip(s.domain.periodic)
+        .filter_map(|(a, p)| p.then_some(a))
+        .collect();
     println!(
-        "domain {:?} to {:?} m, skin {:.3e} m, max_neighbours {}, rolling {:?}",
-        s.domain.min_m, s.domain.max_m, setup.skin, setup.max_neighbours, setup.rolling
+        "domain {:?} to {:?} m{}, skin {:.3e} m, max_neighbours {}, rolling {:?}",
+        s.domain.min_m,
+        s.domain.max_m,
+        if periodic.is_empty() {
+            String::new()
+        } else {
+            format!(" (periodic along {})", periodic.join(", "))
+        },
+        setup.skin,
+        setup.max_neighbours,
+        setup.rolling
     );
     println!(
         "theory: {} (beta {} deg, width {} m, capacity {:.3e} m3, K0 {})",

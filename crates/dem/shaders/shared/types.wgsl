@@ -3,8 +3,13 @@
 
 const WG: u32 = 64u;
 const MAX_MESHES: u32 = 8u;
-// Triangles kept per particle as wall-contact candidates at a list build.
-const MAX_WALL_CANDIDATES: u32 = 16u;
+// Triangles kept per particle as wall-contact candidates at a list build:
+// sized per world from its meshes (the most triangles one particle can be
+// within reach of, src/engine/world.rs), 16 at least.
+override WALL_CANDIDATES: u32 = 16u;
+// Touching triangles one particle is tested for at a step (with at most
+// MAX_PLANES planes before them, the bits of one u32 mask).
+const WALL_TOUCH_MAX: u32 = 16u;
 // Wall contacts (planes and triangles) a particle can hold at once, with history.
 const WALL_SLOTS: u32 = 8u;
 // Meshes whose reaction wall_forces keeps per particle and step.
@@ -14,6 +19,8 @@ const ROLLING_EPSD: u32 = 1u;
 const ERR_NAN: u32 = 1u;
 const ERR_ESCAPED: u32 = 2u;
 const ERR_RUNAWAY: u32 = 3u;
+// more than WALL_TOUCH_MAX touching triangles at once
+const ERR_WALL_TOUCH: u32 = 4u;
 // Pair contacts with tangential history a particle can hold at once: a
 // per-particle table keyed by the particle's original id (so it never moves
 // when the particles are sorted), each slot (tangential spring xyz, partner's

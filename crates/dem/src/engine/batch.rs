@@ -348,10 +348,10 @@ impl World {
                 capacity: self.params.max_neighbours,
             });
         }
-        if control.max_wall_candidates_seen > MAX_WALL_CANDIDATES {
+        if control.max_wall_candidates_seen > self.wall_candidates {
             return Err(EngineError::WallCandidateOverflow {
                 seen: control.max_wall_candidates_seen,
-                capacity: MAX_WALL_CANDIDATES,
+                capacity: self.wall_candidates,
             });
         }
         Ok(())
@@ -361,6 +361,7 @@ impl World {
         let failure = match control.error_code {
             ERR_NAN => Failure::NotFinite,
             ERR_ESCAPED => Failure::Escaped,
+            ERR_WALL_TOUCH => Failure::WallContacts,
             _ => Failure::Runaway,
         };
         let state = self.read_particles().ok();

@@ -110,6 +110,8 @@ buffer_table! {
     ContactHistHi => "contact_hist_hi", "contact_hist_hi";
     /// Each particle's candidate walls.
     WallCand => "wall_cand", "wall_cand";
+    /// Each particle's touching candidates at the step (wall_forces' scratch).
+    WallTouching => "wall_touching", "wall_touching";
     /// Wall contact histories by original id.
     WallHist => "wall_hist", "wall_hist";
     /// The occupied pair (x) and wall (y) history slots by original id.

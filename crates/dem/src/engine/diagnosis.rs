@@ -7,6 +7,8 @@ pub enum Failure {
     NotFinite,
     Escaped,
     Runaway,
+    /// touched more mesh triangles at once than one mask holds
+    WallContacts,
 }
 
 #[derive(Clone, Debug)]
@@ -30,6 +32,7 @@ impl std::fmt::Display for Diagnosis {
             Failure::NotFinite => "position or velocity became NaN/infinite",
             Failure::Escaped => "left the domain",
             Failure::Runaway => "exceeded the runaway speed",
+            Failure::WallContacts => "touched more than 16 mesh triangles at once",
         };
         let cause = match self.failure {
             Failure::NotFinite | Failure::Runaway => {
@@ -39,6 +42,10 @@ impl std::fmt::Display for Diagnosis {
             Failure::Escaped => {
                 "the domain is too small, a wall is missing, or an explosive overlap threw it out; enlarge the \
                  domain or add a wall"
+            }
+            Failure::WallContacts => {
+                "a mesh is so fine that more than 16 of its triangles lie within one particle's radius; \
+                 remesh it with triangles of at least a tenth of a particle diameter"
             }
         };
         write!(

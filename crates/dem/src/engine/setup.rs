@@ -327,3 +327,111 @@ pub(super) fn release_schedule(
     }
     Ok(out)
 }
+
+/// Cell-triangle distance tests one mesh may take for
+/// [`most_triangles_in_reach`] before the bound is given up (a mesh far
+/// finer than the particles over a large domain).
+const MAX_REACH_TESTS: u64 = 100_000_000;
+
+/// The distance from `p` to the triangle `a b c` (the closest point by
+/// its Voronoi regions: a vertex, an edge or the face).
+pub fn point_triangle_distance(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (p - (a + ab * (d1 / (d1 - d3)))).length();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (p - (a + ac * (d2 / (d2 - d6)))).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (p - (b + (c - b) * w)).length();
+    }
+    let denom = va + vb + vc;
+    if denom.abs() < f64::MIN_POSITIVE {
+        // a degenerate triangle: the nearest of its edges' ends
+        return ap.length().min(bp.length()).min(cp.length());
+    }
+    let (v, w) = (vb / denom, vc / denom);
+    (p - (a + ab * v + ac * w)).length()
+}
+
+/// An upper bound on how many triangles one particle can be within
+/// `reach` of at once: space in cubic cells of side `cell`, and in each
+/// cell the triangles within `reach` plus the cell's half diagonal of its
+/// centre, which holds every triangle within `reach` of any point of the
+/// cell. None when that would take more than [`MAX_REACH_TESTS`] tests.
+pub fn most_triangles_in_reach(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    reach: f64,
+    cell: f64,
+) -> Option<usize> {
+    if !(reach.is_finite() && cell.is_finite() && cell > 0.0) {
+        return None;
+    }
+    let grown = reach + 0.5 * 3f64.sqrt() * cell;
+    let mut count: std::collections::HashMap<[i64; 3], usize> = std::collections::HashMap::new();
+    let mut tests = 0u64;
+    for t in triangles {
+        let Some([a, b, c]) = t
+            .iter()
+            .map(|&i| vertices.get(i as usize).copied())
+            .collect::<Option<Vec<DVec3>>>()
+            .and_then(|v| <[DVec3; 3]>::try_from(v).ok())
+        else {
+            continue;
+        };
+        let lo = ((a.min(b).min(c) - DVec3::splat(grown)) / cell).floor();
+        let hi = ((a.max(b).max(c) + DVec3::splat(grown)) / cell).floor();
+        let span = hi - lo + DVec3::ONE;
+        tests = tests.saturating_add((span.x * span.y * span.z) as u64);
+        if tests > MAX_REACH_TESTS {
+            return None;
+        }
+        for i in lo.x as i64..=hi.x as i64 {
+            for j in lo.y as i64..=hi.y as i64 {
+                for k in lo.z as i64..=hi.z as i64 {
+                    let centre = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) * cell;
+                    if point_triangle_distance(centre, a, b, c) < grown {
+                        *count.entry([i, j, k]).or_default() += 1;
+                    }
+                }
+            }
+        }
+    }
+    Some(count.values().copied().max().unwrap_or(0))
+}
+
+/// Wall candidates a particle's row must hold for these meshes: the sum of
+/// each mesh's [`most_triangles_in_reach`] (a particle near several meshes
+/// may be near all of their triangles at once), at least
+/// `MIN_WALL_CANDIDATES`; where a mesh is too fine over too large a span to
+/// be bounded, 256 for it (and a run that meets more stops with a wall
+/// candidate overflow naming the count).
+pub fn wall_candidates_needed(meshes: &[MeshWall], reach: f64) -> u32 {
+    let sum: usize = meshes
+        .iter()
+        .map(|m| {
+            most_triangles_in_reach(&m.vertices, &m.triangles, reach, reach / 4.0).unwrap_or(256)
+        })
+        .sum();
+    (sum.min(u32::MAX as usize) as u32).max(crate::gpu::types::MIN_WALL_CANDIDATES)
+}

@@ -61,6 +61,9 @@ pub struct World {
     pub(super) stats: Stats,
     pub(super) runaway_speed: f64,
     pub(super) gpu_bytes: u64,
+    /// Triangles kept per particle as wall candidates (the kernels'
+    /// `WALL_CANDIDATES`).
+    pub(super) wall_candidates: u32,
 }
 
 pub(super) fn f4(v: DVec3, w: f32) -> [f32; 4] {
@@ -85,10 +88,13 @@ impl World {
         let (particles, clumps) = particle_arrays(&setup)?;
         let walls = WallArrays::new(&setup, n_tri)?;
         let batch_poses = u64::from(MAX_BATCH) * setup.meshes.len().max(1) as u64;
-        let (sizes, split_history) = scratch_sizes(ctx, &setup, n, n_cells, n_tri)?;
+        let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+        let wall_candidates = wall_candidates_needed(&setup.meshes, r_max + setup.skin);
+        let (sizes, split_history) =
+            scratch_sizes(ctx, &setup, (n, n_cells, n_tri), wall_candidates)?;
         let args = DispatchArgs::new(n, n_cells, n_tri);
         let buffers = create_buffers(&device, &params, &walls, &particles, &clumps, &sizes, &args);
-        let kernels = build_kernels(ctx, &setup, &params, split_history)?;
+        let kernels = build_kernels(ctx, &setup, &params, split_history, wall_candidates)?;
         let scan = PrefixScan::new(&device, &kernels, &buffers[BufferId::CellStart], n_cells)?;
 
         let gpu_bytes = buffers.iter().map(|b| b.size()).sum::<u64>();
@@ -114,6 +120,13 @@ impl World {
                 mapped_at_creation: false,
             })
         });
+        if wall_candidates > MIN_WALL_CANDIDATES {
+            log::info!(
+                "world: {wall_candidates} wall candidates kept a particle (its meshes let one be near \
+                 that many triangles at once), {:.1} MiB",
+                (4 * u64::from(wall_candidates + 1) * u64::from(n)) as f64 / (1u64 << 20) as f64
+            );
+        }
         if active < n {
             log::info!(
                 "world: {active} particles at the start, {} more to be released",
@@ -154,6 +167,7 @@ impl World {
             stats: Stats::default(),
             runaway_speed: setup.runaway_speed,
             gpu_bytes,
+            wall_candidates,
         })
     }
 
@@ -209,6 +223,12 @@ impl World {
 
     pub fn stats(&self) -> Stats {
         self.stats
+    }
+
+    /// Triangles kept per particle as wall candidates: as many as its
+    /// meshes let one particle be near at once, 16 at least.
+    pub fn wall_candidates(&self) -> u32 {
+        self.wall_candidates
     }
 
     /// Bytes of GPU memory held by the world's buffers.
@@ -572,9 +592,8 @@ impl ScratchSizes {
 fn scratch_sizes(
     ctx: &GpuContext,
     setup: &WorldSetup,
-    n: u32,
-    n_cells: u32,
-    n_tri: usize,
+    (n, n_cells, n_tri): (u32, u32, usize),
+    wall_candidates: u32,
 ) -> Result<(ScratchSizes, bool), EngineError> {
     let history_width = setup.rolling.history_width();
     let k = setup.max_neighbours;
@@ -612,9 +631,15 @@ fn scratch_sizes(
             BufferId::ContactHistHi,
             if split_history { pair_table / 2 } else { 16 },
         ),
+        (BufferId::WallCand, 4 * nu * u64::from(wall_candidates + 1)),
+        // (a world without meshes never writes it)
         (
-            BufferId::WallCand,
-            4 * nu * u64::from(MAX_WALL_CANDIDATES + 1),
+            BufferId::WallTouching,
+            if n_tri == 0 {
+                16
+            } else {
+                4 * nu * u64::from(WALL_TOUCH_MAX)
+            },
         ),
         (BufferId::WallHist, 16 * nu * u64::from(WALL_SLOTS) * hw),
         (BufferId::SlotMask, 8 * nu),
@@ -640,6 +665,11 @@ fn scratch_sizes(
                 format!(
                     "use a smaller neighbour.max_neighbours ({k} now) or fewer particles \
                      (at most {fit} fit at this max_neighbours), or a larger GPU"
+                )
+            } else if *id == BufferId::WallCand {
+                format!(
+                    "a particle can be near {wall_candidates} mesh triangles at once: remesh the finest \
+                     mesh coarser where it is flat, use fewer particles (at most {fit} fit), or a larger GPU"
                 )
             } else {
                 format!("use at most {fit} particles on this adapter, or a larger GPU")
@@ -702,7 +732,7 @@ fn create_buffers(
             SlotOf => storage_bytes(device, label, &clumps.slot_of),
             RefPos | Load | PosScratch | VelScratch | OmegaScratch | IdentScratch
             | ParticleCell | SortedOld | CellStart | CellFill | NbrList | ContactHist
-            | ContactHistHi | WallCand | WallHist | SlotMask | TriRef | MeshPose
+            | ContactHistHi | WallCand | WallTouching | WallHist | SlotMask | TriRef | MeshPose
             | WrenchPartial | WrenchSeries | WallFlag | WallParticles => {
                 storage_zeroed(device, label, sizes.bytes(id))
             }
@@ -735,6 +765,7 @@ fn build_kernels(
     setup: &WorldSetup,
     params: &SimParams,
     split_history: bool,
+    wall_candidates: u32,
 ) -> Result<Kernels, EngineError> {
     // Branches on these are resolved when the pipelines are built, so a
     // CPU adapter never runs the other model's code under a lane mask;
@@ -756,6 +787,7 @@ fn build_kernels(
             ),
             ("SINGLE_MATERIAL", f64::from(params.clumps[1])),
             ("PERIODIC_AXES", f64::from(params.clumps[2])),
+            ("WALL_CANDIDATES", f64::from(wall_candidates)),
             // step_begin's threads (see its header)
             ("BEGIN_WG", if ctx.is_software() { 64.0 } else { 256.0 }),
             ("SPLIT_HISTORY", f64::from(u8::from(split_history))),

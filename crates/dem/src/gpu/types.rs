@@ -14,7 +14,13 @@ pub const MAX_MESHES: u32 = 8;
 /// wall contacts are indexed by the bits of a u32 in `wall_forces`).
 pub const MAX_PLANES: u32 = 16;
 /// Triangle candidates kept per particle at a list build.
-pub const MAX_WALL_CANDIDATES: u32 = 16;
+/// The fewest wall candidates kept per particle (the kernels'
+/// `WALL_CANDIDATES` default); a world keeps more where its meshes need
+/// them (`World::wall_candidates`).
+pub const MIN_WALL_CANDIDATES: u32 = 16;
+/// Touching triangles one particle is tested for at a step (with at most
+/// `MAX_PLANES` planes, one u32 mask).
+pub const WALL_TOUCH_MAX: u32 = 16;
 /// Wall contacts with history a particle can hold at once.
 pub const WALL_SLOTS: u32 = 8;
 /// Meshes one particle may touch at once with its reaction on each read back
@@ -34,6 +40,7 @@ pub const INDEX_MASK: u32 = 0x07ff_ffff;
 pub const ERR_NAN: u32 = 1;
 pub const ERR_ESCAPED: u32 = 2;
 pub const ERR_RUNAWAY: u32 = 3;
+pub const ERR_WALL_TOUCH: u32 = 4;
 
 /// Layout description used by the layout test: (WGSL struct name, size, fields).
 pub trait GpuLayout {
