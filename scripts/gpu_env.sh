@@ -14,7 +14,7 @@ diagnose() {
     date -u
     uname -srm
     head -n 2 /etc/os-release 2>/dev/null
-    ldd --version 2>/dev/null | head -n 1
+    ldd --version 2>/dev/null | sed -n 1p  # sed reads all: no SIGPIPE under pipefail
     if command -v nvidia-smi >/dev/null 2>&1; then
         nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv 2>&1
     else
@@ -70,7 +70,7 @@ if [ -n "${SCOOP_BIN:-}" ]; then
         manifest=""
         for d in "${icd_dirs[@]}"; do
             if compgen -G "$d/nvidia*.json" >/dev/null; then
-                manifest="$(compgen -G "$d/nvidia*.json" | head -n 1)"
+                manifest="$(compgen -G "$d/nvidia*.json" | sed -n 1p)"
                 break
             fi
         done
