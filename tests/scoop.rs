@@ -727,3 +727,117 @@ fn a_cut_that_removes_every_particle_names_the_bound_to_move() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `vtk_every_s` (what `scoop run --vtk` sets): a ParaView series, one
+/// `.pvd` naming every frame's particles and walls at its time, the times
+/// a frame interval apart, and each `.vtp` read back by an independent
+/// reader (vtkio) with one point a particle and every array its length,
+/// the walls one polygon a bucket triangle.
+#[test]
+fn a_scoop_writes_a_paraview_series() {
+    use vtkio::model::{Attribute, DataSet, Piece};
+    let ctx = context();
+    let dir = temp_dir("paraview");
+    let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}"#;
+    write(&dir, "pile.json", &pile_scene(particles, 0.6));
+    let scoop = write(
+        &dir,
+        "scoop.json",
+        r#"{
+  "name": "paraview",
+  "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
+  "trajectory": {"method": "one_step", "insert_m": 0.05, "tilt_deg": 30, "lift_m": 0.05},
+  "speeds": {"forward_m_s": 0.2, "tilt_rad_s": 2.0, "lift_m_s": 0.2, "ramp_s": 0.03},
+  "pile_geometry": {"toe_x_m": 0.1, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.05,
+  "output_interval_s": 0.02,
+  "vtk_every_s": 0.04
+}"#,
+    );
+    let loaded = scoop::scooping::load_scoop_scene(&scoop).unwrap();
+    let out = dir.join("run");
+    let summary = scoop::scooping::run_scoop(&ctx, &loaded, &out, |_, _| {}, |_| {}).unwrap();
+    let pvd = std::fs::read_to_string(out.join("scoop.pvd")).unwrap();
+    let attr = |line: &str, key: &str| -> String {
+        let start = line.find(&format!("{key}=\"")).unwrap() + key.len() + 2;
+        line[start..].split('"').next().unwrap().to_string()
+    };
+    let sets: Vec<(f64, String, String)> = pvd
+        .lines()
+        .filter(|l| l.contains("<DataSet"))
+        .map(|l| {
+            (
+                attr(l, "timestep").parse().unwrap(),
+                attr(l, "part"),
+                attr(l, "file"),
+            )
+        })
+        .collect();
+    let frames = sets.len() / 2;
+    let total = summary.trajectory_s + summary.hold_s;
+    eprintln!("{frames} frames over {total:.3} s");
+    assert!(
+        frames >= 5 && (frames as f64) <= total / 0.04 + 2.0,
+        "{frames}"
+    );
+    for k in 0..frames {
+        let (t, part, file) = &sets[2 * k];
+        let (t_walls, part_walls, walls) = &sets[2 * k + 1];
+        assert_eq!((part.as_str(), part_walls.as_str(), t), ("0", "1", t_walls));
+        if k > 0 {
+            // two output intervals of 0.02 s apart, to the time step
+            let gap = *t - sets[2 * k - 2].0;
+            assert!(
+                (gap - 0.04).abs() < 1e-3,
+                "frame {k} at {t}: {gap} s after the last"
+            );
+        }
+        let vtk = vtkio::Vtk::import(out.join(file)).unwrap();
+        let DataSet::PolyData { pieces, .. } = vtk.data else {
+            panic!("{file}: not PolyData")
+        };
+        let Piece::Inline(p) = &pieces[0] else {
+            panic!("{file}: not inline")
+        };
+        let n = summary.particles as usize;
+        assert_eq!(p.points.len(), 3 * n, "{file}: points");
+        for a in &p.data.point {
+            let Attribute::DataArray(a) = a else {
+                panic!("{file}: a field")
+            };
+            let width = if a.name.contains("velocity") { 3 } else { 1 };
+            assert_eq!(a.data.len(), width * n, "{file}: {}", a.name);
+        }
+        let names: Vec<&str> = p.data.point.iter().map(|a| a.name()).collect();
+        for name in [
+            "radius",
+            "velocity",
+            "speed",
+            "angular_velocity",
+            "material",
+            "id",
+            "held",
+        ] {
+            assert!(names.contains(&name), "{file}: no {name} in {names:?}");
+        }
+        let vtk = vtkio::Vtk::import(out.join(walls)).unwrap();
+        let DataSet::PolyData { pieces, .. } = vtk.data else {
+            panic!("{walls}")
+        };
+        let Piece::Inline(w) = &pieces[0] else {
+            panic!("{walls}")
+        };
+        assert_eq!(
+            w.polys.as_ref().unwrap().num_cells(),
+            loaded.bucket.triangles.len(),
+            "{walls}: one polygon a bucket triangle"
+        );
+    }
+    let bytes = std::fs::metadata(out.join(&sets[0].2)).unwrap().len();
+    eprintln!(
+        "{bytes} bytes a particles frame of {} spheres",
+        summary.particles
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -11,6 +11,7 @@ pub mod raster;
 pub mod section;
 pub mod snapshot;
 pub mod vtk;
+pub mod vtk_xml;
 
 pub use csv::CsvTable;
 

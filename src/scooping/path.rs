@@ -226,6 +226,10 @@ pub(crate) fn check_domain_before_the_pile(
     .with_origin(&loaded.origin))
 }
 
+/// Most ParaView frames one scoop may ask for with `vtk_every_s` (a frame
+/// of the default pile is about 0.3 MB).
+const MAX_VTK_FRAMES: f64 = 5_000.0;
+
 /// Most snapshots one scoop may ask for with `snapshot_every_s`: each is a
 /// PNG file; more is an interval slipped by orders of magnitude.
 pub const MAX_SNAPSHOTS: f64 = 10_000.0;
@@ -273,6 +277,20 @@ pub(crate) fn check_run_length(
                 clock.steps_in(s.hold_s)
             ),
         ));
+    }
+    if let Some(every) = s.vtk_every_s {
+        let count = (path_s + s.hold_s) / every;
+        if !count.is_finite() || count > MAX_VTK_FRAMES {
+            return Err(invalid(
+                "$.vtk_every_s",
+                format!(
+                    "a ParaView frame every {every:e} s of a {:.3} s scoop is {count:.3e} frames, more than the \
+                     {MAX_VTK_FRAMES:.0} a scoop may write; raise vtk_every_s (0.02 s gives {:.0})",
+                    path_s + s.hold_s,
+                    (path_s + s.hold_s) / 0.02
+                ),
+            ));
+        }
     }
     if let Some(every) = s.snapshot_every_s {
         let count = (path_s + s.hold_s) / every;

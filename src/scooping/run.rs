@@ -467,6 +467,15 @@ pub fn run_scoop(
     let working = WorkingTime::of(&phases, duration);
     let csv_path = folder.csv_path();
     let mut d = Driven::start(resumed)?;
+    let mut vtk = match loaded.scoop.vtk_every_s {
+        Some(every) => Some(crate::output::vtk_xml::VtkSeries::open(
+            out,
+            every,
+            loaded.scoop.output_interval_s,
+            (d.done > 0).then(|| sw.clock.time_at(d.done)),
+        )?),
+        None => None,
+    };
     for (&step, ev) in events.range(d.first_event..) {
         if let Err(e) = sw.advance_to(step, &mut d, trajectory, &frame, &working) {
             d.table.write(&csv_path)?;
@@ -488,6 +497,17 @@ pub fn run_scoop(
             d.table.push(row)?;
             if d.table.rows().len().is_multiple_of(CSV_EVERY_ROWS) {
                 d.table.write(&csv_path)?;
+            }
+            if let Some(series) = vtk.as_mut().filter(|s| s.due(tau)) {
+                let pose = pose_at(tau);
+                let held: Vec<bool> = particles
+                    .iter()
+                    .map(|p| metrics::holds(bucket, &pose, p.position))
+                    .collect();
+                let meshes: Vec<_> = (0..sw.world.mesh_names().len())
+                    .map(|m| sw.world.mesh_triangles(m))
+                    .collect();
+                series.write(tau, &particles, &held, &meshes)?;
             }
         }
         if let Some(stem) = &ev.snapshot {

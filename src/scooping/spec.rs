@@ -126,6 +126,11 @@ pub struct ScoopScene {
     /// Extra snapshots every this many seconds (phase changes always get one).
     #[serde(default)]
     pub snapshot_every_s: Option<f64>,
+    /// A ParaView series (`scoop.pvd`, `vtk/*.vtp`) every this many
+    /// seconds, at the time series' steps (absent: none; `scoop run
+    /// --vtk` sets it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vtk_every_s: Option<f64>,
     /// Top of the snapshots' speed colour scale, m/s.
     #[serde(default = "d_speed_max")]
     pub snapshot_speed_max_m_s: f64,
@@ -258,6 +263,9 @@ fn check_own_fields(scoop: &ScoopScene, origin: &str) -> Result<(), SceneError> 
     }
     if let Some(e) = scoop.snapshot_every_s {
         positive(origin, "$.snapshot_every_s", e)?;
+    }
+    if let Some(e) = scoop.vtk_every_s {
+        positive(origin, "$.vtk_every_s", e)?;
     }
     if !(scoop.start.gap_m.is_finite() && scoop.start.gap_m >= 0.0) {
         return Err(invalid(

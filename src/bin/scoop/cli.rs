@@ -30,9 +30,12 @@ pub(crate) enum Command {
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
-        /// also write DIR/vtk/step_NNNNNNNN_{particles,walls}.vtk (ParaView) at every output interval
+        /// also write ParaView files: a scoop's DIR/scoop.pvd with DIR/vtk/{particles,walls}_NNNNNN.vtp (binary VTK XML) every --vtk-every s; a plain scene's DIR/vtk/step_NNNNNNNN_{particles,walls}.vtk at every output interval
         #[arg(long)]
         vtk: bool,
+        /// a scoop's ParaView frame interval, s (default: its output_interval_s)
+        #[arg(long, requires = "vtk")]
+        vtk_every: Option<f64>,
         /// also write a cross-section DIR/snapshots/t_NNNNNNNN.png at every output interval
         #[arg(long)]
         snapshots: bool,

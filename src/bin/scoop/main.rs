@@ -58,16 +58,27 @@ fn dispatch(command: Command) -> Result<()> {
             out,
             adapter,
             vtk,
+            vtk_every,
             snapshots,
         } => {
             if is_scoop_file(&scene) {
-                if vtk || snapshots {
+                if snapshots {
                     log::warn!(
-                        "--vtk and --snapshots apply to plain scenes; a scoop writes its snapshots at every phase change (and every snapshot_every_s)"
+                        "--snapshots applies to plain scenes; a scoop writes its snapshots at every phase change (and every snapshot_every_s)"
                     );
                 }
-                run_scoop(&scene, &out, adapter)
+                if let Some(e) = vtk_every
+                    && !(e.is_finite() && e > 0.0)
+                {
+                    anyhow::bail!("--vtk-every must be a time in s > 0, got {e}");
+                }
+                run_scoop(&scene, &out, adapter, vtk.then_some(vtk_every))
             } else {
+                if vtk_every.is_some() {
+                    log::warn!(
+                        "--vtk-every applies to scoops; a plain scene writes its VTK files at every output interval"
+                    );
+                }
                 run(&scene, &out, adapter, vtk, snapshots)
             }
         }

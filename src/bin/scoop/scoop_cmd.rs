@@ -75,8 +75,18 @@ pub(crate) fn check_scoop(path: &Path) -> Result<()> {
     Ok(())
 }
 
-pub(crate) fn run_scoop(scene: &Path, out: &Path, adapter: Option<AdapterChoice>) -> Result<()> {
-    let loaded = scoop::scooping::load_scoop_scene(scene)?;
+/// `vtk`: a ParaView series, every so many seconds (None in it: the
+/// scene's output interval).
+pub(crate) fn run_scoop(
+    scene: &Path,
+    out: &Path,
+    adapter: Option<AdapterChoice>,
+    vtk: Option<Option<f64>>,
+) -> Result<()> {
+    let mut loaded = scoop::scooping::load_scoop_scene(scene)?;
+    if let Some(every) = vtk {
+        loaded.scoop.vtk_every_s = Some(every.unwrap_or(loaded.scoop.output_interval_s));
+    }
     let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     log::info!(
         "scoop '{}' ({}) on {}, into {}",
