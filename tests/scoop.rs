@@ -841,3 +841,76 @@ fn a_scoop_writes_a_paraview_series() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A scoop in a slice periodic across the bucket (no side walls): the pile
+/// forms as a layer with no edges, the bucket scoops from it and holds ore,
+/// and every particle stays inside the slice's faces (the wrap keeps them
+/// in [min, max)), read back from the run's last ParaView frame.
+#[test]
+fn a_scoop_in_a_periodic_slice_holds_ore() {
+    use vtkio::model::{DataSet, Piece};
+    let ctx = context();
+    let dir = temp_dir("periodic_scoop");
+    let pile = pile_scene(
+        r#"{"lattice": {"material": "ore", "region": {"min_m": [0.05, -0.1, 0.001], "max_m": [0.399, 0.1, 0.04]}, "radius_m": 0.008, "jitter": 0.1, "seed": 3}}"#,
+        0.6,
+    )
+    .replace(
+        r#""domain": {"min_m": [-0.2, 0, 0], "max_m": [0.4, 0.2, 0.4]}"#,
+        r#""domain": {"min_m": [-0.2, -0.1, 0], "max_m": [0.4, 0.1, 0.4], "periodic": [false, true, false]}"#,
+    )
+    .replace(
+        r#",
+    {"name": "left", "point_m": [0, 0, 0], "normal": [0, 1, 0], "material": "steel"},
+    {"name": "right", "point_m": [0, 0.2, 0], "normal": [0, -1, 0], "material": "steel"}"#,
+        "",
+    );
+    assert!(
+        pile.contains("\"periodic\"") && !pile.contains("\"left\""),
+        "{pile}"
+    );
+    write(&dir, "pile.json", &pile);
+    let scoop = write(
+        &dir,
+        "scoop.json",
+        r#"{
+  "name": "periodic",
+  "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
+  "trajectory": {"method": "one_step", "insert_m": 0.08, "tilt_deg": 45, "lift_m": 0.05},
+  "speeds": {"forward_m_s": 0.2, "tilt_rad_s": 2.0, "lift_m_s": 0.2, "ramp_s": 0.03},
+  "pile_geometry": {"toe_x_m": 0.05, "floor_z_m": 0.0, "repose_deg": 80, "crest_height_m": 0.035},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.05,
+  "output_interval_s": 0.02,
+  "vtk_every_s": 1.0
+}"#,
+    );
+    let loaded = scoop::scooping::load_scoop_scene(&scoop).unwrap();
+    let out = dir.join("run");
+    let summary = scoop::scooping::run_scoop(&ctx, &loaded, &out, |_, _| {}, |_| {}).unwrap();
+    eprintln!(
+        "periodic scoop: {} of {} particles held, f_max {:.2} N, energy {:.3} J",
+        summary.held_particles, summary.particles, summary.f_max_n, summary.energy_j
+    );
+    assert!(summary.held_particles > 10, "{}", summary.held_particles);
+    assert!(summary.f_max_n > 0.1 && summary.energy_j.is_finite());
+    let frames: scoop::output::vtk_xml::VtkFrames =
+        scoop::output::read_record(&out.join("vtk/frames.json")).unwrap();
+    let last = frames.frames.last().unwrap();
+    let vtk = vtkio::Vtk::import(out.join(&last.particles)).unwrap();
+    let DataSet::PolyData { pieces, .. } = vtk.data else {
+        panic!()
+    };
+    let Piece::Inline(p) = &pieces[0] else {
+        panic!()
+    };
+    let xyz: Vec<f32> = p.points.clone().cast_into().unwrap();
+    for c in xyz.chunks(3) {
+        assert!(
+            (-0.1..0.1).contains(&c[1]),
+            "a particle at y = {} outside the slice",
+            c[1]
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
