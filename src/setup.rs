@@ -135,12 +135,8 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
     });
     let bodies = particles_in_release_order(loaded)?;
     let planes = plane_walls(s);
+    // (a mesh too fine to bound is warned of when the world is built)
     let meshes = mesh_walls(loaded)?;
-    for m in &meshes {
-        if let Some(w) = MeshFineness::of(m, s.max_radius(), s.skin_m()).warning() {
-            log::warn!("{w}");
-        }
-    }
     let dt = s
         .time_step_s()
         .ok_or_else(|| ScoopError::Invalid("the scene has no particles".into()))?;

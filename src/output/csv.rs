@@ -37,6 +37,15 @@ impl CsvTable {
         &self.rows
     }
 
+    /// The rows as exact bit patterns (what a saved progress keeps, so
+    /// that a resumed run writes the same digits).
+    pub fn row_bits(&self) -> Vec<Vec<u64>> {
+        self.rows
+            .iter()
+            .map(|r| r.iter().map(|x| x.to_bits()).collect())
+            .collect()
+    }
+
     /// Column `y` against column `x` of a table written by [`CsvTable::write`]
     /// (a run's `timeseries.csv`); rows whose fields do not parse are left out.
     pub fn read_series(path: &Path, x: &str, y: &str) -> Result<Vec<(f64, f64)>, ScoopError> {

@@ -232,14 +232,6 @@ fn bucket_world(
         },
     ));
     let bucket_mesh = prepared.setup.meshes.len() - 1;
-    let fineness = crate::setup::MeshFineness::of(
-        &prepared.setup.meshes[bucket_mesh],
-        loaded.pile.scene.max_radius(),
-        prepared.setup.skin,
-    );
-    if let Some(w) = fineness.warning() {
-        log::warn!("{w}");
-    }
     let gravity = prepared.setup.gravity;
     let world = World::new(ctx, prepared.setup)?;
     Ok(ScoopWorld {

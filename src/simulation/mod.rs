@@ -302,11 +302,7 @@ fn save(
     progress: &Progress,
     wall_s: f64,
 ) -> Result<(), ScoopError> {
-    let row_bits: Vec<Vec<u64>> = table
-        .rows()
-        .iter()
-        .map(|r| r.iter().map(|x| x.to_bits()).collect())
-        .collect();
+    let row_bits = table.row_bits();
     saved.save(
         world,
         &RunProgressFields {

@@ -205,7 +205,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         // n_planes, n_planes + 1, ...: the masks cover touching contacts
         // only (a few), not the candidates (hundreds near a fine mesh).
         var n_touch = 0u;
-        var beyond_mask = 0u;
+        var untested = 0u;
         for (var k = 0u; k < wall_cand[crow]; k++) {
             let t = wall_cand[crow + 1u + k];
             if (triangle_touch(pi, t).distance >= 0.0) {
@@ -214,11 +214,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                     touching |= 1u << (params.n_planes + n_touch);
                     n_touch++;
                 } else {
-                    beyond_mask++;
+                    untested++;
                 }
             }
         }
-        if (beyond_mask != 0u) {
+        if (untested != 0u) {
             // more touching triangles at once than the mask holds: stop the run
             // (the diagnosis names the particle) rather than drop forces
             atomicMax(&control.error_code, ERR_WALL_TOUCH);

@@ -424,13 +424,22 @@ pub fn most_triangles_in_reach(
 /// each mesh's [`most_triangles_in_reach`] (a particle near several meshes
 /// may be near all of their triangles at once), at least
 /// `MIN_WALL_CANDIDATES`; where a mesh is too fine over too large a span to
-/// be bounded, 256 for it (and a run that meets more stops with a wall
-/// candidate overflow naming the count).
+/// be bounded, 256 for it, with a warning (a run that meets more stops
+/// with a wall candidate overflow naming the count).
 pub fn wall_candidates_needed(meshes: &[MeshWall], reach: f64) -> u32 {
     let sum: usize = meshes
         .iter()
         .map(|m| {
-            most_triangles_in_reach(&m.vertices, &m.triangles, reach, reach / 4.0).unwrap_or(256)
+            most_triangles_in_reach(&m.vertices, &m.triangles, reach, reach / 4.0).unwrap_or_else(|| {
+                log::warn!(
+                    "mesh {}: too fine over too large a span to bound how many of its triangles one \
+                     particle can be near; 256 are kept a particle, and a run stops with a wall candidate \
+                     overflow where a particle is near more; remesh with edges of about a particle diameter \
+                     where the surface is flat",
+                    m.name
+                );
+                256
+            })
         })
         .sum();
     (sum.min(u32::MAX as usize) as u32).max(crate::gpu::types::MIN_WALL_CANDIDATES)

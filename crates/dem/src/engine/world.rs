@@ -81,14 +81,14 @@ impl World {
             .map(|(_, count)| *count)
             .last()
             .unwrap_or(0);
-        check_periodic(&setup)?;
-        let (cell, dims, n_cells) = grid_of(&setup, n)?;
+        let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+        check_periodic(&setup, r_max)?;
+        let (cell, dims, n_cells) = grid_of(&setup, n, r_max)?;
         let n_tri: usize = setup.meshes.iter().map(|m| m.triangles.len()).sum();
         let params = sim_params(&setup, active, cell, dims, n_cells, n_tri);
         let (particles, clumps) = particle_arrays(&setup)?;
         let walls = WallArrays::new(&setup, n_tri)?;
         let batch_poses = u64::from(MAX_BATCH) * setup.meshes.len().max(1) as u64;
-        let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
         let wall_candidates = wall_candidates_needed(&setup.meshes, r_max + setup.skin);
         let (sizes, split_history) =
             scratch_sizes(ctx, &setup, (n, n_cells, n_tri), wall_candidates)?;
@@ -311,7 +311,7 @@ pub(super) fn periodic_bits(periodic: [bool; 3]) -> u32 {
 /// Periodic axes the kernels can honour: clumps are not wrapped (their
 /// components would part from their centre of mass), and a plane with a
 /// normal component along a periodic axis would cut the period.
-fn check_periodic(setup: &WorldSetup) -> Result<(), EngineError> {
+fn check_periodic(setup: &WorldSetup, r_max: f64) -> Result<(), EngineError> {
     if periodic_bits(setup.periodic) == 0 {
         return Ok(());
     }
@@ -340,7 +340,6 @@ fn check_periodic(setup: &WorldSetup) -> Result<(), EngineError> {
     // that particle's image, unless it spans the period exactly (a floor or
     // a wall across the whole period tiles with its images, and each
     // particle meets one of them). Checked at the mesh's starting pose.
-    let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
     let reach = r_max + setup.skin;
     let period = setup.domain_max - setup.domain_min;
     for m in &setup.meshes {
@@ -376,8 +375,7 @@ fn check_periodic(setup: &WorldSetup) -> Result<(), EngineError> {
 /// Along a periodic axis the period is cut into a whole number of cells,
 /// at least three (so that the 27-cell stencil meets each cell once).
 /// Returns the cell size, the cells along each axis and their count.
-fn grid_of(setup: &WorldSetup, n: u32) -> Result<(f64, DVec3, u32), EngineError> {
-    let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+fn grid_of(setup: &WorldSetup, n: u32, r_max: f64) -> Result<(f64, DVec3, u32), EngineError> {
     let extent = setup.domain_max - setup.domain_min;
     let mut cell = 2.0 * r_max + setup.skin;
     let cap = (8.0 * n as f64).max(65_536.0);
