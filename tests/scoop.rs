@@ -444,6 +444,14 @@ fn bad_scoop_scenes_are_refused_with_the_field() {
     assert!(err(&base(r#", "colour": 1"#)).contains("colour"));
     assert!(err(&base(r#", "bucket": {"inner_width_m": -0.1}"#)).contains("inner_width_m"));
     assert!(err(&base(r#", "speeds": {"forward": 1}"#)).contains("$.speeds"));
+    assert!(err(&base(r#", "animation": {"fps": 0}"#)).contains("$.animation.fps"));
+    assert!(err(&base(r#", "animation": {"fps": 500}"#)).contains("$.animation.fps"));
+    let e = err(&base(r#", "animation": {"width_px": 20000}"#));
+    assert!(
+        e.contains("$.animation.width_px") && e.contains("null"),
+        "{e}"
+    );
+    assert!(err(&base(r#", "animation": {"frames": 3}"#)).contains("frames"));
     // a bucket material the pile scene has no interaction with the ore for
     let rubber = pile_scene(particles, 0.5).replacen(
         r#"{"name": "steel""#,
@@ -839,6 +847,99 @@ fn a_scoop_writes_a_paraview_series() {
         "{bytes} bytes a particles frame of {} spheres",
         summary.particles
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A scoop's animated cross-section: a looping GIF of one frame every two
+/// output intervals of 0.02 s (25 a simulated second) from the start to the
+/// end, each with its caption band, the bucket moving between them, the
+/// frame folder gone; and none with `"animation": null`.
+#[test]
+fn a_scoop_writes_its_animation() {
+    use image::AnimationDecoder as _;
+    let ctx = context();
+    let dir = temp_dir("animation");
+    let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}"#;
+    write(&dir, "pile.json", &pile_scene(particles, 0.6));
+    let scene = |animation: &str| {
+        format!(
+            r#"{{
+  "name": "animation",
+  "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}},
+  "trajectory": {{"method": "one_step", "insert_m": 0.05, "tilt_deg": 30, "lift_m": 0.05}},
+  "speeds": {{"forward_m_s": 0.2, "tilt_rad_s": 2.0, "lift_m_s": 0.2, "ramp_s": 0.03}},
+  "pile_geometry": {{"toe_x_m": 0.1, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2}},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.05,
+  "output_interval_s": 0.02{animation}
+}}"#
+        )
+    };
+    let loaded = scoop::scooping::load_scoop_scene(&write(&dir, "scoop.json", &scene(""))).unwrap();
+    let out = dir.join("run");
+    let summary = scoop::scooping::run_scoop(&ctx, &loaded, &out, |_, _| {}, |_| {}).unwrap();
+    let record = summary.animation.clone().expect("an animation by default");
+    assert!(!out.join("animation_frames").exists(), "the frames stayed");
+    let total = summary.trajectory_s + summary.hold_s;
+    let steps_per_frame = (0.04 / summary.dt_s).round();
+    let expected = (summary.steps as f64 / steps_per_frame).ceil() as u64 + 1;
+    eprintln!(
+        "{} frames of {} x {} px over {total:.3} s, {} bytes",
+        record.frames, record.width_px, record.height_px, record.bytes
+    );
+    assert_eq!(record.frames, expected);
+    assert_eq!((record.fps, record.delay_s), (25.0, 0.04));
+    assert_eq!(record.width_px, 640);
+    let file = std::io::BufReader::new(std::fs::File::open(out.join("scoop.gif")).unwrap());
+    let frames = image::codecs::gif::GifDecoder::new(file)
+        .unwrap()
+        .into_frames()
+        .collect_frames()
+        .unwrap();
+    assert_eq!(frames.len() as u64, record.frames);
+    assert_eq!(
+        std::fs::metadata(out.join("scoop.gif")).unwrap().len(),
+        record.bytes
+    );
+    for f in &frames {
+        assert_eq!(f.delay().numer_denom_ms(), (40, 1));
+        assert_eq!(f.buffer().dimensions(), (record.width_px, record.height_px));
+    }
+    // the caption band: a black rule over white with text in it
+    let (w, h) = (record.width_px, record.height_px);
+    let band: Vec<[u8; 4]> = (h - 20..h)
+        .flat_map(|y| (0..w / 2).map(move |x| (x, y)))
+        .map(|(x, y)| frames[0].buffer().get_pixel(x, y).0)
+        .collect();
+    let dark = band
+        .iter()
+        .filter(|p| p[0] < 60 && p[1] < 60 && p[2] < 60)
+        .count();
+    let light = band
+        .iter()
+        .filter(|p| p[0] > 200 && p[1] > 200 && p[2] > 200)
+        .count();
+    assert!(
+        dark > 50 && light > dark,
+        "caption: {dark} dark, {light} light"
+    );
+    // the bucket moves: the middle frame is not the first
+    let differ = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count()
+    };
+    let mid = &frames[frames.len() / 2];
+    assert!(differ(frames[0].buffer(), mid.buffer()) > 500);
+    // none asked: no GIF, no frames, none in the summary
+    let loaded = scoop::scooping::load_scoop_scene(&write(
+        &dir,
+        "still.json",
+        &scene(r#", "animation": null"#),
+    ))
+    .unwrap();
+    let still = dir.join("still");
+    let summary = scoop::scooping::run_scoop(&ctx, &loaded, &still, |_, _| {}, |_| {}).unwrap();
+    assert!(summary.animation.is_none());
+    assert!(!still.join("scoop.gif").exists() && !still.join("animation_frames").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -1028,4 +1028,11 @@ fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
         sa["energy_particles_J"].as_f64().unwrap() > 0.0,
         "the bucket should touch the spheres"
     );
+    // the frames taken before the kill stay on disk and go into the same film
+    let gif = |run: &str| std::fs::read(dir.join(run).join("scoop.gif")).unwrap();
+    assert!(
+        gif("a") == gif("b"),
+        "the resumed scoop's animation differs"
+    );
+    assert!(!dir.join("b/animation_frames").exists());
 }

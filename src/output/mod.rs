@@ -3,8 +3,10 @@
 //! renamed over the target, so a reader (or a run that is killed) sees
 //! either the old file or the new one, never half of one.
 
+pub mod animation;
 mod csv;
 mod font;
+pub mod html;
 pub mod ownership;
 pub mod plot;
 pub mod raster;

@@ -359,7 +359,94 @@ pub fn write_report(
     });
     crate::output::write_atomic(&out.join("report.md"), md.as_bytes())?;
     crate::output::write_json_atomic(&out.join("report.json"), &report)?;
+    write_html(&md, &methods, depths, out)?;
     Ok(report)
+}
+
+/// The files of a run the page shows, copied from its folder into
+/// `out/runs/<run>/` (those it has): the path preview, the animation and
+/// the force plot.
+const RUN_FIGURES: [(&str, &str); 3] = [
+    ("preview.png", "the path planned on the pile"),
+    (
+        "scoop.gif",
+        "the scoop (cross-section at the bucket's mid-plane, speed in colour)",
+    ),
+    ("force.png", "resistance and held volume against time"),
+];
+
+/// `out/report.html`: the report's text and tables as `report.md` has
+/// them, its figures, and for each run (a group's first replica) its
+/// path, animation, force plot and cross-sections, copied beside the page.
+fn write_html(
+    md: &str,
+    methods: &[&RunGroup],
+    depths: &[RunGroup],
+    out: &Path,
+) -> Result<(), ScoopError> {
+    use crate::output::html::{Figure, HtmlPage, escape};
+    let mut page = HtmlPage::new("Scoop's runs beside the paper");
+    page.markdown(md);
+    page.heading(2, "The runs").raw("<div class=\"runs\">\n");
+    let groups = methods.iter().copied().chain(depths.iter());
+    for group in groups {
+        let run = group.first();
+        let dir = out.join("runs").join(&run.name);
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let mut figures = Vec::new();
+        for (file, caption) in RUN_FIGURES {
+            if let Ok(bytes) = std::fs::read(run.dir.join(file)) {
+                crate::output::write_atomic(&dir.join(file), &bytes)?;
+                figures.push(Figure::new(format!("runs/{}/{file}", run.name), caption));
+            }
+        }
+        for name in &run.summary.snapshots {
+            let file = Path::new(name)
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let copied = format!("snapshots/{}_{file}", run.name);
+            if out.join(&copied).is_file() {
+                figures.push(
+                    Figure::new(copied, file.trim_end_matches(".png").to_string()).width(400),
+                );
+            } else if let Ok(bytes) = std::fs::read(run.dir.join(name)) {
+                let to = format!("runs/{}/{file}", run.name);
+                crate::output::write_atomic(&out.join(&to), &bytes)?;
+                figures.push(Figure::new(to, file.trim_end_matches(".png").to_string()).width(400));
+            }
+        }
+        let s = &run.summary;
+        page.raw(&format!("<section id=\"run-{}\">\n", escape(&group.name)))
+            .heading(
+                3,
+                &format!(
+                    "{} ({}, {} scoop{})",
+                    group.name,
+                    group.method(),
+                    group.replicas(),
+                    if group.replicas() == 1 { "" } else { "s" }
+                ),
+            )
+            .paragraph(&format!(
+                "zeta {:.1} %, f_max {:.1} N, energy {:.3} J ({} particles, {:.0} s of wall on {}){}",
+                100.0 * s.full_bucket_rate,
+                s.f_max_n,
+                s.energy_j,
+                s.particles,
+                s.wall_s,
+                s.adapter,
+                if group.replicas() > 1 {
+                    "; the pictures are of the replica at the scene's own plane"
+                } else {
+                    ""
+                }
+            ))
+            .figures(out, &figures)
+            .raw("</section>\n");
+    }
+    page.raw("</div>\n");
+    crate::output::write_atomic(&out.join("report.html"), page.render().as_bytes())
 }
 
 #[cfg(test)]

@@ -207,6 +207,8 @@ pub(crate) struct Event {
     pub(crate) output: bool,
     /// snapshot file stem, e.g. "02_insert"
     pub(crate) snapshot: Option<String>,
+    /// the animation's frame taken here (always at an output)
+    pub(crate) animation_frame: Option<u64>,
 }
 
 pub(crate) fn rates(traj: &Trajectory, tau: f64, hinge: DVec2, com: DVec2) -> BucketRates {

@@ -5,6 +5,7 @@
 
 mod accumulate;
 pub mod metrics;
+pub mod page;
 mod path;
 mod pile_source;
 pub mod plough;

@@ -110,6 +110,59 @@ pub fn preview_scoop(
         source,
     })?;
     crate::output::check_writable(&[&png_path, &json_path])?;
+    let mut prepared = crate::setup::prepare(&loaded.pile)?;
+    let bucket_speed = check_bucket_impacts(loaded, &mut prepared, &path.trajectory)?;
+    let snap = path_preview(ctx, loaded, &path, &prepared)?;
+    let trajectory = &path.trajectory;
+    save_png(&snap, &png_path)?;
+    let s = &loaded.scoop;
+    let doc = PathPreview {
+        scene: s.name.clone(),
+        scene_file: loaded.origin.clone(),
+        scene_hash: loaded.source_hash.clone(),
+        method: trajectory.method().to_string(),
+        trajectory: trajectory.report(),
+        start_lip_m: [path.start.x, path.start.y],
+        start_gap_m: path.pile_geometry.toe_x_m - path.start.x,
+        plough_area_m2: path.plough.area_m2,
+        plough: path.plough.clone(),
+        speeds: path.speeds,
+        hold_s: s.hold_s,
+        bucket_top_speed_m_s: bucket_speed,
+        bucket: PreviewBucket {
+            mid_plane_y_m: path.y0,
+        },
+        pile: PreviewPile {
+            checkpoint: loaded.checkpoint.display().to_string(),
+            scene: loaded.pile.origin.clone(),
+            particles: path.pile_particles.len(),
+            geometry: path.pile_geometry,
+            geometry_measured: path.measured,
+            formation: path.formed.clone(),
+        },
+        preview: "preview.png".into(),
+    };
+    crate::output::write_record_atomic(&json_path, &doc)?;
+    log::info!(
+        "{} path: {} phases, {:.3} s; wrote {} and {}",
+        trajectory.method(),
+        trajectory.keyframes().len().saturating_sub(1),
+        trajectory.duration_s(),
+        png_path.display(),
+        json_path.display()
+    );
+    Ok(doc)
+}
+
+/// The preview's image: the pile's cross-section at the checkpoint with
+/// the bucket at the path's keyframes, the lip's path and the slope it was
+/// planned on (`prepared`: the pile scene's walls, checked for the bucket).
+pub(crate) fn path_preview(
+    ctx: &GpuContext,
+    loaded: &LoadedScoop,
+    path: &ScoopPath,
+    prepared: &crate::setup::Prepared,
+) -> Result<crate::output::snapshot::Snapshot, ScoopError> {
     let bucket = &loaded.bucket;
     let trajectory = &path.trajectory;
     let (window, view) = snapshot_view(
@@ -120,8 +173,6 @@ pub fn preview_scoop(
         path.half,
         path.floor_z,
     );
-    let mut prepared = crate::setup::prepare(&loaded.pile)?;
-    let bucket_speed = check_bucket_impacts(loaded, &mut prepared, trajectory)?;
     // the pile scene's walls where they stand at the checkpoint
     let t_pile = path.ckpt.state.step as f64 * prepared.dt;
     let meshes: Vec<Vec<[DVec3; 3]>> = prepared
@@ -176,42 +227,5 @@ pub fn preview_scoop(
     renderer.overlays.time_stamp = false;
     renderer.overlays.colour_bar = false;
     let snap = renderer.render(ctx, &path.pile_particles, &view, &outlines, 0.0)?;
-    save_png(&snap, &png_path)?;
-    let s = &loaded.scoop;
-    let doc = PathPreview {
-        scene: s.name.clone(),
-        scene_file: loaded.origin.clone(),
-        scene_hash: loaded.source_hash.clone(),
-        method: trajectory.method().to_string(),
-        trajectory: trajectory.report(),
-        start_lip_m: [path.start.x, path.start.y],
-        start_gap_m: path.pile_geometry.toe_x_m - path.start.x,
-        plough_area_m2: path.plough.area_m2,
-        plough: path.plough.clone(),
-        speeds: path.speeds,
-        hold_s: s.hold_s,
-        bucket_top_speed_m_s: bucket_speed,
-        bucket: PreviewBucket {
-            mid_plane_y_m: path.y0,
-        },
-        pile: PreviewPile {
-            checkpoint: loaded.checkpoint.display().to_string(),
-            scene: loaded.pile.origin.clone(),
-            particles: path.pile_particles.len(),
-            geometry: path.pile_geometry,
-            geometry_measured: path.measured,
-            formation: path.formed.clone(),
-        },
-        preview: "preview.png".into(),
-    };
-    crate::output::write_record_atomic(&json_path, &doc)?;
-    log::info!(
-        "{} path: {} phases, {:.3} s; wrote {} and {}",
-        trajectory.method(),
-        keyframes.len().saturating_sub(1),
-        duration,
-        png_path.display(),
-        json_path.display()
-    );
-    Ok(doc)
+    Ok(snap)
 }

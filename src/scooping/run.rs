@@ -15,6 +15,7 @@ use crate::engine::{Particle, ParticleState, World};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::output::CsvTable;
+use crate::output::animation::{Animation, AnimationClock, Caption};
 use crate::output::plot::{PALETTE, Plot, Series};
 use crate::output::section::wall_outlines;
 use crate::output::snapshot::{SnapshotRenderer, save_png};
@@ -148,8 +149,14 @@ impl<'a> ScoopFolder<'a> {
         // No result of an earlier run in `out` may pass for this one's: a run
         // stopped part-way leaves no summary (its time series says how far it got).
         let summary = folder.summary_path();
-        crate::output::check_writable(&[&summary, &out.join("timeseries.csv")])
-            .map_err(|e| folder.refused(e))?;
+        crate::output::check_writable(&[
+            &summary,
+            &out.join("timeseries.csv"),
+            &out.join("preview.png"),
+            &out.join("scoop.gif"),
+            &out.join(super::page::RUN_PAGE),
+        ])
+        .map_err(|e| folder.refused(e))?;
         crate::output::ownership::remove_ours(&summary).map_err(|e| folder.refused(e))?;
         Ok(folder)
     }
@@ -274,10 +281,12 @@ struct Schedule {
 }
 
 impl Schedule {
+    /// `animation`: a frame every so many outputs.
     fn of(
         scoop: &super::ScoopScene,
         trajectory: &crate::trajectory::Trajectory,
         clock: crate::engine::Clock,
+        animation: Option<AnimationClock>,
     ) -> Self {
         let total_s = trajectory.duration_s() + scoop.hold_s;
         let total_steps = clock.steps_to_cover(total_s) as u64;
@@ -291,6 +300,17 @@ impl Schedule {
         }
         events.entry(0).or_default().output = true;
         events.entry(total_steps).or_default().output = true;
+        if let Some(a) = animation {
+            let frame_steps = every * a.outputs_per_frame;
+            let mut frame = 0;
+            let mut k = 0;
+            while k < total_steps {
+                events.entry(k).or_default().animation_frame = Some(frame);
+                frame += 1;
+                k += frame_steps;
+            }
+            events.entry(total_steps).or_default().animation_frame = Some(frame);
+        }
         let mut stems: Vec<(u64, String)> = vec![(0, "00_start".into())];
         for (i, kf) in trajectory.keyframes().iter().enumerate().skip(1) {
             stems.push((to_step(kf.t_s), format!("{i:02}_{}", kf.phase)));
@@ -424,6 +444,10 @@ pub fn run_scoop(
         .map_err(|e| folder.refused(e))?;
     let prepared = prepare_world(loaded, &path).map_err(|e| folder.refused(e))?;
     std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
+    save_png(
+        &path_preview(ctx, loaded, &path, &prepared)?,
+        &out.join("preview.png"),
+    )?;
     let mut sw = bucket_world(ctx, loaded, &path, prepared)?;
     // a scoop stopped part way goes on from its saved progress
     let mut saved =
@@ -439,10 +463,35 @@ pub fn run_scoop(
         angle_rad: trajectory.angle(tau.clamp(0.0, duration)),
     };
     let (bulk_density, bulk_density_measured) = bulk_density(loaded, &path.pile_particles)?;
+    let animation = match loaded.scoop.animation {
+        Some(spec) => {
+            let clock = AnimationClock::new(
+                spec.fps,
+                loaded.scoop.output_interval_s,
+                duration + loaded.scoop.hold_s,
+            );
+            if (clock.fps() - spec.fps).abs() > 1e-6 * spec.fps {
+                log::info!(
+                    "animation at {:.2} frames a simulated second (asked {}): a frame every {} output intervals of {} s",
+                    clock.fps(),
+                    spec.fps,
+                    clock.outputs_per_frame,
+                    loaded.scoop.output_interval_s
+                );
+            }
+            Some((Animation::open(out, clock)?, spec.width_px))
+        }
+        None => None,
+    };
     let Schedule {
         events,
         total_steps,
-    } = Schedule::of(&loaded.scoop, trajectory, sw.clock);
+    } = Schedule::of(
+        &loaded.scoop,
+        trajectory,
+        sw.clock,
+        animation.as_ref().map(|(a, _)| a.clock()),
+    );
 
     // snapshots
     let (window, view) = snapshot_view(
@@ -454,6 +503,7 @@ pub fn run_scoop(
         path.floor_z,
     );
     let mut camera = SectionCamera::new(ctx, out, window, view, path.y0)?;
+    let capacity = bucket.struck_capacity_m3();
 
     let frame = BucketFrame::of(bucket);
     let working = WorkingTime::of(&phases, duration);
@@ -476,8 +526,10 @@ pub fn run_scoop(
         let tau = sw.clock.time_at(d.done);
         let particles = sw.world.read_particles()?;
         d.load_now = metrics::load(bucket, &pose_at(tau), &particles);
+        let mut resistance = None;
         if ev.output {
             let interval = d.acc.take_interval();
+            resistance = Some(interval.2);
             let row = time_series_row(
                 tau,
                 &pose_at(tau),
@@ -513,6 +565,22 @@ pub fn run_scoop(
             )?;
             d.snapshots.push(name);
         }
+        if let (Some((anim, width_px)), Some(index)) = (&animation, ev.animation_frame) {
+            let caption = Caption {
+                phase: phase_at(&phases, tau).to_string(),
+                resistance_n: resistance.unwrap_or(f64::NAN),
+                fill: d.load_now.bulk_m3(bulk_density) / capacity,
+            };
+            let snap = camera.frame(
+                ctx,
+                &sw.world,
+                &particles,
+                held_outline(bucket, &pose_at(tau)),
+                tau,
+                *width_px,
+            )?;
+            anim.add(index, &snap, &caption)?;
+        }
         on_progress(&ScoopProgress {
             done_steps: d.done,
             total_steps,
@@ -536,7 +604,21 @@ pub fn run_scoop(
     }
     d.table.write(&csv_path)?;
     write_force_png(&d.table, &out.join("force.png"), trajectory.method())?;
-    let summary = summarise(
+    // every frame's event is done (those before a resume left their frames on disk)
+    let frames = events
+        .values()
+        .filter_map(|e| e.animation_frame)
+        .max()
+        .map_or(0, |last| last + 1);
+    let animation = animation.and_then(|(anim, _)| match anim.finish(frames) {
+        Ok(record) => Some(record),
+        Err(e) => {
+            // the scoop's results matter more than its film
+            log::warn!("no animation: {e}");
+            None
+        }
+    });
+    let mut summary = summarise(
         ctx,
         loaded,
         &sw.world,
@@ -547,8 +629,10 @@ pub fn run_scoop(
         &working,
         started,
     );
+    summary.animation = animation;
     crate::output::write_record_atomic(&folder.summary_path(), &summary)?;
     saved.finish();
+    super::page::write_run_page(out, &summary)?;
     log::info!(
         "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
         summary.method,
@@ -658,6 +742,24 @@ impl<'a> SectionCamera<'a> {
         save_png(&snap, &self.out.join(&name))?;
         Ok(name)
     }
+
+    /// The section at `tau` as [`Self::shoot`] draws it, `width_px` wide,
+    /// for the animation.
+    fn frame(
+        &mut self,
+        ctx: &GpuContext,
+        world: &World,
+        particles: &[ParticleState],
+        bucket: crate::output::snapshot::Outline,
+        tau: f64,
+        width_px: u32,
+    ) -> Result<crate::output::snapshot::Snapshot, ScoopError> {
+        let mut outlines = wall_outlines(world, self.y0, self.window);
+        outlines.push(bucket);
+        let mut view = self.view.clone();
+        view.width_px = width_px;
+        self.renderer.render(ctx, particles, &view, &outlines, tau)
+    }
 }
 
 /// The summary of a finished scoop: what it measured, on what pile and path.
@@ -762,6 +864,7 @@ fn summarise(
         full_bucket_rate_solid: load_now.solid_m3 / capacity,
         particle_diameter_m: diameter,
         bucket_width_m: Some(bucket.spec.inner_width_m),
+        animation: None,
     }
 }
 

@@ -82,6 +82,36 @@ fn d_interval() -> f64 {
 fn d_speed_max() -> f64 {
     0.3
 }
+fn d_animation() -> Option<AnimationSpec> {
+    Some(AnimationSpec::default())
+}
+
+/// The animated cross-section (`scoop.gif`): its rate and size.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnimationSpec {
+    /// Frames a simulated second (taken at whole output intervals, so the
+    /// rate is the nearest the time series allows); the GIF plays at the
+    /// simulated time's pace.
+    pub fps: f64,
+    /// The frames' width, px (the height follows the snapshots' window).
+    pub width_px: u32,
+}
+
+impl Default for AnimationSpec {
+    fn default() -> Self {
+        Self {
+            fps: 25.0,
+            width_px: 640,
+        }
+    }
+}
+
+/// The narrowest and widest animation frames, px: the overlays need about
+/// 160 px, and 1920 px frames would make a GIF of hundreds of megabytes.
+pub const ANIMATION_WIDTH_PX: std::ops::RangeInclusive<u32> = 160..=1920;
+/// The fastest frame rate: a GIF's delays are hundredths of a second.
+pub const ANIMATION_MAX_FPS: f64 = 100.0;
 
 /// A scoop scene.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -136,6 +166,11 @@ pub struct ScoopScene {
     pub snapshot_speed_max_m_s: f64,
     #[serde(default)]
     pub section: SectionSpec,
+    /// The animated cross-section, `scoop.gif` (default: 25 frames a
+    /// simulated second, 640 px wide; `null`, or `scoop run
+    /// --no-animation`: none).
+    #[serde(default = "d_animation")]
+    pub animation: Option<AnimationSpec>,
 }
 
 /// A parsed and checked scoop scene with its pile scene.
@@ -266,6 +301,31 @@ fn check_own_fields(scoop: &ScoopScene, origin: &str) -> Result<(), SceneError> 
     }
     if let Some(e) = scoop.vtk_every_s {
         positive(origin, "$.vtk_every_s", e)?;
+    }
+    if let Some(a) = &scoop.animation {
+        positive(origin, "$.animation.fps", a.fps)?;
+        if a.fps > ANIMATION_MAX_FPS {
+            return Err(invalid(
+                origin,
+                "$.animation.fps",
+                format!(
+                    "{} frames a second is more than a GIF plays ({ANIMATION_MAX_FPS}); 25 is the default",
+                    a.fps
+                ),
+            ));
+        }
+        if !ANIMATION_WIDTH_PX.contains(&a.width_px) {
+            return Err(invalid(
+                origin,
+                "$.animation.width_px",
+                format!(
+                    "{} px: give {} to {} px (640 is the default), or \"animation\": null for none",
+                    a.width_px,
+                    ANIMATION_WIDTH_PX.start(),
+                    ANIMATION_WIDTH_PX.end()
+                ),
+            ));
+        }
     }
     if !(scoop.start.gap_m.is_finite() && scoop.start.gap_m >= 0.0) {
         return Err(invalid(

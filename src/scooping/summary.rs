@@ -161,6 +161,9 @@ pub struct ScoopSummary {
     /// The bucket's inner width between its side plates, m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bucket_width_m: Option<f64>,
+    /// The animated cross-section (`scoop.gif`), where one was made.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub animation: Option<crate::output::animation::AnimationRecord>,
 }
 
 impl ScoopSummary {
@@ -374,6 +377,7 @@ pub(crate) mod tests {
             full_bucket_rate_solid: 0.22,
             particle_diameter_m: Some(0.012),
             bucket_width_m: Some(0.103),
+            animation: None,
         }
     }
 

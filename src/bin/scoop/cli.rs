@@ -39,6 +39,9 @@ pub(crate) enum Command {
         /// also write a cross-section DIR/snapshots/t_NNNNNNNN.png at every output interval
         #[arg(long)]
         snapshots: bool,
+        /// a scoop without its animated cross-section DIR/scoop.gif (made by default: the scene's `animation`)
+        #[arg(long)]
+        no_animation: bool,
     },
     /// Form the scene's pile until it settles; write DIR/pile.ckpt (the checkpoint scoops start from) and DIR/pile.json
     Pile {
@@ -141,6 +144,9 @@ pub(crate) enum Command {
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
+        /// no run makes its animated cross-section (scoop.gif): a sweep's results are the same without
+        #[arg(long)]
+        no_animation: bool,
     },
     /// The paper's results from Scoop's runs: DIR/report.md, report.json, Table 3, Fig. 21-23, the methods' cross-sections
     Report {

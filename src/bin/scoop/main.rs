@@ -60,6 +60,7 @@ fn dispatch(command: Command) -> Result<()> {
             vtk,
             vtk_every,
             snapshots,
+            no_animation,
         } => {
             if is_scoop_file(&scene) {
                 if snapshots {
@@ -72,8 +73,19 @@ fn dispatch(command: Command) -> Result<()> {
                 {
                     anyhow::bail!("--vtk-every must be a time in s > 0, got {e}");
                 }
-                run_scoop(&scene, &out, adapter, vtk.then_some(vtk_every))
+                run_scoop(
+                    &scene,
+                    &out,
+                    adapter,
+                    vtk.then_some(vtk_every),
+                    no_animation,
+                )
             } else {
+                if no_animation {
+                    log::warn!(
+                        "--no-animation applies to scoops; a plain scene makes no animation"
+                    );
+                }
                 if vtk_every.is_some() {
                     log::warn!(
                         "--vtk-every applies to scoops; a plain scene writes its VTK files at every output interval"
@@ -134,11 +146,12 @@ fn dispatch(command: Command) -> Result<()> {
             shard,
             jobs,
             adapter,
+            no_animation,
         } => {
             if jobs > 1 {
-                sweep_jobs_command(&sweep, &out, jobs, adapter)
+                sweep_jobs_command(&sweep, &out, jobs, adapter, no_animation)
             } else {
-                sweep_command(&sweep, &out, shard, adapter)
+                sweep_command(&sweep, &out, shard, adapter, no_animation)
             }
         }
         Command::Merge { sweep, out, from } => merge_command(&sweep, &out, &from),

@@ -82,8 +82,12 @@ pub(crate) fn run_scoop(
     out: &Path,
     adapter: Option<AdapterChoice>,
     vtk: Option<Option<f64>>,
+    no_animation: bool,
 ) -> Result<()> {
     let mut loaded = scoop::scooping::load_scoop_scene(scene)?;
+    if no_animation {
+        loaded.scoop.animation = None;
+    }
     if let Some(every) = vtk {
         loaded.scoop.vtk_every_s = Some(every.unwrap_or(loaded.scoop.output_interval_s));
     }

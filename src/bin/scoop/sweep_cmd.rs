@@ -74,8 +74,15 @@ pub(crate) fn sweep_command(
     out: &Path,
     shard: Option<scoop::sweep::Shard>,
     adapter: Option<AdapterChoice>,
+    no_animation: bool,
 ) -> Result<()> {
-    let sweep = scoop::sweep::load_sweep(path)?;
+    let mut sweep = scoop::sweep::load_sweep(path)?;
+    if no_animation {
+        // the scene hashes stay: a run's results do not depend on its film
+        for run in &mut sweep.runs {
+            run.loaded.scoop.animation = None;
+        }
+    }
     let ctx = GpuContext::new(choose_adapter(adapter)?)?;
     let n_runs = sweep.shard_runs(shard).len();
     log::info!(
@@ -121,6 +128,7 @@ pub(crate) fn sweep_jobs_command(
     out: &Path,
     jobs: usize,
     adapter: Option<AdapterChoice>,
+    no_animation: bool,
 ) -> Result<()> {
     let sweep = scoop::sweep::load_sweep(path)?;
     if jobs > sweep.runs.len() {
@@ -175,6 +183,9 @@ pub(crate) fn sweep_jobs_command(
             .stderr(log_file);
         if let Some(a) = adapter {
             c.arg("--adapter").arg(a.to_string());
+        }
+        if no_animation {
+            c.arg("--no-animation");
         }
         // 0: lavapipe runs each dispatch on its own queue thread, with no
         // hand-off to a worker (about 8 us a dispatch against 13 with one
