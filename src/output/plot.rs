@@ -1,12 +1,14 @@
-//! A small line-plot renderer to RGBA images (PNG via `image`): white
-//! background, framed plot area with "nice" ticks (1, 2, 5 x 10^k), grid,
-//! title, axis labels, legend, antialiased lines clipped to the plot area.
-//! Text uses the built-in 5x7 bitmap font, so no font files are needed.
-//! Rendering is deterministic: the same plot gives the same pixels.
+//! Line plots as RGBA images (PNG via `image`), drawn by the `plotters`
+//! crate on its bitmap backend: white background, framed plot area with
+//! "nice" ticks (1, 2, 5 x 10^k) and grid, title, axis labels, legend,
+//! lines (solid or dashed, broken at non-finite points), markers and error
+//! bars, clipped to the plot area. Text is DejaVu Sans, embedded in the
+//! binary (`assets/fonts/`, its licence beside it) and rasterised by
+//! `ab_glyph`, so no system font is looked up and the same plot gives the
+//! same pixels on every machine.
 
-use super::font;
-use super::raster::{self, blend, clip_segment};
 use image::{Rgba, RgbaImage};
+use plotters::prelude::*;
 
 /// Distinct, opaque colours for series (a tab10-like palette).
 pub const PALETTE: [[u8; 4]; 8] = [
@@ -17,24 +19,41 @@ pub const PALETTE: [[u8; 4]; 8] = [
     [148, 103, 189, 255],
     [140, 86, 75, 255],
     [227, 119, 194, 255],
-    [127, 127, 127, 255],
+    // tab10's olive where its grey would be: antialiased black text on
+    // white passes through every grey, so a grey line could not be told
+    // from the labels' edges
+    [188, 189, 34, 255],
 ];
 
 /// Smallest accepted image size.
 pub const MIN_WIDTH_PX: u32 = 200;
 pub const MIN_HEIGHT_PX: u32 = 150;
 
-const LINE_W: f64 = 2.0;
-const MARKER_HALF: i64 = 3;
-const DASH_ON: f64 = 10.0;
-const DASH_PERIOD: f64 = 16.0;
-const TITLE_SCALE: u32 = 3;
-const TEXT_SCALE: u32 = 2;
-const TICK_LEN: i64 = 5;
-const BLACK: [u8; 4] = [0, 0, 0, 255];
-const FRAME: [u8; 4] = [60, 60, 60, 255];
-const GRID: [u8; 4] = [225, 225, 225, 255];
-const LEGEND_BORDER: [u8; 4] = [150, 150, 150, 255];
+const LINE_W: u32 = 2;
+const MARKER_HALF: i32 = 3;
+const DASH_ON: u32 = 10;
+const DASH_OFF: u32 = 6;
+const TITLE_PX: f64 = 26.0;
+const TEXT_PX: f64 = 17.0;
+const FRAME: RGBColor = RGBColor(60, 60, 60);
+const GRID: RGBColor = RGBColor(225, 225, 225);
+const LEGEND_BORDER: RGBColor = RGBColor(150, 150, 150);
+/// The family the embedded font is registered under.
+const FONT: &str = "sans-serif";
+static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Registers the embedded font with plotters, once a process.
+fn register_font() -> Result<(), PlotError> {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, DEJAVU_SANS).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::Draw("the embedded font does not load".into()))
+    }
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
@@ -52,6 +71,12 @@ pub enum PlotError {
     },
     #[error("cannot encode the plot as PNG: {0}")]
     Encode(#[from] image::ImageError),
+    #[error("cannot draw the plot: {0}")]
+    Draw(String),
+}
+
+fn draw_error<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> PlotError {
+    PlotError::Draw(e.to_string())
 }
 
 /// One line of data. Non-finite points are skipped and break the line.
@@ -125,8 +150,19 @@ pub struct Plot {
     pub y_range: Option<(f64, f64)>,
 }
 
-/// Pixel geometry of one render: the plot area and the data ranges.
+/// The data ranges of one render and their labelled ticks.
+#[derive(Debug, Clone)]
+struct Axes {
+    x: (f64, f64),
+    y: (f64, f64),
+    x_ticks: (f64, Vec<f64>),
+    y_ticks: (f64, Vec<f64>),
+}
+
+/// Where a render put its plot area, in pixels (left, right, top, bottom
+/// inclusive), and the data ranges it spans.
 #[derive(Debug, Clone, Copy)]
+#[cfg_attr(not(test), allow(dead_code))] // read by the tests
 struct PlotArea {
     left: i64,
     right: i64,
@@ -137,7 +173,8 @@ struct PlotArea {
 }
 
 impl PlotArea {
-    /// Data to (fractional) pixel coordinates; pixel `i` has its centre at `i`.
+    /// Data to (fractional) pixel coordinates.
+    #[cfg(test)]
     fn map(&self, x: f64, y: f64) -> (f64, f64) {
         let fx = self.left as f64
             + (x - self.x.0) / (self.x.1 - self.x.0) * (self.right - self.left) as f64;
@@ -145,11 +182,36 @@ impl PlotArea {
             - (y - self.y.0) / (self.y.1 - self.y.0) * (self.bottom - self.top) as f64;
         (fx, fy)
     }
+}
 
-    /// Whether pixel (`px`, `py`) is strictly inside the frame.
-    fn inside(&self, px: i64, py: i64) -> bool {
-        px > self.left && px < self.right && py > self.top && py < self.bottom
+fn rgb(c: [u8; 4]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
+
+/// The finite runs of a series' points (a non-finite point breaks the line).
+fn finite_runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = vec![Vec::new()];
+    for &(x, y) in points {
+        if x.is_finite() && y.is_finite() {
+            if let Some(run) = runs.last_mut() {
+                run.push((x, y));
+            }
+        } else if runs.last().is_some_and(|r| !r.is_empty()) {
+            runs.push(Vec::new());
+        }
     }
+    runs.retain(|r| !r.is_empty());
+    runs
+}
+
+/// Points far outside the axes brought to just beyond them (plotters maps
+/// to 32-bit pixels): the clipped line keeps its direction near the frame.
+fn bounded(p: (f64, f64), axes: &Axes) -> (f64, f64) {
+    let (xs, ys) = (axes.x.1 - axes.x.0, axes.y.1 - axes.y.0);
+    (
+        p.0.clamp(axes.x.0 - 1e3 * xs, axes.x.1 + 1e3 * xs),
+        p.1.clamp(axes.y.0 - 1e3 * ys, axes.y.1 + 1e3 * ys),
+    )
 }
 
 impl Plot {
@@ -198,120 +260,10 @@ impl Plot {
     }
 
     pub fn render(&self) -> Result<RgbaImage, PlotError> {
-        let (w, h) = (self.width_px, self.height_px);
-        if w < MIN_WIDTH_PX || h < MIN_HEIGHT_PX {
-            return Err(PlotError::TooSmall {
-                width: w,
-                height: h,
-            });
-        }
-        let (frame, xt, yt) = self.layout()?;
-        let mut img = RgbaImage::from_pixel(w, h, Rgba([255, 255, 255, 255]));
-
-        // grid
-        for &(v, _) in &xt {
-            let px = frame.map(v, frame.y.0).0.round() as i64;
-            vline(&mut img, px, frame.top, frame.bottom, GRID);
-        }
-        for &(v, _) in &yt {
-            let py = frame.map(frame.x.0, v).1.round() as i64;
-            hline(&mut img, frame.left, frame.right, py, GRID);
-        }
-
-        // data
-        for s in &self.series {
-            draw_series(&mut img, &frame, s);
-        }
-
-        // frame, ticks and tick labels
-        hline(&mut img, frame.left, frame.right, frame.top, FRAME);
-        hline(&mut img, frame.left, frame.right, frame.bottom, FRAME);
-        vline(&mut img, frame.left, frame.top, frame.bottom, FRAME);
-        vline(&mut img, frame.right, frame.top, frame.bottom, FRAME);
-        let th = (font::CAP_H * TEXT_SCALE) as i64;
-        // label every `every`-th x tick so that labels do not overlap
-        let widest = xt
-            .iter()
-            .map(|(_, l)| font::text_width(l, TEXT_SCALE))
-            .max()
-            .unwrap_or(0) as f64;
-        let spacing = match xt.as_slice() {
-            [a, b, ..] => (frame.map(b.0, 0.0).0 - frame.map(a.0, 0.0).0).abs(),
-            _ => f64::INFINITY,
-        };
-        let every = ((widest + 12.0) / spacing).ceil().max(1.0) as usize;
-        for (i, (v, label)) in xt.iter().enumerate() {
-            let px = frame.map(*v, frame.y.0).0.round() as i64;
-            vline(&mut img, px, frame.bottom, frame.bottom + TICK_LEN, FRAME);
-            if i % every != 0 {
-                continue;
-            }
-            let tw = font::text_width(label, TEXT_SCALE) as i64;
-            let x = (px - tw / 2).clamp(0, (w as i64 - tw).max(0));
-            raster::draw_text(
-                &mut img,
-                x,
-                frame.bottom + TICK_LEN + 4,
-                label,
-                TEXT_SCALE,
-                BLACK,
-                None,
-            );
-        }
-        for (v, label) in &yt {
-            let py = frame.map(frame.x.0, *v).1.round() as i64;
-            hline(&mut img, frame.left - TICK_LEN, frame.left, py, FRAME);
-            let tw = font::text_width(label, TEXT_SCALE) as i64;
-            raster::draw_text(
-                &mut img,
-                frame.left - TICK_LEN - 4 - tw,
-                py - th / 2,
-                label,
-                TEXT_SCALE,
-                BLACK,
-                None,
-            );
-        }
-
-        // title, axis labels
-        let tw = font::text_width(&self.title, TITLE_SCALE) as i64;
-        raster::draw_text(
-            &mut img,
-            (w as i64 - tw) / 2,
-            10,
-            &self.title,
-            TITLE_SCALE,
-            BLACK,
-            None,
-        );
-        let xw = font::text_width(&self.x_label, TEXT_SCALE) as i64;
-        let cx = (frame.left + frame.right) / 2;
-        raster::draw_text(
-            &mut img,
-            cx - xw / 2,
-            h as i64 - 10 - th,
-            &self.x_label,
-            TEXT_SCALE,
-            BLACK,
-            None,
-        );
-        raster::draw_text(
-            &mut img,
-            10,
-            frame.top - 14 - th,
-            &self.y_label,
-            TEXT_SCALE,
-            BLACK,
-            None,
-        );
-
-        self.draw_legend(&mut img, &frame);
-        Ok(img)
+        Ok(self.render_with_area()?.0)
     }
 
-    /// Plot area, ranges and labelled ticks.
-    #[allow(clippy::type_complexity)]
-    fn layout(&self) -> Result<(PlotArea, Vec<(f64, String)>, Vec<(f64, String)>), PlotError> {
+    fn axes(&self) -> Result<Axes, PlotError> {
         if self.series.is_empty() {
             return Err(PlotError::NoSeries);
         }
@@ -332,94 +284,164 @@ impl Plot {
             Some(r) => check_range("y", r)?,
             None => auto_range("y", finite.iter().map(|p| p.1))?,
         };
-        let label = |t: (f64, Vec<f64>)| -> Vec<(f64, String)> {
-            let (step, vals) = t;
-            vals.into_iter().map(|v| (v, tick_label(v, step))).collect()
-        };
-        let xt = label(nice_ticks(x.0, x.1));
-        let yt = label(nice_ticks(y.0, y.1));
+        Ok(Axes {
+            x,
+            y,
+            x_ticks: nice_ticks(x.0, x.1),
+            y_ticks: nice_ticks(y.0, y.1),
+        })
+    }
 
-        let th = (font::CAP_H * TEXT_SCALE) as i64;
-        let ylab_w = yt
-            .iter()
-            .map(|(_, s)| font::text_width(s, TEXT_SCALE))
-            .max()
-            .unwrap_or(0) as i64;
-        let left = 12 + ylab_w + 4 + TICK_LEN;
-        let top = 10 + (font::GLYPH_H * TITLE_SCALE) as i64 + 12 + th + 14;
-        let bottom = self.height_px as i64 - (10 + th + 10 + th + 4 + TICK_LEN);
-        let right = self.width_px as i64 - 25;
-        if right - left < 50 || bottom - top < 50 {
+    fn render_with_area(&self) -> Result<(RgbaImage, PlotArea), PlotError> {
+        let (w, h) = (self.width_px, self.height_px);
+        if w < MIN_WIDTH_PX || h < MIN_HEIGHT_PX {
             return Err(PlotError::TooSmall {
-                width: self.width_px,
-                height: self.height_px,
+                width: w,
+                height: h,
             });
         }
-        Ok((
-            PlotArea {
-                left,
-                right,
-                top,
-                bottom,
-                x,
-                y,
-            },
-            xt,
-            yt,
-        ))
-    }
-
-    /// Legend box at the top right inside the plot area: (x0, y0, x1, y1).
-    fn legend_rect(&self, frame: &PlotArea) -> Option<(i64, i64, i64, i64)> {
-        let labels: Vec<&str> = self.series.iter().map(|s| s.label.as_str()).collect();
-        if labels.iter().all(|l| l.is_empty()) {
-            return None;
-        }
-        let tw = labels
-            .iter()
-            .map(|l| font::text_width(l, TEXT_SCALE))
-            .max()
-            .unwrap_or(0) as i64;
-        let row = (font::GLYPH_H * TEXT_SCALE) as i64 + 6;
-        let w = 8 + 28 + 8 + tw + 8;
-        let h = 6 + row * labels.len() as i64 + 2;
-        let x1 = frame.right - 10;
-        let y0 = frame.top + 10;
-        Some((x1 - w, y0, x1, y0 + h))
-    }
-
-    fn draw_legend(&self, img: &mut RgbaImage, frame: &PlotArea) {
-        let Some((x0, y0, x1, y1)) = self.legend_rect(frame) else {
-            return;
+        let axes = self.axes()?;
+        register_font()?;
+        let mut buf = vec![255u8; w as usize * h as usize * 3];
+        let area = {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.fill(&WHITE).map_err(draw_error)?;
+            let area = self.draw(&root, &axes)?;
+            root.present().map_err(draw_error)?;
+            area
         };
-        for py in y0..=y1 {
-            hline(img, x0, x1, py, [255, 255, 255, 255]);
-        }
-        hline(img, x0, x1, y0, LEGEND_BORDER);
-        hline(img, x0, x1, y1, LEGEND_BORDER);
-        vline(img, x0, y0, y1, LEGEND_BORDER);
-        vline(img, x1, y0, y1, LEGEND_BORDER);
-        let row = (font::GLYPH_H * TEXT_SCALE) as i64 + 6;
-        let th = (font::CAP_H * TEXT_SCALE) as i64;
-        for (i, s) in self.series.iter().enumerate() {
-            let ty = y0 + 8 + row * i as i64;
-            let cy = ty + th / 2;
-            let (sx0, sx1) = (x0 + 8, x0 + 8 + 28);
-            let mut dash = 0.0;
-            draw_segment(
-                img,
-                None,
-                (sx0 as f64, cy as f64),
-                (sx1 as f64, cy as f64),
-                s.rgba,
-                s.dashed,
-                &mut dash,
-            );
-            if s.markers {
-                draw_marker(img, None, ((sx0 + sx1) / 2) as f64, cy as f64, s.rgba);
+        let rgb = image::RgbImage::from_raw(w, h, buf)
+            .ok_or_else(|| PlotError::Draw("the bitmap has the wrong size".into()))?;
+        Ok((image::DynamicImage::ImageRgb8(rgb).to_rgba8(), area))
+    }
+
+    fn draw(
+        &self,
+        root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+        axes: &Axes,
+    ) -> Result<PlotArea, PlotError> {
+        let text = (FONT, TEXT_PX).into_font();
+        let y_step = axes.y_ticks.0;
+        let widest_y_label = axes
+            .y_ticks
+            .1
+            .iter()
+            .map(|&v| tick_label(v, y_step).chars().count())
+            .max()
+            .unwrap_or(1) as u32;
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FONT, TITLE_PX).into_font())
+            .margin_top(8)
+            .margin_left(10)
+            .margin_right(25)
+            .margin_bottom(8)
+            .x_label_area_size(52)
+            .y_label_area_size(22 + 10 * widest_y_label)
+            .build_cartesian_2d(axes.x.0..axes.x.1, axes.y.0..axes.y.1)
+            .map_err(draw_error)?;
+        // plotters picks 1-2-5 ticks of its own, at most as many as ours (so
+        // on our step where the range ends on our ticks); each is labelled
+        // at the finest power of ten it is a multiple of
+        let (x_span, y_span) = (axes.x.1 - axes.x.0, axes.y.1 - axes.y.0);
+        let x_fmt = |v: &f64| compact_label(*v, x_span);
+        let y_fmt = |v: &f64| compact_label(*v, y_span);
+        chart
+            .configure_mesh()
+            .x_labels(axes.x_ticks.1.len().max(2))
+            .y_labels(axes.y_ticks.1.len().max(2))
+            .x_desc(self.x_label.as_str())
+            .y_desc(self.y_label.as_str())
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&y_fmt)
+            .label_style(text.clone())
+            .axis_desc_style(text.clone())
+            .bold_line_style(GRID)
+            .light_line_style(TRANSPARENT)
+            .axis_style(FRAME)
+            .draw()
+            .map_err(draw_error)?;
+        let mut labelled = false;
+        for s in &self.series {
+            let style = rgb(s.rgba).stroke_width(LINE_W);
+            let runs = finite_runs(&s.points);
+            for (k, run) in runs.iter().enumerate() {
+                let run: Vec<(f64, f64)> = run.iter().map(|&p| bounded(p, axes)).collect();
+                let drawn = if s.dashed {
+                    chart.draw_series(DashedLineSeries::new(run, DASH_ON, DASH_OFF, style))
+                } else {
+                    chart.draw_series(LineSeries::new(run, style))
+                }
+                .map_err(draw_error)?;
+                if k == 0 && !s.label.is_empty() {
+                    let (colour, markers, dashed) = (rgb(s.rgba), s.markers, s.dashed);
+                    // the key: a short line (two dashes for a dashed series)
+                    // and the marker (none: a pixel under the line)
+                    drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                        let (a, b) = if dashed {
+                            ((0, 10), (16, 26))
+                        } else {
+                            ((0, 26), (0, 26))
+                        };
+                        let m = if markers { MARKER_HALF } else { 0 };
+                        let line = colour.stroke_width(LINE_W);
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(a.0, 0), (a.1, 0)], line)
+                            + PathElement::new(vec![(b.0, 0), (b.1, 0)], line)
+                            + Rectangle::new([(13 - m, -m), (13 + m, m)], colour.filled())
+                    });
+                    labelled = true;
+                }
             }
-            raster::draw_text(img, sx1 + 8, ty, &s.label, TEXT_SCALE, BLACK, None);
+            let bars = s
+                .points
+                .iter()
+                .zip(&s.errors)
+                .filter(|((x, y), e)| x.is_finite() && y.is_finite() && e.is_finite());
+            chart
+                .draw_series(bars.map(|(&(x, y), &e)| {
+                    let (lo, hi) = (bounded((x, y - e), axes).1, bounded((x, y + e), axes).1);
+                    ErrorBar::new_vertical(x, lo, y, hi, style, 8)
+                }))
+                .map_err(draw_error)?;
+            if s.markers {
+                let fill = rgb(s.rgba).filled();
+                chart
+                    .draw_series(
+                        s.points
+                            .iter()
+                            .filter(|(x, y)| x.is_finite() && y.is_finite())
+                            .map(|&p| {
+                                EmptyElement::at(bounded(p, axes))
+                                    + Rectangle::new(
+                                        [(-MARKER_HALF, -MARKER_HALF), (MARKER_HALF, MARKER_HALF)],
+                                        fill,
+                                    )
+                            }),
+                    )
+                    .map_err(draw_error)?;
+            }
         }
+        if labelled {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .margin(10)
+                .legend_area_size(36)
+                .background_style(WHITE)
+                .border_style(LEGEND_BORDER)
+                .label_font(text)
+                .draw()
+                .map_err(draw_error)?;
+        }
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        Ok(PlotArea {
+            left: i64::from(xr.start),
+            right: i64::from(xr.end) - 1,
+            top: i64::from(yr.start),
+            bottom: i64::from(yr.end) - 1,
+            x: axes.x,
+            y: axes.y,
+        })
     }
 }
 
@@ -487,6 +509,23 @@ fn nice_ticks(lo: f64, hi: f64) -> (f64, Vec<f64>) {
     (step, vals)
 }
 
+/// A tick's label on an axis spanning `span`: [`tick_label`] at the
+/// coarsest power of ten `v` is a multiple of ("0.25", "2e6", "120").
+fn compact_label(v: f64, span: f64) -> String {
+    if !(v.is_finite() && span.is_finite() && span > 0.0) || v.abs() < span * 1e-9 {
+        return "0".into();
+    }
+    let top = span.log10().floor() as i32 + 1;
+    for k in (top - 15..=top).rev() {
+        let step = 10f64.powi(k);
+        let n = v / step;
+        if (n - n.round()).abs() < 1e-6 {
+            return tick_label(v, step);
+        }
+    }
+    tick_label(v, 10f64.powi(top - 15))
+}
+
 /// Compact label for tick `v` on a grid of `step`: "0.05", "120",
 /// "1.5e-4", "2e6".
 fn tick_label(v: f64, step: f64) -> String {
@@ -506,157 +545,6 @@ fn tick_label(v: f64, step: f64) -> String {
                 format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
             }
             _ => s,
-        }
-    }
-}
-
-fn hline(img: &mut RgbaImage, x0: i64, x1: i64, y: i64, rgba: [u8; 4]) {
-    for x in x0.min(x1)..=x0.max(x1) {
-        blend(img, x, y, rgba, 1.0);
-    }
-}
-
-fn vline(img: &mut RgbaImage, x: i64, y0: i64, y1: i64, rgba: [u8; 4]) {
-    for y in y0.min(y1)..=y0.max(y1) {
-        blend(img, x, y, rgba, 1.0);
-    }
-}
-
-fn draw_marker(img: &mut RgbaImage, clip: Option<&PlotArea>, fx: f64, fy: f64, rgba: [u8; 4]) {
-    let (cx, cy) = (fx.round() as i64, fy.round() as i64);
-    for py in cy - MARKER_HALF..=cy + MARKER_HALF {
-        for px in cx - MARKER_HALF..=cx + MARKER_HALF {
-            if clip.is_none_or(|f| f.inside(px, py)) {
-                blend(img, px, py, rgba, 1.0);
-            }
-        }
-    }
-}
-
-fn draw_series(img: &mut RgbaImage, frame: &PlotArea, s: &Series) {
-    let mut prev: Option<(f64, f64)> = None;
-    let mut dash = 0.0;
-    for &(x, y) in &s.points {
-        if !(x.is_finite() && y.is_finite()) {
-            prev = None;
-            continue;
-        }
-        let p = frame.map(x, y);
-        if let Some(q) = prev {
-            draw_segment(img, Some(frame), q, p, s.rgba, s.dashed, &mut dash);
-        } else if !s.dashed {
-            dash = 0.0;
-        }
-        prev = Some(p);
-    }
-    for (&(x, y), &e) in s.points.iter().zip(&s.errors) {
-        if !(x.is_finite() && y.is_finite() && e.is_finite()) {
-            continue;
-        }
-        let (lo, hi) = (frame.map(x, y - e), frame.map(x, y + e));
-        if lo.0.abs() > 1e7 || lo.1.abs() > 1e7 || hi.1.abs() > 1e7 {
-            continue;
-        }
-        let mut dash = 0.0;
-        draw_segment(img, Some(frame), lo, hi, s.rgba, false, &mut dash);
-        for end in [lo, hi] {
-            let (a, b) = ((end.0 - 4.0, end.1), (end.0 + 4.0, end.1));
-            draw_segment(img, Some(frame), a, b, s.rgba, false, &mut dash);
-        }
-    }
-    if s.markers {
-        for &(x, y) in &s.points {
-            if x.is_finite() && y.is_finite() {
-                let (fx, fy) = frame.map(x, y);
-                if fx.abs() < 1e7 && fy.abs() < 1e7 {
-                    draw_marker(img, Some(frame), fx, fy, s.rgba);
-                }
-            }
-        }
-    }
-}
-
-/// Antialiased thick segment (coverage from the distance to the segment),
-/// clipped to the inside of `clip` if given. `dash` is the arc length
-/// already drawn along the polyline, for the dash pattern; it is advanced.
-fn draw_segment(
-    img: &mut RgbaImage,
-    clip: Option<&PlotArea>,
-    a: (f64, f64),
-    b: (f64, f64),
-    rgba: [u8; 4],
-    dashed: bool,
-    dash: &mut f64,
-) {
-    let full_len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
-    if !full_len.is_finite() {
-        return;
-    }
-    let start_dash = *dash;
-    *dash += full_len;
-    let m = LINE_W + 2.0;
-    let bx = match clip {
-        Some(f) => (
-            f.left as f64 - m,
-            f.top as f64 - m,
-            f.right as f64 + m,
-            f.bottom as f64 + m,
-        ),
-        None => (-m, -m, img.width() as f64 + m, img.height() as f64 + m),
-    };
-    let Some(([p0, p1], [q0, q1], t0)) =
-        clip_segment([a.0, a.1], [b.0, b.1], [bx.0, bx.1], [bx.2, bx.3])
-    else {
-        return;
-    };
-    let (p, q) = ((p0, p1), (q0, q1));
-    let dash0 = start_dash + t0 * full_len;
-    let (dx, dy) = (q.0 - p.0, q.1 - p.1);
-    let len2 = dx * dx + dy * dy;
-    let r = LINE_W / 2.0 + 1.0;
-    let x_major = dx.abs() >= dy.abs();
-    let (u0, u1) = if x_major {
-        (p.0.min(q.0), p.0.max(q.0))
-    } else {
-        (p.1.min(q.1), p.1.max(q.1))
-    };
-    let (u0, u1) = ((u0 - r).floor() as i64, (u1 + r).ceil() as i64);
-    for u in u0..=u1 {
-        // centre of the line at this major coordinate (clamped to the ends)
-        let c = if x_major {
-            if dx == 0.0 {
-                p.1
-            } else {
-                p.1 + ((u as f64 - p.0) / dx).clamp(0.0, 1.0) * dy
-            }
-        } else if dy == 0.0 {
-            p.0
-        } else {
-            p.0 + ((u as f64 - p.1) / dy).clamp(0.0, 1.0) * dx
-        };
-        let (v0, v1) = ((c - r - 1.0).floor() as i64, (c + r + 1.0).ceil() as i64);
-        for v in v0..=v1 {
-            let (px, py) = if x_major { (u, v) } else { (v, u) };
-            if let Some(f) = clip
-                && !f.inside(px, py)
-            {
-                continue;
-            }
-            let (ex, ey) = (px as f64 - p.0, py as f64 - p.1);
-            let t = if len2 > 0.0 {
-                ((ex * dx + ey * dy) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let d = ((ex - t * dx).powi(2) + (ey - t * dy).powi(2)).sqrt();
-            let cov = (LINE_W / 2.0 + 0.5 - d).clamp(0.0, 1.0);
-            if cov <= 0.0 {
-                continue;
-            }
-            if dashed && (dash0 + t * len2.sqrt()).rem_euclid(DASH_PERIOD) >= DASH_ON {
-                continue;
-            }
-            blend(img, px, py, rgba, cov);
         }
     }
 }
@@ -695,41 +583,67 @@ mod tests {
         assert_eq!((img.width(), img.height()), (900, 600));
     }
 
-    #[test]
-    fn series_colour_appears_where_a_data_point_maps() {
-        let p = example();
-        let img = p.render().unwrap();
-        let (frame, _, _) = p.layout().unwrap();
-        // a point well away from the legend (top right)
-        let (fx, fy) = frame.map(1.0, 0.5);
-        let px = img.get_pixel(fx.round() as u32, fy.round() as u32);
-        assert_eq!(px.0, PALETTE[0]);
-        // a marker of the second series
-        let (fx, fy) = frame.map(0.0, 0.9);
-        let px = img.get_pixel(fx.round() as u32 + 2, fy.round() as u32 + 2);
-        assert_eq!(px.0, PALETTE[3]);
+    /// Whether a pixel within `r` of (`px`, `py`) has colour `c` (lines
+    /// are antialiased: their middle has the series' own colour).
+    fn near(img: &RgbaImage, (px, py): (f64, f64), r: i64, c: [u8; 4]) -> bool {
+        (-r..=r).any(|dy| {
+            (-r..=r).any(|dx| {
+                let (x, y) = (px.round() as i64 + dx, py.round() as i64 + dy);
+                x >= 0
+                    && y >= 0
+                    && (x as u32) < img.width()
+                    && (y as u32) < img.height()
+                    && img.get_pixel(x as u32, y as u32).0 == c
+            })
+        })
     }
 
     #[test]
-    fn legend_text_area_is_not_white() {
+    fn series_colour_appears_where_a_data_point_maps() {
         let p = example();
-        let img = p.render().unwrap();
-        let (frame, _, _) = p.layout().unwrap();
-        let (x0, y0, x1, y1) = p.legend_rect(&frame).unwrap();
-        let text_x0 = x0 + 8 + 28 + 8;
-        let dark = (y0 + 1..y1)
-            .flat_map(|y| (text_x0..x1).map(move |x| (x, y)))
-            .filter(|&(x, y)| img.get_pixel(x as u32, y as u32).0 == BLACK)
-            .count();
+        let (img, frame) = p.render_with_area().unwrap();
+        // a point well away from the legend (top right)
+        assert!(near(&img, frame.map(1.0, 0.5), 1, PALETTE[0]));
+        // a marker of the second series
+        assert!(near(&img, frame.map(0.0, 0.9), 1, PALETTE[3]));
+        // and not where no series goes
+        assert!(!near(&img, frame.map(1.0, 0.1), 3, PALETTE[0]));
+    }
+
+    #[test]
+    fn the_legend_has_text_and_both_keys_at_the_top_right() {
+        let p = example();
+        let (img, frame) = p.render_with_area().unwrap();
+        let (x0, x1) = ((frame.left + frame.right) / 2, frame.right);
+        let (y0, y1) = (frame.top, frame.top + (frame.bottom - frame.top) / 3);
+        let count = |f: &dyn Fn([u8; 4]) -> bool| {
+            (y0..y1)
+                .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+                .filter(|&(x, y)| f(img.get_pixel(x as u32, y as u32).0))
+                .count()
+        };
+        let dark = count(&|c| c[0] < 80 && c[1] < 80 && c[2] < 80);
         assert!(dark > 50, "{dark} dark pixels in the legend text");
-        // both legend colours are present
         for c in [PALETTE[0], PALETTE[3]] {
-            let n = (y0..y1)
-                .flat_map(|y| (x0..text_x0).map(move |x| (x, y)))
-                .filter(|&(x, y)| img.get_pixel(x as u32, y as u32).0 == c)
-                .count();
+            let n = count(&|p| p == c);
             assert!(n > 5, "{c:?}: {n}");
         }
+    }
+
+    #[test]
+    fn the_title_and_labels_are_drawn_in_the_embedded_font() {
+        let mut p = example();
+        p.title = String::new();
+        p.x_label = String::new();
+        p.y_label = String::new();
+        let bare = p.render().unwrap();
+        let full = example().render().unwrap();
+        let differ = bare
+            .pixels()
+            .zip(full.pixels())
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(differ > 300, "{differ} pixels of title and labels");
     }
 
     #[test]
@@ -753,6 +667,12 @@ mod tests {
         assert_eq!(tick_label(20000.0, 5000.0), "20000");
         assert_eq!(tick_label(200000.0, 100000.0), "2e5");
         assert_eq!(tick_label(-1.5e-4, 5e-5), "-1.5e-4");
+        assert_eq!(compact_label(0.25, 1.0), "0.25");
+        assert_eq!(compact_label(0.2, 1.0), "0.2");
+        assert_eq!(compact_label(0.30000000000000004, 1.0), "0.3");
+        assert_eq!(compact_label(2e6, 1e7), "2e6");
+        assert_eq!(compact_label(120.0, 200.0), "120");
+        assert_eq!(compact_label(1.5e-4, 1e-3), "1.5e-4");
         // automatic range is padded and rounded out to the ticks
         let r = auto_range("y", [0.0, 0.93].into_iter()).unwrap();
         assert!(
@@ -795,18 +715,22 @@ mod tests {
             Series::new("s", vec![(0.0, 1.0), (2.0, 1.0)], PALETTE[0])
                 .with_errors([Some(0.5), None]),
         );
-        let img = p.render().unwrap();
-        let (frame, _, _) = p.layout().unwrap();
+        let (img, frame) = p.render_with_area().unwrap();
         assert!(frame.y.0 <= 0.5 && frame.y.1 >= 1.5, "{:?}", frame.y);
-        let colour_at = |x: f64, y: f64| {
-            let (px, py) = frame.map(x, y);
-            img.get_pixel(px.round() as u32, py.round() as u32).0
-        };
         for y in [0.6, 1.3, 1.45] {
-            assert_eq!(colour_at(0.0, y), PALETTE[0], "bar at x = 0, y = {y}");
-            assert_ne!(colour_at(2.0, y), PALETTE[0], "no bar at x = 2, y = {y}");
+            assert!(
+                near(&img, frame.map(0.0, y), 1, PALETTE[0]),
+                "bar at x = 0, y = {y}"
+            );
+            assert!(
+                !near(&img, frame.map(2.0, y), 1, PALETTE[0]),
+                "no bar at x = 2, y = {y}"
+            );
         }
-        assert_ne!(colour_at(0.0, 1.7), PALETTE[0], "the bar ends at 1.5");
+        assert!(
+            !near(&img, frame.map(0.0, 1.7), 1, PALETTE[0]),
+            "the bar ends at 1.5"
+        );
     }
 
     #[test]

@@ -1,7 +1,7 @@
-//! Drawing into RGBA images on the CPU, shared by the line plots and the
-//! snapshots' overlays: one rectangle type, one blend, one text drawer over
-//! the built-in bitmap font and one segment clipper, so that a plot's tick
-//! label and a snapshot's time stamp are laid out and drawn by the same code.
+//! Drawing into RGBA images on the CPU for the snapshots' overlays and the
+//! animation's caption: one rectangle type, one blend, one text drawer over
+//! the built-in bitmap font and one segment clipper. (The line plots are
+//! drawn by `plotters`, `plot`.)
 
 use super::font;
 use image::RgbaImage;
