@@ -700,3 +700,146 @@ fn a_sphere_on_a_finely_meshed_floor_feels_the_coarse_floor_s_force() {
         );
     }
 }
+
+/// A fillet: a quarter cylinder of radius `rf` about the y axis at (x, z) =
+/// (rf, rf), from the floor (z = 0 at x = rf) round to a wall (x = 0 at z =
+/// rf), `nu` strips round and `nv` along y over -h..h, in triangles.
+fn fillet(rf: f64, h: f64, nu: u32, nv: u32) -> MeshWall {
+    let mut vertices = Vec::new();
+    for j in 0..=nv {
+        let y = -h + 2.0 * h * j as f64 / nv as f64;
+        for i in 0..=nu {
+            let a = std::f64::consts::FRAC_PI_2 * i as f64 / nu as f64;
+            vertices.push(DVec3::new(rf - rf * a.sin(), y, rf - rf * a.cos()));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..nv {
+        for i in 0..nu {
+            let a = j * (nu + 1) + i;
+            triangles.push([a, a + 1, a + nu + 2]);
+            triangles.push([a, a + nu + 2, a + nu + 1]);
+        }
+    }
+    MeshWall {
+        name: "fillet".into(),
+        material: 1,
+        vertices,
+        triangles,
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(scoop::engine::Fixed(scoop::engine::RigidPose::IDENTITY)),
+    }
+}
+
+/// The distance from `p` to triangle (a, b, c), on the CPU in f64.
+fn distance_to_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
+    scoop::engine::point_triangle_distance(p, a, b, c)
+}
+
+/// The triangles binned into the grid give each particle the candidates a
+/// search of every triangle gives: every triangle within r + skin of it, in
+/// ascending order, and none farther (to the f32 rounding of the adapter),
+/// for spheres scattered over a finely meshed floor and fillet (7,200
+/// triangles, many per cell), and again in a domain periodic along the
+/// fillet, where the meshes span the period and the particles near one face
+/// must find the triangles at the other.
+#[test]
+fn binned_triangles_give_every_particle_the_candidates_within_its_reach() {
+    let ctx = context();
+    let (rf, h) = (0.012, 0.02);
+    for periodic in [false, true] {
+        // the floor from the fillet's foot on, so that the two meet
+        let meshes = || {
+            let mut f = square_floor(40);
+            for v in &mut f.vertices {
+                v.x = rf + (v.x + h) * (0.04 - rf) / (2.0 * h);
+            }
+            vec![fillet(rf, h, 40, 40), f]
+        };
+        let tris: Vec<[DVec3; 3]> = meshes()
+            .iter()
+            .flat_map(|m| {
+                m.triangles
+                    .iter()
+                    .map(|t| t.map(|i| m.vertices[i as usize]))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let period = 2.0 * h;
+        let near = |p: DVec3, t: [DVec3; 3]| {
+            if periodic {
+                [-period, 0.0, period]
+                    .iter()
+                    .map(|dy| distance_to_triangle(p + DVec3::new(0.0, *dy, 0.0), t))
+                    .fold(f64::INFINITY, f64::min)
+            } else {
+                distance_to_triangle(p, t)
+            }
+        };
+        // spheres on a lattice over the fillet and the floor, none touching
+        // a wall or each other: some within r + skin of triangles, some not
+        let mut particles = Vec::new();
+        let spacing = 2.3 * R;
+        for i in 0..6 {
+            for j in 0..6 {
+                for k in 0..6 {
+                    let p = DVec3::new(
+                        0.001 + spacing * i as f64,
+                        -h + 0.4 * R + spacing * j as f64 + 0.0003 * ((i + k) % 3) as f64,
+                        0.0005 + spacing * k as f64,
+                    );
+                    let clear = tris.iter().all(|&t| near(p, t) > 1.05 * R);
+                    if p.y < h && clear {
+                        particles.push(sphere(p, DVec3::ZERO, R));
+                    }
+                }
+            }
+        }
+        let starts: Vec<DVec3> = particles.iter().map(|p| p.position).collect();
+        let mut bed = Bed::new(particles);
+        bed.meshes = meshes();
+        bed.gravity = DVec3::ZERO;
+        bed.domain = (DVec3::new(-0.005, -h, -0.005), DVec3::new(0.045, h, 0.04));
+        bed.periodic = [false, periodic, false];
+        // a wide skin: many spheres near many triangles
+        bed.skin_fraction = 0.6;
+        let reach = R + bed.skin_fraction * 2.0 * R;
+        let mut world = bed.world(&ctx);
+        // the first step builds the lists from the starting positions
+        world.advance(1).unwrap();
+        let lists = world.wall_candidate_lists().unwrap();
+        let (mut listed, mut boundary) = (0usize, 0usize);
+        for (id, list) in lists.iter().enumerate() {
+            let p = starts[id];
+            assert!(
+                list.windows(2).all(|w| w[0] < w[1]),
+                "particle {id}: {list:?} not ascending"
+            );
+            for (t, tri) in tris.iter().enumerate() {
+                let d = near(p, *tri);
+                let has = list.binary_search(&(t as u32)).is_ok();
+                if (d - reach).abs() < 1e-5 * reach {
+                    boundary += 1;
+                    continue;
+                }
+                assert_eq!(
+                    has,
+                    d < reach,
+                    "periodic {periodic}: particle {id} at {p:?}, triangle {t} at {d} m (reach {reach} m)"
+                );
+            }
+            listed += list.len();
+        }
+        eprintln!(
+            "periodic {periodic}: {} spheres, {} triangles, {listed} candidates listed ({boundary} at the \
+             reach's rounding left out of the comparison), {} kept a particle",
+            starts.len(),
+            tris.len(),
+            world.wall_candidates()
+        );
+        assert!(
+            listed > 5 * starts.len(),
+            "{listed} candidates: the test should list many"
+        );
+    }
+}

@@ -1,6 +1,8 @@
-// Per particle (new cell order): the triangles within r + skin (brute force
-// over all triangles, at list builds only). Rows: [count, triangle...]. The
-// wall-contact histories are kept by original id and need no carrying.
+// Per particle (new cell order): the triangles within r + skin, at list
+// builds only, searched among those binned into the particle's cell
+// (shared/tri_bins.wgsl) in ascending order, so the list is the one a search
+// of every triangle gives. Rows: [count, triangle...]. The wall-contact
+// histories are kept by original id and need no carrying.
 //
 // Per particle: whether it is near a wall (a candidate triangle, a plane
 // within r + skin) or still holds a wall contact's history; wall_list lists
@@ -8,6 +10,7 @@
 #import types
 #import contact_law
 #import periodic
+#import grid
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -18,6 +21,8 @@
 @group(0) @binding(6) var<storage, read_write> wall_cand: array<u32>;
 @group(0) @binding(7) var<storage, read> slot_mask: array<vec2<u32>>;
 @group(0) @binding(8) var<storage, read_write> wall_flag: array<u32>;
+@group(0) @binding(9) var<storage, read> tri_cell_start: array<u32>;
+@group(0) @binding(10) var<storage, read> tri_binned: array<u32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -28,7 +33,15 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         let reach = pi.w + params.domain_min.w;
         let row = i * (WALL_CANDIDATES + 1u);
         var count = 0u;
-        for (var t = 0u; t < params.n_triangles; t++) {
+        var first = 0u;
+        var last = 0u;
+        if (params.n_triangles > 0u) {
+            let cell = cell_index(cell_coord(pi.xyz, params), params);
+            first = tri_cell_start[cell];
+            last = tri_cell_start[cell + 1u];
+        }
+        for (var k = first; k < last; k++) {
+            let t = tri_binned[k];
             let a = tri_world[3u * t].xyz;
             let b = tri_world[3u * t + 1u].xyz;
             let c = tri_world[3u * t + 2u].xyz;

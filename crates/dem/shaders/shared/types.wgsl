@@ -21,6 +21,8 @@ const ERR_ESCAPED: u32 = 2u;
 const ERR_RUNAWAY: u32 = 3u;
 // more than WALL_TOUCH_MAX touching triangles at once
 const ERR_WALL_TOUCH: u32 = 4u;
+// more triangle-bin entries than the host bounded (shaders/tri_bin_scan.wgsl)
+const ERR_TRI_BINS: u32 = 5u;
 // Pair contacts with tangential history a particle can hold at once: a
 // per-particle table keyed by the particle's original id (so it never moves
 // when the particles are sorted), each slot (tangential spring xyz, partner's

@@ -185,6 +185,17 @@ impl World {
         }
     }
 
+    /// Rebuild the neighbour and wall lists at the next step, needed or not:
+    /// for timing a rebuild. The lists' order, and so the last bits of the
+    /// sums over them, may then differ from a run that was not asked.
+    pub fn request_rebuild(&mut self) {
+        self.queue.write_buffer(
+            &self.buffers[BufferId::Control],
+            std::mem::offset_of!(Control, force_rebuild) as u64,
+            bytemuck::bytes_of(&1u32),
+        );
+    }
+
     /// Set the number of released particles and rebuild the lists on the next step.
     pub(super) fn set_released(&mut self, count: u32) {
         self.params.n_particles = count;
@@ -362,6 +373,7 @@ impl World {
             ERR_NAN => Failure::NotFinite,
             ERR_ESCAPED => Failure::Escaped,
             ERR_WALL_TOUCH => Failure::WallContacts,
+            ERR_TRI_BINS => Failure::TriangleBins,
             _ => Failure::Runaway,
         };
         let state = self.read_particles().ok();

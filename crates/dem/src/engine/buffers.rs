@@ -108,6 +108,12 @@ buffer_table! {
     /// The upper half of the pair histories where one table would outgrow a
     /// binding (16 bytes otherwise).
     ContactHistHi => "contact_hist_hi", "contact_hist_hi";
+    /// The triangles binned into each cell: its count, then its cursor.
+    TriCellFill => "tri_cell_fill", "tri_cell_fill";
+    /// Each cell's first binned triangle (n_cells + 1: the last is the end).
+    TriCellStart => "tri_cell_start", "tri_cell_start";
+    /// The binned triangles, cell by cell, ascending within a cell.
+    TriBinned => "tri_binned", "tri_binned";
     /// Each particle's candidate walls.
     WallCand => "wall_cand", "wall_cand";
     /// Each particle's touching candidates at the step (wall_forces' scratch).

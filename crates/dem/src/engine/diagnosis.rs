@@ -9,6 +9,8 @@ pub enum Failure {
     Runaway,
     /// touched more mesh triangles at once than one mask holds
     WallContacts,
+    /// the meshes' triangles filled more grid-bin entries than were bounded
+    TriangleBins,
 }
 
 #[derive(Clone, Debug)]
@@ -33,6 +35,7 @@ impl std::fmt::Display for Diagnosis {
             Failure::Escaped => "left the domain",
             Failure::Runaway => "exceeded the runaway speed",
             Failure::WallContacts => "touched more than 16 mesh triangles at once",
+            Failure::TriangleBins => "was near a mesh whose triangles overfilled the grid's bins",
         };
         let cause = match self.failure {
             Failure::NotFinite | Failure::Runaway => {
@@ -46,6 +49,10 @@ impl std::fmt::Display for Diagnosis {
             Failure::WallContacts => {
                 "a mesh is so fine that more than 16 of its triangles lie within one particle's radius; \
                  remesh it with triangles of at least a tenth of a particle diameter"
+            }
+            Failure::TriangleBins => {
+                "a fault in the bound on the triangles' grid bins (it holds for rigid meshes of the sizes \
+                 set up); please report it with the scene"
             }
         };
         write!(

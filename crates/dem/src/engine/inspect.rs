@@ -84,6 +84,27 @@ impl World {
             .collect())
     }
 
+    /// Each particle's candidate triangles at the last list build (the
+    /// triangles within its radius plus the skin, ascending), by original
+    /// id; for the tests of the triangles' grid bins.
+    pub fn wall_candidate_lists(&self) -> Result<Vec<Vec<u32>>, EngineError> {
+        let n = self.params.n_particles as usize;
+        let stride = self.wall_candidates as usize + 1;
+        let rows: Vec<u32> = read_back(
+            &self.device,
+            &self.queue,
+            &self.buffers[BufferId::WallCand],
+            n * stride,
+        )?;
+        let mut by_id = vec![Vec::new(); n];
+        for (row, id) in rows.chunks(stride).zip(self.memory_order()?) {
+            if let Some(slot) = by_id.get_mut(id as usize) {
+                *slot = row[1..=(row[0] as usize).min(stride - 1)].to_vec();
+            }
+        }
+        Ok(by_id)
+    }
+
     /// The particles `wall_forces` visits (those near a wall at the last list
     /// build), as memory indices in list order; for the compaction tests.
     pub fn wall_listed(&self) -> Result<Vec<u32>, EngineError> {

@@ -25,7 +25,8 @@ pub use diagnosis::{Diagnosis, Failure};
 pub use motion::{Fixed, Linear, MeshMotion, RigidPose};
 pub use setup::{
     ClumpSetup, MeshWall, NO_CLUMP, Particle, PlaneWall, RollingModel, WorldSetup, edge_range,
-    most_triangles_in_reach, point_triangle_distance, wall_candidates_needed,
+    most_triangles_in_reach, point_triangle_distance, triangle_bin_capacity,
+    wall_candidates_needed,
 };
 pub use state::{EngineState, ParticleState, STATE_FORMAT};
 pub use world::{Stats, World};

@@ -426,6 +426,35 @@ pub fn most_triangles_in_reach(
 /// `MIN_WALL_CANDIDATES`; where a mesh is too fine over too large a span to
 /// be bounded, 256 for it, with a warning (a run that meets more stops
 /// with a wall candidate overflow naming the count).
+/// The most entries the meshes' triangles can fill in the grid's bins at a
+/// list build (shaders/shared/tri_bins.wgsl), whatever their poses: a
+/// triangle's box along an axis spans at most its longest edge plus twice
+/// `reach`, so at most `floor((edge + 2 reach) / cell) + 2` cells of width
+/// `cell` (the narrowest of the grid's), and no more than the grid has.
+pub fn triangle_bin_capacity(meshes: &[MeshWall], reach: f64, cell: f64, dims: [u32; 3]) -> u64 {
+    let mut total = 0u64;
+    for m in meshes {
+        for t in &m.triangles {
+            let v = |i: u32| m.vertices.get(i as usize).copied().unwrap_or(DVec3::ZERO);
+            let (a, b, c) = (v(t[0]), v(t[1]), v(t[2]));
+            let edge = a.distance(b).max(b.distance(c)).max(c.distance(a));
+            let per_axis = ((edge + 2.0 * reach) / cell).floor() + 2.0;
+            let cells: u64 = dims
+                .iter()
+                .map(|&d| {
+                    if per_axis.is_finite() {
+                        (per_axis as u64).min(u64::from(d))
+                    } else {
+                        u64::from(d)
+                    }
+                })
+                .product();
+            total = total.saturating_add(cells);
+        }
+    }
+    total.max(1)
+}
+
 pub fn wall_candidates_needed(meshes: &[MeshWall], reach: f64) -> u32 {
     let sum: usize = meshes
         .iter()

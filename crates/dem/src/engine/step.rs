@@ -124,6 +124,14 @@ impl World {
         self.dispatch_rebuild(pass, "reorder_gather", SLOT_PARTICLES);
         self.dispatch_rebuild(pass, "reorder_commit", SLOT_PARTICLES);
         self.dispatch_rebuild(pass, "neighbour_build", SLOT_PARTICLES);
+        if has_tri {
+            // the triangles into the grid's cells (shaders/shared/tri_bins.wgsl)
+            self.dispatch_rebuild(pass, "tri_bin_clear", SLOT_CELLS);
+            self.dispatch_rebuild(pass, "tri_bin_count", SLOT_TRIANGLES);
+            self.dispatch_rebuild(pass, "tri_bin_scan", SLOT_ONE);
+            self.dispatch_rebuild(pass, "tri_bin_scatter", SLOT_TRIANGLES);
+            self.dispatch_rebuild(pass, "tri_bin_sort", SLOT_CELLS);
+        }
         self.dispatch_rebuild(pass, "wall_candidates", SLOT_PARTICLES);
         if has_walls {
             self.dispatch_rebuild(pass, "wall_list", SLOT_ONE);

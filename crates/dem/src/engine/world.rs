@@ -90,11 +90,27 @@ impl World {
         let walls = WallArrays::new(&setup, n_tri)?;
         let batch_poses = u64::from(MAX_BATCH) * setup.meshes.len().max(1) as u64;
         let wall_candidates = wall_candidates_needed(&setup.meshes, r_max + setup.skin);
+        let grid_dims = [
+            params.grid_dims[0],
+            params.grid_dims[1],
+            params.grid_dims[2],
+        ];
+        let tri_bins = if n_tri == 0 {
+            1
+        } else {
+            triangle_bin_capacity(&setup.meshes, r_max + setup.skin, cell, grid_dims)
+        };
         let (sizes, split_history) =
-            scratch_sizes(ctx, &setup, (n, n_cells, n_tri), wall_candidates)?;
+            scratch_sizes(ctx, &setup, (n, n_cells, n_tri), wall_candidates, tri_bins)?;
         let args = DispatchArgs::new(n, n_cells, n_tri);
         let buffers = create_buffers(&device, &params, &walls, &particles, &clumps, &sizes, &args);
-        let kernels = build_kernels(ctx, &setup, &params, split_history, wall_candidates)?;
+        let kernels = build_kernels(
+            ctx,
+            &setup,
+            &params,
+            split_history,
+            (wall_candidates, tri_bins, r_max + setup.skin),
+        )?;
         let scan = PrefixScan::new(&device, &kernels, &buffers[BufferId::CellStart], n_cells)?;
 
         let gpu_bytes = buffers.iter().map(|b| b.size()).sum::<u64>();
@@ -120,6 +136,12 @@ impl World {
                 mapped_at_creation: false,
             })
         });
+        if n_tri > 0 {
+            log::debug!(
+                "world: {n_tri} triangles into at most {tri_bins} grid-bin entries ({:.1} MiB)",
+                (4 * tri_bins) as f64 / (1u64 << 20) as f64
+            );
+        }
         if wall_candidates > MIN_WALL_CANDIDATES {
             log::info!(
                 "world: {wall_candidates} wall candidates kept a particle (its meshes let one be near \
@@ -592,6 +614,7 @@ fn scratch_sizes(
     setup: &WorldSetup,
     (n, n_cells, n_tri): (u32, u32, usize),
     wall_candidates: u32,
+    tri_bins: u64,
 ) -> Result<(ScratchSizes, bool), EngineError> {
     let history_width = setup.rolling.history_width();
     let k = setup.max_neighbours;
@@ -629,6 +652,25 @@ fn scratch_sizes(
             BufferId::ContactHistHi,
             if split_history { pair_table / 2 } else { 16 },
         ),
+        // the triangles' grid bins (a world without meshes never binds them
+        // to more than a placeholder)
+        (
+            BufferId::TriCellFill,
+            if n_tri == 0 {
+                16
+            } else {
+                4 * u64::from(n_cells)
+            },
+        ),
+        (
+            BufferId::TriCellStart,
+            if n_tri == 0 {
+                16
+            } else {
+                4 * (u64::from(n_cells) + 1)
+            },
+        ),
+        (BufferId::TriBinned, 4 * tri_bins.max(4)),
         (BufferId::WallCand, 4 * nu * u64::from(wall_candidates + 1)),
         // (a world without meshes never writes it)
         (
@@ -663,6 +705,11 @@ fn scratch_sizes(
                 format!(
                     "use a smaller neighbour.max_neighbours ({k} now) or fewer particles \
                      (at most {fit} fit at this max_neighbours), or a larger GPU"
+                )
+            } else if *id == BufferId::TriBinned {
+                format!(
+                    "the meshes' {n_tri} triangles may fill {tri_bins} grid-bin entries: remesh the finest mesh \
+                     coarser, or use a larger GPU"
                 )
             } else if *id == BufferId::WallCand {
                 format!(
@@ -730,10 +777,9 @@ fn create_buffers(
             SlotOf => storage_bytes(device, label, &clumps.slot_of),
             RefPos | Load | PosScratch | VelScratch | OmegaScratch | IdentScratch
             | ParticleCell | SortedOld | CellStart | CellFill | NbrList | ContactHist
-            | ContactHistHi | WallCand | WallTouching | WallHist | SlotMask | TriRef | MeshPose
-            | WrenchPartial | WrenchSeries | WallFlag | WallParticles => {
-                storage_zeroed(device, label, sizes.bytes(id))
-            }
+            | ContactHistHi | TriCellFill | TriCellStart | TriBinned | WallCand | WallTouching
+            | WallHist | SlotMask | TriRef | MeshPose | WrenchPartial | WrenchSeries | WallFlag
+            | WallParticles => storage_zeroed(device, label, sizes.bytes(id)),
             RebuildArgsFull => storage_init(device, label, &args.rebuild_full, none),
             RebuildArgs => storage_init(
                 device,
@@ -763,7 +809,7 @@ fn build_kernels(
     setup: &WorldSetup,
     params: &SimParams,
     split_history: bool,
-    wall_candidates: u32,
+    (wall_candidates, tri_bins, tri_reach): (u32, u64, f64),
 ) -> Result<Kernels, EngineError> {
     // Branches on these are resolved when the pipelines are built, so a
     // CPU adapter never runs the other model's code under a lane mask;
@@ -786,6 +832,9 @@ fn build_kernels(
             ("SINGLE_MATERIAL", f64::from(params.clumps[1])),
             ("PERIODIC_AXES", f64::from(params.clumps[2])),
             ("WALL_CANDIDATES", f64::from(wall_candidates)),
+            ("TRI_BIN_CAPACITY", tri_bins.min(u64::from(u32::MAX)) as f64),
+            // as f32 on the adapter, and a hair wider: binning more is safe
+            ("TRI_BIN_REACH", tri_reach * (1.0 + 1e-5)),
             // step_begin's threads (see its header)
             ("BEGIN_WG", if ctx.is_software() { 64.0 } else { 256.0 }),
             ("SPLIT_HISTORY", f64::from(u8::from(split_history))),

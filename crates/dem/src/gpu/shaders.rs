@@ -21,6 +21,7 @@ pub const SHARED: &[(&str, &str)] = wgsl! {
     "step_begin_body" => "shared/step_begin_body.wgsl",
     "step_end_body" => "shared/step_end_body.wgsl",
     "view" => "shared/view.wgsl",
+    "tri_bins" => "shared/tri_bins.wgsl",
 };
 
 /// One kernel per file, entry point `main`.
@@ -36,6 +37,11 @@ pub const KERNELS: &[(&str, &str)] = wgsl! {
     "reorder_gather" => "reorder_gather.wgsl",
     "reorder_commit" => "reorder_commit.wgsl",
     "neighbour_build" => "neighbour_build.wgsl",
+    "tri_bin_clear" => "tri_bin_clear.wgsl",
+    "tri_bin_count" => "tri_bin_count.wgsl",
+    "tri_bin_scan" => "tri_bin_scan.wgsl",
+    "tri_bin_scatter" => "tri_bin_scatter.wgsl",
+    "tri_bin_sort" => "tri_bin_sort.wgsl",
     "wall_candidates" => "wall_candidates.wgsl",
     "wall_list" => "wall_list.wgsl",
     "contact_forces" => "contact_forces.wgsl",

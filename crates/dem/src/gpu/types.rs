@@ -41,6 +41,8 @@ pub const ERR_NAN: u32 = 1;
 pub const ERR_ESCAPED: u32 = 2;
 pub const ERR_RUNAWAY: u32 = 3;
 pub const ERR_WALL_TOUCH: u32 = 4;
+/// More triangle-bin entries than the world bounded (shaders/tri_bin_scan.wgsl).
+pub const ERR_TRI_BINS: u32 = 5;
 
 /// Layout description used by the layout test: (WGSL struct name, size, fields).
 pub trait GpuLayout {

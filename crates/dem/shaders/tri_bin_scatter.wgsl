@@ -1,0 +1,36 @@
+// Per triangle, at list builds: its index into each cell it is binned into,
+// at the cell's next free entry (an atomic cursor: the order within a cell
+// is then arbitrary, and tri_bin_sort restores ascending order).
+#import types
+#import tri_bins
+
+override TRI_BIN_CAPACITY: u32 = 1u;
+
+@group(0) @binding(0) var<uniform> params: SimParams;
+@group(0) @binding(1) var<storage, read> tri_world: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> tri_cell_start: array<u32>;
+@group(0) @binding(3) var<storage, read_write> tri_cell_fill: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read_write> tri_binned: array<u32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let t = linear_index(wid, nwg, lid);
+    if (t >= params.n_triangles) {
+        return;
+    }
+    let a = tri_world[3u * t].xyz;
+    let b = tri_world[3u * t + 1u].xyz;
+    let c = tri_world[3u * t + 2u].xyz;
+    let box = tri_cell_box(a, b, c, params);
+    for (var k = 0u; k < box_size(box); k++) {
+        let cell = box_cell(box, k);
+        if (cell_reaches(box, cell, a, b, c, params)) {
+            let key = box_cell_index(cell, params);
+            let at = tri_cell_start[key] + atomicAdd(&tri_cell_fill[key], 1u);
+            if (at < TRI_BIN_CAPACITY) {
+                tri_binned[at] = t;
+            }
+        }
+    }
+}
