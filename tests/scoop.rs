@@ -1015,3 +1015,76 @@ fn a_scoop_in_a_periodic_slice_holds_ore() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The bucket meshed finely (3 mm, 28,000-odd triangles, edges under
+/// half the spheres' radius, as a CAD export's; SCOOP_FINE_MESH_EDGE_M sets
+/// another: 2 mm, 63,630 triangles, takes 6 minutes here, docs/scenes.md)
+/// and at 5 cm scoops the same pile along the same path with the same work
+/// on the particles (the resistance averaged along the path), within the
+/// scatter of three coarse replicas (the bucket's plane moved across the
+/// pile by a third of a diameter): |fine - mean| <= 2 s sqrt(1 + 1/3).
+#[test]
+fn a_finely_meshed_bucket_scoops_as_a_coarse_one_does() {
+    let ctx = context();
+    let dir = temp_dir("fine_bucket");
+    let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.1, 0.001, 0.001], "max_m": [0.399, 0.199, 0.12]}, "radius_m": 0.008, "radius_spread": 0.05, "jitter": 0.1, "seed": 5}}"#;
+    let cut = r#", "cut": {"toe_x_m": 0.15, "angle_deg": 35, "crest_height_m": 0.07, "relax_max_s": 0.6}"#;
+    write(&dir, "pile.json", &pile_scene_cut(particles, 0.5, cut));
+    let run = |name: &str, edge: f64, y: f64| {
+        let scene = format!(
+            r#"{{
+  "name": "{name}",
+  "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}},
+  "bucket": {{"mesh_edge_m": {edge}}},
+  "trajectory": {{"method": "one_step", "insert_m": 0.08, "tilt_deg": 30, "lift_m": 0.03}},
+  "pile_geometry": {{"toe_x_m": 0.15, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.07}},
+  "bulk_density_kg_m3": 2100,
+  "speeds": {{"forward_m_s": 0.25, "tilt_rad_s": 2.5, "lift_m_s": 0.25, "ramp_s": 0.03}},
+  "hold_s": 0.05,
+  "output_interval_s": 0.02,
+  "section": {{"y_m": {y}}},
+  "animation": null
+}}"#
+        );
+        let loaded =
+            scoop::scooping::load_scoop_scene(&write(&dir, &format!("{name}.json"), &scene))
+                .unwrap();
+        let triangles = loaded.bucket.triangles.len();
+        let started = std::time::Instant::now();
+        let s =
+            scoop::scooping::run_scoop(&ctx, &loaded, &dir.join(name), |_, _| {}, |_| {}).unwrap();
+        eprintln!(
+            "{name}: {triangles} triangles, work on the particles {:.4} J, f_max {:.2} N, {:.1} s",
+            s.energy_particles_j,
+            s.f_max_n,
+            started.elapsed().as_secs_f64()
+        );
+        (s.energy_particles_j, triangles)
+    };
+    let shift = 0.016 / 3.0;
+    let coarse: Vec<f64> = [0.1, 0.1 + shift, 0.1 - shift]
+        .iter()
+        .enumerate()
+        .map(|(k, &y)| run(&format!("coarse_{k}"), 0.05, y).0)
+        .collect();
+    let edge: f64 = std::env::var("SCOOP_FINE_MESH_EDGE_M")
+        .ok()
+        .and_then(|e| e.parse().ok())
+        .unwrap_or(0.003);
+    let (fine, fine_triangles) = run("fine", edge, 0.1);
+    let mean = coarse.iter().sum::<f64>() / 3.0;
+    let s = (coarse.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / 2.0).sqrt();
+    let allowed = 2.0 * s * (1.0f64 + 1.0 / 3.0).sqrt();
+    eprintln!(
+        "coarse {coarse:?} J (mean {mean:.4}, s {s:.4}), fine {fine:.4} J at {fine_triangles} triangles: \
+         {:.4} J apart, {allowed:.4} allowed",
+        (fine - mean).abs()
+    );
+    assert!(fine_triangles > 10_000, "{fine_triangles}");
+    assert!(mean > 0.0, "the bucket should work the ore");
+    assert!(
+        (fine - mean).abs() <= allowed,
+        "fine {fine} J against {mean} ± {s} J"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

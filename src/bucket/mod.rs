@@ -122,6 +122,69 @@ pub struct BucketSpec {
     /// Number of straight segments of the heel arc.
     #[serde(default = "d_arc_segments")]
     pub arc_segments: u32,
+    /// The longest triangle edge of the mesh (m): each plate's triangles are
+    /// cut into n x n similar ones, n = ceil(longest edge / this), as a CAD
+    /// export's fine mesh would be; the surface is the same. Default: the
+    /// fewest triangles (26 for the paper's bucket).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_edge_m: Option<f64>,
+}
+
+/// The most triangles `mesh_edge_m` may cut a bucket into.
+pub const MAX_BUCKET_TRIANGLES: usize = 2_000_000;
+
+/// Each triangle of a mesh cut into n x n similar triangles, n = ceil(its
+/// longest edge / `max_edge`) (at least 1): the same surface, every edge at
+/// most `max_edge`. Vertices along a shared edge are not merged (the
+/// contact law treats each triangle on its own).
+pub fn refine_mesh(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    max_edge: f64,
+) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let mut out_v = Vec::new();
+    let mut out_t = Vec::new();
+    for t in triangles {
+        let [a, b, c] = t.map(|i| vertices[i as usize]);
+        let n = cuts(a, b, c, max_edge);
+        let base = out_v.len() as u32;
+        // the barycentric grid: row j (towards c) holds n + 1 - j points
+        let index = |i: u32, j: u32| base + j * (n + 1) - j * (j.saturating_sub(1)) / 2 + i;
+        for j in 0..=n {
+            for i in 0..=(n - j) {
+                out_v.push(
+                    a + (b - a) * (f64::from(i) / f64::from(n))
+                        + (c - a) * (f64::from(j) / f64::from(n)),
+                );
+            }
+        }
+        for j in 0..n {
+            for i in 0..(n - j) {
+                out_t.push([index(i, j), index(i + 1, j), index(i, j + 1)]);
+                if i + j + 1 < n {
+                    out_t.push([index(i + 1, j), index(i + 1, j + 1), index(i, j + 1)]);
+                }
+            }
+        }
+    }
+    (out_v, out_t)
+}
+
+fn cuts(a: DVec3, b: DVec3, c: DVec3, max_edge: f64) -> u32 {
+    let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
+    (longest / max_edge).ceil().clamp(1.0, 1e6) as u32
+}
+
+/// How many triangles [`refine_mesh`] makes of a mesh.
+pub fn refined_count(vertices: &[DVec3], triangles: &[[u32; 3]], max_edge: f64) -> usize {
+    triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| vertices[i as usize]);
+            let n = cuts(a, b, c, max_edge) as usize;
+            n * n
+        })
+        .sum()
 }
 
 impl Default for BucketSpec {
@@ -138,6 +201,7 @@ impl Default for BucketSpec {
             mass_kg: d_mass(),
             hinge_m: d_hinge(),
             arc_segments: d_arc_segments(),
+            mesh_edge_m: None,
         }
     }
 }
@@ -263,6 +327,9 @@ impl BucketSpec {
         check_nonneg("plate_thickness_m", self.plate_thickness_m)?;
         check_nonneg("lip_length_m", self.lip_length_m)?;
         check_pos("mass_kg", self.mass_kg)?;
+        if let Some(edge) = self.mesh_edge_m {
+            check_pos("mesh_edge_m", edge)?;
+        }
         let a = self.back_angle_deg;
         if !(a.is_finite() && a > 45.0 && a < 170.0) {
             return Err(BucketError::InvalidField {
@@ -441,8 +508,22 @@ impl Bucket {
                 ),
             });
         }
-        let (vertices, triangles) =
+        let (mut vertices, mut triangles) =
             wall_mesh(&profile, spec.inner_width_m, spec.side_plates, false);
+        if let Some(edge) = spec.mesh_edge_m {
+            let count = refined_count(&vertices, &triangles, edge);
+            if count > MAX_BUCKET_TRIANGLES {
+                return Err(BucketError::InvalidField {
+                    field: "mesh_edge_m",
+                    value: edge,
+                    expected: format!(
+                        "an edge the mesh can be cut to in at most {MAX_BUCKET_TRIANGLES} triangles (this one \
+                         makes {count})"
+                    ),
+                });
+            }
+            (vertices, triangles) = refine_mesh(&vertices, &triangles, edge);
+        }
         let hinge = DVec3::new(hinge2.x, 0.0, hinge2.y);
         log::debug!(
             "bucket: struck capacity {cap:.4e} m3, {} profile points, {} vertices, {} triangles",

@@ -411,3 +411,62 @@ fn stl_ascii_and_binary() {
     let e = parse_stl(degenerate.as_bytes()).unwrap_err().to_string();
     assert!(e.contains("triangle 1 ") && e.contains("zero area"), "{e}");
 }
+
+#[test]
+fn a_refined_bucket_is_the_same_surface_in_more_triangles() {
+    let coarse = Bucket::new(BucketSpec::default()).unwrap();
+    let area = |b: &Bucket| -> f64 {
+        b.triangles
+            .iter()
+            .map(|t| {
+                let [a, p, q] = t.map(|i| b.vertices[i as usize]);
+                0.5 * (p - a).cross(q - a).length()
+            })
+            .sum()
+    };
+    for edge in [0.05, 0.01, 0.002] {
+        let fine = Bucket::new(BucketSpec {
+            mesh_edge_m: Some(edge),
+            ..BucketSpec::default()
+        })
+        .unwrap();
+        assert_eq!(
+            fine.triangles.len(),
+            refined_count(&coarse.vertices, &coarse.triangles, edge)
+        );
+        assert!(fine.triangles.len() > coarse.triangles.len());
+        let longest = fine
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| fine.vertices[i as usize]);
+                a.distance(b).max(b.distance(c)).max(c.distance(a))
+            })
+            .fold(0.0, f64::max);
+        assert!(longest <= edge * (1.0 + 1e-12), "{edge}: {longest}");
+        assert!((area(&fine) - area(&coarse)).abs() < 1e-12, "{edge}");
+        // every fine triangle faces as its coarse one does: the enclosed
+        // volume of the struck solid is the same
+        assert!(
+            (capacity_from_mesh(&fine.vertices, &fine.triangles)
+                - capacity_from_mesh(&coarse.vertices, &coarse.triangles))
+            .abs()
+                < 1e-12
+        );
+        assert_eq!(fine.struck_capacity_m3(), coarse.struck_capacity_m3());
+    }
+    let e = Bucket::new(BucketSpec {
+        mesh_edge_m: Some(1e-5),
+        ..BucketSpec::default()
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("mesh_edge_m") && e.contains("at most"), "{e}");
+    let e = Bucket::new(BucketSpec {
+        mesh_edge_m: Some(-1.0),
+        ..BucketSpec::default()
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("mesh_edge_m"), "{e}");
+}

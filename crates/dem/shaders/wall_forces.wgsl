@@ -32,8 +32,9 @@
 // the particles near a wall, ascending; control.wall_particle_count of them
 @group(0) @binding(15) var<storage, read> wall_particles: array<u32>;
 // per particle and step: its candidate triangles that touch, in candidate
-// order (WALL_TOUCH_MAX a particle), so that the masks below cover
-// touching contacts only, however many candidates a fine mesh gives
+// order (a row as long as a candidate row), then only the distinct contacts among
+// them, so that the masks below cover a few contacts however many
+// candidates, and touching triangles, a fine mesh gives
 @group(0) @binding(16) var<storage, read_write> wall_touching: array<u32>;
 
 // The rolling model, specialised when the pipeline is built (see contact_forces).
@@ -105,17 +106,21 @@ fn triangle_touch(p: vec4<f32>, t: u32) -> WallTouch {
     return WallTouch(vec3<f32>(0.0), vec3<f32>(0.0), -1.0, 0u, NO_MESH, vec3<f32>(0.0));
 }
 
+// Marks an entry of wall_touching as a duplicate (triangle indices stay
+// below it).
+const DUPLICATE: u32 = 0x80000000u;
+
 // One contact seen through a neighbouring triangle of a flat or convex
-// patch: another touching triangle contact (a bit of `touching`) of the same
-// mesh is nearer (ties: lower index) and this contact's point lies on that
-// contact's tangent plane.
-fn is_duplicate(p: vec4<f32>, w: WallTouch, c: u32, touching: u32, trow: u32) -> bool {
+// patch: another of the `n_touch` touching triangles listed in row `trow`,
+// of the same mesh, is nearer (ties: lower index) and this contact's point
+// lies on that contact's tangent plane.
+fn is_duplicate(p: vec4<f32>, w: WallTouch, c: u32, n_touch: u32, trow: u32) -> bool {
     let tol = 1e-3 * p.w;
-    var others = touching & ~(1u << c);
-    while (others != 0u) {
-        let o = firstTrailingBit(others);
-        others &= others - 1u;
-        let v = wall_touch(p, o, trow);
+    for (var o = 0u; o < n_touch; o++) {
+        if (o == c) {
+            continue;
+        }
+        let v = triangle_touch(p, wall_touching[trow + o] & ~DUPLICATE);
         if (v.mesh != w.mesh) {
             continue;
         }
@@ -195,47 +200,53 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         // of the same mesh (a particle rolling from one triangle onto the next
         // keeps its spring) or take a free one. ----
         let crow = i * (WALL_CANDIDATES + 1u);
-        let trow = i * WALL_TOUCH_MAX;
+        let trow = i * WALL_CANDIDATES;
         let wbase = orig_i * WALL_SLOTS * hw;
         var touching = 0u;
         for (var c = 0u; c < params.n_planes; c++) {
             touching |= select(0u, 1u << c, plane_touch(pi, c).distance >= 0.0);
         }
-        // The candidates that touch, in candidate order, become contacts
-        // n_planes, n_planes + 1, ...: the masks cover touching contacts
-        // only (a few), not the candidates (hundreds near a fine mesh).
+        // The candidates that touch are listed in candidate order; the
+        // distinct ones among them become contacts n_planes, n_planes + 1,
+        // ...: the masks cover those only (a few), not the candidates
+        // (hundreds near a fine mesh) or the touching triangles (tens).
         var n_touch = 0u;
-        var untested = 0u;
         for (var k = 0u; k < wall_cand[crow]; k++) {
             let t = wall_cand[crow + 1u + k];
             if (triangle_touch(pi, t).distance >= 0.0) {
-                if (n_touch < WALL_TOUCH_MAX) {
-                    wall_touching[trow + n_touch] = t;
-                    touching |= 1u << (params.n_planes + n_touch);
-                    n_touch++;
-                } else {
-                    untested++;
-                }
+                wall_touching[trow + n_touch] = t;
+                n_touch++;
             }
         }
-        if (untested != 0u) {
-            // more touching triangles at once than the mask holds: stop the run
-            // (the diagnosis names the particle) rather than drop forces
+        // The duplicates among the touching triangles (each against all the
+        // others), then the distinct ones moved to the front in their order:
+        // contact n_planes + j is the j-th distinct one.
+        for (var c = 0u; c < n_touch; c++) {
+            let t = wall_touching[trow + c];
+            if (is_duplicate(pi, triangle_touch(pi, t), c, n_touch, trow)) {
+                wall_touching[trow + c] = t | DUPLICATE;
+            }
+        }
+        var n_kept = 0u;
+        for (var c = 0u; c < n_touch; c++) {
+            let t = wall_touching[trow + c];
+            if ((t & DUPLICATE) == 0u) {
+                wall_touching[trow + n_kept] = t;
+                n_kept++;
+            }
+        }
+        let room = 32u - params.n_planes;
+        if (n_kept > room) {
+            // more distinct contacts than the mask holds: stop the run (the
+            // diagnosis names the particle) rather than drop forces
             atomicMax(&control.error_code, ERR_WALL_TOUCH);
             atomicMin(&control.error_particle, orig_i);
             atomicMin(&control.error_step, control.step_total);
         }
-        let triangles = touching & ~((1u << params.n_planes) - 1u);
-        var duplicates = 0u;
-        var scan = triangles;
-        while (scan != 0u) {
-            let c = firstTrailingBit(scan);
-            scan &= scan - 1u;
-            if (is_duplicate(pi, wall_touch(pi, c, trow), c, triangles, trow)) {
-                duplicates |= 1u << c;
-            }
-        }
-        let contacts = touching & ~duplicates;
+        let kept = min(n_kept, room);
+        // (a shift by 32 is not defined: the full mask is all ones)
+        let kept_bits = select((1u << kept) - 1u, 0xffffffffu, kept >= 32u);
+        let contacts = touching | (kept_bits << params.n_planes);
         var matched = 0u;
         var pending = 0u;
         var beyond_slots = 0u;

@@ -175,7 +175,7 @@ fn host_constants_match_the_wgsl() {
     };
     assert_eq!(value("WG"), WG);
     assert_eq!(value("MAX_MESHES"), MAX_MESHES);
-    assert_eq!(value("WALL_TOUCH_MAX"), WALL_TOUCH_MAX);
+    assert_eq!(value("ERR_TRI_BINS"), ERR_TRI_BINS);
     assert_eq!(value("ERR_WALL_TOUCH"), ERR_WALL_TOUCH);
     assert_eq!(value("WALL_SLOTS"), WALL_SLOTS);
     assert_eq!(value("MESH_SHARES"), MESH_SHARES);

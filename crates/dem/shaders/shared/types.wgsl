@@ -7,9 +7,6 @@ const MAX_MESHES: u32 = 8u;
 // sized per world from its meshes (the most triangles one particle can be
 // within reach of, src/engine/world.rs), 16 at least.
 override WALL_CANDIDATES: u32 = 16u;
-// Touching triangles one particle is tested for at a step (with at most
-// MAX_PLANES planes before them, the bits of one u32 mask).
-const WALL_TOUCH_MAX: u32 = 16u;
 // Wall contacts (planes and triangles) a particle can hold at once, with history.
 const WALL_SLOTS: u32 = 8u;
 // Meshes whose reaction wall_forces keeps per particle and step.
@@ -19,7 +16,8 @@ const ROLLING_EPSD: u32 = 1u;
 const ERR_NAN: u32 = 1u;
 const ERR_ESCAPED: u32 = 2u;
 const ERR_RUNAWAY: u32 = 3u;
-// more than WALL_TOUCH_MAX touching triangles at once
+// more distinct wall contacts at once than the bits of one u32 mask after the
+// planes' (wall_forces)
 const ERR_WALL_TOUCH: u32 = 4u;
 // more triangle-bin entries than the host bounded (shaders/tri_bin_scan.wgsl)
 const ERR_TRI_BINS: u32 = 5u;

@@ -34,7 +34,9 @@ impl std::fmt::Display for Diagnosis {
             Failure::NotFinite => "position or velocity became NaN/infinite",
             Failure::Escaped => "left the domain",
             Failure::Runaway => "exceeded the runaway speed",
-            Failure::WallContacts => "touched more than 16 mesh triangles at once",
+            Failure::WallContacts => {
+                "touched more distinct mesh contacts at once than 32 less the planes"
+            }
             Failure::TriangleBins => "was near a mesh whose triangles overfilled the grid's bins",
         };
         let cause = match self.failure {
@@ -47,8 +49,8 @@ impl std::fmt::Display for Diagnosis {
                  domain or add a wall"
             }
             Failure::WallContacts => {
-                "a mesh is so fine that more than 16 of its triangles lie within one particle's radius; \
-                 remesh it with triangles of at least a tenth of a particle diameter"
+                "a particle wedged among more non-coplanar mesh faces than the contact mask holds (a highly \
+                 curved concave mesh, finer than the particle); smooth the mesh there or use fewer planes"
             }
             Failure::TriangleBins => {
                 "a fault in the bound on the triangles' grid bins (it holds for rigid meshes of the sizes \

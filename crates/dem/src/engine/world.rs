@@ -678,7 +678,8 @@ fn scratch_sizes(
             if n_tri == 0 {
                 16
             } else {
-                4 * nu * u64::from(WALL_TOUCH_MAX)
+                // its touching ones are at most its candidates
+                4 * nu * u64::from(wall_candidates)
             },
         ),
         (BufferId::WallHist, 16 * nu * u64::from(WALL_SLOTS) * hw),

@@ -18,9 +18,6 @@ pub const MAX_PLANES: u32 = 16;
 /// `WALL_CANDIDATES` default); a world keeps more where its meshes need
 /// them (`World::wall_candidates`).
 pub const MIN_WALL_CANDIDATES: u32 = 16;
-/// Touching triangles one particle is tested for at a step (with at most
-/// `MAX_PLANES` planes, one u32 mask).
-pub const WALL_TOUCH_MAX: u32 = 16;
 /// Wall contacts with history a particle can hold at once.
 pub const WALL_SLOTS: u32 = 8;
 /// Meshes one particle may touch at once with its reaction on each read back
