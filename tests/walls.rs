@@ -843,3 +843,73 @@ fn binned_triangles_give_every_particle_the_candidates_within_its_reach() {
         );
     }
 }
+
+/// A sphere sliding along a fillet (gravity into its curve at 46 deg, no
+/// friction) across the triangles of a fine mesh (80 rows along the
+/// fillet: 50 transverse and 50 diagonal edges crossed on the way) feels
+/// its weight at every step, to four times what f32 positions resolve
+/// (about 1e-3 of the weight at this overlap): no bump where it crosses an
+/// edge inside a facet's plane. (Across the curve the facets are flat
+/// strips of 2.25 deg, as any mesh of a curve is: the surface, not a bump
+/// of the contacts.) The same fillet as one row of facets 40 mm long and
+/// 0.47 mm wide is printed beside it: there f32 resolves the distance to a
+/// slender facet's face worse (docs/scenes.md).
+#[test]
+fn a_sphere_sliding_across_a_finely_meshed_fillet_feels_no_bumps() {
+    let ctx = context();
+    let (rf, h) = (0.012, 0.02);
+    let g = 9.81;
+    // the middle of the facet from 45 to 47.25 deg, its inward normal, and
+    // the point of its plane under the sphere (a chord's depth inside the arc)
+    let a = 46.125f64.to_radians();
+    let normal = DVec3::new(a.sin(), 0.0, a.cos());
+    let axis = DVec3::new(rf, -0.015, rf);
+    let on_facet = axis - normal * rf * (1.125f64.to_radians()).cos();
+    let overlap = static_overlap(R, &STEEL, g);
+    let slide = |nv: u32| {
+        let start = on_facet + normal * (R - overlap);
+        let mut bed = Bed::new(vec![sphere(start, DVec3::new(0.0, 0.5, 0.0), R)]);
+        bed.meshes.push(fillet(rf, h, 40, nv));
+        bed.gravity = -g * normal;
+        bed.ore_steel = interaction(0.5, 0.0, 0.0);
+        bed.domain = (DVec3::new(-0.005, -h, -0.005), DVec3::new(0.03, h, 0.03));
+        let mut world = bed.world(&ctx);
+        let a = world.advance(2_500).unwrap();
+        let end = world.read_particles().unwrap()[0].position;
+        (
+            a.wrenches[0].iter().map(|w| w.force).collect::<Vec<_>>(),
+            end,
+        )
+    };
+    let weight = sphere_mass(R, ORE.density) * g;
+    let worst = |forces: &[DVec3]| {
+        forces
+            .iter()
+            .map(|f| (f.length() - weight).abs())
+            .fold(0.0, f64::max)
+            / weight
+    };
+    // Positions are f32 on the adapter: a contact point is resolved to about
+    // an ulp of its coordinates (2^-24 x 2 cm), and the Hertz force goes as
+    // the overlap^1.5, so the force is resolved to about 1.5 ulp / overlap.
+    let resolution = 1.5 * (0.02 * f64::powi(2.0, -24)) / overlap;
+    let (fine, end) = slide(80);
+    let (slender, _) = slide(1);
+    let travelled = end.y - axis.y;
+    eprintln!(
+        "slid {:.1} mm across the fine rows (overlap {overlap:.3e} m, f32 resolution {resolution:.2e} of the \
+         force): worst step {:.2e} of the weight off it; on one row of slender facets {:.2e}",
+        1e3 * travelled,
+        worst(&fine),
+        worst(&slender)
+    );
+    assert!(
+        travelled > 0.02,
+        "the sphere should cross many rows: {travelled} m"
+    );
+    assert!(
+        worst(&fine) <= 4.0 * resolution,
+        "{} of the weight at worst (resolution {resolution})",
+        worst(&fine)
+    );
+}
