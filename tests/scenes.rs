@@ -144,10 +144,10 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops, sweeps),
-        (15, 25, 3),
+        (15, 26, 3),
         "bed, pile, gate, pour, pour_clumps, paper pile, six rolling-model piles, three convergence piles; \
-         five scoops twice, optimised_fast, keyframes, four former paths, three methods at three sizes; \
-         a convergence sweep a size"
+         five scoops twice, optimised_fast, keyframes, four former paths, the finely meshed bucket, three \
+         methods at three sizes; a convergence sweep a size"
     );
 }
 
