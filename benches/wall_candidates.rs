@@ -19,28 +19,9 @@ use std::time::Instant;
 /// triangles each.
 fn floor(n: u32, h: f64) -> MeshWall {
     let step = 2.0 * h / n as f64;
-    let mut vertices = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            vertices.push(DVec3::new(-h + step * i as f64, -h + step * j as f64, 0.0));
-        }
-    }
-    let mut triangles = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            triangles.push([a, a + 1, a + n + 2]);
-            triangles.push([a, a + n + 2, a + n + 1]);
-        }
-    }
-    MeshWall {
-        name: "floor".into(),
-        material: 1,
-        vertices,
-        triangles,
-        torque_reference: DVec3::ZERO,
-        motion: Box::new(scoop::engine::Fixed(scoop::engine::RigidPose::IDENTITY)),
-    }
+    grid_mesh("floor", n, n, |i, j| {
+        DVec3::new(-h + step * i as f64, -h + step * j as f64, 0.0)
+    })
 }
 
 fn main() {

@@ -8,21 +8,8 @@
 
 mod common;
 use common::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("scoop_test_{tag}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
 
 const PILE: &str = r#"{
   "name": "page_pile",
@@ -157,7 +144,7 @@ f.addEventListener('load', () => {{
 #[test]
 fn the_result_pages_load_in_a_browser_with_every_image() {
     let ctx = context();
-    let dir = temp_dir("report_page");
+    let dir = temp_dir("test_report_page");
     write(&dir, "pile.json", PILE);
     let methods = dir.join("methods");
     for (name, trajectory) in [

@@ -5,7 +5,7 @@
 
 mod common;
 use common::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A pile scene: big spheres (8 mm, so few of them and a long time step) in
 /// a channel; `particles` is the JSON of the particle groups.
@@ -40,19 +40,6 @@ fn pile_scene_cut(particles: &str, duration_s: f64, pile_extra: &str) -> String 
     )
 }
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("scoop_test_{tag}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 fn num(v: &serde_json::Value, key: &str) -> f64 {
     v[key]
         .as_f64()
@@ -68,7 +55,7 @@ fn num(v: &serde_json::Value, key: &str) -> f64 {
 #[test]
 fn a_bucket_in_empty_space_costs_only_its_weight() {
     let ctx = context();
-    let dir = temp_dir("empty");
+    let dir = temp_dir("test_empty");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}"#;
     write(&dir, "pile.json", &pile_scene(particles, 0.6));
     let trajectories = [
@@ -221,7 +208,7 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
 #[test]
 fn a_lifted_load_weighs_on_the_bucket_and_the_outputs_are_complete() {
     let ctx = context();
-    let dir = temp_dir("lift");
+    let dir = temp_dir("test_lift");
     // fill, cut at 35 deg from x = 0.15 m up to a 0.07 m top, relax
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.1, 0.001, 0.001], "max_m": [0.399, 0.199, 0.12]}, "radius_m": 0.008, "radius_spread": 0.05, "jitter": 0.1, "seed": 5}}"#;
     let cut = r#", "cut": {"toe_x_m": 0.15, "angle_deg": 35, "crest_height_m": 0.07, "relax_max_s": 0.6}"#;
@@ -426,7 +413,7 @@ fn a_lifted_load_weighs_on_the_bucket_and_the_outputs_are_complete() {
 
 #[test]
 fn bad_scoop_scenes_are_refused_with_the_field() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("test_bad");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "seed": 2}}"#;
     write(&dir, "pile.json", &pile_scene(particles, 0.5));
     let base = |extra: &str| {
@@ -515,7 +502,7 @@ fn bad_scoop_scenes_are_refused_with_the_field() {
 #[test]
 fn impossible_scoops_are_refused_before_running() {
     let ctx = context();
-    let dir = temp_dir("refuse");
+    let dir = temp_dir("test_refuse");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.1, 0.001, 0.001], "max_m": [0.399, 0.199, 0.03]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}"#;
     write(&dir, "pile.json", &pile_scene(particles, 0.4));
     let scene = |extra: &str| {
@@ -660,7 +647,7 @@ fn impossible_scoops_are_refused_before_running() {
 #[test]
 fn unwritable_results_are_refused_before_the_work_and_old_summaries_go() {
     let ctx = context();
-    let dir = temp_dir("unwritable");
+    let dir = temp_dir("test_unwritable");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.1, 0.001, 0.001], "max_m": [0.399, 0.199, 0.03]}, "radius_m": 0.008, "seed": 2}}"#;
     write(&dir, "pile.json", &pile_scene(particles, 0.4));
     std::fs::create_dir_all(dir.join("pile/pile.ckpt")).unwrap();
@@ -708,7 +695,7 @@ fn unwritable_results_are_refused_before_the_work_and_old_summaries_go() {
 #[test]
 fn a_cut_that_removes_every_particle_names_the_bound_to_move() {
     let ctx = context();
-    let dir = temp_dir("cut_all");
+    let dir = temp_dir("test_cut_all");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.2, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "seed": 2}}"#;
     for (cut, path) in [
         (
@@ -745,7 +732,7 @@ fn a_cut_that_removes_every_particle_names_the_bound_to_move() {
 fn a_scoop_writes_a_paraview_series() {
     use vtkio::model::{Attribute, DataSet, Piece};
     let ctx = context();
-    let dir = temp_dir("paraview");
+    let dir = temp_dir("test_paraview");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}"#;
     write(&dir, "pile.json", &pile_scene(particles, 0.6));
     let scoop = write(
@@ -858,7 +845,7 @@ fn a_scoop_writes_a_paraview_series() {
 fn a_scoop_writes_its_animation() {
     use image::AnimationDecoder as _;
     let ctx = context();
-    let dir = temp_dir("animation");
+    let dir = temp_dir("test_animation");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]}, "radius_m": 0.008, "jitter": 0.1, "seed": 2}}"#;
     write(&dir, "pile.json", &pile_scene(particles, 0.6));
     let scene = |animation: &str| {
@@ -951,7 +938,7 @@ fn a_scoop_writes_its_animation() {
 fn a_scoop_in_a_periodic_slice_holds_ore() {
     use vtkio::model::{DataSet, Piece};
     let ctx = context();
-    let dir = temp_dir("periodic_scoop");
+    let dir = temp_dir("test_periodic_scoop");
     let pile = pile_scene(
         r#"{"lattice": {"material": "ore", "region": {"min_m": [0.05, -0.1, 0.001], "max_m": [0.399, 0.1, 0.04]}, "radius_m": 0.008, "jitter": 0.1, "seed": 3}}"#,
         0.6,
@@ -1026,7 +1013,7 @@ fn a_scoop_in_a_periodic_slice_holds_ore() {
 #[test]
 fn a_finely_meshed_bucket_scoops_as_a_coarse_one_does() {
     let ctx = context();
-    let dir = temp_dir("fine_bucket");
+    let dir = temp_dir("test_fine_bucket");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.1, 0.001, 0.001], "max_m": [0.399, 0.199, 0.12]}, "radius_m": 0.008, "radius_spread": 0.05, "jitter": 0.1, "seed": 5}}"#;
     let cut = r#", "cut": {"toe_x_m": 0.15, "angle_deg": 35, "crest_height_m": 0.07, "relax_max_s": 0.6}"#;
     write(&dir, "pile.json", &pile_scene_cut(particles, 0.5, cut));

@@ -47,22 +47,6 @@ fn scoop_scene(lift_m: f64) -> String {
     )
 }
 
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("scoop_sweep_{tag}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    if let Some(parent) = p.parent() {
-        std::fs::create_dir_all(parent).unwrap();
-    }
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 /// A sweep file in `dir/sweeps/` varying the scene's lift over `lifts`,
 /// runs named by their index (so a changed value keeps its run's name).
 fn lift_sweep(dir: &Path, lifts: &[f64]) -> PathBuf {
@@ -132,7 +116,7 @@ fn run_counting(
 #[test]
 fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records() {
     let ctx = context();
-    let dir = temp_dir("main");
+    let dir = temp_dir("sweep_main");
     write(&dir, "pile.json", PILE);
     write(&dir, "scoop.json", &scoop_scene(0.05));
     let out = dir.join("out");
@@ -283,7 +267,7 @@ fn a_sweep_runs_resumes_reruns_what_changed_and_shards_merge_to_the_same_records
 #[test]
 fn a_failing_run_is_recorded_and_the_others_go_on() {
     let ctx = context();
-    let dir = temp_dir("fail");
+    let dir = temp_dir("sweep_fail");
     write(&dir, "pile.json", PILE);
     write(&dir, "good.json", &scoop_scene(0.04));
     // lifts 0.33 m in a 0.4 m high domain: a corner a few cm above it, within
@@ -337,7 +321,7 @@ fn sweep_error(dir: &Path, text: &str) -> String {
 
 #[test]
 fn bad_sweep_files_are_refused_with_the_json_path() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("sweep_bad");
     write(&dir, "pile.json", PILE);
     write(&dir, "scoop.json", &scoop_scene(0.05));
     let cases = [
@@ -676,7 +660,7 @@ fn the_shipped_sweeps_parse() {
 /// group as one row.
 #[test]
 fn a_sweep_with_replicas_moves_the_bucket_and_reports_each_run_as_a_mean() {
-    let dir = temp_dir("replicas");
+    let dir = temp_dir("sweep_replicas");
     write(&dir, "pile.json", PILE);
     write(&dir, "scoop.json", &scoop_scene(0.05));
     let path = write(
@@ -888,7 +872,7 @@ fn a_sweep_killed_mid_way_and_restarted_equals_an_uninterrupted_one() {
 #[test]
 fn an_orphaned_shard_stops_and_a_held_sweep_folder_is_refused() {
     let exe = env!("CARGO_BIN_EXE_scoop");
-    let dir = temp_dir("orphan");
+    let dir = temp_dir("sweep_orphan");
     write(&dir, "pile.json", PILE);
     write(&dir, "scoop.json", &scoop_scene(0.05));
     let sweep = lift_sweep(&dir, &[0.04, 0.05]);
@@ -959,7 +943,7 @@ fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
   "hold_s": 0.3,
   "output_interval_s": 0.02
 }"#;
-    let dir = temp_dir("resume");
+    let dir = temp_dir("sweep_resume");
     write(&dir, "pile.json", PILE);
     let scoop_json = write(&dir, "scoop.json", scene);
     let run = |out: &str, autosave: &str, log: &str| {

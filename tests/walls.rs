@@ -634,30 +634,10 @@ fn overlapping_batches_give_the_run_of_batches_one_at_a_time() {
 
 /// A square floor 40 mm across as `n` x `n` squares of two triangles each.
 fn square_floor(n: u32) -> MeshWall {
-    let h = 0.02;
-    let step = 2.0 * h / n as f64;
-    let mut vertices = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            vertices.push(DVec3::new(-h + step * i as f64, -h + step * j as f64, 0.0));
-        }
-    }
-    let mut triangles = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            triangles.push([a, a + 1, a + n + 2]);
-            triangles.push([a, a + n + 2, a + n + 1]);
-        }
-    }
-    MeshWall {
-        name: "floor".into(),
-        material: 1,
-        vertices,
-        triangles,
-        torque_reference: DVec3::ZERO,
-        motion: Box::new(scoop::engine::Fixed(scoop::engine::RigidPose::IDENTITY)),
-    }
+    let (h, step) = (0.02, 0.04 / n as f64);
+    grid_mesh("floor", n, n, |i, j| {
+        DVec3::new(-h + step * i as f64, -h + step * j as f64, 0.0)
+    })
 }
 
 /// A sphere resting on a flat floor meshed as 2 triangles and as 20,000
@@ -705,30 +685,11 @@ fn a_sphere_on_a_finely_meshed_floor_feels_the_coarse_floor_s_force() {
 /// (rf, rf), from the floor (z = 0 at x = rf) round to a wall (x = 0 at z =
 /// rf), `nu` strips round and `nv` along y over -h..h, in triangles.
 fn fillet(rf: f64, h: f64, nu: u32, nv: u32) -> MeshWall {
-    let mut vertices = Vec::new();
-    for j in 0..=nv {
+    grid_mesh("fillet", nu, nv, |i, j| {
+        let a = std::f64::consts::FRAC_PI_2 * i as f64 / nu as f64;
         let y = -h + 2.0 * h * j as f64 / nv as f64;
-        for i in 0..=nu {
-            let a = std::f64::consts::FRAC_PI_2 * i as f64 / nu as f64;
-            vertices.push(DVec3::new(rf - rf * a.sin(), y, rf - rf * a.cos()));
-        }
-    }
-    let mut triangles = Vec::new();
-    for j in 0..nv {
-        for i in 0..nu {
-            let a = j * (nu + 1) + i;
-            triangles.push([a, a + 1, a + nu + 2]);
-            triangles.push([a, a + nu + 2, a + nu + 1]);
-        }
-    }
-    MeshWall {
-        name: "fillet".into(),
-        material: 1,
-        vertices,
-        triangles,
-        torque_reference: DVec3::ZERO,
-        motion: Box::new(scoop::engine::Fixed(scoop::engine::RigidPose::IDENTITY)),
-    }
+        DVec3::new(rf - rf * a.sin(), y, rf - rf * a.cos())
+    })
 }
 
 /// The distance from `p` to triangle (a, b, c), on the CPU in f64.

@@ -7,6 +7,52 @@ use scoop::gpu::{AdapterChoice, GpuContext};
 use scoop::physics::material::pair_table;
 use scoop::physics::{Interaction, Material};
 
+/// An empty folder `scoop_<tag>_<pid>` under the system's temporary folder
+/// (emptied first if a run before left it).
+pub fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("scoop_{tag}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `text` written to `dir/name` (its folders made); the file's path.
+pub fn write(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    if let Some(parent) = p.parent() {
+        std::fs::create_dir_all(parent).unwrap();
+    }
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A mesh of (nu + 1) x (nv + 1) grid points `point(i, j)`, each grid
+/// square as two triangles, steel, fixed.
+pub fn grid_mesh(name: &str, nu: u32, nv: u32, point: impl Fn(u32, u32) -> DVec3) -> MeshWall {
+    let mut vertices = Vec::new();
+    for j in 0..=nv {
+        for i in 0..=nu {
+            vertices.push(point(i, j));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..nv {
+        for i in 0..nu {
+            let a = j * (nu + 1) + i;
+            triangles.push([a, a + 1, a + nu + 2]);
+            triangles.push([a, a + nu + 2, a + nu + 1]);
+        }
+    }
+    MeshWall {
+        name: name.into(),
+        material: 1,
+        vertices,
+        triangles,
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(scoop::engine::Fixed(scoop::engine::RigidPose::IDENTITY)),
+    }
+}
+
 /// A device on the adapter chosen by SCOOP_ADAPTER (default auto). There must
 /// be one: a test run without an adapter fails rather than passing empty.
 pub fn context() -> GpuContext {
