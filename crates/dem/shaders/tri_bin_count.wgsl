@@ -19,9 +19,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let c = tri_world[3u * t + 2u].xyz;
     let box = tri_cell_box(a, b, c, params);
     for (var k = 0u; k < box_size(box); k++) {
-        let cell = box_cell(box, k);
-        if (cell_reaches(box, cell, a, b, c, params)) {
-            atomicAdd(&tri_cell_fill[box_cell_index(cell, params)], 1u);
+        let key = binned_cell(box, k, a, b, c, params);
+        if (key != NOT_BINNED) {
+            atomicAdd(&tri_cell_fill[key], 1u);
         }
     }
 }

@@ -24,9 +24,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let c = tri_world[3u * t + 2u].xyz;
     let box = tri_cell_box(a, b, c, params);
     for (var k = 0u; k < box_size(box); k++) {
-        let cell = box_cell(box, k);
-        if (cell_reaches(box, cell, a, b, c, params)) {
-            let key = box_cell_index(cell, params);
+        let key = binned_cell(box, k, a, b, c, params);
+        if (key != NOT_BINNED) {
             let at = tri_cell_start[key] + atomicAdd(&tri_cell_fill[key], 1u);
             if (at < TRI_BIN_CAPACITY) {
                 tri_binned[at] = t;

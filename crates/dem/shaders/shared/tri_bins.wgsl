@@ -106,3 +106,17 @@ fn box_cell_index(c: vec3<i32>, params: SimParams) -> u32 {
     }
     return cell_index(w, params);
 }
+
+// What count and scatter both ask of box cell k of triangle (a, b, c): the
+// grid index of the cell the triangle is binned into, or NOT_BINNED. One
+// function, so that the two kernels take the same cells.
+const NOT_BINNED: u32 = 0xffffffffu;
+
+fn binned_cell(box: CellBox, k: u32, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>,
+               params: SimParams) -> u32 {
+    let cell = box_cell(box, k);
+    if (cell_reaches(box, cell, a, b, c, params)) {
+        return box_cell_index(cell, params);
+    }
+    return NOT_BINNED;
+}
