@@ -812,9 +812,10 @@ fn binned_triangles_give_every_particle_the_candidates_within_its_reach() {
 /// (about 1e-3 of the weight at this overlap): no bump where it crosses an
 /// edge inside a facet's plane. (Across the curve the facets are flat
 /// strips of 2.25 deg, as any mesh of a curve is: the surface, not a bump
-/// of the contacts.) The same fillet as one row of facets 40 mm long and
-/// 0.47 mm wide is printed beside it: there f32 resolves the distance to a
-/// slender facet's face worse (docs/scenes.md).
+/// of the contacts.) The same holds on the same fillet as one row of
+/// facets 40 mm long and 0.47 mm wide, whose face distance a barycentric
+/// closest point lost in f32 (19 % of the weight off; the kernels now take
+/// the face's normal times the height, docs/scenes.md).
 #[test]
 fn a_sphere_sliding_across_a_finely_meshed_fillet_feels_no_bumps() {
     let ctx = context();
@@ -872,5 +873,10 @@ fn a_sphere_sliding_across_a_finely_meshed_fillet_feels_no_bumps() {
         worst(&fine) <= 4.0 * resolution,
         "{} of the weight at worst (resolution {resolution})",
         worst(&fine)
+    );
+    assert!(
+        worst(&slender) <= 4.0 * resolution,
+        "one row of slender facets: {} of the weight at worst (resolution {resolution})",
+        worst(&slender)
     );
 }

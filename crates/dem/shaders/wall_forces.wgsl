@@ -92,8 +92,8 @@ fn triangle_touch(p: vec4<f32>, t: u32) -> WallTouch {
     let b = tri_world[3u * t + 1u].xyz;
     let c3 = tri_world[3u * t + 2u].xyz;
     let x = image_near(p.xyz, min(a.xyz, min(b, c3)), max(a.xyz, max(b, c3)), params);
-    let q = closest_point_triangle(x, a.xyz, b, c3);
-    let d = x - q;
+    let d = triangle_offset(x, a.xyz, b, c3);
+    let q = x - d;
     let dist2 = dot(d, d);
     if (dist2 < p.w * p.w && dist2 > 0.0) {
         let dist = sqrt(dist2);

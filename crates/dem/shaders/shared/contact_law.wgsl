@@ -110,43 +110,51 @@ fn rolling_cdt(mu_r: f32, elastic_normal_force: f32, lever: f32, n: vec3<f32>, o
     return vec3<f32>(0.0);
 }
 
-// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision
-// Detection, 5.1.5). Works for any triangle orientation (two-sided walls).
-fn closest_point_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
+// p less its closest point of triangle (a, b, c) (Ericson, Real-Time
+// Collision Detection, 5.1.5, the same regions), formed from differences
+// to the triangle's corners, so that a contact's gap is never the
+// difference of two points rounded at their coordinates' size: on a face,
+// the normal times p's height above it (the barycentric sum loses the
+// digits of a slender facet's face distance in f32; tests/walls.rs, the
+// fillet test). Works for any triangle orientation (two-sided walls).
+fn triangle_offset(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
     let ab = b - a;
     let ac = c - a;
     let ap = p - a;
     let d1 = dot(ab, ap);
     let d2 = dot(ac, ap);
     if (d1 <= 0.0 && d2 <= 0.0) {
-        return a;
+        return ap;
     }
     let bp = p - b;
     let d3 = dot(ab, bp);
     let d4 = dot(ac, bp);
     if (d3 >= 0.0 && d4 <= d3) {
-        return b;
+        return bp;
     }
     let vc = d1 * d4 - d3 * d2;
     if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
-        return a + ab * (d1 / (d1 - d3));
+        return ap - ab * (d1 / (d1 - d3));
     }
     let cp = p - c;
     let d5 = dot(ab, cp);
     let d6 = dot(ac, cp);
     if (d6 >= 0.0 && d5 <= d6) {
-        return c;
+        return cp;
     }
     let vb = d5 * d2 - d1 * d6;
     if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
-        return a + ac * (d2 / (d2 - d6));
+        return ap - ac * (d2 / (d2 - d6));
     }
     let va = d3 * d6 - d5 * d4;
     if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+        return bp - (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
     }
-    let denom = 1.0 / (va + vb + vc);
-    let v = vb * denom;
-    let w = vc * denom;
-    return a + ab * v + ac * w;
+    let n = normalize(cross(ab, ac));
+    return n * dot(ap, n);
+}
+
+// Closest point of triangle (a, b, c) to p.
+fn closest_point_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
+    return p - triangle_offset(p, a, b, c);
 }
