@@ -41,6 +41,15 @@ pub(super) fn keyframe_phases(
             }
         }
         check_boom_or_motion(p, &name, &fault)?;
+        if p.combined.is_some() && p.duration_s.is_some() {
+            return Err(fault(
+                Some("combined"),
+                format!(
+                    "phase `{name}` has a `duration_s`, so its move and turn take exactly that long: \
+                     give it no `combined`"
+                ),
+            ));
+        }
         let (speed, cruise) = phase_timing(p, &name, b.speeds, &fault)?;
         angle_deg += p.turn_deg;
         if angle_deg.abs() > MAX_KEYFRAME_ANGLE_DEG + 1e-9 {
@@ -56,12 +65,18 @@ pub(super) fn keyframe_phases(
         let (dpivot, dangle) = (DVec2::new(p.dx_m, p.dz_m), p.turn_deg.to_radians());
         match (p.boom, cruise) {
             (None, Some(cruise)) => b.push_timed(&name, pivot_b, dpivot, dangle, cruise)?,
-            (None, None) => b.push(&name, pivot_b, dpivot, dangle, speed)?,
+            (None, None) => {
+                let combined = p.combined.unwrap_or(b.speeds.combined);
+                b.push_timed_as(&name, pivot_b, dpivot, dangle, speed, combined)?
+            }
             (Some(boom), cruise) => {
                 let (pin, sweep) = (DVec2::from_array(boom.pin_m), boom.turn_deg.to_radians());
                 match cruise {
                     Some(cruise) => b.swing_timed(&name, pivot_b, pin, sweep, dangle, cruise)?,
-                    None => b.swing(&name, pivot_b, pin, sweep, dangle, speed)?,
+                    None => {
+                        let combined = p.combined.unwrap_or(b.speeds.combined);
+                        b.swing(&name, pivot_b, pin, sweep, dangle, speed, combined)?
+                    }
                 }
             }
         }

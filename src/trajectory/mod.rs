@@ -279,7 +279,16 @@ impl Trajectory {
                         let pin_rel = DVec2::from_array(pin);
                         let sweep = boom_sweep_for_lift(pin_rel, lift)?;
                         let speed = b.speeds.lift_m_s;
-                        b.swing("lift_tilt", at(pivot), pin_rel, sweep, tilt, speed)?;
+                        let combined = b.speeds.combined;
+                        b.swing(
+                            "lift_tilt",
+                            at(pivot),
+                            pin_rel,
+                            sweep,
+                            tilt,
+                            speed,
+                            combined,
+                        )?;
                     }
                 }
             }
@@ -310,7 +319,7 @@ impl Trajectory {
                 };
                 b.forward("insert", DVec2::new(insert, 0.0), 0.0)?;
                 let dir = DVec2::new(beta.cos(), beta.sin());
-                b.push(
+                b.push_tied(
                     "advance_tilt",
                     at(pivot),
                     advance * dir,

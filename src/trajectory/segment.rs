@@ -143,12 +143,72 @@ impl<'a> Builder<'a> {
             dpivot.length() / speed,
             dangle.abs() / self.speeds.tilt_rad_s,
         );
-        self.push_rated(name, pivot_b, dpivot, dangle, (move_s, turn_s), None)
+        let combined = self.speeds.combined;
+        self.push_rated(
+            name,
+            pivot_b,
+            dpivot,
+            dangle,
+            (move_s, turn_s),
+            None,
+            combined,
+        )
+    }
+
+    /// Move `pivot_b` by `dpivot` at `speed` while turning by `dangle` at
+    /// the rate the move sets, under either [`CombinedMotion`]: for a turn
+    /// whose angle is tied to the distance moved (coordinated's advance,
+    /// the lip on the slope line curling to the slope's angle: at the
+    /// tilt's own rate the curl would run ahead of the advance and swing
+    /// the heel below the floor, docs/trajectories.md).
+    pub(super) fn push_tied(
+        &mut self,
+        name: &str,
+        pivot_b: DVec2,
+        dpivot: DVec2,
+        dangle: f64,
+        speed: f64,
+    ) -> Result<(), TrajectoryError> {
+        self.push_timed_as(
+            name,
+            pivot_b,
+            dpivot,
+            dangle,
+            speed,
+            CombinedMotion::EndTogether,
+        )
+    }
+
+    /// [`Builder::push`] with the phase's own [`CombinedMotion`] in place
+    /// of the scene's (a keyframes phase's `combined`).
+    pub(super) fn push_timed_as(
+        &mut self,
+        name: &str,
+        pivot_b: DVec2,
+        dpivot: DVec2,
+        dangle: f64,
+        speed: f64,
+        combined: CombinedMotion,
+    ) -> Result<(), TrajectoryError> {
+        let (move_s, turn_s) = (
+            dpivot.length() / speed,
+            dangle.abs() / self.speeds.tilt_rad_s,
+        );
+        self.push_rated(
+            name,
+            pivot_b,
+            dpivot,
+            dangle,
+            (move_s, turn_s),
+            None,
+            combined,
+        )
     }
 
     /// Swing `pivot_b` on a boom's arc about the pin at `pin_rel` from it
     /// (world axes) by `sweep` (rad, counter-clockwise) at `speed` along
-    /// the arc while turning by `dangle`.
+    /// the arc while turning by `dangle`, the two timed by `combined`.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn swing(
         &mut self,
         name: &str,
@@ -157,17 +217,27 @@ impl<'a> Builder<'a> {
         sweep: f64,
         dangle: f64,
         speed: f64,
+        combined: CombinedMotion,
     ) -> Result<(), TrajectoryError> {
         let arc_length = sweep.abs() * pin_rel.length();
         let (move_s, turn_s) = (arc_length / speed, dangle.abs() / self.speeds.tilt_rad_s);
         let pin = self.lip + rot(self.angle, pivot_b) + pin_rel;
         let arc = BoomArc { pin, sweep };
         let dpivot = (pin + rot(sweep, -pin_rel)) - (pin - pin_rel);
-        self.push_rated(name, pivot_b, dpivot, dangle, (move_s, turn_s), Some(arc))
+        self.push_rated(
+            name,
+            pivot_b,
+            dpivot,
+            dangle,
+            (move_s, turn_s),
+            Some(arc),
+            combined,
+        )
     }
 
     /// A phase whose move takes `move_s` and whose turn `turn_s` at their
-    /// own speeds: both stretched to the longer ([`CombinedMotion::EndTogether`],
+    /// own speeds: both stretched to the longer (`combined` is
+    /// [`CombinedMotion::EndTogether`],
     /// and whenever only one of them moves), or each at its own rate from
     /// the phase's start ([`CombinedMotion::OwnRates`]; the shorter one's
     /// cruise is at least the ramp, so that its two ramps do not overlap).
@@ -179,10 +249,11 @@ impl<'a> Builder<'a> {
         dangle: f64,
         (move_s, turn_s): (f64, f64),
         arc: Option<BoomArc>,
+        combined: CombinedMotion,
     ) -> Result<(), TrajectoryError> {
         let cruise = move_s.max(turn_s);
         let both = move_s > 0.0 && turn_s > 0.0 && move_s != turn_s;
-        if !(both && self.speeds.combined == CombinedMotion::OwnRates) {
+        if !(both && combined == CombinedMotion::OwnRates) {
             return self.push_segment(name, pivot_b, dpivot, dangle, cruise, arc);
         }
         let ramp = self.speeds.ramp_s;

@@ -81,15 +81,15 @@ pub struct Speeds {
 #[serde(rename_all = "snake_case")]
 pub enum CombinedMotion {
     /// Both stretched to end together: the shorter motion runs slower, at
-    /// the rate that makes it last as long as the longer one. The default
-    /// while a curl about the lip depends on the lift beside it to keep
-    /// the heel off the floor (docs/trajectories.md, "Combined motions").
-    #[default]
+    /// the rate that makes it last as long as the longer one (the paths of
+    /// the convergence study and the former variants).
     EndTogether,
     /// Each motion at its own speed, the two starting together, the
-    /// shorter ending first (the paper's assumption 4: "the velocities of
+    /// shorter ending first: the paper's assumption 4, "the velocities of
     /// forward, bucket-flipping and bucket lifting are controlled to be the
-    /// same").
+    /// same". The default. A turn tied to the distance moved
+    /// (coordinated's advance) keeps the move's rate under either.
+    #[default]
     OwnRates,
 }
 
@@ -267,6 +267,11 @@ pub struct PhaseSpec {
     /// carries) swings on the boom's arc about its pin.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub boom: Option<BoomSpec>,
+    /// How this phase times a move and a turn made at once, in place of
+    /// `speeds.combined` (`"end_together"` for a turn tied to the distance
+    /// moved, as coordinated's advance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub combined: Option<CombinedMotion>,
 }
 
 /// A boom's swing: the loader's arm turns about its pin and carries the

@@ -18,6 +18,19 @@ fn build(spec: &TrajectorySpec) -> Trajectory {
     Trajectory::build(spec, &pile(), &speeds(), start(), B).expect("builds")
 }
 
+/// The default speeds with combined motions stretched to end together
+/// (the closed forms below put the angle in proportion to the distance).
+fn together() -> Speeds {
+    Speeds {
+        combined: CombinedMotion::EndTogether,
+        ..Speeds::default()
+    }
+}
+
+fn build_together(spec: &TrajectorySpec) -> Trajectory {
+    Trajectory::build(spec, &pile(), &together(), start(), B).expect("builds")
+}
+
 fn close(a: DVec2, b: DVec2, tol: f64) -> bool {
     (a - b).length() <= tol
 }
@@ -174,7 +187,7 @@ fn step_by_step_keyframes() {
 
 #[test]
 fn excavation_keyframes() {
-    let tr = build(&TrajectorySpec::Excavation {
+    let tr = build_together(&TrajectorySpec::Excavation {
         insert_m: None,
         tilt_deg: 45.0,
         lift_m: 0.15,
@@ -270,7 +283,7 @@ fn optimised_keyframes_and_constraints() {
     let beta = PAPER_REPOSE_DEG.to_radians();
     let s = speeds();
     for l in [0.03, 0.06, 0.09] {
-        let tr = build(&optimised_spec(l));
+        let tr = build_together(&optimised_spec(l));
         let g = *tr.optimised_geometry().unwrap();
         // Eq. 25: l sin(beta) = h cos(beta).
         assert!((l * beta.sin() - g.h_m * beta.cos()).abs() < 1e-15);
@@ -481,7 +494,7 @@ fn dig_and_dump() -> TrajectorySpec {
         r#"{"method": "keyframes", "phases": [
             {"name": "insert", "dx_m": 0.06},
             {"name": "rock", "pivot": "heel", "turn_deg": 20},
-            {"name": "crowd", "dx_m": 0.04, "dz_m": 0.03, "turn_deg": 10},
+            {"name": "crowd", "dx_m": 0.04, "dz_m": 0.03, "turn_deg": 10, "combined": "end_together"},
             {"name": "lift", "dz_m": 0.1, "turn_deg": 15},
             {"name": "dump", "turn_deg": -30, "speed_m_s": 0.05}
         ]}"#,
@@ -499,7 +512,25 @@ fn phase(name: &str, dx_m: f64, dz_m: f64, turn_deg: f64, pivot: PhasePivot) -> 
         speed_m_s: None,
         duration_s: None,
         boom: None,
+        combined: None,
     }
+}
+
+/// Degrees that convert back to exactly `rad` (a keyframe's `turn_deg`
+/// for a method's turn in radians, so that the two paths agree to the bit
+/// where a turn at its own rate divides by it).
+fn degrees_of(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    [
+        d,
+        d.next_up(),
+        d.next_down(),
+        d.next_up().next_up(),
+        d.next_down().next_down(),
+    ]
+    .into_iter()
+    .find(|d| d.to_radians() == rad)
+    .unwrap_or(d)
 }
 
 /// The same poses at the same times, bit for bit, and the same keyframes.
@@ -556,17 +587,23 @@ fn keyframes_reproduce_the_paper_methods() {
 
     let coordinated = build(&serde_json::from_str(r#"{"method": "coordinated"}"#).unwrap());
     let beta = pile().beta_rad();
+    // the advance's curl is tied to its distance (the coordinated method's
+    // own timing under either `combined`)
+    let advance = PhaseSpec {
+        combined: Some(CombinedMotion::EndTogether),
+        ..phase(
+            "advance_tilt",
+            0.15 * beta.cos(),
+            0.15 * beta.sin(),
+            beta.to_degrees(),
+            Lip,
+        )
+    };
     let keyed = build(&TrajectorySpec::Keyframes {
         phases: vec![
             phase("insert", B / 3.0, 0.0, 0.0, Lip),
-            phase(
-                "advance_tilt",
-                0.15 * beta.cos(),
-                0.15 * beta.sin(),
-                beta.to_degrees(),
-                Lip,
-            ),
-            phase("lift", 0.0, 0.1, 45.0 - beta.to_degrees(), Lip),
+            advance,
+            phase("lift", 0.0, 0.1, degrees_of(45f64.to_radians() - beta), Lip),
         ],
     });
     assert_same_path(&coordinated, &keyed);
@@ -1282,15 +1319,88 @@ fn the_shorter_motion_ends_first_and_single_motions_do_not_change() {
 /// it is left out, anything else refused naming the two.
 #[test]
 fn combined_timing_is_read_by_name() {
-    let own: Speeds = serde_json::from_str(r#"{"combined": "own_rates"}"#).unwrap();
-    assert_eq!(own.combined, CombinedMotion::OwnRates);
-    assert_eq!(own.forward_m_s, Speeds::default().forward_m_s);
+    let together: Speeds = serde_json::from_str(r#"{"combined": "end_together"}"#).unwrap();
+    assert_eq!(together.combined, CombinedMotion::EndTogether);
+    assert_eq!(together.forward_m_s, Speeds::default().forward_m_s);
     let left_out: Speeds = serde_json::from_str(r#"{"ramp_s": 0.02}"#).unwrap();
-    assert_eq!(left_out.combined, CombinedMotion::EndTogether);
+    assert_eq!(left_out.combined, CombinedMotion::OwnRates);
     let err = serde_json::from_str::<Speeds>(r#"{"combined": "sideways"}"#).unwrap_err();
     let text = err.to_string();
     assert!(
         text.contains("end_together") && text.contains("own_rates"),
+        "{text}"
+    );
+}
+
+/// Coordinated's advance curls to the slope's angle as the lip runs up the
+/// slope line under either timing (the curl at its own rate would run
+/// ahead and swing the heel below the floor); its lift, which moves and
+/// curls, is what the timing changes: under own rates the rest of the curl
+/// ends before the lift does, the end pose the same.
+#[test]
+fn coordinated_keeps_its_advance_tied_under_either_timing() {
+    let spec: TrajectorySpec = serde_json::from_str(r#"{"method": "coordinated"}"#).unwrap();
+    let own = build(&spec);
+    let tied = build_together(&spec);
+    // (name, start): approach, insert, advance_tilt, lift, end
+    let times = own.phase_times();
+    assert_eq!(times, tied.phase_times(), "phase starts");
+    assert_eq!(times[2].0, "advance_tilt");
+    let (advance_start, advance_end) = (times[2].1, times[3].1);
+    for i in 0..=100 {
+        let t = advance_start + (advance_end - advance_start) * i as f64 / 100.0;
+        assert_eq!(own.lip(t), tied.lip(t), "advance at {t}");
+        assert_eq!(own.angle(t), tied.angle(t), "advance at {t}");
+    }
+    let end = own.duration_s();
+    assert!((own.lip(end) - tied.lip(end)).length() < 1e-12);
+    assert!((own.angle(end) - tied.angle(end)).abs() < 1e-12);
+    // half way through the lift the curl at its own rate is further on
+    let mid = (advance_end + end) / 2.0;
+    assert!(own.angle(mid) > tied.angle(mid) + 0.01);
+}
+
+/// A keyframes phase's own `combined` overrides the scene's: the phase
+/// timed end-together under own-rate speeds is the end-together path, bit
+/// for bit, and the reverse; with a `duration_s` it is refused by name.
+#[test]
+fn a_keyframes_phase_names_its_own_timing() {
+    let curl = |combined| TrajectorySpec::Keyframes {
+        phases: vec![PhaseSpec {
+            combined,
+            ..phase("curl", 0.0, 0.01, 30.0, PhasePivot::Hinge)
+        }],
+    };
+    let start = DVec2::new(-0.05, 0.05);
+    let with = |spec: &TrajectorySpec, s: &Speeds| {
+        Trajectory::build(spec, &pile(), s, start, B).expect("builds")
+    };
+    let (own, tied) = (speeds(), together());
+    assert_eq!(own.combined, CombinedMotion::OwnRates, "the default");
+    let same = |a: &Trajectory, b: &Trajectory| {
+        let end = a.duration_s();
+        assert_eq!(end, b.duration_s());
+        (0..=200).all(|i| {
+            let t = end * i as f64 / 200.0;
+            a.lip(t) == b.lip(t) && a.angle(t) == b.angle(t)
+        })
+    };
+    let together_phase = with(&curl(Some(CombinedMotion::EndTogether)), &own);
+    assert!(same(&together_phase, &with(&curl(None), &tied)));
+    assert!(!same(&together_phase, &with(&curl(None), &own)));
+    let own_phase = with(&curl(Some(CombinedMotion::OwnRates)), &tied);
+    assert!(same(&own_phase, &with(&curl(None), &own)));
+    let timed = TrajectorySpec::Keyframes {
+        phases: vec![PhaseSpec {
+            combined: Some(CombinedMotion::OwnRates),
+            duration_s: Some(0.5),
+            ..phase("curl", 0.0, 0.01, 30.0, PhasePivot::Hinge)
+        }],
+    };
+    let err = Trajectory::build(&timed, &pile(), &own, start, B).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("combined") && text.contains("duration_s"),
         "{text}"
     );
 }
