@@ -149,9 +149,8 @@ impl<'a> Builder<'a> {
             pivot_b,
             dpivot,
             dangle,
-            (move_s, turn_s),
+            (move_s, turn_s, combined),
             None,
-            combined,
         )
     }
 
@@ -199,9 +198,8 @@ impl<'a> Builder<'a> {
             pivot_b,
             dpivot,
             dangle,
-            (move_s, turn_s),
+            (move_s, turn_s, combined),
             None,
-            combined,
         )
     }
 
@@ -229,9 +227,8 @@ impl<'a> Builder<'a> {
             pivot_b,
             dpivot,
             dangle,
-            (move_s, turn_s),
+            (move_s, turn_s, combined),
             Some(arc),
-            combined,
         )
     }
 
@@ -247,9 +244,8 @@ impl<'a> Builder<'a> {
         pivot_b: DVec2,
         dpivot: DVec2,
         dangle: f64,
-        (move_s, turn_s): (f64, f64),
+        (move_s, turn_s, combined): (f64, f64, CombinedMotion),
         arc: Option<BoomArc>,
-        combined: CombinedMotion,
     ) -> Result<(), TrajectoryError> {
         let cruise = move_s.max(turn_s);
         let both = move_s > 0.0 && turn_s > 0.0 && move_s != turn_s;

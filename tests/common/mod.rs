@@ -154,10 +154,14 @@ impl Bed {
     }
 
     pub fn try_world(self, ctx: &GpuContext) -> Result<World, scoop::dem::EngineError> {
+        World::new(ctx, self.setup())
+    }
+
+    /// The engine's setup of this bed.
+    pub fn setup(self) -> WorldSetup {
         let (materials, pairs) = materials(self.ore_ore, self.ore_steel, self.ore_side);
         let r_max = self.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
-        World::new(
-            ctx,
+        {
             WorldSetup {
                 materials,
                 pairs,
@@ -175,8 +179,8 @@ impl Bed {
                 max_neighbours: 32,
                 rolling: self.rolling,
                 runaway_speed: 50.0,
-            },
-        )
+            }
+        }
     }
 }
 

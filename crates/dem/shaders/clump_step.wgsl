@@ -15,7 +15,8 @@
 #import rolling_load
 
 @group(0) @binding(0) var<uniform> params: SimParams;
-@group(0) @binding(1) var<storage, read_write> control: Control;
+// (one world's: World::new_batch refuses clumps)
+@group(0) @binding(1) var<storage, read_write> control: array<Control>;
 // first component (original id), component count
 @group(0) @binding(2) var<storage, read> clump_info: array<vec4<u32>>;
 // principal moments of inertia (xyz), mass (w)
@@ -82,7 +83,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         @builtin(local_invocation_index) lid: u32) {
     let c = linear_index(wid, nwg, lid);
     var moved = 0.0;
-    if (c < params.clumps.x && atomicLoad(&control.error_code) == 0u) {
+    if (c < params.clumps.x && atomicLoad(&control[0].error_code) == 0u) {
         moved = advance_clump(c);
     }
     group_max[lid] = moved;
@@ -94,7 +95,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         workgroupBarrier();
     }
     if (lid == 0u) {
-        atomicMax(&control.max_disp_bits, bitcast<u32>(group_max[0]));
+        atomicMax(&control[0].max_disp_bits, bitcast<u32>(group_max[0]));
     }
 }
 
@@ -203,9 +204,9 @@ fn advance_clump(c: u32) -> f32 {
         code = ERR_ESCAPED;
     }
     if (code != 0u) {
-        atomicMax(&control.error_code, code);
-        atomicMin(&control.error_particle, first);
-        atomicMin(&control.error_step, control.step_total);
+        atomicMax(&control[0].error_code, code);
+        atomicMin(&control[0].error_particle, first);
+        atomicMin(&control[0].error_step, control[0].step_total);
     }
     return moved;
 }

@@ -11,7 +11,7 @@
 #import periodic
 
 @group(0) @binding(0) var<uniform> params: SimParams;
-@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(1) var<storage, read_write> control: array<Control>;
 @group(0) @binding(2) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> vel: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> omega: array<vec4<f32>>;
@@ -176,7 +176,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             }
         }
         if (touching > CONTACT_SLOTS) {
-            atomicMax(&control.contact_slot_overflow, touching);
+            atomicMax(&control[world_of_particle(i, params)].contact_slot_overflow, touching);
         }
         if (slots != masks.x) {
             slot_mask[orig_i].x = slots;

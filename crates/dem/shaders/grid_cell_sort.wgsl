@@ -8,6 +8,7 @@
 @group(0) @binding(2) var<storage, read> cell_fill: array<u32>;
 @group(0) @binding(3) var<storage, read> ident: array<vec4<u32>>;
 @group(0) @binding(4) var<storage, read_write> sorted_old: array<u32>;
+@group(0) @binding(5) var<storage, read> worlds: array<WorldStep>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -16,7 +17,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (c >= params.n_cells) {
         return;
     }
-    let start = cell_start[c];
+    let w = world_of_cell(c, params);
+    if (worlds[w].rebuild == 0u) {
+        return;
+    }
+    let start = cell_start[c] + worlds[w].sort_shift;
     let count = cell_fill[c];
     for (var a = 1u; a < count; a++) {
         let item = sorted_old[start + a];

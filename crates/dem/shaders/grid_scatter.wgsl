@@ -7,6 +7,7 @@
 @group(0) @binding(2) var<storage, read> cell_start: array<u32>;
 @group(0) @binding(3) var<storage, read_write> cell_fill: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> sorted_old: array<u32>;
+@group(0) @binding(5) var<storage, read> worlds: array<WorldStep>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -15,7 +16,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (i >= params.n_particles) {
         return;
     }
+    let w = world_of_particle(i, params);
+    if (worlds[w].rebuild == 0u) {
+        return;
+    }
     let key = particle_cell[i];
-    let slot = cell_start[key] + atomicAdd(&cell_fill[key], 1u);
+    let slot = cell_start[key] + worlds[w].sort_shift + atomicAdd(&cell_fill[key], 1u);
     sorted_old[slot] = i;
 }

@@ -6,7 +6,7 @@
 #import periodic
 
 @group(0) @binding(0) var<uniform> params: SimParams;
-@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(1) var<storage, read_write> control: array<Control>;
 @group(0) @binding(2) var<storage, read_write> pos: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read_write> vel: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> omega: array<vec4<f32>>;
@@ -38,23 +38,36 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let i = linear_index(wid, nwg, lid);
     // After a failure the state is frozen where it failed, for the diagnosis.
     var moved = 0.0;
+    // the worlds of the workgroup's first particle and of this one
+    let n = params.n_particles;
+    let group_world = world_of_particle(min(i - lid, max(n, 1u) - 1u), params);
+    var world = group_world;
+    if (i < n) {
+        world = world_of_particle(i, params);
+    }
     // Clump components move with their clump (clump_step).
-    if (i < params.n_particles && ident[i].z == NO_CLUMP && atomicLoad(&control.error_code) == 0u) {
-        moved = advance_particle(i);
+    if (i < n && ident[i].z == NO_CLUMP && atomicLoad(&control[world].error_code) == 0u) {
+        moved = advance_particle(i, world);
     }
     // The largest displacement: reduced in the workgroup first, so that one
     // atomic per workgroup (not per particle) reaches the control block. A
     // workgroup atomic and one barrier, not a tree of barriers: each barrier
     // is a switch between the lanes' coroutines on CPU adapters.
-    atomicMax(&group_max_bits, bitcast<u32>(moved));
+    // (a particle of the next world in a workgroup that straddles two
+    // takes its own to its world's block: each world's maximum is its own)
+    if (world == group_world) {
+        atomicMax(&group_max_bits, bitcast<u32>(moved));
+    } else {
+        atomicMax(&control[world].max_disp_bits, bitcast<u32>(moved));
+    }
     workgroupBarrier();
     if (lid == 0u) {
-        atomicMax(&control.max_disp_bits, atomicLoad(&group_max_bits));
+        atomicMax(&control[group_world].max_disp_bits, atomicLoad(&group_max_bits));
     }
 }
 
 // Integrate particle i; returns its displacement since the last list build.
-fn advance_particle(i: u32) -> f32 {
+fn advance_particle(i: u32, world: u32) -> f32 {
     let dt = params.gravity_dt.w;
     let p = pos[i];
     let v = vel[i];
@@ -92,9 +105,9 @@ fn advance_particle(i: u32) -> f32 {
         code = ERR_ESCAPED;
     }
     if (code != 0u) {
-        atomicMax(&control.error_code, code);
-        atomicMin(&control.error_particle, ident[i].x);
-        atomicMin(&control.error_step, control.step_total);
+        atomicMax(&control[world].error_code, code);
+        atomicMin(&control[world].error_particle, ident[i].x);
+        atomicMin(&control[world].error_step, control[world].step_total);
     }
     return length(nearest_image(x_new - ref_pos[i].xyz, params));
 }

@@ -10,7 +10,7 @@
 #import pair_history
 
 @group(0) @binding(0) var<uniform> params: SimParams;
-@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(1) var<storage, read_write> control: array<Control>;
 @group(0) @binding(2) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> cell_start: array<u32>;
 @group(0) @binding(4) var<storage, read> cell_fill: array<u32>;
@@ -19,6 +19,7 @@
 @group(0) @binding(7) var<storage, read_write> slot_mask: array<vec2<u32>>;
 // ident.x: original id; ident.z: the clump (NO_CLUMP for a free sphere)
 @group(0) @binding(8) var<storage, read> ident: array<vec4<u32>>;
+@group(0) @binding(9) var<storage, read> worlds: array<WorldStep>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -27,6 +28,12 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (i >= params.n_particles) {
         return;
     }
+    let world = world_of_particle(i, params);
+    if (worlds[world].rebuild == 0u) {
+        return;
+    }
+    let first_cell = world_first_cell(world, params);
+    let shift = worlds[world].sort_shift;
     let k_max = params.max_neighbours;
     let row = i * (k_max + 1u);
     let pi = pos[i];
@@ -46,8 +53,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 if (any(cc < vec3<i32>(0)) || any(cc >= dims)) {
                     continue;
                 }
-                let cell = cell_index(cc, params);
-                let start = cell_start[cell];
+                let cell = first_cell + cell_index(cc, params);
+                let start = cell_start[cell] + shift;
                 let end = start + cell_fill[cell];
                 for (var j = start; j < end; j++) {
                     if (j == i || (clump_i != NO_CLUMP && ident[j].z == clump_i)) {
@@ -86,5 +93,5 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (kept != masks.x) {
         slot_mask[id_i.x] = vec2<u32>(kept, masks.y);
     }
-    atomicMax(&control.max_neighbours_seen, count);
+    atomicMax(&control[world].max_neighbours_seen, count);
 }

@@ -14,12 +14,16 @@
 @group(0) @binding(9) var<storage, read_write> ref_pos: array<vec4<f32>>;
 // per original id: its slot, for the clumps to find their components
 @group(0) @binding(10) var<storage, read_write> slot_of: array<u32>;
+@group(0) @binding(11) var<storage, read> worlds: array<WorldStep>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let k = linear_index(wid, nwg, lid);
     if (k >= params.n_particles) {
+        return;
+    }
+    if (worlds[world_of_particle(k, params)].rebuild == 0u) {
         return;
     }
     pos[k] = pos_scratch[k];

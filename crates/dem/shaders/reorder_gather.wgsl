@@ -11,12 +11,16 @@
 @group(0) @binding(7) var<storage, read_write> vel_scratch: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> omega_scratch: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> ident_scratch: array<vec4<u32>>;
+@group(0) @binding(10) var<storage, read> worlds: array<WorldStep>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let k = linear_index(wid, nwg, lid);
     if (k >= params.n_particles) {
+        return;
+    }
+    if (worlds[world_of_particle(k, params)].rebuild == 0u) {
         return;
     }
     let old = sorted_old[k];

@@ -4,7 +4,8 @@
 #import step_end_body
 
 @group(0) @binding(0) var<uniform> params: SimParams;
-@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(1) var<storage, read_write> control: array<Control>;
+@group(0) @binding(12) var<storage, read_write> worlds: array<WorldStep>;
 
 @compute @workgroup_size(REDUCE_WG)
 fn main(@builtin(local_invocation_index) lid: u32) {

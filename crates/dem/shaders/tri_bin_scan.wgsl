@@ -10,7 +10,8 @@ const SCAN_WG: u32 = 256u;
 override TRI_BIN_CAPACITY: u32 = 1u;
 
 @group(0) @binding(0) var<uniform> params: SimParams;
-@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(1) var<storage, read_write> control: array<Control>;
+@group(0) @binding(4) var<storage, read> worlds: array<WorldStep>;
 @group(0) @binding(2) var<storage, read_write> tri_cell_fill: array<u32>;
 @group(0) @binding(3) var<storage, read_write> tri_cell_start: array<u32>;
 
@@ -37,7 +38,12 @@ fn main(@builtin(local_invocation_index) lid: u32) {
         }
         tri_cell_start[n] = total;
         if (total > TRI_BIN_CAPACITY) {
-            atomicMax(&control.error_code, ERR_TRI_BINS);
+            // the bins are shared: every world that built them is stopped
+            for (var w = 0u; w < WORLDS; w++) {
+                if (worlds[w].rebuild != 0u) {
+                    atomicMax(&control[w].error_code, ERR_TRI_BINS);
+                }
+            }
         }
     }
     workgroupBarrier();

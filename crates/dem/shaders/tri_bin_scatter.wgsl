@@ -11,6 +11,7 @@ override TRI_BIN_CAPACITY: u32 = 1u;
 @group(0) @binding(2) var<storage, read> tri_cell_start: array<u32>;
 @group(0) @binding(3) var<storage, read_write> tri_cell_fill: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> tri_binned: array<u32>;
+@group(0) @binding(5) var<storage, read> worlds: array<WorldStep>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -19,6 +20,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (t >= params.n_triangles) {
         return;
     }
+    let world = world_of_triangle(t, params);
+    if (worlds[world].rebuild == 0u) {
+        return;
+    }
+    let first_cell = world_first_cell(world, params);
     let a = tri_world[3u * t].xyz;
     let b = tri_world[3u * t + 1u].xyz;
     let c = tri_world[3u * t + 2u].xyz;
@@ -26,7 +32,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     for (var k = 0u; k < box_size(box); k++) {
         let key = binned_cell(box, k, a, b, c, params);
         if (key != NOT_BINNED) {
-            let at = tri_cell_start[key] + atomicAdd(&tri_cell_fill[key], 1u);
+            let at = tri_cell_start[first_cell + key] + atomicAdd(&tri_cell_fill[first_cell + key], 1u);
             if (at < TRI_BIN_CAPACITY) {
                 tri_binned[at] = t;
             }

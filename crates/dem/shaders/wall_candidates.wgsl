@@ -13,7 +13,7 @@
 #import grid
 
 @group(0) @binding(0) var<uniform> params: SimParams;
-@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(1) var<storage, read_write> control: array<Control>;
 @group(0) @binding(2) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> ident: array<vec4<u32>>;
 @group(0) @binding(4) var<storage, read> planes: array<Plane>;
@@ -23,12 +23,17 @@
 @group(0) @binding(8) var<storage, read_write> wall_flag: array<u32>;
 @group(0) @binding(9) var<storage, read> tri_cell_start: array<u32>;
 @group(0) @binding(10) var<storage, read> tri_binned: array<u32>;
+@group(0) @binding(11) var<storage, read> worlds: array<WorldStep>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     let i = linear_index(wid, nwg, lid);
+    var world = 0u;
     if (i < params.n_particles) {
+        world = world_of_particle(i, params);
+    }
+    if (i < params.n_particles && worlds[world].rebuild != 0u) {
         let pi = pos[i];
         let reach = pi.w + params.domain_min.w;
         let row = i * (WALL_CANDIDATES + 1u);
@@ -36,7 +41,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         var first = 0u;
         var last = 0u;
         if (params.n_triangles > 0u) {
-            let cell = cell_index(cell_coord(pi.xyz, params), params);
+            let cell = world_first_cell(world, params) + cell_index(cell_coord(pi.xyz, params), params);
             first = tri_cell_start[cell];
             last = tri_cell_start[cell + 1u];
         }
@@ -57,7 +62,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             }
         }
         wall_cand[row] = min(count, WALL_CANDIDATES);
-        atomicMax(&control.max_wall_candidates_seen, count);
+        atomicMax(&control[world].max_wall_candidates_seen, count);
         // Planes are static: a particle farther than r + skin cannot reach one
         // before the next build (that comes once any particle moved skin / 2).
         var near = count > 0u || slot_mask[ident[i].x].y != 0u;

@@ -13,7 +13,7 @@
 #import periodic
 
 @group(0) @binding(0) var<uniform> params: SimParams;
-@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(1) var<storage, read_write> control: array<Control>;
 @group(0) @binding(2) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> vel: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> omega: array<vec4<f32>>;
@@ -36,6 +36,7 @@
 // them, so that the masks below cover a few contacts however many
 // candidates, and touching triangles, a fine mesh gives
 @group(0) @binding(16) var<storage, read_write> wall_touching: array<u32>;
+@group(0) @binding(17) var<storage, read> worlds: array<WorldStep>;
 
 // The rolling model, specialised when the pipeline is built (see contact_forces).
 override EPSD: bool = false;
@@ -47,6 +48,9 @@ var<workgroup> share_torque: array<vec3<f32>, 64>;
 var<workgroup> touched_mesh: atomic<u32>;
 var<workgroup> touched_mesh_uniform: u32;
 var<workgroup> in_list: u32;
+// the world of this workgroup's particles (wall_list gives each world its
+// own workgroups)
+var<workgroup> group_world: u32;
 
 // A wall contact found this step (planes and triangles).
 struct WallTouch {
@@ -143,16 +147,29 @@ fn mesh_of_key(key: u32) -> u32 {
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
         @builtin(local_invocation_index) lid: u32) {
     // The 2-D dispatch may hold a few workgroups past the list's end.
-    let group = wid.y * nwg.x + wid.x;
+    let global_group = wid.y * nwg.x + wid.x;
     if (lid == 0u) {
-        in_list = select(0u, 1u, group < control.wall_group_count);
+        var w = 0u;
+        for (var v = 1u; v < WORLDS; v++) {
+            if (global_group >= worlds[v].wall_group_start) {
+                w = v;
+            }
+        }
+        group_world = w;
+        let local = global_group - worlds[w].wall_group_start;
+        in_list = select(0u, 1u, local < control[w].wall_group_count);
     }
     if (workgroupUniformLoad(&in_list) == 0u) {
         return;
     }
+    let world = workgroupUniformLoad(&group_world);
+    // the group within its world, and the world's part of the list
+    let group = global_group - worlds[world].wall_group_start;
+    let list_base = world * (params.n_particles / WORLDS);
     let e = group * WG + lid;
-    let listed = e < control.wall_particle_count;
-    let i = select(0u, wall_particles[min(e, control.wall_particle_count - 1u)], listed);
+    let count = control[world].wall_particle_count;
+    let listed = e < count;
+    let i = select(0u, wall_particles[list_base + min(e, count - 1u)], listed);
     // The reaction on at most MESH_SHARES = 3 meshes per particle and step,
     // as many as meet in the corner of a box built of meshes; a particle
     // touching a fourth at once leaves that share out of the readback and
@@ -239,9 +256,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
         if (n_kept > room) {
             // more distinct contacts than the mask holds: stop the run (the
             // diagnosis names the particle) rather than drop forces
-            atomicMax(&control.error_code, ERR_WALL_TOUCH);
-            atomicMin(&control.error_particle, orig_i);
-            atomicMin(&control.error_step, control.step_total);
+            atomicMax(&control[world].error_code, ERR_WALL_TOUCH);
+            atomicMin(&control[world].error_particle, orig_i);
+            atomicMin(&control[world].error_step, control[world].step_total);
         }
         let kept = min(n_kept, room);
         // (a shift by 32 is not defined: the full mask is all ones)
@@ -293,7 +310,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
                 if (w.mesh == NO_MESH) {
                     wall_material = planes[c].material;
                 } else {
-                    let pose = mesh_pose[control.step_in_batch * params.n_meshes + w.mesh];
+                    let pose = mesh_pose[control[world].step_in_batch * params.n_meshes + w.mesh];
                     wall_material = bitcast<u32>(tri_world[3u * (w.key - params.n_planes - 1u) + 1u].w);
                     wall_velocity = pose.velocity.xyz + cross(pose.angular_velocity.xyz, w.wall_point - pose.position.xyz);
                     wall_spin = pose.angular_velocity.xyz;
@@ -396,7 +413,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             overflow |= 1u << (15u + min(beyond_slots, 16u));
         }
         if (overflow != 0u) {
-            atomicOr(&control.wall_overflow_bits, overflow);
+            atomicOr(&control[world].wall_overflow_bits, overflow);
         }
     }
 
@@ -411,15 +428,20 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     if (lid == 0u) {
         touched_mesh_uniform = atomicLoad(&touched_mesh);
     }
+    // the world's meshes, [first_mesh, first_mesh + per_world); the shares
+    // kept by global workgroup and the world's own mesh index
+    let per_world = params.n_meshes / WORLDS;
+    let first_mesh = world * per_world;
     if (workgroupUniformLoad(&touched_mesh_uniform) == 0u) {
         if (lid == 0u) {
-            for (var e = 2u * group * params.n_meshes; e < 2u * (group + 1u) * params.n_meshes; e++) {
+            for (var e = 2u * global_group * per_world; e < 2u * (global_group + 1u) * per_world; e++) {
                 wrench_partial[e] = vec4<f32>(0.0);
             }
         }
         return;
     }
-    for (var m = 0u; m < params.n_meshes; m++) {
+    for (var local_mesh = 0u; local_mesh < per_world; local_mesh++) {
+        let m = first_mesh + local_mesh;
         share_force[lid] = select(vec3<f32>(0.0), force_a, mesh_a == m) + select(vec3<f32>(0.0), force_b, mesh_b == m)
             + select(vec3<f32>(0.0), force_c, mesh_c == m);
         share_torque[lid] = select(vec3<f32>(0.0), torque_a, mesh_a == m) + select(vec3<f32>(0.0), torque_b, mesh_b == m)
@@ -433,8 +455,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             workgroupBarrier();
         }
         if (lid == 0u) {
-            wrench_partial[2u * (group * params.n_meshes + m)] = vec4<f32>(share_force[0], 0.0);
-            wrench_partial[2u * (group * params.n_meshes + m) + 1u] = vec4<f32>(share_torque[0], 0.0);
+            wrench_partial[2u * (global_group * per_world + local_mesh)] = vec4<f32>(share_force[0], 0.0);
+            wrench_partial[2u * (global_group * per_world + local_mesh) + 1u] = vec4<f32>(share_torque[0], 0.0);
         }
         workgroupBarrier();
     }

@@ -156,6 +156,7 @@ fn host_structs_match_the_wgsl_layout() {
     check_layout::<MeshInfo>();
     check_layout::<MeshPose>();
     check_layout::<Control>();
+    check_layout::<WorldStep>();
     check_layout::<ScanParams>();
 }
 

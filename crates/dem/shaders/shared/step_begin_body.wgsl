@@ -28,44 +28,68 @@ override BEGIN_WG: u32 = 64u;
 @group(0) @binding(8) var<storage, read> rebuild_args_full: array<u32>;
 @group(0) @binding(9) var<storage, read_write> rebuild_args: array<u32>;
 
-// The largest vertex displacement, as f32 bits: displacements are >= 0, so
-// their bit patterns order as the floats do (an integer max is exact and
-// order-independent; workgroup memory starts zeroed).
-var<workgroup> mesh_moved_bits: atomic<u32>;
+// The most worlds side by side (World::new_batch checks it).
+const MAX_WORLDS: u32 = 64u;
+
+// The largest vertex displacement of each world's meshes, as f32 bits:
+// displacements are >= 0, so their bit patterns order as the floats do (an
+// integer max is exact and order-independent; workgroup memory starts
+// zeroed).
+var<workgroup> mesh_moved_bits: array<atomic<u32>, 64>;
 
 // The start of step `step` of the batch, run by every thread of a workgroup
-// of BEGIN_WG (the kernel declares `params` and `control`).
+// of BEGIN_WG (the kernel declares `params`, `control` and `worlds`).
 fn begin_step(lid: u32, step: u32) {
     var moved = 0.0;
+    var world = 0u;
     for (var t = lid; t < params.n_triangles; t += BEGIN_WG) {
+        let w = world_of_triangle(t, params);
+        if (w != world) {
+            atomicMax(&mesh_moved_bits[world], bitcast<u32>(moved));
+            moved = 0.0;
+            world = w;
+        }
         let mesh = tri_mesh[t];
         let pose = mesh_pose[step * params.n_meshes + mesh];
         let tags = vec3<u32>(mesh, meshes[mesh].material, 0u);
         for (var k = 0u; k < 3u; k++) {
-            let w = pose.position.xyz + quat_rotate(pose.orientation, tri_local[3u * t + k].xyz);
-            tri_world[3u * t + k] = vec4<f32>(w, bitcast<f32>(tags[k]));
-            moved = max(moved, length(w - tri_ref[3u * t + k].xyz));
+            let v = pose.position.xyz + quat_rotate(pose.orientation, tri_local[3u * t + k].xyz);
+            tri_world[3u * t + k] = vec4<f32>(v, bitcast<f32>(tags[k]));
+            moved = max(moved, length(v - tri_ref[3u * t + k].xyz));
         }
     }
-    atomicMax(&mesh_moved_bits, bitcast<u32>(moved));
+    atomicMax(&mesh_moved_bits[world], bitcast<u32>(moved));
     workgroupBarrier();
     if (lid == 0u) {
-        // the largest since the last build (the test is on the running maximum)
-        atomicMax(&control.max_mesh_disp_bits, atomicLoad(&mesh_moved_bits));
         let skin = params.domain_min.w;
-        let d_p = bitcast<f32>(atomicLoad(&control.max_disp_bits));
-        let d_m = bitcast<f32>(atomicLoad(&control.max_mesh_disp_bits));
-        let rebuild = control.force_rebuild != 0u || 2.0 * d_p >= skin || d_p + d_m >= skin;
-        control.rebuild = select(0u, 1u, rebuild);
-        if (rebuild) {
-            control.force_rebuild = 0u;
-            control.rebuild_count = control.rebuild_count + 1u;
-            atomicStore(&control.max_disp_bits, 0u);
-            atomicStore(&control.max_mesh_disp_bits, 0u);
+        let per_world = params.n_particles / WORLDS;
+        var any_rebuild = false;
+        var rebuilding_before = 0u;
+        for (var w = 0u; w < WORLDS; w++) {
+            // the largest since the last build (the test is on the running maximum)
+            atomicMax(&control[w].max_mesh_disp_bits, atomicLoad(&mesh_moved_bits[w]));
+            let d_p = bitcast<f32>(atomicLoad(&control[w].max_disp_bits));
+            let d_m = bitcast<f32>(atomicLoad(&control[w].max_mesh_disp_bits));
+            // a world stopped by an error is frozen: it rebuilds no more
+            let rebuild = atomicLoad(&control[w].error_code) == 0u
+                && (control[w].force_rebuild != 0u || 2.0 * d_p >= skin || d_p + d_m >= skin);
+            control[w].rebuild = select(0u, 1u, rebuild);
+            worlds[w].rebuild = select(0u, 1u, rebuild);
+            // the scan counts only the rebuilding worlds' particles: a slot
+            // from it, shifted by this, is the particle's in its own world
+            worlds[w].sort_shift = w * per_world - rebuilding_before * per_world;
+            if (rebuild) {
+                control[w].force_rebuild = 0u;
+                control[w].rebuild_count = control[w].rebuild_count + 1u;
+                atomicStore(&control[w].max_disp_bits, 0u);
+                atomicStore(&control[w].max_mesh_disp_bits, 0u);
+                any_rebuild = true;
+                rebuilding_before += 1u;
+            }
         }
         let n = arrayLength(&rebuild_args_full);
         for (var k = 0u; k < n; k++) {
-            rebuild_args[k] = select(0u, rebuild_args_full[k], rebuild);
+            rebuild_args[k] = select(0u, rebuild_args_full[k], any_rebuild);
         }
     }
 }

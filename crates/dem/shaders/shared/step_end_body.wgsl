@@ -19,42 +19,53 @@ var<workgroup> share_torque: array<vec3<f32>, 64>;
 // The end of the batch's current step, run by every thread of a workgroup
 // of at least REDUCE_WG (threads past it only keep the barriers company, so
 // the sums are those of 64 threads whatever the width); returns the next
-// step's index in the batch. The kernel declares `params` and `control`.
+// step's index in the batch. The kernel declares `params`, `control` and `worlds`.
+// Each world sums its own workgroups' shares (wall_list gives each world
+// its own, from worlds[w].wall_group_start), lane l taking the world's
+// workgroups l, l + 64, ...: the sums of the world alone.
 fn end_step(lid: u32) -> u32 {
-    // wall_forces' workgroups, the only ones with a share
-    let n_groups = control.wall_group_count;
-    let step = control.step_in_batch;
+    let step = control[0].step_in_batch;
     let lane = lid < REDUCE_WG;
-    for (var m = 0u; m < params.n_meshes; m++) {
-        if (lane) {
-            var f = vec3<f32>(0.0);
-            var t = vec3<f32>(0.0);
-            for (var g = lid; g < n_groups; g += REDUCE_WG) {
-                f += wrench_partial[2u * (g * params.n_meshes + m)].xyz;
-                t += wrench_partial[2u * (g * params.n_meshes + m) + 1u].xyz;
+    let per_world = params.n_meshes / WORLDS;
+    for (var w = 0u; w < WORLDS; w++) {
+        // wall_forces' workgroups, the only ones with a share
+        let n_groups = control[w].wall_group_count;
+        let first_group = worlds[w].wall_group_start;
+        for (var local_mesh = 0u; local_mesh < per_world; local_mesh++) {
+            let m = w * per_world + local_mesh;
+            if (lane) {
+                var f = vec3<f32>(0.0);
+                var t = vec3<f32>(0.0);
+                for (var g = lid; g < n_groups; g += REDUCE_WG) {
+                    let share = 2u * ((first_group + g) * per_world + local_mesh);
+                    f += wrench_partial[share].xyz;
+                    t += wrench_partial[share + 1u].xyz;
+                }
+                share_force[lid] = f;
+                share_torque[lid] = t;
             }
-            share_force[lid] = f;
-            share_torque[lid] = t;
-        }
-        workgroupBarrier();
-        for (var stride = REDUCE_WG / 2u; stride > 0u; stride = stride >> 1u) {
-            if (lid < stride) {
-                share_force[lid] += share_force[lid + stride];
-                share_torque[lid] += share_torque[lid + stride];
+            workgroupBarrier();
+            for (var stride = REDUCE_WG / 2u; stride > 0u; stride = stride >> 1u) {
+                if (lid < stride) {
+                    share_force[lid] += share_force[lid + stride];
+                    share_torque[lid] += share_torque[lid + stride];
+                }
+                workgroupBarrier();
+            }
+            if (lid == 0u) {
+                wrench_series[2u * (step * params.n_meshes + m)] = vec4<f32>(share_force[0], 0.0);
+                wrench_series[2u * (step * params.n_meshes + m) + 1u] = vec4<f32>(share_torque[0], 0.0);
             }
             workgroupBarrier();
         }
-        if (lid == 0u) {
-            wrench_series[2u * (step * params.n_meshes + m)] = vec4<f32>(share_force[0], 0.0);
-            wrench_series[2u * (step * params.n_meshes + m) + 1u] = vec4<f32>(share_torque[0], 0.0);
-        }
-        workgroupBarrier();
     }
     // every thread has read the counters before lid 0 advances them
     workgroupBarrier();
     if (lid == 0u) {
-        control.step_in_batch = step + 1u;
-        control.step_total = control.step_total + 1u;
+        for (var w = 0u; w < WORLDS; w++) {
+            control[w].step_in_batch = step + 1u;
+            control[w].step_total = control[w].step_total + 1u;
+        }
     }
     return step + 1u;
 }

@@ -149,6 +149,43 @@ fn quat_rotate(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
     return v + q.w * t + cross(q.xyz, t);
 }
 
+// Worlds side by side (World::new_batch): WORLDS independent worlds of one
+// structure, world w holding the particles [w N, (w + 1) N), the cells
+// [w C, ...), the triangles [w T, ...) and the meshes [w M, ...) of the
+// totals in SimParams, each its own Control and WorldStep. Each world's
+// sums, lists and rebuilds are its own, so a world's bits do not depend on
+// the others.
+override WORLDS: u32 = 1u;
+
+// A world's part of the step, decided in step_begin (scratch, not saved).
+struct WorldStep {
+    // 1 when the world rebuilds its lists this step
+    rebuild: u32,
+    // added to a sorted slot from the scan over every world's cells to give
+    // the particle's index in its own world's range (u32 arithmetic wraps)
+    sort_shift: u32,
+    // the first of wall_forces' workgroups that are this world's
+    wall_group_start: u32,
+    pad0: u32,
+}
+
+fn world_of_particle(i: u32, p: SimParams) -> u32 {
+    return i / max(p.n_particles / WORLDS, 1u);
+}
+
+fn world_of_cell(c: u32, p: SimParams) -> u32 {
+    return c / max(p.n_cells / WORLDS, 1u);
+}
+
+fn world_of_triangle(t: u32, p: SimParams) -> u32 {
+    return t / max(p.n_triangles / WORLDS, 1u);
+}
+
+// The first cell (global index) of world w.
+fn world_first_cell(w: u32, p: SimParams) -> u32 {
+    return w * (p.n_cells / WORLDS);
+}
+
 // Linear invocation index for 2-D dispatches (more than 65,535 workgroups).
 fn linear_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return (wid.y * nwg.x + wid.x) * WG + lid;

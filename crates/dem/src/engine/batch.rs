@@ -189,11 +189,19 @@ impl World {
     /// for timing a rebuild. The lists' order, and so the last bits of the
     /// sums over them, may then differ from a run that was not asked.
     pub fn request_rebuild(&mut self) {
-        self.queue.write_buffer(
-            &self.buffers[BufferId::Control],
-            std::mem::offset_of!(Control, force_rebuild) as u64,
-            bytemuck::bytes_of(&1u32),
-        );
+        self.write_every_control(std::mem::offset_of!(Control, force_rebuild), 1);
+    }
+
+    /// One field (at byte `offset`) of every world's control block.
+    pub(super) fn write_every_control(&self, offset: usize, value: u32) {
+        let size = std::mem::size_of::<Control>();
+        for w in 0..self.worlds as usize {
+            self.queue.write_buffer(
+                &self.buffers[BufferId::Control],
+                (w * size + offset) as u64,
+                bytemuck::bytes_of(&value),
+            );
+        }
     }
 
     /// Set the number of released particles and rebuild the lists on the next step.
@@ -204,11 +212,7 @@ impl World {
             0,
             bytemuck::bytes_of(&self.params),
         );
-        self.queue.write_buffer(
-            &self.buffers[BufferId::Control],
-            std::mem::offset_of!(Control, force_rebuild) as u64,
-            bytemuck::bytes_of(&1u32),
-        );
+        self.write_every_control(std::mem::offset_of!(Control, force_rebuild), 1);
     }
 
     /// Encode and submit `batch` steps from step `first_step`, their
@@ -229,7 +233,7 @@ impl World {
             let mut passes = Passes::One(&mut pass);
             self.encode_steps(&mut passes, batch);
         }
-        let control_bytes = std::mem::size_of::<Control>() as u64;
+        let control_bytes = std::mem::size_of::<Control>() as u64 * u64::from(self.worlds);
         let series_bytes = 32 * u64::from(batch) * n_meshes as u64;
         let staging = &self.staging[slot];
         encoder.copy_buffer_to_buffer(
@@ -270,7 +274,7 @@ impl World {
             submission,
         } = done;
         let n_meshes = self.meshes.len();
-        let control_bytes = std::mem::size_of::<Control>() as u64;
+        let control_bytes = std::mem::size_of::<Control>() as u64 * u64::from(self.worlds);
         let series_bytes = 32 * u64::from(batch) * n_meshes as u64;
         let raw: Vec<u32> = map_read_after(
             &self.device,
@@ -279,8 +283,14 @@ impl World {
             Some(submission),
         )?;
         let words = std::mem::size_of::<Control>() / 4;
-        let control: Control = bytemuck::pod_read_unaligned(bytemuck::cast_slice(&raw[..words]));
-        let series: &[f32] = bytemuck::cast_slice(&raw[words..]);
+        let controls: Vec<Control> = (0..self.worlds as usize)
+            .map(|w| {
+                bytemuck::pod_read_unaligned(bytemuck::cast_slice(&raw[w * words..(w + 1) * words]))
+            })
+            .collect();
+        let control = combined_control(&controls);
+        self.world_controls = controls;
+        let series: &[f32] = bytemuck::cast_slice(&raw[self.worlds as usize * words..]);
         for s in 0..batch as usize {
             for (m, trace) in out.wrenches.iter_mut().enumerate() {
                 let o = 8 * (s * n_meshes + m);
@@ -421,10 +431,26 @@ impl World {
             );
         }
         // step_in_batch is the first field of the control block
-        self.queue.write_buffer(
-            &self.buffers[BufferId::Control],
-            0,
-            bytemuck::bytes_of(&0u32),
-        );
+        self.write_every_control(0, 0);
     }
+}
+
+/// The worlds' control blocks as one: the counters at their largest, the
+/// overflow bits together, and the first world's error that stopped (a
+/// world alone: its own block).
+fn combined_control(controls: &[Control]) -> Control {
+    let mut c = controls[0];
+    for o in &controls[1..] {
+        c.rebuild_count = c.rebuild_count.max(o.rebuild_count);
+        c.max_neighbours_seen = c.max_neighbours_seen.max(o.max_neighbours_seen);
+        c.max_wall_candidates_seen = c.max_wall_candidates_seen.max(o.max_wall_candidates_seen);
+        c.contact_slot_overflow = c.contact_slot_overflow.max(o.contact_slot_overflow);
+        c.wall_overflow_bits |= o.wall_overflow_bits;
+        if c.error_code == 0 && o.error_code != 0 {
+            c.error_code = o.error_code;
+            c.error_particle = o.error_particle;
+            c.error_step = o.error_step;
+        }
+    }
+    c
 }

@@ -140,6 +140,9 @@ buffer_table! {
     RebuildArgs => "rebuild_args", "scoop.rebuild_args";
     /// wall_forces' indirect arguments, written by wall_list.
     WallArgs => "wall_args", "scoop.wall_args";
+    /// Each world's part of the step (`WorldStep`): its rebuild, its sort
+    /// shift and its first workgroup of wall_forces.
+    WorldSteps => "worlds", "scoop.worlds";
 }
 
 impl BufferId {

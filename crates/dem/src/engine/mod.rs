@@ -5,7 +5,8 @@
 //! The `World` by concern: what it is built from (`setup`), its buffers'
 //! one table (`buffers`), the world (`world`), the step encoder (`step`),
 //! batches of steps and their readback (`batch`), its state in bytes
-//! (`state`), and reading it back (`inspect`).
+//! (`state`), reading it back (`inspect`), and worlds side by side
+//! (`worlds`).
 
 mod batch;
 mod buffers;
@@ -17,6 +18,7 @@ mod setup;
 mod state;
 mod step;
 mod world;
+mod worlds;
 
 pub use batch::{Advance, MAX_ADVANCE_STEPS, MAX_BATCH, Wrench, overlap_batches};
 pub use buffers::BufferId;
@@ -30,3 +32,4 @@ pub use setup::{
 };
 pub use state::{EngineState, ParticleState, STATE_FORMAT};
 pub use world::{Stats, World};
+pub use worlds::MAX_WORLDS;

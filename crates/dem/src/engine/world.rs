@@ -64,6 +64,11 @@ pub struct World {
     /// Triangles kept per particle as wall candidates (the kernels'
     /// `WALL_CANDIDATES`).
     pub(super) wall_candidates: u32,
+    /// Worlds side by side (1 but for `World::new_batch`; the kernels'
+    /// `WORLDS`).
+    pub(super) worlds: u32,
+    /// Each world's control block at the last batch read back.
+    pub(super) world_controls: Vec<Control>,
 }
 
 pub(super) fn f4(v: DVec3, w: f32) -> [f32; 4] {
@@ -72,8 +77,19 @@ pub(super) fn f4(v: DVec3, w: f32) -> [f32; 4] {
 
 impl World {
     pub fn new(ctx: &GpuContext, setup: WorldSetup) -> Result<Self, EngineError> {
+        Self::build(ctx, setup, 1)
+    }
+
+    /// The world of `setup`, which holds `worlds` worlds of one structure
+    /// side by side (`World::new_batch` combines them), each
+    /// `particles / worlds` particles and `meshes / worlds` meshes.
+    pub(super) fn build(
+        ctx: &GpuContext,
+        setup: WorldSetup,
+        worlds: u32,
+    ) -> Result<Self, EngineError> {
         let device = ctx.device.clone();
-        let n = check_setup(&setup)?;
+        let n = check_setup(&setup, worlds)?;
         let releases = release_schedule(&setup.release_s, n, setup.dt)?;
         let active = releases
             .iter()
@@ -83,13 +99,26 @@ impl World {
             .unwrap_or(0);
         let r_max = setup.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
         check_periodic(&setup, r_max)?;
-        let (cell, dims, n_cells) = grid_of(&setup, n, r_max)?;
+        // each world's grid is the one it has alone
+        let (cell, dims, world_cells) = grid_of(&setup, n / worlds, r_max)?;
+        let n_cells = world_cells * worlds;
         let n_tri: usize = setup.meshes.iter().map(|m| m.triangles.len()).sum();
         let params = sim_params(&setup, active, cell, dims, n_cells, n_tri);
         let (particles, clumps) = particle_arrays(&setup)?;
         let walls = WallArrays::new(&setup, n_tri)?;
         let batch_poses = u64::from(MAX_BATCH) * setup.meshes.len().max(1) as u64;
-        let wall_candidates = wall_candidates_needed(&setup.meshes, r_max + setup.skin);
+        // a particle meets its own world's meshes only
+        let per_world_meshes = setup.meshes.len() / worlds as usize;
+        let wall_candidates = if per_world_meshes == 0 {
+            wall_candidates_needed(&[], r_max + setup.skin)
+        } else {
+            setup
+                .meshes
+                .chunks(per_world_meshes)
+                .map(|m| wall_candidates_needed(m, r_max + setup.skin))
+                .max()
+                .unwrap_or(MIN_WALL_CANDIDATES)
+        };
         let grid_dims = [
             params.grid_dims[0],
             params.grid_dims[1],
@@ -103,13 +132,22 @@ impl World {
         let (sizes, split_history) =
             scratch_sizes(ctx, &setup, (n, n_cells, n_tri), wall_candidates, tri_bins)?;
         let args = DispatchArgs::new(n, n_cells, n_tri);
-        let buffers = create_buffers(&device, &params, &walls, &particles, &clumps, &sizes, &args);
+        let buffers = create_buffers(
+            &device,
+            &params,
+            &walls,
+            (&particles, &clumps),
+            &sizes,
+            &args,
+            worlds,
+        );
         let kernels = build_kernels(
             ctx,
             &setup,
             &params,
             split_history,
             (wall_candidates, tri_bins, r_max + setup.skin),
+            worlds,
         )?;
         let scan = PrefixScan::new(&device, &kernels, &buffers[BufferId::CellStart], n_cells)?;
 
@@ -130,7 +168,8 @@ impl World {
         let staging = ["scoop.staging.0", "scoop.staging.1"].map(|label| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
-                size: (std::mem::size_of::<Control>() as u64 + 32 * batch_poses)
+                size: (std::mem::size_of::<Control>() as u64 * u64::from(worlds)
+                    + 32 * batch_poses)
                     .next_multiple_of(16),
                 usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
@@ -190,6 +229,8 @@ impl World {
             runaway_speed: setup.runaway_speed,
             gpu_bytes,
             wall_candidates,
+            worlds,
+            world_controls: Vec::new(),
         })
     }
 
@@ -286,7 +327,7 @@ impl World {
 /// The setup is one the engine can build: particles there, within the
 /// limits of the GPU structs, the pair table the materials' square, every
 /// particle's material and radius valid. Returns the particle count.
-fn check_setup(setup: &WorldSetup) -> Result<u32, EngineError> {
+fn check_setup(setup: &WorldSetup, worlds: u32) -> Result<u32, EngineError> {
     let n = setup.particles.len();
     if n == 0 {
         return Err(EngineError::Invalid("the scene has no particles".into()));
@@ -302,10 +343,10 @@ fn check_setup(setup: &WorldSetup) -> Result<u32, EngineError> {
             setup.planes.len()
         )));
     }
-    if setup.meshes.len() > MAX_MESHES as usize {
+    if setup.meshes.len() > (MAX_MESHES * worlds) as usize {
         return Err(EngineError::Invalid(format!(
             "{} meshes: at most {MAX_MESHES} are supported; merge some meshes",
-            setup.meshes.len()
+            setup.meshes.len() / worlds as usize
         )));
     }
     let n_mat = setup.materials.len();
@@ -740,10 +781,10 @@ fn create_buffers(
     device: &wgpu::Device,
     params: &SimParams,
     walls: &WallArrays,
-    particles: &ParticleArrays,
-    clumps: &ClumpTables,
+    (particles, clumps): (&ParticleArrays, &ClumpTables),
     sizes: &ScratchSizes,
     args: &DispatchArgs,
+    worlds: u32,
 ) -> BufferTable {
     let none = wgpu::BufferUsages::empty();
     let control = Control {
@@ -757,7 +798,7 @@ fn create_buffers(
         let label = id.label();
         match id {
             Params => uniform_init(device, label, params),
-            Control => storage_init(device, label, &[control], none),
+            Control => storage_init(device, label, &vec![control; worlds as usize], none),
             Pairs => storage_init(device, label, &walls.pairs, none),
             Planes => storage_init(device, label, &walls.planes, none),
             Meshes => storage_init(device, label, &walls.mesh_info, none),
@@ -789,6 +830,12 @@ fn create_buffers(
                 wgpu::BufferUsages::INDIRECT,
             ),
             WallArgs => storage_init(device, label, &[0u32; 4], wgpu::BufferUsages::INDIRECT),
+            WorldSteps => storage_init(
+                device,
+                label,
+                &vec![WorldStep::default(); worlds as usize],
+                none,
+            ),
         }
     })
 }
@@ -811,6 +858,7 @@ fn build_kernels(
     params: &SimParams,
     split_history: bool,
     (wall_candidates, tri_bins, tri_reach): (u32, u64, f64),
+    worlds: u32,
 ) -> Result<Kernels, EngineError> {
     // Branches on these are resolved when the pipelines are built, so a
     // CPU adapter never runs the other model's code under a lane mask;
@@ -839,6 +887,7 @@ fn build_kernels(
             // step_begin's threads (see its header)
             ("BEGIN_WG", if ctx.is_software() { 64.0 } else { 256.0 }),
             ("SPLIT_HISTORY", f64::from(u8::from(split_history))),
+            ("WORLDS", f64::from(worlds)),
         ],
     )
 }

@@ -248,6 +248,28 @@ pub struct ScanParams {
     pub pad1: u32,
     pub pad2: u32,
 }
+/// A world's part of a step (`shaders/shared/types.wgsl`), one per world
+/// side by side: decided in `step_begin` and `wall_list`, not saved.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct WorldStep {
+    /// 1 when the world rebuilds its lists this step.
+    pub rebuild: u32,
+    /// Added to a slot from the scan over every world's cells to give the
+    /// particle's index in its own world's range (wrapping).
+    pub sort_shift: u32,
+    /// The world's first workgroup of `wall_forces`.
+    pub wall_group_start: u32,
+    pub pad0: u32,
+}
+
+gpu_layout!(WorldStep {
+    rebuild,
+    sort_shift,
+    wall_group_start,
+    pad0,
+});
+
 gpu_layout!(ScanParams {
     count,
     pad0,

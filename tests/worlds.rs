@@ -1,0 +1,134 @@
+//! Worlds side by side (`World::new_batch`): each world's particles and
+//! mesh wrenches are, bit for bit, those it has when stepped alone, while
+//! its neighbour lists are rebuilt at its own steps.
+
+mod common;
+
+use common::*;
+use glam::DVec3;
+use scoop::engine::{Linear, MeshWall, World};
+
+/// A vertical steel plate (two triangles) across the box at x = 0 in its
+/// own frame, pushed along x at `speed` from t = 0.
+fn pusher(speed: f64) -> MeshWall {
+    MeshWall {
+        name: "pusher".into(),
+        material: 1,
+        vertices: vec![
+            DVec3::new(0.0, -0.05, 0.0),
+            DVec3::new(0.0, 0.05, 0.0),
+            DVec3::new(0.0, 0.05, 0.08),
+            DVec3::new(0.0, -0.05, 0.08),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(Linear {
+            origin: DVec3::new(-0.027, 0.0, 0.0),
+            velocity: DVec3::new(speed, 0.0, 0.0),
+            start: 0.0,
+            end: 1.0,
+        }),
+    }
+}
+
+/// World `w` of the test: 216 spheres dropped from a height of the world's
+/// own onto a floor, jittered by its own seed, with the plate pushed at
+/// its own speed.
+fn bed(w: usize) -> Bed {
+    let r = 0.003;
+    let lift = [0.0, 0.004, 0.011][w];
+    let mut bed = Bed::new(lattice(
+        DVec3::new(-0.02, -0.02, r + 0.001 + lift),
+        [6, 6, 6],
+        2.2 * r,
+        r,
+        0.05 * r,
+        7 + w as u64,
+    ));
+    bed.planes.push(plane(DVec3::ZERO, DVec3::Z, 1));
+    bed.planes
+        .push(plane(DVec3::new(0.0, -0.045, 0.0), DVec3::Y, 1));
+    bed.planes
+        .push(plane(DVec3::new(0.0, 0.045, 0.0), -DVec3::Y, 1));
+    bed.planes
+        .push(plane(DVec3::new(0.05, 0.0, 0.0), -DVec3::X, 1));
+    bed.meshes.push(pusher([0.2, 0.35, 0.12][w]));
+    bed.domain = (DVec3::new(-0.06, -0.06, -0.01), DVec3::new(0.06, 0.06, 0.2));
+    bed
+}
+
+#[test]
+fn worlds_side_by_side_step_as_each_alone() {
+    let ctx = context();
+    let steps = 2_500;
+    let alone: Vec<_> = (0..3)
+        .map(|w| {
+            let mut world = bed(w).world(&ctx);
+            let advance = world.advance(steps).unwrap();
+            (
+                world.read_particles().unwrap(),
+                advance,
+                world.stats().rebuilds,
+            )
+        })
+        .collect();
+    // the worlds rebuild at steps of their own
+    let rebuilds: Vec<u32> = alone.iter().map(|a| a.2).collect();
+    assert!(
+        rebuilds[0] != rebuilds[1] || rebuilds[1] != rebuilds[2],
+        "the test's worlds should rebuild apart: {rebuilds:?}"
+    );
+    let mut batch = World::new_batch(&ctx, (0..3).map(|w| bed(w).setup()).collect()).unwrap();
+    assert_eq!(batch.worlds(), 3);
+    let advance = batch.advance(steps).unwrap();
+    let particles = batch.read_particles().unwrap();
+    let n = alone[0].0.len();
+    assert_eq!(particles.len(), 3 * n);
+    for (w, (own, own_advance, _)) in alone.iter().enumerate() {
+        for (k, p) in own.iter().enumerate() {
+            let q = &particles[w * n + k];
+            assert_eq!(q.id as usize, w * n + k);
+            assert_eq!(
+                (q.position, q.velocity, q.angular_velocity),
+                (p.position, p.velocity, p.angular_velocity),
+                "world {w}, particle {k}"
+            );
+        }
+        assert_eq!(
+            advance.wrenches[w], own_advance.wrenches[0],
+            "world {w}: the plate's wrench at every step"
+        );
+        assert!(
+            own_advance.peak_force(0) > 0.0,
+            "world {w}'s plate should meet the spheres"
+        );
+    }
+    eprintln!(
+        "{steps} steps, rebuilds alone {rebuilds:?}, {} in the batch at most",
+        batch.stats().rebuilds
+    );
+}
+
+#[test]
+fn worlds_of_different_structure_are_refused_by_what_differs() {
+    let ctx = context();
+    let mut fewer = bed(1);
+    fewer.particles.pop();
+    let refused = |setups| match World::new_batch(&ctx, setups) {
+        Ok(_) => panic!("worlds of different structure side by side"),
+        Err(e) => e.to_string(),
+    };
+    let err = refused(vec![bed(0).setup(), fewer.setup()]);
+    assert!(
+        err.contains("world 1") && err.contains("particle count"),
+        "{err}"
+    );
+    let mut more_planes = bed(1);
+    more_planes
+        .planes
+        .push(plane(DVec3::new(0.05, 0.0, 0.0), -DVec3::X, 1));
+    let err = refused(vec![bed(0).setup(), more_planes.setup()]);
+    assert!(err.contains("planes"), "{err}");
+    let err = refused(Vec::new());
+    assert!(err.contains("worlds side by side"), "{err}");
+}
