@@ -68,7 +68,7 @@ fn a_bucket_in_empty_space_costs_only_its_weight() {
             r#"{"method": "keyframes", "phases": [
                 {"name": "insert", "dx_m": 0.03},
                 {"name": "rock", "pivot": "heel", "turn_deg": 20},
-                {"name": "crowd", "dx_m": 0.02, "dz_m": 0.015, "turn_deg": 10},
+                {"name": "crowd", "dx_m": 0.02, "dz_m": 0.015, "turn_deg": 10, "combined": "end_together"},
                 {"name": "lift", "dz_m": 0.05},
                 {"name": "dump", "turn_deg": -40, "speed_m_s": 0.05}
             ]}"#,
