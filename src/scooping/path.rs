@@ -791,5 +791,25 @@ mod tests {
         let p = area("variants/coordinated_full_curl.json");
         assert!(p.area_m2 > 5e-4, "{p:?}");
         assert_eq!(p.worst_phase.as_deref(), Some("advance_tilt"));
+        // every shipped scoop of the default pile builds its path on it
+        // (a path that dips the heel below the floor is refused)
+        let mut built = 0;
+        for entry in std::fs::read_dir(&root).unwrap() {
+            let path = entry.unwrap().path();
+            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            let value: serde_json::Value = match serde_json::from_str(&text) {
+                Ok(v) => v,
+                Err(_) => continue,
+            };
+            if value.get("trajectory").is_none() || value["pile"]["scene"] != "pile.json" {
+                continue;
+            }
+            let loaded = crate::scooping::load_scoop_scene(&path).unwrap();
+            if let Err(e) = trajectory_on(&loaded, &geometry) {
+                panic!("{}: {e}", path.display());
+            }
+            built += 1;
+        }
+        assert!(built >= 7, "{built} scoop scenes of the default pile");
     }
 }
