@@ -289,7 +289,6 @@ impl World {
             })
             .collect();
         let control = combined_control(&controls);
-        self.world_controls = controls;
         let series: &[f32] = bytemuck::cast_slice(&raw[self.worlds as usize * words..]);
         for s in 0..batch as usize {
             for (m, trace) in out.wrenches.iter_mut().enumerate() {

@@ -67,8 +67,6 @@ pub struct World {
     /// Worlds side by side (1 but for `World::new_batch`; the kernels'
     /// `WORLDS`).
     pub(super) worlds: u32,
-    /// Each world's control block at the last batch read back.
-    pub(super) world_controls: Vec<Control>,
 }
 
 pub(super) fn f4(v: DVec3, w: f32) -> [f32; 4] {
@@ -230,7 +228,6 @@ impl World {
             gpu_bytes,
             wall_candidates,
             worlds,
-            world_controls: Vec::new(),
         })
     }
 
