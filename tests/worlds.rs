@@ -109,6 +109,71 @@ fn worlds_side_by_side_step_as_each_alone() {
     );
 }
 
+/// A world that diverges side by side stops and is reported (the
+/// particle, the failure), frozen where it failed; the others go on and
+/// end as they do alone; once every world has failed the run ends.
+#[test]
+fn a_diverging_world_stops_alone() {
+    let ctx = context();
+    let steps = 1_500;
+    let runaway = || {
+        let mut b = bed(1);
+        // far past the runaway speed (50 m/s)
+        b.particles[5].velocity = DVec3::new(0.0, 0.0, 80.0);
+        b
+    };
+    let mut alone = runaway().world(&ctx);
+    let err = alone.advance(steps).unwrap_err().to_string();
+    assert!(err.contains("runaway") || err.contains("speed"), "{err}");
+    let alone_ok: Vec<_> = [0usize, 2]
+        .iter()
+        .map(|&w| {
+            let mut world = bed(w).world(&ctx);
+            let advance = world.advance(steps).unwrap();
+            (world.read_particles().unwrap(), advance)
+        })
+        .collect();
+    let setups = vec![bed(0).setup(), runaway().setup(), bed(2).setup()];
+    let mut batch = World::new_batch(&ctx, setups).unwrap();
+    let advance = batch.advance(steps).expect("the other worlds go on");
+    assert_eq!(advance.steps, steps);
+    let n = alone_ok[0].0.len();
+    let failure = batch.world_failure(1).expect("world 1 is reported");
+    assert_eq!(failure.particle as usize, n + 5, "{failure}");
+    assert_eq!(
+        failure.failure,
+        scoop::engine::Failure::Runaway,
+        "{failure}"
+    );
+    assert!(batch.world_failure(0).is_none() && batch.world_failure(2).is_none());
+    let particles = batch.read_particles().unwrap();
+    for (slot, &w) in [0usize, 2].iter().enumerate() {
+        let (own, own_advance) = &alone_ok[slot];
+        for (k, p) in own.iter().enumerate() {
+            let q = &particles[w * n + k];
+            assert_eq!(
+                (q.position, q.velocity),
+                (p.position, p.velocity),
+                "world {w}, particle {k}"
+            );
+        }
+        assert_eq!(advance.wrenches[w], own_advance.wrenches[0], "world {w}");
+    }
+    // world 1 froze where it failed: it no longer moves
+    let frozen: Vec<DVec3> = particles[n..2 * n].iter().map(|p| p.position).collect();
+    batch.advance(100).unwrap();
+    let later = batch.read_particles().unwrap();
+    assert!(
+        later[n..2 * n]
+            .iter()
+            .zip(&frozen)
+            .all(|(p, f)| p.position == *f)
+    );
+    // every world failed: the run ends
+    let mut all = World::new_batch(&ctx, vec![runaway().setup(), runaway().setup()]).unwrap();
+    assert!(all.advance(10).is_err());
+}
+
 #[test]
 fn worlds_of_different_structure_are_refused_by_what_differs() {
     let ctx = context();

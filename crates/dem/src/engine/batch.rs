@@ -288,7 +288,24 @@ impl World {
                 bytemuck::pod_read_unaligned(bytemuck::cast_slice(&raw[w * words..(w + 1) * words]))
             })
             .collect();
-        let control = combined_control(&controls);
+        // Side by side, a world that failed is frozen (its particles stop,
+        // it rebuilds no more) and reported; the others go on. Alone, or
+        // once every world has failed, the failure ends the run.
+        if self.worlds > 1 {
+            for (w, c) in controls.iter().enumerate() {
+                if c.error_code != 0 && self.world_failures[w].is_none() {
+                    if let EngineError::Diverged(d) = self.diagnose(c) {
+                        log::warn!("world {w} of {} stopped: {d}", self.worlds);
+                        self.world_failures[w] = Some(*d);
+                    }
+                }
+            }
+        }
+        let all_failed = self.world_failures.iter().all(Option::is_some);
+        let mut control = combined_control(&controls);
+        if self.worlds > 1 && !all_failed {
+            control.error_code = 0;
+        }
         let series: &[f32] = bytemuck::cast_slice(&raw[self.worlds as usize * words..]);
         for s in 0..batch as usize {
             for (m, trace) in out.wrenches.iter_mut().enumerate() {
@@ -375,6 +392,12 @@ impl World {
             });
         }
         Ok(())
+    }
+
+    /// How world `w` of worlds side by side failed, if it did (it is then
+    /// frozen at the failing step while the others go on).
+    pub fn world_failure(&self, w: usize) -> Option<&Diagnosis> {
+        self.world_failures.get(w).and_then(Option::as_ref)
     }
 
     pub(super) fn diagnose(&self, control: &Control) -> EngineError {

@@ -67,6 +67,8 @@ pub struct World {
     /// Worlds side by side (1 but for `World::new_batch`; the kernels'
     /// `WORLDS`).
     pub(super) worlds: u32,
+    /// Each world's failure, once it failed (side by side only).
+    pub(super) world_failures: Vec<Option<super::diagnosis::Diagnosis>>,
 }
 
 pub(super) fn f4(v: DVec3, w: f32) -> [f32; 4] {
@@ -228,6 +230,7 @@ impl World {
             gpu_bytes,
             wall_candidates,
             worlds,
+            world_failures: vec![None; worlds as usize],
         })
     }
 
