@@ -293,11 +293,12 @@ impl World {
         // once every world has failed, the failure ends the run.
         if self.worlds > 1 {
             for (w, c) in controls.iter().enumerate() {
-                if c.error_code != 0 && self.world_failures[w].is_none() {
-                    if let EngineError::Diverged(d) = self.diagnose(c) {
-                        log::warn!("world {w} of {} stopped: {d}", self.worlds);
-                        self.world_failures[w] = Some(*d);
-                    }
+                if c.error_code != 0
+                    && self.world_failures[w].is_none()
+                    && let EngineError::Diverged(d) = self.diagnose(c)
+                {
+                    log::warn!("world {w} of {} stopped: {d}", self.worlds);
+                    self.world_failures[w] = Some(*d);
                 }
             }
         }
