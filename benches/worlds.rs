@@ -10,29 +10,8 @@ mod common;
 
 use common::*;
 use glam::DVec3;
-use scoop::engine::{Linear, MeshWall, World};
+use scoop::engine::World;
 use std::time::Instant;
-
-fn pusher(speed: f64) -> MeshWall {
-    MeshWall {
-        name: "pusher".into(),
-        material: 1,
-        vertices: vec![
-            DVec3::new(0.0, -0.06, 0.0),
-            DVec3::new(0.0, 0.06, 0.0),
-            DVec3::new(0.0, 0.06, 0.1),
-            DVec3::new(0.0, -0.06, 0.1),
-        ],
-        triangles: vec![[0, 1, 2], [0, 2, 3]],
-        torque_reference: DVec3::ZERO,
-        motion: Box::new(Linear {
-            origin: DVec3::new(-0.05, 0.0, 0.0),
-            velocity: DVec3::new(speed, 0.0, 0.0),
-            start: 0.0,
-            end: 1.0,
-        }),
-    }
-}
 
 fn bed(w: usize) -> Bed {
     let r = 0.003;
@@ -51,7 +30,8 @@ fn bed(w: usize) -> Bed {
         .push(plane(DVec3::new(0.0, 0.055, 0.0), -DVec3::Y, 1));
     bed.planes
         .push(plane(DVec3::new(0.07, 0.0, 0.0), -DVec3::X, 1));
-    bed.meshes.push(pusher(0.1 + 0.02 * w as f64));
+    bed.meshes
+        .push(pusher(0.06, 0.1, -0.05, 0.1 + 0.02 * w as f64));
     bed.domain = (DVec3::new(-0.08, -0.08, -0.01), DVec3::new(0.08, 0.08, 0.2));
     bed
 }

@@ -6,30 +6,7 @@ mod common;
 
 use common::*;
 use glam::DVec3;
-use scoop::engine::{Linear, MeshWall, World};
-
-/// A vertical steel plate (two triangles) across the box at x = 0 in its
-/// own frame, pushed along x at `speed` from t = 0.
-fn pusher(speed: f64) -> MeshWall {
-    MeshWall {
-        name: "pusher".into(),
-        material: 1,
-        vertices: vec![
-            DVec3::new(0.0, -0.05, 0.0),
-            DVec3::new(0.0, 0.05, 0.0),
-            DVec3::new(0.0, 0.05, 0.08),
-            DVec3::new(0.0, -0.05, 0.08),
-        ],
-        triangles: vec![[0, 1, 2], [0, 2, 3]],
-        torque_reference: DVec3::ZERO,
-        motion: Box::new(Linear {
-            origin: DVec3::new(-0.027, 0.0, 0.0),
-            velocity: DVec3::new(speed, 0.0, 0.0),
-            start: 0.0,
-            end: 1.0,
-        }),
-    }
-}
+use scoop::engine::World;
 
 /// World `w` of the test: 216 spheres dropped from a height of the world's
 /// own onto a floor, jittered by its own seed, with the plate pushed at
@@ -52,7 +29,8 @@ fn bed(w: usize) -> Bed {
         .push(plane(DVec3::new(0.0, 0.045, 0.0), -DVec3::Y, 1));
     bed.planes
         .push(plane(DVec3::new(0.05, 0.0, 0.0), -DVec3::X, 1));
-    bed.meshes.push(pusher([0.2, 0.35, 0.12][w]));
+    bed.meshes
+        .push(pusher(0.05, 0.08, -0.027, [0.2, 0.35, 0.12][w]));
     bed.domain = (DVec3::new(-0.06, -0.06, -0.01), DVec3::new(0.06, 0.06, 0.2));
     bed
 }

@@ -67,7 +67,7 @@ pub(super) fn keyframe_phases(
             (None, Some(cruise)) => b.push_timed(&name, pivot_b, dpivot, dangle, cruise)?,
             (None, None) => {
                 let combined = p.combined.unwrap_or(b.speeds.combined);
-                b.push_timed_as(&name, pivot_b, dpivot, dangle, speed, combined)?
+                b.push_as(&name, pivot_b, dpivot, dangle, speed, combined)?
             }
             (Some(boom), cruise) => {
                 let (pin, sweep) = (DVec2::from_array(boom.pin_m), boom.turn_deg.to_radians());

@@ -139,19 +139,8 @@ impl<'a> Builder<'a> {
         dangle: f64,
         speed: f64,
     ) -> Result<(), TrajectoryError> {
-        let (move_s, turn_s) = (
-            dpivot.length() / speed,
-            dangle.abs() / self.speeds.tilt_rad_s,
-        );
         let combined = self.speeds.combined;
-        self.push_rated(
-            name,
-            pivot_b,
-            dpivot,
-            dangle,
-            (move_s, turn_s, combined),
-            None,
-        )
+        self.push_as(name, pivot_b, dpivot, dangle, speed, combined)
     }
 
     /// Move `pivot_b` by `dpivot` at `speed` while turning by `dangle` at
@@ -168,7 +157,7 @@ impl<'a> Builder<'a> {
         dangle: f64,
         speed: f64,
     ) -> Result<(), TrajectoryError> {
-        self.push_timed_as(
+        self.push_as(
             name,
             pivot_b,
             dpivot,
@@ -180,7 +169,7 @@ impl<'a> Builder<'a> {
 
     /// [`Builder::push`] with the phase's own [`CombinedMotion`] in place
     /// of the scene's (a keyframes phase's `combined`).
-    pub(super) fn push_timed_as(
+    pub(super) fn push_as(
         &mut self,
         name: &str,
         pivot_b: DVec2,

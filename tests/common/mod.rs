@@ -201,6 +201,30 @@ pub fn floor_plate(half: f64, z: f64) -> MeshWall {
     }
 }
 
+/// A vertical steel plate (two triangles) across y in [-half, half] and
+/// z in [0, height], at x = `x0` at t = 0, pushed along +x at `speed` for
+/// the first second.
+pub fn pusher(half: f64, height: f64, x0: f64, speed: f64) -> MeshWall {
+    MeshWall {
+        name: "pusher".into(),
+        material: 1,
+        vertices: vec![
+            DVec3::new(0.0, -half, 0.0),
+            DVec3::new(0.0, half, 0.0),
+            DVec3::new(0.0, half, height),
+            DVec3::new(0.0, -half, height),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        torque_reference: DVec3::ZERO,
+        motion: Box::new(scoop::engine::Linear {
+            origin: DVec3::new(x0, 0.0, 0.0),
+            velocity: DVec3::new(speed, 0.0, 0.0),
+            start: 0.0,
+            end: 1.0,
+        }),
+    }
+}
+
 /// A steel turntable at z = 0 turning about z at `omega`: one triangle
 /// around the axis, so that no edge lies under a contact on the axis.
 pub fn turntable(omega: f64) -> MeshWall {
