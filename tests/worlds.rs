@@ -175,3 +175,112 @@ fn worlds_of_different_structure_are_refused_by_what_differs() {
     let err = refused(Vec::new());
     assert!(err.contains("worlds side by side"), "{err}");
 }
+
+/// A world started again part way from a saved state of a world alone
+/// (a slot of a sweep refilled with its next run while the others go on)
+/// steps, bit for bit, as that world alone from the same state: its
+/// particles, its plate's wrench at every step and its plate's pose on the
+/// world's own clock. The saved state has wall contacts with the plate, so
+/// the triangle keys of its histories must move to the world's triangles.
+#[test]
+fn a_world_restarted_part_way_steps_as_alone_from_the_same_state() {
+    let ctx = context();
+    let (formed, steps) = (1_200, 1_300);
+    // each world's "pile": its bed stepped alone, the plate already on it
+    let saved: Vec<_> = (0..3)
+        .map(|w| {
+            let mut world = bed(w).world(&ctx);
+            world.advance(formed).unwrap();
+            world.save_state().unwrap()
+        })
+        .collect();
+    let alone: Vec<_> = (0..3)
+        .map(|w| {
+            let mut world = bed(w).world(&ctx);
+            world.restore_particles(&saved[w]).unwrap();
+            let advance = world.advance(steps).unwrap();
+            assert!(
+                advance.peak_force(0) > 0.0,
+                "world {w}: the plate should meet the spheres"
+            );
+            if w == 1 {
+                assert!(
+                    advance.wrenches[0][0].force.length() > 0.0,
+                    "world 1: the plate should touch the spheres from the first step on"
+                );
+            }
+            (
+                world.read_particles().unwrap(),
+                advance,
+                world.mesh_triangles(0),
+            )
+        })
+        .collect();
+    let mut batch = World::new_batch(&ctx, (0..3).map(|w| bed(w).setup()).collect()).unwrap();
+    let n = alone[0].0.len();
+    let m = batch.meshes_per_world();
+    // world 0 from the start, world 1 after 500 steps, world 2 after 900
+    // (until then they step their own beds from rest)
+    let starts = [0u64, 500, 900];
+    let mut traces: Vec<Vec<scoop::engine::Wrench>> = vec![Vec::new(); 3];
+    let mut done = [false; 3];
+    let mut engine_step = 0u64;
+    let events = {
+        let mut e: Vec<u64> = starts.iter().flat_map(|s| [*s, s + steps]).collect();
+        e.sort();
+        e.dedup();
+        e
+    };
+    for &at in &events {
+        if at > engine_step {
+            let advance = batch.advance(at - engine_step).unwrap();
+            for w in 0..3 {
+                if engine_step >= starts[w] && !done[w] {
+                    traces[w].extend(&advance.wrenches[w * m]);
+                }
+            }
+            engine_step = at;
+        }
+        for w in 0..3 {
+            if at == starts[w] {
+                batch.restore_world_particles(w, &saved[w]).unwrap();
+                assert_eq!(batch.world_steps(w), formed);
+            }
+            if at == starts[w] + steps {
+                done[w] = true;
+                let (own, own_advance, own_plate) = &alone[w];
+                assert_eq!(batch.world_steps(w), formed + steps, "world {w}'s clock");
+                let particles = batch.read_particles().unwrap();
+                for (k, p) in own.iter().enumerate() {
+                    let q = &particles[w * n + k];
+                    assert_eq!(
+                        (q.position, q.velocity, q.angular_velocity),
+                        (p.position, p.velocity, p.angular_velocity),
+                        "world {w}, particle {k}"
+                    );
+                }
+                assert_eq!(&traces[w], &own_advance.wrenches[0], "world {w}'s plate");
+                assert_eq!(
+                    &batch.mesh_triangles(w * m),
+                    own_plate,
+                    "world {w}'s plate pose"
+                );
+            }
+        }
+    }
+    assert!(done.iter().all(|d| *d));
+    // a state that does not fit a world is refused, naming the world
+    let mut fewer = bed(0);
+    fewer.particles.pop();
+    let mut other = fewer.world(&ctx);
+    other.advance(10).unwrap();
+    let err = batch
+        .restore_world_particles(1, &other.save_state().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("world 1") && err.contains("particles"),
+        "{err}"
+    );
+    assert!(batch.restore_world_particles(3, &saved[0]).is_err());
+}

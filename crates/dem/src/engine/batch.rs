@@ -433,10 +433,13 @@ impl World {
         let n_meshes = self.meshes.len();
         if n_meshes > 0 {
             let mut poses = Vec::with_capacity(batch as usize * n_meshes);
+            let per_world = n_meshes / self.worlds as usize;
             for s in 0..batch {
-                let t = (first_step + u64::from(s)) as f64 * self.dt;
-                for m in &self.meshes {
-                    let p: RigidPose = m.motion.pose_at(t);
+                for (k, m) in self.meshes.iter().enumerate() {
+                    // each mesh moves on its own world's clock
+                    let own = (first_step + u64::from(s))
+                        .wrapping_add_signed(self.world_origin[k / per_world]);
+                    let p: RigidPose = m.motion.pose_at(own as f64 * self.dt);
                     let q = p.orientation.normalize();
                     poses.push(MeshPose {
                         position: f4(p.position, 0.0),

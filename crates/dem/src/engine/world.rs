@@ -69,6 +69,9 @@ pub struct World {
     pub(super) worlds: u32,
     /// Each world's failure, once it failed (side by side only).
     pub(super) world_failures: Vec<Option<super::diagnosis::Diagnosis>>,
+    /// Each world's own clock: its step is the engine's plus this (0 but
+    /// for a world started again from a saved state part way, side by side).
+    pub(super) world_origin: Vec<i64>,
 }
 
 pub(super) fn f4(v: DVec3, w: f32) -> [f32; 4] {
@@ -231,6 +234,7 @@ impl World {
             wall_candidates,
             worlds,
             world_failures: vec![None; worlds as usize],
+            world_origin: vec![0; worlds as usize],
         })
     }
 
@@ -315,7 +319,7 @@ impl World {
     /// Mesh `m`'s triangles in world coordinates at the current time (from
     /// its prescribed motion, on the host).
     pub fn mesh_triangles(&self, m: usize) -> Vec<[DVec3; 3]> {
-        self.meshes[m].triangles_at(self.time())
+        self.meshes[m].triangles_at(self.world_time(self.world_of_mesh(m)))
     }
 
     /// Replace a mesh's prescribed motion from now on.
