@@ -141,7 +141,7 @@ impl World {
         let write = |id: BufferId, bytes: &[u8]| -> Result<(), EngineError> {
             let per_world = bytes.len();
             let buf = &self.buffers[id];
-            if per_world % n != 0 || ((w + 1) * per_world) as u64 > buf.size() {
+            if !per_world.is_multiple_of(n) || ((w + 1) * per_world) as u64 > buf.size() {
                 return Err(EngineError::Invalid(format!(
                     "saved buffer '{}' has {per_world} bytes, a world's share here {} of {}",
                     id.name(),
