@@ -1020,3 +1020,174 @@ fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
     );
     assert!(!dir.join("b/animation_frames").exists());
 }
+
+/// `scoop sweep --batch 2`: six scoops of different lengths (one-step at
+/// two lifts and excavation, each with a replica) two at a time in one
+/// engine, each world taking the next run when its scoop ends: every run's
+/// time series, snapshots, plots and summary (less its wall time and where
+/// it ran) are those it writes alone; killed part way and run again, the
+/// same.
+#[test]
+fn a_batched_sweep_writes_each_run_as_alone_and_goes_on_after_a_kill() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let scene = |trajectory: &str| {
+        format!(
+            r#"{{
+  "name": "batch_scoop",
+  "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}},
+  "trajectory": {trajectory},
+  "speeds": {{"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02}},
+  "pile_geometry": {{"toe_x_m": 0.32, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2}},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.1,
+  "output_interval_s": 0.02
+}}"#
+        )
+    };
+    let setup = |tag: &str| {
+        let dir = temp_dir(tag);
+        write(&dir, "pile.json", PILE);
+        write(
+            &dir,
+            "one_step.json",
+            &scene(r#"{"method": "one_step", "insert_m": 0.06, "tilt_deg": 20, "lift_m": 0.05}"#),
+        );
+        write(
+            &dir,
+            "excavation.json",
+            &scene(r#"{"method": "excavation", "insert_m": 0.03, "lift_m": 0.05}"#),
+        );
+        let sweep = write(
+            &dir,
+            "sweeps/batch.json",
+            r#"{"name": "batch", "replicas": 2,
+  "runs": [{"name": "excavation", "scene": "../excavation.json"}],
+  "vary": [{"scene": "../one_step.json", "path": "trajectory.lift_m", "values": [0.03, 0.08], "name": "lift{index}"}]}"#,
+        );
+        (dir, sweep)
+    };
+    let sweep_cmd = |sweep: &Path, out: &Path, batch: bool| {
+        let mut c = std::process::Command::new(exe);
+        c.args([
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+        if batch {
+            c.args(["--batch", "2"]);
+        }
+        c
+    };
+    let (a, sweep_a) = setup("batch_alone");
+    let t0 = Instant::now();
+    assert!(
+        sweep_cmd(&sweep_a, &a.join("out"), false)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let alone_s = t0.elapsed().as_secs_f64();
+    let names: Vec<String> = load_sweep(&sweep_a)
+        .unwrap()
+        .runs
+        .iter()
+        .map(|r| r.name.clone())
+        .collect();
+    assert_eq!(names.len(), 6);
+    let files = |run: &Path| -> Vec<(String, Vec<u8>)> {
+        let mut out: Vec<(String, Vec<u8>)> = ["timeseries.csv", "force.png", "preview.png"]
+            .iter()
+            .map(|f| (f.to_string(), std::fs::read(run.join(f)).unwrap()))
+            .collect();
+        let mut snaps: Vec<_> = std::fs::read_dir(run.join("snapshots"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        snaps.sort();
+        assert!(snaps.len() >= 3, "{}: snapshots {snaps:?}", run.display());
+        for s in snaps {
+            let name = s.file_name().unwrap().to_string_lossy().to_string();
+            out.push((name, std::fs::read(s).unwrap()));
+        }
+        out
+    };
+    let summary = |run: &Path| -> serde_json::Value {
+        let mut s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap())
+                .unwrap();
+        let o = s.as_object_mut().unwrap();
+        o.remove("wall_s");
+        o.remove("side_by_side");
+        o.remove("scene_file");
+        o.remove("pile");
+        s
+    };
+    let same_as_alone = |out: &Path, what: &str| {
+        let mut worlds_used = std::collections::BTreeSet::new();
+        let mut steps = std::collections::BTreeSet::new();
+        for n in &names {
+            let (ra, rb) = (a.join("out/runs").join(n), out.join("runs").join(n));
+            for ((fa, ba), (fb, bb)) in files(&ra).iter().zip(files(&rb).iter()) {
+                assert_eq!(fa, fb, "{what}, run {n}");
+                assert!(ba == bb, "{what}, run {n}: {fa} differs from the run alone");
+            }
+            let (sa, sb) = (summary(&ra), summary(&rb));
+            assert_eq!(sa, sb, "{what}, run {n}: summary");
+            let raw: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(rb.join("summary.json")).unwrap())
+                    .unwrap();
+            assert_eq!(raw["side_by_side"]["worlds"], 2, "{what}, run {n}");
+            worlds_used.insert(raw["side_by_side"]["world"].as_u64().unwrap());
+            steps.insert(sa["steps"].as_u64().unwrap());
+            assert!(
+                sa["energy_particles_J"].as_f64().unwrap() > 0.0,
+                "run {n}: the bucket should meet the spheres"
+            );
+        }
+        assert_eq!(worlds_used.len(), 2, "{what}: both worlds ran scoops");
+        assert!(
+            steps.len() >= 2,
+            "the scoops should differ in length: {steps:?}"
+        );
+    };
+    // two at a time, uninterrupted
+    let (b, sweep_b) = setup("batch_two");
+    let t0 = Instant::now();
+    assert!(
+        sweep_cmd(&sweep_b, &b.join("out"), true)
+            .status()
+            .unwrap()
+            .success()
+    );
+    eprintln!(
+        "6 scoops alone in {alone_s:.1} s, two side by side in {:.1} s (with the pile)",
+        t0.elapsed().as_secs_f64()
+    );
+    same_as_alone(&b.join("out"), "side by side");
+    // killed once a scoop has ended, then run again
+    let (c, sweep_c) = setup("batch_killed");
+    let out_c = c.join("out");
+    let mut child = sweep_cmd(&sweep_c, &out_c, true).spawn().unwrap();
+    let done = |out: &Path| {
+        names
+            .iter()
+            .filter(|n| out.join("runs").join(n).join("summary.json").exists())
+            .count()
+    };
+    kill_when(&mut child, "a finished scoop", || done(&out_c) >= 1);
+    assert!(
+        done(&out_c) < names.len(),
+        "the sweep finished before the kill"
+    );
+    assert!(
+        sweep_cmd(&sweep_c, &out_c, true)
+            .status()
+            .unwrap()
+            .success()
+    );
+    same_as_alone(&out_c, "killed and run again");
+}

@@ -17,12 +17,11 @@ use crate::gpu::GpuContext;
 use crate::output::CsvTable;
 use crate::output::animation::{Animation, AnimationClock, Caption};
 use crate::output::plot::{PALETTE, Plot, Series};
-use crate::output::section::wall_outlines;
+use crate::output::section::section_outlines;
 use crate::output::snapshot::{SnapshotRenderer, save_png};
 use crate::pile::formation;
 use crate::runner::SavedProgress;
 use crate::scooping::summary::{BucketRecord, PaperRow, ScoopPile, ScoopSummary};
-use crate::trajectory::Trajectory;
 use glam::DVec2;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -189,23 +188,45 @@ fn prepare_world(
     Ok(prepared)
 }
 
-/// The world a scoop runs in: the pile scene's walls, the checkpoint's
-/// particles and clumps, and the bucket on its trajectory.
-struct ScoopWorld {
-    world: World,
+/// A scoop made ready for the world it runs in: its folder, its pile and
+/// path, and where its bucket is among the world's meshes. The world's
+/// setup (the pile scene's walls, the checkpoint's particles and clumps,
+/// the bucket on its trajectory) comes with it from [`open_scoop`].
+pub(crate) struct ScoopStart<'a> {
+    loaded: &'a LoadedScoop,
+    out: &'a Path,
+    folder: ScoopFolder<'a>,
+    pub(crate) path: ScoopPath,
+    /// the bucket among the meshes of one world
     bucket_mesh: usize,
     gravity: glam::DVec3,
     clock: crate::engine::Clock,
     /// world time at the trajectory's start (the pile's age)
     t0: f64,
+    started: Instant,
 }
 
-fn bucket_world(
+/// Everything of a scoop that comes before its first step: the folder
+/// checked, the pile obtained (formed first if there is none), the path
+/// planned and checked, the preview written; the scoop and the setup of its
+/// world. A refusal here removes the folder again if this call made it.
+pub(crate) fn open_scoop<'a>(
     ctx: &GpuContext,
-    loaded: &LoadedScoop,
-    path: &ScoopPath,
-    mut prepared: crate::setup::Prepared,
-) -> Result<ScoopWorld, ScoopError> {
+    loaded: &'a LoadedScoop,
+    out: &'a Path,
+    on_pile_check: impl FnMut(f64, f64),
+) -> Result<(ScoopStart<'a>, crate::engine::WorldSetup), ScoopError> {
+    let started = Instant::now();
+    let folder = ScoopFolder::open(out)?;
+    let path = obtain_pile(ctx, loaded, true, on_pile_check)
+        .and_then(|(formed, ckpt)| plan_path(loaded, formed, ckpt))
+        .map_err(|e| folder.refused(e))?;
+    let mut prepared = prepare_world(loaded, &path).map_err(|e| folder.refused(e))?;
+    std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
+    save_png(
+        &path_preview(ctx, loaded, &path, &prepared)?,
+        &out.join("preview.png"),
+    )?;
     let s = &loaded.scoop;
     prepared.setup.particles = path
         .pile_particles
@@ -240,14 +261,20 @@ fn bucket_world(
     ));
     let bucket_mesh = prepared.setup.meshes.len() - 1;
     let gravity = prepared.setup.gravity;
-    let world = World::new(ctx, prepared.setup)?;
-    Ok(ScoopWorld {
-        world,
-        bucket_mesh,
-        gravity,
-        clock,
-        t0,
-    })
+    Ok((
+        ScoopStart {
+            loaded,
+            out,
+            folder,
+            path,
+            bucket_mesh,
+            gravity,
+            clock,
+            t0,
+            started,
+        },
+        prepared.setup,
+    ))
 }
 
 /// The bulk density V_w is measured at: the scene's, or the pile's own
@@ -437,213 +464,427 @@ pub fn run_scoop(
     on_pile_check: impl FnMut(f64, f64),
     mut on_progress: impl FnMut(&ScoopProgress),
 ) -> Result<ScoopSummary, ScoopError> {
-    let started = Instant::now();
-    let folder = ScoopFolder::open(out)?;
-    let path = obtain_pile(ctx, loaded, true, on_pile_check)
-        .and_then(|(formed, ckpt)| plan_path(loaded, formed, ckpt))
-        .map_err(|e| folder.refused(e))?;
-    let prepared = prepare_world(loaded, &path).map_err(|e| folder.refused(e))?;
-    std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
-    save_png(
-        &path_preview(ctx, loaded, &path, &prepared)?,
-        &out.join("preview.png"),
-    )?;
-    let mut sw = bucket_world(ctx, loaded, &path, prepared)?;
+    let (start, setup) = open_scoop(ctx, loaded, out, on_pile_check)?;
+    let mut world = World::new(ctx, setup)?;
     // a scoop stopped part way goes on from its saved progress
-    let mut saved =
-        SavedProgress::new(scoop_partial_path(out), SCOOP_PARTIAL, &loaded.source_hash)?;
+    let saved = SavedProgress::new(scoop_partial_path(out), SCOOP_PARTIAL, &loaded.source_hash)?;
     let pile_id = pile_identity(&loaded.checkpoint).unwrap_or_default();
-    let resumed = resume_or_start(&mut sw.world, &path, &saved, &pile_id)?;
-    let bucket = &loaded.bucket;
-    let trajectory = &path.trajectory;
-    let duration = trajectory.duration_s();
-    let phases = trajectory.phase_times();
-    let pose_at = |tau: f64| BucketPose {
-        lip: trajectory.lip3(tau.clamp(0.0, duration), path.y0),
-        angle_rad: trajectory.angle(tau.clamp(0.0, duration)),
-    };
-    let (bulk_density, bulk_density_measured) = bulk_density(loaded, &path.pile_particles)?;
-    let animation = match loaded.scoop.animation {
-        Some(spec) => {
-            let clock = AnimationClock::new(
-                spec.fps,
-                loaded.scoop.output_interval_s,
-                duration + loaded.scoop.hold_s,
-            );
-            if (clock.fps() - spec.fps).abs() > 1e-6 * spec.fps {
-                log::info!(
-                    "animation at {:.2} frames a simulated second (asked {}): a frame every {} output intervals of {} s",
-                    clock.fps(),
-                    spec.fps,
-                    clock.outputs_per_frame,
-                    loaded.scoop.output_interval_s
-                );
-            }
-            Some((Animation::open(out, clock)?, spec.width_px))
-        }
-        None => None,
-    };
-    let Schedule {
-        events,
-        total_steps,
-    } = Schedule::of(
-        &loaded.scoop,
-        trajectory,
-        sw.clock,
-        animation.as_ref().map(|(a, _)| a.clock()),
-    );
-
-    // snapshots
-    let (window, view) = snapshot_view(
-        loaded,
-        &path.pile_particles,
-        trajectory,
-        path.y0,
-        path.half,
-        path.floor_z,
-    );
-    let mut camera = SectionCamera::new(ctx, out, window, view, path.y0)?;
-    let capacity = bucket.struck_capacity_m3();
-
-    let frame = BucketFrame::of(bucket);
-    let working = WorkingTime::of(&phases, duration);
-    let csv_path = folder.csv_path();
-    let mut d = Driven::start(resumed)?;
-    let mut vtk = match loaded.scoop.vtk_every_s {
-        Some(every) => Some(crate::output::vtk_xml::VtkSeries::open(
-            out,
-            every,
-            loaded.scoop.output_interval_s,
-            (d.done > 0).then(|| sw.clock.time_at(d.done)),
-        )?),
-        None => None,
-    };
-    for (&step, ev) in events.range(d.first_event..) {
-        if let Err(e) = sw.advance_to(step, &mut d, trajectory, &frame, &working) {
-            d.table.write(&csv_path)?;
+    let resumed = resume_or_start(&mut world, &start.path, &saved, &pile_id)?;
+    let mut slot = start.begin(ctx, &world, 0, resumed, Some((saved, pile_id)))?;
+    while let Some(step) = slot.next_event() {
+        let mesh = slot.bucket_mesh;
+        let advanced =
+            crate::runner::advance_in_pieces(&mut world, step.saturating_sub(slot.done()), |adv| {
+                slot.absorb(adv, mesh)
+            });
+        if let Err(e) = advanced {
+            slot.write_time_series()?;
             return Err(e);
         }
-        let tau = sw.clock.time_at(d.done);
-        let particles = sw.world.read_particles()?;
-        d.load_now = metrics::load(bucket, &pose_at(tau), &particles);
+        let particles = world.read_particles()?;
+        slot.at_event(ctx, &world, &particles)?;
+        on_progress(&slot.progress());
+        slot.save_if_due(&world)?;
+    }
+    slot.finish(ctx, &world, None)
+}
+
+/// A scoop under way in world `world` of an engine (alone: world 0): its
+/// schedule, its accumulators and time series so far, its camera, and its
+/// saved progress (alone only). The engine is stepped by whoever holds it
+/// ([`run_scoop`], or a sweep's worlds side by side); the scoop takes each
+/// step's wrench on its bucket ([`ScoopSlot::absorb`]) and does what is due
+/// at each of its events ([`ScoopSlot::at_event`]).
+pub(crate) struct ScoopSlot<'a> {
+    loaded: &'a LoadedScoop,
+    out: &'a Path,
+    folder: ScoopFolder<'a>,
+    path: ScoopPath,
+    /// the world among the engine's worlds side by side
+    world: usize,
+    /// the bucket among the engine's meshes
+    bucket_mesh: usize,
+    gravity: glam::DVec3,
+    clock: crate::engine::Clock,
+    t0: f64,
+    started: Instant,
+    events: BTreeMap<u64, Event>,
+    total_steps: u64,
+    animation: Option<(Animation, u32)>,
+    camera: SectionCamera<'a>,
+    frame: BucketFrame,
+    working: WorkingTime,
+    phases: Vec<(String, f64)>,
+    bulk_density: (f64, bool),
+    capacity: f64,
+    d: Driven,
+    /// the world's step at the last event (where a scoop alone begins its
+    /// next advance)
+    piece_start: u64,
+    vtk: Option<crate::output::vtk_xml::VtkSeries>,
+    /// the saved progress and the pile's identity (a scoop alone)
+    saved: Option<(SavedProgress, String)>,
+}
+
+impl<'a> ScoopStart<'a> {
+    /// The scoop under way in world `w` of `world`, whose particles the
+    /// caller has set (from the pile, or `resumed`).
+    pub(crate) fn begin(
+        self,
+        ctx: &GpuContext,
+        world: &World,
+        w: usize,
+        resumed: Option<ScoopPartial>,
+        saved: Option<(SavedProgress, String)>,
+    ) -> Result<ScoopSlot<'a>, ScoopError> {
+        let ScoopStart {
+            loaded,
+            out,
+            folder,
+            path,
+            bucket_mesh,
+            gravity,
+            clock,
+            t0,
+            started,
+        } = self;
+        let bucket = &loaded.bucket;
+        let trajectory = &path.trajectory;
+        let duration = trajectory.duration_s();
+        let phases = trajectory.phase_times();
+        let bulk_density = bulk_density(loaded, &path.pile_particles)?;
+        let animation = match loaded.scoop.animation {
+            Some(spec) => {
+                let clock = AnimationClock::new(
+                    spec.fps,
+                    loaded.scoop.output_interval_s,
+                    duration + loaded.scoop.hold_s,
+                );
+                if (clock.fps() - spec.fps).abs() > 1e-6 * spec.fps {
+                    log::info!(
+                        "animation at {:.2} frames a simulated second (asked {}): a frame every {} output intervals of {} s",
+                        clock.fps(),
+                        spec.fps,
+                        clock.outputs_per_frame,
+                        loaded.scoop.output_interval_s
+                    );
+                }
+                Some((Animation::open(out, clock)?, spec.width_px))
+            }
+            None => None,
+        };
+        let Schedule {
+            events,
+            total_steps,
+        } = Schedule::of(
+            &loaded.scoop,
+            trajectory,
+            clock,
+            animation.as_ref().map(|(a, _)| a.clock()),
+        );
+        let (window, view) = snapshot_view(
+            loaded,
+            &path.pile_particles,
+            trajectory,
+            path.y0,
+            path.half,
+            path.floor_z,
+        );
+        let camera = SectionCamera::new(ctx, out, window, view, path.y0)?;
+        let capacity = bucket.struck_capacity_m3();
+        let frame = BucketFrame::of(bucket);
+        let working = WorkingTime::of(&phases, duration);
+        let d = Driven::start(resumed)?;
+        let vtk = match loaded.scoop.vtk_every_s {
+            Some(every) => Some(crate::output::vtk_xml::VtkSeries::open(
+                out,
+                every,
+                loaded.scoop.output_interval_s,
+                (d.done > 0).then(|| clock.time_at(d.done)),
+            )?),
+            None => None,
+        };
+        Ok(ScoopSlot {
+            loaded,
+            out,
+            folder,
+            path,
+            world: w,
+            bucket_mesh: w * world.meshes_per_world() + bucket_mesh,
+            gravity,
+            clock,
+            t0,
+            started,
+            events,
+            total_steps,
+            animation,
+            camera,
+            frame,
+            working,
+            phases,
+            bulk_density,
+            capacity,
+            d,
+            piece_start: world.world_steps(w),
+            vtk,
+            saved,
+        })
+    }
+}
+
+impl<'a> ScoopSlot<'a> {
+    /// The step (of its own world's clock, counted from the scoop's start)
+    /// of the scoop's next event; None once all are done.
+    pub(crate) fn next_event(&self) -> Option<u64> {
+        self.events
+            .range(self.d.first_event..)
+            .next()
+            .map(|(k, _)| *k)
+    }
+
+    /// Steps done since the scoop's start.
+    pub(crate) fn done(&self) -> u64 {
+        self.d.done
+    }
+
+    /// The bucket among the engine's meshes.
+    pub(crate) fn bucket_mesh(&self) -> usize {
+        self.bucket_mesh
+    }
+
+    /// Take an advance's steps: each step's wrench on the bucket added to
+    /// the accumulators at its own trajectory time.
+    pub(crate) fn absorb(&mut self, adv: &crate::engine::Advance, mesh: usize) {
+        let first = adv.world_start_steps[self.world];
+        let trajectory = &self.path.trajectory;
+        let clock = self.clock;
+        for (k, w) in adv.wrenches[mesh].iter().enumerate() {
+            // A step's time as a scoop alone forms it: the start of its
+            // advance (from the last event, in pieces of MAX_ADVANCE_STEPS)
+            // plus the steps since, so that the bits do not depend on how
+            // worlds side by side split their advances.
+            let step = first + k as u64;
+            let since = step - self.piece_start;
+            let origin = self.piece_start
+                + since / crate::engine::MAX_ADVANCE_STEPS * crate::engine::MAX_ADVANCE_STEPS;
+            let tau = clock.time_at(origin) + clock.time_at(step - origin) - self.t0;
+            let r = rates(trajectory, tau, self.frame.hinge, self.frame.com);
+            self.d.acc.add_step(
+                w,
+                &r,
+                self.frame.mass,
+                self.gravity,
+                self.clock.dt,
+                tau,
+                &self.working,
+            );
+        }
+        self.d.done += adv.steps;
+    }
+
+    fn pose_at(&self, tau: f64) -> BucketPose {
+        let trajectory = &self.path.trajectory;
+        let duration = trajectory.duration_s();
+        BucketPose {
+            lip: trajectory.lip3(tau.clamp(0.0, duration), self.path.y0),
+            angle_rad: trajectory.angle(tau.clamp(0.0, duration)),
+        }
+    }
+
+    /// The time series so far to `timeseries.csv`.
+    pub(crate) fn write_time_series(&self) -> Result<(), ScoopError> {
+        self.d.table.write(&self.folder.csv_path())
+    }
+
+    /// What is due at the scoop's next event, its steps done: the load in
+    /// the bucket, the time series' row, the VTK, the snapshot and the
+    /// animation's frame. `particles`: its world's, by their ids alone.
+    pub(crate) fn at_event(
+        &mut self,
+        ctx: &GpuContext,
+        world: &World,
+        particles: &[ParticleState],
+    ) -> Result<(), ScoopError> {
+        let step = self.d.done;
+        let ev = self.events.get(&step).cloned().ok_or_else(|| {
+            ScoopError::Invalid(format!(
+                "internal: the scoop is at step {step}, which is none of its events"
+            ))
+        })?;
+        self.d.first_event = step + 1;
+        self.piece_start = world.world_steps(self.world);
+        let bucket = &self.loaded.bucket;
+        let tau = self.clock.time_at(step);
+        let pose = self.pose_at(tau);
+        self.d.load_now = metrics::load(bucket, &pose, particles);
+        let meshes = world_meshes(world, self.world);
         let mut resistance = None;
         if ev.output {
-            let interval = d.acc.take_interval();
+            let interval = self.d.acc.take_interval();
             resistance = Some(interval.2);
             let row = time_series_row(
                 tau,
-                &pose_at(tau),
+                &pose,
                 interval,
-                &d.acc,
-                &d.load_now,
-                bulk_density,
+                &self.d.acc,
+                &self.d.load_now,
+                self.bulk_density.0,
             );
-            d.table.push(row)?;
-            if d.table.rows().len().is_multiple_of(CSV_EVERY_ROWS) {
-                d.table.write(&csv_path)?;
+            self.d.table.push(row)?;
+            if self.d.table.rows().len().is_multiple_of(CSV_EVERY_ROWS) {
+                self.write_time_series()?;
             }
-            if let Some(series) = vtk.as_mut().filter(|s| s.due(tau)) {
-                let pose = pose_at(tau);
+            if let Some(series) = self.vtk.as_mut().filter(|s| s.due(tau)) {
                 let held: Vec<bool> = particles
                     .iter()
                     .map(|p| metrics::holds(bucket, &pose, p.position))
                     .collect();
-                let meshes: Vec<_> = (0..sw.world.mesh_names().len())
-                    .map(|m| sw.world.mesh_triangles(m))
-                    .collect();
-                series.write(tau, &particles, &held, &meshes)?;
+                series.write(tau, particles, &held, &meshes)?;
             }
         }
         if let Some(stem) = &ev.snapshot {
-            let name = camera.shoot(
+            let name = self.camera.shoot(
                 ctx,
-                &sw.world,
-                &particles,
-                held_outline(bucket, &pose_at(tau)),
+                world.planes(),
+                &meshes,
+                particles,
+                held_outline(bucket, &pose),
                 tau,
                 stem,
             )?;
-            d.snapshots.push(name);
+            self.d.snapshots.push(name);
         }
-        if let (Some((anim, width_px)), Some(index)) = (&animation, ev.animation_frame) {
+        if let (Some((anim, width_px)), Some(index)) = (&self.animation, ev.animation_frame) {
             let caption = Caption {
-                phase: phase_at(&phases, tau).to_string(),
+                phase: phase_at(&self.phases, tau).to_string(),
                 resistance_n: resistance.unwrap_or(f64::NAN),
-                fill: d.load_now.bulk_m3(bulk_density) / capacity,
+                fill: self.d.load_now.bulk_m3(self.bulk_density.0) / self.capacity,
             };
-            let snap = camera.frame(
+            let snap = self.camera.frame(
                 ctx,
-                &sw.world,
-                &particles,
-                held_outline(bucket, &pose_at(tau)),
+                world.planes(),
+                &meshes,
+                particles,
+                held_outline(bucket, &pose),
                 tau,
                 *width_px,
             )?;
             anim.add(index, &snap, &caption)?;
         }
-        on_progress(&ScoopProgress {
-            done_steps: d.done,
-            total_steps,
+        Ok(())
+    }
+
+    /// How far the scoop is, for a progress bar.
+    pub(crate) fn progress(&self) -> ScoopProgress<'_> {
+        let tau = self.clock.time_at(self.d.done);
+        ScoopProgress {
+            done_steps: self.d.done,
+            total_steps: self.total_steps,
             t_s: tau,
-            phase: phase_at(&phases, tau),
-        });
-        if d.done < total_steps && saved.due() {
-            // the rows so far go with it, and to the time series
-            d.table.write(&csv_path)?;
-            save_scoop_partial(
-                &mut saved,
-                &sw.world,
-                &pile_id,
-                d.done,
-                &d.acc,
-                &d.table,
-                &d.snapshots,
-                d.wall_before + started.elapsed().as_secs_f64(),
-            )?;
+            phase: phase_at(&self.phases, tau),
         }
     }
-    d.table.write(&csv_path)?;
-    write_force_png(&d.table, &out.join("force.png"), trajectory.method())?;
-    // every frame's event is done (those before a resume left their frames on disk)
-    let frames = events
-        .values()
-        .filter_map(|e| e.animation_frame)
-        .max()
-        .map_or(0, |last| last + 1);
-    let animation = animation.and_then(|(anim, _)| match anim.finish(frames) {
-        Ok(record) => Some(record),
-        Err(e) => {
-            // the scoop's results matter more than its film
-            log::warn!("no animation: {e}");
-            None
+
+    /// Save the scoop's progress if it is due (a scoop alone).
+    pub(crate) fn save_if_due(&mut self, world: &World) -> Result<(), ScoopError> {
+        let done = self.d.done;
+        let wall_s = self.d.wall_before + self.started.elapsed().as_secs_f64();
+        if done >= self.total_steps {
+            return Ok(());
         }
-    });
-    let mut summary = summarise(
-        ctx,
-        loaded,
-        &sw.world,
-        path,
-        d,
-        (bulk_density, bulk_density_measured),
-        &frame,
-        &working,
-        started,
-    );
-    summary.animation = animation;
-    crate::output::write_record_atomic(&folder.summary_path(), &summary)?;
-    saved.finish();
-    super::page::write_run_page(out, &summary)?;
-    log::info!(
-        "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
-        summary.method,
-        summary.v_w_m3,
-        100.0 * summary.full_bucket_rate,
-        summary.t_w_s,
-        summary.f_max_n,
-        summary.energy_j,
-        started.elapsed().as_secs_f64()
-    );
-    Ok(summary)
+        let Some((saved, pile_id)) = self.saved.as_mut().filter(|(s, _)| s.due()) else {
+            return Ok(());
+        };
+        // the rows so far go with it, and to the time series
+        self.d.table.write(&self.folder.csv_path())?;
+        save_scoop_partial(
+            saved,
+            world,
+            pile_id,
+            done,
+            &self.d.acc,
+            &self.d.table,
+            &self.d.snapshots,
+            wall_s,
+        )
+    }
+
+    /// The scoop done: the time series, the force plot, the animation, the
+    /// summary and the run's page written; its saved progress removed.
+    /// `side_by_side`: where it ran beside others, for its summary.
+    pub(crate) fn finish(
+        self,
+        ctx: &GpuContext,
+        world: &World,
+        side_by_side: Option<crate::scooping::summary::SideBySide>,
+    ) -> Result<ScoopSummary, ScoopError> {
+        let out = self.out;
+        self.write_time_series()?;
+        let trajectory = &self.path.trajectory;
+        write_force_png(&self.d.table, &out.join("force.png"), trajectory.method())?;
+        // every frame's event is done (those before a resume left their frames on disk)
+        let frames = self
+            .events
+            .values()
+            .filter_map(|e| e.animation_frame)
+            .max()
+            .map_or(0, |last| last + 1);
+        let animation = self
+            .animation
+            .and_then(|(anim, _)| match anim.finish(frames) {
+                Ok(record) => Some(record),
+                Err(e) => {
+                    // the scoop's results matter more than its film
+                    log::warn!("no animation: {e}");
+                    None
+                }
+            });
+        let mut summary = summarise(
+            ctx,
+            self.loaded,
+            world,
+            self.path,
+            self.d,
+            self.bulk_density,
+            &self.frame,
+            &self.working,
+            self.started,
+        );
+        summary.animation = animation;
+        summary.side_by_side = side_by_side;
+        crate::output::write_record_atomic(&self.folder.summary_path(), &summary)?;
+        match self.saved {
+            Some((saved, _)) => saved.finish(),
+            // side by side nothing is saved part way, but a scoop alone may
+            // have left its progress before: the summary supersedes it
+            None => SavedProgress::new(
+                scoop_partial_path(out),
+                SCOOP_PARTIAL,
+                &self.loaded.source_hash,
+            )?
+            .finish(),
+        }
+        super::page::write_run_page(out, &summary)?;
+        log::info!(
+            "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",
+            summary.method,
+            summary.v_w_m3,
+            100.0 * summary.full_bucket_rate,
+            summary.t_w_s,
+            summary.f_max_n,
+            summary.energy_j,
+            summary.wall_s
+        );
+        Ok(summary)
+    }
+}
+
+/// World `w`'s meshes' triangles at its own time.
+fn world_meshes(world: &World, w: usize) -> Vec<Vec<[glam::DVec3; 3]>> {
+    let m = world.meshes_per_world();
+    (w * m..(w + 1) * m)
+        .map(|k| world.mesh_triangles(k))
+        .collect()
 }
 
 /// The world at the scoop's first step: the progress a stopped scoop of
@@ -667,32 +908,6 @@ fn resume_or_start(
         None => world.restore_particles(&path.ckpt.state)?,
     }
     Ok(resumed)
-}
-
-impl ScoopWorld {
-    /// Steps the world to `step` in pieces (`advance` keeps every step's
-    /// wrench), each step's wrench on the bucket added to the accumulators
-    /// at its own trajectory time.
-    fn advance_to(
-        &mut self,
-        step: u64,
-        d: &mut Driven,
-        trajectory: &Trajectory,
-        frame: &BucketFrame,
-        working: &WorkingTime,
-    ) -> Result<(), ScoopError> {
-        let (world, bucket_mesh, clock) = (&mut self.world, self.bucket_mesh, self.clock);
-        let (gravity, t0) = (self.gravity, self.t0);
-        let acc = &mut d.acc;
-        d.done += crate::runner::advance_in_pieces(world, step.saturating_sub(d.done), |adv| {
-            for (k, w) in adv.wrenches[bucket_mesh].iter().enumerate() {
-                let tau = adv.t_start + clock.time_at(k as u64) - t0;
-                let r = rates(trajectory, tau, frame.hinge, frame.com);
-                acc.add_step(w, &r, frame.mass, gravity, clock.dt, tau, working);
-            }
-        })?;
-        Ok(())
-    }
 }
 
 /// The cross-sections of a scoop: the renderer, the window and view, and
@@ -722,18 +937,21 @@ impl<'a> SectionCamera<'a> {
         })
     }
 
-    /// The section at trajectory time `tau` with the walls and the bucket's
-    /// outline, written as `snapshots/<stem>.png`; its name in the folder.
+    /// The section at trajectory time `tau` with the walls (these planes
+    /// and meshes) and the bucket's outline, written as
+    /// `snapshots/<stem>.png`; its name in the folder.
+    #[allow(clippy::too_many_arguments)]
     fn shoot(
         &mut self,
         ctx: &GpuContext,
-        world: &World,
+        planes: &[crate::engine::PlaneWall],
+        meshes: &[Vec<[glam::DVec3; 3]>],
         particles: &[ParticleState],
         bucket: crate::output::snapshot::Outline,
         tau: f64,
         stem: &str,
     ) -> Result<String, ScoopError> {
-        let mut outlines = wall_outlines(world, self.y0, self.window);
+        let mut outlines = section_outlines(planes, meshes, self.y0, self.window);
         outlines.push(bucket);
         let snap = self
             .renderer
@@ -745,16 +963,18 @@ impl<'a> SectionCamera<'a> {
 
     /// The section at `tau` as [`Self::shoot`] draws it, `width_px` wide,
     /// for the animation.
+    #[allow(clippy::too_many_arguments)]
     fn frame(
         &mut self,
         ctx: &GpuContext,
-        world: &World,
+        planes: &[crate::engine::PlaneWall],
+        meshes: &[Vec<[glam::DVec3; 3]>],
         particles: &[ParticleState],
         bucket: crate::output::snapshot::Outline,
         tau: f64,
         width_px: u32,
     ) -> Result<crate::output::snapshot::Snapshot, ScoopError> {
-        let mut outlines = wall_outlines(world, self.y0, self.window);
+        let mut outlines = section_outlines(planes, meshes, self.y0, self.window);
         outlines.push(bucket);
         let mut view = self.view.clone();
         view.width_px = width_px;
@@ -809,7 +1029,7 @@ fn summarise(
         scene_hash: loaded.source_hash.clone(),
         method: trajectory.method().to_string(),
         adapter: ctx.describe(),
-        particles: world.n_particles(),
+        particles: world.particles_per_world(),
         dt_s: world.dt(),
         steps: done,
         wall_s: wall_before + started.elapsed().as_secs_f64(),
@@ -865,6 +1085,7 @@ fn summarise(
         particle_diameter_m: diameter,
         bucket_width_m: Some(bucket.spec.inner_width_m),
         animation: None,
+        side_by_side: None,
     }
 }
 

@@ -164,6 +164,19 @@ pub struct ScoopSummary {
     /// The animated cross-section (`scoop.gif`), where one was made.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub animation: Option<crate::output::animation::AnimationRecord>,
+    /// Where the scoop ran beside others (`scoop sweep --batch`); absent
+    /// for a scoop alone. Its results are those it has alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub side_by_side: Option<SideBySide>,
+}
+
+/// A scoop run in one of the worlds of an engine stepping several side by side.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SideBySide {
+    /// worlds the engine stepped side by side
+    pub worlds: u32,
+    /// the world this scoop ran in (0-based)
+    pub world: u32,
 }
 
 impl ScoopSummary {
@@ -378,6 +391,7 @@ pub(crate) mod tests {
             particle_diameter_m: Some(0.012),
             bucket_width_m: Some(0.103),
             animation: None,
+            side_by_side: None,
         }
     }
 

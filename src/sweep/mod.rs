@@ -9,12 +9,14 @@
 //! `OUT/runs/<name>/`, skipping those already done; [`merge`] collects the
 //! runs' summaries into `OUT/sweep.json` and `OUT/sweep.csv`.
 
+mod batch;
 pub mod lock;
 mod merge;
 mod record;
 mod run;
 mod spec;
 
+pub use batch::{default_worlds, run_sweep_batched};
 pub use lock::ShardLock;
 pub use merge::{MergeReport, merge, read_sweep_document};
 pub use record::{

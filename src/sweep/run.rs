@@ -196,6 +196,150 @@ pub fn ensure_piles(
 /// Set by `scoop sweep --jobs` for the shards it starts: its process id.
 pub const JOBS_PARENT_ENV: &str = "SCOOP_SWEEP_PARENT";
 
+/// The start of a sweep (or shard): its runs, its lock held, the process
+/// that started it (a shard of `--jobs`), its clock.
+pub(super) struct SweepStart<'a> {
+    pub(super) runs: Vec<&'a SweepRun>,
+    _lock: super::lock::ShardLock,
+    parent: Option<u32>,
+    pub(super) started: Instant,
+}
+
+pub(super) fn begin_sweep<'a>(
+    sweep: &'a Sweep,
+    out: &Path,
+    shard: Option<Shard>,
+) -> Result<SweepStart<'a>, ScoopError> {
+    if let Some(s) = shard {
+        s.check()?;
+    }
+    let runs = sweep.shard_runs(shard);
+    std::fs::create_dir_all(out.join("runs")).map_err(io(&out.join("runs")))?;
+    let lock = super::lock::ShardLock::acquire(out, shard)?;
+    // A shard started by `scoop sweep --jobs` stops when that process has
+    // gone (killed, say), rather than running on beside its replacement.
+    let parent: Option<u32> = std::env::var(JOBS_PARENT_ENV)
+        .ok()
+        .and_then(|p| p.parse().ok());
+    log::info!(
+        "sweep '{}' ({}): {} of {} runs{} into {}",
+        sweep.name,
+        sweep.origin,
+        runs.len(),
+        sweep.runs.len(),
+        shard.map_or(String::new(), |s| format!(" (shard {s})")),
+        out.display()
+    );
+    Ok(SweepStart {
+        runs,
+        _lock: lock,
+        parent,
+        started: Instant::now(),
+    })
+}
+
+impl SweepStart<'_> {
+    /// `Err` once the `scoop sweep --jobs` process that started this shard
+    /// has ended (`what`: what stops, for the message).
+    pub(super) fn check_parent(&self, what: &str) -> Result<(), ScoopError> {
+        #[cfg(unix)]
+        if let Some(p) = self.parent
+            && std::os::unix::process::parent_id() != p
+        {
+            return Err(ScoopError::Stopped(format!(
+                "the `scoop sweep --jobs` process that started this shard ({p}) has ended, so this \
+                 shard stops {what}; finished runs are kept: run the sweep again to finish it"
+            )));
+        }
+        let _ = what;
+        Ok(())
+    }
+}
+
+/// What the sweep does with `run` (the `position`-th of `of`): a run done
+/// before is skipped (`Some` outcome); else its folder is made ready
+/// (`None`: run it).
+pub(super) fn start_run(
+    out: &Path,
+    run: &SweepRun,
+    (position, of): (usize, usize),
+    on_run_start: &mut impl FnMut(&RunStart),
+) -> Result<Option<RunOutcome>, ScoopError> {
+    let dir = run_dir(out, &run.name);
+    let (action, done) = plan(run, &dir);
+    on_run_start(&RunStart {
+        position,
+        of,
+        run,
+        action,
+    });
+    if let (RunAction::Skip, Some(summary)) = (action, done) {
+        log::info!("run {} ({position}/{of}): done before, skipped", run.name);
+        return Ok(Some(RunOutcome::Skipped(Box::new(summary))));
+    }
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    crate::output::ownership::remove_ours(&dir.join("error.json"))?;
+    log::info!("run {} ({position}/{of}) into {}", run.name, dir.display());
+    Ok(None)
+}
+
+/// The outcome of a run that ran: its summary, or its failure written to
+/// `error.json` in its folder.
+pub(super) fn record_run(
+    out: &Path,
+    run: &SweepRun,
+    result: Result<ScoopSummary, ScoopError>,
+    wall_s: f64,
+) -> Result<RunOutcome, ScoopError> {
+    match result {
+        Ok(summary) => Ok(RunOutcome::Done(Box::new(summary))),
+        Err(e) => {
+            let message = e.to_string();
+            log::error!("run {} failed: {message}", run.name);
+            let record = RunError {
+                run: run.name.clone(),
+                scene_file: run.loaded.origin.clone(),
+                scene_hash: run.hash().to_string(),
+                error: message.clone(),
+                wall_s,
+            };
+            crate::output::write_record_atomic(
+                &run_dir(out, &run.name).join("error.json"),
+                &record,
+            )?;
+            Ok(RunOutcome::Failed(message))
+        }
+    }
+}
+
+/// The end of a sweep (or shard): an unsharded sweep merged.
+pub(super) fn end_sweep(
+    sweep: &Sweep,
+    out: &Path,
+    shard: Option<Shard>,
+    outcomes: Vec<(String, RunOutcome)>,
+    started: Instant,
+) -> Result<SweepResult, ScoopError> {
+    let merged = match shard {
+        None => Some(merge(sweep, out, &[])?.document),
+        Some(_) => None,
+    };
+    let result = SweepResult {
+        shard,
+        outcomes,
+        merged,
+    };
+    log::info!(
+        "sweep '{}': {} ran, {} skipped, {} failed in {:.0} s",
+        sweep.name,
+        result.ran(),
+        result.skipped(),
+        result.failed(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(result)
+}
+
 /// Runs the runs of `shard` (all for `None`) of `sweep` into
 /// `out/runs/<name>/`, in sweep order, one after another on `ctx`.
 ///
@@ -216,74 +360,20 @@ pub fn run_sweep(
 ) -> Result<SweepResult, ScoopError> {
     // the pile's and the scoop's callbacks both report through it
     let on_run_progress = std::cell::RefCell::new(on_run_progress);
-    if let Some(s) = shard {
-        s.check()?;
-    }
-    let runs = sweep.shard_runs(shard);
-    std::fs::create_dir_all(out.join("runs")).map_err(io(&out.join("runs")))?;
-    let _lock = super::lock::ShardLock::acquire(out, shard)?;
-    // A shard started by `scoop sweep --jobs` stops when that process has
-    // gone (killed, say), rather than running on beside its replacement.
-    let parent: Option<u32> = std::env::var(JOBS_PARENT_ENV)
-        .ok()
-        .and_then(|p| p.parse().ok());
-    let started = Instant::now();
-    log::info!(
-        "sweep '{}' ({}): {} of {} runs{} into {}",
-        sweep.name,
-        sweep.origin,
-        runs.len(),
-        sweep.runs.len(),
-        shard.map_or(String::new(), |s| format!(" (shard {s})")),
-        out.display()
-    );
-    let mut outcomes = Vec::with_capacity(runs.len());
-    for (k, run) in runs.iter().enumerate() {
-        #[cfg(unix)]
-        if let Some(p) = parent
-            && std::os::unix::process::parent_id() != p
-        {
-            return Err(ScoopError::Stopped(format!(
-                "the `scoop sweep --jobs` process that started this shard ({p}) has ended, so this \
-                 shard stops before run {} ({} of {}); finished runs are kept: run the sweep again to finish it",
-                run.name,
-                k + 1,
-                runs.len()
-            )));
-        }
-        let dir = run_dir(out, &run.name);
-        let (action, done) = plan(run, &dir);
-        on_run_start(&RunStart {
-            position: k + 1,
-            of: runs.len(),
-            run,
-            action,
-        });
-        if let (RunAction::Skip, Some(summary)) = (action, done) {
-            log::info!(
-                "run {} ({}/{}): done before, skipped",
-                run.name,
-                k + 1,
-                runs.len()
-            );
-            outcomes.push((run.name.clone(), RunOutcome::Skipped(Box::new(summary))));
+    let start = begin_sweep(sweep, out, shard)?;
+    let of = start.runs.len();
+    let mut outcomes = Vec::with_capacity(of);
+    for (k, run) in start.runs.iter().enumerate() {
+        start.check_parent(&format!("before run {} ({} of {of})", run.name, k + 1))?;
+        if let Some(skipped) = start_run(out, run, (k + 1, of), &mut on_run_start)? {
+            outcomes.push((run.name.clone(), skipped));
             continue;
         }
-        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-        let error_path = dir.join("error.json");
-        crate::output::ownership::remove_ours(&error_path)?;
-        log::info!(
-            "run {} ({}/{}) into {}",
-            run.name,
-            k + 1,
-            runs.len(),
-            dir.display()
-        );
         let t0 = Instant::now();
         let result = run_scoop(
             ctx,
             &run.loaded,
-            &dir,
+            &run_dir(out, &run.name),
             |t, ke| {
                 (on_run_progress.borrow_mut())(&RunProgress::Pile {
                     t_s: t,
@@ -292,41 +382,10 @@ pub fn run_sweep(
             },
             |p| (on_run_progress.borrow_mut())(&RunProgress::Scoop(p)),
         );
-        match result {
-            Ok(summary) => outcomes.push((run.name.clone(), RunOutcome::Done(Box::new(summary)))),
-            Err(e) => {
-                let message = e.to_string();
-                log::error!("run {} failed: {message}", run.name);
-                let record = RunError {
-                    run: run.name.clone(),
-                    scene_file: run.loaded.origin.clone(),
-                    scene_hash: run.hash().to_string(),
-                    error: message.clone(),
-                    wall_s: t0.elapsed().as_secs_f64(),
-                };
-                crate::output::write_record_atomic(&error_path, &record)?;
-                outcomes.push((run.name.clone(), RunOutcome::Failed(message)));
-            }
-        }
+        let outcome = record_run(out, run, result, t0.elapsed().as_secs_f64())?;
+        outcomes.push((run.name.clone(), outcome));
     }
-    let merged = match shard {
-        None => Some(merge(sweep, out, &[])?.document),
-        Some(_) => None,
-    };
-    let result = SweepResult {
-        shard,
-        outcomes,
-        merged,
-    };
-    log::info!(
-        "sweep '{}': {} ran, {} skipped, {} failed in {:.0} s",
-        sweep.name,
-        result.ran(),
-        result.skipped(),
-        result.failed(),
-        started.elapsed().as_secs_f64()
-    );
-    Ok(result)
+    end_sweep(sweep, out, shard, outcomes, start.started)
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@
 @group(0) @binding(5) var<storage, read> ident: array<vec4<u32>>;
 @group(0) @binding(6) var<storage, read> load: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read> ref_pos: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> worlds: array<WorldStep>;
 
 fn not_finite(v: vec3<f32>) -> bool {
     // By bit pattern: comparisons with NaN may be folded away by compilers.
@@ -99,7 +100,7 @@ fn advance_particle(i: u32, world: u32) -> f32 {
     var code = 0u;
     if (not_finite(x_new) || not_finite(v_new) || not_finite(w_new)) {
         code = ERR_NAN;
-    } else if (dot(v_new, v_new) > params.domain_max.w * params.domain_max.w) {
+    } else if (dot(v_new, v_new) > worlds[world].runaway_speed * worlds[world].runaway_speed) {
         code = ERR_RUNAWAY;
     } else if (escaped(x_new)) {
         code = ERR_ESCAPED;

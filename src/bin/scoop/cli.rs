@@ -147,6 +147,11 @@ pub(crate) enum Command {
         /// no run makes its animated cross-section (scoop.gif): a sweep's results are the same without
         #[arg(long)]
         no_animation: bool,
+        /// run K scoops at once side by side in one engine, a finished one's world taking the next
+        /// run (each run's files as alone); without K, a number chosen from the adapter (said in
+        /// the log); with --jobs or --shard, in each shard
+        #[arg(long, value_name = "K", num_args = 0..=1, value_parser = world_count)]
+        batch: Option<Option<usize>>,
     },
     /// The paper's results from Scoop's runs: DIR/report.md, report.json, Table 3, Fig. 21-23, the methods' cross-sections
     Report {
@@ -288,6 +293,15 @@ pub(crate) fn at_least<const MIN: usize>(s: &str) -> Result<usize, String> {
         Ok(n) if n >= MIN => Ok(n),
         Ok(n) => Err(format!("{n} is below {MIN}: give at least {MIN}")),
         Err(e) => Err(format!("{e}: give a whole number of at least {MIN}")),
+    }
+}
+
+/// `--batch K`: 1 to `MAX_WORLDS` worlds side by side.
+pub(crate) fn world_count(s: &str) -> Result<usize, String> {
+    let max = scoop::engine::MAX_WORLDS;
+    match at_least::<1>(s)? {
+        n if n <= max => Ok(n),
+        n => Err(format!("{n} worlds side by side: at most {max}")),
     }
 }
 

@@ -147,11 +147,12 @@ fn dispatch(command: Command) -> Result<()> {
             jobs,
             adapter,
             no_animation,
+            batch,
         } => {
             if jobs > 1 {
-                sweep_jobs_command(&sweep, &out, jobs, adapter, no_animation)
+                sweep_jobs_command(&sweep, &out, jobs, adapter, no_animation, batch)
             } else {
-                sweep_command(&sweep, &out, shard, adapter, no_animation)
+                sweep_command(&sweep, &out, shard, adapter, no_animation, batch)
             }
         }
         Command::Merge { sweep, out, from } => merge_command(&sweep, &out, &from),

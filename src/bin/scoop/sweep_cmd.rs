@@ -75,6 +75,7 @@ pub(crate) fn sweep_command(
     shard: Option<scoop::sweep::Shard>,
     adapter: Option<AdapterChoice>,
     no_animation: bool,
+    batch: Option<Option<usize>>,
 ) -> Result<()> {
     let mut sweep = scoop::sweep::load_sweep(path)?;
     if no_animation {
@@ -96,14 +97,25 @@ pub(crate) fn sweep_command(
         out.display()
     );
     let bars = SweepBars::new(n_runs);
-    let result = scoop::sweep::run_sweep(
-        &ctx,
-        &sweep,
-        out,
-        shard,
-        |start| bars.start(start),
-        |p| bars.progress(p),
-    );
+    let result = match batch {
+        None => scoop::sweep::run_sweep(
+            &ctx,
+            &sweep,
+            out,
+            shard,
+            |start| bars.start(start),
+            |p| bars.progress(p),
+        ),
+        Some(worlds) => scoop::sweep::run_sweep_batched(
+            &ctx,
+            &sweep,
+            out,
+            shard,
+            worlds,
+            |start| bars.start(start),
+            |p| bars.progress(p),
+        ),
+    };
     bars.finish();
     let result = result?;
     print_outcomes(&sweep, &result, out, path);
@@ -129,6 +141,7 @@ pub(crate) fn sweep_jobs_command(
     jobs: usize,
     adapter: Option<AdapterChoice>,
     no_animation: bool,
+    batch: Option<Option<usize>>,
 ) -> Result<()> {
     let sweep = scoop::sweep::load_sweep(path)?;
     if jobs > sweep.runs.len() {
@@ -186,6 +199,15 @@ pub(crate) fn sweep_jobs_command(
         }
         if no_animation {
             c.arg("--no-animation");
+        }
+        match batch {
+            Some(Some(k)) => {
+                c.arg("--batch").arg(k.to_string());
+            }
+            Some(None) => {
+                c.arg("--batch");
+            }
+            None => {}
         }
         // 0: lavapipe runs each dispatch on its own queue thread, with no
         // hand-off to a worker (about 8 us a dispatch against 13 with one

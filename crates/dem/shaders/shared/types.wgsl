@@ -166,7 +166,9 @@ struct WorldStep {
     sort_shift: u32,
     // the first of wall_forces' workgroups that are this world's
     wall_group_start: u32,
-    pad0: u32,
+    // the speed above which a particle of this world is a runaway (m/s,
+    // set by the host: each world's own)
+    runaway_speed: f32,
 }
 
 fn world_of_particle(i: u32, p: SimParams) -> u32 {

@@ -62,6 +62,10 @@ pub(super) struct InFlight {
 pub struct Advance {
     pub steps: u64,
     pub t_start: f64,
+    /// Each world's own step count at the start (side by side, a world
+    /// started again part way keeps a clock of its own:
+    /// [`World::world_steps`]).
+    pub world_start_steps: Vec<u64>,
     pub dt: f64,
     /// wrenches[mesh][step]
     pub wrenches: Vec<Vec<Wrench>>,
@@ -107,6 +111,9 @@ impl World {
         let mut out = Advance {
             steps: 0,
             t_start: self.time(),
+            world_start_steps: (0..self.worlds as usize)
+                .map(|w| self.world_steps(w))
+                .collect(),
             dt: self.dt,
             wrenches: vec![
                 Vec::with_capacity(steps.min(MAX_ADVANCE_STEPS) as usize);
@@ -295,7 +302,7 @@ impl World {
             for (w, c) in controls.iter().enumerate() {
                 if c.error_code != 0
                     && self.world_failures[w].is_none()
-                    && let EngineError::Diverged(d) = self.diagnose(c)
+                    && let EngineError::Diverged(d) = self.diagnose(c, w)
                 {
                     log::warn!("world {w} of {} stopped: {d}", self.worlds);
                     self.world_failures[w] = Some(*d);
@@ -378,7 +385,7 @@ impl World {
         if control.error_code != 0 {
             // The state froze at the failing step: the world's clock stops there too.
             self.step = (u64::from(control.error_step) + 1).clamp(first_step, self.step);
-            return Err(self.diagnose(&control));
+            return Err(self.diagnose(&control, 0));
         }
         if control.max_neighbours_seen > self.params.max_neighbours {
             return Err(EngineError::NeighbourOverflow {
@@ -401,7 +408,8 @@ impl World {
         self.world_failures.get(w).and_then(Option::as_ref)
     }
 
-    pub(super) fn diagnose(&self, control: &Control) -> EngineError {
+    /// What failed, in world `w` (`control` its block).
+    pub(super) fn diagnose(&self, control: &Control, w: usize) -> EngineError {
         let failure = match control.error_code {
             ERR_NAN => Failure::NotFinite,
             ERR_ESCAPED => Failure::Escaped,
@@ -423,7 +431,7 @@ impl World {
             velocity: p.map(|p| p.velocity).unwrap_or(DVec3::NAN),
             radius: p.map(|p| p.radius).unwrap_or(f64::NAN),
             dt_s: self.dt,
-            runaway_speed: self.runaway_speed,
+            runaway_speed: self.runaway_speeds[w],
         }))
     }
 

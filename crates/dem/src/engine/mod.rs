@@ -32,4 +32,4 @@ pub use setup::{
 };
 pub use state::{EngineState, ParticleState, STATE_FORMAT};
 pub use world::{Stats, World};
-pub use worlds::MAX_WORLDS;
+pub use worlds::{MAX_WORLDS, WorldShape};

@@ -59,7 +59,8 @@ pub struct World {
     pub(super) dt: f64,
     pub(super) step: u64,
     pub(super) stats: Stats,
-    pub(super) runaway_speed: f64,
+    /// Each world's runaway speed (`WorldStep::runaway_speed`), m/s.
+    pub(super) runaway_speeds: Vec<f64>,
     pub(super) gpu_bytes: u64,
     /// Triangles kept per particle as wall candidates (the kernels'
     /// `WALL_CANDIDATES`).
@@ -229,7 +230,7 @@ impl World {
             dt: setup.dt,
             step: 0,
             stats: Stats::default(),
-            runaway_speed: setup.runaway_speed,
+            runaway_speeds: vec![setup.runaway_speed; worlds as usize],
             gpu_bytes,
             wall_candidates,
             worlds,
@@ -837,7 +838,13 @@ fn create_buffers(
             WorldSteps => storage_init(
                 device,
                 label,
-                &vec![WorldStep::default(); worlds as usize],
+                &vec![
+                    WorldStep {
+                        runaway_speed: params.domain_max[3],
+                        ..Default::default()
+                    };
+                    worlds as usize
+                ],
                 none,
             ),
         }

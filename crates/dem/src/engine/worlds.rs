@@ -11,6 +11,7 @@ use super::world::World;
 use crate::error::EngineError;
 use crate::gpu::GpuContext;
 use crate::gpu::types::{Control, MAX_MESHES, WALL_SLOTS};
+use glam::DVec3;
 
 /// The most worlds one engine steps side by side (`MAX_WORLDS` of
 /// shaders/shared/step_begin_body.wgsl: one workgroup word each).
@@ -27,8 +28,26 @@ impl World {
     /// particles released during the run.
     pub fn new_batch(ctx: &GpuContext, setups: Vec<WorldSetup>) -> Result<Self, EngineError> {
         let worlds = setups.len();
+        let runaway: Vec<f64> = setups.iter().map(|s| s.runaway_speed).collect();
         let combined = combine(setups)?;
-        Self::build(ctx, combined, worlds as u32)
+        let mut world = Self::build(ctx, combined, worlds as u32)?;
+        for (w, speed) in runaway.into_iter().enumerate() {
+            world.set_runaway_speed(w, speed);
+        }
+        Ok(world)
+    }
+
+    /// World `w`'s runaway speed (m/s): a particle faster than this stops
+    /// the world (each world's own: a world that takes another's place
+    /// brings its own, [`WorldSetup::runaway_speed`]).
+    pub fn set_runaway_speed(&mut self, w: usize, speed: f64) {
+        self.runaway_speeds[w] = speed;
+        let size = std::mem::size_of::<crate::gpu::types::WorldStep>();
+        self.queue.write_buffer(
+            &self.buffers[BufferId::WorldSteps],
+            (w * size + std::mem::offset_of!(crate::gpu::types::WorldStep, runaway_speed)) as u64,
+            bytemuck::bytes_of(&(speed as f32)),
+        );
     }
 
     /// How many worlds this engine steps side by side.
@@ -237,6 +256,118 @@ impl World {
     }
 }
 
+/// What worlds side by side share, and the shapes of a world's meshes:
+/// worlds of one structure can step side by side ([`World::new_batch`]);
+/// a setup of the same shape as a world's can take its place part way
+/// ([`World::restore_world_particles`] and [`World::set_motion`]: its
+/// particles' state and its meshes' motions are its own, nothing else).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldShape {
+    particles: usize,
+    clumps: usize,
+    releases: usize,
+    planes: Vec<(DVec3, DVec3, u32)>,
+    mesh_triangle_counts: Vec<usize>,
+    mesh_shapes: Vec<MeshShape>,
+    materials: Vec<crate::physics::Material>,
+    pairs: Vec<crate::physics::ContactParams>,
+    domain: (DVec3, DVec3, [bool; 3]),
+    stepping: (f64, f64, DVec3, u32, RollingModel),
+    /// the grid's cell follows the largest radius
+    largest_radius: f64,
+}
+
+/// A mesh as a world's shape holds it: all of it but its motion.
+#[derive(Debug, Clone, PartialEq)]
+struct MeshShape {
+    material: u32,
+    vertices: Vec<DVec3>,
+    triangles: Vec<[u32; 3]>,
+    torque_reference: DVec3,
+}
+
+impl WorldShape {
+    pub fn of(s: &WorldSetup) -> Self {
+        Self {
+            particles: s.particles.len(),
+            clumps: s.clumps.len(),
+            releases: s.release_s.len(),
+            planes: s
+                .planes
+                .iter()
+                .map(|p| (p.point, p.normal, p.material))
+                .collect(),
+            mesh_triangle_counts: s.meshes.iter().map(|m| m.triangles.len()).collect(),
+            mesh_shapes: s
+                .meshes
+                .iter()
+                .map(|m| MeshShape {
+                    material: m.material,
+                    vertices: m.vertices.clone(),
+                    triangles: m.triangles.clone(),
+                    torque_reference: m.torque_reference,
+                })
+                .collect(),
+            materials: s.materials.clone(),
+            pairs: s.pairs.clone(),
+            domain: (s.domain_min, s.domain_max, s.periodic),
+            stepping: (s.dt, s.skin, s.gravity, s.max_neighbours, s.rolling),
+            largest_radius: s.particles.iter().map(|p| p.radius).fold(0.0, f64::max),
+        }
+    }
+
+    /// What of a world's structure differs between the two (worlds side by
+    /// side need none), by name; their meshes' shapes may differ.
+    pub fn structure_differs(&self, other: &Self) -> Option<&'static str> {
+        if self.particles != other.particles {
+            Some("particle count")
+        } else if self.clumps != other.clumps || self.releases != other.releases {
+            Some("clumps or particles released during the run")
+        } else if self.planes != other.planes {
+            Some("planes")
+        } else if self.mesh_triangle_counts != other.mesh_triangle_counts {
+            Some("meshes' triangle counts")
+        } else if self.materials != other.materials || self.pairs != other.pairs {
+            Some("materials")
+        } else if self.domain != other.domain {
+            Some("domain")
+        } else if self.stepping != other.stepping {
+            Some("time step, skin, gravity or models")
+        } else if self.largest_radius != other.largest_radius {
+            Some("largest particle radius")
+        } else {
+            None
+        }
+    }
+
+    /// What differs between the two, by name, their meshes' shapes too
+    /// (one world can then not take the other's place).
+    pub fn differs(&self, other: &Self) -> Option<&'static str> {
+        self.structure_differs(other).or_else(|| {
+            (self.mesh_shapes != other.mesh_shapes).then_some("meshes' shapes or materials")
+        })
+    }
+
+    /// Why worlds of this shape cannot step side by side, if they cannot.
+    pub fn refused_side_by_side(&self) -> Option<String> {
+        if self.clumps > 0 {
+            Some("clumps: worlds side by side hold spheres only (for now)".into())
+        } else if self.releases > 0 {
+            Some(
+                "particles released during the run: worlds side by side start with all of theirs (for now)"
+                    .into(),
+            )
+        } else if self.mesh_triangle_counts.len() > MAX_MESHES as usize {
+            Some(format!(
+                "{} meshes a world: at most {MAX_MESHES} are supported; merge some meshes",
+                self.mesh_triangle_counts.len()
+            ))
+        } else {
+            None
+        }
+    }
+}
+
 /// One setup holding every world's particles and meshes in world order,
 /// the shared rest from the first, after checking that the worlds are of
 /// one structure.
@@ -247,71 +378,16 @@ fn combine(setups: Vec<WorldSetup>) -> Result<WorldSetup, EngineError> {
             setups.len()
         )));
     }
-    let first = &setups[0];
-    let n = first.particles.len();
-    let m = first.meshes.len();
-    if m > MAX_MESHES as usize {
-        return Err(EngineError::Invalid(format!(
-            "{m} meshes a world: at most {MAX_MESHES} are supported; merge some meshes"
-        )));
-    }
+    let first = WorldShape::of(&setups[0]);
     for (w, s) in setups.iter().enumerate() {
-        let differs = |what: &str| {
-            EngineError::Invalid(format!(
+        let shape = WorldShape::of(s);
+        if let Some(why) = shape.refused_side_by_side() {
+            return Err(EngineError::Invalid(format!("world {w} has {why}")));
+        }
+        if let Some(what) = shape.structure_differs(&first) {
+            return Err(EngineError::Invalid(format!(
                 "world {w} differs from world 0 in its {what}: worlds side by side share one structure"
-            ))
-        };
-        if s.particles.len() != n {
-            return Err(differs("particle count"));
-        }
-        if !s.clumps.is_empty() {
-            return Err(EngineError::Invalid(format!(
-                "world {w} has clumps: worlds side by side hold spheres only (for now)"
             )));
-        }
-        if !s.release_s.is_empty() {
-            return Err(EngineError::Invalid(format!(
-                "world {w} releases particles during the run: worlds side by side start with all of \
-                 theirs (for now)"
-            )));
-        }
-        let planes_same = s.planes.len() == first.planes.len()
-            && s.planes.iter().zip(&first.planes).all(|(a, b)| {
-                a.point == b.point && a.normal == b.normal && a.material == b.material
-            });
-        if !planes_same {
-            return Err(differs("planes"));
-        }
-        let meshes_same = s.meshes.len() == m
-            && s.meshes
-                .iter()
-                .zip(&first.meshes)
-                .all(|(a, b)| a.triangles.len() == b.triangles.len());
-        if !meshes_same {
-            return Err(differs("meshes' triangle counts"));
-        }
-        if s.materials != first.materials || s.pairs != first.pairs {
-            return Err(differs("materials"));
-        }
-        if s.domain_min != first.domain_min
-            || s.domain_max != first.domain_max
-            || s.periodic != first.periodic
-        {
-            return Err(differs("domain"));
-        }
-        if s.dt != first.dt
-            || s.skin != first.skin
-            || s.gravity != first.gravity
-            || s.max_neighbours != first.max_neighbours
-            || s.rolling != first.rolling
-            || s.runaway_speed != first.runaway_speed
-        {
-            return Err(differs("time step, skin, gravity or models"));
-        }
-        let r_max = |s: &WorldSetup| s.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
-        if r_max(s) != r_max(first) {
-            // the grid's cell follows the largest radius
-            return Err(differs("largest particle radius"));
         }
     }
     let mut setups = setups.into_iter();

@@ -260,14 +260,16 @@ pub struct WorldStep {
     pub sort_shift: u32,
     /// The world's first workgroup of `wall_forces`.
     pub wall_group_start: u32,
-    pub pad0: u32,
+    /// Above this speed (m/s) a particle of the world is a runaway (set by
+    /// the host: each world's own).
+    pub runaway_speed: f32,
 }
 
 gpu_layout!(WorldStep {
     rebuild,
     sort_shift,
     wall_group_start,
-    pad0,
+    runaway_speed,
 });
 
 gpu_layout!(ScanParams {
