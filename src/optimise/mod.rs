@@ -11,6 +11,7 @@
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
 use crate::scooping::LoadedScoop;
+use crate::scooping::side_by_side::{ScoopJob, SideBySideHooks, run_side_by_side};
 use crate::scooping::summary::ScoopSummary;
 use crate::trajectory::TrajectorySpec;
 use serde::{Deserialize, Serialize};
@@ -209,6 +210,24 @@ pub struct OptimiseOptions {
     pub rounds: usize,
     /// scoops per evaluation ([`replica_offsets`]); the objective is their mean
     pub replicas: usize,
+    /// an evaluation's replicas side by side in one engine
+    /// ([`crate::scooping::side_by_side`]; each as it is alone)
+    pub side_by_side: bool,
+}
+
+/// The replicas of an evaluation run side by side: each one's end.
+struct Ended(Vec<Option<Result<ScoopSummary, ScoopError>>>);
+
+impl SideBySideHooks for Ended {
+    fn ended(
+        &mut self,
+        k: usize,
+        result: Result<ScoopSummary, ScoopError>,
+        _wall_s: f64,
+    ) -> Result<(), ScoopError> {
+        self.0[k] = Some(result);
+        Ok(())
+    }
 }
 
 /// Most replicas one evaluation may take.
@@ -414,7 +433,7 @@ pub fn optimise_scoop(
     let offsets = replica_offsets(options.replicas, 2.0 * base.pile.scene.max_radius());
     let mut evaluate = |l: f64, speed: Option<f64>| -> Result<f64, ScoopError> {
         on_evaluation(history.len() + 1, l, speed);
-        let mut runs = Vec::new();
+        let mut replicas = Vec::new();
         for &y_offset in &offsets {
             let v = replica(base, l, speed, y_offset)?;
             let dir =
@@ -423,13 +442,38 @@ pub fn optimise_scoop(
             let cached = crate::output::read_record::<ScoopSummary>(&dir.join("summary.json"))
                 .ok()
                 .filter(|s| s.scene_hash == v.source_hash);
-            let (summary, reused) = match cached {
-                Some(s) => (s, true),
-                None => (
-                    crate::scooping::run_scoop(ctx, &v, &dir, |_, _| {}, |_| {})?,
-                    false,
-                ),
-            };
+            replicas.push((y_offset, v, dir, cached));
+        }
+        let to_run: Vec<usize> = (0..replicas.len())
+            .filter(|&i| replicas[i].3.is_none())
+            .collect();
+        let mut ran: Vec<Option<ScoopSummary>> = vec![None; replicas.len()];
+        if options.side_by_side && to_run.len() > 1 {
+            let jobs: Vec<ScoopJob> = to_run
+                .iter()
+                .map(|&i| ScoopJob {
+                    loaded: &replicas[i].1,
+                    out: &replicas[i].2,
+                })
+                .collect();
+            let mut ended = Ended((0..jobs.len()).map(|_| None).collect());
+            run_side_by_side(ctx, &jobs, Some(jobs.len()), &mut ended)?;
+            for (j, result) in ended.0.into_iter().enumerate() {
+                let result = result.ok_or_else(|| {
+                    ScoopError::Invalid(format!("{}: not run", jobs[j].out.display()))
+                })?;
+                ran[to_run[j]] = Some(result?);
+            }
+        } else {
+            for &i in &to_run {
+                let (_, v, dir, _) = &replicas[i];
+                ran[i] = Some(crate::scooping::run_scoop(ctx, v, dir, |_, _| {}, |_| {})?);
+            }
+        }
+        let mut runs = Vec::new();
+        for ((y_offset, _, dir, cached), now) in replicas.into_iter().zip(ran) {
+            let reused = cached.is_some();
+            let summary = cached.or(now).expect("every replica run or read back");
             runs.push(ReplicaRun::of(
                 &summary,
                 options.objective,
@@ -609,6 +653,7 @@ mod tests {
             max_evals: 6,
             rounds: 2,
             replicas: 1,
+            side_by_side: false,
         };
         let e = |l: f64, v: f64, f: f64| evaluation(l, Some(v), f, None);
         let history = vec![

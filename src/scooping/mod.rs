@@ -12,6 +12,7 @@ pub mod plough;
 mod preview;
 mod progress;
 pub mod run;
+pub mod side_by_side;
 pub mod spec;
 pub mod summary;
 

@@ -647,6 +647,12 @@ impl<'a> ScoopSlot<'a> {
         self.d.done
     }
 
+    /// The steps between its outputs (its events but the snapshots at
+    /// phase changes, the animation's frames and the end fall on them).
+    pub(crate) fn output_every(&self) -> u64 {
+        self.clock.interval_steps(self.loaded.scoop.output_interval_s)
+    }
+
     /// The bucket among the engine's meshes.
     pub(crate) fn bucket_mesh(&self) -> usize {
         self.bucket_mesh

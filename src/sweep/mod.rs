@@ -16,7 +16,7 @@ mod record;
 mod run;
 mod spec;
 
-pub use batch::{default_worlds, run_sweep_batched};
+pub use batch::run_sweep_batched;
 pub use lock::ShardLock;
 pub use merge::{MergeReport, merge, read_sweep_document};
 pub use record::{

@@ -214,6 +214,9 @@ pub(crate) enum Command {
         /// scoops per evaluation, the bucket moved across the pile by a fraction of a particle each; the objective is their mean (1 to 9)
         #[arg(long, default_value_t = 1, value_parser = replica_count)]
         replicas: usize,
+        /// an evaluation's replicas side by side in one engine (each as alone: docs/sweeps.md, `--batch`)
+        #[arg(long)]
+        batch: bool,
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,

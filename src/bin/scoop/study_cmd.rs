@@ -104,7 +104,7 @@ pub(crate) fn optimise_command(
     l_tol_mm: f64,
     min_fill: Option<f64>,
     (speed, speed_tol, rounds): (Option<&[f64]>, f64, usize),
-    (max_evals, replicas): (usize, usize),
+    (max_evals, replicas, side_by_side): (usize, usize, bool),
     adapter: Option<AdapterChoice>,
 ) -> Result<()> {
     // the options were checked by clap and check_options
@@ -123,6 +123,7 @@ pub(crate) fn optimise_command(
         max_evals,
         rounds,
         replicas,
+        side_by_side,
     };
     // refuse a scene of another method before opening the GPU
     scoop::optimise::variant(&loaded, lo, None)?;
@@ -285,6 +286,7 @@ pub fn study(command: Command) -> Result<()> {
             rounds,
             speed_tol,
             replicas,
+            batch,
             adapter,
         } => optimise_command(
             &scene,
@@ -293,7 +295,7 @@ pub fn study(command: Command) -> Result<()> {
             l_tol_mm,
             min_fill,
             (speed.as_deref(), speed_tol, rounds),
-            (max_evals, replicas),
+            (max_evals, replicas, batch),
             adapter,
         ),
         Command::Calibrate {

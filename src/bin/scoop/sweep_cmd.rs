@@ -113,7 +113,14 @@ pub(crate) fn sweep_command(
             shard,
             worlds,
             |start| bars.start(start),
-            |p| bars.progress(p),
+            // the scoops side by side end in their own order: one step
+            // bar would jump between them, so only the piles' progress
+            // and each scoop's end (logged) are shown
+            |p| {
+                if matches!(p, scoop::sweep::RunProgress::Pile { .. }) {
+                    bars.progress(p)
+                }
+            },
         ),
     };
     bars.finish();

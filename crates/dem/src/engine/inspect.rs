@@ -4,7 +4,7 @@
 use super::buffers::BufferId;
 use super::{state::*, world::*};
 use crate::error::EngineError;
-use crate::gpu::buffers::read_back;
+use crate::gpu::buffers::{read_back, read_back_words};
 use crate::gpu::types::*;
 use glam::DVec3;
 
@@ -46,15 +46,14 @@ impl World {
     /// Particles still to be released are not there, and not returned.
     pub fn read_particles(&self) -> Result<Vec<ParticleState>, EngineError> {
         let n = self.params.n_particles as usize;
-        let pos: Vec<[f32; 4]> =
-            read_back(&self.device, &self.queue, &self.buffers[BufferId::Pos], n)?;
-        let vel: Vec<[f32; 4]> =
-            read_back(&self.device, &self.queue, &self.buffers[BufferId::Vel], n)?;
-        let omega: Vec<[f32; 4]> =
-            read_back(&self.device, &self.queue, &self.buffers[BufferId::Omega], n)?;
-        let ident: Vec<[u32; 4]> =
-            read_back(&self.device, &self.queue, &self.buffers[BufferId::Ident], n)?;
-        decode_particles(&pos, &vel, &omega, &ident)
+        let bytes = 16 * n as u64;
+        let ids = [BufferId::Pos, BufferId::Vel, BufferId::Omega, BufferId::Ident];
+        let sources: Vec<(&wgpu::Buffer, u64)> =
+            ids.iter().map(|&id| (&self.buffers[id], bytes)).collect();
+        let words = read_back_words(&self.device, &self.queue, &sources)?;
+        let vec4 = |w: &[u32]| -> Vec<[f32; 4]> { bytemuck::pod_collect_to_vec(w) };
+        let ident: Vec<[u32; 4]> = bytemuck::pod_collect_to_vec(&words[3]);
+        decode_particles(&vec4(&words[0]), &vec4(&words[1]), &vec4(&words[2]), &ident)
     }
 
     /// Original ids in memory order (cell order after the last rebuild).

@@ -68,6 +68,47 @@ pub fn read_back<T: Pod>(
     map_read(device, &staging, bytes)
 }
 
+/// The first `bytes` of each of `sources` (in one submission and one wait:
+/// each wait drains the adapter's queue, which costs a small scene more
+/// than the copy), as 32-bit words, one vector a source.
+pub fn read_back_words(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    sources: &[(&wgpu::Buffer, u64)],
+) -> Result<Vec<Vec<u32>>, EngineError> {
+    let total: u64 = sources.iter().map(|(_, b)| b.next_multiple_of(4)).sum();
+    if total == 0 {
+        return Ok(vec![Vec::new(); sources.len()]);
+    }
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("scoop.readback"),
+        size: total,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("scoop.readback"),
+    });
+    let mut at = 0;
+    for (src, bytes) in sources {
+        let b = bytes.next_multiple_of(4);
+        if b > 0 {
+            encoder.copy_buffer_to_buffer(src, 0, &staging, at, b);
+        }
+        at += b;
+    }
+    queue.submit([encoder.finish()]);
+    let words: Vec<u32> = map_read(device, &staging, total)?;
+    let mut out = Vec::with_capacity(sources.len());
+    let mut at = 0usize;
+    for (_, bytes) in sources {
+        let w = (bytes.next_multiple_of(4) / 4) as usize;
+        out.push(words[at..at + w].to_vec());
+        at += w;
+    }
+    Ok(out)
+}
+
 /// Map an already-filled MAP_READ buffer and copy out its first `bytes`.
 pub fn map_read<T: Pod>(
     device: &wgpu::Device,
