@@ -96,6 +96,12 @@ pub(crate) fn sweep_command(
         )),
         out.display()
     );
+    if batch.is_some() && ctx.info.device_type == wgpu::DeviceType::Cpu {
+        log::info!(
+            "scoops side by side on a CPU adapter: here `--jobs N` without --batch is faster \
+             (docs/performance.md, \"A sweep side by side\"); the results are the same"
+        );
+    }
     let bars = SweepBars::new(n_runs);
     let result = match batch {
         None => scoop::sweep::run_sweep(

@@ -102,7 +102,7 @@ pub fn read_back_words(
     let mut out = Vec::with_capacity(sources.len());
     let mut at = 0usize;
     for (_, bytes) in sources {
-        let w = (bytes.next_multiple_of(4) / 4) as usize;
+        let w = bytes.div_ceil(4) as usize;
         out.push(words[at..at + w].to_vec());
         at += w;
     }
