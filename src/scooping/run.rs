@@ -650,7 +650,8 @@ impl<'a> ScoopSlot<'a> {
     /// The steps between its outputs (its events but the snapshots at
     /// phase changes, the animation's frames and the end fall on them).
     pub(crate) fn output_every(&self) -> u64 {
-        self.clock.interval_steps(self.loaded.scoop.output_interval_s)
+        self.clock
+            .interval_steps(self.loaded.scoop.output_interval_s)
     }
 
     /// The bucket among the engine's meshes.

@@ -8,10 +8,10 @@
 //! `side_by_side` record). A sweep (`scoop sweep --batch`) and the
 //! optimiser's replicas run their scoops through [`run_side_by_side`].
 
+use super::ScoopProgress;
 use super::run::{ScoopSlot, ScoopStart, open_scoop, run_scoop};
 use super::spec::LoadedScoop;
 use super::summary::{ScoopSummary, SideBySide};
-use super::ScoopProgress;
 use crate::engine::{ParticleState, World, WorldSetup, WorldShape};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
@@ -192,7 +192,8 @@ impl<'a> Ctx<'a, '_> {
     /// Scoop `r` failed part way: its time series so far, and why.
     fn failed(&mut self, r: Running<'a>, e: ScoopError) -> Result<(), ScoopError> {
         r.slot.write_time_series()?;
-        self.hooks.ended(r.k, Err(e), r.started.elapsed().as_secs_f64())
+        self.hooks
+            .ended(r.k, Err(e), r.started.elapsed().as_secs_f64())
     }
 }
 
@@ -229,7 +230,10 @@ pub fn run_side_by_side<'a>(
             let own = WorldShape::of(&setup);
             if let Some(why) = own.refused_side_by_side() {
                 if firsts.is_empty() {
-                    log::info!("{}: its world has {why}: it runs alone", jobs[k].out.display());
+                    log::info!(
+                        "{}: its world has {why}: it runs alone",
+                        jobs[k].out.display()
+                    );
                     drop(scoop);
                     c.alone(k)?;
                 } else {
@@ -323,9 +327,7 @@ fn run_engine<'a>(
             .go_on("part way (the scoops under way start again next time)")?;
         // scoops done: their files, then the next scoop in their world
         for (w, cell) in running.iter_mut().enumerate() {
-            let finished = cell
-                .as_ref()
-                .is_some_and(|r| r.slot.next_event().is_none());
+            let finished = cell.as_ref().is_some_and(|r| r.slot.next_event().is_none());
             if finished {
                 let r = cell.take().expect("a finished scoop");
                 let result = r.slot.finish(
@@ -356,9 +358,6 @@ fn run_engine<'a>(
         else {
             return Ok(());
         };
-        if running.iter().all(Option::is_none) && queue.todo.is_empty() {
-            return Ok(());
-        }
         if steps > 0 {
             let advanced = crate::runner::advance_in_pieces(&mut world, steps, |adv| {
                 for r in running.iter_mut().flatten() {
@@ -379,7 +378,10 @@ fn run_engine<'a>(
                 if let Some(d) = world.world_failure(w).cloned()
                     && let Some(r) = cell.take()
                 {
-                    c.failed(r, ScoopError::Engine(dem::EngineError::Diverged(Box::new(d))))?;
+                    c.failed(
+                        r,
+                        ScoopError::Engine(dem::EngineError::Diverged(Box::new(d))),
+                    )?;
                 }
             }
         }
@@ -396,7 +398,10 @@ fn run_engine<'a>(
         let particles = world.read_particles()?;
         for w in due {
             let r = running[w].as_mut().expect("a scoop due");
-            if let Err(e) = r.slot.at_event(ctx, &world, &own_particles(&particles, w, n)) {
+            if let Err(e) = r
+                .slot
+                .at_event(ctx, &world, &own_particles(&particles, w, n))
+            {
                 let r = running[w].take().expect("a scoop due");
                 c.failed(r, e)?;
                 continue;

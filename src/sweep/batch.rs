@@ -20,6 +20,8 @@ struct SweepHooks<'a, S, P> {
     out: &'a Path,
     /// the runs that run, by their index among the jobs
     runs: Vec<(usize, &'a SweepRun)>,
+    /// what the sweep does with each of its runs (run or run again)
+    actions: Vec<RunAction>,
     of: usize,
     outcomes: &'a mut Vec<Option<RunOutcome>>,
     start: &'a super::run::SweepStart<'a>,
@@ -34,7 +36,7 @@ impl<S: FnMut(&RunStart), P: FnMut(&RunProgress)> SideBySideHooks for SweepHooks
             position: position + 1,
             of: self.of,
             run,
-            action: RunAction::Run,
+            action: self.actions[position],
         });
     }
 
@@ -87,10 +89,24 @@ pub fn run_sweep_batched(
     let dirs: Vec<PathBuf> = start.runs.iter().map(|r| run_dir(out, &r.name)).collect();
     let mut outcomes: Vec<Option<RunOutcome>> = vec![None; of];
     let mut to_run = Vec::new();
+    let mut actions = vec![RunAction::Run; of];
     for (k, run) in start.runs.iter().enumerate() {
-        match start_run(out, run, (k + 1, of), &mut on_run_start)? {
-            Some(skipped) => outcomes[k] = Some(skipped),
-            None => to_run.push((k, *run)),
+        // a run to run is told when it starts, side by side, not now
+        let mut planned = RunAction::Run;
+        match start_run(out, run, (k + 1, of), &mut |s| planned = s.action)? {
+            Some(skipped) => {
+                on_run_start(&RunStart {
+                    position: k + 1,
+                    of,
+                    run,
+                    action: planned,
+                });
+                outcomes[k] = Some(skipped);
+            }
+            None => {
+                actions[k] = planned;
+                to_run.push((k, *run));
+            }
         }
     }
     let jobs: Vec<ScoopJob> = to_run
@@ -103,6 +119,7 @@ pub fn run_sweep_batched(
     let mut hooks = SweepHooks {
         out,
         runs: to_run.clone(),
+        actions,
         of,
         outcomes: &mut outcomes,
         start: &start,

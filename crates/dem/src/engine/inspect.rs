@@ -47,7 +47,12 @@ impl World {
     pub fn read_particles(&self) -> Result<Vec<ParticleState>, EngineError> {
         let n = self.params.n_particles as usize;
         let bytes = 16 * n as u64;
-        let ids = [BufferId::Pos, BufferId::Vel, BufferId::Omega, BufferId::Ident];
+        let ids = [
+            BufferId::Pos,
+            BufferId::Vel,
+            BufferId::Omega,
+            BufferId::Ident,
+        ];
         let sources: Vec<(&wgpu::Buffer, u64)> =
             ids.iter().map(|&id| (&self.buffers[id], bytes)).collect();
         let words = read_back_words(&self.device, &self.queue, &sources)?;
