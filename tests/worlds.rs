@@ -284,3 +284,38 @@ fn a_world_restarted_part_way_steps_as_alone_from_the_same_state() {
     );
     assert!(batch.restore_world_particles(3, &saved[0]).is_err());
 }
+
+/// What may share an engine (the structure) and what may take a world's
+/// place part way (its meshes' shapes too), each difference by name; the
+/// particles' states, the meshes' motions and the runaway speed are each
+/// world's own.
+#[test]
+fn a_world_shape_says_what_may_share_an_engine_and_take_a_worlds_place() {
+    use scoop::engine::WorldShape;
+    let shape = |b: Bed| {
+        let mut setup = b.setup();
+        // the runaway speed is a world's own (it follows its fastest wall)
+        setup.runaway_speed *= 1.0 + setup.particles[0].position.z;
+        WorldShape::of(&setup)
+    };
+    // worlds 0 and 2: other drops, other plate speeds, one shape
+    assert_eq!(shape(bed(0)).differs(&shape(bed(2))), None);
+    let mut wider = bed(2);
+    wider.meshes[0] = pusher(0.06, 0.08, -0.027, 0.12);
+    assert_eq!(shape(bed(0)).structure_differs(&shape(wider)), None);
+    let mut wider = bed(2);
+    wider.meshes[0] = pusher(0.06, 0.08, -0.027, 0.12);
+    assert_eq!(
+        shape(bed(0)).differs(&shape(wider)),
+        Some("meshes' shapes or materials")
+    );
+    let mut fewer = bed(0);
+    fewer.particles.pop();
+    assert_eq!(shape(bed(0)).differs(&shape(fewer)), Some("particle count"));
+    let mut other_step = bed(0);
+    other_step.dt *= 0.5;
+    assert_eq!(
+        shape(bed(0)).structure_differs(&shape(other_step)),
+        Some("time step, skin, gravity or models")
+    );
+}
