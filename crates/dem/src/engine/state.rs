@@ -524,6 +524,49 @@ impl World {
         Ok(())
     }
 
+    /// The rest of what the particles of `state` need of the world at
+    /// `place` (named in the message), which holds `triangles`: the same
+    /// planes, no more triangles, the same history width and time step.
+    pub(super) fn check_particles_fit(
+        &self,
+        state: &EngineState,
+        place: &str,
+        triangles: u32,
+    ) -> Result<(), EngineError> {
+        let (a, b) = (&state.params, &self.params);
+        let differs = |what: &str, saved: u64, here: u64| {
+            EngineError::Invalid(format!(
+                "the saved particles do not fit {place}: {what} {saved} saved, {here} here"
+            ))
+        };
+        if a.n_planes != b.n_planes {
+            return Err(differs("planes", a.n_planes.into(), b.n_planes.into()));
+        }
+        if a.n_triangles > triangles {
+            return Err(differs(
+                "triangles (at most)",
+                a.n_triangles.into(),
+                triangles.into(),
+            ));
+        }
+        // The lists are rebuilt; the histories (by original id) need the
+        // same width: one vec4, or two with the EPSD rolling moment.
+        if a.history_width != b.history_width {
+            return Err(differs(
+                "history vec4s per contact (rolling model)",
+                a.history_width.into(),
+                b.history_width.into(),
+            ));
+        }
+        if state.dt.to_bits() != self.dt.to_bits() {
+            return Err(EngineError::Invalid(format!(
+                "the saved particles were stepped with dt = {:.6e} s, {place} uses {:.6e} s",
+                state.dt, self.dt
+            )));
+        }
+        Ok(())
+    }
+
     /// Start from the particles of `state` (a settled pile, say) in a world
     /// with the same particles, time step and planes and with more meshes
     /// (a bucket): particle state and contact histories are carried, the
@@ -545,31 +588,7 @@ impl World {
                 self.n_particles.into(),
             ));
         }
-        if a.n_planes != b.n_planes {
-            return Err(differs("planes", a.n_planes.into(), b.n_planes.into()));
-        }
-        if a.n_triangles > b.n_triangles {
-            return Err(differs(
-                "triangles (at most)",
-                a.n_triangles.into(),
-                b.n_triangles.into(),
-            ));
-        }
-        // The lists are rebuilt; the histories (by original id) need the
-        // same width: one vec4, or two with the EPSD rolling moment.
-        if a.history_width != b.history_width {
-            return Err(differs(
-                "history vec4s per contact (rolling model)",
-                a.history_width.into(),
-                b.history_width.into(),
-            ));
-        }
-        if state.dt.to_bits() != self.dt.to_bits() {
-            return Err(EngineError::Invalid(format!(
-                "the saved particles were stepped with dt = {:.6e} s, this world uses {:.6e} s",
-                state.dt, self.dt
-            )));
-        }
+        self.check_particles_fit(state, "this world", b.n_triangles)?;
         self.upload_saved(state, PARTICLE_BUFFERS)?;
         let control = Control {
             force_rebuild: 1,

@@ -117,30 +117,8 @@ impl World {
                 a.clumps[0]
             )));
         }
-        if a.n_planes != b.n_planes {
-            return Err(differs("planes", a.n_planes.into(), b.n_planes.into()));
-        }
         let triangles_per_world = b.n_triangles / self.worlds;
-        if a.n_triangles > triangles_per_world {
-            return Err(differs(
-                "triangles (at most)",
-                a.n_triangles.into(),
-                triangles_per_world.into(),
-            ));
-        }
-        if a.history_width != b.history_width {
-            return Err(differs(
-                "history vec4s per contact (rolling model)",
-                a.history_width.into(),
-                b.history_width.into(),
-            ));
-        }
-        if state.dt.to_bits() != self.dt.to_bits() {
-            return Err(EngineError::Invalid(format!(
-                "the saved particles were stepped with dt = {:.6e} s, this world uses {:.6e} s",
-                state.dt, self.dt
-            )));
-        }
+        self.check_particles_fit(state, &format!("world {w}"), triangles_per_world)?;
         let saved = |id: BufferId| {
             state.saved(id).ok_or_else(|| {
                 EngineError::Invalid(format!("the saved state lacks buffer '{}'", id.name()))
