@@ -1191,3 +1191,252 @@ fn a_batched_sweep_writes_each_run_as_alone_and_goes_on_after_a_kill() {
     );
     same_as_alone(&out_c, "killed and run again");
 }
+
+/// A batch with one diverging world: its scoop starts from a pile whose
+/// first sphere flies up at 80 m/s (far past the runaway speed), so its
+/// world stops at its first steps; that run is recorded as failed (the
+/// failure named), its world takes the next scoop, and the other scoops'
+/// files equal those of the same scoops run alone.
+#[test]
+fn a_diverging_world_fails_its_scoop_alone_and_the_others_end_as_alone() {
+    let ctx = context();
+    let dir = temp_dir("batch_diverging");
+    write(&dir, "pile.json", PILE);
+    let scene = |checkpoint: &str, trajectory: &str| {
+        format!(
+            r#"{{
+  "name": "batch_scoop",
+  "pile": {{"scene": "pile.json", "checkpoint": "{checkpoint}"}},
+  "trajectory": {trajectory},
+  "speeds": {{"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02}},
+  "pile_geometry": {{"toe_x_m": 0.32, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2}},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.1,
+  "output_interval_s": 0.02
+}}"#
+        )
+    };
+    let one_step = r#"{"method": "one_step", "insert_m": 0.06, "tilt_deg": 20, "lift_m": 0.05}"#;
+    let excavation = r#"{"method": "excavation", "insert_m": 0.03, "lift_m": 0.05}"#;
+    write(&dir, "one_step.json", &scene("pile/pile.ckpt", one_step));
+    write(
+        &dir,
+        "excavation.json",
+        &scene("pile/pile.ckpt", excavation),
+    );
+    write(&dir, "runaway.json", &scene("runaway/pile.ckpt", one_step));
+    let alone = write(
+        &dir,
+        "alone.json",
+        r#"{"name": "alone", "runs": [{"name": "one_step", "scene": "one_step.json"}, {"name": "excavation", "scene": "excavation.json"}]}"#,
+    );
+    let batch = write(
+        &dir,
+        "batch.json",
+        r#"{"name": "batch", "runs": [{"name": "one_step", "scene": "one_step.json"}, {"name": "runaway", "scene": "runaway.json"}, {"name": "excavation", "scene": "excavation.json"}]}"#,
+    );
+    let (alone_result, _, _) =
+        run_counting(&ctx, &load_sweep(&alone).unwrap(), &dir.join("alone"), None);
+    assert_eq!(alone_result.failed(), 0);
+    // the same pile, its first sphere (in memory order) sent up at 80 m/s
+    let bytes = std::fs::read(dir.join("pile/pile.ckpt")).unwrap();
+    let (mut state, extra) =
+        scoop::engine::EngineState::from_bytes(&bytes, "pile/pile.ckpt").unwrap();
+    let vel = state
+        .buffers
+        .iter_mut()
+        .find(|(name, _)| name == scoop::engine::BufferId::Vel.name())
+        .map(|(_, b)| b)
+        .expect("a velocity buffer");
+    vel[8..12].copy_from_slice(&80.0f32.to_le_bytes());
+    std::fs::create_dir_all(dir.join("runaway")).unwrap();
+    std::fs::write(dir.join("runaway/pile.ckpt"), state.to_bytes(&extra)).unwrap();
+    let sweep = load_sweep(&batch).unwrap();
+    let out = dir.join("batch_out");
+    let result =
+        scoop::sweep::run_sweep_batched(&ctx, &sweep, &out, None, Some(2), |_| {}, |_| {}).unwrap();
+    assert_eq!((result.ran(), result.failed()), (2, 1));
+    let e = result
+        .error()
+        .expect("the sweep reports the failure")
+        .to_string();
+    assert!(e.contains("runaway: "), "{e}");
+    assert!(e.contains("runaway speed") || e.contains("speed"), "{e}");
+    let error: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("runs/runaway/error.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(
+        error["error"].as_str().unwrap().contains("particle"),
+        "{error}"
+    );
+    assert!(!out.join("runs/runaway/summary.json").exists());
+    for run in ["one_step", "excavation"] {
+        let (a, b) = (dir.join("alone/runs").join(run), out.join("runs").join(run));
+        for f in ["timeseries.csv", "force.png", "preview.png"] {
+            assert!(
+                std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+                "{run}: {f} differs from the scoop alone"
+            );
+        }
+        let summary = |p: &Path| {
+            let mut s: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap())
+                    .unwrap();
+            let o = s.as_object_mut().unwrap();
+            for k in ["wall_s", "side_by_side", "scene_file", "pile"] {
+                o.remove(k);
+            }
+            s
+        };
+        assert_eq!(summary(&a), summary(&b), "{run}: summary");
+    }
+    // the scoop after the failure ran in the world that failed
+    let raw: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("runs/excavation/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(raw["side_by_side"]["world"], 1, "{raw}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `scoop run SCENE --replicas K` is the sweep of that scene with
+/// `"replicas": K`: the same runs, names and files (side by side with
+/// `--batch` as well), resumed like a sweep; what it cannot do is refused.
+#[test]
+fn a_replica_group_of_scoop_run_is_the_sweep_of_its_scene_with_replicas() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let dir = temp_dir("replica_group");
+    write(&dir, "pile.json", PILE);
+    write(&dir, "scoop.json", &scoop_scene(0.04));
+    let sweep = write(
+        &dir,
+        "group.json",
+        r#"{"name": "group", "runs": [{"name": "scoop", "scene": "scoop.json"}], "replicas": 2}"#,
+    );
+    let scoop = |args: &[&str]| {
+        std::process::Command::new(exe)
+            .args(args)
+            .env("RUST_LOG", "warn")
+            .output()
+            .unwrap()
+    };
+    let path = |p: &Path| p.to_str().unwrap().to_string();
+    let (sweep_out, group_out, batch_out) =
+        (dir.join("sweep"), dir.join("group"), dir.join("batch"));
+    let scene = path(&dir.join("scoop.json"));
+    let ran = scoop(&["sweep", &path(&sweep), "--out", &path(&sweep_out)]);
+    assert!(
+        ran.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ran.stderr)
+    );
+    let ran = scoop(&["run", &scene, "--out", &path(&group_out), "--replicas", "2"]);
+    assert!(
+        ran.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ran.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&ran.stdout).to_string();
+    assert!(stdout.contains("mean +- standard error"), "{stdout}");
+    let ran = scoop(&[
+        "run",
+        &scene,
+        "--out",
+        &path(&batch_out),
+        "--replicas",
+        "2",
+        "--batch",
+        "2",
+    ]);
+    assert!(
+        ran.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ran.stderr)
+    );
+    let names: Vec<String> = load_sweep(&sweep)
+        .unwrap()
+        .runs
+        .iter()
+        .map(|r| r.name.clone())
+        .collect();
+    assert_eq!(names.len(), 2);
+    assert_ne!(names[0], names[1]);
+    for n in &names {
+        let a = sweep_out.join("runs").join(n);
+        for b in [
+            group_out.join("runs").join(n),
+            batch_out.join("runs").join(n),
+        ] {
+            for f in ["timeseries.csv", "force.png"] {
+                assert!(
+                    std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+                    "{n}: {f} of {} differs from the sweep's",
+                    b.display()
+                );
+            }
+            let hash = |p: &Path| {
+                let s: serde_json::Value =
+                    serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap())
+                        .unwrap();
+                (
+                    s["scene_hash"].clone(),
+                    s["steps"].clone(),
+                    s["energy_particles_J"].clone(),
+                )
+            };
+            assert_eq!(hash(&a), hash(&b), "{n}: {}", b.display());
+        }
+    }
+    let table = std::fs::read_to_string(group_out.join("sweep.csv")).unwrap();
+    assert_eq!(table.lines().count(), 3, "{table}");
+    // again: both scoops done before, nothing runs
+    let again = scoop(&["run", &scene, "--out", &path(&group_out), "--replicas", "2"]);
+    assert!(again.status.success());
+    let stdout = String::from_utf8_lossy(&again.stdout).to_string();
+    assert!(stdout.contains("0 ran, 2 skipped"), "{stdout}");
+    // refused before any work
+    let refused = |args: &[&str], says: &str| {
+        let r = scoop(args);
+        assert!(!r.status.success(), "{args:?} accepted");
+        let err = String::from_utf8_lossy(&r.stderr).to_string();
+        assert!(err.contains(says), "{args:?}: {err}");
+    };
+    let other = path(&dir.join("other"));
+    refused(
+        &["run", &scene, "--out", &other, "--replicas", "1"],
+        "2 or more",
+    );
+    refused(
+        &["run", &scene, "--out", &other, "--batch", "2"],
+        "--replicas",
+    );
+    refused(
+        &["run", &scene, "--out", &other, "--replicas", "2", "--vtk"],
+        "--vtk",
+    );
+    refused(
+        &[
+            "run",
+            &path(&dir.join("pile.json")),
+            "--out",
+            &other,
+            "--replicas",
+            "2",
+        ],
+        "applies to scoop scenes",
+    );
+    refused(
+        &[
+            "run",
+            &path(&dir.join("none.json")),
+            "--out",
+            &other,
+            "--replicas",
+            "2",
+        ],
+        "cannot read the scene",
+    );
+    assert!(!dir.join("other").exists(), "a refused command wrote");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -26,4 +26,6 @@ pub use run::{
     JOBS_PARENT_ENV, RunAction, RunOutcome, RunProgress, RunStart, SweepResult, ensure_piles,
     run_sweep,
 };
-pub use spec::{Replica, Shard, Sweep, SweepRun, Varied, load_sweep, parse_sweep, replica_name};
+pub use spec::{
+    Replica, Shard, Sweep, SweepRun, Varied, load_sweep, parse_sweep, replica_group, replica_name,
+};

@@ -201,6 +201,45 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, ScoopError> {
     parse_sweep(&text, &origin, &folder_of(path))
 }
 
+/// The replica group of one scoop scene (`scoop run SCENE --replicas K`):
+/// a sweep of that scene alone, its run named after the file, with
+/// `replicas` scoops placed as a sweep file's `"replicas": K` places them,
+/// so the runs, their names and their scene hashes are those of such a
+/// sweep (a group run this way and one run by a sweep file reuse each
+/// other's finished scoops).
+pub fn replica_group(scene: &Path, replicas: usize) -> Result<Sweep, ScoopError> {
+    let origin = format!("{} --replicas {replicas}", scene.display());
+    let file_name = scene
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .ok_or_else(|| invalid(&origin, "$", "give the scene's file, not a folder"))?;
+    let stem = scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut name: String = stem
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '+' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(80)
+        .collect();
+    if name.is_empty() || name.starts_with('.') {
+        name = format!("scene{name}");
+    }
+    let json = serde_json::json!({
+        "name": name,
+        "description": format!("{replicas} replicas of {}", scene.display()),
+        "runs": [{"name": name, "scene": file_name}],
+        "replicas": replicas,
+    });
+    parse_sweep(&json.to_string(), &origin, &folder_of(scene))
+}
+
 /// Whether `name` can be a folder name everywhere: letters, digits, `_`,
 /// `-`, `+`, `.`, not starting with `.`, at most 100 characters.
 fn name_problem(name: &str) -> Option<String> {

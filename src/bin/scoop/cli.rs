@@ -42,6 +42,12 @@ pub(crate) enum Command {
         /// a scoop without its animated cross-section DIR/scoop.gif (made by default: the scene's `animation`)
         #[arg(long)]
         no_animation: bool,
+        /// a scoop scene as a replica group: K scoops (2 to 9), the bucket moved across the pile between them, into DIR/runs/<name>/ with DIR/sweep.{json,csv} and each quantity's mean and standard error, as a sweep with "replicas": K writes them (resumable the same way)
+        #[arg(long, value_name = "K", value_parser = group_size, conflicts_with_all = ["vtk", "snapshots"])]
+        replicas: Option<usize>,
+        /// with --replicas: the group's scoops side by side in one engine, K at a time (each run's files as alone; without K, a number chosen from the adapter)
+        #[arg(long, value_name = "K", num_args = 0..=1, value_parser = world_count, requires = "replicas")]
+        batch: Option<Option<usize>>,
     },
     /// Form the scene's pile until it settles; write DIR/pile.ckpt (the checkpoint scoops start from) and DIR/pile.json
     Pile {
@@ -306,6 +312,18 @@ pub(crate) fn world_count(s: &str) -> Result<usize, String> {
         n if n <= max => Ok(n),
         n => Err(format!("{n} worlds side by side: at most {max}")),
     }
+}
+
+/// `scoop run --replicas`: 2 to `MAX_REPLICAS` scoops (one is `scoop run`
+/// without it).
+pub(crate) fn group_size(s: &str) -> Result<usize, String> {
+    let n = replica_count(s)?;
+    if n < 2 {
+        return Err(
+            "a replica group has 2 or more scoops; for one scoop leave --replicas out".into(),
+        );
+    }
+    Ok(n)
 }
 
 /// `--replicas`: 1 to `MAX_REPLICAS` scoops an evaluation.

@@ -61,7 +61,25 @@ fn dispatch(command: Command) -> Result<()> {
             vtk_every,
             snapshots,
             no_animation,
+            replicas,
+            batch,
         } => {
+            if let Some(k) = replicas {
+                if let Err(e) = std::fs::metadata(&scene) {
+                    anyhow::bail!(
+                        "cannot read the scene '{}': {e}; check the path",
+                        scene.display()
+                    );
+                }
+                if !is_scoop_file(&scene) {
+                    anyhow::bail!(
+                        "--replicas applies to scoop scenes (a replica group moves the bucket across the pile); {} is not one",
+                        scene.display()
+                    );
+                }
+                let sweep = scoop::sweep::replica_group(&scene, k)?;
+                return run_sweep_command(sweep, &scene, &out, None, adapter, no_animation, batch);
+            }
             if is_scoop_file(&scene) {
                 if snapshots {
                     log::warn!(

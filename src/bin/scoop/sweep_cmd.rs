@@ -77,7 +77,21 @@ pub(crate) fn sweep_command(
     no_animation: bool,
     batch: Option<Option<usize>>,
 ) -> Result<()> {
-    let mut sweep = scoop::sweep::load_sweep(path)?;
+    let sweep = scoop::sweep::load_sweep(path)?;
+    run_sweep_command(sweep, path, out, shard, adapter, no_animation, batch)
+}
+
+/// A loaded sweep (of a file, or `scoop run --replicas`'s group of `path`)
+/// run into `out`: its runs, each run's line, the merged table.
+pub(crate) fn run_sweep_command(
+    mut sweep: scoop::sweep::Sweep,
+    path: &Path,
+    out: &Path,
+    shard: Option<scoop::sweep::Shard>,
+    adapter: Option<AdapterChoice>,
+    no_animation: bool,
+    batch: Option<Option<usize>>,
+) -> Result<()> {
     if no_animation {
         // the scene hashes stay: a run's results do not depend on its film
         for run in &mut sweep.runs {
@@ -413,6 +427,12 @@ fn print_outcomes(
                     .any(|(name, o)| &r.name == name && matches!(o, RunOutcome::Skipped(_)));
                 let mark = if skipped { " [done before]" } else { "" };
                 println!("{}{mark}", sweep_record_line(r));
+            }
+            if sweep.replicas > 1 {
+                println!("mean +- standard error of the mean over each run's replicas:");
+                for g in &doc.groups {
+                    println!("{}", sweep_group_line(g));
+                }
             }
             println!(
                 "wrote {} and {}",
