@@ -1440,3 +1440,108 @@ fn a_replica_group_of_scoop_run_is_the_sweep_of_its_scene_with_replicas() {
     assert!(!dir.join("other").exists(), "a refused command wrote");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `scoop optimise --replicas 2 --batch` runs each evaluation's replicas
+/// side by side: the same evaluations, objectives and optimum as without
+/// `--batch`, and every scoop's files those of the scoop alone. The pile is
+/// a layer of spheres on the floor in front of the bucket, so that each
+/// scoop holds some and the objective (energy per kg) is finite.
+#[test]
+fn the_optimisers_replicas_side_by_side_equal_them_alone() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let dir = temp_dir("optimise_batch");
+    write(
+        &dir,
+        "pile.json",
+        &PILE.replace(
+            r#""min_m": [0.34, 0.001, 0.001], "max_m": [0.399, 0.199, 0.02]"#,
+            r#""min_m": [0.1, 0.03, 0.001], "max_m": [0.2, 0.17, 0.035]"#,
+        ),
+    );
+    let scene = write(
+        &dir,
+        "optimised.json",
+        r#"{
+  "name": "optimise_test",
+  "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
+  "trajectory": {"method": "optimised", "l_m": 0.06, "tilt_deg": 30},
+  "speeds": {"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02},
+  "pile_geometry": {"toe_x_m": 0.1, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.1,
+  "output_interval_s": 0.02
+}"#,
+    );
+    let optimise = |out: &Path, batch: bool| {
+        let mut c = std::process::Command::new(exe);
+        c.args([
+            "optimise",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--l-mm",
+            "30,60",
+            "--max-evals",
+            "2",
+            "--replicas",
+            "2",
+        ])
+        .env("RUST_LOG", "warn");
+        if batch {
+            c.arg("--batch");
+        }
+        let r = c.output().unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let text = std::fs::read_to_string(out.join("optimise.json")).unwrap();
+        // the record names its runs by folder
+        serde_json::from_str::<serde_json::Value>(&text.replace(&out.display().to_string(), "OUT"))
+            .unwrap()
+    };
+    let (alone, batch) = (dir.join("alone"), dir.join("batch"));
+    let mut record_alone = optimise(&alone, false);
+    let record_batch = optimise(&batch, true);
+    assert_eq!(record_alone["options"]["side_by_side"], false);
+    assert_eq!(record_batch["options"]["side_by_side"], true);
+    record_alone["options"]["side_by_side"] = true.into();
+    assert_eq!(
+        record_alone, record_batch,
+        "the search differs side by side"
+    );
+    assert_eq!(record_batch["finished"], true);
+    let evaluations = record_batch["evaluations"].as_array().unwrap();
+    assert!(evaluations.len() >= 2, "{record_batch}");
+    assert!(
+        record_batch["objective_opt"]
+            .as_f64()
+            .is_some_and(f64::is_finite),
+        "{record_batch}"
+    );
+    let mut runs: Vec<_> = std::fs::read_dir(batch.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    runs.sort();
+    assert_eq!(runs.len(), 2 * evaluations.len(), "{runs:?}");
+    for run in runs {
+        let (a, b) = (alone.join("runs").join(&run), batch.join("runs").join(&run));
+        for f in ["timeseries.csv", "force.png", "preview.png"] {
+            assert!(
+                std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+                "{run:?}: {f} differs from the scoop alone"
+            );
+        }
+        let summary = |p: &Path| -> serde_json::Value {
+            serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap()).unwrap()
+        };
+        let (mut sa, mut sb) = (summary(&a), summary(&b));
+        assert_eq!(sb["side_by_side"]["worlds"], 2, "{run:?}");
+        for s in [&mut sa, &mut sb] {
+            let o = s.as_object_mut().unwrap();
+            for k in ["wall_s", "side_by_side", "scene_file", "pile"] {
+                o.remove(k);
+            }
+        }
+        assert_eq!(sa, sb, "{run:?}: summary");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

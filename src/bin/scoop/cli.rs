@@ -208,7 +208,7 @@ pub(crate) enum Command {
         /// also search the forward speed over this range, m/s (e.g. 0.05,0.2), by coordinate descent
         #[arg(long, value_delimiter = ',')]
         speed: Option<Vec<f64>>,
-        /// most evaluations per line search (at least 2: the search starts from two)
+        /// most evaluations per line search (at least 2: the search starts from two), and the range's ends where the bracket has reached them
         #[arg(long, default_value_t = 8, value_parser = at_least::<2>)]
         max_evals: usize,
         /// with --speed: most rounds of coordinate descent (a depth line search, then a speed one)
