@@ -1545,3 +1545,88 @@ fn the_optimisers_replicas_side_by_side_equal_them_alone() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A sweep run alone, killed part way through a scoop (its progress
+/// saved), then run again with `--batch`: that scoop goes on from its
+/// saved progress alone (side by side it would start again from the pile),
+/// and every run ends with the files of the sweep uninterrupted.
+#[test]
+fn a_scoop_stopped_alone_goes_on_from_its_progress_under_batch() {
+    let dir = temp_dir("batch_after_alone");
+    write(&dir, "pile.json", PILE);
+    write(
+        &dir,
+        "scoop.json",
+        r#"{
+  "name": "resumed_scoop",
+  "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
+  "trajectory": {"method": "one_step", "insert_m": 0.06, "tilt_deg": 20, "lift_m": 0.05},
+  "speeds": {"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02},
+  "pile_geometry": {"toe_x_m": 0.32, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.3,
+  "output_interval_s": 0.02
+}"#,
+    );
+    let sweep = write(
+        &dir,
+        "sweep.json",
+        r#"{"name": "resume", "replicas": 2, "runs": [{"name": "scoop", "scene": "scoop.json"}]}"#,
+    );
+    let names: Vec<String> = load_sweep(&sweep)
+        .unwrap()
+        .runs
+        .iter()
+        .map(|r| r.name.clone())
+        .collect();
+    let run = |out: &str, autosave: &str, log: &str, batch: bool| {
+        let out = dir.join(out);
+        let mut args: Vec<&std::ffi::OsStr> = vec![
+            "sweep".as_ref(),
+            sweep.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ];
+        if batch {
+            args.push(std::ffi::OsStr::new("--batch"));
+            args.push(std::ffi::OsStr::new("2"));
+        }
+        scoop_logged(&args, autosave, &dir.join(log))
+    };
+    assert!(run("a", "1000", "a.log", false).status().unwrap().success());
+    let partial = dir.join("b/runs").join(&names[0]).join("scoop.partial");
+    let mut child = run("b", "0", "b0.log", false).spawn().unwrap();
+    kill_when(&mut child, "a save with the bucket in the ore", || {
+        saved_progress(&partial)
+            .and_then(|f| f["acc_bits"][0].as_u64())
+            .is_some_and(|bits| f64::from_bits(bits) > 0.0)
+    });
+    assert!(run("b", "0", "b1.log", true).status().unwrap().success());
+    let log = std::fs::read_to_string(dir.join("b1.log")).unwrap();
+    assert!(
+        log.contains("goes on from it alone") && log.contains("continuing the scoop saved in"),
+        "{log}"
+    );
+    assert!(!partial.exists(), "the progress file outlived the scoop");
+    for n in &names {
+        let (a, b) = (dir.join("a/runs").join(n), dir.join("b/runs").join(n));
+        assert_same_results(
+            &a,
+            &b,
+            &[
+                "steps",
+                "V_w_m3",
+                "f_max_N",
+                "energy_J",
+                "energy_particles_J",
+                "snapshots",
+            ],
+        );
+        assert!(
+            std::fs::read(a.join("force.png")).unwrap()
+                == std::fs::read(b.join("force.png")).unwrap(),
+            "{n}: force.png"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

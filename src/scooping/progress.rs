@@ -46,6 +46,21 @@ pub(crate) fn pile_identity(checkpoint: &Path) -> Option<String> {
         .map(|b| crate::scene::fnv1a64_hex(&b))
 }
 
+/// Whether the scoop of `loaded` into `out` has progress saved that a run
+/// of it alone goes on from (the same scene on the same pile).
+pub(crate) fn has_saved_progress(loaded: &super::LoadedScoop, out: &Path) -> bool {
+    let path = scoop_partial_path(out);
+    if !path.exists() {
+        return false;
+    }
+    let Ok(saved) = crate::runner::SavedProgress::new(path, SCOOP_PARTIAL, &loaded.source_hash)
+    else {
+        return false;
+    };
+    let pile = pile_identity(&loaded.checkpoint).unwrap_or_default();
+    load_scoop_partial(&saved, &pile).is_some()
+}
+
 /// The kind of run a scoop's progress file is marked with.
 pub(crate) const SCOOP_PARTIAL: &str = "scoop_partial";
 

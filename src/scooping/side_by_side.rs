@@ -201,7 +201,8 @@ impl<'a> Ctx<'a, '_> {
 /// [`default_worlds`]), telling `hooks` of each. Scoops whose worlds cannot
 /// share an engine with the others (another pile, another bucket mesh)
 /// run in an engine of their own, later; a pile of clumps runs alone.
-/// Nothing is saved part way. `Err` only when the caller's hooks stop it
+/// Nothing is saved part way; a scoop whose progress a run alone saved
+/// goes on from it alone, before the others. `Err` only when the caller's hooks stop it
 /// (the scoops that failed are told to `ended`).
 pub fn run_side_by_side<'a>(
     ctx: &'a GpuContext,
@@ -211,9 +212,25 @@ pub fn run_side_by_side<'a>(
 ) -> Result<(), ScoopError> {
     let mut c = Ctx { ctx, jobs, hooks };
     let mut queue = Queue {
-        todo: (0..jobs.len()).collect(),
+        todo: VecDeque::new(),
         later: Vec::new(),
     };
+    // A scoop stopped part way alone has saved its progress; side by side
+    // nothing is saved part way, so it would start again from its pile.
+    // It goes on from its progress alone, first.
+    for (k, job) in jobs.iter().enumerate() {
+        if super::progress::has_saved_progress(job.loaded, job.out) {
+            c.hooks.go_on("between scoops")?;
+            log::info!(
+                "{}: its progress was saved part way: it goes on from it alone",
+                job.out.display()
+            );
+            c.hooks.started(k);
+            c.alone(k)?;
+        } else {
+            queue.todo.push_back(k);
+        }
+    }
     while !queue.todo.is_empty() {
         c.hooks.go_on("between engines")?;
         // the first scoops of one shape for a new engine
