@@ -48,6 +48,7 @@ fn a_small_calibration_forms_measures_and_resumes() {
         seeds: 1,
         max_trials: 2,
         particles: 400,
+        pour_rate_kg_s: None,
     };
     let out = dir.join("cal");
     std::fs::create_dir_all(&out).unwrap();
@@ -91,5 +92,31 @@ fn a_small_calibration_forms_measures_and_resumes() {
         c.trials.iter().map(|t| t.mean_deg).collect()
     };
     assert_eq!(angles(&again), angles(&first));
+    // at half the recipe's rate: piles of their own, the earlier ones kept
+    let recipe_rate = first.pour_rate_kg_s.expect("the pour's rate is recorded");
+    assert!(recipe_rate > 0.0);
+    assert_eq!(record["pour_rate_kg_s"], recipe_rate);
+    let slower = CalibrationOptions {
+        pour_rate_kg_s: Some(recipe_rate / 2.0),
+        ..options.clone()
+    };
+    let mut formed = 0;
+    let slow = calibrate(&ctx, &base, &slower, &out, |_, _| formed += 1).unwrap();
+    assert_eq!(formed, 2);
+    assert_eq!(slow.pour_rate_kg_s, Some(recipe_rate / 2.0));
+    for (t, t0) in slow.trials.iter().zip(&first.trials) {
+        let (p, p0) = (&t.piles[0], &t0.piles[0]);
+        assert!(!p.reused && p.folder != p0.folder, "{:?}", p.folder);
+        assert!(p0.folder.join("pile.json").exists());
+    }
+    eprintln!(
+        "at {:.3} kg/s: {:.2} and {:.2} deg; at {:.3} kg/s: {:.2} and {:.2} deg",
+        recipe_rate,
+        first.trials[0].mean_deg,
+        first.trials[1].mean_deg,
+        recipe_rate / 2.0,
+        slow.trials[0].mean_deg,
+        slow.trials[1].mean_deg
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -75,7 +75,14 @@ pub struct CalibrationOptions {
     pub max_trials: usize,
     /// particles in each test pile
     pub particles: u64,
+    /// the pour test's mass rate, kg/s (none: all the particles in 2 s at
+    /// the 12 mm recipe's scale, whatever their number)
+    pub pour_rate_kg_s: Option<f64>,
 }
+
+/// The longest pour a test pile may take, s simulated: beyond it a trial
+/// costs more than a scoop.
+pub const MAX_POUR_S: f64 = 30.0;
 
 /// One evaluation of the search: the coefficient, the mean angle and its
 /// standard error (none from one pile).
@@ -307,9 +314,16 @@ pub fn test_scene(
         seed,
         clump: particle_clump(&base.scene),
     };
-    match options.method {
-        TestMethod::Pour => pour_test(&mut scene, grains, scale),
-        TestMethod::Gate => gate_test(&mut scene, grains, scale, &wall),
+    match (options.method, options.pour_rate_kg_s) {
+        (TestMethod::Pour, rate) => pour_test(&mut scene, grains, scale, rate, origin)?,
+        (TestMethod::Gate, None) => gate_test(&mut scene, grains, scale, &wall),
+        (TestMethod::Gate, Some(_)) => {
+            return Err(ScoopError::Invalid(
+                "pour_rate_kg_s (--pour-rate) sets the pour test's rate; the gate test releases a \
+                 column at once: leave it out, or use the pour method"
+                    .into(),
+            ));
+        }
     }
     scene.time.output_interval_s = 0.05 * tk;
     scene.theory = None;
@@ -401,9 +415,16 @@ struct TestGrains {
 }
 
 /// `scenes/pour.json`'s recipe: the particles poured from an inlet at the
-/// back wall, at the mass rate that pours them all in 2 tk s, and settled
-/// for up to 3 tk s more: the static angle of a heap built slowly.
-fn pour_test(scene: &mut Scene, grains: TestGrains, scale: TestScale) {
+/// back wall, at `rate` kg/s or else at the mass rate that pours them all
+/// in 2 tk s, and settled for up to 3 tk s more: the static angle of a
+/// heap built slowly.
+fn pour_test(
+    scene: &mut Scene,
+    grains: TestGrains,
+    scale: TestScale,
+    rate: Option<f64>,
+    origin: &str,
+) -> Result<(), ScoopError> {
     let TestScale { k, tk } = scale;
     let threshold = scale.settle_threshold_j();
     let TestGrains {
@@ -414,7 +435,6 @@ fn pour_test(scene: &mut Scene, grains: TestGrains, scale: TestScale) {
         seed,
         clump,
     } = grains;
-    let pour_s = 2.0 * tk;
     let mass = scene
         .materials
         .iter()
@@ -426,6 +446,26 @@ fn pour_test(scene: &mut Scene, grains: TestGrains, scale: TestScale) {
         * std::f64::consts::PI
         * radius.powi(3)
         * count as f64;
+    let pour_s = match rate {
+        None => 2.0 * tk,
+        Some(r) if !(r.is_finite() && r > 0.0) => {
+            return Err(ScoopError::Invalid(format!(
+                "pour_rate_kg_s (--pour-rate) {r}: give a mass rate in kg/s above 0"
+            )));
+        }
+        Some(r) => {
+            let pour_s = mass / r;
+            if pour_s > MAX_POUR_S {
+                return Err(ScoopError::Invalid(format!(
+                    "pour_rate_kg_s (--pour-rate) {r} kg/s pours the {count} particles of {origin}'s \
+                     test ({mass:.3} kg) in {pour_s:.1} s simulated, more than {MAX_POUR_S} s a pile: \
+                     give a rate of at least {:.3} kg/s, or fewer --particles",
+                    mass / MAX_POUR_S
+                )));
+            }
+            pour_s
+        }
+    };
     scene.meshes = Vec::new();
     scene.particles = vec![ParticleGroupSpec::Pour {
         material,
@@ -451,6 +491,7 @@ fn pour_test(scene: &mut Scene, grains: TestGrains, scale: TestScale) {
         check_interval_s: 0.02 * tk,
         ..PileSpec::default()
     };
+    Ok(())
 }
 
 /// `scenes/gate.json`'s recipe: a lattice column behind a gate of the
@@ -537,6 +578,9 @@ pub struct Calibration {
     pub material: String,
     pub rolling_model: crate::scene::RollingModel,
     pub options: CalibrationOptions,
+    /// the pour test's mass rate, kg/s, given or the recipe's (none for
+    /// the gate test)
+    pub pour_rate_kg_s: Option<f64>,
     pub trials: Vec<Trial>,
     /// the search's outcome; none while it is under way
     pub result: Option<TargetSearch>,
@@ -544,9 +588,17 @@ pub struct Calibration {
 }
 
 /// The folder of one test pile.
-fn pile_folder(out: &Path, parameter: Parameter, value: f64, seed: u64) -> PathBuf {
-    out.join("trials")
-        .join(format!("{}_{value:.5}_seed{seed}", parameter.name()))
+/// A pour at a rate of its own is a pile of its own: the rate is in the
+/// name, so that calibrations at several rates into one folder keep each
+/// other's piles.
+fn pile_folder(out: &Path, options: &CalibrationOptions, value: f64, seed: u64) -> PathBuf {
+    let rate = options
+        .pour_rate_kg_s
+        .map_or(String::new(), |r| format!("_rate{r:.4}kg_s"));
+    out.join("trials").join(format!(
+        "{}_{value:.5}_seed{seed}{rate}",
+        options.parameter.name()
+    ))
 }
 
 /// Runs the calibration into `out` (see the module's notes);
@@ -559,7 +611,11 @@ pub fn calibrate(
     mut on_pile: impl FnMut(f64, u64),
 ) -> Result<Calibration, ScoopError> {
     // every test scene is built (and checked) before any pile is formed
-    test_scene(base, options, options.range.0, 1)?;
+    let first = test_scene(base, options, options.range.0, 1)?;
+    let pour_rate_kg_s = match &first.scene.particles[..] {
+        [ParticleGroupSpec::Pour { mass_rate_kg_s, .. }] => Some(*mass_rate_kg_s),
+        _ => None,
+    };
     let json_path = out.join("calibration.json");
     let png_path = out.join("calibration.png");
     crate::output::ownership::check_free(&[&json_path, &png_path])?;
@@ -570,6 +626,7 @@ pub fn calibrate(
         material,
         rolling_model: base.scene.rolling_model,
         options: options.clone(),
+        pour_rate_kg_s,
         trials: Vec::new(),
         result: None,
         adapter: ctx.describe(),
@@ -580,7 +637,7 @@ pub fn calibrate(
             for seed in 1..=options.seeds as u64 {
                 on_pile(value, seed);
                 let test = test_scene(base, options, value, seed)?;
-                let folder = pile_folder(out, options.parameter, value, seed);
+                let folder = pile_folder(out, options, value, seed);
                 let earlier = crate::pile::summary::PileSummary::read(&folder.join("pile.json"))
                     .filter(|r| r.scene_hash == test.source_hash);
                 let pile = match earlier {

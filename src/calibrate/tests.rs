@@ -101,6 +101,7 @@ fn options(method: TestMethod, parameter: Parameter) -> CalibrationOptions {
         seeds: 2,
         max_trials: 8,
         particles: 800,
+        pour_rate_kg_s: None,
     }
 }
 
@@ -199,4 +200,53 @@ fn scenes_calibrate_cannot_use_are_refused() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("$.particles[0]") && e.contains("list"), "{e}");
+}
+
+/// `pour_rate_kg_s` pours the test's particles at that rate (the pour
+/// lasting their mass over it, the settling after it as before); without
+/// it the recipe pours them in 2 s. A rate for the gate test, one that is
+/// not above 0, and one that pours for longer than MAX_POUR_S are refused
+/// naming the option.
+#[test]
+fn the_pour_rate_sets_how_long_the_test_pours() {
+    let base = default_pile();
+    let pour = |rate: Option<f64>| {
+        let o = CalibrationOptions {
+            pour_rate_kg_s: rate,
+            ..options(TestMethod::Pour, Parameter::RollingFriction)
+        };
+        test_scene(&base, &o, 0.15, 1)
+    };
+    let rate_and_time = |t: &LoadedScene| match &t.scene.particles[0] {
+        ParticleGroupSpec::Pour { mass_rate_kg_s, .. } => (
+            *mass_rate_kg_s,
+            t.scene.time.duration_s,
+            t.scene.pile.settle_after_s,
+        ),
+        g => panic!("{g:?}"),
+    };
+    let (r0, d0, s0) = rate_and_time(&pour(None).unwrap());
+    // 800 spheres of 6 mm (+- their spread) of 3940 kg/m3: 2.85 kg in 2 s
+    assert!((1.3..1.6).contains(&r0), "{r0}");
+    let mass = 2.0 * r0;
+    let (r, d, settle) = rate_and_time(&pour(Some(0.25)).unwrap());
+    assert_eq!(r, 0.25);
+    let pour_s = mass / 0.25;
+    assert!((d - (pour_s + 3.0)).abs() < 1e-9, "{d} {pour_s}");
+    assert!((settle - (pour_s + 0.5)).abs() < 1e-9, "{settle}");
+    assert!((d0 - 5.0).abs() < 1e-9 && (s0 - 2.5).abs() < 1e-9);
+    for bad in [0.0, -1.0, f64::NAN] {
+        let e = pour(Some(bad)).unwrap_err().to_string();
+        assert!(e.contains("pour_rate_kg_s") && e.contains("above 0"), "{e}");
+    }
+    let e = pour(Some(mass / (MAX_POUR_S + 1.0)))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--pour-rate") && e.contains("at least"), "{e}");
+    let gate = CalibrationOptions {
+        pour_rate_kg_s: Some(1.0),
+        ..options(TestMethod::Gate, Parameter::RollingFriction)
+    };
+    let e = test_scene(&base, &gate, 0.15, 1).unwrap_err().to_string();
+    assert!(e.contains("gate") && e.contains("--pour-rate"), "{e}");
 }

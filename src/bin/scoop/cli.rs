@@ -261,6 +261,9 @@ pub(crate) enum Command {
         /// particles in each test pile
         #[arg(long, default_value_t = 1200, value_parser = test_pile_particles)]
         particles: u64,
+        /// the pour test's mass rate, kg/s (default: all the particles in 2 s, e.g. 2.1 kg/s for 1200 of the default ore; scenes/pour.json pours at 2)
+        #[arg(long, value_name = "KG_S", value_parser = positive)]
+        pour_rate: Option<f64>,
         /// auto | hardware | software (default: SCOOP_ADAPTER, else auto)
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,

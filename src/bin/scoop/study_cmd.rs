@@ -310,6 +310,7 @@ pub fn study(command: Command) -> Result<()> {
             seeds,
             max_trials,
             particles,
+            pour_rate,
             adapter,
         } => calibrate_command(
             &scene,
@@ -324,6 +325,7 @@ pub fn study(command: Command) -> Result<()> {
                 seeds,
                 max_trials,
                 particles,
+                pour_rate_kg_s: pour_rate,
             },
             adapter,
         ),
