@@ -62,6 +62,46 @@ fn lift_sweep(dir: &Path, lifts: &[f64]) -> PathBuf {
     )
 }
 
+/// A short scoop of the batch tests on `checkpoint` (relative to the test
+/// folder), along `trajectory` (JSON), into the spheres at the far wall.
+fn batch_scoop_scene(checkpoint: &str, trajectory: &str) -> String {
+    format!(
+        r#"{{
+  "name": "batch_scoop",
+  "pile": {{"scene": "pile.json", "checkpoint": "{checkpoint}"}},
+  "trajectory": {trajectory},
+  "speeds": {{"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02}},
+  "pile_geometry": {{"toe_x_m": 0.32, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2}},
+  "bulk_density_kg_m3": 2100,
+  "hold_s": 0.1,
+  "output_interval_s": 0.02
+}}"#
+    )
+}
+
+/// The names of the sweep file's runs, in its order.
+fn run_names(sweep: &Path) -> Vec<String> {
+    load_sweep(sweep)
+        .unwrap()
+        .runs
+        .iter()
+        .map(|r| r.name.clone())
+        .collect()
+}
+
+/// A run's `summary.json` without what differs between a scoop alone and
+/// the same scoop side by side (its wall time, where it ran) or in another
+/// folder (its scene file's and pile's paths).
+fn summary_as_alone(run: &Path) -> serde_json::Value {
+    let mut s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let o = s.as_object_mut().unwrap();
+    for k in ["wall_s", "side_by_side", "scene_file", "pile"] {
+        o.remove(k);
+    }
+    s
+}
+
 /// The records without the fields that differ between two runs of the
 /// same scene.
 fn comparable(records: &[serde_json::Value]) -> Vec<serde_json::Value> {
@@ -927,13 +967,9 @@ fn an_orphaned_shard_stops_and_a_held_sweep_folder_is_refused() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A scoop killed (SIGKILL) part way and run again into the same folder
-/// goes on from the progress it saved (`SCOOP_AUTOSAVE_S=0`: at every
-/// output) and ends with the time series and results of a scoop that ran
-/// through, byte for byte.
-#[test]
-fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
-    let scene = r#"{
+/// A one-step scoop into the spheres at the far wall, held long enough
+/// after it for a kill part way to find its progress saved.
+const RESUMED_SCOOP: &str = r#"{
   "name": "resumed_scoop",
   "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
   "trajectory": {"method": "one_step", "insert_m": 0.06, "tilt_deg": 20, "lift_m": 0.05},
@@ -943,6 +979,14 @@ fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
   "hold_s": 0.3,
   "output_interval_s": 0.02
 }"#;
+
+/// A scoop killed (SIGKILL) part way and run again into the same folder
+/// goes on from the progress it saved (`SCOOP_AUTOSAVE_S=0`: at every
+/// output) and ends with the time series and results of a scoop that ran
+/// through, byte for byte.
+#[test]
+fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
+    let scene = RESUMED_SCOOP;
     let dir = temp_dir("sweep_resume");
     write(&dir, "pile.json", PILE);
     let scoop_json = write(&dir, "scoop.json", scene);
@@ -1030,20 +1074,7 @@ fn a_scoop_killed_part_way_continues_to_the_uninterrupted_results() {
 #[test]
 fn a_batched_sweep_writes_each_run_as_alone_and_goes_on_after_a_kill() {
     let exe = env!("CARGO_BIN_EXE_scoop");
-    let scene = |trajectory: &str| {
-        format!(
-            r#"{{
-  "name": "batch_scoop",
-  "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}},
-  "trajectory": {trajectory},
-  "speeds": {{"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02}},
-  "pile_geometry": {{"toe_x_m": 0.32, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2}},
-  "bulk_density_kg_m3": 2100,
-  "hold_s": 0.1,
-  "output_interval_s": 0.02
-}}"#
-        )
-    };
+    let scene = |trajectory: &str| batch_scoop_scene("pile/pile.ckpt", trajectory);
     let setup = |tag: &str| {
         let dir = temp_dir(tag);
         write(&dir, "pile.json", PILE);
@@ -1091,12 +1122,7 @@ fn a_batched_sweep_writes_each_run_as_alone_and_goes_on_after_a_kill() {
             .success()
     );
     let alone_s = t0.elapsed().as_secs_f64();
-    let names: Vec<String> = load_sweep(&sweep_a)
-        .unwrap()
-        .runs
-        .iter()
-        .map(|r| r.name.clone())
-        .collect();
+    let names: Vec<String> = run_names(&sweep_a);
     assert_eq!(names.len(), 6);
     let files = |run: &Path| -> Vec<(String, Vec<u8>)> {
         let mut out: Vec<(String, Vec<u8>)> = ["timeseries.csv", "force.png", "preview.png"]
@@ -1115,17 +1141,7 @@ fn a_batched_sweep_writes_each_run_as_alone_and_goes_on_after_a_kill() {
         }
         out
     };
-    let summary = |run: &Path| -> serde_json::Value {
-        let mut s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap())
-                .unwrap();
-        let o = s.as_object_mut().unwrap();
-        o.remove("wall_s");
-        o.remove("side_by_side");
-        o.remove("scene_file");
-        o.remove("pile");
-        s
-    };
+    let summary = summary_as_alone;
     let same_as_alone = |out: &Path, what: &str| {
         let mut worlds_used = std::collections::BTreeSet::new();
         let mut steps = std::collections::BTreeSet::new();
@@ -1202,20 +1218,7 @@ fn a_diverging_world_fails_its_scoop_alone_and_the_others_end_as_alone() {
     let ctx = context();
     let dir = temp_dir("batch_diverging");
     write(&dir, "pile.json", PILE);
-    let scene = |checkpoint: &str, trajectory: &str| {
-        format!(
-            r#"{{
-  "name": "batch_scoop",
-  "pile": {{"scene": "pile.json", "checkpoint": "{checkpoint}"}},
-  "trajectory": {trajectory},
-  "speeds": {{"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02}},
-  "pile_geometry": {{"toe_x_m": 0.32, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2}},
-  "bulk_density_kg_m3": 2100,
-  "hold_s": 0.1,
-  "output_interval_s": 0.02
-}}"#
-        )
-    };
+    let scene = batch_scoop_scene;
     let one_step = r#"{"method": "one_step", "insert_m": 0.06, "tilt_deg": 20, "lift_m": 0.05}"#;
     let excavation = r#"{"method": "excavation", "insert_m": 0.03, "lift_m": 0.05}"#;
     write(&dir, "one_step.json", &scene("pile/pile.ckpt", one_step));
@@ -1279,17 +1282,7 @@ fn a_diverging_world_fails_its_scoop_alone_and_the_others_end_as_alone() {
                 "{run}: {f} differs from the scoop alone"
             );
         }
-        let summary = |p: &Path| {
-            let mut s: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap())
-                    .unwrap();
-            let o = s.as_object_mut().unwrap();
-            for k in ["wall_s", "side_by_side", "scene_file", "pile"] {
-                o.remove(k);
-            }
-            s
-        };
-        assert_eq!(summary(&a), summary(&b), "{run}: summary");
+        assert_eq!(summary_as_alone(&a), summary_as_alone(&b), "{run}: summary");
     }
     // the scoop after the failure ran in the world that failed
     let raw: serde_json::Value = serde_json::from_str(
@@ -1354,12 +1347,7 @@ fn a_replica_group_of_scoop_run_is_the_sweep_of_its_scene_with_replicas() {
         "{}",
         String::from_utf8_lossy(&ran.stderr)
     );
-    let names: Vec<String> = load_sweep(&sweep)
-        .unwrap()
-        .runs
-        .iter()
-        .map(|r| r.name.clone())
-        .collect();
+    let names: Vec<String> = run_names(&sweep);
     assert_eq!(names.len(), 2);
     assert_ne!(names[0], names[1]);
     for n in &names {
@@ -1530,18 +1518,15 @@ fn the_optimisers_replicas_side_by_side_equal_them_alone() {
                 "{run:?}: {f} differs from the scoop alone"
             );
         }
-        let summary = |p: &Path| -> serde_json::Value {
-            serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap()).unwrap()
-        };
-        let (mut sa, mut sb) = (summary(&a), summary(&b));
-        assert_eq!(sb["side_by_side"]["worlds"], 2, "{run:?}");
-        for s in [&mut sa, &mut sb] {
-            let o = s.as_object_mut().unwrap();
-            for k in ["wall_s", "side_by_side", "scene_file", "pile"] {
-                o.remove(k);
-            }
-        }
-        assert_eq!(sa, sb, "{run:?}: summary");
+        let raw: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(raw["side_by_side"]["worlds"], 2, "{run:?}");
+        assert_eq!(
+            summary_as_alone(&a),
+            summary_as_alone(&b),
+            "{run:?}: summary"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -1554,31 +1539,13 @@ fn the_optimisers_replicas_side_by_side_equal_them_alone() {
 fn a_scoop_stopped_alone_goes_on_from_its_progress_under_batch() {
     let dir = temp_dir("batch_after_alone");
     write(&dir, "pile.json", PILE);
-    write(
-        &dir,
-        "scoop.json",
-        r#"{
-  "name": "resumed_scoop",
-  "pile": {"scene": "pile.json", "checkpoint": "pile/pile.ckpt"},
-  "trajectory": {"method": "one_step", "insert_m": 0.06, "tilt_deg": 20, "lift_m": 0.05},
-  "speeds": {"forward_m_s": 0.3, "tilt_rad_s": 3.0, "lift_m_s": 0.3, "ramp_s": 0.02},
-  "pile_geometry": {"toe_x_m": 0.32, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.2},
-  "bulk_density_kg_m3": 2100,
-  "hold_s": 0.3,
-  "output_interval_s": 0.02
-}"#,
-    );
+    write(&dir, "scoop.json", RESUMED_SCOOP);
     let sweep = write(
         &dir,
         "sweep.json",
         r#"{"name": "resume", "replicas": 2, "runs": [{"name": "scoop", "scene": "scoop.json"}]}"#,
     );
-    let names: Vec<String> = load_sweep(&sweep)
-        .unwrap()
-        .runs
-        .iter()
-        .map(|r| r.name.clone())
-        .collect();
+    let names: Vec<String> = run_names(&sweep);
     let run = |out: &str, autosave: &str, log: &str, batch: bool| {
         let out = dir.join(out);
         let mut args: Vec<&std::ffi::OsStr> = vec![
