@@ -319,3 +319,113 @@ fn a_world_shape_says_what_may_share_an_engine_and_take_a_worlds_place() {
         Some("time step, skin, gravity or models")
     );
 }
+
+/// A world's complete state saved side by side (`save_world_state`, with
+/// the plate on the spheres) goes on as the world uninterrupted does, bit
+/// for bit: alone (`restore_state`) and in another world's place in an
+/// engine that has gone on a while (`restore_world_state`), whose other
+/// worlds go on as they do alone.
+#[test]
+fn a_world_saved_side_by_side_goes_on_alone_or_elsewhere_as_uninterrupted() {
+    let ctx = context();
+    let (before, after) = (1_200u64, 500u64);
+    let uninterrupted = |w: usize, first: u64| {
+        let mut world = bed(w).world(&ctx);
+        world.advance(first).unwrap();
+        let rest = world.advance(after).unwrap();
+        (
+            world.read_particles().unwrap(),
+            rest,
+            world.mesh_triangles(0),
+        )
+    };
+    let (own, own_rest, own_plate) = uninterrupted(1, before);
+    let same = |particles: &[scoop::engine::ParticleState], first: usize, what: &str| {
+        for (k, p) in own.iter().enumerate() {
+            let q = &particles[first + k];
+            assert_eq!(
+                (q.position, q.velocity, q.angular_velocity),
+                (p.position, p.velocity, p.angular_velocity),
+                "{what}, particle {k}"
+            );
+        }
+    };
+    let mut batch = World::new_batch(&ctx, (0..3).map(|w| bed(w).setup()).collect()).unwrap();
+    batch.advance(before).unwrap();
+    let saved = batch.save_world_state(1).unwrap();
+    assert_eq!(saved.step, before);
+    // alone
+    let mut alone = bed(1).world(&ctx);
+    alone.restore_state(&saved).unwrap();
+    let rest = alone.advance(after).unwrap();
+    assert!(
+        rest.wrenches[0][0].force.length() > 0.0,
+        "the plate should be on the spheres when the state is saved"
+    );
+    same(&alone.read_particles().unwrap(), 0, "alone");
+    assert_eq!(
+        rest.wrenches[0], own_rest.wrenches[0],
+        "alone: the plate's wrench"
+    );
+    assert_eq!(
+        alone.mesh_triangles(0),
+        own_plate,
+        "alone: the plate's pose"
+    );
+    // in world 2's place of an engine 300 steps on
+    let mut other =
+        World::new_batch(&ctx, vec![bed(2).setup(), bed(0).setup(), bed(2).setup()]).unwrap();
+    let m = other.meshes_per_world();
+    other.advance(300).unwrap();
+    let setup = bed(1).setup();
+    other.set_runaway_speed(2, setup.runaway_speed);
+    for (j, mesh) in setup.meshes.into_iter().enumerate() {
+        other.set_motion(2 * m + j, mesh.motion);
+    }
+    other.restore_world_state(2, &saved).unwrap();
+    assert_eq!(other.world_steps(2), before);
+    let rest = other.advance(after).unwrap();
+    let n = own.len();
+    let particles = other.read_particles().unwrap();
+    same(&particles, 2 * n, "in world 2's place");
+    assert_eq!(
+        rest.wrenches[2 * m],
+        own_rest.wrenches[0],
+        "world 2: the plate's wrench"
+    );
+    assert_eq!(
+        other.mesh_triangles(2 * m),
+        own_plate,
+        "world 2: the plate's pose"
+    );
+    // the worlds beside it go on as alone
+    for (w, bed_of) in [(0usize, 2usize), (1, 0)] {
+        let (alone, alone_rest, _) = uninterrupted(bed_of, 300);
+        for (k, p) in alone.iter().enumerate() {
+            let q = &particles[w * n + k];
+            assert_eq!(
+                (q.position, q.velocity),
+                (p.position, p.velocity),
+                "world {w}, particle {k}"
+            );
+        }
+        assert_eq!(
+            rest.wrenches[w * m],
+            alone_rest.wrenches[0],
+            "world {w}'s plate"
+        );
+    }
+    // a state of another shape is refused, naming what differs
+    let mut fewer = bed(1);
+    fewer.particles.pop();
+    let small = fewer.world(&ctx).save_state().unwrap();
+    let e = other
+        .restore_world_state(2, &small)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("does not fit world 2") && e.contains("particles"),
+        "{e}"
+    );
+    assert!(other.restore_world_state(3, &saved).is_err());
+}

@@ -5,8 +5,8 @@
 //! The `World` by concern: what it is built from (`setup`), its buffers'
 //! one table (`buffers`), the world (`world`), the step encoder (`step`),
 //! batches of steps and their readback (`batch`), its state in bytes
-//! (`state`), reading it back (`inspect`), and worlds side by side
-//! (`worlds`).
+//! (`state`), reading it back (`inspect`), worlds side by side
+//! (`worlds`) and one world's state among them (`world_state`).
 
 mod batch;
 mod buffers;
@@ -18,6 +18,7 @@ mod setup;
 mod state;
 mod step;
 mod world;
+mod world_state;
 mod worlds;
 
 pub use batch::{Advance, MAX_ADVANCE_STEPS, MAX_BATCH, Wrench, overlap_batches};

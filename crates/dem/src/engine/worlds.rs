@@ -6,11 +6,11 @@
 
 use super::buffers::BufferId;
 use super::setup::*;
-use super::state::{EngineState, join_pair_history, pair_history_bytes, split_pair_history};
+use super::state::EngineState;
 use super::world::World;
 use crate::error::EngineError;
 use crate::gpu::GpuContext;
-use crate::gpu::types::{Control, MAX_MESHES, WALL_SLOTS};
+use crate::gpu::types::{Control, MAX_MESHES};
 use glam::DVec3;
 
 /// The most worlds one engine steps side by side (`MAX_WORLDS` of
@@ -124,96 +124,35 @@ impl World {
                 EngineError::Invalid(format!("the saved state lacks buffer '{}'", id.name()))
             })
         };
-        // the ids of world w are those alone plus w N: in the slots, in
-        // the slot map (its index and its values), in the partners of the
-        // pair histories
-        let first = (w * n) as u32;
-        let shift_words = |bytes: &[u8], every: usize, at: usize| -> Vec<u8> {
-            let mut words: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
-            for k in (at..words.len()).step_by(every) {
-                words[k] = words[k].wrapping_add(first);
-            }
-            bytemuck::cast_slice(&words).to_vec()
-        };
-        let write = |id: BufferId, bytes: &[u8]| -> Result<(), EngineError> {
-            let per_world = bytes.len();
-            let buf = &self.buffers[id];
-            if !per_world.is_multiple_of(n) || ((w + 1) * per_world) as u64 > buf.size() {
-                return Err(EngineError::Invalid(format!(
-                    "saved buffer '{}' has {per_world} bytes, a world's share here {} of {}",
-                    id.name(),
-                    buf.size() / worlds as u64,
-                    buf.size()
-                )));
-            }
-            self.queue.write_buffer(buf, (w * per_world) as u64, bytes);
-            Ok(())
-        };
+        // the particles' share of the buffers, with the ids, the slot map,
+        // the pair partners and the wall-history triangle keys of world w
+        let shift = self.world_shift(w);
         for id in [
             BufferId::Pos,
             BufferId::Vel,
             BufferId::Omega,
             BufferId::RefPos,
-        ] {
-            write(id, &saved(id)?[..16 * n])?;
-        }
-        write(
             BufferId::BodyOffset,
-            &saved(BufferId::BodyOffset)?[..16 * n],
-        )?;
-        write(BufferId::SlotMask, &saved(BufferId::SlotMask)?[..8 * n])?;
-        write(
+            BufferId::SlotMask,
             BufferId::Ident,
-            &shift_words(&saved(BufferId::Ident)?[..16 * n], 4, 0),
-        )?;
-        write(
             BufferId::SlotOf,
-            &shift_words(&saved(BufferId::SlotOf)?[..4 * n], 1, 0),
-        )?;
-        // pair histories: the partner's id in the first vec4's w of a slot
-        let hw = self.params.history_width as usize;
-        let row = pair_history_bytes(1, self.params.history_width) as usize;
-        let lo = saved(BufferId::ContactHist)?;
-        let table = match state.saved(BufferId::ContactHistHi) {
-            Some(hi) if hi.len() == lo.len() && lo.len() == n * row / 2 => {
-                join_pair_history(lo, hi, row / 2)
+            BufferId::WallHist,
+        ] {
+            let size = self.buffers[id].size() as usize;
+            let bytes = saved(id)?;
+            let share = size / worlds;
+            if bytes.len() < share || !share.is_multiple_of(n) {
+                return Err(EngineError::Invalid(format!(
+                    "saved buffer '{}' has {} bytes, a world's share here {share}",
+                    id.name(),
+                    bytes.len()
+                )));
             }
-            _ => lo.to_vec(),
-        };
-        if table.len() != n * row {
-            return Err(EngineError::Invalid(format!(
-                "the saved pair histories have {} bytes, a world's here {}",
-                table.len(),
-                n * row
-            )));
+            let bytes = shift.apply(id, &bytes[..share], n);
+            self.queue
+                .write_buffer(&self.buffers[id], (w * share) as u64, &bytes);
         }
-        let table = shift_words(&table, 4 * hw, 3);
-        if self.pair_history_split() {
-            let (lo, hi) = split_pair_history(&table, row / 2);
-            write(BufferId::ContactHist, &lo)?;
-            write(BufferId::ContactHistHi, &hi)?;
-        } else {
-            write(BufferId::ContactHist, &table)?;
-        }
-        // wall histories: a triangle's key (past the planes') moves to
-        // world w's triangles
-        let wall = saved(BufferId::WallHist)?;
-        let wall_row = 16 * WALL_SLOTS as usize * hw;
-        if wall.len() != n * wall_row {
-            return Err(EngineError::Invalid(format!(
-                "the saved wall histories have {} bytes, a world's here {}",
-                wall.len(),
-                n * wall_row
-            )));
-        }
-        let mut words: Vec<u32> = bytemuck::pod_collect_to_vec(wall);
-        let tri_first = w as u32 * triangles_per_world;
-        for k in (3..words.len()).step_by(4 * hw) {
-            if words[k] > self.params.n_planes {
-                words[k] += tri_first;
-            }
-        }
-        write(BufferId::WallHist, bytemuck::cast_slice(&words))?;
+        self.write_world_pair_history(w, state, shift)?;
         let control = Control {
             force_rebuild: 1,
             step_total: state.step as u32,
