@@ -96,11 +96,11 @@ impl SavedProgress {
     /// Saves the world's state with `fields` ([`save_progress`]).
     pub fn save<F: Serialize>(
         &mut self,
-        world: &World,
+        state: &EngineState,
         fields: &F,
         what: &str,
     ) -> Result<(), ScoopError> {
-        save_progress(&self.path, world, self.kind, &self.scene_hash, fields, what)?;
+        save_progress(&self.path, state, self.kind, &self.scene_hash, fields, what)?;
         self.last = Instant::now();
         Ok(())
     }
@@ -133,13 +133,12 @@ struct ProgressMark {
 /// Written atomically; logs `what` (where the run stands).
 pub fn save_progress<F: Serialize>(
     path: &Path,
-    world: &World,
+    state: &EngineState,
     kind: &str,
     scene_hash: &str,
     fields: &F,
     what: &str,
 ) -> Result<(), ScoopError> {
-    let state = world.save_state()?;
     let header = ProgressHeader {
         kind: kind.to_string(),
         scene_hash: scene_hash.to_string(),

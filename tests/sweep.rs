@@ -1531,13 +1531,15 @@ fn the_optimisers_replicas_side_by_side_equal_them_alone() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A sweep run alone, killed part way through a scoop (its progress
-/// saved), then run again with `--batch`: that scoop goes on from its
-/// saved progress alone (side by side it would start again from the pile),
-/// and every run ends with the files of the sweep uninterrupted.
+/// A sweep killed part way through its scoops (their progress saved at
+/// every output: `SCOOP_AUTOSAVE_S=0`) and run again goes on from what was
+/// saved, whichever way each leg ran: alone then side by side, side by side
+/// then side by side (the scoops' progress saved from worlds 0 and 1), side
+/// by side then alone; every run ends with the files of the sweep
+/// uninterrupted.
 #[test]
-fn a_scoop_stopped_alone_goes_on_from_its_progress_under_batch() {
-    let dir = temp_dir("batch_after_alone");
+fn a_stopped_scoop_goes_on_from_its_progress_alone_or_side_by_side() {
+    let dir = temp_dir("batch_resume");
     write(&dir, "pile.json", PILE);
     write(&dir, "scoop.json", RESUMED_SCOOP);
     let sweep = write(
@@ -1561,39 +1563,60 @@ fn a_scoop_stopped_alone_goes_on_from_its_progress_under_batch() {
         scoop_logged(&args, autosave, &dir.join(log))
     };
     assert!(run("a", "1000", "a.log", false).status().unwrap().success());
-    let partial = dir.join("b/runs").join(&names[0]).join("scoop.partial");
-    let mut child = run("b", "0", "b0.log", false).spawn().unwrap();
-    kill_when(&mut child, "a save with the bucket in the ore", || {
-        saved_progress(&partial)
+    let in_ore = |partial: &Path| {
+        saved_progress(partial)
             .and_then(|f| f["acc_bits"][0].as_u64())
             .is_some_and(|bits| f64::from_bits(bits) > 0.0)
-    });
-    assert!(run("b", "0", "b1.log", true).status().unwrap().success());
-    let log = std::fs::read_to_string(dir.join("b1.log")).unwrap();
-    assert!(
-        log.contains("goes on from it alone") && log.contains("continuing the scoop saved in"),
-        "{log}"
-    );
-    assert!(!partial.exists(), "the progress file outlived the scoop");
-    for n in &names {
-        let (a, b) = (dir.join("a/runs").join(n), dir.join("b/runs").join(n));
-        assert_same_results(
-            &a,
-            &b,
-            &[
-                "steps",
-                "V_w_m3",
-                "f_max_N",
-                "energy_J",
-                "energy_particles_J",
-                "snapshots",
-            ],
-        );
+    };
+    for (out, first_batch, then_batch) in
+        [("b", false, true), ("c", true, true), ("d", true, false)]
+    {
+        let partials: Vec<PathBuf> = names
+            .iter()
+            .map(|n| dir.join(out).join("runs").join(n).join("scoop.partial"))
+            .collect();
+        let mut child = run(out, "0", &format!("{out}0.log"), first_batch)
+            .spawn()
+            .unwrap();
+        // side by side both scoops are under way at once: both saved
+        let wanted = if first_batch { 2 } else { 1 };
+        kill_when(&mut child, "saves with the bucket in the ore", || {
+            partials.iter().filter(|p| in_ore(p)).count() >= wanted
+        });
+        let log = format!("{out}1.log");
+        assert!(run(out, "0", &log, then_batch).status().unwrap().success());
+        let log = std::fs::read_to_string(dir.join(&log)).unwrap();
         assert!(
-            std::fs::read(a.join("force.png")).unwrap()
-                == std::fs::read(b.join("force.png")).unwrap(),
-            "{n}: force.png"
+            log.matches("continuing the scoop saved in").count() >= wanted,
+            "{out}: {log}"
         );
+        for (n, partial) in names.iter().zip(&partials) {
+            assert!(
+                !partial.exists(),
+                "{out}: the progress file outlived the scoop"
+            );
+            let (a, b) = (
+                dir.join("a/runs").join(n),
+                dir.join(out).join("runs").join(n),
+            );
+            assert_same_results(
+                &a,
+                &b,
+                &[
+                    "steps",
+                    "V_w_m3",
+                    "f_max_N",
+                    "energy_J",
+                    "energy_particles_J",
+                    "snapshots",
+                ],
+            );
+            assert!(
+                std::fs::read(a.join("force.png")).unwrap()
+                    == std::fs::read(b.join("force.png")).unwrap(),
+                "{out}, {n}: force.png"
+            );
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

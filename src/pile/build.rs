@@ -68,7 +68,7 @@ fn save_partial(
 ) -> Result<(), ScoopError> {
     crate::runner::save_progress(
         path,
-        world,
+        &world.save_state()?,
         "pile_partial",
         &loaded.source_hash,
         &FormationProgress {

@@ -1,7 +1,6 @@
 //! A scoop's saved progress, so that a stopped scoop continues.
 
 use super::accumulate::*;
-use crate::engine::World;
 use crate::error::ScoopError;
 use crate::output::CsvTable;
 use std::path::Path;
@@ -46,28 +45,13 @@ pub(crate) fn pile_identity(checkpoint: &Path) -> Option<String> {
         .map(|b| crate::scene::fnv1a64_hex(&b))
 }
 
-/// Whether the scoop of `loaded` into `out` has progress saved that a run
-/// of it alone goes on from (the same scene on the same pile).
-pub(crate) fn has_saved_progress(loaded: &super::LoadedScoop, out: &Path) -> bool {
-    let path = scoop_partial_path(out);
-    if !path.exists() {
-        return false;
-    }
-    let Ok(saved) = crate::runner::SavedProgress::new(path, SCOOP_PARTIAL, &loaded.source_hash)
-    else {
-        return false;
-    };
-    let pile = pile_identity(&loaded.checkpoint).unwrap_or_default();
-    load_scoop_partial(&saved, &pile).is_some()
-}
-
 /// The kind of run a scoop's progress file is marked with.
 pub(crate) const SCOOP_PARTIAL: &str = "scoop_partial";
 
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn save_scoop_partial(
     saved: &mut crate::runner::SavedProgress,
-    world: &World,
+    state: &crate::engine::EngineState,
     pile: &str,
     done: u64,
     acc: &Accumulator,
@@ -77,7 +61,7 @@ pub(crate) fn save_scoop_partial(
 ) -> Result<(), ScoopError> {
     let row_bits = table.row_bits();
     saved.save(
-        world,
+        state,
         &ScoopProgressFields {
             pile: pile.to_string(),
             done,

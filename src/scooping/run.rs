@@ -469,7 +469,7 @@ pub fn run_scoop(
     // a scoop stopped part way goes on from its saved progress
     let saved = SavedProgress::new(scoop_partial_path(out), SCOOP_PARTIAL, &loaded.source_hash)?;
     let pile_id = pile_identity(&loaded.checkpoint).unwrap_or_default();
-    let resumed = resume_or_start(&mut world, &start.path, &saved, &pile_id)?;
+    let resumed = resume_or_start(&mut world, 0, &start.path, &saved, &pile_id)?;
     let mut slot = start.begin(ctx, &world, 0, resumed, Some((saved, pile_id)))?;
     while let Some(step) = slot.next_event() {
         let mesh = slot.bucket_mesh;
@@ -522,7 +522,7 @@ pub(crate) struct ScoopSlot<'a> {
     /// next advance)
     piece_start: u64,
     vtk: Option<crate::output::vtk_xml::VtkSeries>,
-    /// the saved progress and the pile's identity (a scoop alone)
+    /// the saved progress and the pile's identity
     saved: Option<(SavedProgress, String)>,
 }
 
@@ -804,9 +804,15 @@ impl<'a> ScoopSlot<'a> {
         };
         // the rows so far go with it, and to the time series
         self.d.table.write(&self.folder.csv_path())?;
+        // side by side, the world's own state as it would be alone
+        let state = if world.worlds() > 1 {
+            world.save_world_state(self.world)?
+        } else {
+            world.save_state()?
+        };
         save_scoop_partial(
             saved,
-            world,
+            &state,
             pile_id,
             done,
             &self.d.acc,
@@ -894,25 +900,30 @@ fn world_meshes(world: &World, w: usize) -> Vec<Vec<[glam::DVec3; 3]>> {
         .collect()
 }
 
-/// The world at the scoop's first step: the progress a stopped scoop of
-/// the same scene and pile saved, or else the pile's settled particles.
-fn resume_or_start(
+/// World `w` at the scoop's first step: the progress a stopped scoop of
+/// the same scene and pile saved (alone or side by side), or else the
+/// pile's settled particles.
+pub(crate) fn resume_or_start(
     world: &mut World,
+    w: usize,
     path: &ScoopPath,
     saved: &SavedProgress,
     pile_id: &str,
 ) -> Result<Option<ScoopPartial>, ScoopError> {
     let resumed = load_scoop_partial(saved, pile_id);
+    let side_by_side = world.worlds() > 1;
     match &resumed {
-        Some(p) => {
-            world.restore_state(&p.state)?;
-            log::info!(
-                "continuing the scoop saved in {} after {} steps",
-                saved.path().display(),
-                p.done
-            );
-        }
+        Some(p) if side_by_side => world.restore_world_state(w, &p.state)?,
+        None if side_by_side => world.restore_world_particles(w, &path.ckpt.state)?,
+        Some(p) => world.restore_state(&p.state)?,
         None => world.restore_particles(&path.ckpt.state)?,
+    }
+    if let Some(p) = &resumed {
+        log::info!(
+            "continuing the scoop saved in {} after {} steps",
+            saved.path().display(),
+            p.done
+        );
     }
     Ok(resumed)
 }

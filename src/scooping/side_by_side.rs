@@ -138,8 +138,18 @@ impl<'a> Ctx<'a, '_> {
         setup: Option<WorldSetup>,
     ) -> Result<Option<Running<'a>>, ScoopError> {
         let started = Instant::now();
+        let job = self.jobs[k];
         let placed = (|| {
-            world.restore_world_particles(w, &scoop.path.ckpt.state)?;
+            // a scoop stopped part way (alone or side by side) goes on from
+            // its saved progress
+            let saved = crate::runner::SavedProgress::new(
+                super::progress::scoop_partial_path(job.out),
+                super::progress::SCOOP_PARTIAL,
+                &job.loaded.source_hash,
+            )?;
+            let pile_id =
+                super::progress::pile_identity(&job.loaded.checkpoint).unwrap_or_default();
+            let resumed = super::run::resume_or_start(world, w, &scoop.path, &saved, &pile_id)?;
             if let Some(setup) = setup {
                 world.set_runaway_speed(w, setup.runaway_speed);
                 let m = world.meshes_per_world();
@@ -147,7 +157,7 @@ impl<'a> Ctx<'a, '_> {
                     world.set_motion(w * m + j, mesh.motion);
                 }
             }
-            scoop.begin(self.ctx, world, w, None, None)
+            scoop.begin(self.ctx, world, w, resumed, Some((saved, pile_id)))
         })();
         match placed {
             Ok(slot) => {
@@ -201,8 +211,9 @@ impl<'a> Ctx<'a, '_> {
 /// [`default_worlds`]), telling `hooks` of each. Scoops whose worlds cannot
 /// share an engine with the others (another pile, another bucket mesh)
 /// run in an engine of their own, later; a pile of clumps runs alone.
-/// Nothing is saved part way; a scoop whose progress a run alone saved
-/// goes on from it alone, before the others. `Err` only when the caller's hooks stop it
+/// Each scoop saves its progress as it does alone (its world's state as
+/// the world alone would have it), and a scoop whose progress was saved,
+/// alone or side by side, goes on from it. `Err` only when the caller's hooks stop it
 /// (the scoops that failed are told to `ended`).
 pub fn run_side_by_side<'a>(
     ctx: &'a GpuContext,
@@ -212,25 +223,10 @@ pub fn run_side_by_side<'a>(
 ) -> Result<(), ScoopError> {
     let mut c = Ctx { ctx, jobs, hooks };
     let mut queue = Queue {
-        todo: VecDeque::new(),
+        todo: VecDeque::with_capacity(jobs.len()),
         later: Vec::new(),
     };
-    // A scoop stopped part way alone has saved its progress; side by side
-    // nothing is saved part way, so it would start again from its pile.
-    // It goes on from its progress alone, first.
-    for (k, job) in jobs.iter().enumerate() {
-        if super::progress::has_saved_progress(job.loaded, job.out) {
-            c.hooks.go_on("between scoops")?;
-            log::info!(
-                "{}: its progress was saved part way: it goes on from it alone",
-                job.out.display()
-            );
-            c.hooks.started(k);
-            c.alone(k)?;
-        } else {
-            queue.todo.push_back(k);
-        }
-    }
+    queue.todo.extend(0..jobs.len());
     while !queue.todo.is_empty() {
         c.hooks.go_on("between engines")?;
         // the first scoops of one shape for a new engine
@@ -424,6 +420,10 @@ fn run_engine<'a>(
                 continue;
             }
             c.hooks.progress(r.k, &r.slot.progress());
+            if let Err(e) = r.slot.save_if_due(&world) {
+                let r = running[w].take().expect("a scoop due");
+                c.failed(r, e)?;
+            }
         }
     }
 }

@@ -304,7 +304,7 @@ fn save(
 ) -> Result<(), ScoopError> {
     let row_bits = table.row_bits();
     saved.save(
-        world,
+        &world.save_state()?,
         &RunProgressFields {
             tally_bits: progress.run.to_bits(),
             row_bits,

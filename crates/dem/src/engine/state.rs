@@ -368,6 +368,12 @@ impl EngineState {
     }
 }
 
+/// Whether `saved` bytes fill a buffer of `size` bytes: all of it, or all
+/// but its padding to a multiple of 16.
+pub(super) fn fits_padded(saved: usize, size: usize) -> bool {
+    saved == size || (saved < size && size - saved < 16 && size.is_multiple_of(16))
+}
+
 /// FNV-1a (64 bits) over the state's buffers in order, as hex.
 pub(super) fn buffers_checksum<'a>(buffers: impl Iterator<Item = &'a [u8]>) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -512,7 +518,9 @@ impl World {
                 EngineError::Invalid(format!("the saved state lacks buffer '{name}'"))
             })?;
             let buf = &self.buffers[id];
-            if bytes.len() as u64 != buf.size() {
+            // a buffer may be longer than its contents by its padding to
+            // 16 bytes (a world's share saved side by side has none)
+            if !fits_padded(bytes.len(), buf.size() as usize) {
                 return Err(EngineError::Invalid(format!(
                     "saved buffer '{name}' has {} bytes, this world's has {}",
                     bytes.len(),

@@ -95,9 +95,10 @@ impl Shift {
     }
 }
 
-/// Where world `w`'s share of a buffer lies, in bytes, and how many rows
-/// (slots or triangles) it has; None for a buffer the worlds share whole
-/// (a placeholder) or that the host forms anew.
+/// Where world `w`'s share of a buffer of `size` bytes lies, in bytes, and
+/// how many rows (slots or triangles) it has; None for a buffer the worlds
+/// share whole (a placeholder) or that the host forms anew. A buffer may be
+/// longer than its rows by its padding to 16 bytes.
 fn share(
     id: BufferId,
     size: usize,
@@ -107,7 +108,7 @@ fn share(
     t: usize,
 ) -> Option<(std::ops::Range<usize>, usize)> {
     let per_slot = |rows: usize| {
-        let bytes = size / worlds;
+        let bytes = size / (worlds * rows) * rows;
         Some((w * bytes..(w + 1) * bytes, rows))
     };
     match id {
@@ -279,7 +280,7 @@ impl World {
                         continue;
                     };
                     let bytes = saved(id)?;
-                    if bytes.len() != range.len() {
+                    if !super::state::fits_padded(range.len(), bytes.len()) {
                         return Err(EngineError::Invalid(format!(
                             "saved buffer '{}' has {} bytes, a world's share here {}",
                             id.name(),
@@ -287,7 +288,7 @@ impl World {
                             range.len()
                         )));
                     }
-                    let bytes = shift.apply(id, bytes, rows);
+                    let bytes = shift.apply(id, &bytes[..range.len()], rows);
                     self.queue
                         .write_buffer(&self.buffers[id], range.start as u64, &bytes);
                 }

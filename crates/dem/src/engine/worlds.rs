@@ -140,8 +140,9 @@ impl World {
         ] {
             let size = self.buffers[id].size() as usize;
             let bytes = saved(id)?;
-            let share = size / worlds;
-            if bytes.len() < share || !share.is_multiple_of(n) {
+            // a world's rows (the buffer may be padded to 16 bytes)
+            let share = size / (worlds * n) * n;
+            if !super::state::fits_padded(share, bytes.len()) {
                 return Err(EngineError::Invalid(format!(
                     "saved buffer '{}' has {} bytes, a world's share here {share}",
                     id.name(),
