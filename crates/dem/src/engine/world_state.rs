@@ -14,7 +14,7 @@ use super::buffers::BufferId;
 use super::state::{EngineState, STATE_BUFFERS, join_pair_history, split_pair_history};
 use super::world::World;
 use crate::error::EngineError;
-use crate::gpu::buffers::read_back;
+use crate::gpu::buffers::{read_back, read_back_ranges};
 use crate::gpu::types::{Control, SimParams, WorldStep};
 
 /// A neighbour-list entry's partner slot (the rest are its contact flags).
@@ -185,15 +185,52 @@ impl World {
         let (worlds, n) = (self.worlds as usize, self.particles_per_world() as usize);
         let t = (self.params.n_triangles / self.worlds) as usize;
         let back = self.world_shift(w).back();
-        let control = self.world_control(w)?;
+        // what to read: world w's share of each buffer (its pair-history
+        // rows from each half where the table is split), all in one
+        // submission
+        let row = super::state::pair_history_bytes(1, self.params.history_width) as u64;
+        let own = |bytes: u64| (w as u64 * n as u64 * bytes)..((w as u64 + 1) * n as u64 * bytes);
+        let mut reads: Vec<(BufferId, std::ops::Range<u64>)> = Vec::new();
+        if self.pair_history_split() {
+            reads.push((BufferId::ContactHist, own(row / 2)));
+            reads.push((BufferId::ContactHistHi, own(row / 2)));
+        } else {
+            reads.push((BufferId::ContactHist, own(row)));
+        }
+        for &id in STATE_BUFFERS {
+            if matches!(
+                id,
+                BufferId::ContactHist | BufferId::ContactHistHi | BufferId::WallArgs
+            ) {
+                continue;
+            }
+            let size = self.buffers[id].size() as usize;
+            let range = share(id, size, w, worlds, n, t).map_or(0..size, |(r, _)| r);
+            reads.push((id, range.start as u64..range.end as u64));
+        }
+        let sources: Vec<_> = reads
+            .iter()
+            .map(|(id, r)| (&self.buffers[*id], r.clone()))
+            .collect();
+        let words = read_back_ranges(&self.device, &self.queue, &sources)?;
+        let read: std::collections::HashMap<BufferId, Vec<u32>> =
+            reads.iter().map(|(id, _)| *id).zip(words).collect();
+        let bytes_of = |id: BufferId| -> &[u8] { bytemuck::cast_slice(&read[&id]) };
+        let control: Control = bytemuck::pod_read_unaligned(bytes_of(BufferId::Control));
         let mut buffers = Vec::new();
         for &id in STATE_BUFFERS {
             let bytes: Vec<u8> = match id {
                 BufferId::ContactHist => {
-                    let table = self.pair_history_table()?;
-                    let row = table.len() / self.n_particles as usize;
-                    let own: &[u8] = bytemuck::cast_slice(&table[w * n * row..(w + 1) * n * row]);
-                    back.apply(id, own, n)
+                    let table = if self.pair_history_split() {
+                        join_pair_history(
+                            bytes_of(BufferId::ContactHist),
+                            bytes_of(BufferId::ContactHistHi),
+                            (row / 2) as usize,
+                        )
+                    } else {
+                        bytes_of(BufferId::ContactHist).to_vec()
+                    };
+                    back.apply(id, &table, n)
                 }
                 // the table is whole in contact_hist: a world alone takes
                 // it so whichever way it keeps its own
@@ -202,12 +239,10 @@ impl World {
                     bytemuck::cast_slice(&wall_args(control.wall_group_count)).to_vec()
                 }
                 _ => {
-                    let buf = &self.buffers[id];
-                    let all: Vec<u8> =
-                        read_back(&self.device, &self.queue, buf, buf.size() as usize)?;
-                    match share(id, all.len(), w, worlds, n, t) {
-                        Some((range, rows)) => back.apply(id, &all[range], rows),
-                        None => all,
+                    let size = self.buffers[id].size() as usize;
+                    match share(id, size, w, worlds, n, t) {
+                        Some((_, rows)) => back.apply(id, bytes_of(id), rows),
+                        None => bytes_of(id).to_vec(),
                     }
                 }
             };
@@ -341,17 +376,6 @@ impl World {
             );
         }
         Ok(())
-    }
-
-    /// World `w`'s `Control` as the GPU holds it.
-    fn world_control(&self, w: usize) -> Result<Control, EngineError> {
-        let all: Vec<Control> = read_back(
-            &self.device,
-            &self.queue,
-            &self.buffers[BufferId::Control],
-            self.worlds as usize,
-        )?;
-        Ok(all[w])
     }
 
     /// Each world's first workgroup of `wall_forces` and the dispatch over

@@ -76,7 +76,24 @@ pub fn read_back_words(
     queue: &wgpu::Queue,
     sources: &[(&wgpu::Buffer, u64)],
 ) -> Result<Vec<Vec<u32>>, EngineError> {
-    let total: u64 = sources.iter().map(|(_, b)| b.next_multiple_of(4)).sum();
+    let ranges: Vec<_> = sources
+        .iter()
+        .map(|&(src, bytes)| (src, 0..bytes))
+        .collect();
+    read_back_ranges(device, queue, &ranges)
+}
+
+/// The byte range of each of `sources` (offsets multiples of 4), in one
+/// submission and one wait, as 32-bit words, one vector a source.
+pub fn read_back_ranges(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    sources: &[(&wgpu::Buffer, std::ops::Range<u64>)],
+) -> Result<Vec<Vec<u32>>, EngineError> {
+    let total: u64 = sources
+        .iter()
+        .map(|(_, r)| (r.end - r.start).next_multiple_of(4))
+        .sum();
     if total == 0 {
         return Ok(vec![Vec::new(); sources.len()]);
     }
@@ -90,10 +107,10 @@ pub fn read_back_words(
         label: Some("scoop.readback"),
     });
     let mut at = 0;
-    for (src, bytes) in sources {
-        let b = bytes.next_multiple_of(4);
+    for (src, range) in sources {
+        let b = (range.end - range.start).next_multiple_of(4);
         if b > 0 {
-            encoder.copy_buffer_to_buffer(src, 0, &staging, at, b);
+            encoder.copy_buffer_to_buffer(src, range.start, &staging, at, b);
         }
         at += b;
     }
@@ -101,8 +118,8 @@ pub fn read_back_words(
     let words: Vec<u32> = map_read(device, &staging, total)?;
     let mut out = Vec::with_capacity(sources.len());
     let mut at = 0usize;
-    for (_, bytes) in sources {
-        let w = bytes.div_ceil(4) as usize;
+    for (_, range) in sources {
+        let w = (range.end - range.start).div_ceil(4) as usize;
         out.push(words[at..at + w].to_vec());
         at += w;
     }
