@@ -188,7 +188,7 @@ impl World {
         // what to read: world w's share of each buffer (its pair-history
         // rows from each half where the table is split), all in one
         // submission
-        let row = super::state::pair_history_bytes(1, self.params.history_width) as u64;
+        let row = super::state::pair_history_bytes(1, self.params.history_width);
         let own = |bytes: u64| (w as u64 * n as u64 * bytes)..((w as u64 + 1) * n as u64 * bytes);
         let mut reads: Vec<(BufferId, std::ops::Range<u64>)> = Vec::new();
         if self.pair_history_split() {
