@@ -470,7 +470,7 @@ pub fn run_scoop(
     let saved = SavedProgress::new(scoop_partial_path(out), SCOOP_PARTIAL, &loaded.source_hash)?;
     let pile_id = pile_identity(&loaded.checkpoint).unwrap_or_default();
     let resumed = resume_or_start(&mut world, 0, &start.path, &saved, &pile_id)?;
-    let mut slot = start.begin(ctx, &world, 0, resumed, Some((saved, pile_id)))?;
+    let mut slot = start.begin(ctx, &world, 0, resumed, (saved, pile_id))?;
     while let Some(step) = slot.next_event() {
         let mesh = slot.bucket_mesh;
         let advanced =
@@ -491,7 +491,7 @@ pub fn run_scoop(
 
 /// A scoop under way in world `world` of an engine (alone: world 0): its
 /// schedule, its accumulators and time series so far, its camera, and its
-/// saved progress (alone only). The engine is stepped by whoever holds it
+/// saved progress. The engine is stepped by whoever holds it
 /// ([`run_scoop`], or a sweep's worlds side by side); the scoop takes each
 /// step's wrench on its bucket ([`ScoopSlot::absorb`]) and does what is due
 /// at each of its events ([`ScoopSlot::at_event`]).
@@ -523,7 +523,7 @@ pub(crate) struct ScoopSlot<'a> {
     piece_start: u64,
     vtk: Option<crate::output::vtk_xml::VtkSeries>,
     /// the saved progress and the pile's identity
-    saved: Option<(SavedProgress, String)>,
+    saved: (SavedProgress, String),
 }
 
 impl<'a> ScoopStart<'a> {
@@ -535,7 +535,7 @@ impl<'a> ScoopStart<'a> {
         world: &World,
         w: usize,
         resumed: Option<ScoopPartial>,
-        saved: Option<(SavedProgress, String)>,
+        saved: (SavedProgress, String),
     ) -> Result<ScoopSlot<'a>, ScoopError> {
         let ScoopStart {
             loaded,
@@ -799,9 +799,10 @@ impl<'a> ScoopSlot<'a> {
         if done >= self.total_steps {
             return Ok(());
         }
-        let Some((saved, pile_id)) = self.saved.as_mut().filter(|(s, _)| s.due()) else {
+        let (saved, pile_id) = &mut self.saved;
+        if !saved.due() {
             return Ok(());
-        };
+        }
         // the rows so far go with it, and to the time series
         self.d.table.write(&self.folder.csv_path())?;
         // side by side, the world's own state as it would be alone
@@ -866,17 +867,7 @@ impl<'a> ScoopSlot<'a> {
         summary.animation = animation;
         summary.side_by_side = side_by_side;
         crate::output::write_record_atomic(&self.folder.summary_path(), &summary)?;
-        match self.saved {
-            Some((saved, _)) => saved.finish(),
-            // side by side nothing is saved part way, but a scoop alone may
-            // have left its progress before: the summary supersedes it
-            None => SavedProgress::new(
-                scoop_partial_path(out),
-                SCOOP_PARTIAL,
-                &self.loaded.source_hash,
-            )?
-            .finish(),
-        }
+        self.saved.0.finish();
         super::page::write_run_page(out, &summary)?;
         log::info!(
             "{}: V_w = {:.3e} m3 (zeta {:.1} %), t_w = {:.2} s, f_max = {:.2} N, energy {:.3} J, {:.0} s wall",

@@ -157,7 +157,7 @@ impl<'a> Ctx<'a, '_> {
                     world.set_motion(w * m + j, mesh.motion);
                 }
             }
-            scoop.begin(self.ctx, world, w, resumed, Some((saved, pile_id)))
+            scoop.begin(self.ctx, world, w, resumed, (saved, pile_id))
         })();
         match placed {
             Ok(slot) => {
