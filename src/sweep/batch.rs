@@ -72,9 +72,9 @@ impl<S: FnMut(&RunStart), P: FnMut(&RunProgress)> SideBySideHooks for SweepHooks
 /// side by side (`None`: [`crate::scooping::side_by_side::default_worlds`]).
 /// Runs whose worlds cannot share an engine with the others (another pile,
 /// another bucket mesh, a pile of clumps) run in an engine of their own,
-/// later or alone. Nothing is saved part way: a sweep stopped part way
-/// runs the scoops it was in the middle of again from their start (the
-/// finished ones are kept).
+/// later or alone. Each scoop saves its progress as it does alone, so a
+/// sweep stopped part way keeps its finished runs and goes on with the
+/// scoops it was in the middle of from their last save.
 pub fn run_sweep_batched(
     ctx: &GpuContext,
     sweep: &Sweep,
