@@ -368,6 +368,31 @@ impl EngineState {
     }
 }
 
+/// A saved state that does not fit the world at `place` (`here`: how the
+/// message names that world's side), with what each side has.
+pub(super) fn state_misfit(
+    state: &EngineState,
+    (place, here): (&str, &str),
+    params: &SimParams,
+    dt: f64,
+) -> EngineError {
+    let (a, b) = (&state.params, params);
+    EngineError::Invalid(format!(
+        "the saved state does not fit {place} (saved: {} particles, {} meshes, {} triangles, grid {:?}, \
+         dt {:.4e} s; {here}: {} particles, {} meshes, {} triangles, grid {:?}, dt {:.4e} s)",
+        a.n_particles,
+        a.n_meshes,
+        a.n_triangles,
+        &a.grid_dims[..3],
+        state.dt,
+        b.n_particles,
+        b.n_meshes,
+        b.n_triangles,
+        &b.grid_dims[..3],
+        dt
+    ))
+}
+
 /// Whether `saved` bytes fill a buffer of `size` bytes: all of it, or all
 /// but its padding to a multiple of 16.
 pub(super) fn fits_padded(saved: usize, size: usize) -> bool {
@@ -469,20 +494,12 @@ impl World {
             || state.params.n_particles > self.n_particles
             || state.dt.to_bits() != self.dt.to_bits()
         {
-            return Err(EngineError::Invalid(format!(
-                "the saved state does not fit this world (saved: {} particles, {} meshes, {} triangles, grid {:?}, \
-                 dt {:.4e} s; this world: {} particles, {} meshes, {} triangles, grid {:?}, dt {:.4e} s)",
-                state.params.n_particles,
-                state.params.n_meshes,
-                state.params.n_triangles,
-                &state.params.grid_dims[..3],
-                state.dt,
-                self.params.n_particles,
-                self.params.n_meshes,
-                self.params.n_triangles,
-                &self.params.grid_dims[..3],
-                self.dt
-            )));
+            return Err(state_misfit(
+                state,
+                ("this world", "this world"),
+                &self.params,
+                self.dt,
+            ));
         }
         self.upload_saved(state, STATE_BUFFERS)?;
         self.params.n_particles = state.params.n_particles;

@@ -281,21 +281,12 @@ impl World {
             ..state.params
         };
         if as_here != own || state.dt.to_bits() != self.dt.to_bits() {
-            return Err(EngineError::Invalid(format!(
-                "the saved state does not fit world {w} (saved: {} particles, {} meshes, {} triangles, \
-                 grid {:?}, dt {:.4e} s; a world here: {} particles, {} meshes, {} triangles, grid {:?}, \
-                 dt {:.4e} s)",
-                state.params.n_particles,
-                state.params.n_meshes,
-                state.params.n_triangles,
-                &state.params.grid_dims[..3],
-                state.dt,
-                own.n_particles,
-                own.n_meshes,
-                own.n_triangles,
-                &own.grid_dims[..3],
-                self.dt
-            )));
+            return Err(super::state::state_misfit(
+                state,
+                (&format!("world {w}"), "a world here"),
+                &own,
+                self.dt,
+            ));
         }
         let (worlds, n) = (self.worlds as usize, self.particles_per_world() as usize);
         let t = (self.params.n_triangles / self.worlds) as usize;
