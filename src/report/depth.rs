@@ -8,10 +8,10 @@ use super::*;
 /// pile's slope, the least energy per kg held and the theory's optimum.
 pub(super) struct DepthResults<'a> {
     pub(super) sorted: Vec<&'a RunGroup>,
-    pub(super) rows: Vec<Value>,
+    pub(super) rows: Vec<DepthRow>,
     pub(super) sim_min: Option<(f64, (f64, Option<f64>))>,
     pub(super) sim_beta: Option<f64>,
-    pub(super) least_per_kg: Value,
+    pub(super) least_per_kg: Option<LeastEnergyPerKg>,
     pub(super) theory_opt: Option<f64>,
 }
 
@@ -37,7 +37,7 @@ pub(super) fn depth_section<'a>(
     let mut sim_min: Option<(f64, (f64, Option<f64>))> = None;
     let theory_opt = crate::theory::l_opt(theory).ok();
     let mut sim_beta = None;
-    let mut least_per_kg = Value::Null;
+    let mut least_per_kg = None;
     if !depth_sorted.is_empty() {
         fig21(&depth_sorted, out)?;
 
@@ -77,7 +77,7 @@ pub(super) fn depth_section<'a>(
 
         let (rows, least) = depth_table(md, &depth_sorted, theory, &at_sim_beta);
         depth_rows = rows;
-        least_per_kg = least;
+        least_per_kg = Some(least);
     }
     Ok(DepthResults {
         sorted: depth_sorted,
@@ -196,7 +196,7 @@ pub(super) fn depth_table(
     depth_sorted: &[&RunGroup],
     theory: &TheoryParams,
     at_sim_beta: &TheoryParams,
-) -> (Vec<Value>, Value) {
+) -> (Vec<DepthRow>, LeastEnergyPerKg) {
     let mut depth_rows = Vec::new();
     let _ = writeln!(md, "\n## The optimised trajectory over insertion depths\n");
     let _ = writeln!(
@@ -230,26 +230,33 @@ pub(super) fn depth_table(
             fmt_pm(group.stat(measure::F_MAX), 1.0, 1),
             fmt_pm(group.stat(measure::T_W), 1.0, 2)
         );
-        let mut row = serde_json::Map::new();
-        row.insert("run".into(), json!(group.name));
-        row.insert("l_m".into(), json!(l));
-        row.insert("replicas".into(), json!(group.replicas()));
-        row.insert("energy_per_kg_J_kg".into(), json!(per_kg.0));
-        row.insert("energy_per_kg_J_kg_error".into(), json!(per_kg.1));
-        row.insert("theory_energy_paper_beta_J".into(), json!(e_paper));
-        row.insert("theory_energy_pile_beta_J".into(), json!(e_pile));
-        row.extend(stats_json(
-            group,
-            &[
-                measure::ENERGY,
-                measure::V_W,
-                measure::ZETA,
-                measure::F_MAX,
-                measure::T_W,
-                measure::WALL,
-            ],
-        ));
-        depth_rows.push(Value::Object(row));
+        let (energy_j, energy_j_error) = group.stat(measure::ENERGY);
+        let (v_w_m3, v_w_m3_error) = group.stat(measure::V_W);
+        let (full_bucket_rate, full_bucket_rate_error) = group.stat(measure::ZETA);
+        let (f_max_n, f_max_n_error) = group.stat(measure::F_MAX);
+        let (t_w_s, t_w_s_error) = group.stat(measure::T_W);
+        let (wall_s, wall_s_error) = group.stat(measure::WALL);
+        depth_rows.push(DepthRow {
+            run: group.name.clone(),
+            l_m: l,
+            replicas: group.replicas(),
+            energy_per_kg_j_kg: per_kg.0,
+            energy_per_kg_j_kg_error: per_kg.1,
+            theory_energy_paper_beta_j: e_paper,
+            theory_energy_pile_beta_j: e_pile,
+            energy_j,
+            energy_j_error,
+            v_w_m3,
+            v_w_m3_error,
+            full_bucket_rate,
+            full_bucket_rate_error,
+            f_max_n,
+            f_max_n_error,
+            t_w_s,
+            t_w_s_error,
+            wall_s,
+            wall_s_error,
+        });
     }
     let (best, evidence, resolved) = leader_by(
         depth_sorted,
@@ -263,10 +270,10 @@ pub(super) fn depth_table(
         md,
         "\nLeast energy per kg held (`scoop optimise`'s objective, J/kg): {evidence}."
     );
-    let least_per_kg = json!({
-        "l_mm": best.map(l_mm),
-        "evidence": evidence,
-        "resolved": resolved,
-    });
+    let least_per_kg = LeastEnergyPerKg {
+        l_mm: best.map(l_mm),
+        evidence,
+        resolved,
+    };
     (depth_rows, least_per_kg)
 }

@@ -8,11 +8,13 @@
 
 pub mod convergence;
 mod depth;
+pub mod record;
 mod runs;
 pub mod sensitivity;
 mod verdicts;
 
 use depth::*;
+use record::*;
 pub use runs::*;
 use verdicts::*;
 
@@ -22,7 +24,6 @@ use crate::error::ScoopError;
 use crate::output::plot::{PALETTE, Plot, Series};
 use crate::scooping::summary::{Measure, ScoopSummary, measure};
 use crate::theory::TheoryParams;
-use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -133,25 +134,13 @@ fn in_paper_order(methods: &[RunGroup]) -> Vec<&RunGroup> {
     methods
 }
 
-/// The mean and standard error of each of `measures` over a group, keyed
-/// as in the files (`key`, `key_error`).
-fn stats_json(g: &RunGroup, measures: &[Measure]) -> serde_json::Map<String, Value> {
-    let mut m = serde_json::Map::new();
-    for &measure in measures {
-        let (mean, error) = g.stat(measure);
-        m.insert(measure.key.to_string(), json!(mean));
-        m.insert(format!("{}_error", measure.key), json!(error));
-    }
-    m
-}
-
 /// The paper's insertion depth of a group in mm (NaN for a run of another method).
 fn l_mm(g: &RunGroup) -> f64 {
     1000.0 * g.insertion_depth_m().unwrap_or(f64::NAN)
 }
 
 /// Table 3: a row a method, Scoop's means beside the paper's numbers.
-fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Value> {
+fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Table3Row> {
     let _ = writeln!(md, "## Table 3: the scooping methods\n");
     let _ = writeln!(
         md,
@@ -185,25 +174,43 @@ fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Value> {
             p(4, 100.0, 2),
             fmt(group.mean(measure::WALL), 0),
         );
-        let mut row = serde_json::Map::new();
-        row.insert("run".into(), json!(group.name));
-        row.insert("method".into(), json!(m));
-        row.insert("replicas".into(), json!(group.replicas()));
-        row.insert(
-            "replica_runs".into(),
-            json!(group.runs.iter().map(|r| &r.name).collect::<Vec<_>>()),
-        );
-        // the numbers a sweep's groups average, and the wall time
-        let measures: Vec<Measure> = measure::GROUPED
-            .iter()
-            .copied()
-            .chain([measure::WALL])
-            .collect();
-        row.extend(stats_json(group, &measures));
-        row.insert("adapter".into(), json!(group.first().summary.adapter));
-        row.insert("particles".into(), json!(group.first().summary.particles));
-        row.insert("paper".into(), json!(paper.map(|p| json!({"V_w_m3": p[0], "full_bucket_rate": p[1], "t_w_s": p[2], "f_max_N": p[3], "full_bucket_rate_per_s": p[4]}))));
-        table.push(Value::Object(row));
+        let (v_w_m3, v_w_m3_error) = group.stat(measure::V_W);
+        let (full_bucket_rate, full_bucket_rate_error) = group.stat(measure::ZETA);
+        let (t_w_s, t_w_s_error) = group.stat(measure::T_W);
+        let (f_max_n, f_max_n_error) = group.stat(measure::F_MAX);
+        let (full_bucket_rate_per_s, full_bucket_rate_per_s_error) =
+            group.stat(measure::ZETA_PER_S);
+        let (energy_j, energy_j_error) = group.stat(measure::ENERGY);
+        let (energy_particles_j, energy_particles_j_error) = group.stat(measure::ENERGY_PARTICLES);
+        let (energy_weight_j, energy_weight_j_error) = group.stat(measure::ENERGY_WEIGHT);
+        let (wall_s, wall_s_error) = group.stat(measure::WALL);
+        table.push(Table3Row {
+            run: group.name.clone(),
+            method: m.to_string(),
+            replicas: group.replicas(),
+            replica_runs: group.runs.iter().map(|r| r.name.clone()).collect(),
+            v_w_m3,
+            v_w_m3_error,
+            full_bucket_rate,
+            full_bucket_rate_error,
+            t_w_s,
+            t_w_s_error,
+            f_max_n,
+            f_max_n_error,
+            full_bucket_rate_per_s,
+            full_bucket_rate_per_s_error,
+            energy_j,
+            energy_j_error,
+            energy_particles_j,
+            energy_particles_j_error,
+            energy_weight_j,
+            energy_weight_j_error,
+            wall_s,
+            wall_s_error,
+            adapter: group.first().summary.adapter.clone(),
+            particles: group.first().summary.particles,
+            paper: paper.map(PaperTable3Row::from_numbers),
+        });
     }
     table
 }
@@ -214,7 +221,7 @@ fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Value> {
 /// of the paper's columns compares with; whether a conclusion's leader
 /// changes under them; and the paper's own inconsistencies where a verdict
 /// could depend on them. Returns the rows for report.json.
-fn paper_definitions(md: &mut String, methods: &[&RunGroup]) -> Vec<Value> {
+fn paper_definitions(md: &mut String, methods: &[&RunGroup]) -> Vec<PaperDefinitionsRow> {
     let _ = writeln!(
         md,
         "\n## Table 3 by the paper's definitions\n\n\
@@ -245,19 +252,24 @@ fn paper_definitions(md: &mut String, methods: &[&RunGroup]) -> Vec<Value> {
             paper.map_or("-".to_string(), |p| format!("{:.2}%", 100.0 * p[1])),
             paper.map_or("-".to_string(), |p| fmt(p[3], 2)),
         );
-        let mut row = serde_json::Map::new();
-        row.insert("run".into(), json!(group.name));
-        row.insert("method".into(), json!(m));
-        row.extend(stats_json(
-            group,
-            &[
-                measure::ZETA_SOLID,
-                measure::ZETA_STRUCK,
-                measure::F_MAX_SAMPLED,
-                measure::ENERGY_PAPER,
-            ],
-        ));
-        rows.push(Value::Object(row));
+        let (full_bucket_rate_solid, full_bucket_rate_solid_error) =
+            group.stat(measure::ZETA_SOLID);
+        let (full_bucket_rate_struck, full_bucket_rate_struck_error) =
+            group.stat(measure::ZETA_STRUCK);
+        let (f_max_sampled_n, f_max_sampled_n_error) = group.stat(measure::F_MAX_SAMPLED);
+        let (energy_paper_j, energy_paper_j_error) = group.stat(measure::ENERGY_PAPER);
+        rows.push(PaperDefinitionsRow {
+            run: group.name.clone(),
+            method: m.to_string(),
+            full_bucket_rate_solid,
+            full_bucket_rate_solid_error,
+            full_bucket_rate_struck,
+            full_bucket_rate_struck_error,
+            f_max_sampled_n,
+            f_max_sampled_n_error,
+            energy_paper_j,
+            energy_paper_j_error,
+        });
     }
     let by = |m: &str| methods.iter().copied().find(|g| g.method() == m);
     let four: Vec<&RunGroup> = METHODS.iter().filter_map(|m| by(m)).collect();
@@ -335,7 +347,7 @@ pub fn write_report(
     depths: &[RunGroup],
     theory: &TheoryParams,
     out: &Path,
-) -> Result<Value, ScoopError> {
+) -> Result<Report, ScoopError> {
     std::fs::create_dir_all(out.join("snapshots")).map_err(io(out))?;
     let mut md = String::new();
     let (adapters, with_replicas) = preamble(&mut md, methods, depths);
@@ -346,19 +358,19 @@ pub fn write_report(
     let d = depth_section(&mut md, depths, theory, out, with_replicas)?;
     let conclusions = conclusions(&methods, &d);
     write_conclusions(&mut md, &conclusions, d.sim_beta);
-    let report = json!({
-        "table3": table,
-        "table3_paper_definitions": by_paper,
-        "depths": d.rows,
-        "theory_l_opt_m": d.theory_opt,
-        "simulated_l_min_mm": d.sim_min.map(|m| m.0),
-        "least_energy_per_kg": d.least_per_kg,
-        "conclusions": conclusions,
-        "snapshots": snapshot_files,
-        "adapters": adapters,
-    });
+    let report = Report {
+        table3: table,
+        table3_paper_definitions: by_paper,
+        depths: d.rows,
+        theory_l_opt_m: d.theory_opt,
+        simulated_l_min_mm: d.sim_min.map(|m| m.0),
+        least_energy_per_kg: d.least_per_kg,
+        conclusions,
+        snapshots: snapshot_files,
+        adapters: adapters.into_iter().map(str::to_string).collect(),
+    };
     crate::output::write_atomic(&out.join("report.md"), md.as_bytes())?;
-    crate::output::write_json_atomic(&out.join("report.json"), &report)?;
+    crate::output::write_record_atomic(&out.join("report.json"), &report)?;
     write_html(&md, &methods, depths, out)?;
     Ok(report)
 }
@@ -561,36 +573,33 @@ mod tests {
         ] {
             assert!(out.join(f).exists(), "{f}");
         }
-        let verdicts: Vec<(String, Option<bool>)> = report["conclusions"]
-            .as_array()
-            .unwrap()
+        let verdicts: Vec<(String, Option<bool>)> = report
+            .conclusions
             .iter()
-            .map(|c| {
-                (
-                    c["claim"].as_str().unwrap().to_string(),
-                    c["reproduced"].as_bool(),
-                )
-            })
+            .map(|c| (c.claim.clone(), c.reproduced))
             .collect();
         let verdict = |claim: &str| verdicts.iter().find(|(c, _)| c.contains(claim)).unwrap().1;
         assert_eq!(verdict("coordinated method has the highest"), Some(true));
         assert_eq!(verdict("falls then rises"), Some(true));
         // the theory's optimum (28 mm) lies left of 60 mm
         assert_eq!(verdict("to the right of the theoretical"), Some(true));
-        assert_eq!(report["simulated_l_min_mm"], json!(60.0));
-        assert_eq!(report["least_energy_per_kg"]["l_mm"], json!(90.0));
-        assert!(report["least_energy_per_kg"]["resolved"].is_null());
+        assert_eq!(report.simulated_l_min_mm, Some(60.0));
+        let least = report.least_energy_per_kg.as_ref().unwrap();
+        assert_eq!((least.l_mm, least.resolved), (Some(90.0), None));
+        // the file is the record, its keys sorted
+        let file: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
+                .unwrap();
+        assert_eq!(file, serde_json::to_value(&report).unwrap());
+        assert_eq!(file["depths"][1]["energy_J"], serde_json::json!(3.0));
         let md = std::fs::read_to_string(out.join("report.md")).unwrap();
         assert!(md.contains("| coordinated |"));
         // Table 3 by the paper's definitions: a row a method, the leaders
         // under them, and the paper's inconsistencies
+        assert_eq!(report.table3_paper_definitions.len(), 4);
         assert_eq!(
-            report["table3_paper_definitions"].as_array().unwrap().len(),
-            4
-        );
-        assert_eq!(
-            report["table3_paper_definitions"][0]["full_bucket_rate_solid"],
-            json!(0.6 * 0.36)
+            report.table3_paper_definitions[0].full_bucket_rate_solid,
+            0.6 * 0.36
         );
         assert!(md.contains("## Table 3 by the paper's definitions"));
         assert!(
@@ -607,11 +616,7 @@ mod tests {
         );
         assert!(out.join("snapshots/coordinated_00_start.png").exists());
         assert!(
-            report["conclusions"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .all(|c| c["resolved"].is_null()),
+            report.conclusions.iter().all(|c| c.resolved.is_none()),
             "one scoop a run says nothing of the scatter"
         );
         let _ = std::fs::remove_dir_all(&dir);
@@ -643,14 +648,16 @@ mod tests {
                     &name,
                     m(method, zetas[k], rates[k], 10.0 + k as f64),
                 );
-                records.push(json!({"name": name, "replica_of": method, "status": "done"}));
+                records.push(
+                    serde_json::json!({"name": name, "replica_of": method, "status": "done"}),
+                );
             }
         }
         // a run the sweep does not name is a group of its own
         fake_run(&methods, "extra", m("optimised", 0.7, 0.3, 9.0));
         std::fs::write(
             methods.join("sweep.json"),
-            json!({"records": records}).to_string(),
+            serde_json::json!({"records": records}).to_string(),
         )
         .unwrap();
         let groups = read_groups(&methods).unwrap();
@@ -690,12 +697,13 @@ mod tests {
                 s.energy_j = e + de;
                 s.m_w_kg = 1.0;
                 fake_run(&depths, &name, s);
-                records.push(json!({"name": name, "replica_of": base, "status": "done"}));
+                records
+                    .push(serde_json::json!({"name": name, "replica_of": base, "status": "done"}));
             }
         }
         std::fs::write(
             depths.join("sweep.json"),
-            json!({"records": records}).to_string(),
+            serde_json::json!({"records": records}).to_string(),
         )
         .unwrap();
         let depth_groups = read_groups(&depths).unwrap();
@@ -703,54 +711,40 @@ mod tests {
 
         let out = dir.join("report");
         let report = write_report(&groups, &depth_groups, &TheoryParams::default(), &out).unwrap();
-        let falls = report["conclusions"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| c["claim"].as_str().unwrap().contains("falls then rises"))
-            .unwrap()
-            .clone();
-        assert_eq!(falls["reproduced"], json!(false));
-        let evidence = falls["evidence"].as_str().unwrap();
+        let conclusion = |claim: &str| {
+            report
+                .conclusions
+                .iter()
+                .find(|c| c.claim.contains(claim))
+                .unwrap()
+                .clone()
+        };
+        let falls = conclusion("falls then rises");
+        assert_eq!(falls.reproduced, Some(false));
+        let evidence = &falls.evidence;
         // a 2.0 J fall; each mean's standard error 0.1, the difference's 0.141
         assert!(
             evidence.contains("falls by 2.000 ± 0.141 J, beyond twice the error"),
             "{evidence}"
         );
-        assert_eq!(report["least_energy_per_kg"]["l_mm"], json!(90.0));
-        assert_eq!(report["least_energy_per_kg"]["resolved"], json!(true));
-        let row = report["table3"]
-            .as_array()
-            .unwrap()
+        let least = report.least_energy_per_kg.as_ref().unwrap();
+        assert_eq!((least.l_mm, least.resolved), (Some(90.0), Some(true)));
+        let row = report
+            .table3
             .iter()
-            .find(|r| r["method"] == "one_step")
+            .find(|r| r.method == "one_step")
             .unwrap();
-        assert_eq!(row["replicas"], json!(3));
-        assert!(
-            (row["full_bucket_rate_error"].as_f64().unwrap() - 0.1 / 3f64.sqrt()).abs() < 1e-12
-        );
-        let conclusion = |claim: &str| {
-            report["conclusions"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|c| c["claim"].as_str().unwrap().contains(claim))
-                .unwrap()
-                .clone()
-        };
+        assert_eq!(row.replicas, 3);
+        assert!((row.full_bucket_rate_error.unwrap() - 0.1 / 3f64.sqrt()).abs() < 1e-12);
         let rate = conclusion("highest full bucket rate per unit time");
-        assert_eq!(rate["reproduced"], json!(true));
-        assert_eq!(rate["resolved"], json!(true), "{rate}");
+        assert_eq!(rate.reproduced, Some(true));
+        assert_eq!(rate.resolved, Some(true), "{rate:?}");
         let fill = conclusion("fills the bucket most");
+        assert_eq!(fill.reproduced, Some(false), "one_step leads on the mean");
         assert_eq!(
-            fill["reproduced"],
-            json!(false),
-            "one_step leads on the mean"
-        );
-        assert_eq!(
-            fill["resolved"],
-            json!(false),
-            "but within the scatter: {fill}"
+            fill.resolved,
+            Some(false),
+            "but within the scatter: {fill:?}"
         );
         let md = std::fs::read_to_string(out.join("report.md")).unwrap();
         assert!(md.contains("| one_step | 3 | "), "{md}");

@@ -49,19 +49,11 @@ impl Verdict {
     }
 }
 
-/// The parts of a `report.json` the comparison reads.
+/// The parts of a report the comparison reads (`From<&Report>`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReportParts {
     pub table3: Vec<MethodRow>,
     pub conclusions: Vec<Verdict>,
-}
-
-impl ReportParts {
-    pub fn from_report(report: &serde_json::Value) -> Result<Self, ScoopError> {
-        serde_json::from_value(report.clone()).map_err(|e| {
-            ScoopError::Invalid(format!("a report without its Table 3 or conclusions: {e}"))
-        })
-    }
 }
 
 /// `sensitivity.json`: each label's Table 3 and conclusions.

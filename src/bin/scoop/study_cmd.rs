@@ -9,7 +9,7 @@ pub(crate) fn report_command(
     theory: Option<&Path>,
     out: &Path,
     label: Option<&str>,
-) -> Result<serde_json::Value> {
+) -> Result<scoop::report::record::Report> {
     let params = match theory {
         Some(path) => {
             let loaded = scoop::scene::load_scene(path)?;
@@ -52,7 +52,7 @@ pub(crate) fn report_command(
         None => (m, d),
     };
     let report = scoop::report::write_report(&m, &d, &params, out)?;
-    for c in scoop::report::sensitivity::ReportParts::from_report(&report)?.conclusions {
+    for c in &report.conclusions {
         println!("{}: {} ({})", c.claim, c.verdict(), c.evidence);
     }
     println!("wrote {}", out.join("report.md").display());
@@ -85,9 +85,7 @@ pub(crate) fn sensitivity_command(
         }
         println!("label {label}:");
         let report = report_command(methods, depths, theory, &out.join(label), Some(label))?;
-        parts.push(scoop::report::sensitivity::ReportParts::from_report(
-            &report,
-        )?);
+        parts.push(scoop::report::sensitivity::ReportParts::from(&report));
     }
     scoop::report::sensitivity::write_sensitivity(labels, &parts, out)?;
     println!("wrote {}", out.join("sensitivity.md").display());
