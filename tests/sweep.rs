@@ -7,7 +7,7 @@
 
 mod common;
 use common::*;
-use scoop::sweep::{RunOutcome, Shard, load_sweep, merge, run_sweep};
+use scoop::sweep::{RunOutcome, Shard, SweepRun, load_sweep, merge, run_sweep};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -587,6 +587,24 @@ fn the_shipped_sweeps_parse() {
         };
         assert_eq!(pile_model.as_str(), Some(expected_model), "{}", run.name);
         assert_eq!(run.loaded.scoop.name, "optimised");
+    }
+    // its replicas: each run of rolling_depths.json three times, on its pile,
+    // the run itself at the scene's plane (so it is kept when run into the
+    // same folder)
+    let depth_replicas = load_sweep(&root.join("rolling_depths_replicas.json")).unwrap();
+    assert_eq!(depth_replicas.runs.len(), 90);
+    for run in &depths_by_model.runs {
+        let group: Vec<&SweepRun> = depth_replicas
+            .runs
+            .iter()
+            .filter(|r| r.replica.as_ref().is_some_and(|p| p.of == run.name))
+            .collect();
+        assert_eq!(group.len(), 3, "{}", run.name);
+        let own = group.iter().find(|r| r.name == run.name).unwrap();
+        assert_eq!(own.hash(), run.hash(), "{}", run.name);
+        for r in &group {
+            assert_eq!(r.loaded.checkpoint, run.loaded.checkpoint, "{}", r.name);
+        }
     }
     // the paper-scale sweeps: 30..90 mm on the paper's pile
     let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper/sweeps");
