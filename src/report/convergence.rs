@@ -75,6 +75,24 @@ pub struct Convergence {
     /// per size: the optimised path's depth of least energy, mm, and
     /// whether it lies inside the depths run (energy falls, then rises)
     pub least_energy_depth: Vec<Option<LeastEnergy>>,
+    /// per size: at each insertion depth, the methods in order of their
+    /// energy per kg held
+    #[serde(default)]
+    pub method_order: Vec<Vec<MethodOrder>>,
+}
+
+/// The methods run at one insertion depth at one size, in order of their
+/// energy per kg held (least first): the paper's question of which path
+/// loads with the least work.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MethodOrder {
+    pub depth_mm: f64,
+    /// the methods, least energy per kg held first
+    pub methods: Vec<String>,
+    /// for each neighbouring pair in `methods`: whether the two differ by
+    /// more than WITHIN_ERRORS combined standard errors (None: a run
+    /// without replicas)
+    pub resolved: Vec<Option<bool>>,
 }
 
 /// Where the optimised path's energy is least over the depths run at one size.
@@ -205,6 +223,65 @@ fn least_energy(groups: &[RunGroup]) -> Option<LeastEnergy> {
     })
 }
 
+/// The insertion depth of a run named as the convergence sweeps name them,
+/// `<method>_l_<mm>mm` (scenes/convergence/sweep_*.json), in mm.
+fn depth_in_name(name: &str, method: &str) -> Option<f64> {
+    name.strip_prefix(method)?
+        .strip_prefix("_l_")?
+        .strip_suffix("mm")?
+        .parse()
+        .ok()
+}
+
+/// At each insertion depth of one size's runs, the methods in order of
+/// their energy per kg held.
+fn method_order(groups: &[RunGroup]) -> Vec<MethodOrder> {
+    let mut at: Vec<(f64, &str, (f64, Option<f64>))> = groups
+        .iter()
+        .filter_map(|g| {
+            let depth = depth_in_name(&g.name, g.method())?;
+            let per_kg = g.stat_of(energy_per_kg);
+            per_kg.0.is_finite().then_some((depth, g.method(), per_kg))
+        })
+        .collect();
+    at.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.0.total_cmp(&b.2.0)));
+    let mut orders: Vec<MethodOrder> = Vec::new();
+    for (k, &(depth_mm, method, _)) in at.iter().enumerate() {
+        if k > 0 && at[k - 1].0 == depth_mm {
+            let (a, b) = (at[k - 1].2, at[k].2);
+            let order = orders
+                .last_mut()
+                .expect("a depth's first method came before");
+            order.methods.push(method.to_string());
+            order.resolved.push(
+                a.1.zip(b.1)
+                    .map(|(x, y)| b.0 - a.0 > WITHIN_ERRORS * x.hypot(y)),
+            );
+        } else {
+            orders.push(MethodOrder {
+                depth_mm,
+                methods: vec![method.to_string()],
+                resolved: Vec::new(),
+            });
+        }
+    }
+    orders
+}
+
+/// An order in words: `a < b ~ c` (`~`: within the error, `?`: no error).
+fn order_text(o: &MethodOrder) -> String {
+    let mut text = o.methods[0].clone();
+    for (m, r) in o.methods[1..].iter().zip(&o.resolved) {
+        let sign = match r {
+            Some(true) => "<",
+            Some(false) => "~",
+            None => "?",
+        };
+        let _ = write!(text, " {sign} {m}");
+    }
+    text
+}
+
 /// Reads each size's folder (`scoop sweep` of the same sweep at that size),
 /// writes `convergence.{json,md,png}` into `out`.
 pub fn write_convergence(dirs: &[PathBuf], out: &Path) -> Result<Convergence, ScoopError> {
@@ -260,6 +337,7 @@ pub fn write_convergence(dirs: &[PathBuf], out: &Path) -> Result<Convergence, Sc
     }
     let result = Convergence {
         least_energy_depth: sized.iter().map(|(_, g)| least_energy(g)).collect(),
+        method_order: sized.iter().map(|(_, g)| method_order(g)).collect(),
         sizes: sized.into_iter().map(|(s, _)| s).collect(),
         series,
     };
@@ -343,7 +421,73 @@ fn markdown(c: &Convergence) -> String {
             None => writeln!(md, "- W/d {:.1}: no optimised runs", s.width_over_diameter),
         };
     }
+    method_order_markdown(&mut md, c);
     md
+}
+
+/// The methods' order at each depth and size, and at which depths it is
+/// the same at every size.
+fn method_order_markdown(md: &mut String, c: &Convergence) {
+    let mut depths: Vec<f64> = c
+        .method_order
+        .iter()
+        .flatten()
+        .map(|o| o.depth_mm)
+        .collect();
+    depths.sort_by(f64::total_cmp);
+    depths.dedup();
+    if depths.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## The methods in order of energy per kg held\n\nAt each insertion depth, least first; `<`: the next differs by more than {WITHIN_ERRORS} combined standard errors, `~`: within them, `?`: a run without replicas.\n"
+    );
+    let heads: Vec<String> = c
+        .sizes
+        .iter()
+        .map(|s| format!("W/d {:.1}", s.width_over_diameter))
+        .collect();
+    let _ = writeln!(
+        md,
+        "| l (mm) | {} | the same at every size |",
+        heads.join(" | ")
+    );
+    let _ = writeln!(md, "| --- |{} --- |", " --- |".repeat(heads.len()));
+    for depth in depths {
+        let at: Vec<Option<&MethodOrder>> = c
+            .method_order
+            .iter()
+            .map(|orders| orders.iter().find(|o| o.depth_mm == depth))
+            .collect();
+        let cells: Vec<String> = at
+            .iter()
+            .map(|o| o.map_or("–".into(), order_text))
+            .collect();
+        let sorted = |o: &MethodOrder| {
+            let mut m = o.methods.clone();
+            m.sort();
+            m
+        };
+        let same = match at.iter().copied().collect::<Option<Vec<_>>>() {
+            Some(all) if all.windows(2).any(|w| sorted(w[0]) != sorted(w[1])) => {
+                "not every method run at every size"
+            }
+            Some(all) if all.windows(2).all(|w| w[0].methods == w[1].methods) => {
+                if all
+                    .iter()
+                    .all(|o| o.resolved.iter().all(|r| *r == Some(true)))
+                {
+                    "yes, each step beyond the error"
+                } else {
+                    "yes, on the means"
+                }
+            }
+            Some(_) => "no",
+            None => "not run at every size",
+        };
+        let _ = writeln!(md, "| {depth:.0} | {} | {same} |", cells.join(" | "));
+    }
 }
 
 fn figure(c: &Convergence) -> Vec<Plot> {
@@ -424,6 +568,74 @@ mod tests {
         // a size that lacks the run breaks the comparison there
         let (c, _) = changes(&[v(1.0, 0.1), None, v(1.0, 0.1)], &w_d);
         assert!(c.is_empty());
+    }
+
+    /// At each depth the methods come least energy per kg first, each
+    /// step marked resolved or not by the replicas' errors; a run not named
+    /// `<method>_l_<mm>mm` is left out; the markdown says whether the order
+    /// is the same at every size.
+    #[test]
+    fn the_methods_are_ordered_by_energy_per_kg_at_each_depth() {
+        use super::super::runs::RunRecord;
+        use crate::scooping::summary::tests::example;
+        let group = |method: &str, name: &str, per_kg: &[f64]| RunGroup {
+            name: name.to_string(),
+            runs: per_kg
+                .iter()
+                .enumerate()
+                .map(|(k, &e)| {
+                    let mut s = example(method);
+                    s.energy_j = e;
+                    s.m_w_kg = 1.0;
+                    RunRecord {
+                        name: format!("{name}_{k}"),
+                        dir: PathBuf::new(),
+                        summary: s,
+                    }
+                })
+                .collect(),
+        };
+        let groups = [
+            group("one_step", "one_step_l_30mm", &[9.0, 9.2, 9.1]),
+            group("coordinated", "coordinated_l_30mm", &[5.0, 5.1, 5.2]),
+            group("optimised", "optimised_l_30mm", &[5.1, 5.2, 5.3]),
+            group("optimised", "optimised_l_60mm", &[3.0]),
+            group("one_step", "one_step_l_60mm", &[4.0]),
+            group("one_step", "one_step_fast", &[1.0]),
+        ];
+        let orders = method_order(&groups);
+        assert_eq!(orders.len(), 2);
+        assert_eq!(orders[0].depth_mm, 30.0);
+        assert_eq!(orders[0].methods, ["coordinated", "optimised", "one_step"]);
+        // 5.1 +- 0.058 against 5.2 +- 0.058: within; 5.2 against 9.1: beyond
+        assert_eq!(orders[0].resolved, [Some(false), Some(true)]);
+        assert_eq!(order_text(&orders[0]), "coordinated ~ optimised < one_step");
+        assert_eq!(orders[1].methods, ["optimised", "one_step"]);
+        assert_eq!(order_text(&orders[1]), "optimised ? one_step");
+        let size = |w: f64| ConvergenceSize {
+            dir: "d".into(),
+            particle_diameter_m: 0.103 / w,
+            bucket_width_m: 0.103,
+            width_over_diameter: w,
+            runs: 8,
+        };
+        let mut swapped = orders.clone();
+        swapped[1].methods.reverse();
+        let c = Convergence {
+            sizes: vec![size(8.6), size(11.4)],
+            series: Vec::new(),
+            least_energy_depth: vec![None, None],
+            method_order: vec![orders.clone(), swapped],
+        };
+        let md = markdown(&c);
+        assert!(
+            md.contains("| 30 | coordinated ~ optimised < one_step | coordinated ~ optimised < one_step | yes, on the means |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| 60 | optimised ? one_step | one_step ? optimised | no |"),
+            "{md}"
+        );
     }
 
     /// Two sizes of made-up runs (three replicas of the optimised path at
