@@ -233,10 +233,13 @@ fn depth_in_name(name: &str, method: &str) -> Option<f64> {
         .ok()
 }
 
+/// A run's insertion depth (mm), method and energy per kg held with its error.
+type AtDepth<'a> = (f64, &'a str, (f64, Option<f64>));
+
 /// At each insertion depth of one size's runs, the methods in order of
 /// their energy per kg held.
 fn method_order(groups: &[RunGroup]) -> Vec<MethodOrder> {
-    let mut at: Vec<(f64, &str, (f64, Option<f64>))> = groups
+    let mut at: Vec<AtDepth> = groups
         .iter()
         .filter_map(|g| {
             let depth = depth_in_name(&g.name, g.method())?;
