@@ -810,7 +810,7 @@ fn a_sweep_with_replicas_moves_the_bucket_and_reports_each_run_as_a_mean() {
     )
     .unwrap();
     assert_eq!(report.table3[0].replicas, 3);
-    assert_eq!(report.table3[0].f_max_n, mean);
+    assert_eq!(report.table3[0].means.f_max_n, mean);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -230,12 +230,6 @@ pub(super) fn depth_table(
             fmt_pm(group.stat(measure::F_MAX), 1.0, 1),
             fmt_pm(group.stat(measure::T_W), 1.0, 2)
         );
-        let (energy_j, energy_j_error) = group.stat(measure::ENERGY);
-        let (v_w_m3, v_w_m3_error) = group.stat(measure::V_W);
-        let (full_bucket_rate, full_bucket_rate_error) = group.stat(measure::ZETA);
-        let (f_max_n, f_max_n_error) = group.stat(measure::F_MAX);
-        let (t_w_s, t_w_s_error) = group.stat(measure::T_W);
-        let (wall_s, wall_s_error) = group.stat(measure::WALL);
         depth_rows.push(DepthRow {
             run: group.name.clone(),
             l_m: l,
@@ -244,18 +238,7 @@ pub(super) fn depth_table(
             energy_per_kg_j_kg_error: per_kg.1,
             theory_energy_paper_beta_j: e_paper,
             theory_energy_pile_beta_j: e_pile,
-            energy_j,
-            energy_j_error,
-            v_w_m3,
-            v_w_m3_error,
-            full_bucket_rate,
-            full_bucket_rate_error,
-            f_max_n,
-            f_max_n_error,
-            t_w_s,
-            t_w_s_error,
-            wall_s,
-            wall_s_error,
+            means: GroupMeans::of(group),
         });
     }
     let (best, evidence, resolved) = leader_by(

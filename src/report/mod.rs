@@ -22,7 +22,7 @@ use sensitivity::Verdict;
 
 use crate::error::ScoopError;
 use crate::output::plot::{PALETTE, Plot, Series};
-use crate::scooping::summary::{Measure, ScoopSummary, measure};
+use crate::scooping::summary::{Measure, PaperRow, ScoopSummary, measure};
 use crate::theory::TheoryParams;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -174,42 +174,25 @@ fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Table3Row> {
             p(4, 100.0, 2),
             fmt(group.mean(measure::WALL), 0),
         );
-        let (v_w_m3, v_w_m3_error) = group.stat(measure::V_W);
-        let (full_bucket_rate, full_bucket_rate_error) = group.stat(measure::ZETA);
-        let (t_w_s, t_w_s_error) = group.stat(measure::T_W);
-        let (f_max_n, f_max_n_error) = group.stat(measure::F_MAX);
         let (full_bucket_rate_per_s, full_bucket_rate_per_s_error) =
             group.stat(measure::ZETA_PER_S);
-        let (energy_j, energy_j_error) = group.stat(measure::ENERGY);
         let (energy_particles_j, energy_particles_j_error) = group.stat(measure::ENERGY_PARTICLES);
         let (energy_weight_j, energy_weight_j_error) = group.stat(measure::ENERGY_WEIGHT);
-        let (wall_s, wall_s_error) = group.stat(measure::WALL);
         table.push(Table3Row {
             run: group.name.clone(),
             method: m.to_string(),
             replicas: group.replicas(),
             replica_runs: group.runs.iter().map(|r| r.name.clone()).collect(),
-            v_w_m3,
-            v_w_m3_error,
-            full_bucket_rate,
-            full_bucket_rate_error,
-            t_w_s,
-            t_w_s_error,
-            f_max_n,
-            f_max_n_error,
+            means: GroupMeans::of(group),
             full_bucket_rate_per_s,
             full_bucket_rate_per_s_error,
-            energy_j,
-            energy_j_error,
             energy_particles_j,
             energy_particles_j_error,
             energy_weight_j,
             energy_weight_j_error,
-            wall_s,
-            wall_s_error,
             adapter: group.first().summary.adapter.clone(),
             particles: group.first().summary.particles,
-            paper: paper.map(PaperTable3Row::from_numbers),
+            paper: paper.map(PaperRow::from_table3),
         });
     }
     table
@@ -735,7 +718,7 @@ mod tests {
             .find(|r| r.method == "one_step")
             .unwrap();
         assert_eq!(row.replicas, 3);
-        assert!((row.full_bucket_rate_error.unwrap() - 0.1 / 3f64.sqrt()).abs() < 1e-12);
+        assert!((row.means.full_bucket_rate_error.unwrap() - 0.1 / 3f64.sqrt()).abs() < 1e-12);
         let rate = conclusion("highest full bucket rate per unit time");
         assert_eq!(rate.reproduced, Some(true));
         assert_eq!(rate.resolved, Some(true), "{rate:?}");

@@ -3,43 +3,15 @@
 //! its `_error` the standard error of that mean (null for one scoop), keyed
 //! as the summaries key the same numbers.
 
+use super::runs::RunGroup;
 use super::sensitivity::{MethodRow, ReportParts, Verdict};
+use crate::scooping::summary::{PaperRow, measure};
 use serde::Serialize;
 use std::collections::BTreeSet;
 
-/// The paper's own Table 3 row of a method.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct PaperTable3Row {
-    #[serde(rename = "V_w_m3")]
-    pub v_w_m3: f64,
-    pub full_bucket_rate: f64,
-    pub t_w_s: f64,
-    #[serde(rename = "f_max_N")]
-    pub f_max_n: f64,
-    pub full_bucket_rate_per_s: f64,
-}
-
-impl PaperTable3Row {
-    /// The row of `paper_table3`'s numbers, in its order.
-    pub fn from_numbers(p: [f64; 5]) -> Self {
-        Self {
-            v_w_m3: p[0],
-            full_bucket_rate: p[1],
-            t_w_s: p[2],
-            f_max_n: p[3],
-            full_bucket_rate_per_s: p[4],
-        }
-    }
-}
-
-/// A row of Table 3: one method's group of scoops.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Table3Row {
-    /// the group's name (its first replica's run)
-    pub run: String,
-    pub method: String,
-    pub replicas: usize,
-    pub replica_runs: Vec<String>,
+/// The means both tables give of a group, with their errors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GroupMeans {
     #[serde(rename = "V_w_m3")]
     pub v_w_m3: f64,
     #[serde(rename = "V_w_m3_error")]
@@ -52,12 +24,52 @@ pub struct Table3Row {
     pub f_max_n: f64,
     #[serde(rename = "f_max_N_error")]
     pub f_max_n_error: Option<f64>,
-    pub full_bucket_rate_per_s: f64,
-    pub full_bucket_rate_per_s_error: Option<f64>,
     #[serde(rename = "energy_J")]
     pub energy_j: f64,
     #[serde(rename = "energy_J_error")]
     pub energy_j_error: Option<f64>,
+    pub wall_s: f64,
+    pub wall_s_error: Option<f64>,
+}
+
+impl GroupMeans {
+    /// The means of a group of replicas.
+    pub fn of(group: &RunGroup) -> Self {
+        let (v_w_m3, v_w_m3_error) = group.stat(measure::V_W);
+        let (full_bucket_rate, full_bucket_rate_error) = group.stat(measure::ZETA);
+        let (t_w_s, t_w_s_error) = group.stat(measure::T_W);
+        let (f_max_n, f_max_n_error) = group.stat(measure::F_MAX);
+        let (energy_j, energy_j_error) = group.stat(measure::ENERGY);
+        let (wall_s, wall_s_error) = group.stat(measure::WALL);
+        Self {
+            v_w_m3,
+            v_w_m3_error,
+            full_bucket_rate,
+            full_bucket_rate_error,
+            t_w_s,
+            t_w_s_error,
+            f_max_n,
+            f_max_n_error,
+            energy_j,
+            energy_j_error,
+            wall_s,
+            wall_s_error,
+        }
+    }
+}
+
+/// A row of Table 3: one method's group of scoops.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table3Row {
+    /// the group's name (its first replica's run)
+    pub run: String,
+    pub method: String,
+    pub replicas: usize,
+    pub replica_runs: Vec<String>,
+    #[serde(flatten)]
+    pub means: GroupMeans,
+    pub full_bucket_rate_per_s: f64,
+    pub full_bucket_rate_per_s_error: Option<f64>,
     #[serde(rename = "energy_particles_J")]
     pub energy_particles_j: f64,
     #[serde(rename = "energy_particles_J_error")]
@@ -66,13 +78,11 @@ pub struct Table3Row {
     pub energy_weight_j: f64,
     #[serde(rename = "energy_weight_J_error")]
     pub energy_weight_j_error: Option<f64>,
-    pub wall_s: f64,
-    pub wall_s_error: Option<f64>,
     /// the adapter of the group's first replica
     pub adapter: String,
     pub particles: u32,
     /// the paper's row of this method (none for a method it has not)
-    pub paper: Option<PaperTable3Row>,
+    pub paper: Option<PaperRow>,
 }
 
 /// A row of Table 3 by the paper's (EDEM's) definitions.
@@ -112,24 +122,8 @@ pub struct DepthRow {
     /// the same at the pile's own slope
     #[serde(rename = "theory_energy_pile_beta_J")]
     pub theory_energy_pile_beta_j: f64,
-    #[serde(rename = "energy_J")]
-    pub energy_j: f64,
-    #[serde(rename = "energy_J_error")]
-    pub energy_j_error: Option<f64>,
-    #[serde(rename = "V_w_m3")]
-    pub v_w_m3: f64,
-    #[serde(rename = "V_w_m3_error")]
-    pub v_w_m3_error: Option<f64>,
-    pub full_bucket_rate: f64,
-    pub full_bucket_rate_error: Option<f64>,
-    #[serde(rename = "f_max_N")]
-    pub f_max_n: f64,
-    #[serde(rename = "f_max_N_error")]
-    pub f_max_n_error: Option<f64>,
-    pub t_w_s: f64,
-    pub t_w_s_error: Option<f64>,
-    pub wall_s: f64,
-    pub wall_s_error: Option<f64>,
+    #[serde(flatten)]
+    pub means: GroupMeans,
 }
 
 /// The insertion depth of the least energy per kg held (`scoop
@@ -174,14 +168,14 @@ impl From<&Report> for ReportParts {
             .map(|r| MethodRow {
                 method: r.method.clone(),
                 replicas: Some(r.replicas),
-                full_bucket_rate: finite(r.full_bucket_rate),
-                full_bucket_rate_error: r.full_bucket_rate_error.and_then(finite),
+                full_bucket_rate: finite(r.means.full_bucket_rate),
+                full_bucket_rate_error: r.means.full_bucket_rate_error.and_then(finite),
                 full_bucket_rate_per_s: finite(r.full_bucket_rate_per_s),
                 full_bucket_rate_per_s_error: r.full_bucket_rate_per_s_error.and_then(finite),
-                f_max_n: finite(r.f_max_n),
-                f_max_n_error: r.f_max_n_error.and_then(finite),
-                energy_j: finite(r.energy_j),
-                energy_j_error: r.energy_j_error.and_then(finite),
+                f_max_n: finite(r.means.f_max_n),
+                f_max_n_error: r.means.f_max_n_error.and_then(finite),
+                energy_j: finite(r.means.energy_j),
+                energy_j_error: r.means.energy_j_error.and_then(finite),
             })
             .collect();
         Self {
