@@ -844,7 +844,7 @@ fn a_sweep_killed_mid_way_and_restarted_equals_an_uninterrupted_one() {
         let sweep = lift_sweep(&dir, &[0.04, 0.05, 0.06]);
         (dir, sweep)
     };
-    let sweep_cmd = |sweep: &Path, out: &Path| {
+    let sweep_cmd_of = |exe: &Path, sweep: &Path, out: &Path| {
         let mut c = std::process::Command::new(exe);
         c.args([
             "sweep",
@@ -857,6 +857,7 @@ fn a_sweep_killed_mid_way_and_restarted_equals_an_uninterrupted_one() {
         .stderr(std::process::Stdio::null());
         c
     };
+    let sweep_cmd = |sweep: &Path, out: &Path| sweep_cmd_of(Path::new(exe), sweep, out);
     // uninterrupted
     let (a, sweep_a) = setup("kill_a");
     let status = sweep_cmd(&sweep_a, &a.join("out")).status().unwrap();
@@ -908,13 +909,31 @@ fn a_sweep_killed_mid_way_and_restarted_equals_an_uninterrupted_one() {
     }
     assert_eq!(ra, rb);
     // the same sweep as two shards side by side (`--jobs 2`): the pile formed
-    // first, one log per shard, and the same merged records
+    // first, one log per shard, and the same merged records; run from a copy
+    // of the binary removed as soon as it started (as a rebuild while the
+    // sweep forms its pile would), whose shards still start, of that build
     let (c, sweep_c) = setup("kill_c");
     let out_c = c.join("out");
-    let status = sweep_cmd(&sweep_c, &out_c)
-        .args(["--jobs", "2"])
-        .status()
-        .unwrap();
+    let copy = c.join("scoop_copy");
+    std::fs::copy(exe, &copy).unwrap();
+    let mut child = (0..50)
+        .find_map(|_| {
+            // a file just written can be busy while another test's fork holds it
+            match sweep_cmd_of(&copy, &sweep_c, &out_c)
+                .args(["--jobs", "2"])
+                .spawn()
+            {
+                Ok(child) => Some(child),
+                Err(e) if e.raw_os_error() == Some(26) => {
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                    None
+                }
+                Err(e) => panic!("starting the copy: {e}"),
+            }
+        })
+        .expect("the copy stayed busy");
+    std::fs::remove_file(&copy).unwrap();
+    let status = child.wait().unwrap();
     assert!(status.success());
     assert!(out_c.join("jobs/shard_1_of_2.log").exists());
     assert!(out_c.join("jobs/shard_2_of_2.log").exists());

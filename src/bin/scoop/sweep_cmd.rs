@@ -202,7 +202,7 @@ pub(crate) fn sweep_jobs_command(
     }
     let logs = out.join("jobs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating '{}'", logs.display()))?;
-    let exe = std::env::current_exe().context("finding the scoop executable")?;
+    let exe = own_executable()?;
     let mut children = Vec::with_capacity(jobs);
     for k in 1..=jobs {
         let log_path = logs.join(format!("shard_{k}_of_{jobs}.log"));
@@ -471,4 +471,16 @@ fn print_outcomes(
             );
         }
     }
+}
+
+/// The running binary, for the shards: on Linux `/proc/self/exe`, which
+/// names it even after its file was replaced or removed (a rebuild while
+/// the sweep formed its piles), so that every shard runs the parent's own
+/// build; elsewhere the path it was started from.
+fn own_executable() -> Result<PathBuf> {
+    let running = Path::new("/proc/self/exe");
+    if running.exists() {
+        return Ok(running.to_path_buf());
+    }
+    std::env::current_exe().context("finding the scoop executable")
 }
