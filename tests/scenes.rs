@@ -21,8 +21,8 @@ const BASE: &str = r#"{
 }"#;
 
 /// The rolling-model piles (scenes/rolling/) are the default pile with
-/// their rolling model (or, for `none`, `cdt_matched` and
-/// `constant_torque_calibrated`, the ore's rolling coefficient) changed and nothing else: the sensitivity sweeps compare
+/// their rolling model (or, for `none`, `cdt_matched` and the calibrated
+/// piles, the ore's rolling coefficient) changed and nothing else: the sensitivity sweeps compare
 /// models, not piles.
 #[test]
 fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
@@ -57,6 +57,7 @@ fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
             "constant_torque",
             [0.28, 0.05],
         ),
+        ("epsd_calibrated", "epsd", [1.0, 0.05]),
     ] {
         let pile = read(&root.join(format!("rolling/pile_{name}.json")));
         assert_eq!(pile["rolling_model"], model, "{name}");
@@ -144,8 +145,8 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops, sweeps),
-        (15, 26, 3),
-        "bed, pile, gate, pour, pour_clumps, paper pile, six rolling-model piles, three convergence piles; \
+        (16, 26, 3),
+        "bed, pile, gate, pour, pour_clumps, paper pile, seven rolling-model piles, three convergence piles; \
          five scoops twice, optimised_fast, keyframes, four former paths, the finely meshed bucket, three \
          methods at three sizes; a convergence sweep a size"
     );

@@ -574,6 +574,29 @@ fn the_shipped_sweeps_parse() {
     }
     let replicas = load_sweep(&root.join("rolling_methods_replicas.json")).unwrap();
     assert_eq!(replicas.runs.len(), 90);
+    // the five methods on the two piles calibrated by pouring, three replicas each
+    let calibrated = load_sweep(&root.join("rolling_calibrated_replicas.json")).unwrap();
+    assert_eq!(calibrated.runs.len(), 30);
+    for run in &calibrated.runs {
+        let of = &run.replica.as_ref().unwrap().of;
+        let (model, mu) = if of.ends_with("_epsd_calibrated") {
+            ("epsd", 1.0)
+        } else {
+            assert!(of.ends_with("_constant_torque_calibrated"), "{of}");
+            ("constant_torque", 0.28)
+        };
+        let pile = &run.loaded.pile.scene;
+        assert_eq!(
+            (
+                serde_json::to_value(pile.rolling_model).unwrap(),
+                pile.interactions[0].rolling_friction
+            ),
+            (serde_json::json!(model), mu),
+            "{}",
+            run.name
+        );
+        assert!(expected.iter().any(|m| of.starts_with(m)), "{of}");
+    }
     let depths_by_model = load_sweep(&root.join("rolling_depths.json")).unwrap();
     assert_eq!(depths_by_model.runs.len(), 30);
     for (k, run) in depths_by_model.runs.iter().enumerate() {
