@@ -427,6 +427,13 @@ fn bad_scoop_scenes_are_refused_with_the_field() {
             .to_string()
     };
     assert!(err(&base(r#", "hold_s": -1"#)).contains("$.hold_s"));
+    for factor in ["0", "1.5", "-0.5"] {
+        let e = err(&base(&format!(r#", "time_step_factor": {factor}"#)));
+        assert!(
+            e.contains("$.time_step_factor") && e.contains("at most 1"),
+            "{e}"
+        );
+    }
     assert!(err(&base(r#", "bucket_material": "wood""#)).contains("$.bucket_material"));
     assert!(err(&base(r#", "colour": 1"#)).contains("colour"));
     assert!(err(&base(r#", "bucket": {"inner_width_m": -0.1}"#)).contains("inner_width_m"));
@@ -1010,19 +1017,22 @@ fn a_scoop_in_a_periodic_slice_holds_ore() {
 /// on the particles (the resistance averaged along the path), within the
 /// scatter of three coarse replicas (the bucket's plane moved across the
 /// pile by a third of a diameter): |fine - mean| <= 2 s sqrt(1 + 1/3).
+/// So does the coarse bucket at half the pile's time step
+/// (`time_step_factor` 0.5, from the same checkpoint), in twice the steps.
 #[test]
-fn a_finely_meshed_bucket_scoops_as_a_coarse_one_does() {
+fn a_finely_meshed_bucket_or_a_halved_time_step_scoops_as_the_default_does() {
     let ctx = context();
     let dir = temp_dir("test_fine_bucket");
     let particles = r#"{"lattice": {"material": "ore", "region": {"min_m": [0.1, 0.001, 0.001], "max_m": [0.399, 0.199, 0.12]}, "radius_m": 0.008, "radius_spread": 0.05, "jitter": 0.1, "seed": 5}}"#;
     let cut = r#", "cut": {"toe_x_m": 0.15, "angle_deg": 35, "crest_height_m": 0.07, "relax_max_s": 0.6}"#;
     write(&dir, "pile.json", &pile_scene_cut(particles, 0.5, cut));
-    let run = |name: &str, edge: f64, y: f64| {
+    let run_at = |name: &str, edge: f64, y: f64, time_step_factor: f64| {
         let scene = format!(
             r#"{{
   "name": "{name}",
   "pile": {{"scene": "pile.json", "checkpoint": "pile/pile.ckpt"}},
   "bucket": {{"mesh_edge_m": {edge}}},
+  "time_step_factor": {time_step_factor},
   "trajectory": {{"method": "one_step", "insert_m": 0.08, "tilt_deg": 30, "lift_m": 0.03}},
   "pile_geometry": {{"toe_x_m": 0.15, "floor_z_m": 0.0, "repose_deg": 35, "crest_height_m": 0.07}},
   "bulk_density_kg_m3": 2100,
@@ -1046,14 +1056,20 @@ fn a_finely_meshed_bucket_scoops_as_a_coarse_one_does() {
             s.f_max_n,
             started.elapsed().as_secs_f64()
         );
-        (s.energy_particles_j, triangles)
+        (s.energy_particles_j, triangles, s)
+    };
+    let run = |name: &str, edge: f64, y: f64| {
+        let (e, triangles, _) = run_at(name, edge, y, 1.0);
+        (e, triangles)
     };
     let shift = 0.016 / 3.0;
-    let coarse: Vec<f64> = [0.1, 0.1 + shift, 0.1 - shift]
+    let coarse_runs: Vec<_> = [0.1, 0.1 + shift, 0.1 - shift]
         .iter()
         .enumerate()
-        .map(|(k, &y)| run(&format!("coarse_{k}"), 0.05, y).0)
+        .map(|(k, &y)| run_at(&format!("coarse_{k}"), 0.05, y, 1.0))
         .collect();
+    let coarse: Vec<f64> = coarse_runs.iter().map(|r| r.0).collect();
+    let at_pile_step = &coarse_runs[0].2;
     let edge: f64 = std::env::var("SCOOP_FINE_MESH_EDGE_M")
         .ok()
         .and_then(|e| e.parse().ok())
@@ -1072,6 +1088,22 @@ fn a_finely_meshed_bucket_scoops_as_a_coarse_one_does() {
     assert!(
         (fine - mean).abs() <= allowed,
         "fine {fine} J against {mean} ± {s} J"
+    );
+    let (halved, _, at_half_step) = run_at("half_step", 0.05, 0.1, 0.5);
+    eprintln!(
+        "half the time step: {halved:.4} J in {} steps against {} at dt {:.4e} s",
+        at_half_step.steps, at_pile_step.steps, at_pile_step.dt_s
+    );
+    assert_eq!(at_half_step.dt_s, 0.5 * at_pile_step.dt_s);
+    assert!(
+        at_half_step.steps.abs_diff(2 * at_pile_step.steps) <= 2,
+        "{} steps against {}",
+        at_half_step.steps,
+        at_pile_step.steps
+    );
+    assert!(
+        (halved - mean).abs() <= allowed,
+        "half the step {halved} J against {mean} ± {s} J"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -574,6 +574,24 @@ fn the_shipped_sweeps_parse() {
     }
     let replicas = load_sweep(&root.join("rolling_methods_replicas.json")).unwrap();
     assert_eq!(replicas.runs.len(), 90);
+    // the time-step check: the methods at half the pile's step, three
+    // replicas each, on the default pile, beside methods_replicas.json
+    let half = load_sweep(&root.join("time_step_replicas.json")).unwrap();
+    let at_pile_step = load_sweep(&root.join("methods_replicas.json")).unwrap();
+    assert_eq!(half.runs.len(), 15);
+    for (run, base) in half.runs.iter().zip(&at_pile_step.runs) {
+        assert_eq!(run.loaded.scoop.time_step_factor, 0.5, "{}", run.name);
+        assert_eq!(
+            run.loaded.checkpoint, base.loaded.checkpoint,
+            "{}",
+            run.name
+        );
+        assert_eq!(
+            run.loaded.scoop.trajectory.method(),
+            base.loaded.scoop.trajectory.method()
+        );
+        assert_ne!(run.name, base.name);
+    }
     // the five methods on the two piles calibrated by pouring, three replicas each
     let calibrated = load_sweep(&root.join("rolling_calibrated_replicas.json")).unwrap();
     assert_eq!(calibrated.runs.len(), 30);

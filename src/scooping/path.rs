@@ -580,10 +580,26 @@ pub(crate) fn plan_path(
     })
 }
 
+/// The pile scene prepared for the scoop along `trajectory`: at the scoop's
+/// time step (the pile's times `time_step_factor`), checked for the
+/// bucket's impacts (a refusal here is still before any step). Returns the
+/// bucket's top speed too.
+pub(crate) fn prepare_scoop_world(
+    loaded: &LoadedScoop,
+    trajectory: &Trajectory,
+) -> Result<(crate::setup::Prepared, f64), ScoopError> {
+    let mut prepared = crate::setup::prepare(&loaded.pile)?;
+    // a time-step check steps the scoop finer than the pile was formed
+    prepared.dt *= loaded.scoop.time_step_factor;
+    prepared.setup.dt = prepared.dt;
+    let bucket_speed = check_bucket_impacts(loaded, &mut prepared, trajectory)?;
+    Ok((prepared, bucket_speed))
+}
+
 /// The pile's step was checked for its own impacts (a fall through the
 /// domain); the bucket strikes the ore on top of that: the step must resolve
 /// impacts at both speeds together. Returns the bucket's top speed.
-pub(crate) fn check_bucket_impacts(
+fn check_bucket_impacts(
     loaded: &LoadedScoop,
     prepared: &mut crate::setup::Prepared,
     trajectory: &Trajectory,
@@ -630,8 +646,7 @@ pub fn check_scoop_path(loaded: &LoadedScoop) -> Result<Option<PathCheck>, Scoop
     };
     let pile_time_s = ckpt.time_s;
     let path = plan_path(loaded, Formation::reused(), ckpt)?;
-    let mut prepared = crate::setup::prepare(&loaded.pile)?;
-    let bucket_top_speed_m_s = check_bucket_impacts(loaded, &mut prepared, &path.trajectory)?;
+    let (_, bucket_top_speed_m_s) = prepare_scoop_world(loaded, &path.trajectory)?;
     Ok(Some(PathCheck {
         method: path.trajectory.method().to_string(),
         phases: path.trajectory.keyframes().len().saturating_sub(1),

@@ -110,8 +110,7 @@ pub fn preview_scoop(
         source,
     })?;
     crate::output::check_writable(&[&png_path, &json_path])?;
-    let mut prepared = crate::setup::prepare(&loaded.pile)?;
-    let bucket_speed = check_bucket_impacts(loaded, &mut prepared, &path.trajectory)?;
+    let (prepared, bucket_speed) = prepare_scoop_world(loaded, &path.trajectory)?;
     let snap = path_preview(ctx, loaded, &path, &prepared)?;
     let trajectory = &path.trajectory;
     save_png(&snap, &png_path)?;

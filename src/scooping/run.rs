@@ -177,17 +177,6 @@ impl<'a> ScoopFolder<'a> {
     }
 }
 
-/// The pile scene prepared for the scoop, checked for the bucket's impacts
-/// (a refusal here is still before any step).
-fn prepare_world(
-    loaded: &LoadedScoop,
-    path: &ScoopPath,
-) -> Result<crate::setup::Prepared, ScoopError> {
-    let mut prepared = crate::setup::prepare(&loaded.pile)?;
-    check_bucket_impacts(loaded, &mut prepared, &path.trajectory)?;
-    Ok(prepared)
-}
-
 /// A scoop made ready for the world it runs in: its folder, its pile and
 /// path, and where its bucket is among the world's meshes. The world's
 /// setup (the pile scene's walls, the checkpoint's particles and clumps,
@@ -218,10 +207,12 @@ pub(crate) fn open_scoop<'a>(
 ) -> Result<(ScoopStart<'a>, crate::engine::WorldSetup), ScoopError> {
     let started = Instant::now();
     let folder = ScoopFolder::open(out)?;
-    let path = obtain_pile(ctx, loaded, true, on_pile_check)
+    let mut path = obtain_pile(ctx, loaded, true, on_pile_check)
         .and_then(|(formed, ckpt)| plan_path(loaded, formed, ckpt))
         .map_err(|e| folder.refused(e))?;
-    let mut prepared = prepare_world(loaded, &path).map_err(|e| folder.refused(e))?;
+    let (mut prepared, _) =
+        prepare_scoop_world(loaded, &path.trajectory).map_err(|e| folder.refused(e))?;
+    path.ckpt.state.go_on_at_time_step(prepared.dt);
     std::fs::create_dir_all(out.join("snapshots")).map_err(io(&out.join("snapshots")))?;
     save_png(
         &path_preview(ctx, loaded, &path, &prepared)?,

@@ -70,6 +70,10 @@ pub struct SectionSpec {
     pub half_thickness_m: Option<f64>,
 }
 
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
+}
+
 fn d_material() -> String {
     "steel".into()
 }
@@ -153,6 +157,12 @@ pub struct ScoopScene {
     /// Time-series interval, s.
     #[serde(default = "d_interval")]
     pub output_interval_s: f64,
+    /// The scoop steps at the pile scene's time step times this (0 < f <=
+    /// 1): a time-step check from one and the same pile (0.5 halves the
+    /// step). Left out of the scene's record at 1, so that scenes without
+    /// it keep their hashes.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub time_step_factor: f64,
     /// Extra snapshots every this many seconds (phase changes always get one).
     #[serde(default)]
     pub snapshot_every_s: Option<f64>,
@@ -288,6 +298,16 @@ fn check_own_fields(scoop: &ScoopScene, origin: &str) -> Result<(), SceneError> 
     }
     positive(origin, "$.hold_s", scoop.hold_s)?;
     positive(origin, "$.output_interval_s", scoop.output_interval_s)?;
+    let f = scoop.time_step_factor;
+    if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+        return Err(invalid(
+            origin,
+            "$.time_step_factor",
+            format!(
+                "{f}: give a factor above 0 and at most 1 (0.5 halves the pile's time step for                  the scoop; a larger step than the pile's is not a check of it)"
+            ),
+        ));
+    }
     positive(
         origin,
         "$.snapshot_speed_max_m_s",

@@ -162,6 +162,18 @@ pub(super) const STATE_MAGIC: &[u8; 8] = b"SCOOPST\0";
 pub const STATE_FORMAT: u32 = 4;
 
 impl EngineState {
+    /// These particles, to go on at the time step `dt` (a time-step check
+    /// from one and the same pile). Nothing saved scales with the step: the
+    /// integrator carries positions, velocities and spins, and the contact
+    /// histories are displacements (the tangential spring) or moments
+    /// (EPSD's rolling spring), so only the state's own record of its step
+    /// changes, which [`World::restore_particles`] checks against the
+    /// world's. A full state restored with [`World::restore_state`] must
+    /// still be the world's own step: its saved parameters are the run's.
+    pub fn go_on_at_time_step(&mut self, dt: f64) {
+        self.dt = dt;
+    }
+
     /// The saved bytes of buffer `id`, if the state has them (it keeps its
     /// buffers by name, the file's key).
     pub fn saved(&self, id: BufferId) -> Option<&[u8]> {
