@@ -154,7 +154,6 @@ fn a_file_of_another_kind_is_named_for_what_it_is() {
     let sweep_advice = format!("`scoop sweep {depths} --out DIR`");
     for args in [
         vec!["run", depths, "--out", out],
-        vec!["check", depths],
         vec!["pile", depths, "--out", out],
         vec!["preview", depths, "--out", out],
     ] {
@@ -359,6 +358,61 @@ fn check_refuses_a_present_checkpoint_that_is_unusable() {
         std::fs::read(dir.join("bad.ckpt")).unwrap(),
         b"not a state file at all"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `scoop check SWEEP` checks every run as `scoop run` would before its
+/// first step: a run whose pile is still to be formed is listed as such, a
+/// run on a checkpoint that cannot serve it is refused by name with why,
+/// and the command fails saying how many would be; the shipped depth sweep
+/// (its pile not formed here, or formed) passes.
+#[test]
+fn check_of_a_sweep_names_the_runs_that_would_be_refused() {
+    let dir = temp_dir("check_sweep");
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(repo("scenes/optimised.json")).unwrap())
+            .unwrap();
+    doc["pile"]["scene"] = repo("scenes/pile.json").display().to_string().into();
+    for (file, checkpoint) in [("later.json", "later.ckpt"), ("bad.json", "bad.ckpt")] {
+        doc["pile"]["checkpoint"] = checkpoint.into();
+        std::fs::write(dir.join(file), serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+    }
+    std::fs::write(dir.join("bad.ckpt"), b"not a state file at all").unwrap();
+    std::fs::write(
+        dir.join("sweep.json"),
+        r#"{"name": "two", "runs": [{"name": "first", "scene": "later.json"}, {"name": "second", "scene": "bad.json"}]}"#,
+    )
+    .unwrap();
+    let out = scoop(&["check", dir.join("sweep.json").to_str().unwrap()], &[]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_fails(
+        &out,
+        1,
+        &["1 of 2 runs would be refused before their first step: second"],
+    );
+    assert!(
+        stdout.contains("sweep two") && stdout.contains("2 runs"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("first: optimised on") && stdout.contains("later.ckpt is formed first"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("second: refused:") && stdout.contains("not a Scoop state file"),
+        "{stdout}"
+    );
+    assert_eq!(
+        std::fs::read(dir.join("bad.ckpt")).unwrap(),
+        b"not a state file at all"
+    );
+    assert!(!dir.join("later.ckpt").exists(), "check forms no pile");
+    let shipped = scoop(
+        &["check", repo("scenes/sweeps/depths.json").to_str().unwrap()],
+        &[],
+    );
+    assert!(shipped.status.success(), "{}", stderr(&shipped));
+    assert!(String::from_utf8_lossy(&shipped.stdout).ends_with("ok\n"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -71,7 +71,7 @@ fn dispatch(command: Command) -> Result<()> {
                         scene.display()
                     );
                 }
-                if !is_scoop_file(&scene) {
+                if file_kind(&scene) != Some(scoop::scene::FileKind::Scoop) {
                     anyhow::bail!(
                         "--replicas applies to scoop scenes (a replica group moves the bucket across the pile); {} is not one",
                         scene.display()
@@ -80,7 +80,7 @@ fn dispatch(command: Command) -> Result<()> {
                 let sweep = scoop::sweep::replica_group(&scene, k)?;
                 return run_sweep_command(sweep, &scene, &out, None, adapter, no_animation, batch);
             }
-            if is_scoop_file(&scene) {
+            if file_kind(&scene) == Some(scoop::scene::FileKind::Scoop) {
                 if snapshots {
                     log::warn!(
                         "--snapshots applies to plain scenes; a scoop writes its snapshots at every phase change (and every snapshot_every_s)"
@@ -124,13 +124,11 @@ fn dispatch(command: Command) -> Result<()> {
             form_pile,
             adapter,
         } => preview_scoop(&scene, &out, form_pile, adapter),
-        Command::Check { scene } => {
-            if is_scoop_file(&scene) {
-                check_scoop(&scene)
-            } else {
-                check(&scene)
-            }
-        }
+        Command::Check { scene } => match file_kind(&scene) {
+            Some(scoop::scene::FileKind::Scoop) => check_scoop(&scene),
+            Some(scoop::scene::FileKind::Sweep) => check_sweep(&scene),
+            _ => check(&scene),
+        },
         Command::Bench {
             particles,
             steps,
@@ -213,9 +211,11 @@ fn load(path: &Path) -> Result<(scoop::scene::LoadedScene, scoop::setup::Prepare
 
 /// Whether the file is a scoop scene (a JSON object with a `trajectory`);
 /// anything unreadable goes to the plain-scene loader, which explains it.
-fn is_scoop_file(path: &Path) -> bool {
+/// The kind of JSON file at `path` by its top-level keys (None: unreadable,
+/// or keys that do not say; the plain scene's loader then says what is wrong).
+fn file_kind(path: &Path) -> Option<scoop::scene::FileKind> {
     std::fs::read_to_string(path)
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .is_some_and(|v| scoop::scooping::is_scoop_scene(&v))
+        .and_then(|v| scoop::scene::FileKind::of(&v))
 }

@@ -484,3 +484,65 @@ fn own_executable() -> Result<PathBuf> {
     }
     std::env::current_exe().context("finding the scoop executable")
 }
+
+/// `scoop check SWEEP`: every run of the sweep loaded and checked as `scoop
+/// run` would check it before its first step (its path on its pile where
+/// the pile's checkpoint is there), one line a run; an error naming the
+/// runs that would be refused, so that a long sweep is not started to find
+/// them one by one.
+pub(crate) fn check_sweep(path: &Path) -> Result<()> {
+    let sweep = scoop::sweep::load_sweep(path)?;
+    println!(
+        "sweep {} ({}): {} runs",
+        sweep.name,
+        path.display(),
+        sweep.runs.len()
+    );
+    let mut refused = Vec::new();
+    let mut to_form = std::collections::BTreeSet::new();
+    for run in &sweep.runs {
+        let loaded = &run.loaded;
+        match scoop::scooping::check_scoop_path(loaded) {
+            Ok(Some(p)) => println!(
+                "{}: {} on {} ({} particles), {:.3} s, bucket top speed {:.3} m/s, plough {:.2} cm2",
+                run.name,
+                p.method,
+                loaded.pile.origin,
+                p.pile_particles,
+                p.duration_s,
+                p.bucket_top_speed_m_s,
+                p.plough.area_m2 * 1e4
+            ),
+            Ok(None) => {
+                println!(
+                    "{}: {} on {}, whose checkpoint {} is formed first (the path is checked on it then)",
+                    run.name,
+                    loaded.scoop.trajectory.method(),
+                    loaded.pile.origin,
+                    loaded.checkpoint.display()
+                );
+                to_form.insert(loaded.checkpoint.clone());
+            }
+            Err(e) => {
+                println!("{}: refused: {e}", run.name);
+                refused.push(run.name.as_str());
+            }
+        }
+    }
+    if !to_form.is_empty() {
+        println!(
+            "{} piles to be formed first by `scoop sweep`",
+            to_form.len()
+        );
+    }
+    if !refused.is_empty() {
+        anyhow::bail!(
+            "{} of {} runs would be refused before their first step: {} (each line above says why)",
+            refused.len(),
+            sweep.runs.len(),
+            refused.join(", ")
+        );
+    }
+    println!("ok");
+    Ok(())
+}
