@@ -83,9 +83,9 @@ pub(crate) enum Command {
         #[arg(long, value_parser = parse_adapter)]
         adapter: Option<AdapterChoice>,
     },
-    /// Load and check a scene without running it
+    /// Load and check a scene, a scoop scene or a sweep file (every run) without running it
     Check {
-        /// scene file (JSON, see docs/scenes.md)
+        /// scene, scoop scene or sweep file (JSON: docs/scenes.md, docs/scoop.md, docs/sweeps.md)
         scene: PathBuf,
     },
     /// Time the engine on the benchmark bed (one key=value line per case)
