@@ -29,6 +29,13 @@ pub struct ConvergenceSize {
     pub width_over_diameter: f64,
     /// finished runs read (replicas included)
     pub runs: usize,
+    /// the pile's slope as its runs' paths saw it (their first run's), deg:
+    /// the angle of repose moves with the size too, and the fill with it
+    #[serde(default)]
+    pub pile_repose_deg: Option<f64>,
+    /// the pile's bulk density (their first run's), kg/m3
+    #[serde(default)]
+    pub pile_bulk_density_kg_m3: Option<f64>,
 }
 
 /// A measure of one run (its replicas) at one size.
@@ -167,6 +174,8 @@ fn size_of(dir: &Path, groups: &[RunGroup]) -> Result<ConvergenceSize, ScoopErro
         bucket_width_m: w,
         width_over_diameter: w / d,
         runs: runs.len(),
+        pile_repose_deg: Some(first.summary.pile.geometry.repose_deg),
+        pile_bulk_density_kg_m3: Some(first.summary.bulk_density_kg_m3),
     })
 }
 
@@ -373,17 +382,24 @@ fn markdown(c: &Convergence) -> String {
          combined standard errors; a measure has converged from the coarsest size beyond which \
          every change is within the error.\n"
     );
-    let _ = writeln!(md, "| size | folder | d (mm) | W/d | runs |");
-    let _ = writeln!(md, "| --- | --- | --- | --- | --- |");
+    let _ = writeln!(
+        md,
+        "| size | folder | d (mm) | W/d | runs | pile's slope (deg) | bulk density (kg/m3) |"
+    );
+    let _ = writeln!(md, "| --- | --- | --- | --- | --- | --- | --- |");
+    let or_dash =
+        |v: Option<f64>, digits: usize| v.map_or("–".into(), |v| format!("{v:.digits$}"));
     for (k, s) in c.sizes.iter().enumerate() {
         let _ = writeln!(
             md,
-            "| {} | {} | {:.2} | {:.1} | {} |",
+            "| {} | {} | {:.2} | {:.1} | {} | {} | {} |",
             k + 1,
             s.dir,
             s.particle_diameter_m * 1e3,
             s.width_over_diameter,
-            s.runs
+            s.runs,
+            or_dash(s.pile_repose_deg, 1),
+            or_dash(s.pile_bulk_density_kg_m3, 0)
         );
     }
     let heads: Vec<String> = c
@@ -621,6 +637,8 @@ mod tests {
             bucket_width_m: 0.103,
             width_over_diameter: w,
             runs: 8,
+            pile_repose_deg: Some(36.0),
+            pile_bulk_density_kg_m3: None,
         };
         let mut swapped = orders.clone();
         swapped[1].methods.reverse();
@@ -691,6 +709,16 @@ mod tests {
         let c = write_convergence(&[fine, coarse], &out).unwrap();
         let w: Vec<f64> = c.sizes.iter().map(|s| s.width_over_diameter).collect();
         assert!((w[0] - 0.103 / 0.012).abs() < 1e-9 && (w[1] - 0.103 / 0.006).abs() < 1e-9);
+        let example_pile = at_depth(example("optimised"), 0.03);
+        for s in &c.sizes {
+            assert_eq!(
+                (s.pile_repose_deg, s.pile_bulk_density_kg_m3),
+                (
+                    Some(example_pile.pile.geometry.repose_deg),
+                    Some(example_pile.bulk_density_kg_m3)
+                )
+            );
+        }
         let series = |run: &str, m: &str| {
             c.series
                 .iter()
