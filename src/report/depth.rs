@@ -234,8 +234,6 @@ pub(super) fn depth_table(
             run: group.name.clone(),
             l_m: l,
             replicas: group.replicas(),
-            energy_per_kg_j_kg: per_kg.0,
-            energy_per_kg_j_kg_error: per_kg.1,
             theory_energy_paper_beta_j: e_paper,
             theory_energy_pile_beta_j: e_pile,
             means: GroupMeans::of(group),

@@ -144,11 +144,11 @@ fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Table3Row> {
     let _ = writeln!(md, "## Table 3: the scooping methods\n");
     let _ = writeln!(
         md,
-        "| method | n | V_w (m3) | zeta (%) | t_w (s) | f_max (N) | zeta_bar (%/s) | energy (J) | paper V_w | paper zeta | paper t_w | paper f_max | paper zeta_bar | wall (s) |"
+        "| method | n | V_w (m3) | zeta (%) | t_w (s) | f_max (N) | zeta_bar (%/s) | energy (J) | energy per kg held (J/kg) | paper V_w | paper zeta | paper t_w | paper f_max | paper zeta_bar | wall (s) |"
     );
     let _ = writeln!(
         md,
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     );
     let mut table = Vec::new();
     for &group in methods {
@@ -159,7 +159,7 @@ fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Table3Row> {
         };
         let _ = writeln!(
             md,
-            "| {m} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {m} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             group.replicas(),
             fmt_pm_sci(group.stat(measure::V_W)),
             fmt_pm(group.stat(measure::ZETA), 100.0, 1),
@@ -167,6 +167,7 @@ fn table3(md: &mut String, methods: &[&RunGroup]) -> Vec<Table3Row> {
             fmt_pm(group.stat(measure::F_MAX), 1.0, 1),
             fmt_pm(group.stat(measure::ZETA_PER_S), 100.0, 2),
             fmt_pm(group.stat(measure::ENERGY), 1.0, 3),
+            fmt_pm(group.stat_of(energy_per_kg), 1.0, 2),
             paper.map_or("-".to_string(), |p| format!("{:.3e}", p[0])),
             paper.map_or("-".to_string(), |p| format!("{:.2}%", 100.0 * p[1])),
             p(2, 1.0, 1),

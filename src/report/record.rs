@@ -3,7 +3,7 @@
 //! its `_error` the standard error of that mean (null for one scoop), keyed
 //! as the summaries key the same numbers.
 
-use super::runs::RunGroup;
+use super::runs::{RunGroup, energy_per_kg};
 use super::sensitivity::{MethodRow, ReportParts, Verdict};
 use crate::scooping::summary::{PaperRow, measure};
 use serde::Serialize;
@@ -28,6 +28,11 @@ pub struct GroupMeans {
     pub energy_j: f64,
     #[serde(rename = "energy_J_error")]
     pub energy_j_error: Option<f64>,
+    /// the energy over the mass held, J/kg (`scoop optimise`'s objective)
+    #[serde(rename = "energy_per_kg_J_kg")]
+    pub energy_per_kg_j_kg: f64,
+    #[serde(rename = "energy_per_kg_J_kg_error")]
+    pub energy_per_kg_j_kg_error: Option<f64>,
     pub wall_s: f64,
     pub wall_s_error: Option<f64>,
 }
@@ -40,6 +45,7 @@ impl GroupMeans {
         let (t_w_s, t_w_s_error) = group.stat(measure::T_W);
         let (f_max_n, f_max_n_error) = group.stat(measure::F_MAX);
         let (energy_j, energy_j_error) = group.stat(measure::ENERGY);
+        let (energy_per_kg_j_kg, energy_per_kg_j_kg_error) = group.stat_of(energy_per_kg);
         let (wall_s, wall_s_error) = group.stat(measure::WALL);
         Self {
             v_w_m3,
@@ -52,6 +58,8 @@ impl GroupMeans {
             f_max_n_error,
             energy_j,
             energy_j_error,
+            energy_per_kg_j_kg,
+            energy_per_kg_j_kg_error,
             wall_s,
             wall_s_error,
         }
@@ -112,10 +120,6 @@ pub struct DepthRow {
     /// the insertion depth l (m)
     pub l_m: f64,
     pub replicas: usize,
-    #[serde(rename = "energy_per_kg_J_kg")]
-    pub energy_per_kg_j_kg: f64,
-    #[serde(rename = "energy_per_kg_J_kg_error")]
-    pub energy_per_kg_j_kg_error: Option<f64>,
     /// the Coulomb model's E_s(l) at the paper's slope, 36.9 deg
     #[serde(rename = "theory_energy_paper_beta_J")]
     pub theory_energy_paper_beta_j: f64,
@@ -176,6 +180,8 @@ impl From<&Report> for ReportParts {
                 f_max_n_error: r.means.f_max_n_error.and_then(finite),
                 energy_j: finite(r.means.energy_j),
                 energy_j_error: r.means.energy_j_error.and_then(finite),
+                energy_per_kg_j_kg: finite(r.means.energy_per_kg_j_kg),
+                energy_per_kg_j_kg_error: r.means.energy_per_kg_j_kg_error.and_then(finite),
             })
             .collect();
         Self {

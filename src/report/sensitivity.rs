@@ -27,6 +27,11 @@ pub struct MethodRow {
     pub energy_j: Option<f64>,
     #[serde(rename = "energy_J_error")]
     pub energy_j_error: Option<f64>,
+    /// absent from reports written before Table 3 gave it
+    #[serde(rename = "energy_per_kg_J_kg", default)]
+    pub energy_per_kg_j_kg: Option<f64>,
+    #[serde(rename = "energy_per_kg_J_kg_error", default)]
+    pub energy_per_kg_j_kg_error: Option<f64>,
 }
 
 /// A conclusion of a report, as far as the comparison reads it.
@@ -69,7 +74,7 @@ type WithError = (Option<f64>, Option<f64>);
 /// The measures compared: title (with unit), value and error of a row.
 type Measure = (&'static str, fn(&MethodRow) -> WithError);
 
-const MEASURES: [Measure; 4] = [
+const MEASURES: [Measure; 5] = [
     ("full bucket rate zeta (per cent)", |r| {
         (
             r.full_bucket_rate.map(|v| 100.0 * v),
@@ -80,6 +85,9 @@ const MEASURES: [Measure; 4] = [
         (r.f_max_n, r.f_max_n_error)
     }),
     ("energy (J)", |r| (r.energy_j, r.energy_j_error)),
+    ("energy per kg held (J/kg)", |r| {
+        (r.energy_per_kg_j_kg, r.energy_per_kg_j_kg_error)
+    }),
     ("full bucket rate per time zeta_bar (per cent/s)", |r| {
         (
             r.full_bucket_rate_per_s.map(|v| 100.0 * v),
@@ -237,6 +245,8 @@ mod tests {
             f_max_n_error: Some(1.5),
             energy_j: Some(4.0),
             energy_j_error: None,
+            energy_per_kg_j_kg: Some(4.0 / zeta),
+            energy_per_kg_j_kg_error: Some(0.25),
         }
     }
 
@@ -271,6 +281,10 @@ mod tests {
         assert!(
             md.contains("| one_step | 30.00 ± 1.50 | 20.00 ± 1.50 |"),
             "{md}"
+        );
+        assert!(
+            md.contains("| one_step | 6.67 ± 0.25 | 8.00 ± 0.25 |"),
+            "energy per kg held: {md}"
         );
         assert!(
             md.contains("| excavation fills least | reproduced | not reproduced |"),
