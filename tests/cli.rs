@@ -331,17 +331,21 @@ fn zero_or_inverted_options_exit_with_status_2_before_anything_runs() {
 /// pile checkpoint: a file that is there but damaged (not a state file) is
 /// an error naming it, the reason and the command that forms the pile, and
 /// the file is left as it is.
-#[test]
-fn check_refuses_a_present_checkpoint_that_is_unusable() {
-    let dir = temp_dir("ckpt");
-    // the shipped optimised scoop, its pile scene by absolute path
+/// The shipped optimised scoop written to `dir/file`, its pile scene by
+/// absolute path and its checkpoint `checkpoint` (relative to `dir`).
+fn optimised_on(dir: &Path, file: &str, checkpoint: &str) {
     let mut doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(repo("scenes/optimised.json")).unwrap())
             .unwrap();
     doc["pile"]["scene"] = repo("scenes/pile.json").display().to_string().into();
-    doc["pile"]["checkpoint"] = "bad.ckpt".into();
-    let scene = serde_json::to_string_pretty(&doc).unwrap();
-    std::fs::write(dir.join("o.json"), scene).unwrap();
+    doc["pile"]["checkpoint"] = checkpoint.into();
+    std::fs::write(dir.join(file), serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+}
+
+#[test]
+fn check_refuses_a_present_checkpoint_that_is_unusable() {
+    let dir = temp_dir("ckpt");
+    optimised_on(&dir, "o.json", "bad.ckpt");
     std::fs::write(dir.join("bad.ckpt"), b"not a state file at all").unwrap();
     let out = scoop(&["check", dir.join("o.json").to_str().unwrap()], &[]);
     assert_fails(
@@ -369,14 +373,8 @@ fn check_refuses_a_present_checkpoint_that_is_unusable() {
 #[test]
 fn check_of_a_sweep_names_the_runs_that_would_be_refused() {
     let dir = temp_dir("check_sweep");
-    let mut doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(repo("scenes/optimised.json")).unwrap())
-            .unwrap();
-    doc["pile"]["scene"] = repo("scenes/pile.json").display().to_string().into();
-    for (file, checkpoint) in [("later.json", "later.ckpt"), ("bad.json", "bad.ckpt")] {
-        doc["pile"]["checkpoint"] = checkpoint.into();
-        std::fs::write(dir.join(file), serde_json::to_string_pretty(&doc).unwrap()).unwrap();
-    }
+    optimised_on(&dir, "later.json", "later.ckpt");
+    optimised_on(&dir, "bad.json", "bad.ckpt");
     std::fs::write(dir.join("bad.ckpt"), b"not a state file at all").unwrap();
     std::fs::write(
         dir.join("sweep.json"),

@@ -196,7 +196,7 @@ pub struct LoadedScoop {
 
 /// Whether a JSON document is a scoop scene (it has a `trajectory`).
 pub fn is_scoop_scene(json: &serde_json::Value) -> bool {
-    json.get("trajectory").is_some()
+    crate::scene::FileKind::of(json) == Some(crate::scene::FileKind::Scoop)
 }
 
 fn invalid(origin: &str, path: &str, message: impl Into<String>) -> SceneError {

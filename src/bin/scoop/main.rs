@@ -209,8 +209,6 @@ fn load(path: &Path) -> Result<(scoop::scene::LoadedScene, scoop::setup::Prepare
     Ok((loaded, prepared))
 }
 
-/// Whether the file is a scoop scene (a JSON object with a `trajectory`);
-/// anything unreadable goes to the plain-scene loader, which explains it.
 /// The kind of JSON file at `path` by its top-level keys (None: unreadable,
 /// or keys that do not say; the plain scene's loader then says what is wrong).
 fn file_kind(path: &Path) -> Option<scoop::scene::FileKind> {
