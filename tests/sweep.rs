@@ -982,6 +982,86 @@ fn a_sweep_killed_mid_way_and_restarted_equals_an_uninterrupted_one() {
     assert_eq!(ra, rc, "--jobs 2 against one process");
 }
 
+/// The shards of `scoop sweep --jobs 2` share the runs: a shard whose own
+/// runs end at once (here every other run, refused before its first step:
+/// its bulk density left to be measured in a pile too thin for it) takes the other shard's
+/// runs that no shard has claimed, instead of idling; every run is run by
+/// one shard only, and the merged sweep has them all.
+#[test]
+fn jobs_shards_take_runs_no_shard_has_claimed() {
+    let exe = env!("CARGO_BIN_EXE_scoop");
+    let dir = temp_dir("sweep_claims");
+    write(&dir, "pile.json", PILE);
+    write(&dir, "scoop.json", &scoop_scene(0.05));
+    // static shards would give shard 1 the three refused runs, shard 2 the
+    // three scoops
+    let sweep = write(
+        &dir,
+        "sweeps/claims.json",
+        r#"{"name": "claims", "vary": [{"scene": "../scoop.json", "path": "bulk_density_kg_m3",
+  "values": [null, 2100, null, 2100, null, 2100], "labels": ["thin0", "scoop0", "thin1", "scoop1", "thin2", "scoop2"],
+  "set": {"hold_s": 0.3}, "name": "{label}"}]}"#,
+    );
+    let out = dir.join("out");
+    let status = std::process::Command::new(exe)
+        .args([
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "2",
+        ])
+        .env("RUST_LOG", "info")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert_eq!(status.code(), Some(1), "the refused runs fail the sweep");
+    let log =
+        |k: usize| std::fs::read_to_string(out.join(format!("jobs/shard_{k}_of_2.log"))).unwrap();
+    let (one, two) = (log(1), log(2));
+    let started = |log: &str, run: &str| log.matches(&format!("run {run} (")).count();
+    for run in ["thin0", "scoop0", "thin1", "scoop1", "thin2", "scoop2"] {
+        assert_eq!(
+            started(&one, run) + started(&two, run),
+            1,
+            "{run} started once: shard 1\n{one}\nshard 2\n{two}"
+        );
+    }
+    let taken_over = ["scoop0", "scoop1", "scoop2"]
+        .iter()
+        .filter(|r| started(&one, r) == 1)
+        .count();
+    assert!(
+        taken_over >= 1,
+        "shard 1 took none of shard 2's scoops:\n{one}"
+    );
+    let merged: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    let statuses: Vec<(String, String)> = merged["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            (
+                r["name"].as_str().unwrap().to_string(),
+                r["status"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    for (name, status) in &statuses {
+        let expected = if name.starts_with("scoop") {
+            "done"
+        } else {
+            "failed"
+        };
+        assert_eq!(status, expected, "{name}");
+    }
+    assert_eq!(statuses.len(), 6);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A shard started by `scoop sweep --jobs` whose parent has gone stops
 /// before its next run instead of running on beside its replacement (here
 /// the parent it was told of, process 1, is not its parent); and a second

@@ -4,7 +4,7 @@
 //! [`super::run_sweep`].
 
 use super::run::{RunAction, RunOutcome, RunProgress, RunStart, SweepResult};
-use super::run::{begin_sweep, end_sweep, record_run, run_dir, start_run};
+use super::run::{Taking, begin_sweep, end_sweep, record_run, run_dir, start_run};
 use super::spec::{Shard, Sweep, SweepRun};
 use crate::error::ScoopError;
 use crate::gpu::GpuContext;
@@ -84,7 +84,8 @@ pub fn run_sweep_batched(
     mut on_run_start: impl FnMut(&RunStart),
     on_run_progress: impl FnMut(&RunProgress),
 ) -> Result<SweepResult, ScoopError> {
-    let start = begin_sweep(sweep, out, shard)?;
+    // side by side, a shard keeps to its own runs: it plans them up front
+    let start = begin_sweep(sweep, out, shard, Taking::Own)?;
     let of = start.runs.len();
     let dirs: Vec<PathBuf> = start.runs.iter().map(|r| run_dir(out, &r.name)).collect();
     let mut outcomes: Vec<Option<RunOutcome>> = vec![None; of];

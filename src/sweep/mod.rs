@@ -23,8 +23,8 @@ pub use record::{
     GroupMean, GroupRecord, RunError, RunStatus, SweepDocument, SweepRecord, group_records,
 };
 pub use run::{
-    JOBS_PARENT_ENV, RunAction, RunOutcome, RunProgress, RunStart, SweepResult, ensure_piles,
-    run_sweep,
+    JOBS_PARENT_ENV, RunAction, RunOutcome, RunProgress, RunStart, SweepResult, claims_dir,
+    ensure_piles, run_sweep,
 };
 pub use spec::{
     Replica, Shard, Sweep, SweepRun, Varied, load_sweep, parse_sweep, replica_group, replica_name,

@@ -196,24 +196,45 @@ pub fn ensure_piles(
 /// Set by `scoop sweep --jobs` for the shards it starts: its process id.
 pub const JOBS_PARENT_ENV: &str = "SCOOP_SWEEP_PARENT";
 
+/// Where the shards of one `scoop sweep --jobs` claim their runs: a file a
+/// run, made by the shard that takes it. `scoop sweep --jobs` empties it
+/// before it starts its shards.
+pub fn claims_dir(out: &Path) -> PathBuf {
+    out.join("jobs").join("claims")
+}
+
 /// The start of a sweep (or shard): its runs, its lock held, the process
-/// that started it (a shard of `--jobs`), its clock.
+/// that started it (a shard of `--jobs`), where it claims runs (a shard of
+/// `--jobs` that runs one scoop at a time), its clock.
 pub(super) struct SweepStart<'a> {
     pub(super) runs: Vec<&'a SweepRun>,
     _lock: super::lock::ShardLock,
     parent: Option<u32>,
+    claims: Option<PathBuf>,
     pub(super) started: Instant,
+}
+
+/// How a shard of `--jobs` takes its runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Taking {
+    /// its own runs only (`--shard i/n`: every i-th run)
+    Own,
+    /// its own first, then any other shard's run that no shard has
+    /// claimed yet, so that no shard idles while runs are left (a shard
+    /// whose runs fail at once, or are short, takes over the others')
+    OwnThenUnclaimed,
 }
 
 pub(super) fn begin_sweep<'a>(
     sweep: &'a Sweep,
     out: &Path,
     shard: Option<Shard>,
+    taking: Taking,
 ) -> Result<SweepStart<'a>, ScoopError> {
     if let Some(s) = shard {
         s.check()?;
     }
-    let runs = sweep.shard_runs(shard);
+    let mut runs = sweep.shard_runs(shard);
     std::fs::create_dir_all(out.join("runs")).map_err(io(&out.join("runs")))?;
     let lock = super::lock::ShardLock::acquire(out, shard)?;
     // A shard started by `scoop sweep --jobs` stops when that process has
@@ -221,24 +242,63 @@ pub(super) fn begin_sweep<'a>(
     let parent: Option<u32> = std::env::var(JOBS_PARENT_ENV)
         .ok()
         .and_then(|p| p.parse().ok());
+    // Only the shards of one `--jobs` share a claims folder: `--shard i/n`
+    // given by hand (shards on other machines, merged later) keeps to its own.
+    let claims = (parent.is_some() && shard.is_some() && taking == Taking::OwnThenUnclaimed)
+        .then(|| claims_dir(out));
+    if let Some(dir) = &claims {
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let own: Vec<usize> = runs.iter().map(|r| r.index).collect();
+        runs.extend(sweep.runs.iter().filter(|r| !own.contains(&r.index)));
+    }
     log::info!(
-        "sweep '{}' ({}): {} of {} runs{} into {}",
+        "sweep '{}' ({}): {} of {} runs{}{} into {}",
         sweep.name,
         sweep.origin,
-        runs.len(),
+        sweep.shard_runs(shard).len(),
         sweep.runs.len(),
         shard.map_or(String::new(), |s| format!(" (shard {s})")),
+        if claims.is_some() {
+            ", then any other shard's not yet claimed"
+        } else {
+            ""
+        },
         out.display()
     );
     Ok(SweepStart {
         runs,
         _lock: lock,
         parent,
+        claims,
         started: Instant::now(),
     })
 }
 
 impl SweepStart<'_> {
+    /// Whether this shard takes `run`: always without claims; with them,
+    /// when its claim file is new (`create_new`: of two shards at once,
+    /// one gets it). A claim stays for the rest of the `--jobs` run, so a
+    /// run another shard ran, or failed, is not taken again.
+    pub(super) fn take(&self, run: &SweepRun) -> Result<bool, ScoopError> {
+        let Some(dir) = &self.claims else {
+            return Ok(true);
+        };
+        let path = dir.join(&run.name);
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+        {
+            Ok(mut file) => {
+                use std::io::Write as _;
+                writeln!(file, "{}", std::process::id()).map_err(io(&path))?;
+                Ok(true)
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+            Err(e) => Err(io(&path)(e)),
+        }
+    }
+
     /// `Err` once the `scoop sweep --jobs` process that started this shard
     /// has ended (`what`: what stops, for the message).
     pub(super) fn check_parent(&self, what: &str) -> Result<(), ScoopError> {
@@ -360,11 +420,15 @@ pub fn run_sweep(
 ) -> Result<SweepResult, ScoopError> {
     // the pile's and the scoop's callbacks both report through it
     let on_run_progress = std::cell::RefCell::new(on_run_progress);
-    let start = begin_sweep(sweep, out, shard)?;
+    let start = begin_sweep(sweep, out, shard, Taking::OwnThenUnclaimed)?;
     let of = start.runs.len();
     let mut outcomes = Vec::with_capacity(of);
     for (k, run) in start.runs.iter().enumerate() {
         start.check_parent(&format!("before run {} ({} of {of})", run.name, k + 1))?;
+        if !start.take(run)? {
+            log::debug!("run {}: taken by another shard", run.name);
+            continue;
+        }
         if let Some(skipped) = start_run(out, run, (k + 1, of), &mut on_run_start)? {
             outcomes.push((run.name.clone(), skipped));
             continue;

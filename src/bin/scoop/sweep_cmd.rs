@@ -202,6 +202,16 @@ pub(crate) fn sweep_jobs_command(
     }
     let logs = out.join("jobs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating '{}'", logs.display()))?;
+    // the shards claim runs afresh: a run claimed by an earlier --jobs that
+    // did not finish it is free again
+    let claims = scoop::sweep::claims_dir(out);
+    match std::fs::remove_dir_all(&claims) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => {
+            return Err(e).with_context(|| format!("emptying '{}'", claims.display()));
+        }
+    }
     let exe = own_executable()?;
     let mut children = Vec::with_capacity(jobs);
     for k in 1..=jobs {
