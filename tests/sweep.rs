@@ -592,6 +592,25 @@ fn the_shipped_sweeps_parse() {
         );
         assert_ne!(run.name, base.name);
     }
+    // ... and beside rolling_methods_replicas.json's constant_torque runs,
+    // which scoop the same default pile
+    let default_pile = &at_pile_step.runs[0].loaded.checkpoint;
+    let constant_torque: Vec<_> = replicas
+        .runs
+        .iter()
+        .filter(|r| {
+            let of = r
+                .replica
+                .as_ref()
+                .map_or(r.name.as_str(), |p| p.of.as_str());
+            of.ends_with("_constant_torque")
+        })
+        .collect();
+    assert_eq!(constant_torque.len(), 15);
+    for run in constant_torque {
+        assert_eq!(&run.loaded.checkpoint, default_pile, "{}", run.name);
+        assert_eq!(run.loaded.scoop.time_step_factor, 1.0, "{}", run.name);
+    }
     // the five methods on the two piles calibrated by pouring, three replicas each
     let calibrated = load_sweep(&root.join("rolling_calibrated_replicas.json")).unwrap();
     assert_eq!(calibrated.runs.len(), 30);
