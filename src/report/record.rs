@@ -4,7 +4,7 @@
 //! as the summaries key the same numbers.
 
 use super::runs::{RunGroup, energy_per_kg};
-use super::sensitivity::{MethodRow, ReportParts, Verdict};
+use super::sensitivity::{DepthPoint, LeastDepth, MethodRow, ReportParts, Verdict};
 use crate::scooping::summary::{PaperRow, measure};
 use serde::Serialize;
 use std::collections::BTreeSet;
@@ -184,9 +184,28 @@ impl From<&Report> for ReportParts {
                 energy_per_kg_j_kg_error: r.means.energy_per_kg_j_kg_error.and_then(finite),
             })
             .collect();
+        let depths = report
+            .depths
+            .iter()
+            .map(|d| DepthPoint {
+                l_mm: 1000.0 * d.l_m,
+                replicas: d.replicas,
+                energy_j: finite(d.means.energy_j),
+                energy_j_error: d.means.energy_j_error.and_then(finite),
+                energy_per_kg_j_kg: finite(d.means.energy_per_kg_j_kg),
+                energy_per_kg_j_kg_error: d.means.energy_per_kg_j_kg_error.and_then(finite),
+                f_max_n: finite(d.means.f_max_n),
+                f_max_n_error: d.means.f_max_n_error.and_then(finite),
+            })
+            .collect();
         Self {
             table3,
             conclusions: report.conclusions.clone(),
+            depths,
+            least_energy_per_kg: report.least_energy_per_kg.as_ref().map(|l| LeastDepth {
+                l_mm: l.l_mm,
+                resolved: l.resolved,
+            }),
         }
     }
 }

@@ -54,15 +54,48 @@ impl Verdict {
     }
 }
 
-/// The parts of a report the comparison reads (`From<&Report>`).
+/// A depth of the optimised path's insertion-depth runs, as far as the
+/// comparison reads it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DepthPoint {
+    pub l_mm: f64,
+    pub replicas: usize,
+    #[serde(rename = "energy_J")]
+    pub energy_j: Option<f64>,
+    #[serde(rename = "energy_J_error")]
+    pub energy_j_error: Option<f64>,
+    #[serde(rename = "energy_per_kg_J_kg")]
+    pub energy_per_kg_j_kg: Option<f64>,
+    #[serde(rename = "energy_per_kg_J_kg_error")]
+    pub energy_per_kg_j_kg_error: Option<f64>,
+    #[serde(rename = "f_max_N")]
+    pub f_max_n: Option<f64>,
+    #[serde(rename = "f_max_N_error")]
+    pub f_max_n_error: Option<f64>,
+}
+
+/// The depth of the least energy per kg held, and whether the replicas
+/// resolve it from the runner-up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LeastDepth {
+    pub l_mm: Option<f64>,
+    pub resolved: Option<bool>,
+}
+
+/// The parts of a report the comparison reads (`From<&Report>`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ReportParts {
     pub table3: Vec<MethodRow>,
     pub conclusions: Vec<Verdict>,
+    /// empty without insertion-depth runs
+    #[serde(default)]
+    pub depths: Vec<DepthPoint>,
+    #[serde(default)]
+    pub least_energy_per_kg: Option<LeastDepth>,
 }
 
-/// `sensitivity.json`: each label's Table 3 and conclusions.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// `sensitivity.json`: each label's Table 3, conclusions and depths.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sensitivity {
     pub labels: Vec<String>,
     pub reports: Vec<ReportParts>,
@@ -73,6 +106,19 @@ type WithError = (Option<f64>, Option<f64>);
 
 /// The measures compared: title (with unit), value and error of a row.
 type Measure = (&'static str, fn(&MethodRow) -> WithError);
+
+/// The depth measures compared: title (with unit), value and error.
+type DepthMeasure = (&'static str, fn(&DepthPoint) -> WithError);
+
+const DEPTH_MEASURES: [DepthMeasure; 3] = [
+    ("energy (J)", |d| (d.energy_j, d.energy_j_error)),
+    ("energy per kg held (J/kg)", |d| {
+        (d.energy_per_kg_j_kg, d.energy_per_kg_j_kg_error)
+    }),
+    ("peak resistance f_max (N)", |d| {
+        (d.f_max_n, d.f_max_n_error)
+    }),
+];
 
 const MEASURES: [Measure; 5] = [
     ("full bucket rate zeta (per cent)", |r| {
@@ -156,22 +202,18 @@ pub fn write_sensitivity(
         }
     }
     for claim in &claims {
-        let cells: Vec<&str> = reports
+        let cells: Vec<String> = reports
             .iter()
-            .map(|r| match r.conclusions.iter().find(|c| &c.claim == claim) {
-                Some(Verdict {
-                    reproduced: Some(true),
-                    ..
-                }) => "reproduced",
-                Some(Verdict {
-                    reproduced: Some(false),
-                    ..
-                }) => "not reproduced",
-                _ => "not tested",
+            .map(|r| {
+                r.conclusions
+                    .iter()
+                    .find(|c| &c.claim == claim)
+                    .map_or("not tested".into(), verdict_cell)
             })
             .collect();
         let _ = writeln!(md, "| {claim} | {} |", cells.join(" | "));
     }
+    write_depths(&mut md, labels, reports);
     let record = Sensitivity {
         labels: labels.to_vec(),
         reports: reports.to_vec(),
@@ -229,6 +271,79 @@ pub fn write_sensitivity(
     Ok(record)
 }
 
+/// A conclusion's cell: the verdict, and whether the replicas resolve it
+/// (said only where the report could judge it).
+fn verdict_cell(v: &Verdict) -> String {
+    let verdict = match v.reproduced {
+        Some(true) => "reproduced",
+        Some(false) => "not reproduced",
+        None => return "not tested".into(),
+    };
+    match v.resolved {
+        Some(true) => format!("{verdict} (resolved)"),
+        Some(false) => format!("{verdict} (not resolved)"),
+        None => verdict.into(),
+    }
+}
+
+/// The optimised path over the insertion depths under each label (where
+/// any label has depth runs): each depth measure a table, a row a depth,
+/// then the depth of the least energy per kg held.
+fn write_depths(md: &mut String, labels: &[String], reports: &[ReportParts]) {
+    let mut depths: Vec<f64> = reports
+        .iter()
+        .flat_map(|r| r.depths.iter().map(|d| d.l_mm))
+        .collect();
+    if depths.is_empty() {
+        return;
+    }
+    depths.sort_by(f64::total_cmp);
+    depths.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    let _ = writeln!(md, "\n## The optimised path over insertion depths\n");
+    for (title, measure) in DEPTH_MEASURES {
+        let _ = writeln!(md, "### {title}\n");
+        let _ = writeln!(md, "| l (mm) | {} |", labels.join(" | "));
+        let _ = writeln!(md, "| --- |{}", " --- |".repeat(labels.len()));
+        for l in &depths {
+            let cells: Vec<String> = reports
+                .iter()
+                .map(|r| {
+                    r.depths
+                        .iter()
+                        .find(|d| (d.l_mm - l).abs() < 1e-9)
+                        .map_or("–".into(), |d| {
+                            let (v, e) = measure(d);
+                            cell(v, e)
+                        })
+                })
+                .collect();
+            let _ = writeln!(md, "| {l:.0} | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(md);
+    }
+    let cells: Vec<String> = reports
+        .iter()
+        .map(|r| match &r.least_energy_per_kg {
+            Some(LeastDepth {
+                l_mm: Some(l),
+                resolved,
+            }) => match resolved {
+                Some(true) => format!("{l:.0} mm (resolved)"),
+                Some(false) => format!("{l:.0} mm (not resolved)"),
+                None => format!("{l:.0} mm"),
+            },
+            _ => "–".into(),
+        })
+        .collect();
+    let _ = writeln!(md, "| | {} |", labels.join(" | "));
+    let _ = writeln!(md, "| --- |{}", " --- |".repeat(labels.len()));
+    let _ = writeln!(
+        md,
+        "| least energy per kg held at | {} |",
+        cells.join(" | ")
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -267,10 +382,12 @@ mod tests {
             ReportParts {
                 table3: vec![row("one_step", 0.6, 30.0), row("excavation", 0.06, 9.0)],
                 conclusions: vec![verdict(Some(true))],
+                ..Default::default()
             },
             ReportParts {
                 table3: vec![row("one_step", 0.5, 20.0)],
                 conclusions: vec![verdict(Some(false))],
+                ..Default::default()
             },
         ];
         let labels = vec!["a".to_string(), "b".to_string()];
@@ -291,6 +408,76 @@ mod tests {
             "{md}"
         );
         assert!(dir.join("sensitivity.png").exists() && dir.join("sensitivity.json").exists());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// With insertion-depth runs, a table a depth measure, a row a depth
+    /// (a dash where a label lacks it), the depth of least energy per kg
+    /// with its resolution; a conclusion says whether the replicas resolve it.
+    #[test]
+    fn the_comparison_tables_the_depths_and_resolution() {
+        let dir = std::env::temp_dir().join(format!("scoop_sensitivity_d_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let point = |l_mm, e: f64| DepthPoint {
+            l_mm,
+            replicas: 3,
+            energy_j: Some(e),
+            energy_j_error: Some(0.1),
+            energy_per_kg_j_kg: Some(2.0 * e),
+            energy_per_kg_j_kg_error: Some(0.2),
+            f_max_n: Some(40.0),
+            f_max_n_error: None,
+        };
+        let verdict = |resolved| Verdict {
+            claim: "energy falls then rises".into(),
+            reproduced: Some(true),
+            resolved,
+            evidence: String::new(),
+        };
+        let reports = vec![
+            ReportParts {
+                table3: vec![row("optimised", 0.75, 50.0)],
+                conclusions: vec![verdict(Some(false))],
+                depths: vec![point(50.0, 4.0), point(90.0, 3.0)],
+                least_energy_per_kg: Some(LeastDepth {
+                    l_mm: Some(90.0),
+                    resolved: Some(true),
+                }),
+            },
+            ReportParts {
+                table3: vec![row("optimised", 0.7, 45.0)],
+                conclusions: vec![verdict(None)],
+                depths: vec![point(90.0, 3.5)],
+                least_energy_per_kg: Some(LeastDepth {
+                    l_mm: Some(90.0),
+                    resolved: None,
+                }),
+            },
+        ];
+        let labels = vec!["a".to_string(), "b".to_string()];
+        write_sensitivity(&labels, &reports, &dir).unwrap();
+        let md = std::fs::read_to_string(dir.join("sensitivity.md")).unwrap();
+        assert!(
+            md.contains("## The optimised path over insertion depths"),
+            "{md}"
+        );
+        assert!(md.contains("| 50 | 4.00 ± 0.10 | – |"), "{md}");
+        assert!(md.contains("| 90 | 3.00 ± 0.10 | 3.50 ± 0.10 |"), "{md}");
+        assert!(md.contains("| 90 | 6.00 ± 0.20 | 7.00 ± 0.20 |"), "{md}");
+        assert!(md.contains("| 90 | 40.00 | 40.00 |"), "{md}");
+        assert!(
+            md.contains("| least energy per kg held at | 90 mm (resolved) | 90 mm |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| energy falls then rises | reproduced (not resolved) | reproduced |"),
+            "{md}"
+        );
+        let back: Sensitivity =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("sensitivity.json")).unwrap())
+                .unwrap();
+        assert_eq!(back.reports, reports);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

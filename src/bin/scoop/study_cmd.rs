@@ -77,10 +77,7 @@ pub(crate) fn sensitivity_command(
         // a column of dashes, said so, not the end of the comparison
         if let Err(e) = scoop::report::with_label(groups.clone(), label, methods) {
             log::warn!("label {label}: {e}; its column stays empty");
-            parts.push(scoop::report::sensitivity::ReportParts {
-                table3: Vec::new(),
-                conclusions: Vec::new(),
-            });
+            parts.push(scoop::report::sensitivity::ReportParts::default());
             continue;
         }
         println!("label {label}:");
