@@ -634,6 +634,36 @@ fn the_shipped_sweeps_parse() {
         );
         assert!(expected.iter().any(|m| of.starts_with(m)), "{of}");
     }
+    // the depth sweep on the same two calibrated piles, three replicas a depth
+    let calibrated_depths =
+        load_sweep(&root.join("rolling_calibrated_depths_replicas.json")).unwrap();
+    assert_eq!(calibrated_depths.runs.len(), 30);
+    for label in ["constant_torque_calibrated", "epsd_calibrated"] {
+        let pile = calibrated
+            .runs
+            .iter()
+            .find(|r| r.name == format!("optimised_{label}"))
+            .unwrap();
+        for l_mm in [50, 60, 70, 80, 90] {
+            let of = format!("l_{l_mm}mm_{label}");
+            let group: Vec<&SweepRun> = calibrated_depths
+                .runs
+                .iter()
+                .filter(|r| r.replica.as_ref().is_some_and(|p| p.of == of))
+                .collect();
+            assert_eq!(group.len(), 3, "{of}");
+            for r in group {
+                assert_eq!(r.loaded.checkpoint, pile.loaded.checkpoint, "{}", r.name);
+                assert_eq!(r.loaded.scoop.name, "optimised", "{}", r.name);
+                let scoop::trajectory::TrajectorySpec::Optimised { l_m, .. } =
+                    r.loaded.scoop.trajectory
+                else {
+                    panic!("{}: not the optimised path", r.name)
+                };
+                assert!((l_m - l_mm as f64 / 1000.0).abs() < 1e-12, "{}", r.name);
+            }
+        }
+    }
     let depths_by_model = load_sweep(&root.join("rolling_depths.json")).unwrap();
     assert_eq!(depths_by_model.runs.len(), 30);
     for (k, run) in depths_by_model.runs.iter().enumerate() {
