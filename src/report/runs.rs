@@ -139,6 +139,17 @@ pub fn read_groups(dir: &Path) -> Result<Vec<RunGroup>, ScoopError> {
                 dir.display()
             ),
         }
+    } else if let Some(sweep) = runs
+        .iter()
+        .find_map(|r| r.summary.scene_file.split_once('#').map(|(f, _)| f))
+    {
+        // a sweep's runs without its sweep.json: one still under way
+        log::warn!(
+            "no {} (the sweep has not finished): each run counts as a group of one; \
+             `scoop merge {sweep} --out {}` writes it from the runs finished so far",
+            sweep_path.display(),
+            dir.display()
+        );
     }
     let mut groups: Vec<RunGroup> = Vec::new();
     for run in runs {
