@@ -592,6 +592,28 @@ fn the_shipped_sweeps_parse() {
         );
         assert_ne!(run.name, base.name);
     }
+    // the third leg: coordinated and the optimised path at a quarter of the
+    // step, each replica beside its half-step twin (same pile, same plane)
+    let quarter = load_sweep(&root.join("time_step_quarter_replicas.json")).unwrap();
+    assert_eq!(quarter.runs.len(), 6);
+    for run in &quarter.runs {
+        assert_eq!(run.loaded.scoop.time_step_factor, 0.25, "{}", run.name);
+        let twin = half
+            .runs
+            .iter()
+            .find(|h| h.name == run.name.replace("_quarter_step", "_half_step"))
+            .unwrap_or_else(|| panic!("{}: no half-step twin", run.name));
+        assert_eq!(run.loaded.checkpoint, twin.loaded.checkpoint, "{}", run.name);
+        assert_eq!(
+            run.loaded.scoop.trajectory.method(),
+            twin.loaded.scoop.trajectory.method()
+        );
+        assert!(
+            ["coordinated", "optimised"].contains(&run.loaded.scoop.trajectory.method()),
+            "{}",
+            run.name
+        );
+    }
     // ... and beside rolling_methods_replicas.json's constant_torque runs,
     // which scoop the same default pile
     let default_pile = &at_pile_step.runs[0].loaded.checkpoint;
