@@ -603,7 +603,11 @@ fn the_shipped_sweeps_parse() {
             .iter()
             .find(|h| h.name == run.name.replace("_quarter_step", "_half_step"))
             .unwrap_or_else(|| panic!("{}: no half-step twin", run.name));
-        assert_eq!(run.loaded.checkpoint, twin.loaded.checkpoint, "{}", run.name);
+        assert_eq!(
+            run.loaded.checkpoint, twin.loaded.checkpoint,
+            "{}",
+            run.name
+        );
         assert_eq!(
             run.loaded.scoop.trajectory.method(),
             twin.loaded.scoop.trajectory.method()
