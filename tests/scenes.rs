@@ -117,6 +117,23 @@ fn the_shipped_scenes_prepare() {
             {
                 let sweep = scoop::sweep::load_sweep(&path)
                     .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                if path.file_name().unwrap() == "sweep_r3_l60.json" {
+                    // the first look at 3 mm: the full sweep's runs at l = 60
+                    // mm on the bucket's plane, by name and scene hash, so
+                    // that the full sweep keeps them as done
+                    let full = scoop::sweep::load_sweep(&dir.join("sweep_r3.json")).unwrap();
+                    let names: Vec<&str> = sweep.runs.iter().map(|r| r.name.as_str()).collect();
+                    assert_eq!(
+                        names,
+                        ["one_step_l_60mm", "coordinated_l_60mm", "optimised_l_60mm"]
+                    );
+                    for run in &sweep.runs {
+                        let twin = full.runs.iter().find(|r| r.name == run.name).unwrap();
+                        assert_eq!(run.hash(), twin.hash(), "{}", run.name);
+                    }
+                    sweeps += 1;
+                    continue;
+                }
                 assert_eq!(
                     (sweep.runs.len(), sweep.replicas),
                     (27, 3),
@@ -145,10 +162,10 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops, sweeps),
-        (16, 26, 3),
+        (16, 26, 4),
         "bed, pile, gate, pour, pour_clumps, paper pile, seven rolling-model piles, three convergence piles; \
          five scoops twice, optimised_fast, keyframes, four former paths, the finely meshed bucket, three \
-         methods at three sizes; a convergence sweep a size"
+         methods at three sizes; a convergence sweep a size and the first look at 3 mm"
     );
 }
 
