@@ -208,7 +208,8 @@ pub fn changes(values: &[Option<SizeValue>], w_d: &[f64]) -> (Vec<SizeChange>, O
 }
 
 /// The optimised runs' depth of least energy at one size (runs named
-/// `optimised_l_<mm>mm`).
+/// `optimised_l_<mm>mm`); None below two depths, where there is no
+/// least to name.
 fn least_energy(groups: &[RunGroup]) -> Option<LeastEnergy> {
     let mut by_depth: Vec<(f64, (f64, Option<f64>))> = groups
         .iter()
@@ -216,6 +217,9 @@ fn least_energy(groups: &[RunGroup]) -> Option<LeastEnergy> {
         .filter_map(|g| Some((g.insertion_depth_m()? * 1e3, g.stat(measure::ENERGY))))
         .filter(|(_, (e, _))| e.is_finite())
         .collect();
+    if by_depth.len() < 2 {
+        return None;
+    }
     by_depth.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (k, &(depth_mm, best)) = by_depth
         .iter()
@@ -437,7 +441,11 @@ fn markdown(c: &Convergence) -> String {
                     "not a minimum inside the depths run beyond the error"
                 }
             ),
-            None => writeln!(md, "- W/d {:.1}: no optimised runs", s.width_over_diameter),
+            None => writeln!(
+                md,
+                "- W/d {:.1}: the optimised path not run at two depths or more",
+                s.width_over_diameter
+            ),
         };
     }
     method_order_markdown(&mut md, c);
@@ -656,6 +664,34 @@ mod tests {
         assert!(
             md.contains("| 60 | optimised ? one_step | one_step ? optimised | no |"),
             "{md}"
+        );
+    }
+
+    /// The least energy is named over two depths or more, never over one.
+    #[test]
+    fn one_depth_names_no_least_energy() {
+        use super::super::runs::RunRecord;
+        use crate::scooping::summary::tests::{at_depth, example};
+        let group = |l_mm: f64, energy: f64| {
+            let name = format!("optimised_l_{l_mm:.0}mm");
+            let mut s = at_depth(example("optimised"), l_mm * 1e-3);
+            s.energy_j = energy;
+            RunGroup {
+                name: name.clone(),
+                runs: vec![RunRecord {
+                    name,
+                    dir: PathBuf::new(),
+                    summary: s,
+                }],
+            }
+        };
+        assert_eq!(least_energy(&[group(60.0, 3.0)]), None);
+        assert_eq!(
+            least_energy(&[group(60.0, 3.0), group(90.0, 2.5)]),
+            Some(LeastEnergy {
+                depth_mm: 90.0,
+                falls_then_rises: false
+            })
         );
     }
 
