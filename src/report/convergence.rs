@@ -524,6 +524,15 @@ fn figure(c: &Convergence) -> Vec<Plot> {
         r.dedup();
         r
     };
+    // the key (a line a run) stands at the top right: the axis runs on
+    // past the finest size so that it covers no point
+    let (lo, hi) = w_d
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &w| {
+            (a.min(w), b.max(w))
+        });
+    let span = (hi - lo).max(1.0);
+    let x_range = ((lo - 0.05 * span).floor(), (hi + 0.6 * span).ceil());
     MEASURES
         .iter()
         .map(|(key, title, _)| {
@@ -533,6 +542,7 @@ fn figure(c: &Convergence) -> Vec<Plot> {
                 *title,
             );
             plot.height_px = 420;
+            plot.x_range = Some(x_range);
             for (i, run) in runs.iter().enumerate() {
                 let Some(s) = c.series.iter().find(|s| s.run == *run && s.measure == *key) else {
                     continue;
@@ -745,6 +755,11 @@ mod tests {
         let c = write_convergence(&[fine, coarse], &out).unwrap();
         let w: Vec<f64> = c.sizes.iter().map(|s| s.width_over_diameter).collect();
         assert!((w[0] - 0.103 / 0.012).abs() < 1e-9 && (w[1] - 0.103 / 0.006).abs() < 1e-9);
+        // every size on the axis, the right third left to the key
+        for plot in figure(&c) {
+            let (a, b) = plot.x_range.unwrap();
+            assert!(a <= w[0] && w[1] < a + 0.7 * (b - a), "{a} .. {b}");
+        }
         let example_pile = at_depth(example("optimised"), 0.03);
         for s in &c.sizes {
             assert_eq!(
