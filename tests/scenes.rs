@@ -117,16 +117,24 @@ fn the_shipped_scenes_prepare() {
             {
                 let sweep = scoop::sweep::load_sweep(&path)
                     .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-                if path.file_name().unwrap() == "sweep_r3_l60.json" {
-                    // the first look at 3 mm: the full sweep's runs at l = 60
-                    // mm on the bucket's plane, by name and scene hash, so
-                    // that the full sweep keeps them as done
+                let subset: Option<&[&str]> = match path.file_name().unwrap().to_str() {
+                    // the first look at 3 mm: the three methods at l = 60 mm
+                    Some("sweep_r3_l60.json") => {
+                        Some(&["one_step_l_60mm", "coordinated_l_60mm", "optimised_l_60mm"])
+                    }
+                    // the depth of least energy at 3 mm: the optimised path's
+                    // other two depths
+                    Some("sweep_r3_optimised_depths.json") => {
+                        Some(&["optimised_l_30mm", "optimised_l_90mm"])
+                    }
+                    _ => None,
+                };
+                if let Some(expected) = subset {
+                    // a part of the full 3 mm sweep, by name and scene hash,
+                    // so that the full sweep keeps its runs as done
                     let full = scoop::sweep::load_sweep(&dir.join("sweep_r3.json")).unwrap();
                     let names: Vec<&str> = sweep.runs.iter().map(|r| r.name.as_str()).collect();
-                    assert_eq!(
-                        names,
-                        ["one_step_l_60mm", "coordinated_l_60mm", "optimised_l_60mm"]
-                    );
+                    assert_eq!(names, expected, "{}", path.display());
                     for run in &sweep.runs {
                         let twin = full.runs.iter().find(|r| r.name == run.name).unwrap();
                         assert_eq!(run.hash(), twin.hash(), "{}", run.name);
@@ -162,10 +170,10 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops, sweeps),
-        (16, 26, 4),
+        (16, 26, 5),
         "bed, pile, gate, pour, pour_clumps, paper pile, seven rolling-model piles, three convergence piles; \
          five scoops twice, optimised_fast, keyframes, four former paths, the finely meshed bucket, three \
-         methods at three sizes; a convergence sweep a size and the first look at 3 mm"
+         methods at three sizes; a convergence sweep a size, and two parts of the 3 mm one"
     );
 }
 
