@@ -21,6 +21,8 @@ pub mod scooping;
 pub mod setup;
 pub mod simulation;
 pub mod sweep;
+#[cfg(test)]
+mod test_log;
 pub mod theory;
 pub mod trajectory;
 

@@ -116,6 +116,13 @@ pub fn mesh_wall(
 /// particles in the order they enter, clumps, walls, and the time step
 /// checked against the contact stiffness and the steps it makes.
 pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
+    prepare_at(loaded, 1.0)
+}
+
+/// [`prepare`] at `time_step_factor` times the scene's own time step (a
+/// time-step check of a scoop on a pile formed at the scene's step): the
+/// step is checked, and warned of, at the step the run takes.
+pub fn prepare_at(loaded: &LoadedScene, time_step_factor: f64) -> Result<Prepared, ScoopError> {
     let s = &loaded.scene;
     let materials: Vec<Material> = s
         .materials
@@ -139,7 +146,8 @@ pub fn prepare(loaded: &LoadedScene) -> Result<Prepared, ScoopError> {
     let meshes = mesh_walls(loaded)?;
     let dt = s
         .time_step_s()
-        .ok_or_else(|| ScoopError::Invalid("the scene has no particles".into()))?;
+        .ok_or_else(|| ScoopError::Invalid("the scene has no particles".into()))?
+        * time_step_factor;
     let speed = impact_speed(loaded, &bodies.particles);
     let dt_path = checked_time_step(loaded, dt, &materials, &pairs, &bodies.particles, speed)?;
     let (steps, output_steps) = step_counts(loaded, dt, dt_path)?;
@@ -579,5 +587,38 @@ mod tests {
         );
         let on_bc = DVec3::new(0.5, 0.5, 0.0) + DVec3::new(1.0, 1.0, 0.0).normalize() * 0.3;
         assert!((d(on_bc) - 0.3).abs() < 1e-15, "edge bc");
+    }
+}
+
+#[cfg(test)]
+mod time_step_tests {
+    use super::*;
+    use crate::test_log::{install_test_logger, warnings};
+
+    /// A scoop stepped at a fraction of its pile's step is checked, and
+    /// warned of, at the step it takes, not at the pile's.
+    #[test]
+    fn a_fraction_of_the_step_is_checked_at_that_step() {
+        install_test_logger();
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/pile.json");
+        let loaded = crate::scene::load_scene(&path).unwrap();
+        let own = prepare(&loaded).unwrap();
+        let (steps, output_steps) = (own.steps, own.output_steps);
+        let warned_at = |dt: f64| {
+            let head = format!("time step {dt:.3e} s resolves the shortest contact");
+            warnings().iter().any(|w| w.starts_with(&head))
+        };
+        // the default pile's step resolves its fastest contact in 14 steps
+        assert!(warned_at(own.dt), "{:?}", warnings());
+        for factor in [0.9, 0.25] {
+            let p = prepare_at(&loaded, factor).unwrap();
+            assert_eq!(p.dt, own.dt * factor);
+            assert_eq!(p.setup.dt, p.dt);
+            assert!(p.steps > steps && p.output_steps > output_steps);
+        }
+        // 12.5 steps a contact at 0.9 of the step; 56 at a quarter
+        assert!(warned_at(own.dt * 0.9), "{:?}", warnings());
+        assert!(!warned_at(own.dt * 0.25), "{:?}", warnings());
+        assert_eq!(prepare_at(&loaded, 1.0).unwrap().dt, own.dt);
     }
 }

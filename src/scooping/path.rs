@@ -588,10 +588,8 @@ pub(crate) fn prepare_scoop_world(
     loaded: &LoadedScoop,
     trajectory: &Trajectory,
 ) -> Result<(crate::setup::Prepared, f64), ScoopError> {
-    let mut prepared = crate::setup::prepare(&loaded.pile)?;
     // a time-step check steps the scoop finer than the pile was formed
-    prepared.dt *= loaded.scoop.time_step_factor;
-    prepared.setup.dt = prepared.dt;
+    let mut prepared = crate::setup::prepare_at(&loaded.pile, loaded.scoop.time_step_factor)?;
     let bucket_speed = check_bucket_impacts(loaded, &mut prepared, trajectory)?;
     Ok((prepared, bucket_speed))
 }

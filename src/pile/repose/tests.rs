@@ -9,30 +9,7 @@ use imageproc::morphology;
 
 const WHITE: Rgba<u8> = Rgba([255, 255, 255, 255]);
 
-/// Collects warnings, so that tests can check them (all tests share it).
-struct TestLogger(std::sync::Mutex<Vec<String>>);
-impl log::Log for TestLogger {
-    fn enabled(&self, m: &log::Metadata) -> bool {
-        m.level() <= log::Level::Warn
-    }
-    fn log(&self, r: &log::Record) {
-        if self.enabled(r.metadata())
-            && let Ok(mut v) = self.0.lock()
-        {
-            v.push(r.args().to_string());
-        }
-    }
-    fn flush(&self) {}
-}
-static LOGGER: TestLogger = TestLogger(std::sync::Mutex::new(Vec::new()));
-fn install_test_logger() {
-    if log::set_logger(&LOGGER).is_ok() {
-        log::set_max_level(log::LevelFilter::Warn);
-    }
-}
-fn warnings() -> Vec<String> {
-    LOGGER.0.lock().map(|v| v.clone()).unwrap_or_default()
-}
+use crate::test_log::{install_test_logger, warnings};
 
 /// A small deterministic generator (splitmix64) so the tests need no extra crates.
 struct Rng(u64);
