@@ -90,7 +90,8 @@ fn the_rolling_model_piles_differ_from_the_default_in_the_model_alone() {
 
 /// Every shipped scene (scenes/, scenes/paper/, scenes/variants/, scenes/rolling/ and
 /// scenes/convergence/) loads: plain scenes prepare a world, scoop scenes parse with
-/// their pile scene and bucket, the convergence sweeps expand to their 27 scoops.
+/// their pile scene and bucket, the convergence sweeps expand to their 27 scoops
+/// (their parts and time-step checks to theirs).
 #[test]
 fn the_shipped_scenes_prepare() {
     let mut plain = 0;
@@ -129,6 +130,45 @@ fn the_shipped_scenes_prepare() {
                     }
                     _ => None,
                 };
+                if let Some(size) = path
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .and_then(|n| n.strip_prefix("sweep_time_step_"))
+                {
+                    // the time-step check on a slice: its runs at the pile's
+                    // step are the full sweep's, by name and scene hash; each
+                    // half-step run is its twin at half the step
+                    let full =
+                        scoop::sweep::load_sweep(&dir.join(format!("sweep_{size}"))).unwrap();
+                    assert_eq!(
+                        (sweep.runs.len(), sweep.replicas),
+                        (12, 3),
+                        "{}",
+                        path.display()
+                    );
+                    let mut halves = 0;
+                    for run in &sweep.runs {
+                        if run.name.contains("_half_step") {
+                            let twin_name = run.name.replace("_half_step", "");
+                            let twin = sweep.runs.iter().find(|r| r.name == twin_name).unwrap();
+                            assert_eq!(run.loaded.scoop.time_step_factor, 0.5, "{}", run.name);
+                            assert_eq!(
+                                run.replica.as_ref().map(|r| r.y_offset_m),
+                                twin.replica.as_ref().map(|r| r.y_offset_m),
+                                "{}",
+                                run.name
+                            );
+                            halves += 1;
+                        } else {
+                            let twin = full.runs.iter().find(|r| r.name == run.name).unwrap();
+                            assert_eq!(run.hash(), twin.hash(), "{}", run.name);
+                            assert_eq!(run.loaded.scoop.time_step_factor, 1.0, "{}", run.name);
+                        }
+                    }
+                    assert_eq!(halves, 6, "{}", path.display());
+                    sweeps += 1;
+                    continue;
+                }
                 if let Some(expected) = subset {
                     // a part of the full 3 mm sweep, by name and scene hash,
                     // so that the full sweep keeps its runs as done
@@ -170,10 +210,11 @@ fn the_shipped_scenes_prepare() {
     }
     assert_eq!(
         (plain, scoops, sweeps),
-        (16, 26, 5),
+        (16, 26, 7),
         "bed, pile, gate, pour, pour_clumps, paper pile, seven rolling-model piles, three convergence piles; \
          five scoops twice, optimised_fast, keyframes, four former paths, the finely meshed bucket, three \
-         methods at three sizes; a convergence sweep a size, and two parts of the 3 mm one"
+         methods at three sizes; a convergence sweep a size, two parts of the 3 mm one, and the time-step \
+         checks on the 6 and 4.5 mm slices"
     );
 }
 
