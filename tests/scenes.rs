@@ -110,84 +110,9 @@ fn the_shipped_scenes_prepare() {
             if path.extension().is_none_or(|e| e != "json") {
                 continue;
             }
-            if path
-                .file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("sweep_")
-            {
-                let sweep = scoop::sweep::load_sweep(&path)
-                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-                let subset: Option<&[&str]> = match path.file_name().unwrap().to_str() {
-                    // the first look at 3 mm: the three methods at l = 60 mm
-                    Some("sweep_r3_l60.json") => {
-                        Some(&["one_step_l_60mm", "coordinated_l_60mm", "optimised_l_60mm"])
-                    }
-                    // the depth of least energy at 3 mm: the optimised path's
-                    // other two depths
-                    Some("sweep_r3_optimised_depths.json") => {
-                        Some(&["optimised_l_30mm", "optimised_l_90mm"])
-                    }
-                    _ => None,
-                };
-                if let Some(size) = path
-                    .file_name()
-                    .and_then(|n| n.to_str())
-                    .and_then(|n| n.strip_prefix("sweep_time_step_"))
-                {
-                    // the time-step check on a slice: its runs at the pile's
-                    // step are the full sweep's, by name and scene hash; each
-                    // half-step run is its twin at half the step
-                    let full =
-                        scoop::sweep::load_sweep(&dir.join(format!("sweep_{size}"))).unwrap();
-                    assert_eq!(
-                        (sweep.runs.len(), sweep.replicas),
-                        (12, 3),
-                        "{}",
-                        path.display()
-                    );
-                    let mut halves = 0;
-                    for run in &sweep.runs {
-                        if run.name.contains("_half_step") {
-                            let twin_name = run.name.replace("_half_step", "");
-                            let twin = sweep.runs.iter().find(|r| r.name == twin_name).unwrap();
-                            assert_eq!(run.loaded.scoop.time_step_factor, 0.5, "{}", run.name);
-                            assert_eq!(
-                                run.replica.as_ref().map(|r| r.y_offset_m),
-                                twin.replica.as_ref().map(|r| r.y_offset_m),
-                                "{}",
-                                run.name
-                            );
-                            halves += 1;
-                        } else {
-                            let twin = full.runs.iter().find(|r| r.name == run.name).unwrap();
-                            assert_eq!(run.hash(), twin.hash(), "{}", run.name);
-                            assert_eq!(run.loaded.scoop.time_step_factor, 1.0, "{}", run.name);
-                        }
-                    }
-                    assert_eq!(halves, 6, "{}", path.display());
-                    sweeps += 1;
-                    continue;
-                }
-                if let Some(expected) = subset {
-                    // a part of the full 3 mm sweep, by name and scene hash,
-                    // so that the full sweep keeps its runs as done
-                    let full = scoop::sweep::load_sweep(&dir.join("sweep_r3.json")).unwrap();
-                    let names: Vec<&str> = sweep.runs.iter().map(|r| r.name.as_str()).collect();
-                    assert_eq!(names, expected, "{}", path.display());
-                    for run in &sweep.runs {
-                        let twin = full.runs.iter().find(|r| r.name == run.name).unwrap();
-                        assert_eq!(run.hash(), twin.hash(), "{}", run.name);
-                    }
-                    sweeps += 1;
-                    continue;
-                }
-                assert_eq!(
-                    (sweep.runs.len(), sweep.replicas),
-                    (27, 3),
-                    "{}",
-                    path.display()
-                );
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if name.starts_with("sweep_") {
+                check_convergence_sweep(&dir, &path, &name);
                 sweeps += 1;
                 continue;
             }
@@ -396,4 +321,72 @@ fn a_scene_too_large_for_the_adapter_is_refused() {
             "a {needed}-byte binding was accepted over the {limit}-byte limit"
         ),
     }
+}
+
+/// A convergence sweep of scenes/convergence/: the full sweep of a size
+/// expands to its 27 scoops; a part of the 3 mm one holds the full sweep's
+/// runs by name and scene hash; a time-step check pairs each half-step run
+/// with its twin at the pile's step.
+fn check_convergence_sweep(dir: &Path, path: &Path, name: &str) {
+    let sweep =
+        scoop::sweep::load_sweep(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let subset: Option<&[&str]> = match name {
+        // the first look at 3 mm: the three methods at l = 60 mm
+        "sweep_r3_l60.json" => Some(&["one_step_l_60mm", "coordinated_l_60mm", "optimised_l_60mm"]),
+        // the depth of least energy at 3 mm: the optimised path's
+        // other two depths
+        "sweep_r3_optimised_depths.json" => Some(&["optimised_l_30mm", "optimised_l_90mm"]),
+        _ => None,
+    };
+    if let Some(size) = name.strip_prefix("sweep_time_step_") {
+        // the time-step check on a slice: its runs at the pile's
+        // step are the full sweep's, by name and scene hash; each
+        // half-step run is its twin at half the step
+        let full = scoop::sweep::load_sweep(&dir.join(format!("sweep_{size}"))).unwrap();
+        assert_eq!(
+            (sweep.runs.len(), sweep.replicas),
+            (12, 3),
+            "{}",
+            path.display()
+        );
+        let mut halves = 0;
+        for run in &sweep.runs {
+            if run.name.contains("_half_step") {
+                let twin_name = run.name.replace("_half_step", "");
+                let twin = sweep.runs.iter().find(|r| r.name == twin_name).unwrap();
+                assert_eq!(run.loaded.scoop.time_step_factor, 0.5, "{}", run.name);
+                assert_eq!(
+                    run.replica.as_ref().map(|r| r.y_offset_m),
+                    twin.replica.as_ref().map(|r| r.y_offset_m),
+                    "{}",
+                    run.name
+                );
+                halves += 1;
+            } else {
+                let twin = full.runs.iter().find(|r| r.name == run.name).unwrap();
+                assert_eq!(run.hash(), twin.hash(), "{}", run.name);
+                assert_eq!(run.loaded.scoop.time_step_factor, 1.0, "{}", run.name);
+            }
+        }
+        assert_eq!(halves, 6, "{}", path.display());
+        return;
+    }
+    if let Some(expected) = subset {
+        // a part of the full 3 mm sweep, by name and scene hash,
+        // so that the full sweep keeps its runs as done
+        let full = scoop::sweep::load_sweep(&dir.join("sweep_r3.json")).unwrap();
+        let names: Vec<&str> = sweep.runs.iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(names, expected, "{}", path.display());
+        for run in &sweep.runs {
+            let twin = full.runs.iter().find(|r| r.name == run.name).unwrap();
+            assert_eq!(run.hash(), twin.hash(), "{}", run.name);
+        }
+        return;
+    }
+    assert_eq!(
+        (sweep.runs.len(), sweep.replicas),
+        (27, 3),
+        "{}",
+        path.display()
+    );
 }
